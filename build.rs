@@ -1,0 +1,134 @@
+//! Compiles every `glsl/*.comp` to SPIR-V with Debian's `glslangValidator` and embeds the result,
+//! and adds the static glslang / SPIRV-Tools archives that Debian's `libshaderc_combined.a` lacks
+//! (see ../shared/NOTES-platform.md: the Debian shaderc is under-linked).
+
+use std::env;
+use std::fmt::Write as _;
+use std::fs;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+const GLSLANG: &str = "glslangValidator";
+
+fn main() {
+    let manifest = PathBuf::from(env::var("CARGO_MANIFEST_DIR").unwrap());
+    let out_dir = PathBuf::from(env::var("OUT_DIR").unwrap());
+    let glsl = manifest.join("glsl");
+    let include = glsl.join("include");
+
+    println!("cargo:rerun-if-changed=build.rs");
+    println!("cargo:rerun-if-changed={}", glsl.display());
+    println!("cargo:rerun-if-changed={}", include.display());
+    for dir in [&glsl, &include] {
+        for file in sorted_files(dir, |_| true) {
+            println!("cargo:rerun-if-changed={}", file.display());
+        }
+    }
+
+    let shaders = sorted_files(&glsl, |p| p.extension().is_some_and(|e| e == "comp"));
+    let mut table = String::from("/// SPIR-V of every `glsl/*.comp`, compiled by build.rs.\n");
+    table.push_str("pub const EMBEDDED: &[(&str, &[u8])] = &[\n");
+    let mut failures = Vec::new();
+    for shader in &shaders {
+        let stem = shader.file_stem().unwrap().to_string_lossy().to_string();
+        let spv = out_dir.join(format!("{stem}.spv"));
+        match compile(shader, &include, &spv) {
+            Ok(()) => writeln!(
+                table,
+                "    ({stem:?}, include_bytes!({:?})),",
+                spv.display()
+            )
+            .unwrap(),
+            Err(message) => failures.push(message),
+        }
+    }
+    table.push_str("];\n");
+    if !failures.is_empty() {
+        for f in &failures {
+            println!("cargo:warning={}", f.replace('\n', " | "));
+        }
+        panic!("GLSL compilation failed:\n{}", failures.join("\n"));
+    }
+    fs::write(out_dir.join("shaders.rs"), table).unwrap();
+
+    link_debian_shaderc();
+}
+
+fn sorted_files(dir: &Path, keep: impl Fn(&Path) -> bool) -> Vec<PathBuf> {
+    let mut files: Vec<PathBuf> = fs::read_dir(dir)
+        .map(|rd| rd.filter_map(|e| e.ok().map(|e| e.path())).collect())
+        .unwrap_or_default();
+    files.retain(|p| p.is_file() && keep(p));
+    files.sort();
+    files
+}
+
+fn compile(shader: &Path, include: &Path, spv: &Path) -> Result<(), String> {
+    let output = Command::new(GLSLANG)
+        .args(["-V", "--target-env", "vulkan1.2", "-g0"])
+        .arg("-I".to_string() + &include.display().to_string())
+        .arg(shader)
+        .arg("-o")
+        .arg(spv)
+        .output();
+    let output = match output {
+        Ok(o) => o,
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => {
+            panic!(
+                "`{GLSLANG}` was not found on PATH. It compiles the GLSL compute shaders; \
+                 install the Debian package `glslang-tools` (apt-get install glslang-tools)."
+            )
+        }
+        Err(e) => panic!("could not run `{GLSLANG}`: {e}"),
+    };
+    if output.status.success() {
+        return Ok(());
+    }
+    // glslangValidator reports `ERROR: FILE:LINE: message` on stdout.
+    let mut text = String::from_utf8_lossy(&output.stdout).to_string();
+    text.push_str(&String::from_utf8_lossy(&output.stderr));
+    let errors: Vec<&str> = text
+        .lines()
+        .filter(|l| l.contains("ERROR") || l.contains("error"))
+        .collect();
+    Err(format!(
+        "{} ({}):\n{}",
+        shader.display(),
+        output.status,
+        if errors.is_empty() {
+            text.trim().to_string()
+        } else {
+            errors.join("\n")
+        }
+    ))
+}
+
+/// shaderc-sys with `prefer-static-linking` links `libshaderc_combined.a`; Debian's copy does not
+/// contain glslang and SPIRV-Tools, so their static archives are added here.
+fn link_debian_shaderc() {
+    let dir = env::var("SHADERC_LIB_DIR").unwrap_or_else(|_| "/usr/lib/x86_64-linux-gnu".into());
+    println!("cargo:rerun-if-env-changed=SHADERC_LIB_DIR");
+    if !Path::new(&dir).join("libshaderc_combined.a").exists() {
+        panic!(
+            "libshaderc_combined.a not found in {dir}. `--shader-dir` compiles GLSL at run time with \
+             shaderc; install the Debian packages `libshaderc-dev glslang-dev spirv-tools` \
+             (or set SHADERC_LIB_DIR)."
+        );
+    }
+    println!("cargo:rustc-link-search=native={dir}");
+    for lib in [
+        "glslang",
+        "MachineIndependent",
+        "GenericCodeGen",
+        "OSDependent",
+        "OGLCompiler",
+        "SPIRV",
+        "SPIRV-Tools-opt",
+        "SPIRV-Tools",
+    ] {
+        if Path::new(&dir).join(format!("lib{lib}.a")).exists() {
+            println!("cargo:rustc-link-lib=static={lib}");
+        }
+    }
+    println!("cargo:rustc-link-lib=dylib=stdc++");
+}

@@ -1,0 +1,95 @@
+// BVH traversal over the arrays built by src/bvh (its Rust twin: src/bvh/traverse.rs; keep the two
+// in step: same tests, same order, same tie rules).
+#ifndef BVH_GLSL
+#define BVH_GLSL
+
+#include "layout.glsl"
+
+#define BVH_STACK_SIZE 64
+
+// Zero direction components would make 1/d infinite and 0·inf a NaN in the slab test.
+float safe_rcp(float d) {
+    return 1.0 / (abs(d) > 1e-20 ? d : (d < 0.0 ? -1e-20 : 1e-20));
+}
+
+vec3 safe_inverse(vec3 d) {
+    return vec3(safe_rcp(d.x), safe_rcp(d.y), safe_rcp(d.z));
+}
+
+// Entry distance of the slab test, or +inf when the box is missed within (tmin, tmax).
+float hit_box(vec3 org, vec3 inv, vec3 bmin, vec3 bmax, float tmin, float tmax) {
+    vec3 t0 = (bmin - org) * inv;
+    vec3 t1 = (bmax - org) * inv;
+    vec3 lo = min(t0, t1);
+    vec3 hi = max(t0, t1);
+    float tnear = max(max(lo.x, lo.y), max(lo.z, tmin));
+    float tfar = min(min(hi.x, hi.y), min(hi.z, tmax));
+    return tnear <= tfar ? tnear : 1.0 / 0.0;
+}
+
+// Möller–Trumbore; updates hit when closer than hit.t.
+bool hit_triangle(BvhTriangle tri, Ray ray, inout Hit hit) {
+    vec3 e1 = tri.e1.xyz;
+    vec3 e2 = tri.e2.xyz;
+    vec3 p = cross(ray.dir, e2);
+    float det = dot(e1, p);
+    if (det == 0.0) return false;
+    float inv_det = 1.0 / det;
+    vec3 s = ray.origin - tri.v0.xyz;
+    float u = dot(s, p) * inv_det;
+    if (u < 0.0 || u > 1.0) return false;
+    vec3 q = cross(s, e1);
+    float v = dot(ray.dir, q) * inv_det;
+    if (v < 0.0 || u + v > 1.0) return false;
+    float t = dot(e2, q) * inv_det;
+    if (!(t > ray.tmin && t < hit.t)) return false;
+    hit = Hit(t, floatBitsToUint(tri.v0.w), u, v);
+    return true;
+}
+
+// Closest hit in (tmin, tmax), or the first hit found when any_hit (shadow rays).
+Hit trace_ray(SceneRefs scene, Ray ray, bool any_hit) {
+    NodeArray nodes = NodeArray(scene.nodes);
+    TriangleArray tris = TriangleArray(scene.triangles);
+    Hit hit = Hit(ray.tmax, MISS, 0.0, 0.0);
+    vec3 inv = safe_inverse(ray.dir);
+    uint stack[BVH_STACK_SIZE];
+    uint top = 0u;
+    BvhNode root = nodes.n[0];
+    if (hit_box(ray.origin, inv, root.bmin, root.bmax, ray.tmin, hit.t) == 1.0 / 0.0) return hit;
+    uint index = 0u;
+    while (true) {
+        BvhNode node = nodes.n[index];
+        if (node.prim_count > 0u) {
+            for (uint i = 0u; i < node.prim_count; ++i) {
+                if (hit_triangle(tris.t[node.first_index + i], ray, hit) && any_hit) return hit;
+            }
+            if (top == 0u) break;
+            index = stack[--top];
+            continue;
+        }
+        uint c0 = node.first_index;
+        uint c1 = c0 + 1u;
+        BvhNode n0 = nodes.n[c0];
+        BvhNode n1 = nodes.n[c1];
+        float t0 = hit_box(ray.origin, inv, n0.bmin, n0.bmax, ray.tmin, hit.t);
+        float t1 = hit_box(ray.origin, inv, n1.bmin, n1.bmax, ray.tmin, hit.t);
+        bool h0 = t0 != 1.0 / 0.0;
+        bool h1 = t1 != 1.0 / 0.0;
+        if (h0 && h1) {
+            bool first_near = t0 <= t1;
+            index = first_near ? c0 : c1;
+            stack[top++] = first_near ? c1 : c0;
+        } else if (h0) {
+            index = c0;
+        } else if (h1) {
+            index = c1;
+        } else {
+            if (top == 0u) break;
+            index = stack[--top];
+        }
+    }
+    return hit;
+}
+
+#endif

@@ -1,0 +1,132 @@
+// Buffer layouts shared with Rust (src/layout.rs). tests/layout.rs proves the two agree.
+#ifndef LAYOUT_GLSL
+#define LAYOUT_GLSL
+
+#extension GL_EXT_buffer_reference : require
+#extension GL_EXT_buffer_reference_uvec2 : require
+
+struct BvhNode {
+    vec3 bmin;
+    uint prim_count;
+    vec3 bmax;
+    uint first_index;
+};
+
+struct BvhTriangle {
+    vec4 v0;  // w: original triangle id (bits)
+    vec4 e1;
+    vec4 e2;
+};
+
+struct Ray {
+    vec3 origin;
+    float tmin;
+    vec3 dir;
+    float tmax;
+};
+
+struct Hit {
+    float t;
+    uint tri;
+    float u;
+    float v;
+};
+
+const uint MISS = 0xffffffffu;
+
+struct Vertex {
+    vec3 position;
+    float u;
+    vec3 normal;
+    float v;
+};
+
+struct TriIndices {
+    uvec3 idx;
+    uint material;
+};
+
+const uint MATERIAL_DOUBLE_SIDED = 1u;
+
+struct Material {
+    vec4 base_color;
+    vec3 emission;
+    uint flags;
+};
+
+const uint LIGHT_TRIANGLE = 0u;
+const uint LIGHT_POINT = 1u;
+const uint LIGHT_SPOT = 2u;
+const uint LIGHT_TWO_SIDED = 0x100u;
+
+struct Light {
+    vec4 a;
+    vec4 b;
+    vec4 c;
+    vec3 emission;
+    uint kind;
+};
+
+struct AliasEntry {
+    float prob;
+    uint alias;
+    float pmf;
+    uint _pad;
+};
+
+const uint LIGHT_NODE_LEAF = 1u;
+const uint LIGHT_NODE_TWO_SIDED = 2u;
+const uvec2 NO_TRAIL = uvec2(0xffffffffu);
+
+struct LightNode {
+    vec3 bmin;
+    float phi;
+    vec3 bmax;
+    float cos_theta_o;
+    vec3 w;
+    float cos_theta_e;
+    uint child_or_light;
+    uint flags;
+    uvec2 _pad;
+};
+
+const uint SAMPLER_UNIFORM = 0u;
+const uint SAMPLER_POWER = 1u;
+const uint SAMPLER_HIERARCHY = 2u;
+
+// Which light sampler, and its arrays by device address.
+struct SamplerRefs {
+    uvec2 alias;
+    uvec2 nodes;
+    uvec2 trails;
+    uint kind;
+    uint light_count;
+};
+
+struct SceneRefs {
+    uvec2 nodes;
+    uvec2 triangles;
+    uvec2 vertices;
+    uvec2 indices;
+    uvec2 materials;
+    uvec2 lights;
+};
+
+struct Camera {
+    vec4 origin;
+    vec4 right;
+    vec4 up;
+    vec4 forward;
+};
+
+layout(buffer_reference, std430, buffer_reference_align = 16) readonly buffer NodeArray { BvhNode n[]; };
+layout(buffer_reference, std430, buffer_reference_align = 16) readonly buffer TriangleArray { BvhTriangle t[]; };
+layout(buffer_reference, std430, buffer_reference_align = 16) readonly buffer VertexArray { Vertex v[]; };
+layout(buffer_reference, std430, buffer_reference_align = 16) readonly buffer IndexArray { TriIndices i[]; };
+layout(buffer_reference, std430, buffer_reference_align = 16) readonly buffer MaterialArray { Material m[]; };
+layout(buffer_reference, std430, buffer_reference_align = 16) readonly buffer LightArray { Light l[]; };
+layout(buffer_reference, std430, buffer_reference_align = 16) readonly buffer AliasArray { AliasEntry e[]; };
+layout(buffer_reference, std430, buffer_reference_align = 16) readonly buffer LightNodeArray { LightNode n[]; };
+layout(buffer_reference, std430, buffer_reference_align = 8) readonly buffer TrailArray { uvec2 t[]; };
+
+#endif

@@ -1,0 +1,132 @@
+// The light samplers behind one interface: light_sample(ctx, u) and light_pmf(ctx, light).
+// Rust twins: src/lights/{uniform,power,hierarchy,bounds}.rs; keep the arithmetic in step.
+#ifndef LIGHT_SAMPLERS_GLSL
+#define LIGHT_SAMPLERS_GLSL
+
+#include "layout.glsl"
+
+const float ONE_MINUS_EPSILON = 0.99999994;
+
+float safe_sqrt(float x) { return sqrt(max(x, 0.0)); }
+
+float cos_sub_clamped(float sin_a, float cos_a, float sin_b, float cos_b) {
+    return cos_a > cos_b ? 1.0 : cos_a * cos_b + sin_a * sin_b;
+}
+
+float sin_sub_clamped(float sin_a, float cos_a, float sin_b, float cos_b) {
+    return cos_a > cos_b ? 0.0 : sin_a * cos_b - cos_a * sin_b;
+}
+
+vec3 normalize_or_zero(vec3 v) {
+    float l2 = dot(v, v);
+    return l2 > 0.0 ? v * inversesqrt(l2) : vec3(0.0);
+}
+
+// Conty & Kulla's importance of a light cluster at p with normal n (zero: no cosine bound).
+float light_node_importance(LightNode node, vec3 p, vec3 n) {
+    if (node.phi <= 0.0) return 0.0;
+    vec3 pc = (node.bmin + node.bmax) * 0.5;
+    float radius = length(node.bmax - node.bmin) * 0.5;
+    vec3 dp = p - pc;
+    float dist2 = dot(dp, dp);
+    float d2 = max(dist2, radius);
+    vec3 wi = normalize_or_zero(dp);
+    float cos_theta_w = dot(node.w, wi);
+    if ((node.flags & LIGHT_NODE_TWO_SIDED) != 0u) cos_theta_w = abs(cos_theta_w);
+    float sin_theta_w = safe_sqrt(1.0 - cos_theta_w * cos_theta_w);
+    float cos_theta_b = dist2 < radius * radius ? -1.0 : safe_sqrt(1.0 - radius * radius / dist2);
+    float sin_theta_b = safe_sqrt(1.0 - cos_theta_b * cos_theta_b);
+    float sin_theta_o = safe_sqrt(1.0 - node.cos_theta_o * node.cos_theta_o);
+    float cos_theta_x = cos_sub_clamped(sin_theta_w, cos_theta_w, sin_theta_o, node.cos_theta_o);
+    float sin_theta_x = sin_sub_clamped(sin_theta_w, cos_theta_w, sin_theta_o, node.cos_theta_o);
+    float cos_theta_p = cos_sub_clamped(sin_theta_x, cos_theta_x, sin_theta_b, cos_theta_b);
+    if (cos_theta_p <= node.cos_theta_e) return 0.0;
+    float importance = node.phi * cos_theta_p / d2;
+    if (n != vec3(0.0)) {
+        float cos_theta_i = abs(dot(wi, n));
+        float sin_theta_i = safe_sqrt(1.0 - cos_theta_i * cos_theta_i);
+        importance *= cos_sub_clamped(sin_theta_i, cos_theta_i, sin_theta_b, cos_theta_b);
+    }
+    return max(importance, 0.0);
+}
+
+struct LightChoice {
+    uint light;  // MISS when no light can contribute
+    float pmf;
+};
+
+LightChoice hierarchy_sample(SamplerRefs s, vec3 p, vec3 n, float u) {
+    LightNodeArray nodes = LightNodeArray(s.nodes);
+    uint index = 0u;
+    float pmf = 1.0;
+    for (uint guard = 0u; guard < 64u; ++guard) {
+        LightNode node = nodes.n[index];
+        if ((node.flags & LIGHT_NODE_LEAF) != 0u) {
+            if (index > 0u || light_node_importance(node, p, n) > 0.0) return LightChoice(node.child_or_light, pmf);
+            return LightChoice(MISS, 0.0);
+        }
+        uint c0 = index + 1u;
+        uint c1 = node.child_or_light;
+        float i0 = light_node_importance(nodes.n[c0], p, n);
+        float i1 = light_node_importance(nodes.n[c1], p, n);
+        if (i0 == 0.0 && i1 == 0.0) return LightChoice(MISS, 0.0);
+        float p0 = i0 / (i0 + i1);
+        if (u < p0) {
+            index = c0;
+            u = min(u / p0, ONE_MINUS_EPSILON);
+            pmf *= p0;
+        } else {
+            index = c1;
+            u = min((u - p0) / (1.0 - p0), ONE_MINUS_EPSILON);
+            pmf *= 1.0 - p0;
+        }
+    }
+    return LightChoice(MISS, 0.0);
+}
+
+float hierarchy_pmf(SamplerRefs s, vec3 p, vec3 n, uint light) {
+    uvec2 trail = TrailArray(s.trails).t[light];
+    if (trail == NO_TRAIL) return 0.0;
+    LightNodeArray nodes = LightNodeArray(s.nodes);
+    uint index = 0u;
+    float pmf = 1.0;
+    for (uint depth = 0u; depth < 64u; ++depth) {
+        LightNode node = nodes.n[index];
+        if ((node.flags & LIGHT_NODE_LEAF) != 0u) {
+            return (index > 0u || light_node_importance(node, p, n) > 0.0) ? pmf : 0.0;
+        }
+        uint c0 = index + 1u;
+        uint c1 = node.child_or_light;
+        float i0 = light_node_importance(nodes.n[c0], p, n);
+        float i1 = light_node_importance(nodes.n[c1], p, n);
+        if (i0 == 0.0 && i1 == 0.0) return 0.0;
+        bool second = ((depth < 32u ? (trail.x >> depth) : (trail.y >> (depth - 32u))) & 1u) == 1u;
+        pmf *= (second ? i1 : i0) / (i0 + i1);
+        index = second ? c1 : c0;
+    }
+    return 0.0;
+}
+
+LightChoice light_sample(SamplerRefs s, vec3 p, vec3 n, float u) {
+    uint count = s.light_count;
+    if (count == 0u) return LightChoice(MISS, 0.0);
+    if (s.kind == SAMPLER_HIERARCHY) return hierarchy_sample(s, p, n, u);
+    float scaled = u * float(count);
+    uint i = min(uint(scaled), count - 1u);
+    if (s.kind == SAMPLER_POWER) {
+        AliasArray table = AliasArray(s.alias);
+        AliasEntry e = table.e[i];
+        uint light = (scaled - float(i)) < e.prob ? i : e.alias;
+        return LightChoice(light, table.e[light].pmf);
+    }
+    return LightChoice(i, 1.0 / float(count));
+}
+
+float light_pmf(SamplerRefs s, vec3 p, vec3 n, uint light) {
+    if (light >= s.light_count) return 0.0;
+    if (s.kind == SAMPLER_HIERARCHY) return hierarchy_pmf(s, p, n, light);
+    if (s.kind == SAMPLER_POWER) return AliasArray(s.alias).e[light].pmf;
+    return 1.0 / float(s.light_count);
+}
+
+#endif

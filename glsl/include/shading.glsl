@@ -1,0 +1,37 @@
+// Surface data at a hit and the light-sampling geometry shared by the passes.
+#ifndef SHADING_GLSL
+#define SHADING_GLSL
+
+#include "layout.glsl"
+
+struct Surface {
+    vec3 position;
+    vec3 geometric_normal;  // CCW front face, unit
+    vec3 shading_normal;    // interpolated, unit, on the side of geometric_normal
+    uint material;
+};
+
+Surface surface_at(SceneRefs scene, Hit hit) {
+    VertexArray verts = VertexArray(scene.vertices);
+    TriIndices tri = IndexArray(scene.indices).i[hit.tri];
+    Vertex a = verts.v[tri.idx.x];
+    Vertex b = verts.v[tri.idx.y];
+    Vertex c = verts.v[tri.idx.z];
+    float w = 1.0 - hit.u - hit.v;
+    Surface s;
+    s.position = w * a.position + hit.u * b.position + hit.v * c.position;
+    s.geometric_normal = normalize(cross(b.position - a.position, c.position - a.position));
+    vec3 n = w * a.normal + hit.u * b.normal + hit.v * c.normal;
+    s.shading_normal = dot(n, n) > 0.0 ? normalize(n) : s.geometric_normal;
+    s.material = tri.material;
+    return s;
+}
+
+// Offset along the normal on the side of `toward`, scaled to the coordinates' magnitude so that
+// far-away geometry does not self-intersect.
+vec3 offset_origin(vec3 p, vec3 n, vec3 toward) {
+    float scale = 1e-4 * max(1.0, max(abs(p.x), max(abs(p.y), abs(p.z))));
+    return p + (dot(n, toward) >= 0.0 ? n : -n) * scale;
+}
+
+#endif

@@ -1,0 +1,183 @@
+//! Buffer layouts shared with GLSL (`glsl/include/layout.glsl`): declared once per language, and
+//! `tests/layout.rs` proves that a shader reads every field where Rust wrote it.
+
+use bytemuck::{Pod, Zeroable};
+
+/// A BVH node, std430: two vec4s. Inner nodes (`prim_count == 0`) have their children at
+/// `first_index` and `first_index + 1`; leaves hold triangles `first_index .. + prim_count` of the
+/// BVH-ordered triangle array.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuBvhNode {
+    pub min: [f32; 3],
+    pub prim_count: u32,
+    pub max: [f32; 3],
+    pub first_index: u32,
+}
+
+/// A triangle in BVH order, prepared for Möller–Trumbore: vertex 0 and the two edges from it.
+/// `v0[3]` holds the original triangle id (as bits) so a hit reports it without an indirection.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuTriangle {
+    pub v0: [f32; 4],
+    pub e1: [f32; 4],
+    pub e2: [f32; 4],
+}
+
+/// A ray: hits are searched for in `(tmin, tmax)`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuRay {
+    pub origin: [f32; 3],
+    pub tmin: f32,
+    pub dir: [f32; 3],
+    pub tmax: f32,
+}
+
+/// A closest hit: `tri` is the original triangle id, `MISS` when nothing was hit; `u, v` are the
+/// barycentrics of vertices 1 and 2.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuHit {
+    pub t: f32,
+    pub tri: u32,
+    pub u: f32,
+    pub v: f32,
+}
+
+pub const MISS: u32 = u32::MAX;
+
+/// A shading vertex in world space.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuVertex {
+    pub position: [f32; 3],
+    pub u: f32,
+    pub normal: [f32; 3],
+    pub v: f32,
+}
+
+/// Triangle vertex indices (original triangle order) and material.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuTriIndices {
+    pub idx: [u32; 3],
+    pub material: u32,
+}
+
+/// Material flag: the surface is double-sided (emits from both faces).
+pub const MATERIAL_DOUBLE_SIDED: u32 = 1;
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuMaterial {
+    pub base_color: [f32; 4],
+    pub emission: [f32; 3],
+    pub flags: u32,
+}
+
+pub const LIGHT_TRIANGLE: u32 = 0;
+pub const LIGHT_POINT: u32 = 1;
+pub const LIGHT_SPOT: u32 = 2;
+/// OR-ed into `GpuLight::kind`: a triangle light that emits from both faces.
+pub const LIGHT_TWO_SIDED: u32 = 0x100;
+
+/// One light. Triangle: `a` = vertex 0 (w: area), `b`, `c` = edges (w of `b`: triangle id).
+/// Point/spot: `a` = position; spot: `b` = unit direction (w: cos outer), `c.x` = cos inner.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuLight {
+    pub a: [f32; 4],
+    pub b: [f32; 4],
+    pub c: [f32; 4],
+    /// Radiance (triangles) or radiant intensity (point, spot).
+    pub emission: [f32; 3],
+    pub kind: u32,
+}
+
+/// One entry of the power sampler's alias table: keep `i` with probability `prob`, else take
+/// `alias`; `pmf` is light i's probability.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuAliasEntry {
+    pub prob: f32,
+    pub alias: u32,
+    pub pmf: f32,
+    pub _pad: u32,
+}
+
+pub const LIGHT_NODE_LEAF: u32 = 1;
+pub const LIGHT_NODE_TWO_SIDED: u32 = 2;
+/// The trail of a light that is not in the hierarchy.
+pub const NO_TRAIL: [u32; 2] = [u32::MAX, u32::MAX];
+
+/// A node of the light hierarchy. Inner: first child at index + 1, second at `child_or_light`;
+/// leaf: `child_or_light` is the light's index.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuLightNode {
+    pub min: [f32; 3],
+    pub phi: f32,
+    pub max: [f32; 3],
+    pub cos_theta_o: f32,
+    pub w: [f32; 3],
+    pub cos_theta_e: f32,
+    pub child_or_light: u32,
+    pub flags: u32,
+    pub _pad: [u32; 2],
+}
+
+/// Device addresses of the scene arrays (`GL_EXT_buffer_reference`): no 128 MiB binding limit.
+/// Stored as (lo, hi) u32 pairs so shaders need no 64-bit integers.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuSceneRefs {
+    pub nodes: [u32; 2],
+    pub triangles: [u32; 2],
+    pub vertices: [u32; 2],
+    pub indices: [u32; 2],
+    pub materials: [u32; 2],
+    pub lights: [u32; 2],
+}
+
+pub fn split_address(address: u64) -> [u32; 2] {
+    [address as u32, (address >> 32) as u32]
+}
+
+/// Push constants of `trace.comp`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct TracePush {
+    pub scene: GpuSceneRefs,
+    pub ray_count: u32,
+    /// 0: closest hit, 1: any hit.
+    pub any_hit: u32,
+    pub _pad: [u32; 2],
+}
+
+/// A pinhole camera: a primary ray through pixel coordinates (sx, sy) ∈ [-1,1]² has direction
+/// `forward + sx·right + sy·up` (right and up are pre-scaled by the field of view and aspect).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuCamera {
+    pub origin: [f32; 4],
+    pub right: [f32; 4],
+    pub up: [f32; 4],
+    pub forward: [f32; 4],
+}
+
+/// Push constants of `direct.comp`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct DirectPush {
+    pub scene: GpuSceneRefs,
+    pub width: u32,
+    pub height: u32,
+    pub light_count: u32,
+    /// Index of the first sample of this dispatch; samples are numbered per pixel.
+    pub sample_index: u32,
+    pub seed: u32,
+    pub samples: u32,
+    pub _pad: [u32; 2],
+}

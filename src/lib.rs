@@ -1,0 +1,12 @@
+//! shadowguide: many-light next-event estimation guided by visibility-aware partial CDFs.
+//!
+//! `scene`, `bvh` and `layout` are plain Rust (the CPU twins); `render` drives `vk` with them.
+
+pub mod bench;
+pub mod bvh;
+pub mod layout;
+pub mod lights;
+pub mod render;
+pub mod rng;
+pub mod scene;
+pub mod vk;

@@ -1,0 +1,267 @@
+//! Spatial and directional bounds of emitters, and the importance of a cluster of lights for a
+//! shading point (Conty & Kulla 2018, in the form of pbrt-v4's `LightBounds::Importance`).
+//! `glsl/include/light_hierarchy.glsl` has the same function; keep them in step.
+
+use glam::Vec3;
+
+use crate::layout::{GpuLight, LIGHT_POINT, LIGHT_SPOT, LIGHT_TRIANGLE, LIGHT_TWO_SIDED};
+
+/// A cone of directions: axis `w` and cos of its half-angle (−1: all directions).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DirectionCone {
+    pub w: Vec3,
+    pub cos_theta: f32,
+}
+
+impl DirectionCone {
+    pub fn all() -> Self {
+        Self {
+            w: Vec3::Z,
+            cos_theta: -1.0,
+        }
+    }
+
+    /// The smallest cone holding both (pbrt-v4's `Union(DirectionCone, DirectionCone)`).
+    pub fn union(a: Self, b: Self) -> Self {
+        let theta_a = safe_acos(a.cos_theta);
+        let theta_b = safe_acos(b.cos_theta);
+        let theta_d = angle_between(a.w, b.w);
+        if (theta_d + theta_b).min(std::f32::consts::PI) <= theta_a {
+            return a;
+        }
+        if (theta_d + theta_a).min(std::f32::consts::PI) <= theta_b {
+            return b;
+        }
+        let theta_o = (theta_a + theta_d + theta_b) / 2.0;
+        if theta_o >= std::f32::consts::PI {
+            return Self::all();
+        }
+        let theta_r = theta_o - theta_a;
+        let axis = a.w.cross(b.w);
+        if axis.length_squared() == 0.0 {
+            return Self::all();
+        }
+        let w = glam::Quat::from_axis_angle(axis.normalize(), theta_r) * a.w;
+        Self {
+            w: w.normalize(),
+            cos_theta: theta_o.cos(),
+        }
+    }
+}
+
+fn safe_acos(x: f32) -> f32 {
+    x.clamp(-1.0, 1.0).acos()
+}
+
+fn safe_sqrt(x: f32) -> f32 {
+    x.max(0.0).sqrt()
+}
+
+/// Numerically careful angle between unit vectors.
+fn angle_between(a: Vec3, b: Vec3) -> f32 {
+    if a.dot(b) < 0.0 {
+        std::f32::consts::PI - 2.0 * ((a + b).length() / 2.0).clamp(-1.0, 1.0).asin()
+    } else {
+        2.0 * ((b - a).length() / 2.0).clamp(-1.0, 1.0).asin()
+    }
+}
+
+/// Bounds of one light or a cluster.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LightBounds {
+    pub min: Vec3,
+    pub max: Vec3,
+    /// Emitted power (luminance-weighted flux).
+    pub phi: f32,
+    /// Normal cone of the emitters.
+    pub w: Vec3,
+    pub cos_theta_o: f32,
+    /// Emission spread around each normal (cos; 0 = a hemisphere).
+    pub cos_theta_e: f32,
+    pub two_sided: bool,
+}
+
+fn luminance(c: [f32; 3]) -> f32 {
+    0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2]
+}
+
+/// Flux-like power of a light: what the power sampler is proportional to.
+pub fn light_power(l: &GpuLight) -> f32 {
+    let lum = luminance(l.emission);
+    match l.kind & 0xff {
+        LIGHT_TRIANGLE => {
+            let sides = if l.kind & LIGHT_TWO_SIDED != 0 {
+                2.0
+            } else {
+                1.0
+            };
+            std::f32::consts::PI * sides * l.a[3] * lum
+        }
+        LIGHT_POINT => 4.0 * std::f32::consts::PI * lum,
+        LIGHT_SPOT => {
+            // ∫ over the cone of the KHR_lights_punctual falloff (squared linear ramp in cos).
+            let (cos_outer, cos_inner) = (l.b[3], l.c[0]);
+            2.0 * std::f32::consts::PI * lum * ((1.0 - cos_inner) + (cos_inner - cos_outer) / 3.0)
+        }
+        _ => 0.0,
+    }
+}
+
+impl LightBounds {
+    pub fn of(l: &GpuLight) -> Self {
+        let p = Vec3::new(l.a[0], l.a[1], l.a[2]);
+        let phi = light_power(l);
+        match l.kind & 0xff {
+            LIGHT_TRIANGLE => {
+                let e1 = Vec3::new(l.b[0], l.b[1], l.b[2]);
+                let e2 = Vec3::new(l.c[0], l.c[1], l.c[2]);
+                let (q, r) = (p + e1, p + e2);
+                Self {
+                    min: p.min(q).min(r),
+                    max: p.max(q).max(r),
+                    phi,
+                    w: e1.cross(e2).normalize_or(Vec3::Z),
+                    cos_theta_o: 1.0,
+                    cos_theta_e: 0.0,
+                    two_sided: l.kind & LIGHT_TWO_SIDED != 0,
+                }
+            }
+            LIGHT_SPOT => {
+                let (cos_outer, cos_inner) = (l.b[3], l.c[0]);
+                let theta_e = safe_acos(cos_outer) - safe_acos(cos_inner);
+                Self {
+                    min: p,
+                    max: p,
+                    phi,
+                    w: Vec3::new(l.b[0], l.b[1], l.b[2]).normalize_or(Vec3::Z),
+                    cos_theta_o: cos_inner,
+                    cos_theta_e: theta_e.cos(),
+                    two_sided: false,
+                }
+            }
+            _ => Self {
+                min: p,
+                max: p,
+                phi,
+                w: Vec3::Z,
+                cos_theta_o: -1.0,
+                cos_theta_e: 0.0,
+                two_sided: false,
+            },
+        }
+    }
+
+    pub fn union(a: &Self, b: &Self) -> Self {
+        if a.phi == 0.0 {
+            return *b;
+        }
+        if b.phi == 0.0 {
+            return *a;
+        }
+        let cone = DirectionCone::union(
+            DirectionCone {
+                w: a.w,
+                cos_theta: a.cos_theta_o,
+            },
+            DirectionCone {
+                w: b.w,
+                cos_theta: b.cos_theta_o,
+            },
+        );
+        Self {
+            min: a.min.min(b.min),
+            max: a.max.max(b.max),
+            phi: a.phi + b.phi,
+            w: cone.w,
+            cos_theta_o: cone.cos_theta,
+            cos_theta_e: a.cos_theta_e.min(b.cos_theta_e),
+            two_sided: a.two_sided || b.two_sided,
+        }
+    }
+
+    pub fn centroid(&self) -> Vec3 {
+        (self.min + self.max) * 0.5
+    }
+
+    /// How much this cluster may contribute at `p` with normal `n` (zero normal: no cosine bound).
+    pub fn importance(&self, p: Vec3, n: Vec3) -> f32 {
+        importance(
+            self.min,
+            self.max,
+            self.phi,
+            self.w,
+            self.cos_theta_o,
+            self.cos_theta_e,
+            self.two_sided,
+            p,
+            n,
+        )
+    }
+}
+
+/// cos(max(0, a − b)) from the sines and cosines of a and b.
+fn cos_sub_clamped(sin_a: f32, cos_a: f32, sin_b: f32, cos_b: f32) -> f32 {
+    if cos_a > cos_b {
+        1.0
+    } else {
+        cos_a * cos_b + sin_a * sin_b
+    }
+}
+
+/// sin(max(0, a − b)).
+fn sin_sub_clamped(sin_a: f32, cos_a: f32, sin_b: f32, cos_b: f32) -> f32 {
+    if cos_a > cos_b {
+        0.0
+    } else {
+        sin_a * cos_b - cos_a * sin_b
+    }
+}
+
+/// The importance function on plain values, so that it reads the same as its GLSL twin.
+#[allow(clippy::too_many_arguments)]
+pub fn importance(
+    bmin: Vec3,
+    bmax: Vec3,
+    phi: f32,
+    w: Vec3,
+    cos_theta_o: f32,
+    cos_theta_e: f32,
+    two_sided: bool,
+    p: Vec3,
+    n: Vec3,
+) -> f32 {
+    if phi <= 0.0 {
+        return 0.0;
+    }
+    let pc = (bmin + bmax) * 0.5;
+    let radius = (bmax - bmin).length() * 0.5;
+    let d2 = p.distance_squared(pc).max(radius);
+    let wi = (p - pc).normalize_or_zero();
+    let mut cos_theta_w = w.dot(wi);
+    if two_sided {
+        cos_theta_w = cos_theta_w.abs();
+    }
+    let sin_theta_w = safe_sqrt(1.0 - cos_theta_w * cos_theta_w);
+    // The cone of directions from p that the bounding sphere subtends.
+    let dist2 = p.distance_squared(pc);
+    let cos_theta_b = if dist2 < radius * radius {
+        -1.0
+    } else {
+        safe_sqrt(1.0 - radius * radius / dist2)
+    };
+    let sin_theta_b = safe_sqrt(1.0 - cos_theta_b * cos_theta_b);
+    let sin_theta_o = safe_sqrt(1.0 - cos_theta_o * cos_theta_o);
+    let cos_theta_x = cos_sub_clamped(sin_theta_w, cos_theta_w, sin_theta_o, cos_theta_o);
+    let sin_theta_x = sin_sub_clamped(sin_theta_w, cos_theta_w, sin_theta_o, cos_theta_o);
+    let cos_theta_p = cos_sub_clamped(sin_theta_x, cos_theta_x, sin_theta_b, cos_theta_b);
+    if cos_theta_p <= cos_theta_e {
+        return 0.0;
+    }
+    let mut importance = phi * cos_theta_p / d2;
+    if n != Vec3::ZERO {
+        let cos_theta_i = wi.dot(n).abs();
+        let sin_theta_i = safe_sqrt(1.0 - cos_theta_i * cos_theta_i);
+        importance *= cos_sub_clamped(sin_theta_i, cos_theta_i, sin_theta_b, cos_theta_b);
+    }
+    importance.max(0.0)
+}

@@ -1,0 +1,279 @@
+//! The light hierarchy: a BVH over emitters with spatial bounds, normal cones and power
+//! (Conty & Kulla 2018; pbrt-v4's BVHLightSampler), traversed stochastically in proportion to the
+//! children's importance. `pmf` of any light follows its stored root-to-leaf trail.
+
+use glam::Vec3;
+
+use super::bounds::LightBounds;
+use super::sampler::{LightSampler, ShadingPoint, ONE_MINUS_EPSILON};
+use crate::layout::{GpuLightNode, LIGHT_NODE_LEAF, LIGHT_NODE_TWO_SIDED, NO_TRAIL};
+
+const BUCKETS: usize = 12;
+/// Trails are 64 bits: one per level.
+const MAX_DEPTH: usize = 64;
+/// Below this depth, splits halve the light count so that 2^24 lights still fit the trails.
+const MEDIAN_SPLIT_DEPTH: usize = 40;
+
+pub struct HierarchySampler {
+    pub nodes: Vec<GpuLightNode>,
+    /// Per light: bit i is the branch taken at depth i (0: first child); `NO_TRAIL` for lights
+    /// that are not in the tree (no power).
+    pub trails: Vec<[u32; 2]>,
+    count: u32,
+}
+
+fn node_bounds(n: &GpuLightNode) -> LightBounds {
+    LightBounds {
+        min: Vec3::from_array(n.min),
+        max: Vec3::from_array(n.max),
+        phi: n.phi,
+        w: Vec3::from_array(n.w),
+        cos_theta_o: n.cos_theta_o,
+        cos_theta_e: n.cos_theta_e,
+        two_sided: n.flags & LIGHT_NODE_TWO_SIDED != 0,
+    }
+}
+
+fn gpu_node(b: &LightBounds, child_or_light: u32, leaf: bool) -> GpuLightNode {
+    GpuLightNode {
+        min: b.min.to_array(),
+        phi: b.phi,
+        max: b.max.to_array(),
+        cos_theta_o: b.cos_theta_o,
+        w: b.w.to_array(),
+        cos_theta_e: b.cos_theta_e,
+        child_or_light,
+        flags: if leaf { LIGHT_NODE_LEAF } else { 0 }
+            | if b.two_sided { LIGHT_NODE_TWO_SIDED } else { 0 },
+        _pad: [0; 2],
+    }
+}
+
+/// pbrt-v4's split cost: power × solid-angle measure of the cone × surface area, with a penalty for
+/// thin boxes split across their short side.
+fn split_cost(b: &LightBounds, extent: Vec3, dim: usize) -> f32 {
+    use std::f32::consts::PI;
+    let theta_o = b.cos_theta_o.clamp(-1.0, 1.0).acos();
+    let theta_e = b.cos_theta_e.clamp(-1.0, 1.0).acos();
+    let theta_w = (theta_o + theta_e).min(PI);
+    let sin_theta_o = (1.0 - b.cos_theta_o * b.cos_theta_o).max(0.0).sqrt();
+    let m_omega = 2.0 * PI * (1.0 - b.cos_theta_o)
+        + PI / 2.0
+            * (2.0 * theta_w * sin_theta_o
+                - (theta_o - 2.0 * theta_w).cos()
+                - 2.0 * theta_o * sin_theta_o
+                + b.cos_theta_o);
+    let kr = extent.max_element() / extent[dim].max(1e-30);
+    let d = b.max - b.min;
+    let area = 2.0 * (d.x * d.y + d.y * d.z + d.z * d.x);
+    b.phi * m_omega * kr * area.max(1e-12)
+}
+
+/// Halves `lights` along the widest axis of their centroids.
+fn median_split(lights: &mut [(u32, LightBounds)]) -> usize {
+    let (mut lo, mut hi) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+    for (_, b) in lights.iter() {
+        lo = lo.min(b.centroid());
+        hi = hi.max(b.centroid());
+    }
+    let dim = (hi - lo).max_position();
+    let mid = lights.len() / 2;
+    lights.select_nth_unstable_by(mid, |a, b| {
+        a.1.centroid()[dim].total_cmp(&b.1.centroid()[dim])
+    });
+    mid
+}
+
+fn union_all<'a>(it: impl Iterator<Item = &'a (u32, LightBounds)>) -> Option<LightBounds> {
+    it.map(|(_, b)| *b)
+        .reduce(|a, b| LightBounds::union(&a, &b))
+}
+
+impl HierarchySampler {
+    /// Builds over `bounds[i]` of light i; lights without power are left out (pmf 0).
+    pub fn new(bounds: &[LightBounds]) -> Self {
+        let mut lights: Vec<(u32, LightBounds)> = bounds
+            .iter()
+            .enumerate()
+            .filter(|(_, b)| b.phi > 0.0 && b.phi.is_finite())
+            .map(|(i, b)| (i as u32, *b))
+            .collect();
+        let mut s = Self {
+            nodes: Vec::new(),
+            trails: vec![NO_TRAIL; bounds.len()],
+            count: bounds.len() as u32,
+        };
+        if !lights.is_empty() {
+            s.build(&mut lights, 0, 0);
+        }
+        s
+    }
+
+    fn build(
+        &mut self,
+        lights: &mut [(u32, LightBounds)],
+        trail: u64,
+        depth: usize,
+    ) -> LightBounds {
+        let index = self.nodes.len();
+        if lights.len() == 1 {
+            let (light, b) = lights[0];
+            self.nodes.push(gpu_node(&b, light, true));
+            self.trails[light as usize] = [trail as u32, (trail >> 32) as u32];
+            return b;
+        }
+        assert!(
+            depth < MAX_DEPTH,
+            "light hierarchy deeper than its 64-bit trails"
+        );
+        let split = if depth < MEDIAN_SPLIT_DEPTH {
+            self.choose_split(lights)
+        } else {
+            median_split(lights)
+        };
+        self.nodes.push(GpuLightNode::default());
+        let (left, right) = lights.split_at_mut(split);
+        let lb = self.build(left, trail, depth + 1);
+        let second = self.nodes.len() as u32;
+        let rb = self.build(right, trail | (1u64 << depth), depth + 1);
+        let b = LightBounds::union(&lb, &rb);
+        self.nodes[index] = gpu_node(&b, second, false);
+        b
+    }
+
+    /// Partitions `lights` and returns the size of the first half (≥ 1, < len).
+    fn choose_split(&self, lights: &mut [(u32, LightBounds)]) -> usize {
+        let all = union_all(lights.iter()).unwrap();
+        let (mut cmin, mut cmax) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+        for (_, b) in lights.iter() {
+            cmin = cmin.min(b.centroid());
+            cmax = cmax.max(b.centroid());
+        }
+        let extent = all.max - all.min;
+        let mut best: Option<(f32, usize, usize)> = None; // cost, dim, bucket boundary
+        for dim in 0..3 {
+            if cmax[dim] == cmin[dim] {
+                continue;
+            }
+            let bucket_of = |b: &LightBounds| {
+                let t = (b.centroid()[dim] - cmin[dim]) / (cmax[dim] - cmin[dim]);
+                ((t * BUCKETS as f32) as usize).min(BUCKETS - 1)
+            };
+            let mut buckets: [Option<LightBounds>; BUCKETS] = [None; BUCKETS];
+            for (_, b) in lights.iter() {
+                let k = bucket_of(b);
+                buckets[k] = Some(buckets[k].map_or(*b, |x| LightBounds::union(&x, b)));
+            }
+            for boundary in 1..BUCKETS {
+                let below = buckets[..boundary]
+                    .iter()
+                    .flatten()
+                    .copied()
+                    .reduce(|a, b| LightBounds::union(&a, &b));
+                let above = buckets[boundary..]
+                    .iter()
+                    .flatten()
+                    .copied()
+                    .reduce(|a, b| LightBounds::union(&a, &b));
+                let (Some(below), Some(above)) = (below, above) else {
+                    continue;
+                };
+                let cost = split_cost(&below, extent, dim) + split_cost(&above, extent, dim);
+                if best.is_none_or(|(c, _, _)| cost < c) {
+                    best = Some((cost, dim, boundary));
+                }
+            }
+        }
+        match best {
+            Some((_, dim, boundary)) => {
+                let t = |b: &LightBounds| {
+                    let t = (b.centroid()[dim] - cmin[dim]) / (cmax[dim] - cmin[dim]);
+                    ((t * BUCKETS as f32) as usize).min(BUCKETS - 1) < boundary
+                };
+                let mut i = 0;
+                for j in 0..lights.len() {
+                    if t(&lights[j].1) {
+                        lights.swap(i, j);
+                        i += 1;
+                    }
+                }
+                i.clamp(1, lights.len() - 1)
+            }
+            // All centroids coincide: any split is as good.
+            None => median_split(lights),
+        }
+    }
+
+    fn importance(&self, node: usize, ctx: &ShadingPoint) -> f32 {
+        node_bounds(&self.nodes[node]).importance(ctx.p, ctx.n)
+    }
+}
+
+impl LightSampler for HierarchySampler {
+    fn sample(&self, ctx: &ShadingPoint, mut u: f32) -> Option<(u32, f32)> {
+        if self.nodes.is_empty() {
+            return None;
+        }
+        let mut node = 0usize;
+        let mut pmf = 1.0f32;
+        loop {
+            let n = &self.nodes[node];
+            if n.flags & LIGHT_NODE_LEAF != 0 {
+                if node > 0 || self.importance(0, ctx) > 0.0 {
+                    return Some((n.child_or_light, pmf));
+                }
+                return None;
+            }
+            let (c0, c1) = (node + 1, n.child_or_light as usize);
+            let (i0, i1) = (self.importance(c0, ctx), self.importance(c1, ctx));
+            if i0 == 0.0 && i1 == 0.0 {
+                return None;
+            }
+            let p0 = i0 / (i0 + i1);
+            if u < p0 {
+                node = c0;
+                u = (u / p0).min(ONE_MINUS_EPSILON);
+                pmf *= p0;
+            } else {
+                node = c1;
+                u = ((u - p0) / (1.0 - p0)).min(ONE_MINUS_EPSILON);
+                pmf *= 1.0 - p0;
+            }
+        }
+    }
+
+    fn pmf(&self, ctx: &ShadingPoint, light: u32) -> f32 {
+        let Some(&t) = self.trails.get(light as usize) else {
+            return 0.0;
+        };
+        if t == NO_TRAIL {
+            return 0.0;
+        }
+        let mut trail = t[0] as u64 | (t[1] as u64) << 32;
+        let mut node = 0usize;
+        let mut pmf = 1.0f32;
+        loop {
+            let n = &self.nodes[node];
+            if n.flags & LIGHT_NODE_LEAF != 0 {
+                return if node > 0 || self.importance(0, ctx) > 0.0 {
+                    pmf
+                } else {
+                    0.0
+                };
+            }
+            let (c0, c1) = (node + 1, n.child_or_light as usize);
+            let (i0, i1) = (self.importance(c0, ctx), self.importance(c1, ctx));
+            if i0 == 0.0 && i1 == 0.0 {
+                return 0.0;
+            }
+            let second = trail & 1 == 1;
+            pmf *= if second { i1 } else { i0 } / (i0 + i1);
+            node = if second { c1 } else { c0 };
+            trail >>= 1;
+        }
+    }
+
+    fn light_count(&self) -> u32 {
+        self.count
+    }
+}

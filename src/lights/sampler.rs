@@ -1,0 +1,24 @@
+//! The light-sampler interface shared by every sampler (its GLSL twin:
+//! `glsl/include/light_samplers.glsl`).
+
+use glam::Vec3;
+
+/// Where a light is chosen for: the shading point and its normal (zero: no cosine bound).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ShadingPoint {
+    pub p: Vec3,
+    pub n: Vec3,
+}
+
+/// Largest f32 below one: rescaled random numbers must stay in [0, 1).
+pub const ONE_MINUS_EPSILON: f32 = 1.0 - f32::EPSILON / 2.0;
+
+pub trait LightSampler: Sync {
+    /// Picks a light with `u` ∈ [0, 1): its index and the probability of picking it, or None when
+    /// no light can contribute at `ctx`.
+    fn sample(&self, ctx: &ShadingPoint, u: f32) -> Option<(u32, f32)>;
+    /// The probability that `sample` picks `light` at `ctx`.
+    fn pmf(&self, ctx: &ShadingPoint, light: u32) -> f32;
+    /// Number of lights it chooses among.
+    fn light_count(&self) -> u32;
+}

@@ -1,0 +1,284 @@
+//! The `shadowguide` command line.
+
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+
+use anyhow::{Context as _, Result};
+use clap::{Args, Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+
+use shadowguide::bench;
+use shadowguide::render::{image_io, DirectRenderer, GpuScene, RenderSettings};
+use shadowguide::scene::{self, Scene};
+use shadowguide::vk::{list_devices, Context, ContextOptions, ShaderLibrary};
+
+#[derive(Parser)]
+#[command(
+    name = "shadowguide",
+    version,
+    about = "Many-light rendering on Vulkan compute: next-event estimation that learns which lights \
+             are visible, per hashed world-space cell",
+    long_about = None
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+/// Options shared by every command that uses the GPU.
+#[derive(Args, Clone)]
+struct GpuArgs {
+    /// Vulkan device: an index from `shadowguide devices` or a substring of its name. Default: a
+    /// discrete or integrated GPU if there is one, else the CPU device (lavapipe).
+    #[arg(long, value_name = "INDEX|NAME")]
+    device: Option<String>,
+    /// Enable VK_LAYER_KHRONOS_validation and report its messages (also SHADOWGUIDE_VALIDATE=1).
+    #[arg(long)]
+    validate: bool,
+    /// Compile the GLSL in DIR at start-up (includes from DIR/include) instead of using the
+    /// embedded SPIR-V: edit sampling code without rebuilding. Start from a copy of `glsl/`.
+    #[arg(long, value_name = "DIR")]
+    shader_dir: Option<PathBuf>,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Render a glTF scene (default: the embedded Cornell box) to an EXR and a PNG beside it.
+    Render(RenderArgs),
+    /// List the Vulkan devices with their type, driver and the limits that matter here.
+    Devices,
+    /// Rays per second of the BVH: primary and diffuse-bounce rays, closest and any hit, on the GPU
+    /// and on the CPU twin (all cores), side by side.
+    BenchTrace(BenchTraceArgs),
+    /// Write one of the built-in generated scenes as glTF.
+    Scene(SceneArgs),
+}
+
+#[derive(Args)]
+struct RenderArgs {
+    /// A .gltf or .glb file. Default: the embedded Cornell box (scenes/cornell.gltf).
+    scene: Option<PathBuf>,
+    /// Output EXR (linear f32); the tonemapped PNG is written beside it with the same name.
+    #[arg(long, default_value = "out.exr")]
+    out: PathBuf,
+    #[arg(long, default_value_t = 512)]
+    width: u32,
+    #[arg(long, default_value_t = 512)]
+    height: u32,
+    /// Samples per pixel.
+    #[arg(long, default_value_t = 64)]
+    spp: u32,
+    #[arg(long, default_value_t = 0)]
+    seed: u32,
+    /// The camera to render through (by name); default: the file's first, else one framing the scene.
+    #[arg(long)]
+    camera: Option<String>,
+    /// PNG exposure in stops (the EXR is never scaled).
+    #[arg(long, default_value_t = 0.0)]
+    exposure: f32,
+    #[command(flatten)]
+    gpu: GpuArgs,
+}
+
+#[derive(Args)]
+struct BenchTraceArgs {
+    /// A .gltf or .glb file. Default: the embedded Cornell box.
+    scene: Option<PathBuf>,
+    /// Primary rays are a WIDTH × WIDTH grid.
+    #[arg(long, default_value_t = 1024)]
+    width: u32,
+    /// Timed repetitions per measurement (the median is reported).
+    #[arg(long, default_value_t = 3)]
+    repeat: u32,
+    #[arg(long)]
+    camera: Option<String>,
+    #[command(flatten)]
+    gpu: GpuArgs,
+}
+
+#[derive(Args)]
+struct SceneArgs {
+    /// One of the built-in scenes.
+    #[arg(value_parser = clap::builder::PossibleValuesParser::new(scene::generate::NAMES))]
+    name: String,
+    /// Output .gltf file.
+    #[arg(long)]
+    out: PathBuf,
+}
+
+fn main() -> ExitCode {
+    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Render(a) => render(a),
+        Command::Devices => devices(),
+        Command::BenchTrace(a) => bench_trace(a),
+        Command::Scene(a) => write_scene(a),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn load_scene(path: Option<&Path>) -> Result<Scene> {
+    let scene = match path {
+        Some(p) => scene::load_gltf(p)?,
+        None => scene::default_scene()?,
+    };
+    for w in &scene.warnings {
+        eprintln!("warning: {w}");
+    }
+    Ok(scene)
+}
+
+fn gpu_context(args: &GpuArgs) -> Result<(Context, ShaderLibrary)> {
+    let ctx = Context::new(&ContextOptions::from_cli(
+        args.validate,
+        args.device.clone(),
+    ))?;
+    let shaders = ShaderLibrary::from_option(args.shader_dir.as_deref())?;
+    Ok((ctx, shaders))
+}
+
+/// Validation messages are errors for the user too: say how many there were.
+fn check_validation(ctx: &Context) -> Result<()> {
+    let problems = ctx.validation().problems();
+    anyhow::ensure!(
+        problems == 0,
+        "the Vulkan validation layer reported {problems} problem(s); see the log above"
+    );
+    Ok(())
+}
+
+fn progress_bar(total: u64, what: &str) -> ProgressBar {
+    let bar = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr());
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{msg} [{bar:40}] {pos}/{len} spp, {elapsed} elapsed, ETA {eta}",
+        )
+        .unwrap()
+        .progress_chars("=> "),
+    );
+    bar.set_message(what.to_string());
+    bar
+}
+
+fn render(args: RenderArgs) -> Result<()> {
+    let scene = load_scene(args.scene.as_deref())?;
+    let camera = scene.camera(args.camera.as_deref())?;
+    let (ctx, shaders) = gpu_context(&args.gpu)?;
+    let build = Instant::now();
+    let gpu_scene = GpuScene::upload(&ctx, &scene)?;
+    eprintln!(
+        "{} triangles, {} lights, BVH {} nodes (depth {}) in {:.0} ms, on {}",
+        scene.triangles.len(),
+        gpu_scene.light_count,
+        gpu_scene.bvh.nodes.len(),
+        gpu_scene.bvh.depth,
+        build.elapsed().as_secs_f64() * 1e3,
+        ctx.info().name
+    );
+    anyhow::ensure!(
+        gpu_scene.light_count > 0,
+        "the scene has no lights: no emissive triangles (emissiveFactor > 0) and no \
+         KHR_lights_punctual point or spot lights; it would render black"
+    );
+    let renderer = DirectRenderer::new(&ctx, &shaders)?;
+    let bar = progress_bar(args.spp as u64, "render");
+    let start = Instant::now();
+    let image = renderer.render(
+        &gpu_scene,
+        &camera,
+        RenderSettings {
+            width: args.width,
+            height: args.height,
+            spp: args.spp,
+            seed: args.seed,
+        },
+        |done, _| bar.set_position(done as u64),
+    )?;
+    bar.finish_and_clear();
+    let seconds = start.elapsed().as_secs_f64();
+    check_validation(&ctx)?;
+    image_io::check_finite(&image)?;
+    let png = image_io::png_beside(&args.out);
+    image_io::write_exr(&image, &args.out)?;
+    image_io::write_png(&image, &png, args.exposure)?;
+    let paths = args.width as f64 * args.height as f64 * args.spp as f64;
+    eprintln!(
+        "{}×{} at {} spp in {:.2} s ({:.2} M camera paths/s); wrote {} and {}",
+        args.width,
+        args.height,
+        args.spp,
+        seconds,
+        paths / seconds / 1e6,
+        args.out.display(),
+        png.display()
+    );
+    Ok(())
+}
+
+fn devices() -> Result<()> {
+    let devices = list_devices()?;
+    if devices.is_empty() {
+        println!("no Vulkan devices (on Debian: apt-get install mesa-vulkan-drivers)");
+    }
+    for d in devices {
+        println!(
+            "{}: {} — {}, Vulkan {}",
+            d.index,
+            d.name,
+            d.type_name(),
+            d.api_string()
+        );
+        println!("   driver: {}", d.driver);
+        println!(
+            "   maxStorageBufferRange {} MiB, workgroup ≤ {} invocations, groups ≤ {:?}, subgroup {}",
+            d.max_storage_buffer_range / (1 << 20),
+            d.max_workgroup_invocations,
+            d.max_workgroup_count,
+            d.subgroup_size
+        );
+        println!(
+            "   timestamps {} ns/tick, {} valid bits; device-local heap {:.1} GiB",
+            d.timestamp_period_ns,
+            d.timestamp_valid_bits,
+            d.heap_bytes as f64 / (1u64 << 30) as f64
+        );
+        match &d.unsupported {
+            Some(why) => println!("   cannot run shadowguide: {why}"),
+            None => println!("   usable"),
+        }
+    }
+    Ok(())
+}
+
+fn bench_trace(args: BenchTraceArgs) -> Result<()> {
+    let scene = load_scene(args.scene.as_deref())?;
+    let camera = scene.camera(args.camera.as_deref())?;
+    let (ctx, shaders) = gpu_context(&args.gpu)?;
+    let report = bench::bench_trace(
+        &ctx,
+        &shaders,
+        &scene,
+        &camera,
+        args.width,
+        args.repeat.max(1),
+    )?;
+    check_validation(&ctx)?;
+    print!("{report}");
+    Ok(())
+}
+
+fn write_scene(args: SceneArgs) -> Result<()> {
+    let text = scene::generate::generate(&args.name)
+        .with_context(|| format!("no built-in scene {:?}", args.name))?;
+    std::fs::write(&args.out, text).with_context(|| format!("writing {}", args.out.display()))?;
+    eprintln!("wrote {}", args.out.display());
+    Ok(())
+}

@@ -1,0 +1,91 @@
+//! Writing images: linear f32 EXR (the data) and a tonemapped sRGB PNG (for looking at).
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context as _, Result};
+
+use super::Image;
+
+/// `x.exr` → `x.png`, beside it.
+pub fn png_beside(exr: &Path) -> PathBuf {
+    exr.with_extension("png")
+}
+
+/// Fails, naming the pixel, when the image holds NaN or infinity: never write a silently wrong file.
+pub fn check_finite(image: &Image) -> Result<()> {
+    if let Some(i) = image
+        .rgb
+        .iter()
+        .position(|p| p.iter().any(|c| !c.is_finite()))
+    {
+        let (x, y) = (i as u32 % image.width, i as u32 / image.width);
+        bail!(
+            "the render produced a non-finite value at pixel ({x}, {y}): {:?}",
+            image.rgb[i]
+        );
+    }
+    Ok(())
+}
+
+pub fn write_exr(image: &Image, path: &Path) -> Result<()> {
+    let w = image.width as usize;
+    exr::prelude::write_rgb_file(path, w, image.height as usize, |x, y| {
+        let p = image.rgb[y * w + x];
+        (p[0], p[1], p[2])
+    })
+    .with_context(|| format!("writing {}", path.display()))
+}
+
+fn srgb_encode(linear: f32) -> u8 {
+    let c = linear.clamp(0.0, 1.0);
+    let s = if c <= 0.003_130_8 {
+        12.92 * c
+    } else {
+        1.055 * c.powf(1.0 / 2.4) - 0.055
+    };
+    (s * 255.0 + 0.5) as u8
+}
+
+/// Exposure, then a clamp and the sRGB transfer curve: what you see is the EXR's values up to 1.
+pub fn write_png(image: &Image, path: &Path, exposure: f32) -> Result<()> {
+    let scale = 2f32.powf(exposure);
+    let bytes: Vec<u8> = image
+        .rgb
+        .iter()
+        .flat_map(|p| p.map(|c| srgb_encode(c * scale)))
+        .collect();
+    image::save_buffer(
+        path,
+        &bytes,
+        image.width,
+        image.height,
+        image::ExtendedColorType::Rgb8,
+    )
+    .with_context(|| format!("writing {}", path.display()))
+}
+
+/// Reads an EXR's RGB channels back (for tests and references).
+pub fn read_exr(path: &Path) -> Result<Image> {
+    let img = exr::prelude::read_first_rgba_layer_from_file(
+        path,
+        |res: exr::math::Vec2<usize>, _| {
+            (
+                res.width(),
+                res.height(),
+                vec![[0f32; 3]; res.width() * res.height()],
+            )
+        },
+        |(w, _, px): &mut (usize, usize, Vec<[f32; 3]>),
+         pos: exr::math::Vec2<usize>,
+         (r, g, b, _a): (f32, f32, f32, f32)| {
+            px[pos.y() * *w + pos.x()] = [r, g, b];
+        },
+    )
+    .with_context(|| format!("reading {}", path.display()))?;
+    let (w, h, rgb) = img.layer_data.channel_data.pixels;
+    Ok(Image {
+        width: w as u32,
+        height: h as u32,
+        rgb,
+    })
+}

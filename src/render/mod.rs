@@ -1,0 +1,11 @@
+//! The one place that drives `vk` with scene, BVH and lights: uploads, passes, read-backs.
+
+mod direct;
+pub mod gpu_scene;
+pub mod image_io;
+pub mod rays;
+mod tracer;
+
+pub use direct::{camera_to_gpu, DirectRenderer, Image, RenderSettings};
+pub use gpu_scene::GpuScene;
+pub use tracer::GpuTracer;

@@ -1,0 +1,18 @@
+//! The thin Vulkan layer (ash): it knows buffers, pipelines, submissions and timers, and no
+//! renderer.
+
+mod buffer;
+mod commands;
+mod context;
+mod pipeline;
+mod profiler;
+mod shaders;
+
+pub use buffer::Buffer;
+pub use commands::{groups_for, Recorder};
+pub use context::{
+    list_devices, validation_layer_installed, Context, ContextOptions, DeviceInfo, ValidationLog,
+};
+pub use pipeline::{DescriptorSet, Pipeline};
+pub use profiler::{PassTime, Profiler};
+pub use shaders::ShaderLibrary;

@@ -1,0 +1,179 @@
+//! Compute pipelines: one shader, N storage-buffer bindings in set 0, and push constants.
+
+use std::ffi::CString;
+use std::sync::Arc;
+
+use anyhow::{Context as _, Result};
+use ash::vk;
+
+use super::buffer::Buffer;
+use super::context::{Context, Inner};
+
+pub struct Pipeline {
+    ctx: Arc<Inner>,
+    pub(crate) raw: vk::Pipeline,
+    pub(crate) layout: vk::PipelineLayout,
+    set_layout: vk::DescriptorSetLayout,
+    bindings: u32,
+    pub(crate) push_size: u32,
+    pub(crate) name: String,
+}
+
+impl Pipeline {
+    /// Creates a compute pipeline from SPIR-V with `bindings` storage buffers (bindings 0..N of
+    /// set 0) and `push_size` bytes of push constants.
+    pub fn new(
+        ctx: &Context,
+        name: &str,
+        spirv: &[u32],
+        bindings: u32,
+        push_size: u32,
+    ) -> Result<Self> {
+        let device = ctx.device();
+        let limit = 128;
+        anyhow::ensure!(
+            push_size <= limit,
+            "{name}: {push_size} bytes of push constants (at most {limit})"
+        );
+        let module = unsafe {
+            device.create_shader_module(&vk::ShaderModuleCreateInfo::default().code(spirv), None)
+        }
+        .with_context(|| format!("vkCreateShaderModule failed for {name}"))?;
+        let binding_list: Vec<_> = (0..bindings)
+            .map(|b| {
+                vk::DescriptorSetLayoutBinding::default()
+                    .binding(b)
+                    .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+                    .descriptor_count(1)
+                    .stage_flags(vk::ShaderStageFlags::COMPUTE)
+            })
+            .collect();
+        let set_layout = unsafe {
+            device.create_descriptor_set_layout(
+                &vk::DescriptorSetLayoutCreateInfo::default().bindings(&binding_list),
+                None,
+            )
+        }?;
+        let ranges = [vk::PushConstantRange {
+            stage_flags: vk::ShaderStageFlags::COMPUTE,
+            offset: 0,
+            size: push_size,
+        }];
+        let set_layouts = [set_layout];
+        let mut layout_info = vk::PipelineLayoutCreateInfo::default().set_layouts(&set_layouts);
+        if push_size > 0 {
+            layout_info = layout_info.push_constant_ranges(&ranges);
+        }
+        let layout = unsafe { device.create_pipeline_layout(&layout_info, None) }?;
+        let entry = CString::new("main").unwrap();
+        let stage = vk::PipelineShaderStageCreateInfo::default()
+            .stage(vk::ShaderStageFlags::COMPUTE)
+            .module(module)
+            .name(&entry);
+        let info = [vk::ComputePipelineCreateInfo::default()
+            .stage(stage)
+            .layout(layout)];
+        let created =
+            unsafe { device.create_compute_pipelines(vk::PipelineCache::null(), &info, None) };
+        unsafe { device.destroy_shader_module(module, None) };
+        let raw = created
+            .map_err(|(_, e)| e)
+            .with_context(|| format!("creating compute pipeline {name}"))?[0];
+        ctx.name_object(raw, name);
+        Ok(Self {
+            ctx: ctx.inner.clone(),
+            raw,
+            layout,
+            set_layout,
+            bindings,
+            push_size,
+            name: name.to_string(),
+        })
+    }
+
+    /// A descriptor set with `buffers[i]` at binding i.
+    pub fn bind(&self, buffers: &[&Buffer]) -> Result<DescriptorSet> {
+        anyhow::ensure!(
+            buffers.len() as u32 == self.bindings,
+            "{} takes {} buffers, {} given",
+            self.name,
+            self.bindings,
+            buffers.len()
+        );
+        if self.bindings == 0 {
+            return Ok(DescriptorSet {
+                ctx: self.ctx.clone(),
+                raw: vk::DescriptorSet::null(),
+            });
+        }
+        let device = &self.ctx.device;
+        let pool = self.ctx.descriptor_pool.lock().unwrap();
+        let layouts = [self.set_layout];
+        let raw = unsafe {
+            device.allocate_descriptor_sets(
+                &vk::DescriptorSetAllocateInfo::default()
+                    .descriptor_pool(*pool)
+                    .set_layouts(&layouts),
+            )
+        }
+        .with_context(|| format!("allocating a descriptor set for {}", self.name))?[0];
+        let infos: Vec<[vk::DescriptorBufferInfo; 1]> = buffers
+            .iter()
+            .map(|b| {
+                [vk::DescriptorBufferInfo {
+                    buffer: b.raw,
+                    offset: 0,
+                    range: vk::WHOLE_SIZE,
+                }]
+            })
+            .collect();
+        let writes: Vec<_> = infos
+            .iter()
+            .enumerate()
+            .map(|(i, info)| {
+                vk::WriteDescriptorSet::default()
+                    .dst_set(raw)
+                    .dst_binding(i as u32)
+                    .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+                    .buffer_info(info)
+            })
+            .collect();
+        unsafe { device.update_descriptor_sets(&writes, &[]) };
+        drop(pool);
+        Ok(DescriptorSet {
+            ctx: self.ctx.clone(),
+            raw,
+        })
+    }
+
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+}
+
+impl Drop for Pipeline {
+    fn drop(&mut self) {
+        unsafe {
+            self.ctx.device.destroy_pipeline(self.raw, None);
+            self.ctx.device.destroy_pipeline_layout(self.layout, None);
+            self.ctx
+                .device
+                .destroy_descriptor_set_layout(self.set_layout, None);
+        }
+    }
+}
+
+/// Buffers bound to a pipeline's bindings; freed when dropped.
+pub struct DescriptorSet {
+    ctx: Arc<Inner>,
+    pub(crate) raw: vk::DescriptorSet,
+}
+
+impl Drop for DescriptorSet {
+    fn drop(&mut self) {
+        if self.raw != vk::DescriptorSet::null() {
+            let pool = self.ctx.descriptor_pool.lock().unwrap();
+            let _ = unsafe { self.ctx.device.free_descriptor_sets(*pool, &[self.raw]) };
+        }
+    }
+}

@@ -1,0 +1,179 @@
+//! Shared by the integration tests: a Vulkan context with validation on whenever the layer is
+//! installed, and procedurally built scenes.
+#![allow(dead_code)]
+
+use glam::{Vec2, Vec3};
+use shadowguide::rng::Rng;
+use shadowguide::scene::{Material, Scene, Triangle, Vertex};
+use shadowguide::vk::{validation_layer_installed, Context, ContextOptions};
+
+/// A context on the default device, validating when VK_LAYER_KHRONOS_validation is installed.
+/// In CI (`CI=true`) the layer must be installed: `.ci/run` installs it.
+pub fn gpu() -> Context {
+    let installed = validation_layer_installed();
+    if std::env::var("CI").is_ok_and(|v| v == "true") {
+        assert!(
+            installed,
+            "CI must run the Vulkan tests under VK_LAYER_KHRONOS_validation"
+        );
+    }
+    let ctx = Context::new(&ContextOptions {
+        validate: installed,
+        device: std::env::var("SHADOWGUIDE_DEVICE").ok(),
+    })
+    .expect("creating the Vulkan context");
+    assert_eq!(ctx.validating(), installed);
+    ctx
+}
+
+/// Fails the test on any validation warning or error seen on `ctx`.
+pub fn assert_validation_clean(ctx: &Context) {
+    let problems = ctx.validation().problems();
+    assert_eq!(
+        problems,
+        0,
+        "validation messages: {:#?}",
+        ctx.validation().messages()
+    );
+}
+
+fn push_triangle(scene: &mut Scene, p: [Vec3; 3], material: u32) {
+    let n = (p[1] - p[0]).cross(p[2] - p[0]).normalize_or(Vec3::Z);
+    let base = scene.vertices.len() as u32;
+    for q in p {
+        scene.vertices.push(Vertex {
+            position: q,
+            normal: n,
+            uv: Vec2::ZERO,
+        });
+    }
+    scene.triangles.push(Triangle {
+        indices: [base, base + 1, base + 2],
+        material,
+    });
+}
+
+/// `count` random triangles of varied size and orientation in a unit cube.
+pub fn triangle_soup(count: usize, seed: u32) -> Scene {
+    let mut scene = Scene {
+        materials: vec![Material::default()],
+        ..Default::default()
+    };
+    let mut rng = Rng::seed(seed, 99, 5);
+    let mut r = || rng.next_f32();
+    for _ in 0..count {
+        let c = Vec3::new(r(), r(), r());
+        let size = 0.002 + 0.05 * r() * r();
+        let mut corner = || c + (Vec3::new(r(), r(), r()) - 0.5) * size;
+        let p = [corner(), corner(), corner()];
+        push_triangle(&mut scene, p, 0);
+    }
+    scene
+}
+
+/// A height field of `n × n` quads (2n² triangles) with sharing vertices: many adjacent triangles
+/// and shared edges, the near-tie case.
+pub fn terrain(n: u32) -> Scene {
+    let mut scene = Scene {
+        materials: vec![Material::default()],
+        ..Default::default()
+    };
+    let h = |x: f32, z: f32| {
+        0.15 * (7.0 * x).sin() * (5.0 * z).cos() + 0.05 * (23.0 * x + 11.0 * z).sin()
+    };
+    for j in 0..=n {
+        for i in 0..=n {
+            let (x, z) = (i as f32 / n as f32, j as f32 / n as f32);
+            scene.vertices.push(Vertex {
+                position: Vec3::new(x, h(x, z), z),
+                normal: Vec3::Y,
+                uv: Vec2::new(x, z),
+            });
+        }
+    }
+    let id = |i: u32, j: u32| j * (n + 1) + i;
+    for j in 0..n {
+        for i in 0..n {
+            let (a, b, c, d) = (id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1));
+            scene.triangles.push(Triangle {
+                indices: [a, d, c],
+                material: 0,
+            });
+            scene.triangles.push(Triangle {
+                indices: [a, c, b],
+                material: 0,
+            });
+        }
+    }
+    scene
+}
+
+/// Axis-aligned boxes on a grid, closed, with faces exactly axis-aligned: zero ray-direction
+/// components and flat slabs.
+pub fn box_city(n: u32) -> Scene {
+    let mut scene = Scene {
+        materials: vec![Material::default()],
+        ..Default::default()
+    };
+    let mut rng = Rng::seed(n, 3, 3);
+    for j in 0..n {
+        for i in 0..n {
+            let lo = Vec3::new(i as f32, 0.0, j as f32) / n as f32;
+            let hi = lo + Vec3::new(0.7, 3.0 * rng.next_f32() + 0.1, 0.7) / n as f32;
+            add_box(&mut scene, lo, hi, 0);
+        }
+    }
+    scene
+}
+
+pub fn add_box(scene: &mut Scene, lo: Vec3, hi: Vec3, material: u32) {
+    let c = |x: bool, y: bool, z: bool| {
+        Vec3::new(
+            if x { hi.x } else { lo.x },
+            if y { hi.y } else { lo.y },
+            if z { hi.z } else { lo.z },
+        )
+    };
+    let faces = [
+        [
+            c(false, false, false),
+            c(false, true, false),
+            c(true, true, false),
+            c(true, false, false),
+        ],
+        [
+            c(false, false, true),
+            c(true, false, true),
+            c(true, true, true),
+            c(false, true, true),
+        ],
+        [
+            c(false, false, false),
+            c(false, false, true),
+            c(false, true, true),
+            c(false, true, false),
+        ],
+        [
+            c(true, false, false),
+            c(true, true, false),
+            c(true, true, true),
+            c(true, false, true),
+        ],
+        [
+            c(false, false, false),
+            c(true, false, false),
+            c(true, false, true),
+            c(false, false, true),
+        ],
+        [
+            c(false, true, false),
+            c(false, true, true),
+            c(true, true, true),
+            c(true, true, false),
+        ],
+    ];
+    for f in faces {
+        push_triangle(scene, [f[0], f[1], f[2]], material);
+        push_triangle(scene, [f[0], f[2], f[3]], material);
+    }
+}

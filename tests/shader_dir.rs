@@ -1,0 +1,132 @@
+//! `--shader-dir`: GLSL compiled at start-up with shaderc replaces the embedded SPIR-V.
+
+mod common;
+
+use std::path::{Path, PathBuf};
+
+use glam::Vec3;
+use shadowguide::render::{DirectRenderer, GpuScene, Image, RenderSettings};
+use shadowguide::scene::{Camera, PunctualKind, PunctualLight};
+use shadowguide::vk::{Context, ShaderLibrary};
+
+fn copy_glsl(to: &Path) {
+    let from = Path::new(env!("CARGO_MANIFEST_DIR")).join("glsl");
+    std::fs::create_dir_all(to.join("include")).unwrap();
+    for sub in ["", "include"] {
+        for e in std::fs::read_dir(from.join(sub)).unwrap() {
+            let p = e.unwrap().path();
+            if p.is_file() {
+                std::fs::copy(&p, to.join(sub).join(p.file_name().unwrap())).unwrap();
+            }
+        }
+    }
+}
+
+fn temp_dir(name: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("shadowguide-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+fn render_with(ctx: &Context, shaders: &ShaderLibrary) -> Image {
+    let mut scene = common::box_city(6);
+    scene.punctual_lights.push(PunctualLight {
+        name: "sun-ish".into(),
+        position: Vec3::new(0.5, 2.0, 0.5),
+        direction: -Vec3::Y,
+        intensity: Vec3::splat(3.0),
+        kind: PunctualKind::Point,
+    });
+    let (lo, hi) = scene.bounds().unwrap();
+    let camera = Camera::framing(lo, hi);
+    let gpu = GpuScene::upload(ctx, &scene).unwrap();
+    DirectRenderer::new(ctx, shaders)
+        .unwrap()
+        .render(
+            &gpu,
+            &camera,
+            RenderSettings {
+                width: 48,
+                height: 32,
+                spp: 2,
+                seed: 5,
+            },
+            |_, _| {},
+        )
+        .unwrap()
+}
+
+#[test]
+fn an_edited_shader_changes_the_result() {
+    let ctx = common::gpu();
+    let dir = temp_dir("shaders");
+    copy_glsl(&dir);
+    let unedited = ShaderLibrary::compile_dir(&dir).unwrap();
+    let direct = dir.join("direct.comp");
+    let source = std::fs::read_to_string(&direct).unwrap();
+    let anchor = "radiance[pixel] += vec4(sum,";
+    assert!(
+        source.contains(anchor),
+        "direct.comp changed: update this test's anchor"
+    );
+    std::fs::write(
+        &direct,
+        source.replace(anchor, "radiance[pixel] += vec4(2.0 * sum,"),
+    )
+    .unwrap();
+    let edited = ShaderLibrary::compile_dir(&dir).unwrap();
+
+    let base = render_with(&ctx, &ShaderLibrary::embedded().unwrap());
+    let same = render_with(&ctx, &unedited);
+    let doubled = render_with(&ctx, &edited);
+    assert!(
+        base.rgb.iter().any(|p| p[0] > 0.0),
+        "the test scene rendered black"
+    );
+    assert_eq!(
+        base.rgb, same.rgb,
+        "shaderc's build of the same GLSL renders differently"
+    );
+    for (b, d) in base.rgb.iter().zip(&doubled.rgb) {
+        for c in 0..3 {
+            assert_eq!(d[c], 2.0 * b[c]);
+        }
+    }
+    common::assert_validation_clean(&ctx);
+    let _ = std::fs::remove_dir_all(&dir);
+}
+
+#[test]
+fn a_broken_shader_names_file_and_line() {
+    let dir = temp_dir("broken");
+    copy_glsl(&dir);
+    let trace = dir.join("trace.comp");
+    let mut lines: Vec<String> = std::fs::read_to_string(&trace)
+        .unwrap()
+        .lines()
+        .map(String::from)
+        .collect();
+    let at = lines
+        .iter()
+        .position(|l| l.contains("void main()"))
+        .unwrap();
+    lines.insert(at + 1, "    this is not glsl;".into());
+    std::fs::write(&trace, lines.join("\n")).unwrap();
+    let err = ShaderLibrary::compile_dir(&dir)
+        .err()
+        .expect("a broken shader must not compile");
+    let text = format!("{err:#}");
+    assert!(
+        text.contains("trace.comp") && text.contains(&format!(":{}:", at + 2)),
+        "{text}"
+    );
+
+    let missing = ShaderLibrary::compile_dir(&dir.join("nope"))
+        .err()
+        .expect("a missing dir is an error");
+    assert!(
+        format!("{missing:#}").contains("cannot read"),
+        "{missing:#}"
+    );
+    let _ = std::fs::remove_dir_all(&dir);
+}
