@@ -7,8 +7,6 @@
 #include "bvh.glsl"
 #include "shading.glsl"
 
-layout(local_size_x = 64) in;
-
 layout(std430, binding = 0) readonly buffer CameraBuf { Camera camera; };
 layout(std430, binding = 1) buffer Radiance { vec4 radiance[]; };
 

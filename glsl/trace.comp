@@ -6,8 +6,6 @@
 #include "common.glsl"
 #include "bvh.glsl"
 
-layout(local_size_x = 64) in;
-
 layout(std430, binding = 0) readonly buffer Rays { Ray rays[]; };
 layout(std430, binding = 1) writeonly buffer Hits { Hit hits[]; };
 

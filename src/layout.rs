@@ -141,6 +141,38 @@ pub struct GpuSceneRefs {
     pub lights: [u32; 2],
 }
 
+/// Which light sampler, and its arrays by device address (`SamplerRefs` in layout.glsl).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuSamplerRefs {
+    pub alias: [u32; 2],
+    pub nodes: [u32; 2],
+    pub trails: [u32; 2],
+    pub kind: u32,
+    pub light_count: u32,
+}
+
+/// A light-sampler query for `light_probe.comp`: shading point, normal, random number.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuLightQuery {
+    pub p: [f32; 3],
+    pub u: f32,
+    pub n: [f32; 3],
+    pub _pad: u32,
+}
+
+/// Push constants of `light_probe.comp`.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct LightProbePush {
+    pub sampler: GpuSamplerRefs,
+    pub query_count: u32,
+    /// 0: sample once per query; 1: pmf of every light for every query.
+    pub mode: u32,
+    pub _pad: [u32; 2],
+}
+
 pub fn split_address(address: u64) -> [u32; 2] {
     [address as u32, (address >> 32) as u32]
 }

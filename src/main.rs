@@ -99,8 +99,11 @@ struct BenchTraceArgs {
 
 #[derive(Args)]
 struct SceneArgs {
-    /// One of the built-in scenes.
-    #[arg(value_parser = clap::builder::PossibleValuesParser::new(scene::generate::NAMES))]
+    /// One of the built-in scenes (`scenes/` holds the committed ones; `terrain`, 1M triangles, is
+    /// for benchmarks and generated on demand).
+    #[arg(value_parser = clap::builder::PossibleValuesParser::new(
+        scene::generate::NAMES.iter().chain(scene::generate::ON_DEMAND)
+    ))]
     name: String,
     /// Output .gltf file.
     #[arg(long)]

@@ -3,10 +3,15 @@
 
 const float PI = 3.14159265358979323846;
 
+// Every 1-D kernel runs 64 invocations per workgroup (LOCAL in the Rust passes). Declared here, not
+// in each shader, because gl_WorkGroupSize read before the declaration is (1, 1, 1).
+#define WORKGROUP_SIZE 64u
+layout(local_size_x = 64) in;
+
 // The flat invocation index of a 1-D kernel dispatched with groups_for() (src/vk/commands.rs),
 // which folds large counts into a second dimension.
 uint flat_invocation() {
-    return gl_GlobalInvocationID.y * gl_NumWorkGroups.x * gl_WorkGroupSize.x + gl_GlobalInvocationID.x;
+    return gl_GlobalInvocationID.y * gl_NumWorkGroups.x * WORKGROUP_SIZE + gl_GlobalInvocationID.x;
 }
 
 // PCG hash (Jarzynski & Olano 2020): a good 32-bit mix for seeding per sample.

@@ -55,22 +55,25 @@ struct LightChoice {
     float pmf;
 };
 
+// Probability of descending into the first child; an even split where the parent was important
+// but neither child is (see src/lights/hierarchy.rs).
+float first_child_probability(LightNodeArray nodes, uint c0, uint c1, vec3 p, vec3 n) {
+    float i0 = light_node_importance(nodes.n[c0], p, n);
+    float i1 = light_node_importance(nodes.n[c1], p, n);
+    return i0 + i1 > 0.0 ? i0 / (i0 + i1) : 0.5;
+}
+
 LightChoice hierarchy_sample(SamplerRefs s, vec3 p, vec3 n, float u) {
     LightNodeArray nodes = LightNodeArray(s.nodes);
+    if (light_node_importance(nodes.n[0], p, n) == 0.0) return LightChoice(MISS, 0.0);
     uint index = 0u;
     float pmf = 1.0;
     for (uint guard = 0u; guard < 64u; ++guard) {
         LightNode node = nodes.n[index];
-        if ((node.flags & LIGHT_NODE_LEAF) != 0u) {
-            if (index > 0u || light_node_importance(node, p, n) > 0.0) return LightChoice(node.child_or_light, pmf);
-            return LightChoice(MISS, 0.0);
-        }
+        if ((node.flags & LIGHT_NODE_LEAF) != 0u) return LightChoice(node.child_or_light, pmf);
         uint c0 = index + 1u;
         uint c1 = node.child_or_light;
-        float i0 = light_node_importance(nodes.n[c0], p, n);
-        float i1 = light_node_importance(nodes.n[c1], p, n);
-        if (i0 == 0.0 && i1 == 0.0) return LightChoice(MISS, 0.0);
-        float p0 = i0 / (i0 + i1);
+        float p0 = first_child_probability(nodes, c0, c1, p, n);
         if (u < p0) {
             index = c0;
             u = min(u / p0, ONE_MINUS_EPSILON);
@@ -86,22 +89,18 @@ LightChoice hierarchy_sample(SamplerRefs s, vec3 p, vec3 n, float u) {
 
 float hierarchy_pmf(SamplerRefs s, vec3 p, vec3 n, uint light) {
     uvec2 trail = TrailArray(s.trails).t[light];
-    if (trail == NO_TRAIL) return 0.0;
     LightNodeArray nodes = LightNodeArray(s.nodes);
+    if (trail == NO_TRAIL || light_node_importance(nodes.n[0], p, n) == 0.0) return 0.0;
     uint index = 0u;
     float pmf = 1.0;
     for (uint depth = 0u; depth < 64u; ++depth) {
         LightNode node = nodes.n[index];
-        if ((node.flags & LIGHT_NODE_LEAF) != 0u) {
-            return (index > 0u || light_node_importance(node, p, n) > 0.0) ? pmf : 0.0;
-        }
+        if ((node.flags & LIGHT_NODE_LEAF) != 0u) return pmf;
         uint c0 = index + 1u;
         uint c1 = node.child_or_light;
-        float i0 = light_node_importance(nodes.n[c0], p, n);
-        float i1 = light_node_importance(nodes.n[c1], p, n);
-        if (i0 == 0.0 && i1 == 0.0) return 0.0;
+        float p0 = first_child_probability(nodes, c0, c1, p, n);
         bool second = ((depth < 32u ? (trail.x >> depth) : (trail.y >> (depth - 32u))) & 1u) == 1u;
-        pmf *= (second ? i1 : i0) / (i0 + i1);
+        pmf *= second ? 1.0 - p0 : p0;
         index = second ? c1 : c0;
     }
     return 0.0;

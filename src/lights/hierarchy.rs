@@ -1,6 +1,7 @@
 //! The light hierarchy: a BVH over emitters with spatial bounds, normal cones and power
 //! (Conty & Kulla 2018; pbrt-v4's BVHLightSampler), traversed stochastically in proportion to the
-//! children's importance. `pmf` of any light follows its stored root-to-leaf trail.
+//! children's importance. `pmf` of any light follows its stored root-to-leaf trail. Where the
+//! root has no importance at all, no light can contribute: `sample` returns None, `pmf` zero.
 
 use glam::Vec3;
 
@@ -207,11 +208,23 @@ impl HierarchySampler {
     fn importance(&self, node: usize, ctx: &ShadingPoint) -> f32 {
         node_bounds(&self.nodes[node]).importance(ctx.p, ctx.n)
     }
+
+    /// The probability of descending into the first child. Where the parent was important but
+    /// neither child is (the bounds of a parent are looser), both halves are equally useless:
+    /// splitting evenly keeps the pmf summing to one without favouring either.
+    fn first_child_probability(&self, c0: usize, c1: usize, ctx: &ShadingPoint) -> f32 {
+        let (i0, i1) = (self.importance(c0, ctx), self.importance(c1, ctx));
+        if i0 + i1 > 0.0 {
+            i0 / (i0 + i1)
+        } else {
+            0.5
+        }
+    }
 }
 
 impl LightSampler for HierarchySampler {
     fn sample(&self, ctx: &ShadingPoint, mut u: f32) -> Option<(u32, f32)> {
-        if self.nodes.is_empty() {
+        if self.nodes.is_empty() || self.importance(0, ctx) == 0.0 {
             return None;
         }
         let mut node = 0usize;
@@ -219,17 +232,10 @@ impl LightSampler for HierarchySampler {
         loop {
             let n = &self.nodes[node];
             if n.flags & LIGHT_NODE_LEAF != 0 {
-                if node > 0 || self.importance(0, ctx) > 0.0 {
-                    return Some((n.child_or_light, pmf));
-                }
-                return None;
+                return Some((n.child_or_light, pmf));
             }
             let (c0, c1) = (node + 1, n.child_or_light as usize);
-            let (i0, i1) = (self.importance(c0, ctx), self.importance(c1, ctx));
-            if i0 == 0.0 && i1 == 0.0 {
-                return None;
-            }
-            let p0 = i0 / (i0 + i1);
+            let p0 = self.first_child_probability(c0, c1, ctx);
             if u < p0 {
                 node = c0;
                 u = (u / p0).min(ONE_MINUS_EPSILON);
@@ -246,7 +252,7 @@ impl LightSampler for HierarchySampler {
         let Some(&t) = self.trails.get(light as usize) else {
             return 0.0;
         };
-        if t == NO_TRAIL {
+        if t == NO_TRAIL || self.importance(0, ctx) == 0.0 {
             return 0.0;
         }
         let mut trail = t[0] as u64 | (t[1] as u64) << 32;
@@ -255,19 +261,12 @@ impl LightSampler for HierarchySampler {
         loop {
             let n = &self.nodes[node];
             if n.flags & LIGHT_NODE_LEAF != 0 {
-                return if node > 0 || self.importance(0, ctx) > 0.0 {
-                    pmf
-                } else {
-                    0.0
-                };
+                return pmf;
             }
             let (c0, c1) = (node + 1, n.child_or_light as usize);
-            let (i0, i1) = (self.importance(c0, ctx), self.importance(c1, ctx));
-            if i0 == 0.0 && i1 == 0.0 {
-                return 0.0;
-            }
+            let p0 = self.first_child_probability(c0, c1, ctx);
             let second = trail & 1 == 1;
-            pmf *= if second { i1 } else { i0 } / (i0 + i1);
+            pmf *= if second { 1.0 - p0 } else { p0 };
             node = if second { c1 } else { c0 };
             trail >>= 1;
         }

@@ -15,3 +15,65 @@ pub use list::gpu_lights;
 pub use power::PowerSampler;
 pub use sampler::{LightSampler, ShadingPoint, ONE_MINUS_EPSILON};
 pub use uniform::UniformSampler;
+
+use crate::layout::GpuLight;
+
+/// Which light sampler NEE uses (`--sampler`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, clap::ValueEnum)]
+pub enum SamplerKind {
+    /// Every light with probability 1/n.
+    Uniform,
+    /// In proportion to emitted power (alias table).
+    Power,
+    /// Light BVH with spatial and orientation bounds, traversed by importance (Conty & Kulla).
+    Hierarchy,
+}
+
+impl SamplerKind {
+    /// The `SAMPLER_*` constant of `layout.glsl`.
+    pub fn gpu_id(self) -> u32 {
+        match self {
+            SamplerKind::Uniform => 0,
+            SamplerKind::Power => 1,
+            SamplerKind::Hierarchy => 2,
+        }
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            SamplerKind::Uniform => "uniform",
+            SamplerKind::Power => "power",
+            SamplerKind::Hierarchy => "hierarchy",
+        }
+    }
+}
+
+/// The lights with every classic sampler built over them (cheap next to the BVH): the GPU gets
+/// all their arrays, and a render picks one by kind.
+pub struct LightSet {
+    pub lights: Vec<GpuLight>,
+    pub uniform: UniformSampler,
+    pub power: PowerSampler,
+    pub hierarchy: HierarchySampler,
+}
+
+impl LightSet {
+    pub fn new(lights: Vec<GpuLight>) -> Self {
+        let powers: Vec<f32> = lights.iter().map(light_power).collect();
+        let bounds: Vec<LightBounds> = lights.iter().map(LightBounds::of).collect();
+        Self {
+            uniform: UniformSampler::new(lights.len() as u32),
+            power: PowerSampler::new(&powers),
+            hierarchy: HierarchySampler::new(&bounds),
+            lights,
+        }
+    }
+
+    pub fn sampler(&self, kind: SamplerKind) -> &dyn LightSampler {
+        match kind {
+            SamplerKind::Uniform => &self.uniform,
+            SamplerKind::Power => &self.power,
+            SamplerKind::Hierarchy => &self.hierarchy,
+        }
+    }
+}

@@ -5,14 +5,17 @@ use glam::Vec3;
 
 use crate::bvh::Bvh;
 use crate::layout::*;
-use crate::lights::gpu_lights;
+use crate::lights::{gpu_lights, LightSet, SamplerKind};
 use crate::scene::Scene;
 use crate::vk::{Buffer, Context};
 
 pub struct GpuScene {
     pub bvh: Bvh,
     pub light_count: u32,
+    /// The lights and their samplers, as uploaded: the CPU twins use these very arrays.
+    pub light_set: LightSet,
     pub refs: GpuSceneRefs,
+    sampler_arrays: [[u32; 2]; 3],
     /// Kept alive for the addresses in `refs`.
     _buffers: Vec<Buffer>,
 }
@@ -62,14 +65,18 @@ impl GpuScene {
                 },
             })
             .collect();
-        let lights = gpu_lights(scene);
+        let light_set = LightSet::new(gpu_lights(scene));
+        let lights = &light_set.lights;
         let buffers = vec![
             Buffer::from_slice(ctx, "bvh nodes", &bvh.nodes)?,
             Buffer::from_slice(ctx, "bvh triangles", &bvh.triangles)?,
             Buffer::from_slice(ctx, "vertices", &vertices)?,
             Buffer::from_slice(ctx, "triangle indices", &indices)?,
             Buffer::from_slice(ctx, "materials", &materials)?,
-            Buffer::from_slice(ctx, "lights", &lights)?,
+            Buffer::from_slice(ctx, "lights", lights)?,
+            Buffer::from_slice(ctx, "power alias table", &light_set.power.table)?,
+            Buffer::from_slice(ctx, "light hierarchy nodes", &light_set.hierarchy.nodes)?,
+            Buffer::from_slice(ctx, "light hierarchy trails", &light_set.hierarchy.trails)?,
         ];
         let a = |i: usize| split_address(buffers[i].address());
         let refs = GpuSceneRefs {
@@ -83,9 +90,23 @@ impl GpuScene {
         Ok(Self {
             bvh,
             light_count: lights.len() as u32,
+            sampler_arrays: [a(6), a(7), a(8)],
+            light_set,
             refs,
             _buffers: buffers,
         })
+    }
+
+    /// The device addresses a shader needs to run light sampler `kind`.
+    pub fn sampler_refs(&self, kind: SamplerKind) -> GpuSamplerRefs {
+        let [alias, nodes, trails] = self.sampler_arrays;
+        GpuSamplerRefs {
+            alias,
+            nodes,
+            trails,
+            kind: kind.gpu_id(),
+            light_count: self.light_count,
+        }
     }
 
     /// Bytes on the device.

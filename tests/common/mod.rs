@@ -177,3 +177,50 @@ pub fn add_box(scene: &mut Scene, lo: Vec3, hi: Vec3, material: u32) {
         push_triangle(scene, [f[0], f[2], f[3]], material);
     }
 }
+
+/// `triangles` emissive triangles scattered through a 10³ box with random orientations, sides and
+/// powers spanning four decades, plus `punctual` point and as many spot lights.
+pub fn many_lights(triangles: usize, punctual: usize, seed: u32) -> Scene {
+    use shadowguide::scene::{PunctualKind, PunctualLight};
+    let mut scene = Scene::default();
+    let mut rng = Rng::seed(seed, 17, 4);
+    let mut r = || rng.next_f32();
+    for i in 0..triangles {
+        let c = Vec3::new(r(), r(), r()) * 10.0;
+        let size = 0.05 + 0.4 * r();
+        let mut corner = || c + (Vec3::new(r(), r(), r()) - 0.5) * size;
+        let p = [corner(), corner(), corner()];
+        let power = 10f32.powf(4.0 * r() - 1.0);
+        let colour = Vec3::new(0.5 + r(), 0.5 + r(), 0.5 + r());
+        scene.materials.push(Material {
+            name: format!("emitter {i}"),
+            base_color: [0.0, 0.0, 0.0, 1.0],
+            emission: colour * power,
+            double_sided: r() < 0.5,
+            ..Material::default()
+        });
+        push_triangle(&mut scene, p, i as u32);
+    }
+    for i in 0..2 * punctual {
+        let position = Vec3::new(r(), r(), r()) * 10.0;
+        let direction = (Vec3::new(r(), r(), r()) - 0.5).normalize_or(Vec3::NEG_Y);
+        let intensity = Vec3::splat(10f32.powf(3.0 * r()));
+        let kind = if i % 2 == 0 {
+            PunctualKind::Point
+        } else {
+            let outer = 0.2 + 1.0 * r();
+            PunctualKind::Spot {
+                inner_cone: outer * r(),
+                outer_cone: outer,
+            }
+        };
+        scene.punctual_lights.push(PunctualLight {
+            name: format!("punctual {i}"),
+            position,
+            direction,
+            intensity,
+            kind,
+        });
+    }
+    scene
+}

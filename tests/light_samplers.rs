@@ -1,0 +1,249 @@
+//! The light samplers: pmfs sum to one, GPU (light_probe.comp) and CPU twins agree, and sampling
+//! frequencies match the pmf (chi-square with the power to catch a 2% error).
+
+mod common;
+
+use glam::Vec3;
+use shadowguide::layout::{GpuLightQuery, LightProbePush, MISS};
+use shadowguide::lights::{LightSampler, SamplerKind, ShadingPoint};
+use shadowguide::render::GpuScene;
+use shadowguide::rng::Rng;
+use shadowguide::vk::{groups_for, Buffer, Context, Pipeline, ShaderLibrary};
+
+const KINDS: [SamplerKind; 3] = [
+    SamplerKind::Uniform,
+    SamplerKind::Power,
+    SamplerKind::Hierarchy,
+];
+
+fn queries(count: usize, seed: u32) -> Vec<GpuLightQuery> {
+    let mut rng = Rng::seed(seed, 8, 8);
+    (0..count)
+        .map(|_| {
+            let mut r = || rng.next_f32();
+            let p = Vec3::new(r(), r(), r()) * 12.0 - 1.0;
+            let n = (Vec3::new(r(), r(), r()) - 0.5).normalize_or(Vec3::Y);
+            GpuLightQuery {
+                p: p.to_array(),
+                u: r(),
+                n: n.to_array(),
+                _pad: 0,
+            }
+        })
+        .collect()
+}
+
+fn point(q: &GpuLightQuery) -> ShadingPoint {
+    ShadingPoint {
+        p: Vec3::from_array(q.p),
+        n: Vec3::from_array(q.n),
+    }
+}
+
+struct Probe {
+    ctx: Context,
+    pipeline: Pipeline,
+}
+
+impl Probe {
+    fn new(ctx: &Context) -> Self {
+        let shaders = ShaderLibrary::embedded().unwrap();
+        let push = std::mem::size_of::<LightProbePush>() as u32;
+        let pipeline = Pipeline::new(
+            ctx,
+            "light_probe",
+            shaders.get("light_probe").unwrap(),
+            3,
+            push,
+        )
+        .unwrap();
+        Self {
+            ctx: ctx.clone(),
+            pipeline,
+        }
+    }
+
+    /// (samples, pmfs): one sample per query, and pmf of every light per query when `all_pmfs`.
+    fn run(
+        &self,
+        scene: &GpuScene,
+        kind: SamplerKind,
+        qs: &[GpuLightQuery],
+        all_pmfs: bool,
+    ) -> (Vec<[u32; 2]>, Vec<f32>) {
+        let lights = scene.light_count as usize;
+        let qbuf = Buffer::from_slice(&self.ctx, "queries", qs).unwrap();
+        let sbuf = Buffer::zeroed(&self.ctx, "samples", (qs.len() * 8) as u64).unwrap();
+        let pmf_len = if all_pmfs { qs.len() * lights } else { 1 };
+        let pbuf = Buffer::zeroed(&self.ctx, "pmfs", (pmf_len * 4) as u64).unwrap();
+        let set = self.pipeline.bind(&[&qbuf, &sbuf, &pbuf]).unwrap();
+        let sampler = scene.sampler_refs(kind);
+        let push0 = LightProbePush {
+            sampler,
+            query_count: qs.len() as u32,
+            mode: 0,
+            _pad: [0; 2],
+        };
+        let push1 = LightProbePush { mode: 1, ..push0 };
+        self.ctx
+            .submit(|rec| {
+                rec.dispatch(
+                    &self.pipeline,
+                    &set,
+                    &push0,
+                    groups_for(qs.len() as u32, 64),
+                );
+                if all_pmfs {
+                    rec.dispatch(&self.pipeline, &set, &push1, groups_for(pmf_len as u32, 64));
+                }
+            })
+            .unwrap();
+        let pmfs = if all_pmfs {
+            pbuf.read(&self.ctx, pmf_len).unwrap()
+        } else {
+            Vec::new()
+        };
+        (sbuf.read(&self.ctx, qs.len()).unwrap(), pmfs)
+    }
+}
+
+#[test]
+fn pmfs_sum_to_one_and_gpu_matches_cpu() {
+    let scene = common::many_lights(1000, 40, 1);
+    let ctx = common::gpu();
+    let gpu_scene = GpuScene::upload(&ctx, &scene).unwrap();
+    let n = gpu_scene.light_count as usize;
+    assert!(n >= 1000);
+    let qs = queries(1000, 2);
+    let probe = Probe::new(&ctx);
+    for kind in KINDS {
+        let cpu = gpu_scene.light_set.sampler(kind);
+        let (samples, gpu_pmfs) = probe.run(&gpu_scene, kind, &qs, true);
+        let mut worst = 0f32;
+        for (qi, q) in qs.iter().enumerate() {
+            let ctx = point(q);
+            let cpu_pmfs: Vec<f32> = (0..n as u32).map(|l| cpu.pmf(&ctx, l)).collect();
+            let sum: f64 = cpu_pmfs.iter().map(|&p| p as f64).sum();
+            assert!(
+                (sum - 1.0).abs() < 1e-4,
+                "{kind:?} query {qi}: pmf sums to {sum}"
+            );
+            for (l, (&c, &g)) in cpu_pmfs
+                .iter()
+                .zip(&gpu_pmfs[qi * n..(qi + 1) * n])
+                .enumerate()
+            {
+                assert!(
+                    (c - g).abs() <= 1e-5,
+                    "{kind:?} query {qi} light {l}: CPU {c} GPU {g}"
+                );
+                worst = worst.max((c - g).abs());
+            }
+            // The sample's reported pmf is the pmf of the light it returns.
+            let (light, pmf) = (samples[qi][0], f32::from_bits(samples[qi][1]));
+            assert_ne!(light, MISS, "{kind:?}: no light at query {qi}");
+            assert!(
+                (pmf - cpu_pmfs[light as usize]).abs() <= 1e-5 + 1e-4 * pmf,
+                "{kind:?}: sample pmf {pmf}"
+            );
+            let (cpu_light, _) = cpu.sample(&ctx, q.u).unwrap();
+            assert_eq!(
+                cpu_light, light,
+                "{kind:?} query {qi}: CPU and GPU chose different lights for u = {}",
+                q.u
+            );
+        }
+        eprintln!("{kind:?}: largest |GPU − CPU| pmf difference {worst:e}");
+    }
+    common::assert_validation_clean(&ctx);
+}
+
+/// Pearson's chi-square of `counts` against `pmf` × total, merging bins expected below 20.
+fn chi_square(counts: &[u64], pmf: &[f64]) -> (f64, usize) {
+    let total: u64 = counts.iter().sum();
+    let (mut chi2, mut df) = (0.0, 0usize);
+    let (mut rest_obs, mut rest_exp) = (0.0, 0.0);
+    for (&c, &p) in counts.iter().zip(pmf) {
+        let e = p * total as f64;
+        if e < 20.0 {
+            rest_obs += c as f64;
+            rest_exp += e;
+            continue;
+        }
+        chi2 += (c as f64 - e).powi(2) / e;
+        df += 1;
+    }
+    if rest_exp > 0.0 {
+        chi2 += (rest_obs - rest_exp).powi(2) / rest_exp;
+        df += 1;
+    }
+    (chi2, df.saturating_sub(1))
+}
+
+/// A critical value well above chance: mean + 6 standard deviations of χ²(df).
+fn critical(df: usize) -> f64 {
+    df as f64 + 6.0 * (2.0 * df as f64).sqrt()
+}
+
+#[test]
+fn sampling_frequencies_match_the_pmf() {
+    let scene = common::many_lights(1000, 40, 3);
+    let ctx = common::gpu();
+    let gpu_scene = GpuScene::upload(&ctx, &scene).unwrap();
+    let n = gpu_scene.light_count as usize;
+    let probe = Probe::new(&ctx);
+    const DRAWS: usize = 1 << 22;
+    let at = queries(1, 4)[0];
+    let mut rng = Rng::seed(5, 5, 5);
+    let qs: Vec<GpuLightQuery> = (0..DRAWS)
+        .map(|_| GpuLightQuery {
+            u: rng.next_f32(),
+            ..at
+        })
+        .collect();
+    for kind in KINDS {
+        let cpu = gpu_scene.light_set.sampler(kind);
+        let pmf: Vec<f64> = (0..n as u32)
+            .map(|l| cpu.pmf(&point(&at), l) as f64)
+            .collect();
+        let (samples, _) = probe.run(&gpu_scene, kind, &qs, false);
+        let mut gpu_counts = vec![0u64; n];
+        for s in &samples {
+            gpu_counts[s[0] as usize] += 1;
+        }
+        let mut cpu_counts = vec![0u64; n];
+        for q in &qs {
+            cpu_counts[cpu.sample(&point(q), q.u).unwrap().0 as usize] += 1;
+        }
+        for (who, counts) in [("GPU", &gpu_counts), ("CPU", &cpu_counts)] {
+            let (chi2, df) = chi_square(counts, &pmf);
+            assert!(
+                chi2 < critical(df),
+                "{kind:?} {who}: chi² {chi2:.0} with {df} degrees of freedom"
+            );
+            eprintln!(
+                "{kind:?} {who}: chi² {chi2:.0}, df {df}, critical {:.0}",
+                critical(df)
+            );
+        }
+        // The same draws must reject a pmf that is 2% off on half of the probability mass.
+        let mut acc = 0.0;
+        let skewed: Vec<f64> = pmf
+            .iter()
+            .map(|&p| {
+                acc += p;
+                p * if acc < 0.5 { 1.02 } else { 0.98 }
+            })
+            .collect();
+        let s: f64 = skewed.iter().sum();
+        let skewed: Vec<f64> = skewed.iter().map(|p| p / s).collect();
+        let (chi2, df) = chi_square(&gpu_counts, &skewed);
+        if kind != SamplerKind::Uniform {
+            assert!(
+                chi2 > critical(df),
+                "{kind:?}: a 2% error would go unnoticed (chi² {chi2:.0}, df {df})"
+            );
+        }
+    }
+    common::assert_validation_clean(&ctx);
+}
