@@ -5,7 +5,7 @@ mod common;
 
 use glam::Vec3;
 use shadowguide::layout::{GpuLightQuery, LightProbePush, MISS};
-use shadowguide::lights::{LightSampler, SamplerKind, ShadingPoint};
+use shadowguide::lights::{SamplerKind, ShadingPoint};
 use shadowguide::render::GpuScene;
 use shadowguide::rng::Rng;
 use shadowguide::vk::{groups_for, Buffer, Context, Pipeline, ShaderLibrary};
