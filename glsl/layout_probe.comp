@@ -11,9 +11,14 @@ layout(std430, binding = 0) writeonly buffer Out { uint words[]; };
 layout(std430, binding = 1) readonly buffer Rays { Ray rays[]; };
 layout(std430, binding = 2) readonly buffer Hits { Hit hits[]; };
 layout(std430, binding = 3) readonly buffer Cameras { Camera cameras[]; };
+layout(std430, binding = 4) readonly buffer Paths { PathState paths[]; };
+layout(std430, binding = 5) readonly buffer Shadows { ShadowRay shadows[]; };
+layout(std430, binding = 6) readonly buffer Globals { PtGlobals globals[]; };
+layout(std430, binding = 7) readonly buffer Queries { vec4 queries[]; };  // GpuLightQuery: p,u / n,pad
 
 layout(push_constant) uniform Push {
     SceneRefs scene;
+    SamplerRefs light_sampler;
     uint a;
     uint b;
     uvec2 c;
@@ -22,8 +27,16 @@ layout(push_constant) uniform Push {
 uint n = 0u;
 void put(uint w) { words[n++] = w; }
 void putf(float f) { put(floatBitsToUint(f)); }
+void put2(uvec2 v) { put(v.x); put(v.y); }
 void put3(vec3 v) { putf(v.x); putf(v.y); putf(v.z); }
 void put4(vec4 v) { put3(v.xyz); putf(v.w); }
+void put_ray(Ray r) { put3(r.origin); putf(r.tmin); put3(r.dir); putf(r.tmax); }
+void put_camera(Camera c) { put4(c.origin); put4(c.right); put4(c.up); put4(c.forward); }
+void put_scene(SceneRefs s) {
+    put2(s.nodes); put2(s.triangles); put2(s.vertices); put2(s.indices); put2(s.materials);
+    put2(s.lights); put2(s.textures); put2(s.texels); put2(s.tri_lights);
+}
+void put_sampler(SamplerRefs s) { put2(s.alias); put2(s.nodes); put2(s.trails); put(s.kind); put(s.light_count); }
 
 void main() {
     BvhNode node = NodeArray(pc.scene.nodes).n[1];
@@ -36,13 +49,31 @@ void main() {
     put(i.idx.x); put(i.idx.y); put(i.idx.z); put(i.material);
     Material m = MaterialArray(pc.scene.materials).m[1];
     put4(m.base_color); put3(m.emission); put(m.flags);
+    putf(m.metallic); putf(m.roughness); put(m.base_color_texture); put(m.emissive_texture);
     Light l = LightArray(pc.scene.lights).l[1];
     put4(l.a); put4(l.b); put4(l.c); put3(l.emission); put(l.kind);
-    Ray r = rays[1];
-    put3(r.origin); putf(r.tmin); put3(r.dir); putf(r.tmax);
+    Texture tx = TextureArray(pc.scene.textures).t[1];
+    put(tx.offset); put(tx.width); put(tx.height); put(tx.flags);
+    AliasEntry e = AliasArray(pc.light_sampler.alias).e[1];
+    putf(e.prob); put(e.alias); putf(e.pmf); put(e._pad);
+    LightNode ln = LightNodeArray(pc.light_sampler.nodes).n[1];
+    put3(ln.bmin); putf(ln.phi); put3(ln.bmax); putf(ln.cos_theta_o); put3(ln.w); putf(ln.cos_theta_e);
+    put(ln.child_or_light); put(ln.flags); put2(ln._pad);
+    put2(TrailArray(pc.light_sampler.trails).t[1]);
+    put_ray(rays[1]);
     Hit h = hits[1];
     putf(h.t); put(h.tri); putf(h.u); putf(h.v);
-    Camera c = cameras[1];
-    put4(c.origin); put4(c.right); put4(c.up); put4(c.forward);
+    put_camera(cameras[1]);
+    PathState p = paths[1];
+    put_ray(p.ray); put3(p.throughput); put(p.pixel); put3(p.prev_p); putf(p.prev_bsdf_pdf);
+    put3(p.prev_n); put(p.flags); put3(p.radiance); put(p.rng);
+    ShadowRay sr = shadows[1];
+    put_ray(sr.ray); put3(sr.contribution); put(sr._pad);
+    PtGlobals g = globals[1];
+    put_camera(g.camera); put_scene(g.scene); put_sampler(g.light_sampler);
+    put(g.width); put(g.height); put(g.max_depth); put(g.shadow_rays);
+    put(g.seed); put(g.pixel_filter); put(g.flags); put(g.path_count); put2(g._pad);
+    put4(queries[2]); put4(queries[3]);
+    put_scene(pc.scene); put_sampler(pc.light_sampler);
     put(pc.a); put(pc.b); put(pc.c.x); put(pc.c.y);
 }

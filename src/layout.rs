@@ -75,6 +75,30 @@ pub struct GpuMaterial {
     pub base_color: [f32; 4],
     pub emission: [f32; 3],
     pub flags: u32,
+    pub metallic: f32,
+    pub roughness: f32,
+    /// Index into the texture table, or `MISS`.
+    pub base_color_texture: u32,
+    pub emissive_texture: u32,
+}
+
+pub const TEXTURE_NEAREST: u32 = 1;
+pub const TEXTURE_WRAP_REPEAT: u32 = 0;
+pub const TEXTURE_WRAP_MIRRORED: u32 = 1;
+pub const TEXTURE_WRAP_CLAMP: u32 = 2;
+/// Shift of the s and t wrap modes in `GpuTexture::flags`.
+pub const TEXTURE_WRAP_S_SHIFT: u32 = 1;
+pub const TEXTURE_WRAP_T_SHIFT: u32 = 3;
+pub const TEXTURE_SRGB: u32 = 32;
+
+/// A texture: `width × height` RGBA8 texels from `offset` in the texel array.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuTexture {
+    pub offset: u32,
+    pub width: u32,
+    pub height: u32,
+    pub flags: u32,
 }
 
 pub const LIGHT_TRIANGLE: u32 = 0;
@@ -139,6 +163,10 @@ pub struct GpuSceneRefs {
     pub indices: [u32; 2],
     pub materials: [u32; 2],
     pub lights: [u32; 2],
+    pub textures: [u32; 2],
+    pub texels: [u32; 2],
+    /// Per triangle: its light index, or `MISS`.
+    pub tri_lights: [u32; 2],
 }
 
 /// Which light sampler, and its arrays by device address (`SamplerRefs` in layout.glsl).
@@ -175,6 +203,67 @@ pub struct LightProbePush {
 
 pub fn split_address(address: u64) -> [u32; 2] {
     [address as u32, (address >> 32) as u32]
+}
+
+pub const PATH_ALIVE: u32 = 1;
+
+/// One path of the wavefront path tracer (`PathState` in layout.glsl).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuPathState {
+    pub ray: GpuRay,
+    pub throughput: [f32; 3],
+    pub pixel: u32,
+    pub prev_p: [f32; 3],
+    pub prev_bsdf_pdf: f32,
+    pub prev_n: [f32; 3],
+    pub flags: u32,
+    pub radiance: [f32; 3],
+    pub rng: u32,
+}
+
+/// A shadow ray with the contribution it carries when unoccluded.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuShadowRay {
+    pub ray: GpuRay,
+    pub contribution: [f32; 3],
+    pub _pad: u32,
+}
+
+pub const FILTER_BOX: u32 = 0;
+pub const FILTER_CENTER: u32 = 1;
+pub const FILTER_TENT: u32 = 2;
+pub const PT_LAMBERT_ONLY: u32 = 1;
+
+/// What every path-tracer pass reads (binding 0).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuPtGlobals {
+    /// First: its vec4s need 16-byte alignment in std430, which the refs after it do not.
+    pub camera: GpuCamera,
+    pub scene: GpuSceneRefs,
+    pub light_sampler: GpuSamplerRefs,
+    pub width: u32,
+    pub height: u32,
+    pub max_depth: u32,
+    pub shadow_rays: u32,
+    pub seed: u32,
+    pub pixel_filter: u32,
+    pub flags: u32,
+    pub path_count: u32,
+    pub _pad: [u32; 2],
+}
+
+/// Push constants of the path-tracer passes.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct PtPush {
+    /// Vertex index: 0 at the camera ray's hit.
+    pub depth: u32,
+    /// Sample (iteration) index, for seeding.
+    pub sample_index: u32,
+    pub _pad: [u32; 2],
 }
 
 /// Push constants of `trace.comp`.

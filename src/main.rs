@@ -9,7 +9,8 @@ use clap::{Args, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use shadowguide::bench;
-use shadowguide::render::{image_io, DirectRenderer, GpuScene, RenderSettings};
+use shadowguide::lights::SamplerKind;
+use shadowguide::render::{image_io, GpuScene, PathTracer, PixelFilter, PtSettings};
 use shadowguide::scene::{self, Scene};
 use shadowguide::vk::{list_devices, Context, ContextOptions, ShaderLibrary};
 
@@ -66,11 +67,27 @@ struct RenderArgs {
     width: u32,
     #[arg(long, default_value_t = 512)]
     height: u32,
-    /// Samples per pixel.
+    /// Samples (camera paths) per pixel.
     #[arg(long, default_value_t = 64)]
     spp: u32,
     #[arg(long, default_value_t = 0)]
     seed: u32,
+    /// Light sampler for next-event estimation.
+    #[arg(long, value_enum, default_value_t = SamplerKind::Hierarchy)]
+    sampler: SamplerKind,
+    /// Longest path in vertices after the camera, as pbrt-v4: 1 is direct lighting only.
+    #[arg(long, default_value_t = 5)]
+    max_depth: u32,
+    /// Light samples (shadow rays) per path vertex.
+    #[arg(long, default_value_t = 1)]
+    shadow_rays: u32,
+    /// Where camera rays go within their pixel.
+    #[arg(long, value_enum, default_value_t = PixelFilter::Box)]
+    pixel_filter: PixelFilter,
+    /// `lambert`: every material becomes Lambert with its (textured) base colour as albedo,
+    /// emission kept — for comparisons with renderers on equal terms.
+    #[arg(long, value_enum, default_value_t = Materials::Gltf)]
+    materials: Materials,
     /// The camera to render through (by name); default: the file's first, else one framing the scene.
     #[arg(long)]
     camera: Option<String>,
@@ -79,6 +96,14 @@ struct RenderArgs {
     exposure: f32,
     #[command(flatten)]
     gpu: GpuArgs,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum Materials {
+    /// glTF metallic-roughness (GGX specular, Lambert diffuse).
+    Gltf,
+    /// Lambert with the base colour.
+    Lambert,
 }
 
 #[derive(Args)]
@@ -191,35 +216,40 @@ fn render(args: RenderArgs) -> Result<()> {
         "the scene has no lights: no emissive triangles (emissiveFactor > 0) and no \
          KHR_lights_punctual point or spot lights; it would render black"
     );
-    let renderer = DirectRenderer::new(&ctx, &shaders)?;
+    let settings = PtSettings {
+        width: args.width,
+        height: args.height,
+        spp: args.spp,
+        seed: args.seed,
+        max_depth: args.max_depth,
+        shadow_rays: args.shadow_rays,
+        sampler: args.sampler,
+        pixel_filter: args.pixel_filter,
+        lambert_only: args.materials == Materials::Lambert,
+    };
+    let tracer = PathTracer::new(&ctx, &shaders)?;
     let bar = progress_bar(args.spp as u64, "render");
-    let start = Instant::now();
-    let image = renderer.render(
-        &gpu_scene,
-        &camera,
-        RenderSettings {
-            width: args.width,
-            height: args.height,
-            spp: args.spp,
-            seed: args.seed,
-        },
-        |done, _| bar.set_position(done as u64),
-    )?;
+    let (result, stats) = tracer.render(&gpu_scene, &camera, &settings, false, |done, _| {
+        bar.set_position(done as u64)
+    })?;
     bar.finish_and_clear();
-    let seconds = start.elapsed().as_secs_f64();
+    let seconds = stats.seconds;
     check_validation(&ctx)?;
+    let image = result.image();
     image_io::check_finite(&image)?;
     let png = image_io::png_beside(&args.out);
     image_io::write_exr(&image, &args.out)?;
     image_io::write_png(&image, &png, args.exposure)?;
     let paths = args.width as f64 * args.height as f64 * args.spp as f64;
     eprintln!(
-        "{}×{} at {} spp in {:.2} s ({:.2} M camera paths/s); wrote {} and {}",
+        "{}×{} at {} spp, sampler {}, in {:.2} s: {:.3} M paths/s, {:.3} M shadow rays/s; wrote {} and {}",
         args.width,
         args.height,
         args.spp,
+        args.sampler.name(),
         seconds,
         paths / seconds / 1e6,
+        result.shadow_rays / seconds / 1e6,
         args.out.display(),
         png.display()
     );

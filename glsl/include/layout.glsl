@@ -52,6 +52,24 @@ struct Material {
     vec4 base_color;
     vec3 emission;
     uint flags;
+    float metallic;
+    float roughness;
+    uint base_color_texture;  // MISS: none
+    uint emissive_texture;    // MISS: none
+};
+
+// Texture flags: filtering, wrap modes (TEXTURE_WRAP_* in bits 1-2 for s, 3-4 for t), encoding.
+const uint TEXTURE_NEAREST = 1u;
+const uint TEXTURE_WRAP_REPEAT = 0u;
+const uint TEXTURE_WRAP_MIRRORED = 1u;
+const uint TEXTURE_WRAP_CLAMP = 2u;
+const uint TEXTURE_SRGB = 32u;
+
+struct Texture {
+    uint offset;  // first texel in the texel array
+    uint width;
+    uint height;
+    uint flags;
 };
 
 const uint LIGHT_TRIANGLE = 0u;
@@ -110,6 +128,9 @@ struct SceneRefs {
     uvec2 indices;
     uvec2 materials;
     uvec2 lights;
+    uvec2 textures;
+    uvec2 texels;      // RGBA8, one uint per texel
+    uvec2 tri_lights;  // per triangle: its light index, or MISS
 };
 
 struct Camera {
@@ -125,8 +146,54 @@ layout(buffer_reference, std430, buffer_reference_align = 16) readonly buffer Ve
 layout(buffer_reference, std430, buffer_reference_align = 16) readonly buffer IndexArray { TriIndices i[]; };
 layout(buffer_reference, std430, buffer_reference_align = 16) readonly buffer MaterialArray { Material m[]; };
 layout(buffer_reference, std430, buffer_reference_align = 16) readonly buffer LightArray { Light l[]; };
+layout(buffer_reference, std430, buffer_reference_align = 16) readonly buffer TextureArray { Texture t[]; };
+layout(buffer_reference, std430, buffer_reference_align = 4) readonly buffer UintArray { uint u[]; };
 layout(buffer_reference, std430, buffer_reference_align = 16) readonly buffer AliasArray { AliasEntry e[]; };
 layout(buffer_reference, std430, buffer_reference_align = 16) readonly buffer LightNodeArray { LightNode n[]; };
 layout(buffer_reference, std430, buffer_reference_align = 8) readonly buffer TrailArray { uvec2 t[]; };
+
+// ---- Path tracer (the pt_*.comp passes) ----
+
+const uint PATH_ALIVE = 1u;
+
+struct PathState {
+    Ray ray;
+    vec3 throughput;
+    uint pixel;
+    vec3 prev_p;          // previous vertex, where NEE chose a light: MIS at emitter hits
+    float prev_bsdf_pdf;  // solid-angle pdf of the BSDF sample that left prev_p
+    vec3 prev_n;
+    uint flags;
+    vec3 radiance;        // this sample's estimate so far
+    uint rng;
+};
+
+struct ShadowRay {
+    Ray ray;
+    vec3 contribution;  // added to the path's radiance when unoccluded; zero: no ray
+    uint _pad;
+};
+
+const uint FILTER_BOX = 0u;
+const uint FILTER_CENTER = 1u;
+const uint FILTER_TENT = 2u;
+
+const uint PT_LAMBERT_ONLY = 1u;
+
+// The camera leads: its vec4s need 16-byte alignment, which the uvec2 refs after it do not.
+struct PtGlobals {
+    Camera camera;
+    SceneRefs scene;
+    SamplerRefs light_sampler;
+    uint width;
+    uint height;
+    uint max_depth;
+    uint shadow_rays;
+    uint seed;
+    uint pixel_filter;
+    uint flags;
+    uint path_count;
+    uvec2 _pad;  // std430 rounds the struct to 16 bytes; said explicitly so Rust matches
+};
 
 #endif

@@ -7,7 +7,8 @@
 struct Surface {
     vec3 position;
     vec3 geometric_normal;  // CCW front face, unit
-    vec3 shading_normal;    // interpolated, unit, on the side of geometric_normal
+    vec3 shading_normal;    // interpolated, unit
+    vec2 uv;
     uint material;
 };
 
@@ -23,6 +24,7 @@ Surface surface_at(SceneRefs scene, Hit hit) {
     s.geometric_normal = normalize(cross(b.position - a.position, c.position - a.position));
     vec3 n = w * a.normal + hit.u * b.normal + hit.v * c.normal;
     s.shading_normal = dot(n, n) > 0.0 ? normalize(n) : s.geometric_normal;
+    s.uv = w * vec2(a.u, a.v) + hit.u * vec2(b.u, b.v) + hit.v * vec2(c.u, c.v);
     s.material = tri.material;
     return s;
 }

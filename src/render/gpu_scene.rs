@@ -52,21 +52,11 @@ impl GpuScene {
                 material: t.material,
             })
             .collect();
-        let materials: Vec<GpuMaterial> = scene
-            .materials
-            .iter()
-            .map(|m| GpuMaterial {
-                base_color: m.base_color,
-                emission: m.emission.to_array(),
-                flags: if m.double_sided {
-                    MATERIAL_DOUBLE_SIDED
-                } else {
-                    0
-                },
-            })
-            .collect();
+        let materials: Vec<GpuMaterial> = scene.materials.iter().map(gpu_material).collect();
+        let (textures, texels) = gpu_textures(scene);
         let light_set = LightSet::new(gpu_lights(scene));
         let lights = &light_set.lights;
+        let tri_lights = triangle_lights(scene.triangles.len(), lights);
         let buffers = vec![
             Buffer::from_slice(ctx, "bvh nodes", &bvh.nodes)?,
             Buffer::from_slice(ctx, "bvh triangles", &bvh.triangles)?,
@@ -77,6 +67,9 @@ impl GpuScene {
             Buffer::from_slice(ctx, "power alias table", &light_set.power.table)?,
             Buffer::from_slice(ctx, "light hierarchy nodes", &light_set.hierarchy.nodes)?,
             Buffer::from_slice(ctx, "light hierarchy trails", &light_set.hierarchy.trails)?,
+            Buffer::from_slice(ctx, "textures", &textures)?,
+            Buffer::from_slice(ctx, "texels", &texels)?,
+            Buffer::from_slice(ctx, "triangle lights", &tri_lights)?,
         ];
         let a = |i: usize| split_address(buffers[i].address());
         let refs = GpuSceneRefs {
@@ -86,6 +79,9 @@ impl GpuScene {
             indices: a(3),
             materials: a(4),
             lights: a(5),
+            textures: a(9),
+            texels: a(10),
+            tri_lights: a(11),
         };
         Ok(Self {
             bvh,
@@ -113,4 +109,64 @@ impl GpuScene {
     pub fn device_bytes(&self) -> u64 {
         self._buffers.iter().map(|b| b.size()).sum()
     }
+}
+
+fn gpu_material(m: &crate::scene::Material) -> GpuMaterial {
+    GpuMaterial {
+        base_color: m.base_color,
+        emission: m.emission.to_array(),
+        flags: if m.double_sided {
+            MATERIAL_DOUBLE_SIDED
+        } else {
+            0
+        },
+        metallic: m.metallic,
+        roughness: m.roughness,
+        base_color_texture: m.base_color_texture.unwrap_or(MISS),
+        emissive_texture: m.emissive_texture.unwrap_or(MISS),
+    }
+}
+
+/// The texture table and all texels, RGBA8 packed little-endian (`unpackUnorm4x8` order).
+pub fn gpu_textures(scene: &Scene) -> (Vec<GpuTexture>, Vec<u32>) {
+    use crate::scene::Wrap;
+    let wrap = |w: Wrap| match w {
+        Wrap::Repeat => TEXTURE_WRAP_REPEAT,
+        Wrap::MirroredRepeat => TEXTURE_WRAP_MIRRORED,
+        Wrap::ClampToEdge => TEXTURE_WRAP_CLAMP,
+    };
+    let mut table = Vec::new();
+    let mut texels = Vec::new();
+    for t in &scene.textures {
+        let flags = if t.sampler.nearest {
+            TEXTURE_NEAREST
+        } else {
+            0
+        } | wrap(t.sampler.wrap_s) << TEXTURE_WRAP_S_SHIFT
+            | wrap(t.sampler.wrap_t) << TEXTURE_WRAP_T_SHIFT
+            | if t.srgb { TEXTURE_SRGB } else { 0 };
+        table.push(GpuTexture {
+            offset: texels.len() as u32,
+            width: t.width,
+            height: t.height,
+            flags,
+        });
+        texels.extend(
+            t.rgba8
+                .chunks_exact(4)
+                .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]])),
+        );
+    }
+    (table, texels)
+}
+
+/// Per triangle, the index of its area light in `lights`, or `MISS`.
+pub fn triangle_lights(triangles: usize, lights: &[GpuLight]) -> Vec<u32> {
+    let mut map = vec![MISS; triangles];
+    for (i, l) in lights.iter().enumerate() {
+        if l.kind & 0xff == LIGHT_TRIANGLE {
+            map[l.b[3].to_bits() as usize] = i as u32;
+        }
+    }
+    map
 }

@@ -1,0 +1,21 @@
+// What every path-tracer pass binds: globals, the path states, hits, shadow rays, accumulators.
+#ifndef PT_COMMON_GLSL
+#define PT_COMMON_GLSL
+
+#include "common.glsl"
+#include "layout.glsl"
+
+layout(std430, binding = 0) readonly buffer Globals { PtGlobals g; };
+layout(std430, binding = 1) buffer Paths { PathState paths[]; };
+layout(std430, binding = 2) buffer Hits { Hit hits[]; };
+layout(std430, binding = 3) buffer Shadows { ShadowRay shadows[]; };
+layout(std430, binding = 4) buffer Accum { vec4 accum[]; };    // Σ L per pixel, w: samples
+layout(std430, binding = 5) buffer Accum2 { vec4 accum2[]; };  // Σ L² per pixel, w: shadow rays
+
+layout(push_constant) uniform Push {
+    uint depth;
+    uint sample_index;
+    uvec2 _pad;
+} pc;
+
+#endif

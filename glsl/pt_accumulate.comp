@@ -1,0 +1,15 @@
+// Path tracer, pass 5: adds every path's sample to its pixel's sums (Σ L and Σ L², for the mean
+// and its error bar).
+#version 460
+#extension GL_GOOGLE_include_directive : require
+
+#include "pt_common.glsl"
+
+void main() {
+    uint i = flat_invocation();
+    if (i >= g.path_count) return;
+    vec3 l = paths[i].radiance;
+    uint pixel = paths[i].pixel;
+    accum[pixel] += vec4(l, 1.0);
+    accum2[pixel] += vec4(l * l, 0.0);
+}

@@ -1,0 +1,33 @@
+// Path tracer, pass 1: one camera path per pixel for this sample.
+#version 460
+#extension GL_GOOGLE_include_directive : require
+
+#include "pt_common.glsl"
+
+float tent(float u) {
+    return u < 0.5 ? sqrt(2.0 * u) - 1.0 : 1.0 - sqrt(2.0 - 2.0 * u);
+}
+
+void main() {
+    uint i = flat_invocation();
+    if (i >= g.path_count) return;
+    Rng rng = rng_seed(i, pc.sample_index, g.seed);
+    vec2 u = vec2(rng_next(rng), rng_next(rng));
+    vec2 offset = g.pixel_filter == FILTER_CENTER ? vec2(0.5)
+                : g.pixel_filter == FILTER_TENT ? vec2(0.5) + vec2(tent(u.x), tent(u.y))
+                : u;
+    vec2 film = (vec2(i % g.width, i / g.width) + offset) / vec2(g.width, g.height);
+    vec2 ndc = vec2(2.0 * film.x - 1.0, 1.0 - 2.0 * film.y);
+    vec3 dir = normalize(g.camera.forward.xyz + ndc.x * g.camera.right.xyz + ndc.y * g.camera.up.xyz);
+    PathState p;
+    p.ray = Ray(g.camera.origin.xyz, 0.0, dir, 1.0 / 0.0);
+    p.throughput = vec3(1.0);
+    p.pixel = i;
+    p.prev_p = vec3(0.0);
+    p.prev_bsdf_pdf = 0.0;
+    p.prev_n = vec3(0.0);
+    p.flags = PATH_ALIVE;
+    p.radiance = vec3(0.0);
+    p.rng = rng.state;
+    paths[i] = p;
+}

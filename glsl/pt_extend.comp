@@ -1,0 +1,12 @@
+// Path tracer, pass 2: the closest hit of every live path's ray.
+#version 460
+#extension GL_GOOGLE_include_directive : require
+
+#include "pt_common.glsl"
+#include "bvh.glsl"
+
+void main() {
+    uint i = flat_invocation();
+    if (i >= g.path_count || (paths[i].flags & PATH_ALIVE) == 0u) return;
+    hits[i] = trace_ray(g.scene, paths[i].ray, false);
+}

@@ -1,0 +1,188 @@
+// Path tracer, pass 3: at every live path's hit — emission (MIS-weighted after a BSDF bounce),
+// next-event estimation with K light samples (written as shadow rays), BSDF sampling for the
+// continuation, Russian roulette. Rust twin: src/render/cpu.rs.
+#version 460
+#extension GL_GOOGLE_include_directive : require
+
+#include "pt_common.glsl"
+#include "shading.glsl"
+#include "bsdf.glsl"
+#include "textures.glsl"
+#include "light_samplers.glsl"
+
+float power_heuristic(float a, float b) {
+    float a2 = a * a;
+    float b2 = b * b;
+    return a2 + b2 > 0.0 ? a2 / (a2 + b2) : 0.0;
+}
+
+vec3 emitted(Material m, vec2 uv) {
+    vec3 e = m.emission;
+    if (m.emissive_texture != MISS) e *= sample_texture(g.scene, m.emissive_texture, uv).rgb;
+    return e;
+}
+
+bool emits_toward(Material m, vec3 n, vec3 w) {
+    return (m.flags & MATERIAL_DOUBLE_SIDED) != 0u || dot(n, w) > 0.0;
+}
+
+// A point on `light` seen from `p`: direction, distance, incident radiance (or intensity / d²)
+// and the solid-angle pdf of the point given the light (1 for delta lights).
+struct LightPoint {
+    vec3 wi;
+    float dist;
+    vec3 li;
+    float pdf;
+    bool delta;
+};
+
+bool sample_light_point(Light light, vec3 p, vec2 u, out LightPoint lp) {
+    uint kind = light.kind & 0xffu;
+    if (kind == LIGHT_TRIANGLE) {
+        float su = sqrt(u.x);
+        vec2 b = vec2(su * (1.0 - u.y), su * u.y);
+        vec3 x = light.a.xyz + b.x * light.b.xyz + b.y * light.c.xyz;
+        vec3 d = x - p;
+        float dist2 = dot(d, d);
+        if (dist2 <= 0.0) return false;
+        lp.dist = sqrt(dist2);
+        lp.wi = d / lp.dist;
+        vec3 nl = normalize(cross(light.b.xyz, light.c.xyz));
+        float cos_l = dot(nl, -lp.wi);
+        if ((light.kind & LIGHT_TWO_SIDED) != 0u) cos_l = abs(cos_l);
+        if (cos_l <= 0.0) return false;
+        lp.pdf = dist2 / (cos_l * light.a.w);
+        uint tri = floatBitsToUint(light.b.w);
+        TriIndices t = IndexArray(g.scene.indices).i[tri];
+        Material m = MaterialArray(g.scene.materials).m[t.material];
+        vec2 uv = vec2(0.0);
+        if (m.emissive_texture != MISS) {
+            VertexArray v = VertexArray(g.scene.vertices);
+            Vertex v0 = v.v[t.idx.x];
+            Vertex v1 = v.v[t.idx.y];
+            Vertex v2 = v.v[t.idx.z];
+            uv = (1.0 - b.x - b.y) * vec2(v0.u, v0.v) + b.x * vec2(v1.u, v1.v) + b.y * vec2(v2.u, v2.v);
+        }
+        lp.li = emitted(m, uv);
+        lp.delta = false;
+        return true;
+    }
+    vec3 d = light.a.xyz - p;
+    float dist2 = dot(d, d);
+    if (dist2 <= 0.0) return false;
+    lp.dist = sqrt(dist2);
+    lp.wi = d / lp.dist;
+    lp.li = light.emission / dist2;
+    if (kind == LIGHT_SPOT) {
+        float cos_d = dot(light.b.xyz, -lp.wi);
+        float ramp = clamp((cos_d - light.b.w) / max(light.c.x - light.b.w, 1e-4), 0.0, 1.0);
+        lp.li *= ramp * ramp;
+    }
+    lp.pdf = 1.0;
+    lp.delta = true;
+    return true;
+}
+
+void main() {
+    uint i = flat_invocation();
+    if (i >= g.path_count) return;
+    uint k_count = g.shadow_rays;
+    for (uint k = 0u; k < k_count; ++k) shadows[i * k_count + k].contribution = vec3(0.0);
+    PathState path = paths[i];
+    if ((path.flags & PATH_ALIVE) == 0u) return;
+    Hit hit = hits[i];
+    if (hit.tri == MISS) {  // no environment light: the path ends
+        paths[i].flags = 0u;
+        return;
+    }
+    Rng rng = Rng(path.rng);
+    Surface s = surface_at(g.scene, hit);
+    Material m = MaterialArray(g.scene.materials).m[s.material];
+    vec3 wo = -path.ray.dir;
+
+    // Emission: in full from the camera, MIS-weighted against NEE after a BSDF bounce.
+    if (m.emission != vec3(0.0) && emits_toward(m, s.geometric_normal, wo)) {
+        vec3 le = emitted(m, s.uv);
+        float weight = 1.0;
+        uint light = UintArray(g.scene.tri_lights).u[hit.tri];
+        if (pc.depth > 0u && light != MISS) {
+            Light l = LightArray(g.scene.lights).l[light];
+            float cos_l = abs(dot(s.geometric_normal, wo));
+            float pdf_light = light_pmf(g.light_sampler, path.prev_p, path.prev_n, light)
+                            * hit.t * hit.t / (cos_l * l.a.w);
+            weight = power_heuristic(path.prev_bsdf_pdf, float(k_count) * pdf_light);
+        }
+        path.radiance += path.throughput * le * weight;
+    }
+    if (pc.depth >= g.max_depth) {  // pbrt-v4's maxDepth: D = 1 is direct light only
+        path.flags = 0u;
+        paths[i] = path;
+        return;
+    }
+
+    // Shade the side the ray arrived from.
+    vec3 ng = s.geometric_normal;
+    vec3 ns = s.shading_normal;
+    if (dot(ng, wo) < 0.0) {
+        ng = -ng;
+        ns = -ns;
+    }
+    vec3 base = m.base_color.rgb;
+    if (m.base_color_texture != MISS) base *= sample_texture(g.scene, m.base_color_texture, s.uv).rgb;
+    bool lambert_only = (g.flags & PT_LAMBERT_ONLY) != 0u;
+    Bsdf bsdf = make_bsdf(base, lambert_only ? 0.0 : m.metallic, m.roughness, lambert_only);
+    vec3 tx;
+    vec3 ty;
+    basis(ns, tx, ty);
+    vec3 wo_local = vec3(dot(wo, tx), dot(wo, ty), dot(wo, ns));
+
+    // Next-event estimation: K lights from the sampler, one shadow ray each.
+    for (uint k = 0u; k < k_count; ++k) {
+        float u_light = rng_next(rng);
+        vec2 u_point = vec2(rng_next(rng), rng_next(rng));
+        LightChoice choice = light_sample(g.light_sampler, s.position, ng, u_light);
+        if (choice.light == MISS || choice.pmf <= 0.0) continue;
+        Light light = LightArray(g.scene.lights).l[choice.light];
+        LightPoint lp;
+        if (!sample_light_point(light, s.position, u_point, lp)) continue;
+        if (dot(ng, lp.wi) <= 0.0) continue;
+        vec3 wi_local = vec3(dot(lp.wi, tx), dot(lp.wi, ty), dot(lp.wi, ns));
+        vec3 f = bsdf_eval(bsdf, wo_local, wi_local);
+        if (f == vec3(0.0) || lp.li == vec3(0.0)) continue;
+        float pdf_light = choice.pmf * lp.pdf;
+        float weight = lp.delta ? 1.0
+                     : power_heuristic(float(k_count) * pdf_light, bsdf_pdf(bsdf, wo_local, wi_local));
+        vec3 contribution = path.throughput * f * wi_local.z * lp.li * weight / (pdf_light * float(k_count));
+        vec3 origin = offset_origin(s.position, ng, lp.wi);
+        vec3 target = s.position + lp.wi * lp.dist;
+        vec3 to_target = target - origin;
+        float reach = length(to_target);
+        shadows[i * k_count + k] = ShadowRay(Ray(origin, 0.0, to_target / reach, reach * (1.0 - 1e-4)), contribution, 0u);
+    }
+
+    // Continue by BSDF sampling.
+    vec3 u_bsdf = vec3(rng_next(rng), rng_next(rng), rng_next(rng));
+    vec3 wi_local;
+    bool alive = bsdf_sample(bsdf, wo_local, u_bsdf, wi_local);
+    vec3 wi = wi_local.x * tx + wi_local.y * ty + wi_local.z * ns;
+    float pdf = alive ? bsdf_pdf(bsdf, wo_local, wi_local) : 0.0;
+    vec3 f = alive ? bsdf_eval(bsdf, wo_local, wi_local) : vec3(0.0);
+    alive = alive && pdf > 0.0 && dot(ng, wi) > 0.0 && f != vec3(0.0);
+    if (alive) {
+        path.throughput *= f * wi_local.z / pdf;
+        // Russian roulette from the second bounce on (pbrt-v4's rule).
+        float m_beta = max(path.throughput.x, max(path.throughput.y, path.throughput.z));
+        if (m_beta < 1.0 && pc.depth + 1u > 1u) {
+            float q = max(0.0, 1.0 - m_beta);
+            if (rng_next(rng) < q) alive = false;
+            else path.throughput /= 1.0 - q;
+        }
+    }
+    path.flags = alive ? PATH_ALIVE : 0u;
+    path.ray = Ray(offset_origin(s.position, ng, wi), 0.0, wi, 1.0 / 0.0);
+    path.prev_p = s.position;
+    path.prev_n = ng;
+    path.prev_bsdf_pdf = pdf;
+    path.rng = rng.state;
+    paths[i] = path;
+}

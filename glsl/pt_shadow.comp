@@ -1,0 +1,23 @@
+// Path tracer, pass 4: the shadow rays of every path (any hit); unoccluded ones add their
+// contribution. One invocation per path, so the K rays of a path never race on its radiance.
+#version 460
+#extension GL_GOOGLE_include_directive : require
+
+#include "pt_common.glsl"
+#include "bvh.glsl"
+
+void main() {
+    uint i = flat_invocation();
+    if (i >= g.path_count) return;
+    vec3 add = vec3(0.0);
+    uint traced = 0u;
+    for (uint k = 0u; k < g.shadow_rays; ++k) {
+        ShadowRay s = shadows[i * g.shadow_rays + k];
+        if (s.contribution == vec3(0.0)) continue;
+        traced += 1u;
+        if (trace_ray(g.scene, s.ray, true).tri == MISS) add += s.contribution;
+    }
+    if (add != vec3(0.0)) paths[i].radiance += add;
+    // One path per pixel per sample: no other invocation touches this pixel's counter now.
+    if (traced > 0u) accum2[paths[i].pixel].w += float(traced);
+}
