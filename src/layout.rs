@@ -287,18 +287,3 @@ pub struct GpuCamera {
     pub up: [f32; 4],
     pub forward: [f32; 4],
 }
-
-/// Push constants of `direct.comp`.
-#[repr(C)]
-#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
-pub struct DirectPush {
-    pub scene: GpuSceneRefs,
-    pub width: u32,
-    pub height: u32,
-    pub light_count: u32,
-    /// Index of the first sample of this dispatch; samples are numbered per pixel.
-    pub sample_index: u32,
-    pub seed: u32,
-    pub samples: u32,
-    pub _pad: [u32; 2],
-}

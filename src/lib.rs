@@ -3,10 +3,12 @@
 //! `scene`, `bvh` and `layout` are plain Rust (the CPU twins); `render` drives `vk` with them.
 
 pub mod bench;
+pub mod bsdf;
 pub mod bvh;
 pub mod layout;
 pub mod lights;
 pub mod render;
 pub mod rng;
 pub mod scene;
+pub mod texture;
 pub mod vk;

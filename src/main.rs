@@ -10,7 +10,9 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use shadowguide::bench;
 use shadowguide::lights::SamplerKind;
-use shadowguide::render::{image_io, GpuScene, PathTracer, PixelFilter, PtSettings};
+use shadowguide::render::{
+    image_io, render_cpu, GpuScene, PathTracer, PixelFilter, PtSettings, SceneArrays,
+};
 use shadowguide::scene::{self, Scene};
 use shadowguide::vk::{list_devices, Context, ContextOptions, ShaderLibrary};
 
@@ -94,8 +96,17 @@ struct RenderArgs {
     /// PNG exposure in stops (the EXR is never scaled).
     #[arg(long, default_value_t = 0.0)]
     exposure: f32,
+    /// Where to render: the Vulkan path tracer, or its CPU twin (the reference renderer).
+    #[arg(long, value_enum, default_value_t = Backend::Gpu)]
+    backend: Backend,
     #[command(flatten)]
     gpu: GpuArgs,
+}
+
+#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+enum Backend {
+    Gpu,
+    Cpu,
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -183,12 +194,12 @@ fn check_validation(ctx: &Context) -> Result<()> {
     Ok(())
 }
 
-fn progress_bar(total: u64, what: &str) -> ProgressBar {
+fn progress_bar(total: u64, what: &str, unit: &str) -> ProgressBar {
     let bar = ProgressBar::with_draw_target(Some(total), ProgressDrawTarget::stderr());
     bar.set_style(
-        ProgressStyle::with_template(
-            "{msg} [{bar:40}] {pos}/{len} spp, {elapsed} elapsed, ETA {eta}",
-        )
+        ProgressStyle::with_template(&format!(
+            "{{msg}} [{{bar:40}}] {{pos}}/{{len}} {unit}, {{elapsed}} elapsed, ETA {{eta}}"
+        ))
         .unwrap()
         .progress_chars("=> "),
     );
@@ -199,20 +210,18 @@ fn progress_bar(total: u64, what: &str) -> ProgressBar {
 fn render(args: RenderArgs) -> Result<()> {
     let scene = load_scene(args.scene.as_deref())?;
     let camera = scene.camera(args.camera.as_deref())?;
-    let (ctx, shaders) = gpu_context(&args.gpu)?;
     let build = Instant::now();
-    let gpu_scene = GpuScene::upload(&ctx, &scene)?;
+    let arrays = SceneArrays::build(&scene)?;
     eprintln!(
-        "{} triangles, {} lights, BVH {} nodes (depth {}) in {:.0} ms, on {}",
+        "{} triangles, {} lights, BVH {} nodes (depth {}) in {:.0} ms",
         scene.triangles.len(),
-        gpu_scene.light_count,
-        gpu_scene.bvh.nodes.len(),
-        gpu_scene.bvh.depth,
+        arrays.light_count(),
+        arrays.bvh.nodes.len(),
+        arrays.bvh.depth,
         build.elapsed().as_secs_f64() * 1e3,
-        ctx.info().name
     );
     anyhow::ensure!(
-        gpu_scene.light_count > 0,
+        arrays.light_count() > 0,
         "the scene has no lights: no emissive triangles (emissiveFactor > 0) and no \
          KHR_lights_punctual point or spot lights; it would render black"
     );
@@ -227,14 +236,32 @@ fn render(args: RenderArgs) -> Result<()> {
         pixel_filter: args.pixel_filter,
         lambert_only: args.materials == Materials::Lambert,
     };
-    let tracer = PathTracer::new(&ctx, &shaders)?;
-    let bar = progress_bar(args.spp as u64, "render");
-    let (result, stats) = tracer.render(&gpu_scene, &camera, &settings, false, |done, _| {
-        bar.set_position(done as u64)
-    })?;
-    bar.finish_and_clear();
+    settings.check()?;
+    let (result, stats) = match args.backend {
+        Backend::Gpu => {
+            let (ctx, shaders) = gpu_context(&args.gpu)?;
+            eprintln!("on {}", ctx.info().name);
+            let gpu_scene = GpuScene::upload_arrays(&ctx, arrays)?;
+            let tracer = PathTracer::new(&ctx, &shaders)?;
+            let bar = progress_bar(args.spp as u64, "render (GPU)", "spp");
+            let out = tracer.render(&gpu_scene, &camera, &settings, false, |done, _| {
+                bar.set_position(done as u64)
+            })?;
+            bar.finish_and_clear();
+            check_validation(&ctx)?;
+            out
+        }
+        Backend::Cpu => {
+            eprintln!("on the CPU, {} threads", rayon::current_num_threads());
+            let bar = progress_bar(args.height as u64, "render (CPU)", "rows");
+            let out = render_cpu(&arrays, &camera, &settings, |done, _| {
+                bar.set_position(done as u64)
+            })?;
+            bar.finish_and_clear();
+            out
+        }
+    };
     let seconds = stats.seconds;
-    check_validation(&ctx)?;
     let image = result.image();
     image_io::check_finite(&image)?;
     let png = image_io::png_beside(&args.out);

@@ -6,7 +6,8 @@ mod common;
 use glam::Vec3;
 use shadowguide::bvh;
 use shadowguide::layout::{GpuRay, GpuTriangle, MISS};
-use shadowguide::render::{DirectRenderer, GpuScene, GpuTracer, RenderSettings};
+use shadowguide::lights::SamplerKind;
+use shadowguide::render::{GpuScene, GpuTracer, PathTracer, PixelFilter, PtSettings};
 use shadowguide::scene::{Camera, PunctualKind, PunctualLight};
 use shadowguide::vk::ShaderLibrary;
 
@@ -74,22 +75,24 @@ fn three_million_triangles_past_the_binding_limit() {
         Vec3::new(0.5, 0.0, 0.5),
         0.9,
     );
-    let image = DirectRenderer::new(&ctx, &shaders)
+    let settings = PtSettings {
+        width: 32,
+        height: 32,
+        spp: 1,
+        seed: 1,
+        max_depth: 2,
+        shadow_rays: 1,
+        sampler: SamplerKind::Power,
+        pixel_filter: PixelFilter::Box,
+        lambert_only: true,
+    };
+    let tracer = PathTracer::new(&ctx, &shaders).unwrap();
+    let image = tracer
+        .render(&gpu_scene, &above, &settings, false, |_, _| {})
         .unwrap()
-        .render(
-            &gpu_scene,
-            &above,
-            RenderSettings {
-                width: 32,
-                height: 32,
-                spp: 1,
-                seed: 1,
-            },
-            |_, _| {},
-        )
-        .unwrap();
-    let lit = image.rgb.iter().filter(|p| p[1] > 0.0).count();
-    assert!(image.rgb.iter().all(|p| p.iter().all(|c| c.is_finite())));
+        .0;
+    let lit = image.mean.iter().filter(|p| p[1] > 0.0).count();
+    assert!(image.mean.iter().all(|p| p.iter().all(|c| c.is_finite())));
     assert!(lit > 32 * 32 / 4, "only {lit} pixels lit");
     common::assert_validation_clean(&ctx);
 }

@@ -128,7 +128,6 @@ fn rust_and_glsl_layouts_agree() {
     // Push constants fit the 128 bytes every Vulkan device guarantees.
     for size in [
         std::mem::size_of::<TracePush>(),
-        std::mem::size_of::<DirectPush>(),
         std::mem::size_of::<LightProbePush>(),
         std::mem::size_of::<PtPush>(),
         std::mem::size_of::<ProbePush>(),

@@ -109,7 +109,7 @@ impl Probe {
 
 #[test]
 fn pmfs_sum_to_one_and_gpu_matches_cpu() {
-    let scene = common::many_lights(1000, 40, 1);
+    let scene = common::many_lights(1000, 40, 4.0, 1);
     let ctx = common::gpu();
     let gpu_scene = GpuScene::upload(&ctx, &scene).unwrap();
     let n = gpu_scene.light_count as usize;
@@ -187,7 +187,7 @@ fn critical(df: usize) -> f64 {
 
 #[test]
 fn sampling_frequencies_match_the_pmf() {
-    let scene = common::many_lights(1000, 40, 3);
+    let scene = common::many_lights(1000, 40, 4.0, 3);
     let ctx = common::gpu();
     let gpu_scene = GpuScene::upload(&ctx, &scene).unwrap();
     let n = gpu_scene.light_count as usize;

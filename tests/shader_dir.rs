@@ -5,7 +5,8 @@ mod common;
 use std::path::{Path, PathBuf};
 
 use glam::Vec3;
-use shadowguide::render::{DirectRenderer, GpuScene, Image, RenderSettings};
+use shadowguide::lights::SamplerKind;
+use shadowguide::render::{GpuScene, PathTracer, PixelFilter, PtImage, PtSettings};
 use shadowguide::scene::{Camera, PunctualKind, PunctualLight};
 use shadowguide::vk::{Context, ShaderLibrary};
 
@@ -28,7 +29,7 @@ fn temp_dir(name: &str) -> PathBuf {
     d
 }
 
-fn render_with(ctx: &Context, shaders: &ShaderLibrary) -> Image {
+fn render_with(ctx: &Context, shaders: &ShaderLibrary) -> PtImage {
     let mut scene = common::box_city(6);
     scene.punctual_lights.push(PunctualLight {
         name: "sun-ish".into(),
@@ -40,20 +41,22 @@ fn render_with(ctx: &Context, shaders: &ShaderLibrary) -> Image {
     let (lo, hi) = scene.bounds().unwrap();
     let camera = Camera::framing(lo, hi);
     let gpu = GpuScene::upload(ctx, &scene).unwrap();
-    DirectRenderer::new(ctx, shaders)
+    let settings = PtSettings {
+        width: 48,
+        height: 32,
+        spp: 2,
+        seed: 5,
+        max_depth: 3,
+        shadow_rays: 1,
+        sampler: SamplerKind::Hierarchy,
+        pixel_filter: PixelFilter::Box,
+        lambert_only: false,
+    };
+    let tracer = PathTracer::new(ctx, shaders).unwrap();
+    tracer
+        .render(&gpu, &camera, &settings, false, |_, _| {})
         .unwrap()
-        .render(
-            &gpu,
-            &camera,
-            RenderSettings {
-                width: 48,
-                height: 32,
-                spp: 2,
-                seed: 5,
-            },
-            |_, _| {},
-        )
-        .unwrap()
+        .0
 }
 
 #[test]
@@ -62,16 +65,16 @@ fn an_edited_shader_changes_the_result() {
     let dir = temp_dir("shaders");
     copy_glsl(&dir);
     let unedited = ShaderLibrary::compile_dir(&dir).unwrap();
-    let direct = dir.join("direct.comp");
-    let source = std::fs::read_to_string(&direct).unwrap();
-    let anchor = "radiance[pixel] += vec4(sum,";
+    let pass = dir.join("pt_accumulate.comp");
+    let source = std::fs::read_to_string(&pass).unwrap();
+    let anchor = "vec3 l = paths[i].radiance;";
     assert!(
         source.contains(anchor),
-        "direct.comp changed: update this test's anchor"
+        "pt_accumulate.comp changed: update this test's anchor"
     );
     std::fs::write(
-        &direct,
-        source.replace(anchor, "radiance[pixel] += vec4(2.0 * sum,"),
+        &pass,
+        source.replace(anchor, "vec3 l = 2.0 * paths[i].radiance;"),
     )
     .unwrap();
     let edited = ShaderLibrary::compile_dir(&dir).unwrap();
@@ -80,14 +83,14 @@ fn an_edited_shader_changes_the_result() {
     let same = render_with(&ctx, &unedited);
     let doubled = render_with(&ctx, &edited);
     assert!(
-        base.rgb.iter().any(|p| p[0] > 0.0),
+        base.mean.iter().any(|p| p[0] > 0.0),
         "the test scene rendered black"
     );
-    assert_eq!(
-        base.rgb, same.rgb,
+    assert!(
+        base.mean == same.mean,
         "shaderc's build of the same GLSL renders differently"
     );
-    for (b, d) in base.rgb.iter().zip(&doubled.rgb) {
+    for (b, d) in base.mean.iter().zip(&doubled.mean) {
         for c in 0..3 {
             assert_eq!(d[c], 2.0 * b[c]);
         }

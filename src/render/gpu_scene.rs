@@ -1,4 +1,7 @@
-//! The scene on the device: BVH, shading data, materials and lights, reached by device address.
+//! The scene as flat arrays in the GPU layout (`SceneArrays`: what the CPU twins read), and the
+//! same arrays on the device (`GpuScene`), reached by device address.
+
+use std::ops::Deref;
 
 use anyhow::Result;
 use glam::Vec3;
@@ -9,15 +12,18 @@ use crate::lights::{gpu_lights, LightSet, SamplerKind};
 use crate::scene::Scene;
 use crate::vk::{Buffer, Context};
 
-pub struct GpuScene {
+/// Every array the renderers read, built once on the CPU.
+pub struct SceneArrays {
     pub bvh: Bvh,
-    pub light_count: u32,
-    /// The lights and their samplers, as uploaded: the CPU twins use these very arrays.
+    pub vertices: Vec<GpuVertex>,
+    pub indices: Vec<GpuTriIndices>,
+    pub materials: Vec<GpuMaterial>,
+    pub textures: Vec<GpuTexture>,
+    pub texels: Vec<u32>,
+    /// The lights and their samplers.
     pub light_set: LightSet,
-    pub refs: GpuSceneRefs,
-    sampler_arrays: [[u32; 2]; 3],
-    /// Kept alive for the addresses in `refs`.
-    _buffers: Vec<Buffer>,
+    /// Per triangle: its light index, or `MISS`.
+    pub tri_lights: Vec<u32>,
 }
 
 /// Corner positions of every triangle, in scene order: what the BVH is built over.
@@ -27,14 +33,13 @@ pub fn triangle_corners(scene: &Scene) -> Vec<[Vec3; 3]> {
         .collect()
 }
 
-impl GpuScene {
-    pub fn upload(ctx: &Context, scene: &Scene) -> Result<Self> {
-        let bvh = Bvh::build(&triangle_corners(scene))?;
-        Self::upload_with_bvh(ctx, scene, bvh)
+impl SceneArrays {
+    pub fn build(scene: &Scene) -> Result<Self> {
+        Ok(Self::with_bvh(scene, Bvh::build(&triangle_corners(scene))?))
     }
 
-    pub fn upload_with_bvh(ctx: &Context, scene: &Scene, bvh: Bvh) -> Result<Self> {
-        let vertices: Vec<GpuVertex> = scene
+    pub fn with_bvh(scene: &Scene, bvh: Bvh) -> Self {
+        let vertices = scene
             .vertices
             .iter()
             .map(|v| GpuVertex {
@@ -44,7 +49,7 @@ impl GpuScene {
                 v: v.uv.y,
             })
             .collect();
-        let indices: Vec<GpuTriIndices> = scene
+        let indices = scene
             .triangles
             .iter()
             .map(|t| GpuTriIndices {
@@ -52,44 +57,88 @@ impl GpuScene {
                 material: t.material,
             })
             .collect();
-        let materials: Vec<GpuMaterial> = scene.materials.iter().map(gpu_material).collect();
+        let materials = scene.materials.iter().map(gpu_material).collect();
         let (textures, texels) = gpu_textures(scene);
         let light_set = LightSet::new(gpu_lights(scene));
-        let lights = &light_set.lights;
-        let tri_lights = triangle_lights(scene.triangles.len(), lights);
+        let tri_lights = triangle_lights(scene.triangles.len(), &light_set.lights);
+        Self {
+            bvh,
+            vertices,
+            indices,
+            materials,
+            textures,
+            texels,
+            light_set,
+            tri_lights,
+        }
+    }
+
+    pub fn light_count(&self) -> u32 {
+        self.light_set.lights.len() as u32
+    }
+}
+
+/// `SceneArrays` on the device. Derefs to the arrays, which the CPU twins read.
+pub struct GpuScene {
+    arrays: SceneArrays,
+    pub light_count: u32,
+    pub refs: GpuSceneRefs,
+    sampler_arrays: [[u32; 2]; 3],
+    /// Kept alive for the addresses in `refs`.
+    buffers: Vec<Buffer>,
+}
+
+impl Deref for GpuScene {
+    type Target = SceneArrays;
+    fn deref(&self) -> &SceneArrays {
+        &self.arrays
+    }
+}
+
+impl GpuScene {
+    pub fn upload(ctx: &Context, scene: &Scene) -> Result<Self> {
+        Self::upload_arrays(ctx, SceneArrays::build(scene)?)
+    }
+
+    pub fn upload_with_bvh(ctx: &Context, scene: &Scene, bvh: Bvh) -> Result<Self> {
+        Self::upload_arrays(ctx, SceneArrays::with_bvh(scene, bvh))
+    }
+
+    pub fn upload_arrays(ctx: &Context, arrays: SceneArrays) -> Result<Self> {
+        let a = &arrays;
+        let ls = &a.light_set;
         let buffers = vec![
-            Buffer::from_slice(ctx, "bvh nodes", &bvh.nodes)?,
-            Buffer::from_slice(ctx, "bvh triangles", &bvh.triangles)?,
-            Buffer::from_slice(ctx, "vertices", &vertices)?,
-            Buffer::from_slice(ctx, "triangle indices", &indices)?,
-            Buffer::from_slice(ctx, "materials", &materials)?,
-            Buffer::from_slice(ctx, "lights", lights)?,
-            Buffer::from_slice(ctx, "power alias table", &light_set.power.table)?,
-            Buffer::from_slice(ctx, "light hierarchy nodes", &light_set.hierarchy.nodes)?,
-            Buffer::from_slice(ctx, "light hierarchy trails", &light_set.hierarchy.trails)?,
-            Buffer::from_slice(ctx, "textures", &textures)?,
-            Buffer::from_slice(ctx, "texels", &texels)?,
-            Buffer::from_slice(ctx, "triangle lights", &tri_lights)?,
+            Buffer::from_slice(ctx, "bvh nodes", &a.bvh.nodes)?,
+            Buffer::from_slice(ctx, "bvh triangles", &a.bvh.triangles)?,
+            Buffer::from_slice(ctx, "vertices", &a.vertices)?,
+            Buffer::from_slice(ctx, "triangle indices", &a.indices)?,
+            Buffer::from_slice(ctx, "materials", &a.materials)?,
+            Buffer::from_slice(ctx, "lights", &ls.lights)?,
+            Buffer::from_slice(ctx, "power alias table", &ls.power.table)?,
+            Buffer::from_slice(ctx, "light hierarchy nodes", &ls.hierarchy.nodes)?,
+            Buffer::from_slice(ctx, "light hierarchy trails", &ls.hierarchy.trails)?,
+            Buffer::from_slice(ctx, "textures", &a.textures)?,
+            Buffer::from_slice(ctx, "texels", &a.texels)?,
+            Buffer::from_slice(ctx, "triangle lights", &a.tri_lights)?,
         ];
-        let a = |i: usize| split_address(buffers[i].address());
+        let at = |i: usize| split_address(buffers[i].address());
         let refs = GpuSceneRefs {
-            nodes: a(0),
-            triangles: a(1),
-            vertices: a(2),
-            indices: a(3),
-            materials: a(4),
-            lights: a(5),
-            textures: a(9),
-            texels: a(10),
-            tri_lights: a(11),
+            nodes: at(0),
+            triangles: at(1),
+            vertices: at(2),
+            indices: at(3),
+            materials: at(4),
+            lights: at(5),
+            textures: at(9),
+            texels: at(10),
+            tri_lights: at(11),
         };
         Ok(Self {
-            bvh,
-            light_count: lights.len() as u32,
-            sampler_arrays: [a(6), a(7), a(8)],
-            light_set,
+            light_count: arrays.light_count(),
+            sampler_arrays: [at(6), at(7), at(8)],
+            arrays,
             refs,
-            _buffers: buffers,
+            buffers,
         })
     }
 
@@ -107,7 +156,7 @@ impl GpuScene {
 
     /// Bytes on the device.
     pub fn device_bytes(&self) -> u64 {
-        self._buffers.iter().map(|b| b.size()).sum()
+        self.buffers.iter().map(|b| b.size()).sum()
     }
 }
 

@@ -1,13 +1,15 @@
 //! The one place that drives `vk` with scene, BVH and lights: uploads, passes, read-backs.
 
-mod direct;
+mod camera;
+mod cpu;
 pub mod gpu_scene;
 pub mod image_io;
 mod path_tracer;
 pub mod rays;
 mod tracer;
 
-pub use direct::{camera_to_gpu, DirectRenderer, Image, RenderSettings};
-pub use gpu_scene::GpuScene;
+pub use camera::{camera_to_gpu, Image};
+pub use cpu::render_cpu;
+pub use gpu_scene::{GpuScene, SceneArrays};
 pub use path_tracer::{PathTracer, PixelFilter, PtImage, PtSettings, PtStats};
 pub use tracer::GpuTracer;

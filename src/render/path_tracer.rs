@@ -4,7 +4,7 @@
 
 use anyhow::{ensure, Result};
 
-use super::direct::camera_to_gpu;
+use super::camera::camera_to_gpu;
 use super::gpu_scene::GpuScene;
 use crate::layout::*;
 use crate::lights::SamplerKind;

@@ -3,7 +3,7 @@
 
 use glam::Vec3;
 
-use super::direct::camera_to_gpu;
+use super::camera::camera_to_gpu;
 use crate::layout::{GpuHit, GpuRay, MISS};
 use crate::rng::Rng;
 use crate::scene::{Camera, Scene};

@@ -53,7 +53,8 @@ impl ShaderLibrary {
             shaderc::EnvVersion::Vulkan1_2 as u32,
         );
         options.set_source_language(shaderc::SourceLanguage::GLSL);
-        options.set_optimization_level(shaderc::OptimizationLevel::Performance);
+        // As build.rs runs glslangValidator: unoptimized, so both paths give the same SPIR-V results.
+        options.set_optimization_level(shaderc::OptimizationLevel::Zero);
         let inc = include_dir.clone();
         options.set_include_callback(move |name, kind, from, _depth| {
             let mut candidates = Vec::new();

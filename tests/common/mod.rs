@@ -179,8 +179,8 @@ pub fn add_box(scene: &mut Scene, lo: Vec3, hi: Vec3, material: u32) {
 }
 
 /// `triangles` emissive triangles scattered through a 10³ box with random orientations, sides and
-/// powers spanning four decades, plus `punctual` point and as many spot lights.
-pub fn many_lights(triangles: usize, punctual: usize, seed: u32) -> Scene {
+/// powers spanning `decades`, plus `punctual` point and as many spot lights.
+pub fn many_lights(triangles: usize, punctual: usize, decades: f32, seed: u32) -> Scene {
     use shadowguide::scene::{PunctualKind, PunctualLight};
     let mut scene = Scene::default();
     let mut rng = Rng::seed(seed, 17, 4);
@@ -190,7 +190,7 @@ pub fn many_lights(triangles: usize, punctual: usize, seed: u32) -> Scene {
         let size = 0.05 + 0.4 * r();
         let mut corner = || c + (Vec3::new(r(), r(), r()) - 0.5) * size;
         let p = [corner(), corner(), corner()];
-        let power = 10f32.powf(4.0 * r() - 1.0);
+        let power = 10f32.powf(decades * r() - 1.0);
         let colour = Vec3::new(0.5 + r(), 0.5 + r(), 0.5 + r());
         scene.materials.push(Material {
             name: format!("emitter {i}"),
@@ -204,7 +204,7 @@ pub fn many_lights(triangles: usize, punctual: usize, seed: u32) -> Scene {
     for i in 0..2 * punctual {
         let position = Vec3::new(r(), r(), r()) * 10.0;
         let direction = (Vec3::new(r(), r(), r()) - 0.5).normalize_or(Vec3::NEG_Y);
-        let intensity = Vec3::splat(10f32.powf(3.0 * r()));
+        let intensity = Vec3::splat(10f32.powf(0.75 * decades * r()));
         let kind = if i % 2 == 0 {
             PunctualKind::Point
         } else {
@@ -223,4 +223,44 @@ pub fn many_lights(triangles: usize, punctual: usize, seed: u32) -> Scene {
         });
     }
     scene
+}
+
+/// A Lambertian square `[-h, h]²` at y = 0 facing up, albedo `albedo`.
+pub fn floor(half: f32, albedo: f32) -> Scene {
+    let mut scene = Scene {
+        materials: vec![Material {
+            base_color: [albedo, albedo, albedo, 1.0],
+            ..Material::default()
+        }],
+        ..Default::default()
+    };
+    add_quad(
+        &mut scene,
+        [
+            Vec3::new(-half, 0.0, -half),
+            Vec3::new(-half, 0.0, half),
+            Vec3::new(half, 0.0, half),
+            Vec3::new(half, 0.0, -half),
+        ],
+        0,
+    );
+    scene
+}
+
+/// A quad from corners in counter-clockwise order seen from its front.
+pub fn add_quad(scene: &mut Scene, c: [Vec3; 4], material: u32) {
+    push_triangle(scene, [c[0], c[1], c[2]], material);
+    push_triangle(scene, [c[0], c[2], c[3]], material);
+}
+
+/// Adds an emissive material and returns its index.
+pub fn add_emitter(scene: &mut Scene, radiance: Vec3, double_sided: bool) -> u32 {
+    scene.materials.push(Material {
+        name: "emitter".into(),
+        base_color: [0.0, 0.0, 0.0, 1.0],
+        emission: radiance,
+        double_sided,
+        ..Material::default()
+    });
+    scene.materials.len() as u32 - 1
 }

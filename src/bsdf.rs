@@ -1,0 +1,150 @@
+//! The Rust twin of `glsl/include/bsdf.glsl`: Lambert, and glTF metallic-roughness (GGX, height-
+//! correlated Smith, visible-normal sampling; Lambert diffuse under a dielectric Fresnel), in a
+//! local frame with the normal on +z.
+
+use glam::Vec3;
+use std::f32::consts::PI;
+
+#[derive(Clone, Copy, Debug)]
+pub struct Bsdf {
+    pub base_color: Vec3,
+    pub metallic: f32,
+    /// GGX alpha: glTF roughness squared, clamped away from a mirror.
+    pub alpha: f32,
+    pub lambert: bool,
+}
+
+impl Bsdf {
+    pub fn new(base_color: Vec3, metallic: f32, roughness: f32, lambert_only: bool) -> Self {
+        let r = roughness.clamp(0.0, 1.0);
+        Self {
+            base_color,
+            metallic: metallic.clamp(0.0, 1.0),
+            alpha: (r * r).max(2e-3),
+            lambert: lambert_only,
+        }
+    }
+
+    /// Probability of sampling the specular lobe.
+    pub fn specular_probability(&self) -> f32 {
+        let f0 = Vec3::splat(0.04).lerp(self.base_color, self.metallic);
+        let spec = luminance(f0);
+        let diff = luminance(self.base_color) * (1.0 - self.metallic);
+        if diff <= 0.0 {
+            return 1.0;
+        }
+        (spec / (spec + diff)).clamp(0.1, 0.9)
+    }
+
+    pub fn eval(&self, wo: Vec3, wi: Vec3) -> Vec3 {
+        if wo.z <= 0.0 || wi.z <= 0.0 {
+            return Vec3::ZERO;
+        }
+        if self.lambert {
+            return self.base_color / PI;
+        }
+        let h = (wo + wi).normalize();
+        let voh = wo.dot(h);
+        let dg = ggx_d(h, self.alpha) * smith_g2(wo, wi, self.alpha) / (4.0 * wo.z * wi.z);
+        let f_dielectric = schlick(Vec3::splat(0.04), voh);
+        let f_metal = schlick(self.base_color, voh);
+        let dielectric = (Vec3::ONE - f_dielectric) * self.base_color / PI + f_dielectric * dg;
+        let metal = f_metal * dg;
+        dielectric.lerp(metal, self.metallic)
+    }
+
+    pub fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
+        if wo.z <= 0.0 || wi.z <= 0.0 {
+            return 0.0;
+        }
+        let diffuse = wi.z / PI;
+        if self.lambert {
+            return diffuse;
+        }
+        let h = (wo + wi).normalize();
+        let spec = ggx_d(h, self.alpha) * smith_g1(wo, self.alpha) / (4.0 * wo.z);
+        let ps = self.specular_probability();
+        ps * spec + (1.0 - ps) * diffuse
+    }
+
+    /// A direction wi, or None; `u[2]` picks the lobe.
+    pub fn sample(&self, wo: Vec3, u: [f32; 3]) -> Option<Vec3> {
+        if wo.z <= 0.0 {
+            return None;
+        }
+        let wi = if self.lambert || u[2] >= self.specular_probability() {
+            cosine_hemisphere(u[0], u[1])
+        } else {
+            let h = sample_vndf(wo, self.alpha, u[0], u[1]);
+            2.0 * wo.dot(h) * h - wo
+        };
+        (wi.z > 0.0).then_some(wi)
+    }
+}
+
+pub fn luminance(c: Vec3) -> f32 {
+    c.dot(Vec3::new(0.2126, 0.7152, 0.0722))
+}
+
+fn ggx_d(h: Vec3, a: f32) -> f32 {
+    let a2 = a * a;
+    let t = h.z * h.z * (a2 - 1.0) + 1.0;
+    a2 / (PI * t * t)
+}
+
+fn smith_lambda(w: Vec3, a: f32) -> f32 {
+    let z2 = w.z * w.z;
+    let tan2 = (1.0 - z2).max(0.0) / z2.max(1e-12);
+    0.5 * ((1.0 + a * a * tan2).sqrt() - 1.0)
+}
+
+fn smith_g1(w: Vec3, a: f32) -> f32 {
+    1.0 / (1.0 + smith_lambda(w, a))
+}
+
+fn smith_g2(wo: Vec3, wi: Vec3, a: f32) -> f32 {
+    1.0 / (1.0 + smith_lambda(wo, a) + smith_lambda(wi, a))
+}
+
+fn schlick(f0: Vec3, cos_theta: f32) -> Vec3 {
+    let m = 1.0 - cos_theta.clamp(0.0, 1.0);
+    let m2 = m * m;
+    f0 + (Vec3::ONE - f0) * (m2 * m2 * m)
+}
+
+pub fn cosine_hemisphere(u1: f32, u2: f32) -> Vec3 {
+    let r = u1.sqrt();
+    let phi = 2.0 * PI * u2;
+    Vec3::new(r * phi.cos(), r * phi.sin(), (1.0 - u1).max(0.0).sqrt())
+}
+
+/// Heitz 2018, "Sampling the GGX Distribution of Visible Normals".
+fn sample_vndf(wo: Vec3, a: f32, u1: f32, u2: f32) -> Vec3 {
+    let vh = Vec3::new(a * wo.x, a * wo.y, wo.z).normalize();
+    let lensq = vh.x * vh.x + vh.y * vh.y;
+    let t1 = if lensq > 0.0 {
+        Vec3::new(-vh.y, vh.x, 0.0) / lensq.sqrt()
+    } else {
+        Vec3::X
+    };
+    let t2 = vh.cross(t1);
+    let r = u1.sqrt();
+    let phi = 2.0 * PI * u2;
+    let p1 = r * phi.cos();
+    let mut p2 = r * phi.sin();
+    let s = 0.5 * (1.0 + vh.z);
+    p2 = (1.0 - s) * (1.0 - p1 * p1).max(0.0).sqrt() + s * p2;
+    let nh = p1 * t1 + p2 * t2 + (1.0 - p1 * p1 - p2 * p2).max(0.0).sqrt() * vh;
+    Vec3::new(a * nh.x, a * nh.y, nh.z.max(1e-6)).normalize()
+}
+
+/// An orthonormal basis around unit n (Duff et al. 2017), as `basis()` in bsdf.glsl.
+pub fn basis(n: Vec3) -> (Vec3, Vec3) {
+    let s = if n.z >= 0.0 { 1.0 } else { -1.0 };
+    let a = -1.0 / (s + n.z);
+    let c = n.x * n.y * a;
+    (
+        Vec3::new(1.0 + s * n.x * n.x * a, s * c, -s * n.x),
+        Vec3::new(c, s + n.y * n.y * a, -n.y),
+    )
+}

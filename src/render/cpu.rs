@@ -1,0 +1,380 @@
+//! The CPU reference renderer: the path tracer of the `pt_*.comp` passes written as one plain loop
+//! per path over the same `SceneArrays`, the same samplers, BSDFs, textures and random numbers.
+//! Used for references and to check the GPU statistically.
+
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::Instant;
+
+use anyhow::Result;
+use glam::{Vec2, Vec3};
+use rayon::prelude::*;
+
+use super::camera::camera_to_gpu;
+use super::gpu_scene::SceneArrays;
+use super::path_tracer::{PixelFilter, PtImage, PtSettings, PtStats};
+use crate::bsdf::{basis, Bsdf};
+use crate::bvh;
+use crate::layout::*;
+use crate::lights::{LightSampler, ShadingPoint};
+use crate::rng::Rng;
+use crate::scene::Camera;
+use crate::texture;
+
+fn v3(a: [f32; 3]) -> Vec3 {
+    Vec3::from_array(a)
+}
+
+fn v4(a: [f32; 4]) -> Vec3 {
+    Vec3::new(a[0], a[1], a[2])
+}
+
+fn power_heuristic(a: f32, b: f32) -> f32 {
+    let (a2, b2) = (a * a, b * b);
+    if a2 + b2 > 0.0 {
+        a2 / (a2 + b2)
+    } else {
+        0.0
+    }
+}
+
+fn tent(u: f32) -> f32 {
+    if u < 0.5 {
+        (2.0 * u).sqrt() - 1.0
+    } else {
+        1.0 - (2.0 - 2.0 * u).sqrt()
+    }
+}
+
+/// Offset along the normal on the side of `toward` (as `offset_origin` in shading.glsl).
+fn offset_origin(p: Vec3, n: Vec3, toward: Vec3) -> Vec3 {
+    let scale = 1e-4 * p.abs().max_element().max(1.0);
+    p + if n.dot(toward) >= 0.0 { n } else { -n } * scale
+}
+
+struct Surface {
+    position: Vec3,
+    geometric_normal: Vec3,
+    shading_normal: Vec3,
+    uv: Vec2,
+    material: u32,
+}
+
+struct LightPoint {
+    wi: Vec3,
+    dist: f32,
+    li: Vec3,
+    pdf: f32,
+    delta: bool,
+}
+
+struct Tracer<'a> {
+    a: &'a SceneArrays,
+    sampler: &'a dyn LightSampler,
+    settings: &'a PtSettings,
+    shadow_rays: AtomicU64,
+}
+
+impl Tracer<'_> {
+    fn surface(&self, hit: &GpuHit) -> Surface {
+        let tri = self.a.indices[hit.tri as usize];
+        let [va, vb, vc] = tri.idx.map(|i| self.a.vertices[i as usize]);
+        let w = 1.0 - hit.u - hit.v;
+        let (pa, pb, pc) = (v3(va.position), v3(vb.position), v3(vc.position));
+        let ng = (pb - pa).cross(pc - pa).normalize();
+        let n = w * v3(va.normal) + hit.u * v3(vb.normal) + hit.v * v3(vc.normal);
+        let uv = |x: GpuVertex| Vec2::new(x.u, x.v);
+        Surface {
+            position: w * pa + hit.u * pb + hit.v * pc,
+            geometric_normal: ng,
+            shading_normal: if n.length_squared() > 0.0 {
+                n.normalize()
+            } else {
+                ng
+            },
+            uv: w * uv(va) + hit.u * uv(vb) + hit.v * uv(vc),
+            material: tri.material,
+        }
+    }
+
+    fn texture(&self, index: u32, uv: Vec2) -> glam::Vec4 {
+        texture::sample(&self.a.textures[index as usize], &self.a.texels, uv)
+    }
+
+    fn emitted(&self, m: &GpuMaterial, uv: Vec2) -> Vec3 {
+        let e = v3(m.emission);
+        if m.emissive_texture != MISS {
+            e * self.texture(m.emissive_texture, uv).truncate()
+        } else {
+            e
+        }
+    }
+
+    fn sample_light_point(&self, light: &GpuLight, p: Vec3, u: Vec2) -> Option<LightPoint> {
+        let kind = light.kind & 0xff;
+        if kind == LIGHT_TRIANGLE {
+            let su = u.x.sqrt();
+            let b = Vec2::new(su * (1.0 - u.y), su * u.y);
+            let x = v4(light.a) + b.x * v4(light.b) + b.y * v4(light.c);
+            let d = x - p;
+            let dist2 = d.length_squared();
+            if dist2 <= 0.0 {
+                return None;
+            }
+            let dist = dist2.sqrt();
+            let wi = d / dist;
+            let nl = v4(light.b).cross(v4(light.c)).normalize();
+            let mut cos_l = nl.dot(-wi);
+            if light.kind & LIGHT_TWO_SIDED != 0 {
+                cos_l = cos_l.abs();
+            }
+            if cos_l <= 0.0 {
+                return None;
+            }
+            let tri = self.a.indices[light.b[3].to_bits() as usize];
+            let m = &self.a.materials[tri.material as usize];
+            let uv = if m.emissive_texture != MISS {
+                let [v0, v1, v2] = tri.idx.map(|i| self.a.vertices[i as usize]);
+                let uv = |x: GpuVertex| Vec2::new(x.u, x.v);
+                (1.0 - b.x - b.y) * uv(v0) + b.x * uv(v1) + b.y * uv(v2)
+            } else {
+                Vec2::ZERO
+            };
+            return Some(LightPoint {
+                wi,
+                dist,
+                li: self.emitted(m, uv),
+                pdf: dist2 / (cos_l * light.a[3]),
+                delta: false,
+            });
+        }
+        let d = v4(light.a) - p;
+        let dist2 = d.length_squared();
+        if dist2 <= 0.0 {
+            return None;
+        }
+        let dist = dist2.sqrt();
+        let wi = d / dist;
+        let mut li = v3(light.emission) / dist2;
+        if kind == LIGHT_SPOT {
+            let cos_d = v4(light.b).dot(-wi);
+            let ramp = ((cos_d - light.b[3]) / (light.c[0] - light.b[3]).max(1e-4)).clamp(0.0, 1.0);
+            li *= ramp * ramp;
+        }
+        Some(LightPoint {
+            wi,
+            dist,
+            li,
+            pdf: 1.0,
+            delta: true,
+        })
+    }
+
+    fn occluded(&self, origin: Vec3, target: Vec3) -> bool {
+        let to = target - origin;
+        let reach = to.length();
+        let ray = GpuRay {
+            origin: origin.to_array(),
+            tmin: 0.0,
+            dir: (to / reach).to_array(),
+            tmax: reach * (1.0 - 1e-4),
+        };
+        self.shadow_rays.fetch_add(1, Ordering::Relaxed);
+        bvh::trace(&self.a.bvh.nodes, &self.a.bvh.triangles, &ray, true).tri != MISS
+    }
+
+    /// One camera path: its radiance estimate.
+    fn path(&self, camera: &GpuCamera, pixel: u32, sample: u32) -> Vec3 {
+        let s = self.settings;
+        let k_count = s.shadow_rays;
+        let mut rng = Rng::seed(pixel, sample, s.seed);
+        let u = Vec2::new(rng.next_f32(), rng.next_f32());
+        let offset = match s.pixel_filter {
+            PixelFilter::Center => Vec2::splat(0.5),
+            PixelFilter::Tent => Vec2::splat(0.5) + Vec2::new(tent(u.x), tent(u.y)),
+            PixelFilter::Box => u,
+        };
+        let film = (Vec2::new((pixel % s.width) as f32, (pixel / s.width) as f32) + offset)
+            / Vec2::new(s.width as f32, s.height as f32);
+        let ndc = Vec2::new(2.0 * film.x - 1.0, 1.0 - 2.0 * film.y);
+        let dir =
+            (v4(camera.forward) + ndc.x * v4(camera.right) + ndc.y * v4(camera.up)).normalize();
+        let mut ray = GpuRay {
+            origin: v4(camera.origin).to_array(),
+            tmin: 0.0,
+            dir: dir.to_array(),
+            tmax: f32::INFINITY,
+        };
+        let mut beta = Vec3::ONE;
+        let mut radiance = Vec3::ZERO;
+        let (mut prev_p, mut prev_n, mut prev_pdf) = (Vec3::ZERO, Vec3::ZERO, 0.0f32);
+        for depth in 0..=s.max_depth {
+            let hit = bvh::trace(&self.a.bvh.nodes, &self.a.bvh.triangles, &ray, false);
+            if hit.tri == MISS {
+                break;
+            }
+            let surf = self.surface(&hit);
+            let m = &self.a.materials[surf.material as usize];
+            let wo = -v3(ray.dir);
+            let emits = m.flags & MATERIAL_DOUBLE_SIDED != 0 || surf.geometric_normal.dot(wo) > 0.0;
+            if v3(m.emission) != Vec3::ZERO && emits {
+                let le = self.emitted(m, surf.uv);
+                let light = self.a.tri_lights[hit.tri as usize];
+                let mut weight = 1.0;
+                if depth > 0 && light != MISS {
+                    let l = &self.a.light_set.lights[light as usize];
+                    let cos_l = surf.geometric_normal.dot(wo).abs();
+                    let ctx = ShadingPoint {
+                        p: prev_p,
+                        n: prev_n,
+                    };
+                    let pdf_light =
+                        self.sampler.pmf(&ctx, light) * hit.t * hit.t / (cos_l * l.a[3]);
+                    weight = power_heuristic(prev_pdf, k_count as f32 * pdf_light);
+                }
+                radiance += beta * le * weight;
+            }
+            if depth >= s.max_depth {
+                break;
+            }
+            let (mut ng, mut ns) = (surf.geometric_normal, surf.shading_normal);
+            if ng.dot(wo) < 0.0 {
+                ng = -ng;
+                ns = -ns;
+            }
+            let mut base = Vec3::new(m.base_color[0], m.base_color[1], m.base_color[2]);
+            if m.base_color_texture != MISS {
+                base *= self.texture(m.base_color_texture, surf.uv).truncate();
+            }
+            let bsdf = Bsdf::new(
+                base,
+                if s.lambert_only { 0.0 } else { m.metallic },
+                m.roughness,
+                s.lambert_only,
+            );
+            let (tx, ty) = basis(ns);
+            let local = |w: Vec3| Vec3::new(w.dot(tx), w.dot(ty), w.dot(ns));
+            let wo_local = local(wo);
+
+            let ctx = ShadingPoint {
+                p: surf.position,
+                n: ng,
+            };
+            for _ in 0..k_count {
+                let u_light = rng.next_f32();
+                let u_point = Vec2::new(rng.next_f32(), rng.next_f32());
+                let Some((light, pmf)) = self.sampler.sample(&ctx, u_light) else {
+                    continue;
+                };
+                if pmf <= 0.0 {
+                    continue;
+                }
+                let l = &self.a.light_set.lights[light as usize];
+                let Some(lp) = self.sample_light_point(l, surf.position, u_point) else {
+                    continue;
+                };
+                if ng.dot(lp.wi) <= 0.0 {
+                    continue;
+                }
+                let wi_local = local(lp.wi);
+                let f = bsdf.eval(wo_local, wi_local);
+                if f == Vec3::ZERO || lp.li == Vec3::ZERO {
+                    continue;
+                }
+                let pdf_light = pmf * lp.pdf;
+                let weight = if lp.delta {
+                    1.0
+                } else {
+                    power_heuristic(k_count as f32 * pdf_light, bsdf.pdf(wo_local, wi_local))
+                };
+                let contribution =
+                    beta * f * wi_local.z * lp.li * weight / (pdf_light * k_count as f32);
+                let origin = offset_origin(surf.position, ng, lp.wi);
+                if !self.occluded(origin, surf.position + lp.wi * lp.dist) {
+                    radiance += contribution;
+                }
+            }
+
+            let u_bsdf = [rng.next_f32(), rng.next_f32(), rng.next_f32()];
+            let Some(wi_local) = bsdf.sample(wo_local, u_bsdf) else {
+                break;
+            };
+            let wi = wi_local.x * tx + wi_local.y * ty + wi_local.z * ns;
+            let pdf = bsdf.pdf(wo_local, wi_local);
+            let f = bsdf.eval(wo_local, wi_local);
+            if pdf <= 0.0 || ng.dot(wi) <= 0.0 || f == Vec3::ZERO {
+                break;
+            }
+            beta *= f * wi_local.z / pdf;
+            let m_beta = beta.max_element();
+            if m_beta < 1.0 && depth + 1 > 1 {
+                let q = (1.0 - m_beta).max(0.0);
+                if rng.next_f32() < q {
+                    break;
+                }
+                beta /= 1.0 - q;
+            }
+            ray = GpuRay {
+                origin: offset_origin(surf.position, ng, wi).to_array(),
+                tmin: 0.0,
+                dir: wi.to_array(),
+                tmax: f32::INFINITY,
+            };
+            prev_p = surf.position;
+            prev_n = ng;
+            prev_pdf = pdf;
+        }
+        radiance
+    }
+}
+
+/// Renders on all cores; `progress(rows_done, rows)` as rows finish.
+pub fn render_cpu(
+    arrays: &SceneArrays,
+    camera: &Camera,
+    settings: &PtSettings,
+    progress: impl Fn(u32, u32) + Sync,
+) -> Result<(PtImage, PtStats)> {
+    settings.check()?;
+    let tracer = Tracer {
+        a: arrays,
+        sampler: arrays.light_set.sampler(settings.sampler),
+        settings,
+        shadow_rays: AtomicU64::new(0),
+    };
+    let cam = camera_to_gpu(camera, settings.width, settings.height);
+    let start = Instant::now();
+    let rows_done = AtomicU64::new(0);
+    let (w, h) = (settings.width, settings.height);
+    let rows: Vec<Vec<([f32; 4], [f32; 4])>> = (0..h)
+        .into_par_iter()
+        .map(|y| {
+            let row = (0..w)
+                .map(|x| {
+                    let pixel = y * w + x;
+                    let (mut sum, mut sum2) = (Vec3::ZERO, Vec3::ZERO);
+                    for sample in 0..settings.spp {
+                        let l = tracer.path(&cam, pixel, sample);
+                        sum += l;
+                        sum2 += l * l;
+                    }
+                    (
+                        sum.extend(settings.spp as f32).to_array(),
+                        sum2.extend(0.0).to_array(),
+                    )
+                })
+                .collect();
+            progress(rows_done.fetch_add(1, Ordering::Relaxed) as u32 + 1, h);
+            row
+        })
+        .collect();
+    let (s, s2): (Vec<[f32; 4]>, Vec<[f32; 4]>) = rows.into_iter().flatten().unzip();
+    let mut image = PtImage::from_sums(w, h, &s, &s2);
+    image.shadow_rays = tracer.shadow_rays.load(Ordering::Relaxed) as f64;
+    Ok((
+        image,
+        PtStats {
+            seconds: start.elapsed().as_secs_f64(),
+            passes: Vec::new(),
+        },
+    ))
+}

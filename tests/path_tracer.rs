@@ -1,0 +1,304 @@
+//! The path tracer on the GPU and its CPU twin: closed forms, unbiasedness across light samplers,
+//! and GPU against CPU within error bars.
+
+mod common;
+
+use glam::Vec3;
+use shadowguide::lights::SamplerKind;
+use shadowguide::render::{
+    render_cpu, GpuScene, PathTracer, PixelFilter, PtImage, PtSettings, SceneArrays,
+};
+use shadowguide::scene::{Camera, PunctualKind, PunctualLight, Scene};
+use shadowguide::vk::{Context, ShaderLibrary};
+
+fn settings(width: u32, height: u32, spp: u32, max_depth: u32) -> PtSettings {
+    PtSettings {
+        width,
+        height,
+        spp,
+        seed: 7,
+        max_depth,
+        shadow_rays: 1,
+        sampler: SamplerKind::Hierarchy,
+        pixel_filter: PixelFilter::Box,
+        lambert_only: true,
+    }
+}
+
+fn gpu_render(ctx: &Context, scene: &Scene, camera: &Camera, s: &PtSettings) -> PtImage {
+    let gpu = GpuScene::upload(ctx, scene).unwrap();
+    let tracer = PathTracer::new(ctx, &ShaderLibrary::embedded().unwrap()).unwrap();
+    tracer.render(&gpu, camera, s, false, |_, _| {}).unwrap().0
+}
+
+fn cpu_render(scene: &Scene, camera: &Camera, s: &PtSettings) -> PtImage {
+    render_cpu(&SceneArrays::build(scene).unwrap(), camera, s, |_, _| {})
+        .unwrap()
+        .0
+}
+
+/// The point on the y = 0 plane seen through pixel (x, y)'s centre.
+fn floor_point(camera: &Camera, s: &PtSettings, x: u32, y: u32) -> Vec3 {
+    let rays = shadowguide::render::rays::primary_rays(camera, s.width, s.height);
+    let r = rays[(y * s.width + x) as usize];
+    let (o, d) = (Vec3::from_array(r.origin), Vec3::from_array(r.dir));
+    o + d * (-o.y / d.y)
+}
+
+const PIXELS: [(u32, u32); 5] = [(16, 16), (3, 5), (28, 4), (6, 27), (25, 22)];
+
+#[test]
+fn lambertian_plane_under_a_point_light() {
+    let mut scene = common::floor(10.0, 0.5);
+    let light = Vec3::new(0.3, 1.5, -0.2);
+    let intensity = 7.0;
+    scene.punctual_lights.push(PunctualLight {
+        name: "point".into(),
+        position: light,
+        direction: -Vec3::Y,
+        intensity: Vec3::splat(intensity),
+        kind: PunctualKind::Point,
+    });
+    let camera = Camera::look_at("above", Vec3::new(0.0, 3.0, 1.0), Vec3::ZERO, 0.9);
+    let s = PtSettings {
+        pixel_filter: PixelFilter::Center,
+        ..settings(32, 32, 4, 1)
+    };
+    let ctx = common::gpu();
+    for (who, image) in [
+        ("GPU", gpu_render(&ctx, &scene, &camera, &s)),
+        ("CPU", cpu_render(&scene, &camera, &s)),
+    ] {
+        for (x, y) in PIXELS {
+            let p = floor_point(&camera, &s, x, y);
+            let d = light - p;
+            let expected =
+                0.5 / std::f32::consts::PI * intensity * (d.y / d.length()) / d.length_squared();
+            let got = image.mean[(y * s.width + x) as usize][1];
+            assert!(
+                (got - expected).abs() <= 0.01 * expected,
+                "{who} pixel ({x},{y}): {got} vs {expected}"
+            );
+        }
+    }
+    common::assert_validation_clean(&ctx);
+}
+
+/// Configuration factor from a point to a parallel rectangle `a × b` with one corner straight
+/// above it at height h (Howell's catalogue, B-3).
+fn corner_factor(a: f32, b: f32, h: f32) -> f32 {
+    let (x, y) = (a / h, b / h);
+    let (sx, sy) = ((1.0 + x * x).sqrt(), (1.0 + y * y).sqrt());
+    (x / sx * (y / sx).atan() + y / sy * (x / sy).atan()) / (2.0 * std::f32::consts::PI)
+}
+
+#[test]
+fn lambertian_plane_under_a_small_area_light() {
+    let mut scene = common::floor(10.0, 0.6);
+    let le = 5.0;
+    let emitter = common::add_emitter(&mut scene, Vec3::splat(le), false);
+    let (c, half, h) = (Vec3::new(0.1, 1.0, 0.0), 0.1, 1.0);
+    // Facing down: counter-clockwise seen from below.
+    let q = |dx: f32, dz: f32| c + Vec3::new(dx, 0.0, dz);
+    common::add_quad(
+        &mut scene,
+        [
+            q(-half, -half),
+            q(half, -half),
+            q(half, half),
+            q(-half, half),
+        ],
+        emitter,
+    );
+    let camera = Camera::look_at("above", Vec3::new(0.0, 3.0, 1.5), Vec3::ZERO, 0.7);
+    let s = PtSettings {
+        pixel_filter: PixelFilter::Center,
+        shadow_rays: 4,
+        ..settings(32, 32, 256, 1)
+    };
+    let ctx = common::gpu();
+    for (who, image) in [
+        ("GPU", gpu_render(&ctx, &scene, &camera, &s)),
+        ("CPU", cpu_render(&scene, &camera, &s)),
+    ] {
+        for (x, y) in PIXELS {
+            let p = floor_point(&camera, &s, x, y);
+            // The light as four rectangles with a corner above p (signed: p may lie outside it).
+            let (x0, x1, z0, z1) = (
+                c.x - half - p.x,
+                c.x + half - p.x,
+                c.z - half - p.z,
+                c.z + half - p.z,
+            );
+            let f = |u: f32, v: f32| u.signum() * v.signum() * corner_factor(u.abs(), v.abs(), h);
+            let factor = f(x1, z1) - f(x0, z1) - f(x1, z0) + f(x0, z0);
+            let expected = 0.6 * le * factor;
+            let i = (y * s.width + x) as usize;
+            let got = image.mean[i][0];
+            let sigma = image.variance_of_mean[i][0].sqrt();
+            assert!(
+                (got - expected).abs() <= 0.01 * expected + 3.0 * sigma,
+                "{who} pixel ({x},{y}): {got} ± {sigma} vs {expected}"
+            );
+            assert!(
+                sigma < 0.005 * expected,
+                "{who}: too noisy to test 1% ({sigma} of {expected})"
+            );
+        }
+    }
+    common::assert_validation_clean(&ctx);
+}
+
+/// A floor with walls and boxes under many lights of varied power and orientation.
+fn many_light_room() -> (Scene, Camera) {
+    let mut scene = common::many_lights(300, 10, 1.5, 9);
+    let floor_material = scene.materials.len() as u32;
+    scene.materials.push(shadowguide::scene::Material {
+        base_color: [0.6, 0.6, 0.6, 1.0],
+        ..Default::default()
+    });
+    let v = Vec3::new;
+    // The floor lies well below the lights (y ∈ [0, 10]) so that no light touches a surface.
+    let y = -3.0;
+    common::add_quad(
+        &mut scene,
+        [
+            v(-1.0, y, -1.0),
+            v(-1.0, y, 11.0),
+            v(11.0, y, 11.0),
+            v(11.0, y, -1.0),
+        ],
+        floor_material,
+    );
+    for i in 0..4 {
+        let lo = v(1.0 + 2.2 * i as f32, y, 3.0 + (i % 2) as f32 * 2.0);
+        common::add_box(
+            &mut scene,
+            lo,
+            lo + v(1.0, 1.5 + 0.5 * i as f32, 1.0),
+            floor_material,
+        );
+    }
+    let camera = Camera::look_at("main", v(5.0, 4.0, 17.0), v(5.0, -2.0, 4.0), 0.9);
+    (scene, camera)
+}
+
+/// The image's mean (all channels) and that mean's standard error.
+fn image_mean(img: &PtImage) -> (f64, f64) {
+    let n = img.mean.len() as f64;
+    let mean = img
+        .mean
+        .iter()
+        .map(|p| (p[0] + p[1] + p[2]) as f64)
+        .sum::<f64>()
+        / n;
+    let var: f64 = img
+        .variance_of_mean
+        .iter()
+        .map(|v| (v[0] + v[1] + v[2]) as f64)
+        .sum();
+    (mean, var.sqrt() / n)
+}
+
+/// Means agree within 1% and within four standard errors, and are precise enough for 1% to bite.
+fn assert_same_mean(what: &str, a: (f64, f64), b: (f64, f64)) {
+    let diff = (a.0 - b.0).abs();
+    let sigma = (a.1 * a.1 + b.1 * b.1).sqrt();
+    eprintln!(
+        "{what}: {:.5} vs {:.5} (±{:.5}), relative difference {:.3}%",
+        a.0,
+        b.0,
+        sigma,
+        100.0 * diff / b.0
+    );
+    assert!(
+        sigma < 0.004 * b.0,
+        "{what}: means too noisy to test 1% (σ = {sigma})"
+    );
+    assert!(
+        diff < 0.01 * b.0 && diff < 4.0 * sigma,
+        "{what}: means {} and {} differ",
+        a.0,
+        b.0
+    );
+}
+
+/// z-scores of a − b over blocks of 8 × 8 pixels (per-pixel variance estimates are unreliable for
+/// heavy-tailed samplers at moderate spp; block sums are not): (mean z², largest |z|).
+fn block_z_scores(a: &PtImage, b: &PtImage) -> (f64, f64) {
+    const B: u32 = 8;
+    let (mut sum, mut worst, mut n) = (0.0, 0f64, 0);
+    for by in 0..a.height / B {
+        for bx in 0..a.width / B {
+            for c in 0..3 {
+                let (mut d, mut var) = (0.0f64, 0.0f64);
+                for y in by * B..(by + 1) * B {
+                    for x in bx * B..(bx + 1) * B {
+                        let i = (y * a.width + x) as usize;
+                        d += (a.mean[i][c] - b.mean[i][c]) as f64;
+                        var += (a.variance_of_mean[i][c] + b.variance_of_mean[i][c]) as f64;
+                    }
+                }
+                if var > 0.0 {
+                    let z2 = d * d / var;
+                    sum += z2;
+                    worst = worst.max(z2.sqrt());
+                    n += 1;
+                }
+            }
+        }
+    }
+    (sum / n as f64, worst)
+}
+
+#[test]
+fn samplers_converge_to_the_same_image_on_gpu_and_cpu() {
+    let (scene, camera) = many_light_room();
+    let ctx = common::gpu();
+    // Centre rays: tiny bright emitters seen directly would otherwise add pixel-coverage noise.
+    let base = PtSettings {
+        pixel_filter: PixelFilter::Center,
+        ..settings(48, 32, 1024, 1)
+    };
+    let mut gpu_images = Vec::new();
+    for kind in [
+        SamplerKind::Uniform,
+        SamplerKind::Power,
+        SamplerKind::Hierarchy,
+    ] {
+        // Uniform selection is heavy-tailed here: it needs more samples for the same error bar.
+        let spp = if kind == SamplerKind::Uniform {
+            4 * base.spp
+        } else {
+            base.spp
+        };
+        let s = PtSettings {
+            sampler: kind,
+            spp,
+            ..base
+        };
+        let gpu = gpu_render(&ctx, &scene, &camera, &s);
+        let cpu = cpu_render(&scene, &camera, &PtSettings { seed: 99, ..s });
+        let (mg, mc) = (image_mean(&gpu), image_mean(&cpu));
+        assert!(mg.0 > 0.0);
+        assert_same_mean(&format!("{kind:?} GPU vs CPU"), mg, mc);
+        let (z2, worst) = block_z_scores(&gpu, &cpu);
+        eprintln!("{kind:?}: GPU vs CPU over 8×8 blocks: mean z² {z2:.3}, largest |z| {worst:.2}");
+        assert!(
+            z2 < 2.0 && worst < 5.0,
+            "{kind:?}: GPU and CPU images differ beyond their error bars"
+        );
+        gpu_images.push((kind, gpu, mg));
+    }
+    let (_, reference, m_ref) = gpu_images.last().unwrap();
+    for (kind, img, m) in &gpu_images[..2] {
+        assert_same_mean(&format!("{kind:?} vs hierarchy"), *m, *m_ref);
+        let (z2, worst) = block_z_scores(img, reference);
+        eprintln!("{kind:?} vs hierarchy over 8×8 blocks: mean z² {z2:.3}, largest |z| {worst:.2}");
+        assert!(
+            z2 < 2.0 && worst < 5.0,
+            "{kind:?} and hierarchy converge to different images"
+        );
+    }
+    common::assert_validation_clean(&ctx);
+}
