@@ -7,10 +7,12 @@
 
 use base64::Engine as _;
 use glam::{Quat, Vec3};
+use image::codecs::png::{CompressionType, FilterType, PngEncoder};
+use image::ImageEncoder as _;
 use serde_json::{json, Map, Value};
 
 /// Names accepted by [`generate`] whose output is committed under `scenes/`.
-pub const NAMES: &[&str] = &["cornell"];
+pub const NAMES: &[&str] = &["cornell", "maze", "street", "punctual", "textured"];
 
 /// Names accepted by [`generate`] whose output is too large to commit: benchmarks generate them
 /// on demand (`shadowguide scene terrain --out /tmp/terrain.gltf`).
@@ -20,6 +22,10 @@ pub const ON_DEMAND: &[&str] = &["terrain"];
 pub fn generate(name: &str) -> Option<String> {
     match name {
         "cornell" => Some(cornell().finish()),
+        "maze" => Some(maze().finish()),
+        "street" => Some(street().finish()),
+        "punctual" => Some(punctual().finish()),
+        "textured" => Some(textured().finish()),
         "terrain" => Some(terrain(708).finish()),
         _ => None,
     }
@@ -53,57 +59,25 @@ impl MeshData {
 
     /// The axis-aligned box `[min, max]`, faces outward, 24 vertices with flat normals.
     pub fn cuboid(min: Vec3, max: Vec3) -> Self {
-        let corner = |x: bool, y: bool, z: bool| {
-            Vec3::new(
-                if x { max.x } else { min.x },
-                if y { max.y } else { min.y },
-                if z { max.z } else { min.z },
-            )
-        };
-        let (f, t) = (false, true);
-        let faces = [
-            [
-                corner(t, f, f),
-                corner(t, t, f),
-                corner(t, t, t),
-                corner(t, f, t),
-            ], // +x
-            [
-                corner(f, f, f),
-                corner(f, f, t),
-                corner(f, t, t),
-                corner(f, t, f),
-            ], // -x
-            [
-                corner(f, t, f),
-                corner(f, t, t),
-                corner(t, t, t),
-                corner(t, t, f),
-            ], // +y
-            [
-                corner(f, f, f),
-                corner(t, f, f),
-                corner(t, f, t),
-                corner(f, f, t),
-            ], // -y
-            [
-                corner(f, f, t),
-                corner(t, f, t),
-                corner(t, t, t),
-                corner(f, t, t),
-            ], // +z
-            [
-                corner(f, f, f),
-                corner(f, t, f),
-                corner(t, t, f),
-                corner(t, f, f),
-            ], // -z
-        ];
         let mut mesh = Self::default();
-        for face in faces {
+        for face in cuboid_faces(min, max) {
             mesh.append(&Self::quad(face));
         }
         mesh
+    }
+
+    /// The inside of the box `[min, max]`: its six faces facing inward, a closed room.
+    pub fn room(min: Vec3, max: Vec3) -> [Self; 6] {
+        cuboid_faces(min, max).map(|[a, b, c, d]| Self::quad([a, d, c, b]))
+    }
+
+    /// The same mesh with texture coordinates `uv × scale + offset`: tiling (scale > 1 with a
+    /// repeating sampler) or reaching past [0, 1] (to show a clamping one).
+    pub fn with_uv_transform(mut self, scale: [f32; 2], offset: [f32; 2]) -> Self {
+        for uv in &mut self.uvs {
+            *uv = [uv[0] * scale[0] + offset[0], uv[1] * scale[1] + offset[1]];
+        }
+        self
     }
 
     /// The same mesh without texture coordinates (for untextured materials).
@@ -125,6 +99,57 @@ impl MeshData {
         self.normals.extend_from_slice(&other.normals);
         self.uvs.extend_from_slice(&other.uvs);
     }
+}
+
+/// The faces of the box `[min, max]` in the order +x, -x, +y, -y, +z, -z, each with its
+/// corners counter-clockwise as seen from outside.
+fn cuboid_faces(min: Vec3, max: Vec3) -> [[Vec3; 4]; 6] {
+    let corner = |x: bool, y: bool, z: bool| {
+        Vec3::new(
+            if x { max.x } else { min.x },
+            if y { max.y } else { min.y },
+            if z { max.z } else { min.z },
+        )
+    };
+    let (f, t) = (false, true);
+    [
+        [
+            corner(t, f, f),
+            corner(t, t, f),
+            corner(t, t, t),
+            corner(t, f, t),
+        ], // +x
+        [
+            corner(f, f, f),
+            corner(f, f, t),
+            corner(f, t, t),
+            corner(f, t, f),
+        ], // -x
+        [
+            corner(f, t, f),
+            corner(f, t, t),
+            corner(t, t, t),
+            corner(t, t, f),
+        ], // +y
+        [
+            corner(f, f, f),
+            corner(t, f, f),
+            corner(t, f, t),
+            corner(f, f, t),
+        ], // -y
+        [
+            corner(f, f, t),
+            corner(t, f, t),
+            corner(t, t, t),
+            corner(f, t, t),
+        ], // +z
+        [
+            corner(f, f, f),
+            corner(f, t, f),
+            corner(t, t, f),
+            corner(t, f, f),
+        ], // -z
+    ]
 }
 
 /// glTF primitive topology (`mode`).
@@ -822,5 +847,1002 @@ fn terrain(n: u32) -> GltfBuilder {
         rotation: Quat::from_rotation_x(-0.45),
         ..NodeDesc::new("camera")
     });
+    b
+}
+
+// ---------------------------------------------------------------------------------------
+// Shared by the evaluation scenes
+
+/// A deterministic stream of choices: splitmix64 from a fixed seed. Integer arithmetic only,
+/// and floats made from 24 random bits (exact in f32), so every platform and every version of
+/// every dependency draws the same scene — unlike `rand`, whose streams may change.
+struct Choices(u64);
+
+impl Choices {
+    fn new(seed: u64) -> Self {
+        Self(seed)
+    }
+
+    fn next_u64(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+        z ^ (z >> 31)
+    }
+
+    /// Uniform in `0..n` (multiply-shift, no modulo bias worth the name for small n).
+    fn below(&mut self, n: usize) -> usize {
+        (((self.next_u64() >> 32) * n as u64) >> 32) as usize
+    }
+
+    /// Uniform in [0, 1).
+    fn unit(&mut self) -> f32 {
+        (self.next_u64() >> 40) as f32 / (1u32 << 24) as f32
+    }
+
+    /// Uniform in [lo, hi).
+    fn range(&mut self, lo: f32, hi: f32) -> f32 {
+        lo + (hi - lo) * self.unit()
+    }
+
+    fn chance(&mut self, p: f32) -> bool {
+        self.unit() < p
+    }
+}
+
+/// The rotation that turns a node's -Z (where cameras look and spots point) towards `forward`,
+/// keeping +Y up. Made of scalar products, square roots and divisions only, which IEEE rounds
+/// exactly, so it is bit-identical everywhere (libm's sin/cos need not be). The quaternion is
+/// not renormalized: `Quat`'s SIMD dot product may sum in a different order on another CPU, and
+/// from orthonormal axes it is unit length to rounding already.
+fn look_rotation(forward: Vec3) -> Quat {
+    let back = -forward.normalize();
+    // Straight up or down, +Y cannot be "up"; any horizontal axis will do.
+    let up_hint = if back.y.abs() > 0.999 {
+        Vec3::Z
+    } else {
+        Vec3::Y
+    };
+    let right = up_hint.cross(back).normalize();
+    let up = back.cross(right);
+    Quat::from_rotation_axes(right, up, back)
+}
+
+/// A camera named `name` at `eye` looking at `target`.
+fn add_look_at_camera(b: &mut GltfBuilder, name: &str, eye: Vec3, target: Vec3, yfov: f32) {
+    let camera = b.add_camera(name, yfov, None);
+    b.add_node(&NodeDesc {
+        camera: Some(camera),
+        translation: eye,
+        rotation: look_rotation(target - eye),
+        ..NodeDesc::new(name)
+    });
+}
+
+/// A node showing one mesh.
+fn add_mesh_node(b: &mut GltfBuilder, name: &str, mesh: usize) {
+    b.add_node(&NodeDesc {
+        mesh: Some(mesh),
+        ..NodeDesc::new(name)
+    });
+}
+
+/// A small square emitter of half-size `h` centred at `c`, facing down (a ceiling light).
+fn down_facing_square(c: Vec3, h: f32) -> MeshData {
+    let v = |dx: f32, dz: f32| Vec3::new(c.x + dx, c.y, c.z + dz);
+    // Counter-clockwise seen from below.
+    MeshData::quad([v(-h, -h), v(h, -h), v(h, h), v(-h, h)]).without_uvs()
+}
+
+/// A rectangle on a vertical facade: centre `c`, outward normal `n` (horizontal), `w` wide and
+/// `h` tall, counter-clockwise seen from outside.
+fn facade_rect(c: Vec3, n: Vec3, w: f32, h: f32) -> MeshData {
+    // Tangent such that tangent × up = n: the quad's counter-clockwise normal.
+    let t = Vec3::Y.cross(n) * (0.5 * w);
+    let u = Vec3::new(0.0, 0.5 * h, 0.0);
+    MeshData::quad([c - t - u, c + t - u, c + t + u, c - t + u]).without_uvs()
+}
+
+/// A set of emissive materials (every colour × every strength) and the quads that use each:
+/// a thousand lights then need a few dozen materials and primitives, not a thousand.
+struct EmitterPalette {
+    name: &'static str,
+    colours: &'static [(&'static str, [f32; 3])],
+    strengths: &'static [f32],
+    groups: Vec<MeshData>,
+}
+
+impl EmitterPalette {
+    fn new(
+        name: &'static str,
+        colours: &'static [(&'static str, [f32; 3])],
+        strengths: &'static [f32],
+    ) -> Self {
+        Self {
+            name,
+            colours,
+            strengths,
+            groups: vec![MeshData::default(); colours.len() * strengths.len()],
+        }
+    }
+
+    fn len(&self) -> usize {
+        self.groups.len()
+    }
+
+    /// Adds `quad` with material `m` (an index below `len()`).
+    fn add(&mut self, m: usize, quad: &MeshData) {
+        self.groups[m].append(quad);
+    }
+
+    /// Adds `quad` with a material drawn uniformly from the palette.
+    fn add_random(&mut self, c: &mut Choices, quad: &MeshData) {
+        let m = c.below(self.len());
+        self.add(m, quad);
+    }
+
+    /// One mesh with a primitive per material that got quads (unused ones are left out, so the
+    /// file holds no unused objects).
+    fn add_to(self, b: &mut GltfBuilder) -> usize {
+        let mut parts = Vec::new();
+        for (m, data) in self.groups.iter().enumerate() {
+            if data.positions.is_empty() {
+                continue;
+            }
+            let (colour_name, rgb) = self.colours[m / self.strengths.len()];
+            let strength = self.strengths[m % self.strengths.len()];
+            let name = format!("{} {colour_name} {strength}", self.name);
+            parts.push((
+                b.add_material(&MaterialDesc::emitter(&name, rgb, strength)),
+                data,
+            ));
+        }
+        let primitives: Vec<PrimitiveDesc> = parts
+            .iter()
+            .map(|&(material, data)| PrimitiveDesc {
+                data,
+                material: Some(material),
+                topology: Topology::Triangles,
+            })
+            .collect();
+        b.add_mesh(self.name, &primitives)
+    }
+}
+
+// ---------------------------------------------------------------------------------------
+// maze: many lights, almost all of them occluded from any one room
+
+/// Rooms per side of the maze, and the side of one room; tests place their probes with these.
+pub const MAZE_ROOMS: usize = 10;
+pub const MAZE_ROOM_SIZE: f32 = 2.0;
+const MAZE_HEIGHT: f32 = 1.0;
+const MAZE_WALL: f32 = 0.1;
+const MAZE_DOOR_WIDTH: f32 = 0.5;
+const MAZE_DOOR_HEIGHT: f32 = 0.8;
+
+/// Ceiling-light colours and strengths: two decades of strength, so that a light's power says
+/// little about whether it matters (visibility does).
+const MAZE_LAMP_COLOURS: &[(&str, [f32; 3])] = &[
+    ("warm", [1.0, 0.78, 0.54]),
+    ("neutral", [1.0, 0.95, 0.88]),
+    ("cool", [0.75, 0.85, 1.0]),
+    ("red", [1.0, 0.3, 0.2]),
+    ("green", [0.35, 1.0, 0.45]),
+    ("blue", [0.3, 0.45, 1.0]),
+];
+const MAZE_LAMP_STRENGTHS: &[f32] = &[2.0, 5.0, 10.0, 20.0, 50.0, 100.0, 200.0];
+
+/// The doorways of the maze, as the doorway's centre along its wall (None: solid wall).
+/// `east[j * n + i]` is in the wall between rooms (i, j) and (i + 1, j) (at x = (i + 1)·size),
+/// `north[j * n + i]` between (i, j) and (i, j + 1) (at z = (j + 1)·size).
+struct MazeDoors {
+    east: Vec<Option<f32>>,
+    north: Vec<Option<f32>>,
+}
+
+/// A spanning tree over the n × n rooms by randomized depth-first search (the "recursive
+/// backtracker"): every room is reachable, by exactly one path, so doorways rarely line up and
+/// most rooms are out of sight of each other. Each doorway sits at a random place along its
+/// wall, which breaks the remaining straight lines of sight.
+fn maze_doors(n: usize, c: &mut Choices) -> MazeDoors {
+    let mut doors = MazeDoors {
+        east: vec![None; n * n],
+        north: vec![None; n * n],
+    };
+    let margin = 0.5 * MAZE_WALL + 0.5 * MAZE_DOOR_WIDTH + 0.15;
+    let mut visited = vec![false; n * n];
+    visited[0] = true;
+    let mut stack = vec![(0usize, 0usize)];
+    while let Some(&(i, j)) = stack.last() {
+        let mut next = Vec::with_capacity(4);
+        if i + 1 < n && !visited[j * n + i + 1] {
+            next.push((i + 1, j));
+        }
+        if i > 0 && !visited[j * n + i - 1] {
+            next.push((i - 1, j));
+        }
+        if j + 1 < n && !visited[(j + 1) * n + i] {
+            next.push((i, j + 1));
+        }
+        if j > 0 && !visited[(j - 1) * n + i] {
+            next.push((i, j - 1));
+        }
+        if next.is_empty() {
+            stack.pop();
+            continue;
+        }
+        let (a, b) = next[c.below(next.len())];
+        let along = c.range(margin, MAZE_ROOM_SIZE - margin);
+        if a != i {
+            doors.east[j * n + i.min(a)] = Some(along);
+        } else {
+            doors.north[j.min(b) * n + i] = Some(along);
+        }
+        visited[b * n + a] = true;
+        stack.push((a, b));
+    }
+    doors
+}
+
+/// A wall on the grid line `line` (x = line when `along_z`, else z = line) from `from` to `to`
+/// along it, as closed outward-facing boxes (no light leaks through seams); with a doorway
+/// centred at `door`, three boxes: either side of it and the lintel above.
+fn maze_wall(along_z: bool, line: f32, from: f32, to: f32, door: Option<f32>, out: &mut MeshData) {
+    let h = 0.5 * MAZE_WALL;
+    let mut piece = |a: f32, b: f32, y0: f32, y1: f32| {
+        let (lo, hi) = if along_z {
+            (Vec3::new(line - h, y0, a), Vec3::new(line + h, y1, b))
+        } else {
+            (Vec3::new(a, y0, line - h), Vec3::new(b, y1, line + h))
+        };
+        out.append(&MeshData::cuboid(lo, hi).without_uvs());
+    };
+    match door {
+        None => piece(from, to, 0.0, MAZE_HEIGHT),
+        Some(centre) => {
+            let (l, r) = (
+                centre - 0.5 * MAZE_DOOR_WIDTH,
+                centre + 0.5 * MAZE_DOOR_WIDTH,
+            );
+            piece(from, l, 0.0, MAZE_HEIGHT);
+            piece(r, to, 0.0, MAZE_HEIGHT);
+            piece(l, r, MAZE_DOOR_HEIGHT, MAZE_HEIGHT);
+        }
+    }
+}
+
+/// Every wall of the maze. Walls run the full length of their grid segment plus half a wall
+/// thickness at each end, so walls meeting at a corner overlap instead of leaving a crack.
+fn maze_walls(n: usize, doors: &MazeDoors) -> MeshData {
+    let (s, h) = (MAZE_ROOM_SIZE, 0.5 * MAZE_WALL);
+    let mut walls = MeshData::default();
+    for k in 0..=n {
+        let line = k as f32 * s;
+        let inner = k > 0 && k < n;
+        for m in 0..n {
+            let from = m as f32 * s;
+            let (lo, hi) = (from - h, from + s + h);
+            // x = line, between rooms (k - 1, m) and (k, m).
+            let door = if inner {
+                doors.east[m * n + k - 1]
+            } else {
+                None
+            };
+            maze_wall(true, line, lo, hi, door.map(|d| from + d), &mut walls);
+            // z = line, between rooms (m, k - 1) and (m, k).
+            let door = if inner {
+                doors.north[(k - 1) * n + m]
+            } else {
+                None
+            };
+            maze_wall(false, line, lo, hi, door.map(|d| from + d), &mut walls);
+        }
+    }
+    walls
+}
+
+/// 4–8 small down-facing lights on each room's ceiling, in distinct cells of a 3 × 3 grid (so
+/// they never overlap), of random size, colour and strength.
+fn maze_lamps(n: usize, c: &mut Choices) -> EmitterPalette {
+    let mut lamps = EmitterPalette::new("maze lamp", MAZE_LAMP_COLOURS, MAZE_LAMP_STRENGTHS);
+    let margin = 0.25;
+    let cell = (MAZE_ROOM_SIZE - 2.0 * margin) / 3.0;
+    let y = MAZE_HEIGHT - 0.005;
+    for j in 0..n {
+        for i in 0..n {
+            let mut cells: [usize; 9] = std::array::from_fn(|k| k);
+            let count = 4 + c.below(5);
+            for k in 0..count {
+                let pick = k + c.below(9 - k);
+                cells.swap(k, pick);
+                let (cx, cz) = ((cells[k] % 3) as f32, (cells[k] / 3) as f32);
+                let x = i as f32 * MAZE_ROOM_SIZE + margin + (cx + 0.5) * cell + c.range(-0.1, 0.1);
+                let z = j as f32 * MAZE_ROOM_SIZE + margin + (cz + 0.5) * cell + c.range(-0.1, 0.1);
+                let half = c.range(0.04, 0.1);
+                lamps.add_random(c, &down_facing_square(Vec3::new(x, y, z), half));
+            }
+        }
+    }
+    lamps
+}
+
+/// A maze of `MAZE_ROOMS`² rooms (each `MAZE_ROOM_SIZE` square, ceiling height 1) joined by
+/// doorways along a spanning tree, with ~1,200 small ceiling lights (two triangles each): from
+/// any one room nearly every light is hidden behind walls. The case guiding is for: a sampler
+/// that ignores visibility wastes almost every shadow ray here.
+fn maze() -> GltfBuilder {
+    let n = MAZE_ROOMS;
+    let mut c = Choices::new(0x6d61_7a65); // "maze"
+    let doors = maze_doors(n, &mut c);
+    let lamps = maze_lamps(n, &mut c);
+
+    let mut b = GltfBuilder::new();
+    let plaster = b.add_material(&MaterialDesc::diffuse("plaster", [0.7, 0.68, 0.64]));
+    let floor_material = b.add_material(&MaterialDesc::diffuse("floor", [0.4, 0.33, 0.27]));
+    let ceiling_material = b.add_material(&MaterialDesc::diffuse("ceiling", [0.8, 0.8, 0.8]));
+
+    let size = n as f32 * MAZE_ROOM_SIZE;
+    let v = Vec3::new;
+    let walls = maze_walls(n, &doors);
+    // Counter-clockwise seen from above, and from below.
+    let floor = MeshData::quad([
+        v(0., 0., 0.),
+        v(0., 0., size),
+        v(size, 0., size),
+        v(size, 0., 0.),
+    ])
+    .without_uvs();
+    let ceiling = MeshData::quad([
+        v(0., MAZE_HEIGHT, 0.),
+        v(size, MAZE_HEIGHT, 0.),
+        v(size, MAZE_HEIGHT, size),
+        v(0., MAZE_HEIGHT, size),
+    ])
+    .without_uvs();
+    let part = |data, material| PrimitiveDesc {
+        data,
+        material: Some(material),
+        topology: Topology::Triangles,
+    };
+    let building = b.add_mesh(
+        "maze",
+        &[
+            part(&walls, plaster),
+            part(&floor, floor_material),
+            part(&ceiling, ceiling_material),
+        ],
+    );
+    add_mesh_node(&mut b, "maze", building);
+    let lamp_mesh = lamps.add_to(&mut b);
+    add_mesh_node(&mut b, "lamps", lamp_mesh);
+
+    // "main": in the middle room, against the wall opposite one of its doorways, looking
+    // through it, so the neighbouring room is in view.
+    let m = n / 2;
+    let s = MAZE_ROOM_SIZE;
+    let centre = v((m as f32 + 0.5) * s, 0.0, (m as f32 + 0.5) * s);
+    let (door, outward) = [
+        (
+            doors.east[m * n + m].map(|d| v((m + 1) as f32 * s, 0.0, m as f32 * s + d)),
+            Vec3::X,
+        ),
+        (
+            doors.north[m * n + m].map(|d| v(m as f32 * s + d, 0.0, (m + 1) as f32 * s)),
+            Vec3::Z,
+        ),
+        (
+            doors.east[m * n + m - 1].map(|d| v(m as f32 * s, 0.0, m as f32 * s + d)),
+            -Vec3::X,
+        ),
+        (
+            doors.north[(m - 1) * n + m].map(|d| v(m as f32 * s + d, 0.0, m as f32 * s)),
+            -Vec3::Z,
+        ),
+    ]
+    .into_iter()
+    .find_map(|(door, outward)| door.map(|d| (d, outward)))
+    .expect("a spanning tree reaches every room");
+    let eye = centre - outward * (0.5 * s - 0.3) + v(0.0, 0.55, 0.0);
+    add_look_at_camera(&mut b, "main", eye, door + v(0.0, 0.45, 0.0), 1.0);
+    b
+}
+
+// ---------------------------------------------------------------------------------------
+// street: an open city block grid with many lights of very different power
+
+/// City blocks across (x) and along (z) the streets, a block's side and a street's width, in
+/// metres.
+const STREET_BLOCKS_X: usize = 4;
+const STREET_BLOCKS_Z: usize = 6;
+const STREET_BLOCK: f32 = 40.0;
+const STREET_WIDTH: f32 = 16.0;
+const STREET_PITCH: f32 = STREET_BLOCK + STREET_WIDTH;
+const STREET_CURB: f32 = 0.15;
+const STREET_STOREY: f32 = 3.2;
+
+/// Lit windows: four kinds of light behind the glass, at strengths spanning more than four
+/// decades (a TV in a dark room to a shop window), so that power alone is a poor guide to which
+/// light matters.
+const WINDOW_COLOURS: &[(&str, [f32; 3])] = &[
+    ("incandescent", [1.0, 0.7, 0.4]),
+    ("neutral", [1.0, 0.92, 0.8]),
+    ("fluorescent", [0.85, 0.95, 1.0]),
+    ("tv", [0.35, 0.5, 1.0]),
+];
+const WINDOW_STRENGTHS: &[f32] = &[
+    0.02, 0.05, 0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0, 200.0, 500.0,
+];
+const LAMP_COLOURS: &[(&str, [f32; 3])] =
+    &[("sodium", [1.0, 0.62, 0.25]), ("led", [0.9, 0.95, 1.0])];
+const LAMP_STRENGTHS: &[f32] = &[400.0];
+const SIGN_COLOURS: &[(&str, [f32; 3])] = &[
+    ("red", [1.0, 0.1, 0.15]),
+    ("green", [0.2, 1.0, 0.3]),
+    ("blue", [0.2, 0.4, 1.0]),
+    ("magenta", [1.0, 0.2, 0.9]),
+    ("yellow", [1.0, 0.85, 0.1]),
+];
+const SIGN_STRENGTHS: &[f32] = &[30.0];
+
+/// The outward normals of a box's four walls.
+const FACADES: [Vec3; 4] = [Vec3::X, Vec3::NEG_X, Vec3::Z, Vec3::NEG_Z];
+
+/// The corner of block (bx, bz) with the smallest coordinates, on the ground.
+fn block_origin(bx: usize, bz: usize) -> Vec3 {
+    Vec3::new(
+        STREET_WIDTH + bx as f32 * STREET_PITCH,
+        0.0,
+        STREET_WIDTH + bz as f32 * STREET_PITCH,
+    )
+}
+
+/// Four buildings per block, one per quarter, each set back 1–3 m from its quarter's edges,
+/// 3–10 storeys high with an occasional tower of up to 25: boxes `(min, max)`.
+fn street_buildings(c: &mut Choices) -> Vec<(Vec3, Vec3)> {
+    let quarter = 0.5 * STREET_BLOCK;
+    let mut buildings = Vec::new();
+    for bz in 0..STREET_BLOCKS_Z {
+        for bx in 0..STREET_BLOCKS_X {
+            for q in 0..4 {
+                let o = block_origin(bx, bz)
+                    + Vec3::new(
+                        (q % 2) as f32 * quarter,
+                        STREET_CURB,
+                        (q / 2) as f32 * quarter,
+                    );
+                let lo = o + Vec3::new(c.range(1.0, 3.0), 0.0, c.range(1.0, 3.0));
+                let mut storeys = 3 + c.below(8);
+                if c.chance(0.15) {
+                    storeys += 6 + c.below(10);
+                }
+                let height = storeys as f32 * STREET_STOREY + 0.8; // + a parapet
+                let hi = o + Vec3::new(
+                    quarter - c.range(1.0, 3.0),
+                    height,
+                    quarter - c.range(1.0, 3.0),
+                );
+                buildings.push((lo, hi));
+            }
+        }
+    }
+    buildings
+}
+
+/// The face of box `(lo, hi)` with outward normal `n`: its centre and its width along the face.
+fn facade(lo: Vec3, hi: Vec3, n: Vec3) -> (Vec3, f32) {
+    let half = 0.5 * (hi - lo);
+    let centre = 0.5 * (lo + hi) + n * half;
+    let width = 2.0 * half.dot(Vec3::Y.cross(n).abs());
+    (Vec3::new(centre.x, lo.y, centre.z), width)
+}
+
+/// A grid of window slots on every facade, one per storey and ~3 m of width; 40% of the slots
+/// are lit (60% of the wider, taller shop windows on the ground floor). Lit windows are quads
+/// 5 cm in front of the wall.
+fn street_windows(buildings: &[(Vec3, Vec3)], c: &mut Choices) -> EmitterPalette {
+    let mut windows = EmitterPalette::new("window", WINDOW_COLOURS, WINDOW_STRENGTHS);
+    for &(lo, hi) in buildings {
+        let storeys = ((hi.y - lo.y) / STREET_STOREY) as usize;
+        for n in FACADES {
+            let (base, width) = facade(lo, hi, n);
+            let tangent = Vec3::Y.cross(n);
+            let columns = (((width - 2.0) / 3.0) as usize).max(1);
+            let spacing = width / columns as f32;
+            for storey in 0..storeys {
+                let shop = storey == 0;
+                let (w, h, sill, p) = if shop {
+                    ((spacing - 0.6).min(2.8), 2.2, 0.4, 0.6)
+                } else {
+                    (1.4, 1.6, 0.9, 0.4)
+                };
+                for col in 0..columns {
+                    if !c.chance(p) {
+                        continue;
+                    }
+                    let along = (col as f32 + 0.5) * spacing - 0.5 * width;
+                    let y = storey as f32 * STREET_STOREY + sill + 0.5 * h;
+                    let centre = base + tangent * along + Vec3::new(0.0, y, 0.0) + n * 0.05;
+                    windows.add_random(c, &facade_rect(centre, n, w, h));
+                }
+            }
+        }
+    }
+    windows
+}
+
+/// Street lamps 1 m outside each block's edge, three per side: a pole, an arm's worth out over
+/// the street a housing, and under it a bright down-facing 0.6 m square.
+fn street_lamps(c: &mut Choices) -> (MeshData, EmitterPalette) {
+    let mut poles = MeshData::default();
+    let mut heads = EmitterPalette::new("street lamp", LAMP_COLOURS, LAMP_STRENGTHS);
+    let height = 6.0;
+    for bz in 0..STREET_BLOCKS_Z {
+        for bx in 0..STREET_BLOCKS_X {
+            let centre = block_origin(bx, bz) + Vec3::new(0.5, 0.0, 0.5) * STREET_BLOCK;
+            for n in FACADES {
+                let tangent = Vec3::Y.cross(n);
+                for k in [-1.0, 0.0, 1.0] {
+                    let foot = centre + n * (0.5 * STREET_BLOCK + 1.0) + tangent * (10.0 * k);
+                    let pole = Vec3::new(0.08, 0.0, 0.08);
+                    poles.append(
+                        &MeshData::cuboid(foot - pole, foot + pole + Vec3::Y * height)
+                            .without_uvs(),
+                    );
+                    let head = foot + n * 1.0 + Vec3::Y * height;
+                    let housing = Vec3::new(0.35, 0.0, 0.35);
+                    poles.append(
+                        &MeshData::cuboid(head - housing, head + housing + Vec3::Y * 0.15)
+                            .without_uvs(),
+                    );
+                    let light = down_facing_square(head - Vec3::Y * 0.01, 0.3);
+                    heads.add_random(c, &light);
+                }
+            }
+        }
+    }
+    (poles, heads)
+}
+
+/// Ten large, bright signs over shop fronts, on distinct facades.
+fn street_signs(buildings: &[(Vec3, Vec3)], c: &mut Choices) -> EmitterPalette {
+    let mut signs = EmitterPalette::new("sign", SIGN_COLOURS, SIGN_STRENGTHS);
+    let mut used = Vec::new();
+    while used.len() < 10 {
+        let (b, f) = (c.below(buildings.len()), c.below(4));
+        if used.contains(&(b, f)) {
+            continue;
+        }
+        used.push((b, f));
+        let (lo, hi) = buildings[b];
+        let n = FACADES[f];
+        let (base, _) = facade(lo, hi, n);
+        // Above the shop windows, 15 cm out: in front of any first-floor window.
+        let centre = base + Vec3::new(0.0, STREET_STOREY + 0.3, 0.0) + n * 0.15;
+        signs.add_random(c, &facade_rect(centre, n, 6.0, 1.6));
+    }
+    signs
+}
+
+/// A small city: 4 × 6 blocks of four buildings each between 16 m streets, ~7,000 lit windows
+/// (two triangles each), ~300 street lamps and ten signs. Open (much is visible from the street)
+/// and with light powers spanning four decades: the case where power-proportional sampling
+/// should already do well and a guide must not do worse.
+fn street() -> GltfBuilder {
+    let mut c = Choices::new(0x7374_7265_6574); // "street"
+    let buildings = street_buildings(&mut c);
+    let windows = street_windows(&buildings, &mut c);
+    let (poles, lamps) = street_lamps(&mut c);
+    let signs = street_signs(&buildings, &mut c);
+
+    let mut b = GltfBuilder::new();
+    let asphalt = b.add_material(&MaterialDesc::diffuse("asphalt", [0.08, 0.08, 0.09]));
+    let pavement = b.add_material(&MaterialDesc::diffuse("pavement", [0.35, 0.34, 0.32]));
+    let metal = b.add_material(&MaterialDesc::diffuse("lamp post", [0.2, 0.2, 0.2]));
+    let facade_colours = [
+        ("brick", [0.45, 0.22, 0.15]),
+        ("concrete", [0.5, 0.5, 0.48]),
+        ("sandstone", [0.62, 0.52, 0.38]),
+        ("slate", [0.25, 0.27, 0.3]),
+    ];
+    let mut facade_meshes = vec![MeshData::default(); facade_colours.len()];
+    for &(lo, hi) in &buildings {
+        facade_meshes[c.below(facade_colours.len())]
+            .append(&MeshData::cuboid(lo, hi).without_uvs());
+    }
+    let mut kerbs = MeshData::default();
+    for bz in 0..STREET_BLOCKS_Z {
+        for bx in 0..STREET_BLOCKS_X {
+            let o = block_origin(bx, bz);
+            let top = Vec3::new(STREET_BLOCK, STREET_CURB, STREET_BLOCK);
+            kerbs.append(&MeshData::cuboid(o, o + top).without_uvs());
+        }
+    }
+    let (x_end, z_end) = (
+        STREET_WIDTH + STREET_BLOCKS_X as f32 * STREET_PITCH,
+        STREET_WIDTH + STREET_BLOCKS_Z as f32 * STREET_PITCH,
+    );
+    let v = Vec3::new;
+    let ground = MeshData::quad([
+        v(-50.0, 0.0, -50.0),
+        v(-50.0, 0.0, z_end + 50.0),
+        v(x_end + 50.0, 0.0, z_end + 50.0),
+        v(x_end + 50.0, 0.0, -50.0),
+    ])
+    .without_uvs();
+
+    let facade_materials: Vec<usize> = facade_colours
+        .iter()
+        .map(|&(name, rgb)| b.add_material(&MaterialDesc::diffuse(name, rgb)))
+        .collect();
+    let part = |data, material| PrimitiveDesc {
+        data,
+        material: Some(material),
+        topology: Topology::Triangles,
+    };
+    let mut city = vec![
+        part(&ground, asphalt),
+        part(&kerbs, pavement),
+        part(&poles, metal),
+    ];
+    for (data, &material) in facade_meshes.iter().zip(&facade_materials) {
+        if !data.positions.is_empty() {
+            city.push(part(data, material));
+        }
+    }
+    let city_mesh = b.add_mesh("city", &city);
+    add_mesh_node(&mut b, "city", city_mesh);
+    for (name, palette) in [
+        ("windows", windows),
+        ("street lamps", lamps),
+        ("signs", signs),
+    ] {
+        let mesh = palette.add_to(&mut b);
+        add_mesh_node(&mut b, name, mesh);
+    }
+
+    // "main": eye height in the middle of the third street along z, near its end, looking down
+    // it (slightly up, towards the lit facades).
+    let x = 2.0 * STREET_PITCH + 0.5 * STREET_WIDTH;
+    let eye = v(x, 1.7, z_end - 4.0);
+    add_look_at_camera(&mut b, "main", eye, v(x + 3.0, 8.0, 0.0), 0.9);
+    b
+}
+
+// ---------------------------------------------------------------------------------------
+// punctual: point and spot lights only
+
+/// (name, position, colour, intensity) of the point lights: a ring at varied heights.
+const POINT_LIGHTS: &[(&str, [f32; 3], [f32; 3], f32)] = &[
+    ("point warm", [4.5, 1.0, 0.0], [1.0, 0.75, 0.5], 6.0),
+    ("point red", [3.2, 2.2, 3.2], [1.0, 0.2, 0.15], 4.0),
+    ("point white", [0.0, 3.0, 4.5], [1.0, 1.0, 1.0], 10.0),
+    ("point green", [-3.2, 1.5, 3.2], [0.3, 1.0, 0.35], 3.0),
+    ("point cyan", [-4.5, 0.6, 0.0], [0.3, 0.9, 1.0], 2.0),
+    ("point blue", [-3.2, 2.6, -3.2], [0.25, 0.35, 1.0], 8.0),
+    ("point amber", [0.0, 1.2, -4.5], [1.0, 0.6, 0.1], 5.0),
+    ("point violet", [3.2, 3.2, -3.2], [0.7, 0.3, 1.0], 12.0),
+];
+
+/// (name, position, target, colour, intensity, inner, outer cone half-angle): ceiling spots
+/// aimed at the floor and wall spots aimed across the room; every other one with inner = 0,
+/// the smoothest falloff, the rest with sharper edges.
+type SpotSpec = (&'static str, [f32; 3], [f32; 3], [f32; 3], f32, f32, f32);
+const SPOT_LIGHTS: &[SpotSpec] = &[
+    (
+        "spot floor nw",
+        [-4.0, 3.9, -4.0],
+        [-4.5, 0.0, -3.0],
+        [1.0, 0.9, 0.8],
+        30.0,
+        0.0,
+        0.35,
+    ),
+    (
+        "spot floor n",
+        [0.0, 3.9, -4.0],
+        [0.5, 0.0, -4.5],
+        [1.0, 0.5, 0.2],
+        20.0,
+        0.4,
+        0.5,
+    ),
+    (
+        "spot floor ne",
+        [4.0, 3.9, -4.0],
+        [4.5, 0.0, -4.8],
+        [0.4, 1.0, 0.5],
+        25.0,
+        0.0,
+        0.6,
+    ),
+    (
+        "spot floor sw",
+        [-4.0, 3.9, 4.0],
+        [-3.0, 0.0, 4.5],
+        [0.5, 0.6, 1.0],
+        40.0,
+        0.2,
+        0.25,
+    ),
+    (
+        "spot floor centre",
+        [0.0, 3.9, 0.0],
+        [0.2, 0.0, 0.3],
+        [1.0, 1.0, 1.0],
+        15.0,
+        0.0,
+        0.8,
+    ),
+    (
+        "spot floor se",
+        [4.0, 3.9, 4.0],
+        [3.5, 0.0, 3.0],
+        [1.0, 0.3, 0.8],
+        25.0,
+        0.3,
+        0.45,
+    ),
+    (
+        "spot west wall",
+        [-5.9, 2.5, 0.0],
+        [6.0, 1.5, 1.0],
+        [1.0, 0.8, 0.3],
+        60.0,
+        0.2,
+        0.25,
+    ),
+    (
+        "spot east wall",
+        [5.9, 2.5, -2.0],
+        [-6.0, 1.0, -2.5],
+        [0.3, 0.8, 1.0],
+        50.0,
+        0.0,
+        0.3,
+    ),
+    (
+        "spot back wall",
+        [0.0, 3.0, 5.9],
+        [0.0, 2.0, -6.0],
+        [1.0, 1.0, 0.9],
+        80.0,
+        0.15,
+        0.2,
+    ),
+    (
+        "spot grazing",
+        [2.0, 1.0, -5.9],
+        [1.0, 0.0, 0.0],
+        [0.9, 0.2, 0.2],
+        20.0,
+        0.0,
+        0.6,
+    ),
+];
+
+/// A closed 12 × 4 × 12 m hall with four pillars and three crates, lit only by
+/// KHR_lights_punctual lights: 8 points and 10 spots. Nothing emits. Tests the units of point and
+/// spot intensity, the spot cone falloff (smooth with inner = 0, sharper otherwise) and delta
+/// lights in the samplers.
+fn punctual() -> GltfBuilder {
+    let mut b = GltfBuilder::new();
+    let plaster = b.add_material(&MaterialDesc::diffuse("plaster", [0.75, 0.73, 0.7]));
+    let tiles = b.add_material(&MaterialDesc::diffuse("floor", [0.5, 0.5, 0.52]));
+    let stone = b.add_material(&MaterialDesc::diffuse("stone", [0.6, 0.55, 0.5]));
+    let wood = b.add_material(&MaterialDesc::diffuse("crate", [0.55, 0.4, 0.25]));
+
+    let v = Vec3::new;
+    let [east, west, ceiling, floor, south, north] =
+        MeshData::room(v(-6.0, 0.0, -6.0), v(6.0, 4.0, 6.0)).map(MeshData::without_uvs);
+    let mut walls = MeshData::default();
+    for face in [&east, &west, &ceiling, &south, &north] {
+        walls.append(face);
+    }
+    let mut pillars = MeshData::default();
+    for (x, z) in [(-3.0, -3.0), (3.0, -3.0), (-3.0, 3.0), (3.0, 3.0)] {
+        pillars.append(
+            &MeshData::cuboid(v(x - 0.3, 0.0, z - 0.3), v(x + 0.3, 4.0, z + 0.3)).without_uvs(),
+        );
+    }
+    let mut crates = MeshData::default();
+    for (lo, hi) in [
+        (v(-1.5, 0.0, -1.0), v(-0.5, 1.0, 0.0)),
+        (v(1.0, 0.0, 1.2), v(2.2, 0.6, 2.0)),
+        (v(-4.8, 0.0, -0.8), v(-4.0, 1.6, 0.6)),
+    ] {
+        crates.append(&MeshData::cuboid(lo, hi).without_uvs());
+    }
+    let part = |data, material| PrimitiveDesc {
+        data,
+        material: Some(material),
+        topology: Topology::Triangles,
+    };
+    let hall = b.add_mesh(
+        "hall",
+        &[
+            part(&walls, plaster),
+            part(&floor, tiles),
+            part(&pillars, stone),
+            part(&crates, wood),
+        ],
+    );
+    add_mesh_node(&mut b, "hall", hall);
+
+    for &(name, position, color, intensity) in POINT_LIGHTS {
+        let light = b.add_light(&LightDesc {
+            name: name.into(),
+            kind: LightKind::Point,
+            color,
+            intensity,
+        });
+        b.add_node(&NodeDesc {
+            light: Some(light),
+            translation: position.into(),
+            ..NodeDesc::new(name)
+        });
+    }
+    for &(name, position, target, color, intensity, inner_cone, outer_cone) in SPOT_LIGHTS {
+        let light = b.add_light(&LightDesc {
+            name: name.into(),
+            kind: LightKind::Spot {
+                inner_cone,
+                outer_cone,
+            },
+            color,
+            intensity,
+        });
+        b.add_node(&NodeDesc {
+            light: Some(light),
+            translation: position.into(),
+            rotation: look_rotation(Vec3::from(target) - Vec3::from(position)),
+            ..NodeDesc::new(name)
+        });
+    }
+    add_look_at_camera(&mut b, "main", v(0.0, 1.7, 5.5), v(0.0, 1.2, -3.0), 1.0);
+    b
+}
+
+// ---------------------------------------------------------------------------------------
+// textured: texture sampling
+
+/// `img` as PNG bytes. Compression and filter are fixed so that the bytes (and the committed
+/// file) depend only on the pixels and the pinned encoder.
+fn png(img: &image::RgbImage) -> Vec<u8> {
+    let mut bytes = Vec::new();
+    PngEncoder::new_with_quality(&mut bytes, CompressionType::Best, FilterType::NoFilter)
+        .write_image(
+            img.as_raw(),
+            img.width(),
+            img.height(),
+            image::ExtendedColorType::Rgb8,
+        )
+        .expect("encoding a PNG into memory cannot fail");
+    bytes
+}
+
+/// 64 × 64 checkerboard of 8-pixel squares, off-white and sRGB 128 (linear 0.216, so a missing
+/// sRGB decode shows as a too-bright floor), with a terracotta line along two edges that marks
+/// where each repetition of the tile begins.
+fn checker_png() -> Vec<u8> {
+    png(&image::RgbImage::from_fn(64, 64, |x, y| {
+        if x == 0 || y == 0 {
+            image::Rgb([190, 80, 50])
+        } else if (x / 8 + y / 8) % 2 == 0 {
+            image::Rgb([235, 232, 225])
+        } else {
+            image::Rgb([128, 128, 128])
+        }
+    }))
+}
+
+/// 8 × 8 pixel art for nearest filtering: a dark blue frame (which CLAMP_TO_EDGE smears past
+/// the picture's edge) around diagonal bands of three colours.
+fn pixel_art_png() -> Vec<u8> {
+    let bands = [[230, 60, 40], [250, 200, 40], [40, 170, 90]];
+    png(&image::RgbImage::from_fn(8, 8, |x, y| {
+        if x == 0 || y == 0 || x == 7 || y == 7 {
+            image::Rgb([20, 40, 120])
+        } else {
+            image::Rgb(bands[((x + y) % 3) as usize])
+        }
+    }))
+}
+
+/// 32 × 32 emission pattern for a light panel: 4 × 4 cells of warm-to-cool light with dark
+/// gaps, like a diffuser grid, so the panel's emission varies across it.
+fn panel_png() -> Vec<u8> {
+    png(&image::RgbImage::from_fn(32, 32, |x, y| {
+        if x % 8 == 0 || y % 8 == 0 {
+            image::Rgb([10, 10, 10])
+        } else {
+            image::Rgb([255, (200 + x) as u8, (140 + 3 * y) as u8])
+        }
+    }))
+}
+
+/// A room open towards the camera, like the Cornell box: a checkerboard floor (REPEAT, six
+/// tiles per side, linear filtering), a pixel-art poster (NEAREST, CLAMP_TO_EDGE, texture
+/// coordinates reaching past the picture), a checkered box, and on the ceiling an area light
+/// whose emission is emissiveFactor × strength × an emissive texture. Tests texture
+/// sampling, sRGB decoding, wrap modes and textured emission.
+fn textured() -> GltfBuilder {
+    let mut b = GltfBuilder::new();
+    let checker = b.add_texture_png(&checker_png(), SamplerDesc::default());
+    let pixel_art = b.add_texture_png(
+        &pixel_art_png(),
+        SamplerDesc {
+            nearest: true,
+            wrap_s: SamplerDesc::CLAMP_TO_EDGE,
+            wrap_t: SamplerDesc::CLAMP_TO_EDGE,
+        },
+    );
+    let panel = b.add_texture_png(
+        &panel_png(),
+        SamplerDesc {
+            nearest: false,
+            wrap_s: SamplerDesc::CLAMP_TO_EDGE,
+            wrap_t: SamplerDesc::CLAMP_TO_EDGE,
+        },
+    );
+    let floor_material = b.add_material(&MaterialDesc {
+        base_color_texture: Some(checker),
+        roughness: 0.8,
+        ..MaterialDesc::diffuse("checker floor", [1.0, 1.0, 1.0])
+    });
+    let box_material = b.add_material(&MaterialDesc {
+        base_color_texture: Some(checker),
+        ..MaterialDesc::diffuse("checker box", [0.9, 0.95, 1.0])
+    });
+    let poster_material = b.add_material(&MaterialDesc {
+        base_color_texture: Some(pixel_art),
+        ..MaterialDesc::diffuse("poster", [1.0, 1.0, 1.0])
+    });
+    let white = b.add_material(&MaterialDesc::diffuse("white", [0.73, 0.72, 0.7]));
+    let red = b.add_material(&MaterialDesc::diffuse("red", [0.6, 0.08, 0.06]));
+    let green = b.add_material(&MaterialDesc::diffuse("green", [0.12, 0.45, 0.1]));
+    let panel_material = b.add_material(&MaterialDesc {
+        emissive_texture: Some(panel),
+        ..MaterialDesc::emitter("light panel", [1.0, 0.95, 0.9], 8.0)
+    });
+
+    let v = Vec3::new;
+    let [right, left, ceiling, floor, _front, back] =
+        MeshData::room(v(-3.0, 0.0, -3.0), v(3.0, 3.0, 3.0));
+    let floor = floor.with_uv_transform([6.0, 6.0], [0.0, 0.0]);
+    let mut whites = ceiling.without_uvs();
+    whites.append(&back.without_uvs());
+    // 2.4 × 1.6 m on the back wall, 1 cm in front; texture coordinates from -0.25 to 1.25.
+    let poster = MeshData::quad([
+        v(-1.2, 0.8, -2.99),
+        v(1.2, 0.8, -2.99),
+        v(1.2, 2.4, -2.99),
+        v(-1.2, 2.4, -2.99),
+    ])
+    .with_uv_transform([1.5, 1.5], [-0.25, -0.25]);
+    let cube = MeshData::cuboid(v(0.6, 0.0, -0.4), v(1.6, 1.0, 0.6));
+    let part = |data, material| PrimitiveDesc {
+        data,
+        material: Some(material),
+        topology: Topology::Triangles,
+    };
+    let room = b.add_mesh(
+        "room",
+        &[
+            part(&floor, floor_material),
+            part(&whites, white),
+            part(&left.without_uvs(), red),
+            part(&right.without_uvs(), green),
+            part(&poster, poster_material),
+            part(&cube, box_material),
+        ],
+    );
+    add_mesh_node(&mut b, "room", room);
+    // 1.6 m square just below the ceiling, facing down, with texture coordinates over it.
+    let (lo, hi, y) = (-0.8, 0.8, 2.99);
+    let light = MeshData::quad([v(lo, y, lo), v(hi, y, lo), v(hi, y, hi), v(lo, y, hi)]);
+    let light_mesh = b.add_simple_mesh("light panel", &light, Some(panel_material));
+    add_mesh_node(&mut b, "light panel", light_mesh);
+    add_look_at_camera(&mut b, "main", v(0.0, 1.5, 7.5), v(0.0, 1.3, 0.0), 0.75);
     b
 }
