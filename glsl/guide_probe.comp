@@ -1,0 +1,51 @@
+// For the tests against src/guide: the descriptor, slot and key of a batch of vertices (mode 0),
+// or concurrent inserts of a batch of keys into a table (mode 1).
+#version 460
+#extension GL_GOOGLE_include_directive : require
+
+#include "common.glsl"
+#include "layout.glsl"
+#include "hash_grid.glsl"
+
+struct GuideQuery {
+    vec3 p;
+    float u0;
+    vec3 n;
+    float u1;
+};
+
+layout(std430, binding = 0) readonly buffer Queries { GuideQuery queries[]; };
+layout(std430, binding = 1) writeonly buffer Out { uvec4 outs[]; };  // cell.xyz bits, level | normal << 8; or slot
+layout(std430, binding = 2) writeonly buffer Hashes { uvec2 hashes[]; };  // (hash, key)
+layout(std430, binding = 3) buffer Counters { uint give_ups; };
+
+layout(push_constant) uniform Push {
+    vec3 camera;
+    float scale;
+    float lod_factor2;
+    uint flags;  // 1: jitter, 2: normals
+    uint count;
+    uint mode;
+    uvec2 keys;  // mode 1: the table
+    uint table_size;
+    uint max_probe;
+} pc;
+
+void main() {
+    uint i = flat_invocation();
+    if (i >= pc.count) return;
+    if (pc.mode == 1u) {
+        // Keys from Hashes' input form: queries[i].p.x bits = hash, .y bits = key.
+        uint hash = floatBitsToUint(queries[i].p.x);
+        uint key = floatBitsToUint(queries[i].p.y);
+        uint slot = grid_insert(pc.keys, pc.table_size, hash, key, pc.max_probe);
+        if (slot == MISS) atomicAdd(give_ups, 1u);
+        outs[i] = uvec4(slot, 0u, 0u, 0u);
+        return;
+    }
+    GridParams g = GridParams(pc.camera, pc.scale, pc.lod_factor2, (pc.flags & 1u) != 0u, (pc.flags & 2u) != 0u);
+    GuideQuery q = queries[i];
+    GridDescriptor d = grid_descriptor(g, q.p, q.n, vec2(q.u0, q.u1));
+    outs[i] = uvec4(uvec3(d.cell), uint(d.level) | (d.normal << 8));
+    hashes[i] = uvec2(grid_hash(d), grid_hash2(d));
+}

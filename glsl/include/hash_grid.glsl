@@ -1,0 +1,101 @@
+// The level-of-detail hash grid (slides 9-11): descriptor, slot hash, verification key, and the
+// lock-free linear-probing insert. Bit-exact twin of src/guide/{descriptor,table}.rs: every
+// arithmetic step is `precise` (no fused multiply-add), and the level comes from the float
+// exponent, not from log2.
+#ifndef HASH_GRID_GLSL
+#define HASH_GRID_GLSL
+
+#include "common.glsl"
+#include "bsdf.glsl"
+
+const int GRID_MAX_LEVEL = 24;
+
+struct GridParams {
+    vec3 camera;
+    float scale;        // edge of a level-0 cell
+    float lod_factor2;  // (pixel angle · pixels per cell / scale)²
+    bool jitter;
+    bool use_normal;
+};
+
+struct GridDescriptor {
+    ivec3 cell;
+    int level;
+    uint normal;  // 0..5 dominant axis and sign; 6: normals not used
+};
+
+int grid_level(GridParams g, vec3 p) {
+    precise vec3 d = p - g.camera;
+    precise float v = (d.x * d.x + d.y * d.y + d.z * d.z) * g.lod_factor2;
+    if (!(v >= 1.0)) return 0;
+    int exponent = int((floatBitsToUint(v) >> 23) & 0xffu) - 127;
+    return clamp(exponent >> 1, 0, GRID_MAX_LEVEL);
+}
+
+float grid_cell_size(GridParams g, int level) {
+    precise float s = g.scale * uintBitsToFloat(uint(level + 127) << 23);
+    return s;
+}
+
+uint grid_normal_bucket(vec3 n) {
+    vec3 a = abs(n);
+    if (a.x >= a.y && a.x >= a.z) return n.x < 0.0 ? 1u : 0u;
+    if (a.y >= a.z) return n.y < 0.0 ? 3u : 2u;
+    return n.z < 0.0 ? 5u : 4u;
+}
+
+int grid_quantize(float v) {
+    return int(clamp(floor(v), -1.0e9, 1.0e9));
+}
+
+GridDescriptor grid_descriptor(GridParams g, vec3 p, vec3 n, vec2 u) {
+    precise vec3 x = p;
+    if (g.jitter) {
+        float size = grid_cell_size(g, grid_level(g, p));
+        vec3 t;
+        vec3 b;
+        basis(n, t, b);
+        precise float ju = (u.x - 0.5) * size;
+        precise float jv = (u.y - 0.5) * size;
+        x = vec3(p.x + (t.x * ju + b.x * jv), p.y + (t.y * ju + b.y * jv), p.z + (t.z * ju + b.z * jv));
+    }
+    int level = grid_level(g, x);
+    precise float inv = (1.0 / g.scale) * uintBitsToFloat(uint(127 - level) << 23);
+    precise vec3 q = x * inv;
+    GridDescriptor d;
+    d.cell = ivec3(grid_quantize(q.x), grid_quantize(q.y), grid_quantize(q.z));
+    d.level = level;
+    d.normal = g.use_normal ? grid_normal_bucket(n) : 6u;
+    return d;
+}
+
+uint grid_hash_words(uint seed, GridDescriptor d) {
+    uint h = seed;
+    h = pcg_hash(h ^ uint(d.cell.x));
+    h = pcg_hash(h ^ uint(d.cell.y));
+    h = pcg_hash(h ^ uint(d.cell.z));
+    h = pcg_hash(h ^ uint(d.level));
+    h = pcg_hash(h ^ d.normal);
+    return h;
+}
+
+uint grid_hash(GridDescriptor d) { return grid_hash_words(0x9e3779b9u, d); }
+
+uint grid_hash2(GridDescriptor d) { return max(grid_hash_words(0x85ebca6bu, d), 1u); }
+
+layout(buffer_reference, std430, buffer_reference_align = 4) buffer KeyArray { uint k[]; };
+
+// Claims or finds the slot of `key` by linear probing from hash % size; MISS past max_probe.
+uint grid_insert(uvec2 keys_address, uint size, uint hash, uint key, uint max_probe) {
+    KeyArray keys = KeyArray(keys_address);
+    uint start = hash % size;
+    uint probes = min(max_probe, size);
+    for (uint i = 0u; i < probes; ++i) {
+        uint s = (start + i) % size;
+        uint prev = atomicCompSwap(keys.k[s], 0u, key);
+        if (prev == 0u || prev == key) return s;
+    }
+    return MISS;
+}
+
+#endif

@@ -1,0 +1,121 @@
+//! The partial CDF of one cell (slide 6): k light references with probabilities q_i, mixed with a
+//! fallback sampler that keeps every light's probability at least b · p_fb(i):
+//!
+//!   p_i = (1 − b) q_i + b p_fb(i)  for i in the cell,   b p_fb(i)  otherwise.
+//!
+//! Twin of the GLSL in `glsl/include/guide.glsl`.
+
+use crate::layout::MISS;
+use crate::lights::{LightSampler, ShadingPoint, ONE_MINUS_EPSILON};
+
+/// A built cell: light ids (MISS = unused) and the cumulative Q_j, non-decreasing, last = 1.
+#[derive(Clone, Copy, Debug)]
+pub struct CellCdf<'a> {
+    pub lights: &'a [u32],
+    pub cumulative: &'a [f32],
+}
+
+impl CellCdf<'_> {
+    /// No entries: the cell has learned nothing (sampling is the fallback alone).
+    pub fn is_empty(&self) -> bool {
+        self.lights.first().is_none_or(|&l| l == MISS)
+    }
+
+    /// Number of used entries (they are packed at the front).
+    pub fn len(&self) -> usize {
+        self.lights.iter().take_while(|&&l| l != MISS).count()
+    }
+
+    /// q of `light` in this cell, 0 when absent.
+    pub fn q(&self, light: u32) -> f32 {
+        let n = self.len();
+        (0..n).find(|&j| self.lights[j] == light).map_or(0.0, |j| {
+            self.cumulative[j] - if j == 0 { 0.0 } else { self.cumulative[j - 1] }
+        })
+    }
+
+    /// The entry whose interval [Q_{j-1}, Q_j) holds u (binary search).
+    pub fn pick(&self, u: f32) -> u32 {
+        let n = self.len();
+        let (mut lo, mut hi) = (0usize, n - 1);
+        while lo < hi {
+            let mid = (lo + hi) / 2;
+            if u < self.cumulative[mid] {
+                hi = mid;
+            } else {
+                lo = mid + 1;
+            }
+        }
+        self.lights[lo]
+    }
+}
+
+/// Builds cell `lights`/`weights` into (lights, cumulative) with q_i = w_i / Σw: used entries
+/// first, in slot order. Returns false when the cell has no weight.
+pub fn build_cell(
+    lights: &[u32],
+    weights: &[f32],
+    out_lights: &mut [u32],
+    out_cumulative: &mut [f32],
+) -> bool {
+    let total: f32 = lights
+        .iter()
+        .zip(weights)
+        .filter(|(&l, _)| l != MISS)
+        .map(|(_, &w)| w.max(0.0))
+        .sum();
+    out_lights.fill(MISS);
+    out_cumulative.fill(0.0);
+    if !(total > 0.0) || !total.is_finite() {
+        return false;
+    }
+    let mut acc = 0.0f32;
+    let mut n = 0;
+    for (&l, &w) in lights.iter().zip(weights) {
+        if l == MISS || !(w > 0.0) {
+            continue;
+        }
+        acc += w / total;
+        out_lights[n] = l;
+        out_cumulative[n] = acc;
+        n += 1;
+    }
+    out_cumulative[n - 1] = 1.0;
+    true
+}
+
+/// The mixture of a cell's partial CDF with a fallback sampler.
+pub struct Mixture<'a> {
+    pub cell: Option<CellCdf<'a>>,
+    pub fallback: &'a dyn LightSampler,
+    /// Fallback probability b ∈ (0, 1].
+    pub b: f32,
+}
+
+impl Mixture<'_> {
+    fn learned(&self) -> Option<&CellCdf<'_>> {
+        self.cell.as_ref().filter(|c| !c.is_empty())
+    }
+
+    pub fn sample(&self, ctx: &ShadingPoint, u: f32) -> Option<(u32, f32)> {
+        let Some(cell) = self.learned() else {
+            return self.fallback.sample(ctx, u);
+        };
+        let light = if u < 1.0 - self.b {
+            cell.pick((u / (1.0 - self.b)).min(ONE_MINUS_EPSILON))
+        } else {
+            self.fallback
+                .sample(ctx, ((u - (1.0 - self.b)) / self.b).min(ONE_MINUS_EPSILON))?
+                .0
+        };
+        Some((light, self.pmf(ctx, light)))
+    }
+
+    pub fn pmf(&self, ctx: &ShadingPoint, light: u32) -> f32 {
+        let fb = self.fallback.pmf(ctx, light);
+        match self.learned() {
+            Some(cell) => (1.0 - self.b) * cell.q(light) + self.b * fb,
+            None => fb,
+        }
+    }
+}

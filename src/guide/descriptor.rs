@@ -1,0 +1,148 @@
+//! Where a path vertex's cell is (slides 9–11): level of detail from the distance to the camera,
+//! a jitter in the tangent plane (stochastic interpolation), the quantized position at the jittered
+//! point's level, optionally a quantized normal, and two hashes of that descriptor: the slot and
+//! the verification key stored in its place.
+//!
+//! Bit-exact twin of `glsl/include/hash_grid.glsl`: only IEEE additions, multiplications and one
+//! square root-free path (the GLSL side marks them `precise` so nothing is fused), and the level is
+//! read off the float exponent instead of calling `log2`.
+
+use glam::Vec3;
+
+use crate::rng::pcg_hash;
+
+/// Parameters of the grid, shared by every lookup of a render.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GridParams {
+    pub camera: Vec3,
+    /// Edge of the finest cell (level 0), world units.
+    pub scale: f32,
+    /// (pixel angle × pixels per cell / scale)²: a vertex at distance d gets level
+    /// ⌊log2(d · pixel angle · pixels per cell / scale)⌋ = ⌊log2(d² · lod_factor²)/2⌋, clamped ≥ 0.
+    pub lod_factor2: f32,
+    pub jitter: bool,
+    pub use_normal: bool,
+}
+
+impl GridParams {
+    /// Cells of about `pixels_per_cell` pixels across wherever they are seen from the camera:
+    /// finest `scale`, pixel angle from the vertical field of view and image height.
+    pub fn new(camera: Vec3, scale: f32, yfov: f32, height: u32, pixels_per_cell: f32) -> Self {
+        let pixel_angle = 2.0 * (yfov * 0.5).tan() / height as f32;
+        let k = pixel_angle * pixels_per_cell / scale;
+        Self {
+            camera,
+            scale,
+            lod_factor2: k * k,
+            jitter: true,
+            use_normal: false,
+        }
+    }
+}
+
+/// The most levels a grid has (cells up to 2^MAX_LEVEL × scale).
+pub const MAX_LEVEL: i32 = 24;
+
+/// A quantized descriptor: integer cell coordinates at a level, and a normal bucket.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub struct Descriptor {
+    pub cell: [i32; 3],
+    pub level: i32,
+    /// 0..6: the normal's dominant axis and sign; 6 when normals are not part of the descriptor.
+    pub normal: u32,
+}
+
+fn dist2(a: Vec3, b: Vec3) -> f32 {
+    let d = a - b;
+    d.x * d.x + d.y * d.y + d.z * d.z
+}
+
+/// ⌊log2(d · k)⌋ clamped to 0..MAX_LEVEL, from d²·k² by its float exponent.
+pub fn level_of_detail(params: &GridParams, p: Vec3) -> i32 {
+    let v = dist2(p, params.camera) * params.lod_factor2;
+    if !(v >= 1.0) {
+        return 0;
+    }
+    let exponent = ((v.to_bits() >> 23) & 0xff) as i32 - 127;
+    (exponent >> 1).clamp(0, MAX_LEVEL)
+}
+
+/// Cell edge at `level`: scale · 2^level, exactly.
+pub fn cell_size(params: &GridParams, level: i32) -> f32 {
+    params.scale * f32::from_bits(((level + 127) as u32) << 23)
+}
+
+/// An orthonormal basis around unit n (Duff et al. 2017), as `basis()` in bsdf.glsl.
+fn tangents(n: Vec3) -> (Vec3, Vec3) {
+    crate::bsdf::basis(n)
+}
+
+fn normal_bucket(n: Vec3) -> u32 {
+    let a = n.abs();
+    if a.x >= a.y && a.x >= a.z {
+        (n.x < 0.0) as u32
+    } else if a.y >= a.z {
+        2 + (n.y < 0.0) as u32
+    } else {
+        4 + (n.z < 0.0) as u32
+    }
+}
+
+fn quantize(v: f32) -> i32 {
+    v.floor().clamp(-1.0e9, 1.0e9) as i32
+}
+
+/// The descriptor of vertex `p` with normal `n`; `u` jitters it (ignored without jitter).
+pub fn descriptor(params: &GridParams, p: Vec3, n: Vec3, u: [f32; 2]) -> Descriptor {
+    let mut x = p;
+    if params.jitter {
+        let size = cell_size(params, level_of_detail(params, p));
+        let (t, b) = tangents(n);
+        let (ju, jv) = ((u[0] - 0.5) * size, (u[1] - 0.5) * size);
+        x = Vec3::new(
+            p.x + (t.x * ju + b.x * jv),
+            p.y + (t.y * ju + b.y * jv),
+            p.z + (t.z * ju + b.z * jv),
+        );
+    }
+    let level = level_of_detail(params, x);
+    // x / (scale · 2^level) as x · (1/scale) · 2^-level: the power of two is exact.
+    let inv = (1.0 / params.scale) * f32::from_bits(((127 - level) as u32) << 23);
+    Descriptor {
+        cell: [
+            quantize(x.x * inv),
+            quantize(x.y * inv),
+            quantize(x.z * inv),
+        ],
+        level,
+        normal: if params.use_normal {
+            normal_bucket(n)
+        } else {
+            6
+        },
+    }
+}
+
+fn hash_words(seed: u32, d: &Descriptor) -> u32 {
+    let mut h = seed;
+    for w in [
+        d.cell[0] as u32,
+        d.cell[1] as u32,
+        d.cell[2] as u32,
+        d.level as u32,
+        d.normal,
+    ] {
+        h = pcg_hash(h ^ w);
+    }
+    h
+}
+
+/// The slot hash (before `% table_size`).
+pub fn hash(d: &Descriptor) -> u32 {
+    hash_words(0x9e37_79b9, d)
+}
+
+/// The verification key: an independent hash, never 0 (0 marks an empty slot).
+pub fn hash2(d: &Descriptor) -> u32 {
+    hash_words(0x85eb_ca6b, d).max(1)
+}

@@ -1,0 +1,38 @@
+//! The lock-free linear-probing hash table (CPU twin of `glsl/include/hash_grid.glsl`): a slot is
+//! claimed by compare-and-swap of its verification key (0 = empty), probing at most `max_probe`
+//! slots; past that the lookup gives up and the caller falls back (and counts it).
+
+use std::sync::atomic::{AtomicU32, Ordering};
+
+/// Where a key lives: its slot, or None when the probe bound ran out.
+pub type Slot = Option<u32>;
+
+/// Probes for `key` from `hash % len`, claiming an empty slot: the slot holding `key` afterwards.
+pub fn insert(keys: &[AtomicU32], hash: u32, key: u32, max_probe: u32) -> Slot {
+    let len = keys.len() as u32;
+    let start = hash % len;
+    for i in 0..max_probe.min(len) {
+        let s = (start + i) % len;
+        match keys[s as usize].compare_exchange(0, key, Ordering::AcqRel, Ordering::Acquire) {
+            Ok(_) => return Some(s),
+            Err(existing) if existing == key => return Some(s),
+            Err(_) => continue,
+        }
+    }
+    None
+}
+
+/// Probes for `key` without inserting (a read-only snapshot of keys).
+pub fn find(keys: &[u32], hash: u32, key: u32, max_probe: u32) -> Slot {
+    let len = keys.len() as u32;
+    let start = hash % len;
+    for i in 0..max_probe.min(len) {
+        let s = (start + i) % len;
+        match keys[s as usize] {
+            k if k == key => return Some(s),
+            0 => return None,
+            _ => continue,
+        }
+    }
+    None
+}

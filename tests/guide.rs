@@ -1,0 +1,291 @@
+//! The hash grid of src/guide against its GLSL twin (guide_probe.comp): descriptors, slots and
+//! keys bit for bit, and the lock-free insert under concurrency.
+
+mod common;
+
+use std::collections::{HashMap, HashSet};
+
+use glam::Vec3;
+use shadowguide::guide::{self, GridParams};
+use shadowguide::rng::Rng;
+use shadowguide::vk::{groups_for, Buffer, Context, Pipeline, ShaderLibrary};
+
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, bytemuck::Pod, bytemuck::Zeroable)]
+struct Query {
+    p: [f32; 3],
+    u0: f32,
+    n: [f32; 3],
+    u1: f32,
+}
+
+#[repr(C)]
+#[derive(Clone, Copy, Default, bytemuck::Pod, bytemuck::Zeroable)]
+struct ProbePush {
+    camera: [f32; 3],
+    scale: f32,
+    lod_factor2: f32,
+    flags: u32,
+    count: u32,
+    mode: u32,
+    keys: [u32; 2],
+    table_size: u32,
+    max_probe: u32,
+}
+
+struct Probe {
+    ctx: Context,
+    pipeline: Pipeline,
+}
+
+impl Probe {
+    fn new(ctx: &Context) -> Self {
+        let shaders = ShaderLibrary::embedded().unwrap();
+        let push = std::mem::size_of::<ProbePush>() as u32;
+        let pipeline = Pipeline::new(
+            ctx,
+            "guide_probe",
+            shaders.get("guide_probe").unwrap(),
+            4,
+            push,
+        )
+        .unwrap();
+        Self {
+            ctx: ctx.clone(),
+            pipeline,
+        }
+    }
+
+    /// Runs the probe over `queries`; returns (outs, hashes, give-ups).
+    fn run(&self, queries: &[Query], push: ProbePush) -> (Vec<[u32; 4]>, Vec<[u32; 2]>, u32) {
+        let n = queries.len();
+        let q = Buffer::from_slice(&self.ctx, "queries", queries).unwrap();
+        let outs = Buffer::zeroed(&self.ctx, "outs", n as u64 * 16).unwrap();
+        let hashes = Buffer::zeroed(&self.ctx, "hashes", n as u64 * 8).unwrap();
+        let counters = Buffer::zeroed(&self.ctx, "counters", 16).unwrap();
+        let set = self
+            .pipeline
+            .bind(&[&q, &outs, &hashes, &counters])
+            .unwrap();
+        let push = ProbePush {
+            count: n as u32,
+            ..push
+        };
+        self.ctx
+            .submit(|rec| rec.dispatch(&self.pipeline, &set, &push, groups_for(n as u32, 64)))
+            .unwrap();
+        (
+            outs.read(&self.ctx, n).unwrap(),
+            hashes.read(&self.ctx, n).unwrap(),
+            counters.read::<u32>(&self.ctx, 1).unwrap()[0],
+        )
+    }
+}
+
+fn random_queries(count: usize, seed: u32) -> Vec<Query> {
+    (0..count)
+        .map(|i| {
+            let mut rng = Rng::seed(i as u32, seed, 77);
+            let mut r = || rng.next_f32();
+            // Positions over several orders of magnitude of distance from the camera.
+            let scale = 10f32.powf(5.0 * r() - 1.0);
+            let p = (Vec3::new(r(), r(), r()) - 0.5) * scale;
+            let n = (Vec3::new(r(), r(), r()) - 0.5).normalize_or(Vec3::Y);
+            Query {
+                p: p.to_array(),
+                u0: r(),
+                n: n.to_array(),
+                u1: r(),
+            }
+        })
+        .collect()
+}
+
+#[test]
+fn descriptors_slots_and_keys_match_bit_for_bit() {
+    let ctx = common::gpu();
+    let probe = Probe::new(&ctx);
+    let queries = random_queries(1 << 20, 1);
+    let base = GridParams::new(Vec3::new(0.3, 0.2, 5.0), 0.01, 0.8, 720, 8.0);
+    let mut levels = HashSet::new();
+    for (jitter, use_normal) in [(false, false), (true, false), (false, true), (true, true)] {
+        let params = GridParams {
+            jitter,
+            use_normal,
+            ..base
+        };
+        let push = ProbePush {
+            camera: params.camera.to_array(),
+            scale: params.scale,
+            lod_factor2: params.lod_factor2,
+            flags: jitter as u32 | (use_normal as u32) << 1,
+            ..Default::default()
+        };
+        let (outs, hashes, _) = probe.run(&queries, push);
+        let mut mismatches = 0;
+        for (i, q) in queries.iter().enumerate() {
+            let d = guide::descriptor(
+                &params,
+                Vec3::from_array(q.p),
+                Vec3::from_array(q.n),
+                [q.u0, q.u1],
+            );
+            levels.insert(d.level);
+            let cpu = [
+                d.cell[0] as u32,
+                d.cell[1] as u32,
+                d.cell[2] as u32,
+                d.level as u32 | d.normal << 8,
+            ];
+            let cpu_hashes = [guide::hash(&d), guide::hash2(&d)];
+            if outs[i] != cpu || hashes[i] != cpu_hashes {
+                if mismatches < 5 {
+                    eprintln!(
+                        "query {i} {q:?}: GPU {:?} {:?} CPU {cpu:?} {cpu_hashes:?}",
+                        outs[i], hashes[i]
+                    );
+                }
+                mismatches += 1;
+            }
+            assert_ne!(hashes[i][1], 0, "a key of 0 would read as an empty slot");
+        }
+        assert_eq!(
+            mismatches,
+            0,
+            "jitter {jitter}, normals {use_normal}: {mismatches} of {} differ",
+            queries.len()
+        );
+    }
+    assert!(
+        levels.len() >= 8,
+        "the test covers too few levels of detail: {levels:?}"
+    );
+    common::assert_validation_clean(&ctx);
+}
+
+/// Insert queries: `Query.p.x` carries the hash bits and `.y` the key bits.
+fn insert_queries(pairs: &[(u32, u32)]) -> Vec<Query> {
+    pairs
+        .iter()
+        .map(|&(h, k)| Query {
+            p: [f32::from_bits(h), f32::from_bits(k), 0.0],
+            ..Default::default()
+        })
+        .collect()
+}
+
+fn table_push(keys: &Buffer, size: u32, max_probe: u32) -> ProbePush {
+    ProbePush {
+        mode: 1,
+        keys: shadowguide::layout::split_address(keys.address()),
+        table_size: size,
+        max_probe,
+        ..Default::default()
+    }
+}
+
+#[test]
+fn concurrent_inserts_find_every_key_exactly_once() {
+    let ctx = common::gpu();
+    let probe = Probe::new(&ctx);
+    // 60k distinct keys, each inserted by four invocations in shuffled order, into 2^17 slots;
+    // at 46% load, probe sequences run into each other often.
+    let distinct = 60_000u32;
+    let size = 1 << 17;
+    let mut pairs = Vec::new();
+    for copy in 0..4u32 {
+        for k in 0..distinct {
+            let key = shadowguide::rng::pcg_hash(k) | 1;
+            let hash = shadowguide::rng::pcg_hash(key);
+            pairs.push((hash, key, shadowguide::rng::pcg_hash(k ^ (copy << 20))));
+        }
+    }
+    pairs.sort_by_key(|p| p.2);
+    let pairs: Vec<(u32, u32)> = pairs.iter().map(|p| (p.0, p.1)).collect();
+    let keys = Buffer::zeroed(&ctx, "table", size as u64 * 4).unwrap();
+    let (outs, _, give_ups) = probe.run(&insert_queries(&pairs), table_push(&keys, size, 64));
+    assert_eq!(give_ups, 0);
+    let table: Vec<u32> = keys.read(&ctx, size as usize).unwrap();
+    let mut slot_of: HashMap<u32, u32> = HashMap::new();
+    for (i, &(_, key)) in pairs.iter().enumerate() {
+        let slot = outs[i][0];
+        assert_eq!(
+            table[slot as usize], key,
+            "key {key:#x} reported at slot {slot}, which holds another key"
+        );
+        let first = *slot_of.entry(key).or_insert(slot);
+        assert_eq!(first, slot, "key {key:#x} was given two slots");
+    }
+    assert_eq!(slot_of.len(), distinct as usize);
+    let stored: Vec<u32> = table.iter().copied().filter(|&k| k != 0).collect();
+    let unique: HashSet<u32> = stored.iter().copied().collect();
+    assert_eq!(
+        stored.len(),
+        distinct as usize,
+        "the table holds {} keys, not {distinct}",
+        stored.len()
+    );
+    assert_eq!(unique.len(), stored.len(), "a key is stored twice");
+
+    // The CPU twin places the keys it is given in the same single-threaded order identically to
+    // itself and passes the same checks.
+    let cpu_table: Vec<std::sync::atomic::AtomicU32> = (0..size).map(|_| 0.into()).collect();
+    for &(h, k) in &pairs {
+        let s = guide::table::insert(&cpu_table, h, k, 64).expect("no give-up");
+        assert_eq!(
+            cpu_table[s as usize].load(std::sync::atomic::Ordering::Relaxed),
+            k
+        );
+    }
+    let snapshot: Vec<u32> = cpu_table
+        .iter()
+        .map(|a| a.load(std::sync::atomic::Ordering::Relaxed))
+        .collect();
+    for &(h, k) in &pairs {
+        let s = guide::table::find(&snapshot, h, k, 64).expect("every key is found");
+        assert_eq!(snapshot[s as usize], k);
+    }
+    common::assert_validation_clean(&ctx);
+}
+
+#[test]
+fn a_full_table_gives_up_cleanly_and_counts() {
+    let ctx = common::gpu();
+    let probe = Probe::new(&ctx);
+    let size = 1024u32;
+    let pairs: Vec<(u32, u32)> = (0..3000u32)
+        .map(|k| (shadowguide::rng::pcg_hash(k), k + 1))
+        .collect();
+    let keys = Buffer::zeroed(&ctx, "small table", size as u64 * 4).unwrap();
+    let (outs, _, give_ups) = probe.run(&insert_queries(&pairs), table_push(&keys, size, size));
+    let placed: Vec<u32> = outs
+        .iter()
+        .map(|o| o[0])
+        .filter(|&s| s != shadowguide::layout::MISS)
+        .collect();
+    assert_eq!(
+        placed.len() as u32,
+        size,
+        "a full table holds exactly its size"
+    );
+    assert_eq!(
+        give_ups,
+        3000 - size,
+        "every key that found no slot is counted"
+    );
+    assert_eq!(
+        placed.iter().collect::<HashSet<_>>().len(),
+        placed.len(),
+        "two keys share a slot"
+    );
+    let table: Vec<u32> = keys.read(&ctx, size as usize).unwrap();
+    assert!(table.iter().all(|&k| k != 0));
+    // The CPU twin gives up the same way.
+    let cpu_table: Vec<std::sync::atomic::AtomicU32> = (0..size).map(|_| 0.into()).collect();
+    let cpu_give_ups = pairs
+        .iter()
+        .filter(|&&(h, k)| guide::table::insert(&cpu_table, h, k, size).is_none())
+        .count();
+    assert_eq!(cpu_give_ups as u32, 3000 - size);
+    common::assert_validation_clean(&ctx);
+}
