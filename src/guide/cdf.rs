@@ -66,13 +66,14 @@ pub fn build_cell(
         .sum();
     out_lights.fill(MISS);
     out_cumulative.fill(0.0);
-    if !(total > 0.0) || !total.is_finite() {
+    // Written so that NaN totals and weights count as empty.
+    if total.is_nan() || total <= 0.0 || !total.is_finite() {
         return false;
     }
     let mut acc = 0.0f32;
     let mut n = 0;
     for (&l, &w) in lights.iter().zip(weights) {
-        if l == MISS || !(w > 0.0) {
+        if l == MISS || w.is_nan() || w <= 0.0 {
             continue;
         }
         acc += w / total;

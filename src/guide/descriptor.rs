@@ -60,7 +60,7 @@ fn dist2(a: Vec3, b: Vec3) -> f32 {
 /// ⌊log2(d · k)⌋ clamped to 0..MAX_LEVEL, from d²·k² by its float exponent.
 pub fn level_of_detail(params: &GridParams, p: Vec3) -> i32 {
     let v = dist2(p, params.camera) * params.lod_factor2;
-    if !(v >= 1.0) {
+    if v.is_nan() || v < 1.0 {
         return 0;
     }
     let exponent = ((v.to_bits() >> 23) & 0xff) as i32 - 127;
