@@ -33,12 +33,7 @@ fn main() {
         let stem = shader.file_stem().unwrap().to_string_lossy().to_string();
         let spv = out_dir.join(format!("{stem}.spv"));
         match compile(shader, &include, &spv) {
-            Ok(()) => writeln!(
-                table,
-                "    ({stem:?}, include_bytes!({:?})),",
-                spv.display()
-            )
-            .unwrap(),
+            Ok(()) => writeln!(table, "    ({stem:?}, include_bytes!({:?})),", spv.display()).unwrap(),
             Err(message) => failures.push(message),
         }
     }
@@ -55,9 +50,8 @@ fn main() {
 }
 
 fn sorted_files(dir: &Path, keep: impl Fn(&Path) -> bool) -> Vec<PathBuf> {
-    let mut files: Vec<PathBuf> = fs::read_dir(dir)
-        .map(|rd| rd.filter_map(|e| e.ok().map(|e| e.path())).collect())
-        .unwrap_or_default();
+    let mut files: Vec<PathBuf> =
+        fs::read_dir(dir).map(|rd| rd.filter_map(|e| e.ok().map(|e| e.path())).collect()).unwrap_or_default();
     files.retain(|p| p.is_file() && keep(p));
     files.sort();
     files
@@ -87,19 +81,12 @@ fn compile(shader: &Path, include: &Path, spv: &Path) -> Result<(), String> {
     // glslangValidator reports `ERROR: FILE:LINE: message` on stdout.
     let mut text = String::from_utf8_lossy(&output.stdout).to_string();
     text.push_str(&String::from_utf8_lossy(&output.stderr));
-    let errors: Vec<&str> = text
-        .lines()
-        .filter(|l| l.contains("ERROR") || l.contains("error"))
-        .collect();
+    let errors: Vec<&str> = text.lines().filter(|l| l.contains("ERROR") || l.contains("error")).collect();
     Err(format!(
         "{} ({}):\n{}",
         shader.display(),
         output.status,
-        if errors.is_empty() {
-            text.trim().to_string()
-        } else {
-            errors.join("\n")
-        }
+        if errors.is_empty() { text.trim().to_string() } else { errors.join("\n") }
     ))
 }
 

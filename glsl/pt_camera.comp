@@ -29,5 +29,8 @@ void main() {
     p.flags = PATH_ALIVE;
     p.radiance = vec3(0.0);
     p.rng = rng.state;
+    p.prev_cell = MISS;
+    p._pad0 = 0u;
+    p._pad1 = uvec2(0u);
     paths[i] = p;
 }

@@ -9,6 +9,7 @@
 #include "bsdf.glsl"
 #include "textures.glsl"
 #include "light_samplers.glsl"
+#include "guide.glsl"
 
 float power_heuristic(float a, float b) {
     float a2 = a * a;
@@ -108,7 +109,8 @@ void main() {
         if (pc.depth > 0u && light != MISS) {
             Light l = LightArray(g.scene.lights).l[light];
             float cos_l = abs(dot(s.geometric_normal, wo));
-            float pdf_light = light_pmf(g.light_sampler, path.prev_p, path.prev_n, light)
+            // The pmf NEE had at the previous vertex: same cell, same fallback.
+            float pdf_light = guided_pmf(g.guide, g.light_sampler, path.prev_cell, path.prev_p, path.prev_n, light)
                             * hit.t * hit.t / (cos_l * l.a.w);
             weight = power_heuristic(path.prev_bsdf_pdf, float(k_count) * pdf_light);
         }
@@ -136,11 +138,20 @@ void main() {
     basis(ns, tx, ty);
     vec3 wo_local = vec3(dot(wo, tx), dot(wo, ty), dot(wo, ns));
 
+    // The vertex's cell: learning claims it; sampling uses it if the snapshot has learned it.
+    uint learn_cell = MISS;
+    uint sample_cell = MISS;
+    if (guide_enabled(g.guide)) {
+        vec2 u_jitter = vec2(rng_next(rng), rng_next(rng));
+        learn_cell = guide_lookup(g.guide, g.camera.origin.xyz, s.position, ng, u_jitter, sample_cell);
+        if ((g.guide.flags & GUIDE_LEARN) == 0u) learn_cell = MISS;
+    }
+
     // Next-event estimation: K lights from the sampler, one shadow ray each.
     for (uint k = 0u; k < k_count; ++k) {
         float u_light = rng_next(rng);
         vec2 u_point = vec2(rng_next(rng), rng_next(rng));
-        LightChoice choice = light_sample(g.light_sampler, s.position, ng, u_light);
+        LightChoice choice = guided_sample(g.guide, g.light_sampler, sample_cell, s.position, ng, u_light);
         if (choice.light == MISS || choice.pmf <= 0.0) continue;
         Light light = LightArray(g.scene.lights).l[choice.light];
         LightPoint lp;
@@ -157,7 +168,10 @@ void main() {
         vec3 target = s.position + lp.wi * lp.dist;
         vec3 to_target = target - origin;
         float reach = length(to_target);
-        shadows[i * k_count + k] = ShadowRay(Ray(origin, 0.0, to_target / reach, reach * (1.0 - 1e-4)), contribution, 0u);
+        // What the cell learns if the ray gets through: Φ = cos · L / (p(x) · P(light)).
+        float learn = wi_local.z * luminance(lp.li) / (lp.pdf * choice.pmf);
+        shadows[i * k_count + k] = ShadowRay(Ray(origin, 0.0, to_target / reach, reach * (1.0 - 1e-4)),
+                                             contribution, choice.light, learn_cell, learn, uvec2(0u));
     }
 
     // Continue by BSDF sampling.
@@ -183,6 +197,7 @@ void main() {
     path.prev_p = s.position;
     path.prev_n = ng;
     path.prev_bsdf_pdf = pdf;
+    path.prev_cell = sample_cell;
     path.rng = rng.state;
     paths[i] = path;
 }

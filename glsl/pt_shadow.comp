@@ -5,6 +5,7 @@
 
 #include "pt_common.glsl"
 #include "bvh.glsl"
+#include "guide.glsl"
 
 void main() {
     uint i = flat_invocation();
@@ -15,7 +16,9 @@ void main() {
         ShadowRay s = shadows[i * g.shadow_rays + k];
         if (s.contribution == vec3(0.0)) continue;
         traced += 1u;
-        if (trace_ray(g.scene, s.ray, true).tri == MISS) add += s.contribution;
+        if (trace_ray(g.scene, s.ray, true).tri != MISS) continue;
+        add += s.contribution;
+        if (s.cell != MISS && s.learn_weight > 0.0 && !isinf(s.learn_weight)) guide_learn(g.guide, s.cell, s.light, s.learn_weight);
     }
     if (add != vec3(0.0)) paths[i].radiance += add;
     // One path per pixel per sample: no other invocation touches this pixel's counter now.

@@ -26,14 +26,7 @@ struct Row {
     hit_fraction: f64,
 }
 
-fn gpu_ms(
-    ctx: &Context,
-    tracer: &GpuTracer,
-    scene: &GpuScene,
-    rays: &[GpuRay],
-    any: bool,
-    repeat: u32,
-) -> Result<f64> {
+fn gpu_ms(ctx: &Context, tracer: &GpuTracer, scene: &GpuScene, rays: &[GpuRay], any: bool, repeat: u32) -> Result<f64> {
     let ray_buf = Buffer::from_slice(ctx, "bench rays", rays)?;
     let hit_buf = Buffer::zeroed(ctx, "bench hits", rays.len() as u64 * 16)?;
     let mut profiler = Profiler::new(ctx, 4)?;
@@ -71,11 +64,7 @@ pub fn bench_trace(
     let build_ms = bvh.build_time.as_secs_f64() * 1e3;
     let (nodes, depth) = (bvh.nodes.len(), bvh.depth);
     let bvh_mib = (bvh.node_bytes() + bvh.triangle_bytes()) as f64 / 1048576.0;
-    let cpu_bvh = Bvh {
-        nodes: bvh.nodes.clone(),
-        triangles: bvh.triangles.clone(),
-        ..bvh
-    };
+    let cpu_bvh = Bvh { nodes: bvh.nodes.clone(), triangles: bvh.triangles.clone(), ..bvh };
     let gpu_scene = GpuScene::upload_with_bvh(ctx, scene, cpu_bvh)?;
     let tracer = GpuTracer::new(ctx, shaders)?;
 
@@ -91,16 +80,8 @@ pub fn bench_trace(
         for (query, any) in [("closest", false), ("any", true)] {
             let gpu = gpu_ms(ctx, &tracer, &gpu_scene, rays, any, repeat)?;
             let (cpu, hits) = cpu_ms(bvh, rays, any, repeat);
-            let hit_fraction =
-                hits.iter().filter(|h| h.tri != MISS).count() as f64 / hits.len() as f64;
-            rows.push(Row {
-                rays: label,
-                query,
-                count: rays.len(),
-                gpu_ms: gpu,
-                cpu_ms: cpu,
-                hit_fraction,
-            });
+            let hit_fraction = hits.iter().filter(|h| h.tri != MISS).count() as f64 / hits.len() as f64;
+            rows.push(Row { rays: label, query, count: rays.len(), gpu_ms: gpu, cpu_ms: cpu, hit_fraction });
         }
     }
 
@@ -119,10 +100,7 @@ pub fn bench_trace(
         rayon::current_num_threads()
     )?;
     writeln!(out)?;
-    writeln!(
-        out,
-        "| rays | query | count | hit % | GPU Mrays/s | CPU Mrays/s | GPU ms | CPU ms |"
-    )?;
+    writeln!(out, "| rays | query | count | hit % | GPU Mrays/s | CPU Mrays/s | GPU ms | CPU ms |")?;
     writeln!(out, "|---|---|---:|---:|---:|---:|---:|---:|")?;
     for r in &rows {
         let rate = |ms: f64| r.count as f64 / (ms * 1e-3) / 1e6;
@@ -139,6 +117,9 @@ pub fn bench_trace(
             r.cpu_ms
         )?;
     }
-    writeln!(out, "\nGPU time from timestamp queries (median of {repeat}); CPU time is wall clock (median of {repeat}).")?;
+    writeln!(
+        out,
+        "\nGPU time from timestamp queries (median of {repeat}); CPU time is wall clock (median of {repeat})."
+    )?;
     Ok(out)
 }

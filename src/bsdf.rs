@@ -17,12 +17,7 @@ pub struct Bsdf {
 impl Bsdf {
     pub fn new(base_color: Vec3, metallic: f32, roughness: f32, lambert_only: bool) -> Self {
         let r = roughness.clamp(0.0, 1.0);
-        Self {
-            base_color,
-            metallic: metallic.clamp(0.0, 1.0),
-            alpha: (r * r).max(2e-3),
-            lambert: lambert_only,
-        }
+        Self { base_color, metallic: metallic.clamp(0.0, 1.0), alpha: (r * r).max(2e-3), lambert: lambert_only }
     }
 
     /// Probability of sampling the specular lobe.
@@ -122,11 +117,7 @@ pub fn cosine_hemisphere(u1: f32, u2: f32) -> Vec3 {
 fn sample_vndf(wo: Vec3, a: f32, u1: f32, u2: f32) -> Vec3 {
     let vh = Vec3::new(a * wo.x, a * wo.y, wo.z).normalize();
     let lensq = vh.x * vh.x + vh.y * vh.y;
-    let t1 = if lensq > 0.0 {
-        Vec3::new(-vh.y, vh.x, 0.0) / lensq.sqrt()
-    } else {
-        Vec3::X
-    };
+    let t1 = if lensq > 0.0 { Vec3::new(-vh.y, vh.x, 0.0) / lensq.sqrt() } else { Vec3::X };
     let t2 = vh.cross(t1);
     let r = u1.sqrt();
     let phi = 2.0 * PI * u2;
@@ -143,8 +134,5 @@ pub fn basis(n: Vec3) -> (Vec3, Vec3) {
     let s = if n.z >= 0.0 { 1.0 } else { -1.0 };
     let a = -1.0 / (s + n.z);
     let c = n.x * n.y * a;
-    (
-        Vec3::new(1.0 + s * n.x * n.x * a, s * c, -s * n.x),
-        Vec3::new(c, s + n.y * n.y * a, -n.y),
-    )
+    (Vec3::new(1.0 + s * n.x * n.x * a, s * c, -s * n.x), Vec3::new(c, s + n.y * n.y * a, -n.y))
 }

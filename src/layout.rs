@@ -220,6 +220,9 @@ pub struct GpuPathState {
     pub flags: u32,
     pub radiance: [f32; 3],
     pub rng: u32,
+    pub prev_cell: u32,
+    pub _pad0: u32,
+    pub _pad1: [u32; 2],
 }
 
 /// A shadow ray with the contribution it carries when unoccluded.
@@ -228,6 +231,38 @@ pub struct GpuPathState {
 pub struct GpuShadowRay {
     pub ray: GpuRay,
     pub contribution: [f32; 3],
+    pub light: u32,
+    /// The guide cell that learns from this ray, or `MISS`.
+    pub cell: u32,
+    pub learn_weight: f32,
+    pub _pad: [u32; 2],
+}
+
+pub const GUIDE_ENABLED: u32 = 1;
+pub const GUIDE_JITTER: u32 = 2;
+pub const GUIDE_NORMAL: u32 = 4;
+pub const GUIDE_LEARN: u32 = 8;
+pub const GUIDE_GIVE_UPS: usize = 0;
+pub const GUIDE_FULL_DROPS: usize = 1;
+
+/// The hash grid of partial CDFs by device address (`GuideRefs` in layout.glsl).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuGuideRefs {
+    pub keys: [u32; 2],
+    pub cdf_keys: [u32; 2],
+    pub cell_lights: [u32; 2],
+    pub cell_weights: [u32; 2],
+    pub cdf_lights: [u32; 2],
+    pub cdf_values: [u32; 2],
+    pub counters: [u32; 2],
+    pub table_size: u32,
+    pub k: u32,
+    pub max_probe: u32,
+    pub flags: u32,
+    pub scale: f32,
+    pub lod_factor2: f32,
+    pub b: f32,
     pub _pad: u32,
 }
 
@@ -253,6 +288,8 @@ pub struct GpuPtGlobals {
     pub flags: u32,
     pub path_count: u32,
     pub _pad: [u32; 2],
+    pub guide: GpuGuideRefs,
+    pub _pad2: [u32; 2],
 }
 
 /// Push constants of the path-tracer passes.

@@ -11,7 +11,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use shadowguide::bench;
 use shadowguide::lights::SamplerKind;
 use shadowguide::render::{
-    image_io, render_cpu, GpuScene, PathTracer, PixelFilter, PtSettings, SceneArrays,
+    image_io, render_cpu, GpuScene, GuideSettings, PathTracer, PixelFilter, PtSettings, SceneArrays,
 };
 use shadowguide::scene::{self, Scene};
 use shadowguide::vk::{list_devices, Context, ContextOptions, ShaderLibrary};
@@ -96,11 +96,64 @@ struct RenderArgs {
     /// PNG exposure in stops (the EXR is never scaled).
     #[arg(long, default_value_t = 0.0)]
     exposure: f32,
+    #[command(flatten)]
+    guide: GuideArgs,
     /// Where to render: the Vulkan path tracer, or its CPU twin (the reference renderer).
     #[arg(long, value_enum, default_value_t = Backend::Gpu)]
     backend: Backend,
     #[command(flatten)]
     gpu: GpuArgs,
+}
+
+/// The hash grid of partial CDFs, for `--sampler cdf` and `cdf-hierarchy`.
+#[derive(Args, Clone)]
+#[command(next_help_heading = "Guiding (--sampler cdf, cdf-hierarchy)")]
+struct GuideArgs {
+    /// Light references per cell: the k of the partial CDF.
+    #[arg(long, default_value_t = GuideSettings::default().k)]
+    guide_k: u32,
+    /// Probability b of sampling the fallback (uniform or hierarchy) instead of the cell's CDF;
+    /// every light keeps at least b times its fallback probability, so the estimate is unbiased.
+    #[arg(long, default_value_t = GuideSettings::default().b)]
+    guide_b: f32,
+    /// Cells in the hash table.
+    #[arg(long, default_value_t = GuideSettings::default().table_size)]
+    guide_table_size: u32,
+    /// Linear-probing bound; a lookup that finds no slot within it uses the fallback (counted).
+    #[arg(long, default_value_t = GuideSettings::default().max_probe)]
+    guide_probe: u32,
+    /// Quantize without jitter (shows the cell boundaries that jitter turns into noise).
+    #[arg(long)]
+    guide_no_jitter: bool,
+    /// Make the quantized normal part of a cell's descriptor.
+    #[arg(long)]
+    guide_normal: bool,
+    /// Cells are about this many pixels across where the camera sees them.
+    #[arg(long, default_value_t = GuideSettings::default().pixels_per_cell)]
+    guide_cell_pixels: f32,
+    /// Learning-only iterations at the start; they count toward --spp.
+    #[arg(long, default_value_t = 0)]
+    guide_warmup: u32,
+    /// Leave the warm-up samples out of the image (by default they are kept: they are unbiased).
+    #[arg(long)]
+    guide_discard_warmup: bool,
+}
+
+impl GuideArgs {
+    fn settings(&self) -> GuideSettings {
+        GuideSettings {
+            table_size: self.guide_table_size,
+            k: self.guide_k,
+            max_probe: self.guide_probe,
+            b: self.guide_b,
+            jitter: !self.guide_no_jitter,
+            normal: self.guide_normal,
+            pixels_per_cell: self.guide_cell_pixels,
+            warmup: self.guide_warmup,
+            discard_warmup: self.guide_discard_warmup,
+            ..GuideSettings::default()
+        }
+    }
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -176,10 +229,7 @@ fn load_scene(path: Option<&Path>) -> Result<Scene> {
 }
 
 fn gpu_context(args: &GpuArgs) -> Result<(Context, ShaderLibrary)> {
-    let ctx = Context::new(&ContextOptions::from_cli(
-        args.validate,
-        args.device.clone(),
-    ))?;
+    let ctx = Context::new(&ContextOptions::from_cli(args.validate, args.device.clone()))?;
     let shaders = ShaderLibrary::from_option(args.shader_dir.as_deref())?;
     Ok((ctx, shaders))
 }
@@ -187,10 +237,7 @@ fn gpu_context(args: &GpuArgs) -> Result<(Context, ShaderLibrary)> {
 /// Validation messages are errors for the user too: say how many there were.
 fn check_validation(ctx: &Context) -> Result<()> {
     let problems = ctx.validation().problems();
-    anyhow::ensure!(
-        problems == 0,
-        "the Vulkan validation layer reported {problems} problem(s); see the log above"
-    );
+    anyhow::ensure!(problems == 0, "the Vulkan validation layer reported {problems} problem(s); see the log above");
     Ok(())
 }
 
@@ -235,6 +282,7 @@ fn render(args: RenderArgs) -> Result<()> {
         sampler: args.sampler,
         pixel_filter: args.pixel_filter,
         lambert_only: args.materials == Materials::Lambert,
+        guide: args.guide.settings(),
     };
     settings.check()?;
     let (result, stats) = match args.backend {
@@ -244,24 +292,34 @@ fn render(args: RenderArgs) -> Result<()> {
             let gpu_scene = GpuScene::upload_arrays(&ctx, arrays)?;
             let tracer = PathTracer::new(&ctx, &shaders)?;
             let bar = progress_bar(args.spp as u64, "render (GPU)", "spp");
-            let out = tracer.render(&gpu_scene, &camera, &settings, false, |done, _| {
-                bar.set_position(done as u64)
-            })?;
+            let out = tracer.render(&gpu_scene, &camera, &settings, false, |done, _| bar.set_position(done as u64))?;
             bar.finish_and_clear();
             check_validation(&ctx)?;
             out
         }
         Backend::Cpu => {
+            anyhow::ensure!(
+                !settings.sampler.is_guided(),
+                "--sampler {} runs on the GPU backend only for now",
+                settings.sampler.name()
+            );
             eprintln!("on the CPU, {} threads", rayon::current_num_threads());
             let bar = progress_bar(args.height as u64, "render (CPU)", "rows");
-            let out = render_cpu(&arrays, &camera, &settings, |done, _| {
-                bar.set_position(done as u64)
-            })?;
+            let out = render_cpu(&arrays, &camera, &settings, |done, _| bar.set_position(done as u64))?;
             bar.finish_and_clear();
             out
         }
     };
     let seconds = stats.seconds;
+    if let Some(g) = stats.guide {
+        eprintln!(
+            "guide: {} cells ({:.2}% of the table), {} lookups gave up, {} visible samples found their cell full",
+            g.cells,
+            100.0 * g.fill_ratio,
+            g.give_ups,
+            g.full_drops
+        );
+    }
     let image = result.image();
     image_io::check_finite(&image)?;
     let png = image_io::png_beside(&args.out);
@@ -289,13 +347,7 @@ fn devices() -> Result<()> {
         println!("no Vulkan devices (on Debian: apt-get install mesa-vulkan-drivers)");
     }
     for d in devices {
-        println!(
-            "{}: {} — {}, Vulkan {}",
-            d.index,
-            d.name,
-            d.type_name(),
-            d.api_string()
-        );
+        println!("{}: {} — {}, Vulkan {}", d.index, d.name, d.type_name(), d.api_string());
         println!("   driver: {}", d.driver);
         println!(
             "   maxStorageBufferRange {} MiB, workgroup ≤ {} invocations, groups ≤ {:?}, subgroup {}",
@@ -322,22 +374,14 @@ fn bench_trace(args: BenchTraceArgs) -> Result<()> {
     let scene = load_scene(args.scene.as_deref())?;
     let camera = scene.camera(args.camera.as_deref())?;
     let (ctx, shaders) = gpu_context(&args.gpu)?;
-    let report = bench::bench_trace(
-        &ctx,
-        &shaders,
-        &scene,
-        &camera,
-        args.width,
-        args.repeat.max(1),
-    )?;
+    let report = bench::bench_trace(&ctx, &shaders, &scene, &camera, args.width, args.repeat.max(1))?;
     check_validation(&ctx)?;
     print!("{report}");
     Ok(())
 }
 
 fn write_scene(args: SceneArgs) -> Result<()> {
-    let text = scene::generate::generate(&args.name)
-        .with_context(|| format!("no built-in scene {:?}", args.name))?;
+    let text = scene::generate::generate(&args.name).with_context(|| format!("no built-in scene {:?}", args.name))?;
     std::fs::write(&args.out, text).with_context(|| format!("writing {}", args.out.display()))?;
     eprintln!("wrote {}", args.out.display());
     Ok(())

@@ -15,17 +15,12 @@ pub struct Rng {
 
 impl Rng {
     pub fn seed(a: u32, b: u32, c: u32) -> Self {
-        Self {
-            state: pcg_hash(a ^ pcg_hash(b ^ pcg_hash(c))),
-        }
+        Self { state: pcg_hash(a ^ pcg_hash(b ^ pcg_hash(c))) }
     }
 
     /// Uniform in [0, 1) with 24 bits.
     pub fn next_f32(&mut self) -> f32 {
-        self.state = self
-            .state
-            .wrapping_mul(747_796_405)
-            .wrapping_add(2_891_336_453);
+        self.state = self.state.wrapping_mul(747_796_405).wrapping_add(2_891_336_453);
         let s = self.state;
         let word = ((s >> ((s >> 28) + 4)) ^ s).wrapping_mul(277_803_737);
         let word = (word >> 22) ^ word;

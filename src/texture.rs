@@ -35,12 +35,7 @@ fn texel(t: &GpuTexture, texels: &[u32], x: i32, y: i32) -> Vec4 {
     let w = texels[(t.offset + y as u32 * t.width + x as u32) as usize].to_le_bytes();
     let mut c = Vec4::new(w[0] as f32, w[1] as f32, w[2] as f32, w[3] as f32) / 255.0;
     if t.flags & TEXTURE_SRGB != 0 {
-        c = Vec4::new(
-            srgb_to_linear(c.x),
-            srgb_to_linear(c.y),
-            srgb_to_linear(c.z),
-            c.w,
-        );
+        c = Vec4::new(srgb_to_linear(c.x), srgb_to_linear(c.y), srgb_to_linear(c.z), c.w);
     }
     c
 }

@@ -9,8 +9,7 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 use glam::{Mat3, Mat4, Quat, Vec3};
 use serde_json::Value;
 use shadowguide::scene::generate::{
-    self, GltfBuilder, LightDesc, LightKind, MaterialDesc, MeshData, NodeDesc, PrimitiveDesc,
-    SamplerDesc, Topology,
+    self, GltfBuilder, LightDesc, LightKind, MaterialDesc, MeshData, NodeDesc, PrimitiveDesc, SamplerDesc, Topology,
 };
 use shadowguide::scene::{load_gltf, load_gltf_slice, PunctualKind, Scene, SceneError, Wrap};
 
@@ -24,8 +23,7 @@ impl TempDir {
     fn new(tag: &str) -> Self {
         static COUNTER: AtomicUsize = AtomicUsize::new(0);
         let n = COUNTER.fetch_add(1, Ordering::Relaxed);
-        let dir =
-            std::env::temp_dir().join(format!("shadowguide-gltf-{tag}-{}-{n}", std::process::id()));
+        let dir = std::env::temp_dir().join(format!("shadowguide-gltf-{tag}-{}-{n}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir).unwrap();
         Self(dir)
@@ -62,10 +60,7 @@ fn unit_triangle() -> MeshData {
 fn builder_with_triangle() -> GltfBuilder {
     let mut b = GltfBuilder::new();
     let mesh = b.add_simple_mesh("tri", &unit_triangle(), None);
-    b.add_node(&NodeDesc {
-        mesh: Some(mesh),
-        ..NodeDesc::new("tri node")
-    });
+    b.add_node(&NodeDesc { mesh: Some(mesh), ..NodeDesc::new("tri node") });
     b
 }
 
@@ -100,11 +95,7 @@ fn manifest_path(rel: &str) -> PathBuf {
 fn committed_scenes_match_their_generators() {
     for name in generate::NAMES {
         let generated = generate::generate(name).unwrap();
-        assert_eq!(
-            generated,
-            generate::generate(name).unwrap(),
-            "{name}: generator is not deterministic"
-        );
+        assert_eq!(generated, generate::generate(name).unwrap(), "{name}: generator is not deterministic");
         let path = manifest_path(&format!("scenes/{name}.gltf"));
         if std::env::var_os("SHADOWGUIDE_UPDATE_SCENES").is_some() {
             std::fs::write(&path, &generated).unwrap();
@@ -129,24 +120,14 @@ fn cornell_is_valid_gltf() {
     assert!(used.contains(&Value::from("KHR_materials_emissive_strength")));
 
     let uri = doc["buffers"][0]["uri"].as_str().unwrap();
-    let payload = uri
-        .strip_prefix("data:application/octet-stream;base64,")
-        .unwrap();
+    let payload = uri.strip_prefix("data:application/octet-stream;base64,").unwrap();
     use base64::Engine as _;
-    let bin = base64::engine::general_purpose::STANDARD
-        .decode(payload)
-        .unwrap();
-    assert_eq!(
-        doc["buffers"][0]["byteLength"].as_u64().unwrap() as usize,
-        bin.len()
-    );
+    let bin = base64::engine::general_purpose::STANDARD.decode(payload).unwrap();
+    assert_eq!(doc["buffers"][0]["byteLength"].as_u64().unwrap() as usize, bin.len());
     assert_eq!(bin.len() % 4, 0);
 
     for view in doc["bufferViews"].as_array().unwrap() {
-        let (offset, len) = (
-            view["byteOffset"].as_u64().unwrap(),
-            view["byteLength"].as_u64().unwrap(),
-        );
+        let (offset, len) = (view["byteOffset"].as_u64().unwrap(), view["byteLength"].as_u64().unwrap());
         assert_eq!(offset % 4, 0, "unaligned view {view}");
         assert!(offset + len <= bin.len() as u64);
         let target = view["target"].as_u64().unwrap();
@@ -154,26 +135,14 @@ fn cornell_is_valid_gltf() {
     }
     for mesh in doc["meshes"].as_array().unwrap() {
         for prim in mesh["primitives"].as_array().unwrap() {
-            let accessor =
-                &doc["accessors"][prim["attributes"]["POSITION"].as_u64().unwrap() as usize];
+            let accessor = &doc["accessors"][prim["attributes"]["POSITION"].as_u64().unwrap() as usize];
             assert_eq!(accessor["min"].as_array().unwrap().len(), 3);
             assert_eq!(accessor["max"].as_array().unwrap().len(), 3);
         }
     }
-    let light = doc["materials"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .find(|m| m["name"] == "light")
-        .unwrap();
-    assert_eq!(
-        light["extensions"]["KHR_materials_emissive_strength"]["emissiveStrength"],
-        17.0
-    );
-    assert_eq!(
-        light["pbrMetallicRoughness"]["baseColorFactor"],
-        serde_json::json!([0.0, 0.0, 0.0, 1.0])
-    );
+    let light = doc["materials"].as_array().unwrap().iter().find(|m| m["name"] == "light").unwrap();
+    assert_eq!(light["extensions"]["KHR_materials_emissive_strength"]["emissiveStrength"], 17.0);
+    assert_eq!(light["pbrMetallicRoughness"]["baseColorFactor"], serde_json::json!([0.0, 0.0, 0.0, 1.0]));
 }
 
 #[test]
@@ -188,30 +157,15 @@ fn cornell_loads() {
     assert_eq!(camera.name, "main");
     assert!((camera.yfov - 0.69).abs() < 1e-6);
     assert_close(camera.position(), v(0.5, 0.5, 2.1), 1e-6, "camera position");
-    assert_close(
-        -camera.camera_to_world.z_axis.truncate(),
-        Vec3::NEG_Z,
-        1e-6,
-        "camera forward",
-    );
+    assert_close(-camera.camera_to_world.z_axis.truncate(), Vec3::NEG_Z, 1e-6, "camera forward");
 
     let emissive = scene.emissive_triangles();
     assert_eq!(emissive.len(), 2);
     for &t in &emissive {
         let material = &scene.materials[scene.triangles[t as usize].material as usize];
-        assert_close(
-            material.emission,
-            v(17.0, 14.45, 10.2),
-            1e-4,
-            "light emission",
-        );
+        assert_close(material.emission, v(17.0, 14.45, 10.2), 1e-4, "light emission");
         assert!(!material.double_sided);
-        assert_close(
-            geometric_normal(&scene, t as usize),
-            Vec3::NEG_Y,
-            1e-6,
-            "light face",
-        );
+        assert_close(geometric_normal(&scene, t as usize), Vec3::NEG_Y, 1e-6, "light face");
         for i in scene.triangles[t as usize].indices {
             let vertex = scene.vertices[i as usize];
             assert_close(vertex.normal, Vec3::NEG_Y, 1e-6, "light normal");
@@ -219,18 +173,12 @@ fn cornell_loads() {
         }
     }
     for vertex in &scene.vertices {
-        assert!(
-            (vertex.normal.length() - 1.0).abs() < 1e-5,
-            "normal {}",
-            vertex.normal
-        );
+        assert!((vertex.normal.length() - 1.0).abs() < 1e-5, "normal {}", vertex.normal);
     }
     // Walls face inward: red (x = 0) towards +x, green (x = 1) towards -x.
     for (name, inward) in [("red", Vec3::X), ("green", Vec3::NEG_X)] {
         let m = scene.materials.iter().position(|m| m.name == name).unwrap() as u32;
-        let walls: Vec<usize> = (0..scene.triangles.len())
-            .filter(|&t| scene.triangles[t].material == m)
-            .collect();
+        let walls: Vec<usize> = (0..scene.triangles.len()).filter(|&t| scene.triangles[t].material == m).collect();
         assert_eq!(walls.len(), 2);
         for t in walls {
             assert_close(geometric_normal(&scene, t), inward, 1e-6, name);
@@ -252,12 +200,8 @@ fn nested_nodes_compose_transforms_and_shared_meshes_repeat() {
     let child_s = v(2.0, 0.5, 3.0);
     let parent_t = v(1.0, 2.0, 3.0);
     let parent_r = Quat::from_axis_angle(v(1.0, 2.0, 3.0).normalize(), 0.9);
-    let child = b.add_node(&NodeDesc {
-        mesh: Some(mesh),
-        translation: child_t,
-        scale: child_s,
-        ..NodeDesc::new("child")
-    });
+    let child =
+        b.add_node(&NodeDesc { mesh: Some(mesh), translation: child_t, scale: child_s, ..NodeDesc::new("child") });
     b.add_node(&NodeDesc {
         translation: parent_t,
         rotation: parent_r,
@@ -265,18 +209,10 @@ fn nested_nodes_compose_transforms_and_shared_meshes_repeat() {
         ..NodeDesc::new("parent")
     });
     let twin_t = v(10.0, 0.0, 0.0);
-    b.add_node(&NodeDesc {
-        mesh: Some(mesh),
-        translation: twin_t,
-        ..NodeDesc::new("twin")
-    });
+    b.add_node(&NodeDesc { mesh: Some(mesh), translation: twin_t, ..NodeDesc::new("twin") });
     let scene = load_text(&b.finish()).unwrap();
 
-    assert_eq!(
-        scene.triangles.len(),
-        2,
-        "the mesh is drawn under both nodes"
-    );
+    assert_eq!(scene.triangles.len(), 2, "the mesh is drawn under both nodes");
     let world = Mat4::from_translation(parent_t)
         * Mat4::from_quat(parent_r)
         * Mat4::from_translation(child_t)
@@ -291,12 +227,7 @@ fn nested_nodes_compose_transforms_and_shared_meshes_repeat() {
         assert_close(vertex.normal, expected_n, 1e-5, "nested normal");
     }
     for (corner, p) in scene.triangle_positions(1).into_iter().enumerate() {
-        assert_close(
-            p,
-            Vec3::from(local.positions[corner]) + twin_t,
-            1e-6,
-            "twin position",
-        );
+        assert_close(p, Vec3::from(local.positions[corner]) + twin_t, 1e-6, "twin position");
     }
 }
 
@@ -304,24 +235,11 @@ fn nested_nodes_compose_transforms_and_shared_meshes_repeat() {
 fn mirror_transform_keeps_front_face_on_normal_side() {
     let mut b = GltfBuilder::new();
     let with_normals = b.add_simple_mesh("tri", &unit_triangle(), None);
-    let flat = MeshData {
-        normals: vec![],
-        ..unit_triangle()
-    };
+    let flat = MeshData { normals: vec![], ..unit_triangle() };
     let without_normals = b.add_simple_mesh("flat tri", &flat, None);
-    let mirror = NodeDesc {
-        scale: v(-2.0, 1.0, 1.0),
-        rotation: Quat::from_rotation_y(0.4),
-        ..NodeDesc::new("mirror")
-    };
-    b.add_node(&NodeDesc {
-        mesh: Some(with_normals),
-        ..mirror.clone()
-    });
-    b.add_node(&NodeDesc {
-        mesh: Some(without_normals),
-        ..mirror.clone()
-    });
+    let mirror = NodeDesc { scale: v(-2.0, 1.0, 1.0), rotation: Quat::from_rotation_y(0.4), ..NodeDesc::new("mirror") };
+    b.add_node(&NodeDesc { mesh: Some(with_normals), ..mirror.clone() });
+    b.add_node(&NodeDesc { mesh: Some(without_normals), ..mirror.clone() });
     let scene = load_text(&b.finish()).unwrap();
 
     // The stored +z normal goes through the inverse transpose; the geometric
@@ -330,19 +248,9 @@ fn mirror_transform_keeps_front_face_on_normal_side() {
     let expected = (Mat3::from_mat4(world).inverse().transpose() * Vec3::Z).normalize();
     assert_eq!(scene.triangles.len(), 2);
     for t in 0..2 {
-        assert_close(
-            geometric_normal(&scene, t),
-            expected,
-            1e-5,
-            "mirrored front face",
-        );
+        assert_close(geometric_normal(&scene, t), expected, 1e-5, "mirrored front face");
         for i in scene.triangles[t].indices {
-            assert_close(
-                scene.vertices[i as usize].normal,
-                expected,
-                1e-5,
-                "mirrored normal",
-            );
+            assert_close(scene.vertices[i as usize].normal, expected, 1e-5, "mirrored normal");
         }
     }
 }
@@ -364,33 +272,13 @@ fn varied_scene() -> GltfBuilder {
         Some(textured),
     );
     let cube = b.add_simple_mesh("cube", &MeshData::cuboid(Vec3::ZERO, Vec3::ONE), Some(lamp));
-    let light = b.add_light(&LightDesc {
-        name: "bulb".into(),
-        kind: LightKind::Point,
-        color: [1.0; 3],
-        intensity: 2.0,
-    });
+    let light =
+        b.add_light(&LightDesc { name: "bulb".into(), kind: LightKind::Point, color: [1.0; 3], intensity: 2.0 });
     let camera = b.add_camera("cam", 0.8, None);
-    b.add_node(&NodeDesc {
-        mesh: Some(floor),
-        scale: v(4.0, 1.0, 4.0),
-        ..NodeDesc::new("floor")
-    });
-    b.add_node(&NodeDesc {
-        mesh: Some(cube),
-        translation: v(1.0, 0.5, 1.0),
-        ..NodeDesc::new("cube")
-    });
-    b.add_node(&NodeDesc {
-        light: Some(light),
-        translation: v(0.0, 3.0, 0.0),
-        ..NodeDesc::new("bulb")
-    });
-    b.add_node(&NodeDesc {
-        camera: Some(camera),
-        translation: v(0.0, 1.0, 5.0),
-        ..NodeDesc::new("cam")
-    });
+    b.add_node(&NodeDesc { mesh: Some(floor), scale: v(4.0, 1.0, 4.0), ..NodeDesc::new("floor") });
+    b.add_node(&NodeDesc { mesh: Some(cube), translation: v(1.0, 0.5, 1.0), ..NodeDesc::new("cube") });
+    b.add_node(&NodeDesc { light: Some(light), translation: v(0.0, 3.0, 0.0), ..NodeDesc::new("bulb") });
+    b.add_node(&NodeDesc { camera: Some(camera), translation: v(0.0, 1.0, 5.0), ..NodeDesc::new("cam") });
     b
 }
 
@@ -442,21 +330,11 @@ fn textures_decode_to_rgba8_and_colour_textures_are_srgb() {
     let scene = load_text(&text).unwrap();
     let tex = &scene.textures[0];
     assert_eq!((tex.width, tex.height), (2, 2));
-    assert_eq!(
-        tex.rgba8,
-        [255, 0, 0, 255, 0, 255, 0, 255, 0, 0, 255, 255, 255, 255, 255, 255]
-    );
+    assert_eq!(tex.rgba8, [255, 0, 0, 255, 0, 255, 0, 255, 0, 0, 255, 255, 255, 255, 255, 255]);
     assert!(tex.srgb);
     assert!(tex.sampler.nearest);
-    assert_eq!(
-        (tex.sampler.wrap_s, tex.sampler.wrap_t),
-        (Wrap::ClampToEdge, Wrap::MirroredRepeat)
-    );
-    let textured = scene
-        .materials
-        .iter()
-        .find(|m| m.name == "textured")
-        .unwrap();
+    assert_eq!((tex.sampler.wrap_s, tex.sampler.wrap_t), (Wrap::ClampToEdge, Wrap::MirroredRepeat));
+    let textured = scene.materials.iter().find(|m| m.name == "textured").unwrap();
     assert_eq!(textured.base_color_texture, Some(0));
     let lamp = scene.materials.iter().find(|m| m.name == "lamp").unwrap();
     assert_close(lamp.emission, Vec3::splat(5.0), 0.0, "emission × strength");
@@ -468,21 +346,11 @@ fn primitive_without_material_gets_one_default_material() {
     let mut b = builder_with_triangle();
     let white = b.add_material(&MaterialDesc::diffuse("white", [1.0; 3]));
     let mesh = b.add_simple_mesh("white tri", &unit_triangle(), Some(white));
-    b.add_node(&NodeDesc {
-        mesh: Some(mesh),
-        ..NodeDesc::new("white")
-    });
+    b.add_node(&NodeDesc { mesh: Some(mesh), ..NodeDesc::new("white") });
     let tri = b.add_simple_mesh("another tri", &unit_triangle(), None);
-    b.add_node(&NodeDesc {
-        mesh: Some(tri),
-        ..NodeDesc::new("another")
-    });
+    b.add_node(&NodeDesc { mesh: Some(tri), ..NodeDesc::new("another") });
     let scene = load_text(&b.finish()).unwrap();
-    assert_eq!(
-        scene.materials.len(),
-        2,
-        "one file material, one shared default"
-    );
+    assert_eq!(scene.materials.len(), 2, "one file material, one shared default");
     assert_eq!(scene.materials[0].name, "white");
     assert_eq!(scene.materials[1], shadowguide::scene::Material::default());
     let used: Vec<u32> = scene.triangles.iter().map(|t| t.material).collect();
@@ -505,10 +373,7 @@ fn invalid_json_is_a_gltf_error() {
     assert!(matches!(err, SceneError::Gltf { .. }), "{err}");
     let dir = TempDir::new("json");
     let err = load_gltf(&dir.write("bad.gltf", "not json at all")).unwrap_err();
-    assert!(
-        matches!(err, SceneError::Gltf { .. }) && err.to_string().contains("bad.gltf"),
-        "{err}"
-    );
+    assert!(matches!(err, SceneError::Gltf { .. }) && err.to_string().contains("bad.gltf"), "{err}");
 }
 
 #[test]
@@ -520,45 +385,25 @@ fn truncated_bin_is_rejected() {
     dir.write("t.bin", &bin[..bin.len() - 2]);
     let err = load_gltf(&path).unwrap_err();
     match err {
-        SceneError::TruncatedBuffer {
-            buffer: 0,
-            declared,
-            actual,
-            ..
-        } => {
+        SceneError::TruncatedBuffer { buffer: 0, declared, actual, .. } => {
             assert_eq!((declared, actual), (bin.len(), bin.len() - 2));
         }
         other => panic!("expected TruncatedBuffer, got {other}"),
     }
     std::fs::remove_file(dir.0.join("t.bin")).unwrap();
     let err = load_gltf(&path).unwrap_err();
-    assert!(
-        matches!(err, SceneError::Io { .. }) && err.to_string().contains("t.bin"),
-        "{err}"
-    );
+    assert!(matches!(err, SceneError::Io { .. }) && err.to_string().contains("t.bin"), "{err}");
 }
 
 #[test]
 fn vertex_index_out_of_range_names_mesh_and_primitive() {
     let mut b = GltfBuilder::new();
-    let bad = MeshData {
-        indices: Some(vec![0, 1, 5]),
-        ..unit_triangle()
-    };
+    let bad = MeshData { indices: Some(vec![0, 1, 5]), ..unit_triangle() };
     let mesh = b.add_simple_mesh("broken", &bad, None);
-    b.add_node(&NodeDesc {
-        mesh: Some(mesh),
-        ..NodeDesc::new("n")
-    });
+    b.add_node(&NodeDesc { mesh: Some(mesh), ..NodeDesc::new("n") });
     let err = load_text(&b.finish()).unwrap_err();
     match &err {
-        SceneError::IndexOutOfRange {
-            mesh,
-            primitive: 0,
-            index: 5,
-            vertex_count: 3,
-            ..
-        } => {
+        SceneError::IndexOutOfRange { mesh, primitive: 0, index: 5, vertex_count: 3, .. } => {
             assert!(mesh.contains("broken"), "{err}");
         }
         other => panic!("expected IndexOutOfRange, got {other}"),
@@ -573,25 +418,17 @@ fn unsupported_required_extension_is_rejected() {
     });
     let err = load_text(&text).unwrap_err();
     assert!(matches!(err, SceneError::Gltf { .. }), "{err}");
-    assert!(
-        err.to_string().contains("KHR_draco_mesh_compression"),
-        "{err}"
-    );
+    assert!(err.to_string().contains("KHR_draco_mesh_compression"), "{err}");
 }
 
 #[test]
 fn primitive_without_position_is_rejected() {
     let text = patch(&builder_with_triangle().finish(), |doc| {
-        doc["meshes"][0]["primitives"][0]["attributes"]
-            .as_object_mut()
-            .unwrap()
-            .remove("POSITION");
+        doc["meshes"][0]["primitives"][0]["attributes"].as_object_mut().unwrap().remove("POSITION");
     });
     let err = load_text(&text).unwrap_err();
     match &err {
-        SceneError::MissingPosition {
-            mesh, primitive: 0, ..
-        } => assert!(mesh.contains("tri"), "{err}"),
+        SceneError::MissingPosition { mesh, primitive: 0, .. } => assert!(mesh.contains("tri"), "{err}"),
         other => panic!("expected MissingPosition, got {other}"),
     }
 }
@@ -599,26 +436,14 @@ fn primitive_without_position_is_rejected() {
 #[test]
 fn points_only_scene_has_no_triangles_and_records_the_skip() {
     let mut b = GltfBuilder::new();
-    let points = b.add_mesh(
-        "dots",
-        &[PrimitiveDesc {
-            data: &unit_triangle(),
-            material: None,
-            topology: Topology::Points,
-        }],
-    );
-    b.add_node(&NodeDesc {
-        mesh: Some(points),
-        ..NodeDesc::new("dots")
-    });
+    let points =
+        b.add_mesh("dots", &[PrimitiveDesc { data: &unit_triangle(), material: None, topology: Topology::Points }]);
+    b.add_node(&NodeDesc { mesh: Some(points), ..NodeDesc::new("dots") });
     let err = load_text(&b.finish()).unwrap_err();
     match &err {
         SceneError::NoTriangles { warnings, .. } => {
             assert_eq!(warnings.len(), 1);
-            assert!(
-                warnings[0].contains("Points") && warnings[0].contains("dots"),
-                "{warnings:?}"
-            );
+            assert!(warnings[0].contains("Points") && warnings[0].contains("dots"), "{warnings:?}");
         }
         other => panic!("expected NoTriangles, got {other}"),
     }
@@ -628,18 +453,9 @@ fn points_only_scene_has_no_triangles_and_records_the_skip() {
 #[test]
 fn skipped_primitives_are_warnings_when_triangles_remain() {
     let mut b = builder_with_triangle();
-    let lines = b.add_mesh(
-        "wire",
-        &[PrimitiveDesc {
-            data: &unit_triangle(),
-            material: None,
-            topology: Topology::Lines,
-        }],
-    );
-    b.add_node(&NodeDesc {
-        mesh: Some(lines),
-        ..NodeDesc::new("wire")
-    });
+    let lines =
+        b.add_mesh("wire", &[PrimitiveDesc { data: &unit_triangle(), material: None, topology: Topology::Lines }]);
+    b.add_node(&NodeDesc { mesh: Some(lines), ..NodeDesc::new("wire") });
     let scene = load_text(&b.finish()).unwrap();
     assert_eq!(scene.triangles.len(), 1);
     assert_eq!(scene.warnings.len(), 1);
@@ -664,42 +480,23 @@ fn external_uri_from_slice_needs_a_base() {
 fn non_finite_world_positions_are_rejected() {
     let mut b = GltfBuilder::new();
     let mesh = b.add_simple_mesh("huge", &unit_triangle(), None);
-    b.add_node(&NodeDesc {
-        mesh: Some(mesh),
-        scale: Vec3::splat(1e30),
-        ..NodeDesc::new("a")
-    });
-    let inner = b.add_node(&NodeDesc {
-        mesh: Some(mesh),
-        scale: Vec3::splat(1e30),
-        ..NodeDesc::new("b")
-    });
-    b.add_node(&NodeDesc {
-        children: vec![inner],
-        scale: Vec3::splat(1e30),
-        ..NodeDesc::new("c")
-    });
+    b.add_node(&NodeDesc { mesh: Some(mesh), scale: Vec3::splat(1e30), ..NodeDesc::new("a") });
+    let inner = b.add_node(&NodeDesc { mesh: Some(mesh), scale: Vec3::splat(1e30), ..NodeDesc::new("b") });
+    b.add_node(&NodeDesc { children: vec![inner], scale: Vec3::splat(1e30), ..NodeDesc::new("c") });
     let err = load_text(&b.finish()).unwrap_err();
     assert!(matches!(err, SceneError::NonFinitePosition { .. }), "{err}");
 }
 
 #[test]
 fn accessor_past_its_buffer_view_is_rejected() {
-    let text = patch(&builder_with_triangle().finish(), |doc| {
-        doc["accessors"][0]["count"] = 100.into()
-    });
+    let text = patch(&builder_with_triangle().finish(), |doc| doc["accessors"][0]["count"] = 100.into());
     let err = load_text(&text).unwrap_err();
-    assert!(
-        matches!(err, SceneError::InvalidAccessor { accessor: 0, .. }),
-        "{err}"
-    );
+    assert!(matches!(err, SceneError::InvalidAccessor { accessor: 0, .. }), "{err}");
 }
 
 #[test]
 fn cyclic_hierarchy_is_rejected() {
-    let text = patch(&builder_with_triangle().finish(), |doc| {
-        doc["nodes"][0]["children"] = serde_json::json!([0])
-    });
+    let text = patch(&builder_with_triangle().finish(), |doc| doc["nodes"][0]["children"] = serde_json::json!([0]));
     let err = load_text(&text).unwrap_err();
     assert!(matches!(err, SceneError::BadHierarchy { .. }), "{err}");
 }
@@ -719,9 +516,7 @@ fn corrupted_inputs_never_panic() {
     // Flip bytes in the GLB's JSON and binary parts (deterministic LCG positions).
     let mut state = 12345u64;
     for _ in 0..400 {
-        state = state
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
+        state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
         let mut bytes = glb.clone();
         let at = (state >> 33) as usize % bytes.len();
         bytes[at] ^= 1 << ((state >> 29) & 7);
@@ -812,9 +607,7 @@ fn json_mutations_never_panic() {
     let awkward = awkward.as_array().unwrap();
     let mut state = 99u64;
     let mut next = || {
-        state = state
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
+        state = state.wrapping_mul(6364136223846793005).wrapping_add(1442695040888963407);
         (state >> 33) as usize
     };
     for round in 0..1500 {
@@ -837,19 +630,12 @@ fn assert_no_panic(doc: &Value, what: &str) {
 /// JSON pointers to every number, string and bool in `v`.
 fn leaf_pointers(v: &Value, at: String) -> Vec<String> {
     match v {
-        Value::Array(items) => items
-            .iter()
-            .enumerate()
-            .flat_map(|(i, x)| leaf_pointers(x, format!("{at}/{i}")))
-            .collect(),
+        Value::Array(items) => {
+            items.iter().enumerate().flat_map(|(i, x)| leaf_pointers(x, format!("{at}/{i}"))).collect()
+        }
         Value::Object(map) => map
             .iter()
-            .flat_map(|(k, x)| {
-                leaf_pointers(
-                    x,
-                    format!("{at}/{}", k.replace('~', "~0").replace('/', "~1")),
-                )
-            })
+            .flat_map(|(k, x)| leaf_pointers(x, format!("{at}/{}", k.replace('~', "~0").replace('/', "~1"))))
             .collect(),
         Value::Null => vec![],
         _ => vec![at],
@@ -863,77 +649,30 @@ fn leaf_pointers(v: &Value, at: String) -> Vec<String> {
 fn point_and_spot_lights() {
     let mut b = builder_with_triangle();
     let color = [1.0, 0.5, 0.25];
-    let point = b.add_light(&LightDesc {
-        name: "p".into(),
-        kind: LightKind::Point,
-        color,
-        intensity: 4.0,
-    });
-    let spot_kind = LightKind::Spot {
-        inner_cone: 0.3,
-        outer_cone: 0.6,
-    };
-    let spot = b.add_light(&LightDesc {
-        name: "s".into(),
-        kind: spot_kind,
-        color,
-        intensity: 4.0,
-    });
-    let sun = b.add_light(&LightDesc {
-        name: "sun".into(),
-        kind: LightKind::Directional,
-        color,
-        intensity: 1.0,
-    });
-    b.add_node(&NodeDesc {
-        light: Some(point),
-        translation: v(1.0, 2.0, 3.0),
-        ..NodeDesc::new("point")
-    });
-    let spot_node = b.add_node(&NodeDesc {
-        light: Some(spot),
-        translation: v(0.0, 0.0, 1.0),
-        ..NodeDesc::new("spot")
-    });
+    let point = b.add_light(&LightDesc { name: "p".into(), kind: LightKind::Point, color, intensity: 4.0 });
+    let spot_kind = LightKind::Spot { inner_cone: 0.3, outer_cone: 0.6 };
+    let spot = b.add_light(&LightDesc { name: "s".into(), kind: spot_kind, color, intensity: 4.0 });
+    let sun = b.add_light(&LightDesc { name: "sun".into(), kind: LightKind::Directional, color, intensity: 1.0 });
+    b.add_node(&NodeDesc { light: Some(point), translation: v(1.0, 2.0, 3.0), ..NodeDesc::new("point") });
+    let spot_node = b.add_node(&NodeDesc { light: Some(spot), translation: v(0.0, 0.0, 1.0), ..NodeDesc::new("spot") });
     b.add_node(&NodeDesc {
         rotation: Quat::from_rotation_x(std::f32::consts::FRAC_PI_2),
         translation: v(5.0, 0.0, 0.0),
         children: vec![spot_node],
         ..NodeDesc::new("turn")
     });
-    b.add_node(&NodeDesc {
-        light: Some(sun),
-        ..NodeDesc::new("sun")
-    });
+    b.add_node(&NodeDesc { light: Some(sun), ..NodeDesc::new("sun") });
     let scene = load_text(&b.finish()).unwrap();
 
     assert_eq!(scene.punctual_lights.len(), 2, "directional skipped");
-    assert!(
-        scene.warnings.iter().any(|w| w.contains("directional")),
-        "{:?}",
-        scene.warnings
-    );
-    let p = scene
-        .punctual_lights
-        .iter()
-        .find(|l| l.name == "p")
-        .unwrap();
+    assert!(scene.warnings.iter().any(|w| w.contains("directional")), "{:?}", scene.warnings);
+    let p = scene.punctual_lights.iter().find(|l| l.name == "p").unwrap();
     assert_eq!(p.kind, PunctualKind::Point);
     assert_close(p.intensity, v(4.0, 2.0, 1.0), 0.0, "point intensity");
     assert_close(p.position, v(1.0, 2.0, 3.0), 1e-6, "point position");
 
-    let s = scene
-        .punctual_lights
-        .iter()
-        .find(|l| l.name == "s")
-        .unwrap();
-    assert_eq!(
-        s.kind,
-        PunctualKind::Spot {
-            inner_cone: 0.3,
-            outer_cone: 0.6
-        }
-    );
+    let s = scene.punctual_lights.iter().find(|l| l.name == "s").unwrap();
+    assert_eq!(s.kind, PunctualKind::Spot { inner_cone: 0.3, outer_cone: 0.6 });
     assert_close(s.intensity, v(4.0, 2.0, 1.0), 0.0, "spot intensity");
     // +90° about x takes -z to +y, and the child's (0,0,1) offset to (0,-1,0).
     assert_close(s.direction, Vec3::Y, 1e-6, "spot direction");
@@ -945,11 +684,7 @@ fn cameras_by_name_first_and_framing() {
     let mut b = builder_with_triangle();
     let a = b.add_camera("a", 0.5, None);
     let second = b.add_camera("b", 0.7, Some(1.5));
-    b.add_node(&NodeDesc {
-        camera: Some(a),
-        translation: v(0.0, 0.0, 4.0),
-        ..NodeDesc::new("cam a")
-    });
+    b.add_node(&NodeDesc { camera: Some(a), translation: v(0.0, 0.0, 4.0), ..NodeDesc::new("cam a") });
     b.add_node(&NodeDesc {
         camera: Some(second),
         scale: v(3.0, 2.0, 0.5),
@@ -962,17 +697,9 @@ fn cameras_by_name_first_and_framing() {
     let cam_b = scene.camera(Some("b")).unwrap();
     assert!((cam_b.yfov - 0.7).abs() < 1e-6);
     let rotation = Mat3::from_mat4(cam_b.camera_to_world);
-    assert!(
-        (rotation.transpose() * rotation - Mat3::IDENTITY).abs_diff_eq(Mat3::ZERO, 1e-5),
-        "scale removed"
-    );
+    assert!((rotation.transpose() * rotation - Mat3::IDENTITY).abs_diff_eq(Mat3::ZERO, 1e-5), "scale removed");
     assert!((rotation.determinant() - 1.0).abs() < 1e-5);
-    assert_close(
-        rotation.z_axis,
-        Quat::from_rotation_y(0.3) * Vec3::Z,
-        1e-5,
-        "view axis kept",
-    );
+    assert_close(rotation.z_axis, Quat::from_rotation_y(0.3) * Vec3::Z, 1e-5, "view axis kept");
 
     let err = scene.camera(Some("nope")).unwrap_err();
     match &err {
@@ -983,10 +710,7 @@ fn cameras_by_name_first_and_framing() {
         other => panic!("expected NoSuchCamera, got {other}"),
     }
     let message = err.to_string();
-    assert!(
-        message.contains("nope") && message.contains("\"a\"") && message.contains("\"b\""),
-        "{message}"
-    );
+    assert!(message.contains("nope") && message.contains("\"a\"") && message.contains("\"b\""), "{message}");
 }
 
 #[test]
@@ -994,14 +718,8 @@ fn camera_names_fall_back_to_node_then_index() {
     let mut b = builder_with_triangle();
     let c0 = b.add_camera("x", 0.5, None);
     let c1 = b.add_camera("y", 0.5, None);
-    b.add_node(&NodeDesc {
-        camera: Some(c0),
-        ..NodeDesc::new("node name")
-    });
-    b.add_node(&NodeDesc {
-        camera: Some(c1),
-        ..NodeDesc::new("other")
-    });
+    b.add_node(&NodeDesc { camera: Some(c0), ..NodeDesc::new("node name") });
+    b.add_node(&NodeDesc { camera: Some(c1), ..NodeDesc::new("other") });
     let text = patch(&b.finish(), |doc| {
         doc["cameras"][0].as_object_mut().unwrap().remove("name");
         doc["cameras"][1].as_object_mut().unwrap().remove("name");
@@ -1016,10 +734,7 @@ fn camera_names_fall_back_to_node_then_index() {
 fn orthographic_cameras_are_skipped_with_a_warning() {
     let mut b = builder_with_triangle();
     let c = b.add_camera("ortho", 0.5, None);
-    b.add_node(&NodeDesc {
-        camera: Some(c),
-        ..NodeDesc::new("o")
-    });
+    b.add_node(&NodeDesc { camera: Some(c), ..NodeDesc::new("o") });
     let text = patch(&b.finish(), |doc| {
         doc["cameras"][0] = serde_json::json!({
             "name": "ortho", "type": "orthographic",
@@ -1028,41 +743,22 @@ fn orthographic_cameras_are_skipped_with_a_warning() {
     });
     let scene = load_text(&text).unwrap();
     assert!(scene.cameras.is_empty());
-    assert!(
-        scene.warnings.iter().any(|w| w.contains("orthographic")),
-        "{:?}",
-        scene.warnings
-    );
+    assert!(scene.warnings.iter().any(|w| w.contains("orthographic")), "{:?}", scene.warnings);
 }
 
 #[test]
 fn scene_without_cameras_gets_a_framing_camera() {
     let mut b = GltfBuilder::new();
-    let cube = b.add_simple_mesh(
-        "cube",
-        &MeshData::cuboid(v(-1.0, 0.0, 2.0), v(3.0, 1.0, 4.0)),
-        None,
-    );
-    b.add_node(&NodeDesc {
-        mesh: Some(cube),
-        ..NodeDesc::new("cube")
-    });
+    let cube = b.add_simple_mesh("cube", &MeshData::cuboid(v(-1.0, 0.0, 2.0), v(3.0, 1.0, 4.0)), None);
+    b.add_node(&NodeDesc { mesh: Some(cube), ..NodeDesc::new("cube") });
     let scene = load_text(&b.finish()).unwrap();
     assert!(scene.cameras.is_empty());
     let camera = scene.camera(None).unwrap();
     let (lo, hi) = scene.bounds().unwrap();
     let eye = camera.position();
-    assert!(
-        eye.cmplt(lo).any() || eye.cmpgt(hi).any(),
-        "eye {eye} inside bounds"
-    );
+    assert!(eye.cmplt(lo).any() || eye.cmpgt(hi).any(), "eye {eye} inside bounds");
     let forward = -camera.camera_to_world.z_axis.truncate();
-    assert_close(
-        forward,
-        ((lo + hi) * 0.5 - eye).normalize(),
-        1e-5,
-        "looks at the centre",
-    );
+    assert_close(forward, ((lo + hi) * 0.5 - eye).normalize(), 1e-5, "looks at the centre");
 }
 
 // ---------------------------------------------------------------------------------------
@@ -1070,29 +766,14 @@ fn scene_without_cameras_gets_a_framing_camera() {
 
 fn load_topology(data: &MeshData, topology: Topology) -> Scene {
     let mut b = GltfBuilder::new();
-    let mesh = b.add_mesh(
-        "m",
-        &[PrimitiveDesc {
-            data,
-            material: None,
-            topology,
-        }],
-    );
-    b.add_node(&NodeDesc {
-        mesh: Some(mesh),
-        ..NodeDesc::new("m")
-    });
+    let mesh = b.add_mesh("m", &[PrimitiveDesc { data, material: None, topology }]);
+    b.add_node(&NodeDesc { mesh: Some(mesh), ..NodeDesc::new("m") });
     load_text(&b.finish()).unwrap()
 }
 
 fn assert_all_face(scene: &Scene, n: Vec3) {
     for t in 0..scene.triangles.len() {
-        assert_close(
-            geometric_normal(scene, t),
-            n,
-            1e-6,
-            &format!("triangle {t}"),
-        );
+        assert_close(geometric_normal(scene, t), n, 1e-6, &format!("triangle {t}"));
     }
 }
 
@@ -1100,14 +781,7 @@ fn assert_all_face(scene: &Scene, n: Vec3) {
 fn strips_and_fans_become_counter_clockwise_triangles() {
     // A zigzag strip up the y axis, and a fan around the origin; both face +z.
     let strip = MeshData {
-        positions: vec![
-            [0., 0., 0.],
-            [1., 0., 0.],
-            [0., 1., 0.],
-            [1., 1., 0.],
-            [0., 2., 0.],
-            [1., 2., 0.],
-        ],
+        positions: vec![[0., 0., 0.], [1., 0., 0.], [0., 1., 0.], [1., 1., 0.], [0., 2., 0.], [1., 2., 0.]],
         indices: Some(vec![0, 1, 2, 3, 4, 5]),
         ..MeshData::default()
     };
@@ -1116,14 +790,7 @@ fn strips_and_fans_become_counter_clockwise_triangles() {
     assert_all_face(&scene, Vec3::Z);
 
     let fan = MeshData {
-        positions: vec![
-            [0., 0., 0.],
-            [1., 0., 0.],
-            [1., 1., 0.],
-            [0., 1., 0.],
-            [-1., 1., 0.],
-            [-1., 0., 0.],
-        ],
+        positions: vec![[0., 0., 0.], [1., 0., 0.], [1., 1., 0.], [0., 1., 0.], [-1., 1., 0.], [-1., 0., 0.]],
         indices: None,
         ..MeshData::default()
     };
@@ -1135,14 +802,7 @@ fn strips_and_fans_become_counter_clockwise_triangles() {
 #[test]
 fn non_indexed_triangles_without_normals_get_flat_normals() {
     let soup = MeshData {
-        positions: vec![
-            [0., 0., 0.],
-            [1., 0., 0.],
-            [0., 1., 0.],
-            [0., 0., 0.],
-            [0., 0., 1.],
-            [1., 0., 0.],
-        ],
+        positions: vec![[0., 0., 0.], [1., 0., 0.], [0., 1., 0.], [0., 0., 0.], [0., 0., 1.], [1., 0., 0.]],
         indices: None,
         ..MeshData::default()
     };
@@ -1171,17 +831,7 @@ fn degenerate_normals_fall_back_to_the_face_normal() {
     assert_eq!(scene.triangles.len(), 2);
     assert_eq!(scene.vertices.len(), 5);
     let [t0, t1] = [scene.triangles[0].indices, scene.triangles[1].indices];
-    assert_close(
-        scene.vertices[t0[0] as usize].normal,
-        Vec3::Z,
-        1e-6,
-        "face normal of t0",
-    );
-    assert_close(
-        scene.vertices[t1[0] as usize].normal,
-        Vec3::Y,
-        1e-6,
-        "face normal of t1",
-    );
+    assert_close(scene.vertices[t0[0] as usize].normal, Vec3::Z, 1e-6, "face normal of t0");
+    assert_close(scene.vertices[t1[0] as usize].normal, Vec3::Y, 1e-6, "face normal of t1");
     assert_eq!(t0[1], t1[2], "vertex 1 is shared");
 }

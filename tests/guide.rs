@@ -42,18 +42,8 @@ impl Probe {
     fn new(ctx: &Context) -> Self {
         let shaders = ShaderLibrary::embedded().unwrap();
         let push = std::mem::size_of::<ProbePush>() as u32;
-        let pipeline = Pipeline::new(
-            ctx,
-            "guide_probe",
-            shaders.get("guide_probe").unwrap(),
-            4,
-            push,
-        )
-        .unwrap();
-        Self {
-            ctx: ctx.clone(),
-            pipeline,
-        }
+        let pipeline = Pipeline::new(ctx, "guide_probe", shaders.get("guide_probe").unwrap(), 4, push).unwrap();
+        Self { ctx: ctx.clone(), pipeline }
     }
 
     /// Runs the probe over `queries`; returns (outs, hashes, give-ups).
@@ -63,17 +53,9 @@ impl Probe {
         let outs = Buffer::zeroed(&self.ctx, "outs", n as u64 * 16).unwrap();
         let hashes = Buffer::zeroed(&self.ctx, "hashes", n as u64 * 8).unwrap();
         let counters = Buffer::zeroed(&self.ctx, "counters", 16).unwrap();
-        let set = self
-            .pipeline
-            .bind(&[&q, &outs, &hashes, &counters])
-            .unwrap();
-        let push = ProbePush {
-            count: n as u32,
-            ..push
-        };
-        self.ctx
-            .submit(|rec| rec.dispatch(&self.pipeline, &set, &push, groups_for(n as u32, 64)))
-            .unwrap();
+        let set = self.pipeline.bind(&[&q, &outs, &hashes, &counters]).unwrap();
+        let push = ProbePush { count: n as u32, ..push };
+        self.ctx.submit(|rec| rec.dispatch(&self.pipeline, &set, &push, groups_for(n as u32, 64))).unwrap();
         (
             outs.read(&self.ctx, n).unwrap(),
             hashes.read(&self.ctx, n).unwrap(),
@@ -91,12 +73,7 @@ fn random_queries(count: usize, seed: u32) -> Vec<Query> {
             let scale = 10f32.powf(5.0 * r() - 1.0);
             let p = (Vec3::new(r(), r(), r()) - 0.5) * scale;
             let n = (Vec3::new(r(), r(), r()) - 0.5).normalize_or(Vec3::Y);
-            Query {
-                p: p.to_array(),
-                u0: r(),
-                n: n.to_array(),
-                u1: r(),
-            }
+            Query { p: p.to_array(), u0: r(), n: n.to_array(), u1: r() }
         })
         .collect()
 }
@@ -109,11 +86,7 @@ fn descriptors_slots_and_keys_match_bit_for_bit() {
     let base = GridParams::new(Vec3::new(0.3, 0.2, 5.0), 0.01, 0.8, 720, 8.0);
     let mut levels = HashSet::new();
     for (jitter, use_normal) in [(false, false), (true, false), (false, true), (true, true)] {
-        let params = GridParams {
-            jitter,
-            use_normal,
-            ..base
-        };
+        let params = GridParams { jitter, use_normal, ..base };
         let push = ProbePush {
             camera: params.camera.to_array(),
             scale: params.scale,
@@ -124,54 +97,27 @@ fn descriptors_slots_and_keys_match_bit_for_bit() {
         let (outs, hashes, _) = probe.run(&queries, push);
         let mut mismatches = 0;
         for (i, q) in queries.iter().enumerate() {
-            let d = guide::descriptor(
-                &params,
-                Vec3::from_array(q.p),
-                Vec3::from_array(q.n),
-                [q.u0, q.u1],
-            );
+            let d = guide::descriptor(&params, Vec3::from_array(q.p), Vec3::from_array(q.n), [q.u0, q.u1]);
             levels.insert(d.level);
-            let cpu = [
-                d.cell[0] as u32,
-                d.cell[1] as u32,
-                d.cell[2] as u32,
-                d.level as u32 | d.normal << 8,
-            ];
+            let cpu = [d.cell[0] as u32, d.cell[1] as u32, d.cell[2] as u32, d.level as u32 | d.normal << 8];
             let cpu_hashes = [guide::hash(&d), guide::hash2(&d)];
             if outs[i] != cpu || hashes[i] != cpu_hashes {
                 if mismatches < 5 {
-                    eprintln!(
-                        "query {i} {q:?}: GPU {:?} {:?} CPU {cpu:?} {cpu_hashes:?}",
-                        outs[i], hashes[i]
-                    );
+                    eprintln!("query {i} {q:?}: GPU {:?} {:?} CPU {cpu:?} {cpu_hashes:?}", outs[i], hashes[i]);
                 }
                 mismatches += 1;
             }
             assert_ne!(hashes[i][1], 0, "a key of 0 would read as an empty slot");
         }
-        assert_eq!(
-            mismatches,
-            0,
-            "jitter {jitter}, normals {use_normal}: {mismatches} of {} differ",
-            queries.len()
-        );
+        assert_eq!(mismatches, 0, "jitter {jitter}, normals {use_normal}: {mismatches} of {} differ", queries.len());
     }
-    assert!(
-        levels.len() >= 8,
-        "the test covers too few levels of detail: {levels:?}"
-    );
+    assert!(levels.len() >= 8, "the test covers too few levels of detail: {levels:?}");
     common::assert_validation_clean(&ctx);
 }
 
 /// Insert queries: `Query.p.x` carries the hash bits and `.y` the key bits.
 fn insert_queries(pairs: &[(u32, u32)]) -> Vec<Query> {
-    pairs
-        .iter()
-        .map(|&(h, k)| Query {
-            p: [f32::from_bits(h), f32::from_bits(k), 0.0],
-            ..Default::default()
-        })
-        .collect()
+    pairs.iter().map(|&(h, k)| Query { p: [f32::from_bits(h), f32::from_bits(k), 0.0], ..Default::default() }).collect()
 }
 
 fn table_push(keys: &Buffer, size: u32, max_probe: u32) -> ProbePush {
@@ -209,22 +155,14 @@ fn concurrent_inserts_find_every_key_exactly_once() {
     let mut slot_of: HashMap<u32, u32> = HashMap::new();
     for (i, &(_, key)) in pairs.iter().enumerate() {
         let slot = outs[i][0];
-        assert_eq!(
-            table[slot as usize], key,
-            "key {key:#x} reported at slot {slot}, which holds another key"
-        );
+        assert_eq!(table[slot as usize], key, "key {key:#x} reported at slot {slot}, which holds another key");
         let first = *slot_of.entry(key).or_insert(slot);
         assert_eq!(first, slot, "key {key:#x} was given two slots");
     }
     assert_eq!(slot_of.len(), distinct as usize);
     let stored: Vec<u32> = table.iter().copied().filter(|&k| k != 0).collect();
     let unique: HashSet<u32> = stored.iter().copied().collect();
-    assert_eq!(
-        stored.len(),
-        distinct as usize,
-        "the table holds {} keys, not {distinct}",
-        stored.len()
-    );
+    assert_eq!(stored.len(), distinct as usize, "the table holds {} keys, not {distinct}", stored.len());
     assert_eq!(unique.len(), stored.len(), "a key is stored twice");
 
     // The CPU twin places the keys it is given in the same single-threaded order identically to
@@ -232,15 +170,9 @@ fn concurrent_inserts_find_every_key_exactly_once() {
     let cpu_table: Vec<std::sync::atomic::AtomicU32> = (0..size).map(|_| 0.into()).collect();
     for &(h, k) in &pairs {
         let s = guide::table::insert(&cpu_table, h, k, 64).expect("no give-up");
-        assert_eq!(
-            cpu_table[s as usize].load(std::sync::atomic::Ordering::Relaxed),
-            k
-        );
+        assert_eq!(cpu_table[s as usize].load(std::sync::atomic::Ordering::Relaxed), k);
     }
-    let snapshot: Vec<u32> = cpu_table
-        .iter()
-        .map(|a| a.load(std::sync::atomic::Ordering::Relaxed))
-        .collect();
+    let snapshot: Vec<u32> = cpu_table.iter().map(|a| a.load(std::sync::atomic::Ordering::Relaxed)).collect();
     for &(h, k) in &pairs {
         let s = guide::table::find(&snapshot, h, k, 64).expect("every key is found");
         assert_eq!(snapshot[s as usize], k);
@@ -253,39 +185,18 @@ fn a_full_table_gives_up_cleanly_and_counts() {
     let ctx = common::gpu();
     let probe = Probe::new(&ctx);
     let size = 1024u32;
-    let pairs: Vec<(u32, u32)> = (0..3000u32)
-        .map(|k| (shadowguide::rng::pcg_hash(k), k + 1))
-        .collect();
+    let pairs: Vec<(u32, u32)> = (0..3000u32).map(|k| (shadowguide::rng::pcg_hash(k), k + 1)).collect();
     let keys = Buffer::zeroed(&ctx, "small table", size as u64 * 4).unwrap();
     let (outs, _, give_ups) = probe.run(&insert_queries(&pairs), table_push(&keys, size, size));
-    let placed: Vec<u32> = outs
-        .iter()
-        .map(|o| o[0])
-        .filter(|&s| s != shadowguide::layout::MISS)
-        .collect();
-    assert_eq!(
-        placed.len() as u32,
-        size,
-        "a full table holds exactly its size"
-    );
-    assert_eq!(
-        give_ups,
-        3000 - size,
-        "every key that found no slot is counted"
-    );
-    assert_eq!(
-        placed.iter().collect::<HashSet<_>>().len(),
-        placed.len(),
-        "two keys share a slot"
-    );
+    let placed: Vec<u32> = outs.iter().map(|o| o[0]).filter(|&s| s != shadowguide::layout::MISS).collect();
+    assert_eq!(placed.len() as u32, size, "a full table holds exactly its size");
+    assert_eq!(give_ups, 3000 - size, "every key that found no slot is counted");
+    assert_eq!(placed.iter().collect::<HashSet<_>>().len(), placed.len(), "two keys share a slot");
     let table: Vec<u32> = keys.read(&ctx, size as usize).unwrap();
     assert!(table.iter().all(|&k| k != 0));
     // The CPU twin gives up the same way.
     let cpu_table: Vec<std::sync::atomic::AtomicU32> = (0..size).map(|_| 0.into()).collect();
-    let cpu_give_ups = pairs
-        .iter()
-        .filter(|&&(h, k)| guide::table::insert(&cpu_table, h, k, size).is_none())
-        .count();
+    let cpu_give_ups = pairs.iter().filter(|&&(h, k)| guide::table::insert(&cpu_table, h, k, size).is_none()).count();
     assert_eq!(cpu_give_ups as u32, 3000 - size);
     common::assert_validation_clean(&ctx);
 }

@@ -28,10 +28,7 @@ fn three_million_triangles_past_the_binding_limit() {
     let shaders = ShaderLibrary::embedded().unwrap();
     let gpu_scene = GpuScene::upload(&ctx, &scene).unwrap();
     let bvh = &gpu_scene.bvh;
-    assert!(
-        bvh.triangle_bytes() > BINDING_LIMIT,
-        "the test must exceed one binding"
-    );
+    assert!(bvh.triangle_bytes() > BINDING_LIMIT, "the test must exceed one binding");
 
     // Rays straight down onto the triangles stored last, beyond the first 128 MiB.
     let per = std::mem::size_of::<GpuTriangle>();
@@ -42,39 +39,23 @@ fn three_million_triangles_past_the_binding_limit() {
         .map(|t| {
             let v0 = Vec3::new(t.v0[0], t.v0[1], t.v0[2]);
             let c = v0 + (Vec3::from_slice(&t.e1[..3]) + Vec3::from_slice(&t.e2[..3])) / 3.0;
-            GpuRay {
-                origin: (c + Vec3::Y).to_array(),
-                tmin: 0.0,
-                dir: [0.0, -1.0, 0.0],
-                tmax: f32::INFINITY,
-            }
+            GpuRay { origin: (c + Vec3::Y).to_array(), tmin: 0.0, dir: [0.0, -1.0, 0.0], tmax: f32::INFINITY }
         })
         .collect();
     let tracer = GpuTracer::new(&ctx, &shaders).unwrap();
     let gpu = tracer.trace(&gpu_scene, &rays, false).unwrap();
     let cpu = bvh::trace_batch(&bvh.nodes, &bvh.triangles, &rays, false);
-    let far_ids: std::collections::HashSet<u32> = bvh.triangles[first_far..]
-        .iter()
-        .map(|t| t.v0[3].to_bits())
-        .collect();
+    let far_ids: std::collections::HashSet<u32> =
+        bvh.triangles[first_far..].iter().map(|t| t.v0[3].to_bits()).collect();
     let mut far_hits = 0;
     for (g, c) in gpu.iter().zip(&cpu) {
         assert_eq!(g.tri, c.tri);
         assert!(g.tri != MISS);
         far_hits += far_ids.contains(&g.tri) as usize;
     }
-    assert!(
-        far_hits * 10 > rays.len() * 9,
-        "only {far_hits} of {} hits beyond 128 MiB",
-        rays.len()
-    );
+    assert!(far_hits * 10 > rays.len() * 9, "only {far_hits} of {} hits beyond 128 MiB", rays.len());
 
-    let above = Camera::look_at(
-        "above",
-        Vec3::new(0.5, 1.2, 1.4),
-        Vec3::new(0.5, 0.0, 0.5),
-        0.9,
-    );
+    let above = Camera::look_at("above", Vec3::new(0.5, 1.2, 1.4), Vec3::new(0.5, 0.0, 0.5), 0.9);
     let settings = PtSettings {
         width: 32,
         height: 32,
@@ -85,12 +66,10 @@ fn three_million_triangles_past_the_binding_limit() {
         sampler: SamplerKind::Power,
         pixel_filter: PixelFilter::Box,
         lambert_only: true,
+        guide: Default::default(),
     };
     let tracer = PathTracer::new(&ctx, &shaders).unwrap();
-    let image = tracer
-        .render(&gpu_scene, &above, &settings, false, |_, _| {})
-        .unwrap()
-        .0;
+    let image = tracer.render(&gpu_scene, &above, &settings, false, |_, _| {}).unwrap().0;
     let lit = image.mean.iter().filter(|p| p[1] > 0.0).count();
     assert!(image.mean.iter().all(|p| p.iter().all(|c| c.is_finite())));
     assert!(lit > 32 * 32 / 4, "only {lit} pixels lit");

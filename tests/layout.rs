@@ -52,11 +52,7 @@ impl Expect<'_> {
 fn rust_and_glsl_layouts_agree() {
     let ctx = common::gpu();
     let shaders = ShaderLibrary::embedded().unwrap();
-    let mut e = Expect {
-        ctx: &ctx,
-        words: Vec::new(),
-        buffers: Vec::new(),
-    };
+    let mut e = Expect { ctx: &ctx, words: Vec::new(), buffers: Vec::new() };
     // Order = the probe's reading order.
     let nodes = e.array::<GpuBvhNode>(1);
     let triangles = e.array::<GpuTriangle>(2);
@@ -87,20 +83,8 @@ fn rust_and_glsl_layouts_agree() {
         texels: [91, 92],
         tri_lights: [93, 94],
     };
-    let sampler = GpuSamplerRefs {
-        alias,
-        nodes: light_nodes,
-        trails,
-        kind: 95,
-        light_count: 96,
-    };
-    let push = ProbePush {
-        scene,
-        sampler,
-        a: 0xA1,
-        b: 0xB2,
-        c: [0xC3, 0xC4],
-    };
+    let sampler = GpuSamplerRefs { alias, nodes: light_nodes, trails, kind: 95, light_count: 96 };
+    let push = ProbePush { scene, sampler, a: 0xA1, b: 0xB2, c: [0xC3, 0xC4] };
     let mut expected = e.words.clone();
     expected.extend(words_of(&scene));
     expected.extend(words_of(&sampler));
@@ -118,8 +102,7 @@ fn rust_and_glsl_layouts_agree() {
     let mut bound: Vec<&Buffer> = vec![&out];
     bound.extend(&e.buffers[bound_first..]);
     let set = pipeline.bind(&bound).unwrap();
-    ctx.submit(|rec| rec.dispatch(&pipeline, &set, &push, [1, 1, 1]))
-        .unwrap();
+    ctx.submit(|rec| rec.dispatch(&pipeline, &set, &push, [1, 1, 1])).unwrap();
 
     let got: Vec<u32> = out.read(&ctx, expected.len()).unwrap();
     for (i, (g, w)) in got.iter().zip(&expected).enumerate() {

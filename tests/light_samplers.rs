@@ -10,11 +10,7 @@ use shadowguide::render::GpuScene;
 use shadowguide::rng::Rng;
 use shadowguide::vk::{groups_for, Buffer, Context, Pipeline, ShaderLibrary};
 
-const KINDS: [SamplerKind; 3] = [
-    SamplerKind::Uniform,
-    SamplerKind::Power,
-    SamplerKind::Hierarchy,
-];
+const KINDS: [SamplerKind; 3] = [SamplerKind::Uniform, SamplerKind::Power, SamplerKind::Hierarchy];
 
 fn queries(count: usize, seed: u32) -> Vec<GpuLightQuery> {
     let mut rng = Rng::seed(seed, 8, 8);
@@ -23,21 +19,13 @@ fn queries(count: usize, seed: u32) -> Vec<GpuLightQuery> {
             let mut r = || rng.next_f32();
             let p = Vec3::new(r(), r(), r()) * 12.0 - 1.0;
             let n = (Vec3::new(r(), r(), r()) - 0.5).normalize_or(Vec3::Y);
-            GpuLightQuery {
-                p: p.to_array(),
-                u: r(),
-                n: n.to_array(),
-                _pad: 0,
-            }
+            GpuLightQuery { p: p.to_array(), u: r(), n: n.to_array(), _pad: 0 }
         })
         .collect()
 }
 
 fn point(q: &GpuLightQuery) -> ShadingPoint {
-    ShadingPoint {
-        p: Vec3::from_array(q.p),
-        n: Vec3::from_array(q.n),
-    }
+    ShadingPoint { p: Vec3::from_array(q.p), n: Vec3::from_array(q.n) }
 }
 
 struct Probe {
@@ -49,18 +37,8 @@ impl Probe {
     fn new(ctx: &Context) -> Self {
         let shaders = ShaderLibrary::embedded().unwrap();
         let push = std::mem::size_of::<LightProbePush>() as u32;
-        let pipeline = Pipeline::new(
-            ctx,
-            "light_probe",
-            shaders.get("light_probe").unwrap(),
-            3,
-            push,
-        )
-        .unwrap();
-        Self {
-            ctx: ctx.clone(),
-            pipeline,
-        }
+        let pipeline = Pipeline::new(ctx, "light_probe", shaders.get("light_probe").unwrap(), 3, push).unwrap();
+        Self { ctx: ctx.clone(), pipeline }
     }
 
     /// (samples, pmfs): one sample per query, and pmf of every light per query when `all_pmfs`.
@@ -78,31 +56,17 @@ impl Probe {
         let pbuf = Buffer::zeroed(&self.ctx, "pmfs", (pmf_len * 4) as u64).unwrap();
         let set = self.pipeline.bind(&[&qbuf, &sbuf, &pbuf]).unwrap();
         let sampler = scene.sampler_refs(kind);
-        let push0 = LightProbePush {
-            sampler,
-            query_count: qs.len() as u32,
-            mode: 0,
-            _pad: [0; 2],
-        };
+        let push0 = LightProbePush { sampler, query_count: qs.len() as u32, mode: 0, _pad: [0; 2] };
         let push1 = LightProbePush { mode: 1, ..push0 };
         self.ctx
             .submit(|rec| {
-                rec.dispatch(
-                    &self.pipeline,
-                    &set,
-                    &push0,
-                    groups_for(qs.len() as u32, 64),
-                );
+                rec.dispatch(&self.pipeline, &set, &push0, groups_for(qs.len() as u32, 64));
                 if all_pmfs {
                     rec.dispatch(&self.pipeline, &set, &push1, groups_for(pmf_len as u32, 64));
                 }
             })
             .unwrap();
-        let pmfs = if all_pmfs {
-            pbuf.read(&self.ctx, pmf_len).unwrap()
-        } else {
-            Vec::new()
-        };
+        let pmfs = if all_pmfs { pbuf.read(&self.ctx, pmf_len).unwrap() } else { Vec::new() };
         (sbuf.read(&self.ctx, qs.len()).unwrap(), pmfs)
     }
 }
@@ -124,34 +88,17 @@ fn pmfs_sum_to_one_and_gpu_matches_cpu() {
             let ctx = point(q);
             let cpu_pmfs: Vec<f32> = (0..n as u32).map(|l| cpu.pmf(&ctx, l)).collect();
             let sum: f64 = cpu_pmfs.iter().map(|&p| p as f64).sum();
-            assert!(
-                (sum - 1.0).abs() < 1e-4,
-                "{kind:?} query {qi}: pmf sums to {sum}"
-            );
-            for (l, (&c, &g)) in cpu_pmfs
-                .iter()
-                .zip(&gpu_pmfs[qi * n..(qi + 1) * n])
-                .enumerate()
-            {
-                assert!(
-                    (c - g).abs() <= 1e-5,
-                    "{kind:?} query {qi} light {l}: CPU {c} GPU {g}"
-                );
+            assert!((sum - 1.0).abs() < 1e-4, "{kind:?} query {qi}: pmf sums to {sum}");
+            for (l, (&c, &g)) in cpu_pmfs.iter().zip(&gpu_pmfs[qi * n..(qi + 1) * n]).enumerate() {
+                assert!((c - g).abs() <= 1e-5, "{kind:?} query {qi} light {l}: CPU {c} GPU {g}");
                 worst = worst.max((c - g).abs());
             }
             // The sample's reported pmf is the pmf of the light it returns.
             let (light, pmf) = (samples[qi][0], f32::from_bits(samples[qi][1]));
             assert_ne!(light, MISS, "{kind:?}: no light at query {qi}");
-            assert!(
-                (pmf - cpu_pmfs[light as usize]).abs() <= 1e-5 + 1e-4 * pmf,
-                "{kind:?}: sample pmf {pmf}"
-            );
+            assert!((pmf - cpu_pmfs[light as usize]).abs() <= 1e-5 + 1e-4 * pmf, "{kind:?}: sample pmf {pmf}");
             let (cpu_light, _) = cpu.sample(&ctx, q.u).unwrap();
-            assert_eq!(
-                cpu_light, light,
-                "{kind:?} query {qi}: CPU and GPU chose different lights for u = {}",
-                q.u
-            );
+            assert_eq!(cpu_light, light, "{kind:?} query {qi}: CPU and GPU chose different lights for u = {}", q.u);
         }
         eprintln!("{kind:?}: largest |GPU − CPU| pmf difference {worst:e}");
     }
@@ -195,17 +142,10 @@ fn sampling_frequencies_match_the_pmf() {
     const DRAWS: usize = 1 << 22;
     let at = queries(1, 4)[0];
     let mut rng = Rng::seed(5, 5, 5);
-    let qs: Vec<GpuLightQuery> = (0..DRAWS)
-        .map(|_| GpuLightQuery {
-            u: rng.next_f32(),
-            ..at
-        })
-        .collect();
+    let qs: Vec<GpuLightQuery> = (0..DRAWS).map(|_| GpuLightQuery { u: rng.next_f32(), ..at }).collect();
     for kind in KINDS {
         let cpu = gpu_scene.light_set.sampler(kind);
-        let pmf: Vec<f64> = (0..n as u32)
-            .map(|l| cpu.pmf(&point(&at), l) as f64)
-            .collect();
+        let pmf: Vec<f64> = (0..n as u32).map(|l| cpu.pmf(&point(&at), l) as f64).collect();
         let (samples, _) = probe.run(&gpu_scene, kind, &qs, false);
         let mut gpu_counts = vec![0u64; n];
         for s in &samples {
@@ -217,14 +157,8 @@ fn sampling_frequencies_match_the_pmf() {
         }
         for (who, counts) in [("GPU", &gpu_counts), ("CPU", &cpu_counts)] {
             let (chi2, df) = chi_square(counts, &pmf);
-            assert!(
-                chi2 < critical(df),
-                "{kind:?} {who}: chi² {chi2:.0} with {df} degrees of freedom"
-            );
-            eprintln!(
-                "{kind:?} {who}: chi² {chi2:.0}, df {df}, critical {:.0}",
-                critical(df)
-            );
+            assert!(chi2 < critical(df), "{kind:?} {who}: chi² {chi2:.0} with {df} degrees of freedom");
+            eprintln!("{kind:?} {who}: chi² {chi2:.0}, df {df}, critical {:.0}", critical(df));
         }
         // The same draws must reject a pmf that is 2% off on half of the probability mass.
         let mut acc = 0.0;
@@ -239,10 +173,7 @@ fn sampling_frequencies_match_the_pmf() {
         let skewed: Vec<f64> = skewed.iter().map(|p| p / s).collect();
         let (chi2, df) = chi_square(&gpu_counts, &skewed);
         if kind != SamplerKind::Uniform {
-            assert!(
-                chi2 > critical(df),
-                "{kind:?}: a 2% error would go unnoticed (chi² {chi2:.0}, df {df})"
-            );
+            assert!(chi2 > critical(df), "{kind:?}: a 2% error would go unnoticed (chi² {chi2:.0}, df {df})");
         }
     }
     common::assert_validation_clean(&ctx);

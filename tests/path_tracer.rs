@@ -5,9 +5,7 @@ mod common;
 
 use glam::Vec3;
 use shadowguide::lights::SamplerKind;
-use shadowguide::render::{
-    render_cpu, GpuScene, PathTracer, PixelFilter, PtImage, PtSettings, SceneArrays,
-};
+use shadowguide::render::{render_cpu, GpuScene, PathTracer, PixelFilter, PtImage, PtSettings, SceneArrays};
 use shadowguide::scene::{Camera, PunctualKind, PunctualLight, Scene};
 use shadowguide::vk::{Context, ShaderLibrary};
 
@@ -22,6 +20,7 @@ fn settings(width: u32, height: u32, spp: u32, max_depth: u32) -> PtSettings {
         sampler: SamplerKind::Hierarchy,
         pixel_filter: PixelFilter::Box,
         lambert_only: true,
+        guide: Default::default(),
     }
 }
 
@@ -32,9 +31,7 @@ fn gpu_render(ctx: &Context, scene: &Scene, camera: &Camera, s: &PtSettings) -> 
 }
 
 fn cpu_render(scene: &Scene, camera: &Camera, s: &PtSettings) -> PtImage {
-    render_cpu(&SceneArrays::build(scene).unwrap(), camera, s, |_, _| {})
-        .unwrap()
-        .0
+    render_cpu(&SceneArrays::build(scene).unwrap(), camera, s, |_, _| {}).unwrap().0
 }
 
 /// The point on the y = 0 plane seen through pixel (x, y)'s centre.
@@ -60,25 +57,15 @@ fn lambertian_plane_under_a_point_light() {
         kind: PunctualKind::Point,
     });
     let camera = Camera::look_at("above", Vec3::new(0.0, 3.0, 1.0), Vec3::ZERO, 0.9);
-    let s = PtSettings {
-        pixel_filter: PixelFilter::Center,
-        ..settings(32, 32, 4, 1)
-    };
+    let s = PtSettings { pixel_filter: PixelFilter::Center, ..settings(32, 32, 4, 1) };
     let ctx = common::gpu();
-    for (who, image) in [
-        ("GPU", gpu_render(&ctx, &scene, &camera, &s)),
-        ("CPU", cpu_render(&scene, &camera, &s)),
-    ] {
+    for (who, image) in [("GPU", gpu_render(&ctx, &scene, &camera, &s)), ("CPU", cpu_render(&scene, &camera, &s))] {
         for (x, y) in PIXELS {
             let p = floor_point(&camera, &s, x, y);
             let d = light - p;
-            let expected =
-                0.5 / std::f32::consts::PI * intensity * (d.y / d.length()) / d.length_squared();
+            let expected = 0.5 / std::f32::consts::PI * intensity * (d.y / d.length()) / d.length_squared();
             let got = image.mean[(y * s.width + x) as usize][1];
-            assert!(
-                (got - expected).abs() <= 0.01 * expected,
-                "{who} pixel ({x},{y}): {got} vs {expected}"
-            );
+            assert!((got - expected).abs() <= 0.01 * expected, "{who} pixel ({x},{y}): {got} vs {expected}");
         }
     }
     common::assert_validation_clean(&ctx);
@@ -100,36 +87,15 @@ fn lambertian_plane_under_a_small_area_light() {
     let (c, half, h) = (Vec3::new(0.1, 1.0, 0.0), 0.1, 1.0);
     // Facing down: counter-clockwise seen from below.
     let q = |dx: f32, dz: f32| c + Vec3::new(dx, 0.0, dz);
-    common::add_quad(
-        &mut scene,
-        [
-            q(-half, -half),
-            q(half, -half),
-            q(half, half),
-            q(-half, half),
-        ],
-        emitter,
-    );
+    common::add_quad(&mut scene, [q(-half, -half), q(half, -half), q(half, half), q(-half, half)], emitter);
     let camera = Camera::look_at("above", Vec3::new(0.0, 3.0, 1.5), Vec3::ZERO, 0.7);
-    let s = PtSettings {
-        pixel_filter: PixelFilter::Center,
-        shadow_rays: 4,
-        ..settings(32, 32, 256, 1)
-    };
+    let s = PtSettings { pixel_filter: PixelFilter::Center, shadow_rays: 4, ..settings(32, 32, 256, 1) };
     let ctx = common::gpu();
-    for (who, image) in [
-        ("GPU", gpu_render(&ctx, &scene, &camera, &s)),
-        ("CPU", cpu_render(&scene, &camera, &s)),
-    ] {
+    for (who, image) in [("GPU", gpu_render(&ctx, &scene, &camera, &s)), ("CPU", cpu_render(&scene, &camera, &s))] {
         for (x, y) in PIXELS {
             let p = floor_point(&camera, &s, x, y);
             // The light as four rectangles with a corner above p (signed: p may lie outside it).
-            let (x0, x1, z0, z1) = (
-                c.x - half - p.x,
-                c.x + half - p.x,
-                c.z - half - p.z,
-                c.z + half - p.z,
-            );
+            let (x0, x1, z0, z1) = (c.x - half - p.x, c.x + half - p.x, c.z - half - p.z, c.z + half - p.z);
             let f = |u: f32, v: f32| u.signum() * v.signum() * corner_factor(u.abs(), v.abs(), h);
             let factor = f(x1, z1) - f(x0, z1) - f(x1, z0) + f(x0, z0);
             let expected = 0.6 * le * factor;
@@ -140,10 +106,7 @@ fn lambertian_plane_under_a_small_area_light() {
                 (got - expected).abs() <= 0.01 * expected + 3.0 * sigma,
                 "{who} pixel ({x},{y}): {got} ± {sigma} vs {expected}"
             );
-            assert!(
-                sigma < 0.005 * expected,
-                "{who}: too noisy to test 1% ({sigma} of {expected})"
-            );
+            assert!(sigma < 0.005 * expected, "{who}: too noisy to test 1% ({sigma} of {expected})");
         }
     }
     common::assert_validation_clean(&ctx);
@@ -153,31 +116,18 @@ fn lambertian_plane_under_a_small_area_light() {
 fn many_light_room() -> (Scene, Camera) {
     let mut scene = common::many_lights(300, 10, 1.5, 9);
     let floor_material = scene.materials.len() as u32;
-    scene.materials.push(shadowguide::scene::Material {
-        base_color: [0.6, 0.6, 0.6, 1.0],
-        ..Default::default()
-    });
+    scene.materials.push(shadowguide::scene::Material { base_color: [0.6, 0.6, 0.6, 1.0], ..Default::default() });
     let v = Vec3::new;
     // The floor lies well below the lights (y ∈ [0, 10]) so that no light touches a surface.
     let y = -3.0;
     common::add_quad(
         &mut scene,
-        [
-            v(-1.0, y, -1.0),
-            v(-1.0, y, 11.0),
-            v(11.0, y, 11.0),
-            v(11.0, y, -1.0),
-        ],
+        [v(-1.0, y, -1.0), v(-1.0, y, 11.0), v(11.0, y, 11.0), v(11.0, y, -1.0)],
         floor_material,
     );
     for i in 0..4 {
         let lo = v(1.0 + 2.2 * i as f32, y, 3.0 + (i % 2) as f32 * 2.0);
-        common::add_box(
-            &mut scene,
-            lo,
-            lo + v(1.0, 1.5 + 0.5 * i as f32, 1.0),
-            floor_material,
-        );
+        common::add_box(&mut scene, lo, lo + v(1.0, 1.5 + 0.5 * i as f32, 1.0), floor_material);
     }
     let camera = Camera::look_at("main", v(5.0, 4.0, 17.0), v(5.0, -2.0, 4.0), 0.9);
     (scene, camera)
@@ -186,17 +136,8 @@ fn many_light_room() -> (Scene, Camera) {
 /// The image's mean (all channels) and that mean's standard error.
 fn image_mean(img: &PtImage) -> (f64, f64) {
     let n = img.mean.len() as f64;
-    let mean = img
-        .mean
-        .iter()
-        .map(|p| (p[0] + p[1] + p[2]) as f64)
-        .sum::<f64>()
-        / n;
-    let var: f64 = img
-        .variance_of_mean
-        .iter()
-        .map(|v| (v[0] + v[1] + v[2]) as f64)
-        .sum();
+    let mean = img.mean.iter().map(|p| (p[0] + p[1] + p[2]) as f64).sum::<f64>() / n;
+    let var: f64 = img.variance_of_mean.iter().map(|v| (v[0] + v[1] + v[2]) as f64).sum();
     (mean, var.sqrt() / n)
 }
 
@@ -204,23 +145,9 @@ fn image_mean(img: &PtImage) -> (f64, f64) {
 fn assert_same_mean(what: &str, a: (f64, f64), b: (f64, f64)) {
     let diff = (a.0 - b.0).abs();
     let sigma = (a.1 * a.1 + b.1 * b.1).sqrt();
-    eprintln!(
-        "{what}: {:.5} vs {:.5} (±{:.5}), relative difference {:.3}%",
-        a.0,
-        b.0,
-        sigma,
-        100.0 * diff / b.0
-    );
-    assert!(
-        sigma < 0.004 * b.0,
-        "{what}: means too noisy to test 1% (σ = {sigma})"
-    );
-    assert!(
-        diff < 0.01 * b.0 && diff < 4.0 * sigma,
-        "{what}: means {} and {} differ",
-        a.0,
-        b.0
-    );
+    eprintln!("{what}: {:.5} vs {:.5} (±{:.5}), relative difference {:.3}%", a.0, b.0, sigma, 100.0 * diff / b.0);
+    assert!(sigma < 0.004 * b.0, "{what}: means too noisy to test 1% (σ = {sigma})");
+    assert!(diff < 0.01 * b.0 && diff < 4.0 * sigma, "{what}: means {} and {} differ", a.0, b.0);
 }
 
 /// z-scores of a − b over blocks of 8 × 8 pixels (per-pixel variance estimates are unreliable for
@@ -256,27 +183,12 @@ fn samplers_converge_to_the_same_image_on_gpu_and_cpu() {
     let (scene, camera) = many_light_room();
     let ctx = common::gpu();
     // Centre rays: tiny bright emitters seen directly would otherwise add pixel-coverage noise.
-    let base = PtSettings {
-        pixel_filter: PixelFilter::Center,
-        ..settings(48, 32, 1024, 1)
-    };
+    let base = PtSettings { pixel_filter: PixelFilter::Center, ..settings(48, 32, 1024, 1) };
     let mut gpu_images = Vec::new();
-    for kind in [
-        SamplerKind::Uniform,
-        SamplerKind::Power,
-        SamplerKind::Hierarchy,
-    ] {
+    for kind in [SamplerKind::Uniform, SamplerKind::Power, SamplerKind::Hierarchy] {
         // Uniform selection is heavy-tailed here: it needs more samples for the same error bar.
-        let spp = if kind == SamplerKind::Uniform {
-            4 * base.spp
-        } else {
-            base.spp
-        };
-        let s = PtSettings {
-            sampler: kind,
-            spp,
-            ..base
-        };
+        let spp = if kind == SamplerKind::Uniform { 4 * base.spp } else { base.spp };
+        let s = PtSettings { sampler: kind, spp, ..base };
         let gpu = gpu_render(&ctx, &scene, &camera, &s);
         let cpu = cpu_render(&scene, &camera, &PtSettings { seed: 99, ..s });
         let (mg, mc) = (image_mean(&gpu), image_mean(&cpu));
@@ -284,10 +196,7 @@ fn samplers_converge_to_the_same_image_on_gpu_and_cpu() {
         assert_same_mean(&format!("{kind:?} GPU vs CPU"), mg, mc);
         let (z2, worst) = block_z_scores(&gpu, &cpu);
         eprintln!("{kind:?}: GPU vs CPU over 8×8 blocks: mean z² {z2:.3}, largest |z| {worst:.2}");
-        assert!(
-            z2 < 2.0 && worst < 5.0,
-            "{kind:?}: GPU and CPU images differ beyond their error bars"
-        );
+        assert!(z2 < 2.0 && worst < 5.0, "{kind:?}: GPU and CPU images differ beyond their error bars");
         gpu_images.push((kind, gpu, mg));
     }
     let (_, reference, m_ref) = gpu_images.last().unwrap();
@@ -295,10 +204,7 @@ fn samplers_converge_to_the_same_image_on_gpu_and_cpu() {
         assert_same_mean(&format!("{kind:?} vs hierarchy"), *m, *m_ref);
         let (z2, worst) = block_z_scores(img, reference);
         eprintln!("{kind:?} vs hierarchy over 8×8 blocks: mean z² {z2:.3}, largest |z| {worst:.2}");
-        assert!(
-            z2 < 2.0 && worst < 5.0,
-            "{kind:?} and hierarchy converge to different images"
-        );
+        assert!(z2 < 2.0 && worst < 5.0, "{kind:?} and hierarchy converge to different images");
     }
     common::assert_validation_clean(&ctx);
 }

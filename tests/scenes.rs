@@ -20,9 +20,7 @@ fn scene_path(name: &str) -> PathBuf {
 fn load(name: &str) -> Scene {
     let scene = load_gltf(&scene_path(name)).unwrap();
     assert!(scene.warnings.is_empty(), "{name}: {:?}", scene.warnings);
-    scene
-        .camera(Some("main"))
-        .unwrap_or_else(|e| panic!("{name}: {e}"));
+    scene.camera(Some("main")).unwrap_or_else(|e| panic!("{name}: {e}"));
     scene
 }
 
@@ -51,12 +49,7 @@ fn emission(scene: &Scene, t: u32) -> Vec3 {
 
 /// Closest hit from `origin` along `dir` (normalized here).
 fn closest_hit(bvh: &Bvh, origin: Vec3, dir: Vec3) -> GpuHit {
-    let ray = GpuRay {
-        origin: origin.to_array(),
-        tmin: 0.0,
-        dir: dir.normalize().to_array(),
-        tmax: f32::INFINITY,
-    };
+    let ray = GpuRay { origin: origin.to_array(), tmin: 0.0, dir: dir.normalize().to_array(), tmax: f32::INFINITY };
     trace(&bvh.nodes, &bvh.triangles, &ray, false)
 }
 
@@ -65,12 +58,7 @@ fn closest_hit(bvh: &Bvh, origin: Vec3, dir: Vec3) -> GpuHit {
 fn occluded(bvh: &Bvh, from: Vec3, to: Vec3) -> bool {
     let d = to - from;
     let length = d.length();
-    let ray = GpuRay {
-        origin: from.to_array(),
-        tmin: 0.0,
-        dir: (d / length).to_array(),
-        tmax: length * (1.0 - 1e-3),
-    };
+    let ray = GpuRay { origin: from.to_array(), tmin: 0.0, dir: (d / length).to_array(), tmax: length * (1.0 - 1e-3) };
     trace(&bvh.nodes, &bvh.triangles, &ray, true).tri != MISS
 }
 
@@ -89,11 +77,7 @@ fn committed_scenes_are_under_10_mb_and_have_a_main_camera() {
 fn maze_has_over_a_thousand_ceiling_lights_spanning_two_decades() {
     let scene = load("maze");
     let emissive = scene.emissive_triangles();
-    assert!(
-        (1000..=1600).contains(&emissive.len()),
-        "{} emissive triangles",
-        emissive.len()
-    );
+    assert!((1000..=1600).contains(&emissive.len()), "{} emissive triangles", emissive.len());
     for &t in &emissive {
         let material = &scene.materials[scene.triangles[t as usize].material as usize];
         assert!(!material.double_sided, "{}", material.name);
@@ -102,13 +86,8 @@ fn maze_has_over_a_thousand_ceiling_lights_spanning_two_decades() {
         let y = centroid(&scene, t).y;
         assert!(y > 0.99 && y < 1.0, "light {t} at height {y}");
     }
-    let lum: Vec<f32> = emissive
-        .iter()
-        .map(|&t| luminance(emission(&scene, t)))
-        .collect();
-    let (lo, hi) = lum
-        .iter()
-        .fold((f32::INFINITY, 0f32), |(lo, hi), &l| (lo.min(l), hi.max(l)));
+    let lum: Vec<f32> = emissive.iter().map(|&t| luminance(emission(&scene, t))).collect();
+    let (lo, hi) = lum.iter().fold((f32::INFINITY, 0f32), |(lo, hi), &l| (lo.min(l), hi.max(l)));
     assert!(lo > 0.0 && hi / lo >= 50.0, "luminance {lo}..{hi}");
 }
 
@@ -144,10 +123,7 @@ fn assert_through_doorways(from: Vec3, to: Vec3) {
             let p = from + d * t;
             let along = p[other] / MAZE_ROOM_SIZE;
             let to_corner = (along - along.round()).abs() * MAZE_ROOM_SIZE;
-            assert!(
-                p.y < 0.8 && to_corner > 0.3,
-                "{from} sees {to} across a wall at {p}: light leaks"
-            );
+            assert!(p.y < 0.8 && to_corner > 0.3, "{from} sees {to} across a wall at {p}: light leaks");
         }
     }
 }
@@ -157,30 +133,14 @@ fn assert_through_doorways(from: Vec3, to: Vec3) {
 fn maze_lights_are_mostly_occluded_from_every_room() {
     let scene = load("maze");
     let bvh = Bvh::build(&triangle_corners(&scene)).unwrap();
-    let lights: Vec<Vec3> = scene
-        .emissive_triangles()
-        .iter()
-        .map(|&t| centroid(&scene, t))
-        .collect();
+    let lights: Vec<Vec3> = scene.emissive_triangles().iter().map(|&t| centroid(&scene, t)).collect();
     // 25 probes on the floor, in 25 different rooms spread over the maze, off-centre.
     let mut fractions = Vec::new();
     for j in (0..MAZE_ROOMS).step_by(2) {
         for i in (0..MAZE_ROOMS).step_by(2) {
-            let offset = Vec3::new(
-                0.3 * (i % 3) as f32 - 0.3,
-                0.0,
-                0.25 - 0.25 * (j % 3) as f32,
-            );
-            let probe = Vec3::new(
-                (i as f32 + 0.5) * MAZE_ROOM_SIZE,
-                0.01,
-                (j as f32 + 0.5) * MAZE_ROOM_SIZE,
-            ) + offset;
-            let visible: Vec<Vec3> = lights
-                .iter()
-                .copied()
-                .filter(|&l| !occluded(&bvh, probe, l))
-                .collect();
+            let offset = Vec3::new(0.3 * (i % 3) as f32 - 0.3, 0.0, 0.25 - 0.25 * (j % 3) as f32);
+            let probe = Vec3::new((i as f32 + 0.5) * MAZE_ROOM_SIZE, 0.01, (j as f32 + 0.5) * MAZE_ROOM_SIZE) + offset;
+            let visible: Vec<Vec3> = lights.iter().copied().filter(|&l| !occluded(&bvh, probe, l)).collect();
             for &light in &visible {
                 assert_through_doorways(probe, light);
             }
@@ -199,26 +159,15 @@ fn maze_lights_are_mostly_occluded_from_every_room() {
         100.0 * mean,
         100.0 * worst
     );
-    assert!(
-        mean >= 0.9,
-        "only {:.1}% of lights occluded on average",
-        100.0 * mean
-    );
+    assert!(mean >= 0.9, "only {:.1}% of lights occluded on average", 100.0 * mean);
 }
 
 #[test]
 fn street_has_ten_thousand_lights_spanning_three_decades_of_power() {
     let scene = load("street");
     let emissive = scene.emissive_triangles();
-    assert!(
-        emissive.len() >= 10_000,
-        "{} emissive triangles",
-        emissive.len()
-    );
-    let mut power: Vec<f32> = emissive
-        .iter()
-        .map(|&t| luminance(emission(&scene, t)) * area(&scene, t))
-        .collect();
+    assert!(emissive.len() >= 10_000, "{} emissive triangles", emissive.len());
+    let mut power: Vec<f32> = emissive.iter().map(|&t| luminance(emission(&scene, t)) * area(&scene, t)).collect();
     assert!(power.iter().all(|&p| p > 0.0));
     power.sort_by(f32::total_cmp);
     let at = |q: f64| power[((power.len() - 1) as f64 * q).round() as usize];
@@ -229,10 +178,7 @@ fn street_has_ten_thousand_lights_spanning_three_decades_of_power() {
         power[0],
         power[power.len() - 1]
     );
-    assert!(
-        p95 / p5 >= 1000.0,
-        "p5 {p5}, p95 {p95}: under three decades"
-    );
+    assert!(p95 / p5 >= 1000.0, "p5 {p5}, p95 {p95}: under three decades");
     // Street level: the camera stands on the ground at eye height.
     let eye = scene.camera(Some("main")).unwrap().position();
     assert!(eye.y > 1.0 && eye.y < 2.0, "camera at {eye}");
@@ -242,20 +188,13 @@ fn street_has_ten_thousand_lights_spanning_three_decades_of_power() {
 fn punctual_has_only_point_and_spot_lights_aimed_into_the_hall() {
     let scene = load("punctual");
     assert!(scene.emissive_triangles().is_empty());
-    let points = scene
-        .punctual_lights
-        .iter()
-        .filter(|l| l.kind == PunctualKind::Point)
-        .count();
+    let points = scene.punctual_lights.iter().filter(|l| l.kind == PunctualKind::Point).count();
     assert!(points >= 8, "{points} point lights");
     let spots: Vec<_> = scene
         .punctual_lights
         .iter()
         .filter_map(|l| match l.kind {
-            PunctualKind::Spot {
-                inner_cone,
-                outer_cone,
-            } => Some((l, inner_cone, outer_cone)),
+            PunctualKind::Spot { inner_cone, outer_cone } => Some((l, inner_cone, outer_cone)),
             PunctualKind::Point => None,
         })
         .collect();
@@ -265,42 +204,21 @@ fn punctual_has_only_point_and_spot_lights_aimed_into_the_hall() {
 
     let bvh = Bvh::build(&triangle_corners(&scene)).unwrap();
     let (lo, hi) = scene.bounds().unwrap();
-    let colours: Vec<Vec3> = scene
-        .punctual_lights
-        .iter()
-        .map(|l| l.intensity / l.intensity.max_element())
-        .collect();
-    assert!(
-        colours.iter().any(|c| !c.abs_diff_eq(colours[0], 0.05)),
-        "all lights have one colour"
-    );
+    let colours: Vec<Vec3> = scene.punctual_lights.iter().map(|l| l.intensity / l.intensity.max_element()).collect();
+    assert!(colours.iter().any(|c| !c.abs_diff_eq(colours[0], 0.05)), "all lights have one colour");
     for light in &scene.punctual_lights {
-        assert!(
-            light.position.cmpgt(lo).all() && light.position.cmplt(hi).all(),
-            "{} outside the hall",
-            light.name
-        );
+        assert!(light.position.cmpgt(lo).all() && light.position.cmplt(hi).all(), "{} outside the hall", light.name);
         assert!(light.intensity.min_element() > 0.0, "{}", light.name);
     }
     for (light, inner, outer) in spots {
-        assert!(
-            inner < outer && outer <= std::f32::consts::FRAC_PI_2,
-            "{}",
-            light.name
-        );
+        assert!(inner < outer && outer <= std::f32::consts::FRAC_PI_2, "{}", light.name);
         // The cone's axis lands on the floor or a wall, not on a pillar's top or into space.
         let hit = closest_hit(&bvh, light.position, light.direction);
         assert_ne!(hit.tri, MISS, "{} points at nothing", light.name);
-        assert!(
-            hit.t > 1.0,
-            "{} points at something {} m away",
-            light.name,
-            hit.t
-        );
+        assert!(hit.t > 1.0, "{} points at something {} m away", light.name, hit.t);
     }
 
-    let doc: Value =
-        serde_json::from_str(&std::fs::read_to_string(scene_path("punctual")).unwrap()).unwrap();
+    let doc: Value = serde_json::from_str(&std::fs::read_to_string(scene_path("punctual")).unwrap()).unwrap();
     let used = doc["extensionsUsed"].as_array().unwrap();
     assert!(used.contains(&Value::from("KHR_lights_punctual")));
 }
@@ -328,10 +246,7 @@ fn textured_samples_repeat_and_clamped_nearest_textures_and_emits_through_a_text
         })
         .expect("a linear, repeating texture");
     let uvs = base_colour_uvs(repeat);
-    assert!(
-        uvs.iter().any(|uv| uv.max_element() > 1.5),
-        "the repeating texture is tiled (uv scale > 1)"
-    );
+    assert!(uvs.iter().any(|uv| uv.max_element() > 1.5), "the repeating texture is tiled (uv scale > 1)");
     let clamped = (0..scene.textures.len() as u32)
         .find(|&t| {
             let s = scene.textures[t as usize].sampler;

@@ -51,12 +51,10 @@ fn render_with(ctx: &Context, shaders: &ShaderLibrary) -> PtImage {
         sampler: SamplerKind::Hierarchy,
         pixel_filter: PixelFilter::Box,
         lambert_only: false,
+        guide: Default::default(),
     };
     let tracer = PathTracer::new(ctx, shaders).unwrap();
-    tracer
-        .render(&gpu, &camera, &settings, false, |_, _| {})
-        .unwrap()
-        .0
+    tracer.render(&gpu, &camera, &settings, false, |_, _| {}).unwrap().0
 }
 
 #[test]
@@ -68,28 +66,15 @@ fn an_edited_shader_changes_the_result() {
     let pass = dir.join("pt_accumulate.comp");
     let source = std::fs::read_to_string(&pass).unwrap();
     let anchor = "vec3 l = paths[i].radiance;";
-    assert!(
-        source.contains(anchor),
-        "pt_accumulate.comp changed: update this test's anchor"
-    );
-    std::fs::write(
-        &pass,
-        source.replace(anchor, "vec3 l = 2.0 * paths[i].radiance;"),
-    )
-    .unwrap();
+    assert!(source.contains(anchor), "pt_accumulate.comp changed: update this test's anchor");
+    std::fs::write(&pass, source.replace(anchor, "vec3 l = 2.0 * paths[i].radiance;")).unwrap();
     let edited = ShaderLibrary::compile_dir(&dir).unwrap();
 
     let base = render_with(&ctx, &ShaderLibrary::embedded().unwrap());
     let same = render_with(&ctx, &unedited);
     let doubled = render_with(&ctx, &edited);
-    assert!(
-        base.mean.iter().any(|p| p[0] > 0.0),
-        "the test scene rendered black"
-    );
-    assert!(
-        base.mean == same.mean,
-        "shaderc's build of the same GLSL renders differently"
-    );
+    assert!(base.mean.iter().any(|p| p[0] > 0.0), "the test scene rendered black");
+    assert!(base.mean == same.mean, "shaderc's build of the same GLSL renders differently");
     for (b, d) in base.mean.iter().zip(&doubled.mean) {
         for c in 0..3 {
             assert_eq!(d[c], 2.0 * b[c]);
@@ -104,32 +89,15 @@ fn a_broken_shader_names_file_and_line() {
     let dir = temp_dir("broken");
     copy_glsl(&dir);
     let trace = dir.join("trace.comp");
-    let mut lines: Vec<String> = std::fs::read_to_string(&trace)
-        .unwrap()
-        .lines()
-        .map(String::from)
-        .collect();
-    let at = lines
-        .iter()
-        .position(|l| l.contains("void main()"))
-        .unwrap();
+    let mut lines: Vec<String> = std::fs::read_to_string(&trace).unwrap().lines().map(String::from).collect();
+    let at = lines.iter().position(|l| l.contains("void main()")).unwrap();
     lines.insert(at + 1, "    this is not glsl;".into());
     std::fs::write(&trace, lines.join("\n")).unwrap();
-    let err = ShaderLibrary::compile_dir(&dir)
-        .err()
-        .expect("a broken shader must not compile");
+    let err = ShaderLibrary::compile_dir(&dir).err().expect("a broken shader must not compile");
     let text = format!("{err:#}");
-    assert!(
-        text.contains("trace.comp") && text.contains(&format!(":{}:", at + 2)),
-        "{text}"
-    );
+    assert!(text.contains("trace.comp") && text.contains(&format!(":{}:", at + 2)), "{text}");
 
-    let missing = ShaderLibrary::compile_dir(&dir.join("nope"))
-        .err()
-        .expect("a missing dir is an error");
-    assert!(
-        format!("{missing:#}").contains("cannot read"),
-        "{missing:#}"
-    );
+    let missing = ShaderLibrary::compile_dir(&dir.join("nope")).err().expect("a missing dir is an error");
+    assert!(format!("{missing:#}").contains("cannot read"), "{missing:#}");
     let _ = std::fs::remove_dir_all(&dir);
 }

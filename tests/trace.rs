@@ -37,23 +37,10 @@ struct Agreement {
 
 /// Every ray: same triangle and t within 1e-5, or a near-tie (equal t on another triangle, or an
 /// edge graze where one side misses). Panics with the first real disagreement.
-fn compare(
-    scene: &Scene,
-    rays: &[GpuRay],
-    gpu: &[GpuHit],
-    cpu: &[GpuHit],
-    any_hit: bool,
-) -> Agreement {
-    let mut result = Agreement {
-        exact: 0,
-        near_ties: 0,
-    };
+fn compare(scene: &Scene, rays: &[GpuRay], gpu: &[GpuHit], cpu: &[GpuHit], any_hit: bool) -> Agreement {
+    let mut result = Agreement { exact: 0, near_ties: 0 };
     for (i, ((g, c), r)) in gpu.iter().zip(cpu).zip(rays).enumerate() {
-        let same = if any_hit {
-            (g.tri == MISS) == (c.tri == MISS)
-        } else {
-            g.tri == c.tri
-        };
+        let same = if any_hit { (g.tri == MISS) == (c.tri == MISS) } else { g.tri == c.tri };
         if same && (g.tri == MISS || any_hit || close(g.t, c.t)) {
             result.exact += 1;
             continue;
@@ -83,12 +70,7 @@ fn check_scene(name: &str, scene: &Scene, rays: usize) {
     let rays = random_rays(scene, rays, 11);
     for any_hit in [false, true] {
         let gpu = tracer.trace(&gpu_scene, &rays, any_hit).unwrap();
-        let cpu = bvh::trace_batch(
-            &gpu_scene.bvh.nodes,
-            &gpu_scene.bvh.triangles,
-            &rays,
-            any_hit,
-        );
+        let cpu = bvh::trace_batch(&gpu_scene.bvh.nodes, &gpu_scene.bvh.triangles, &rays, any_hit);
         let hits = cpu.iter().filter(|h| h.tri != MISS).count();
         assert!(
             hits > rays.len() / 20 && hits < rays.len(),
@@ -96,15 +78,8 @@ fn check_scene(name: &str, scene: &Scene, rays: usize) {
             rays.len()
         );
         let a = compare(scene, &rays, &gpu, &cpu, any_hit);
-        eprintln!(
-            "{name} any_hit={any_hit}: {} exact, {} near-ties, {hits} hits",
-            a.exact, a.near_ties
-        );
-        assert!(
-            a.near_ties * 1000 < rays.len(),
-            "{name}: too many near-ties ({})",
-            a.near_ties
-        );
+        eprintln!("{name} any_hit={any_hit}: {} exact, {} near-ties, {hits} hits", a.exact, a.near_ties);
+        assert!(a.near_ties * 1000 < rays.len(), "{name}: too many near-ties ({})", a.near_ties);
     }
     common::assert_validation_clean(&ctx);
 }
@@ -134,32 +109,15 @@ fn cpu_twin_matches_brute_force() {
     let rays = random_rays(&scene, 20_000, 3);
     for r in &rays {
         let hit = bvh::trace(&bvh.nodes, &bvh.triangles, r, false);
-        let mut best = GpuHit {
-            t: r.tmax,
-            tri: MISS,
-            u: 0.0,
-            v: 0.0,
-        };
+        let mut best = GpuHit { t: r.tmax, tri: MISS, u: 0.0, v: 0.0 };
         for t in &bvh.triangles {
-            let single = [shadowguide::layout::GpuBvhNode {
-                min: [-1e30; 3],
-                prim_count: 1,
-                max: [1e30; 3],
-                first_index: 0,
-            }];
-            let h = bvh::trace(
-                &single,
-                std::slice::from_ref(t),
-                &GpuRay { tmax: best.t, ..*r },
-                false,
-            );
+            let single =
+                [shadowguide::layout::GpuBvhNode { min: [-1e30; 3], prim_count: 1, max: [1e30; 3], first_index: 0 }];
+            let h = bvh::trace(&single, std::slice::from_ref(t), &GpuRay { tmax: best.t, ..*r }, false);
             if h.tri != MISS {
                 best = h;
             }
         }
-        assert!(
-            hit.tri == best.tri || close(hit.t, best.t),
-            "{r:?}: bvh {hit:?} brute {best:?}"
-        );
+        assert!(hit.tri == best.tri || close(hit.t, best.t), "{r:?}: bvh {hit:?} brute {best:?}");
     }
 }

@@ -166,11 +166,46 @@ struct PathState {
     uint flags;
     vec3 radiance;        // this sample's estimate so far
     uint rng;
+    uint prev_cell;       // guide cell whose pmf NEE used at prev_p (MISS: the fallback alone)
+    uint _pad0;
+    uvec2 _pad1;
 };
 
 struct ShadowRay {
     Ray ray;
     vec3 contribution;  // added to the path's radiance when unoccluded; zero: no ray
+    uint light;
+    uint cell;           // guide cell that learns from this ray (MISS: none)
+    float learn_weight;  // cos · L / (p(x) · P(light)) when unoccluded
+    uvec2 _pad;
+};
+
+const uint GUIDE_ENABLED = 1u;
+const uint GUIDE_JITTER = 2u;
+const uint GUIDE_NORMAL = 4u;
+const uint GUIDE_LEARN = 8u;
+
+// Guide counters (in GuideRefs.counters).
+const uint GUIDE_GIVE_UPS = 0u;    // lookups that ran past the probe bound
+const uint GUIDE_FULL_DROPS = 1u;  // visible samples of a light not in a full cell
+
+// The hash grid of partial CDFs: learning writes keys / cell_*, sampling reads the snapshot
+// cdf_keys / cdf_* built from them before the iteration (double buffering).
+struct GuideRefs {
+    uvec2 keys;
+    uvec2 cdf_keys;
+    uvec2 cell_lights;
+    uvec2 cell_weights;
+    uvec2 cdf_lights;
+    uvec2 cdf_values;
+    uvec2 counters;
+    uint table_size;
+    uint k;
+    uint max_probe;
+    uint flags;
+    float scale;
+    float lod_factor2;
+    float b;
     uint _pad;
 };
 
@@ -193,7 +228,9 @@ struct PtGlobals {
     uint pixel_filter;
     uint flags;
     uint path_count;
-    uvec2 _pad;  // std430 rounds the struct to 16 bytes; said explicitly so Rust matches
+    uvec2 _pad;
+    GuideRefs guide;
+    uvec2 _pad2;  // std430 rounds the struct to 16 bytes; said explicitly so Rust matches
 };
 
 #endif

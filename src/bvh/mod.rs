@@ -35,19 +35,12 @@ impl Bvh {
             bail!("cannot build a BVH over zero triangles");
         }
         if corners.len() >= (1 << 31) {
-            bail!(
-                "{} triangles is more than a BVH here can index",
-                corners.len()
-            );
+            bail!("{} triangles is more than a BVH here can index", corners.len());
         }
         let start = Instant::now();
         let tris: Vec<ObvhsTriangle> = corners
             .iter()
-            .map(|c| ObvhsTriangle {
-                v0: Vec3A::from(c[0]),
-                v1: Vec3A::from(c[1]),
-                v2: Vec3A::from(c[2]),
-            })
+            .map(|c| ObvhsTriangle { v0: Vec3A::from(c[0]), v1: Vec3A::from(c[1]), v2: Vec3A::from(c[2]) })
             .collect();
         let mut core = Duration::ZERO;
         let bvh2 = build_bvh2_from_tris(&tris, BvhBuildParams::medium_build(), &mut core);
@@ -78,12 +71,7 @@ impl Bvh {
         if depth > STACK_SIZE {
             bail!("BVH depth {depth} exceeds the traversal stack ({STACK_SIZE})");
         }
-        Ok(Self {
-            nodes,
-            triangles,
-            build_time: start.elapsed(),
-            depth,
-        })
+        Ok(Self { nodes, triangles, build_time: start.elapsed(), depth })
     }
 
     pub fn node_bytes(&self) -> usize {

@@ -58,23 +58,13 @@ fn hit_triangle(tri: &GpuTriangle, ray: &GpuRay, hit: &mut GpuHit) -> bool {
     if !(t > ray.tmin && t < hit.t) {
         return false;
     }
-    *hit = GpuHit {
-        t,
-        tri: tri.v0[3].to_bits(),
-        u,
-        v,
-    };
+    *hit = GpuHit { t, tri: tri.v0[3].to_bits(), u, v };
     true
 }
 
 /// Closest hit in (tmin, tmax), or the first hit found when `any_hit`.
 pub fn trace(nodes: &[GpuBvhNode], tris: &[GpuTriangle], ray: &GpuRay, any_hit: bool) -> GpuHit {
-    let mut hit = GpuHit {
-        t: ray.tmax,
-        tri: MISS,
-        u: 0.0,
-        v: 0.0,
-    };
+    let mut hit = GpuHit { t: ray.tmax, tri: MISS, u: 0.0, v: 0.0 };
     let org = v3(ray.origin);
     let d = ray.dir;
     let inv = Vec3::new(safe_rcp(d[0]), safe_rcp(d[1]), safe_rcp(d[2]));
@@ -126,13 +116,6 @@ pub fn trace(nodes: &[GpuBvhNode], tris: &[GpuTriangle], ray: &GpuRay, any_hit: 
 }
 
 /// Traces every ray on all cores.
-pub fn trace_batch(
-    nodes: &[GpuBvhNode],
-    tris: &[GpuTriangle],
-    rays: &[GpuRay],
-    any_hit: bool,
-) -> Vec<GpuHit> {
-    rays.par_iter()
-        .map(|r| trace(nodes, tris, r, any_hit))
-        .collect()
+pub fn trace_batch(nodes: &[GpuBvhNode], tris: &[GpuTriangle], rays: &[GpuRay], any_hit: bool) -> Vec<GpuHit> {
+    rays.par_iter().map(|r| trace(nodes, tris, r, any_hit)).collect()
 }

@@ -29,9 +29,9 @@ impl CellCdf<'_> {
     /// q of `light` in this cell, 0 when absent.
     pub fn q(&self, light: u32) -> f32 {
         let n = self.len();
-        (0..n).find(|&j| self.lights[j] == light).map_or(0.0, |j| {
-            self.cumulative[j] - if j == 0 { 0.0 } else { self.cumulative[j - 1] }
-        })
+        (0..n)
+            .find(|&j| self.lights[j] == light)
+            .map_or(0.0, |j| self.cumulative[j] - if j == 0 { 0.0 } else { self.cumulative[j - 1] })
     }
 
     /// The entry whose interval [Q_{j-1}, Q_j) holds u (binary search).
@@ -52,18 +52,8 @@ impl CellCdf<'_> {
 
 /// Builds cell `lights`/`weights` into (lights, cumulative) with q_i = w_i / Σw: used entries
 /// first, in slot order. Returns false when the cell has no weight.
-pub fn build_cell(
-    lights: &[u32],
-    weights: &[f32],
-    out_lights: &mut [u32],
-    out_cumulative: &mut [f32],
-) -> bool {
-    let total: f32 = lights
-        .iter()
-        .zip(weights)
-        .filter(|(&l, _)| l != MISS)
-        .map(|(_, &w)| w.max(0.0))
-        .sum();
+pub fn build_cell(lights: &[u32], weights: &[f32], out_lights: &mut [u32], out_cumulative: &mut [f32]) -> bool {
+    let total: f32 = lights.iter().zip(weights).filter(|(&l, _)| l != MISS).map(|(_, &w)| w.max(0.0)).sum();
     out_lights.fill(MISS);
     out_cumulative.fill(0.0);
     // Written so that NaN totals and weights count as empty.
@@ -105,9 +95,7 @@ impl Mixture<'_> {
         let light = if u < 1.0 - self.b {
             cell.pick((u / (1.0 - self.b)).min(ONE_MINUS_EPSILON))
         } else {
-            self.fallback
-                .sample(ctx, ((u - (1.0 - self.b)) / self.b).min(ONE_MINUS_EPSILON))?
-                .0
+            self.fallback.sample(ctx, ((u - (1.0 - self.b)) / self.b).min(ONE_MINUS_EPSILON))?.0
         };
         Some((light, self.pmf(ctx, light)))
     }

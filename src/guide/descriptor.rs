@@ -30,13 +30,7 @@ impl GridParams {
     pub fn new(camera: Vec3, scale: f32, yfov: f32, height: u32, pixels_per_cell: f32) -> Self {
         let pixel_angle = 2.0 * (yfov * 0.5).tan() / height as f32;
         let k = pixel_angle * pixels_per_cell / scale;
-        Self {
-            camera,
-            scale,
-            lod_factor2: k * k,
-            jitter: true,
-            use_normal: false,
-        }
+        Self { camera, scale, lod_factor2: k * k, jitter: true, use_normal: false }
     }
 }
 
@@ -99,39 +93,21 @@ pub fn descriptor(params: &GridParams, p: Vec3, n: Vec3, u: [f32; 2]) -> Descrip
         let size = cell_size(params, level_of_detail(params, p));
         let (t, b) = tangents(n);
         let (ju, jv) = ((u[0] - 0.5) * size, (u[1] - 0.5) * size);
-        x = Vec3::new(
-            p.x + (t.x * ju + b.x * jv),
-            p.y + (t.y * ju + b.y * jv),
-            p.z + (t.z * ju + b.z * jv),
-        );
+        x = Vec3::new(p.x + (t.x * ju + b.x * jv), p.y + (t.y * ju + b.y * jv), p.z + (t.z * ju + b.z * jv));
     }
     let level = level_of_detail(params, x);
     // x / (scale · 2^level) as x · (1/scale) · 2^-level: the power of two is exact.
     let inv = (1.0 / params.scale) * f32::from_bits(((127 - level) as u32) << 23);
     Descriptor {
-        cell: [
-            quantize(x.x * inv),
-            quantize(x.y * inv),
-            quantize(x.z * inv),
-        ],
+        cell: [quantize(x.x * inv), quantize(x.y * inv), quantize(x.z * inv)],
         level,
-        normal: if params.use_normal {
-            normal_bucket(n)
-        } else {
-            6
-        },
+        normal: if params.use_normal { normal_bucket(n) } else { 6 },
     }
 }
 
 fn hash_words(seed: u32, d: &Descriptor) -> u32 {
     let mut h = seed;
-    for w in [
-        d.cell[0] as u32,
-        d.cell[1] as u32,
-        d.cell[2] as u32,
-        d.level as u32,
-        d.normal,
-    ] {
+    for w in [d.cell[0] as u32, d.cell[1] as u32, d.cell[2] as u32, d.level as u32, d.normal] {
         h = pcg_hash(h ^ w);
     }
     h

@@ -15,10 +15,7 @@ pub struct DirectionCone {
 
 impl DirectionCone {
     pub fn all() -> Self {
-        Self {
-            w: Vec3::Z,
-            cos_theta: -1.0,
-        }
+        Self { w: Vec3::Z, cos_theta: -1.0 }
     }
 
     /// The smallest cone holding both (pbrt-v4's `Union(DirectionCone, DirectionCone)`).
@@ -42,10 +39,7 @@ impl DirectionCone {
             return Self::all();
         }
         let w = glam::Quat::from_axis_angle(axis.normalize(), theta_r) * a.w;
-        Self {
-            w: w.normalize(),
-            cos_theta: theta_o.cos(),
-        }
+        Self { w: w.normalize(), cos_theta: theta_o.cos() }
     }
 }
 
@@ -90,11 +84,7 @@ pub fn light_power(l: &GpuLight) -> f32 {
     let lum = luminance(l.emission);
     match l.kind & 0xff {
         LIGHT_TRIANGLE => {
-            let sides = if l.kind & LIGHT_TWO_SIDED != 0 {
-                2.0
-            } else {
-                1.0
-            };
+            let sides = if l.kind & LIGHT_TWO_SIDED != 0 { 2.0 } else { 1.0 };
             std::f32::consts::PI * sides * l.a[3] * lum
         }
         LIGHT_POINT => 4.0 * std::f32::consts::PI * lum,
@@ -139,15 +129,7 @@ impl LightBounds {
                     two_sided: false,
                 }
             }
-            _ => Self {
-                min: p,
-                max: p,
-                phi,
-                w: Vec3::Z,
-                cos_theta_o: -1.0,
-                cos_theta_e: 0.0,
-                two_sided: false,
-            },
+            _ => Self { min: p, max: p, phi, w: Vec3::Z, cos_theta_o: -1.0, cos_theta_e: 0.0, two_sided: false },
         }
     }
 
@@ -159,14 +141,8 @@ impl LightBounds {
             return *a;
         }
         let cone = DirectionCone::union(
-            DirectionCone {
-                w: a.w,
-                cos_theta: a.cos_theta_o,
-            },
-            DirectionCone {
-                w: b.w,
-                cos_theta: b.cos_theta_o,
-            },
+            DirectionCone { w: a.w, cos_theta: a.cos_theta_o },
+            DirectionCone { w: b.w, cos_theta: b.cos_theta_o },
         );
         Self {
             min: a.min.min(b.min),
@@ -185,17 +161,7 @@ impl LightBounds {
 
     /// How much this cluster may contribute at `p` with normal `n` (zero normal: no cosine bound).
     pub fn importance(&self, p: Vec3, n: Vec3) -> f32 {
-        importance(
-            self.min,
-            self.max,
-            self.phi,
-            self.w,
-            self.cos_theta_o,
-            self.cos_theta_e,
-            self.two_sided,
-            p,
-            n,
-        )
+        importance(self.min, self.max, self.phi, self.w, self.cos_theta_o, self.cos_theta_e, self.two_sided, p, n)
     }
 }
 
@@ -244,11 +210,7 @@ pub fn importance(
     let sin_theta_w = safe_sqrt(1.0 - cos_theta_w * cos_theta_w);
     // The cone of directions from p that the bounding sphere subtends.
     let dist2 = p.distance_squared(pc);
-    let cos_theta_b = if dist2 < radius * radius {
-        -1.0
-    } else {
-        safe_sqrt(1.0 - radius * radius / dist2)
-    };
+    let cos_theta_b = if dist2 < radius * radius { -1.0 } else { safe_sqrt(1.0 - radius * radius / dist2) };
     let sin_theta_b = safe_sqrt(1.0 - cos_theta_b * cos_theta_b);
     let sin_theta_o = safe_sqrt(1.0 - cos_theta_o * cos_theta_o);
     let cos_theta_x = cos_sub_clamped(sin_theta_w, cos_theta_w, sin_theta_o, cos_theta_o);

@@ -44,8 +44,7 @@ fn gpu_node(b: &LightBounds, child_or_light: u32, leaf: bool) -> GpuLightNode {
         w: b.w.to_array(),
         cos_theta_e: b.cos_theta_e,
         child_or_light,
-        flags: if leaf { LIGHT_NODE_LEAF } else { 0 }
-            | if b.two_sided { LIGHT_NODE_TWO_SIDED } else { 0 },
+        flags: if leaf { LIGHT_NODE_LEAF } else { 0 } | if b.two_sided { LIGHT_NODE_TWO_SIDED } else { 0 },
         _pad: [0; 2],
     }
 }
@@ -60,9 +59,7 @@ fn split_cost(b: &LightBounds, extent: Vec3, dim: usize) -> f32 {
     let sin_theta_o = (1.0 - b.cos_theta_o * b.cos_theta_o).max(0.0).sqrt();
     let m_omega = 2.0 * PI * (1.0 - b.cos_theta_o)
         + PI / 2.0
-            * (2.0 * theta_w * sin_theta_o
-                - (theta_o - 2.0 * theta_w).cos()
-                - 2.0 * theta_o * sin_theta_o
+            * (2.0 * theta_w * sin_theta_o - (theta_o - 2.0 * theta_w).cos() - 2.0 * theta_o * sin_theta_o
                 + b.cos_theta_o);
     let kr = extent.max_element() / extent[dim].max(1e-30);
     let d = b.max - b.min;
@@ -79,15 +76,12 @@ fn median_split(lights: &mut [(u32, LightBounds)]) -> usize {
     }
     let dim = (hi - lo).max_position();
     let mid = lights.len() / 2;
-    lights.select_nth_unstable_by(mid, |a, b| {
-        a.1.centroid()[dim].total_cmp(&b.1.centroid()[dim])
-    });
+    lights.select_nth_unstable_by(mid, |a, b| a.1.centroid()[dim].total_cmp(&b.1.centroid()[dim]));
     mid
 }
 
 fn union_all<'a>(it: impl Iterator<Item = &'a (u32, LightBounds)>) -> Option<LightBounds> {
-    it.map(|(_, b)| *b)
-        .reduce(|a, b| LightBounds::union(&a, &b))
+    it.map(|(_, b)| *b).reduce(|a, b| LightBounds::union(&a, &b))
 }
 
 impl HierarchySampler {
@@ -99,23 +93,14 @@ impl HierarchySampler {
             .filter(|(_, b)| b.phi > 0.0 && b.phi.is_finite())
             .map(|(i, b)| (i as u32, *b))
             .collect();
-        let mut s = Self {
-            nodes: Vec::new(),
-            trails: vec![NO_TRAIL; bounds.len()],
-            count: bounds.len() as u32,
-        };
+        let mut s = Self { nodes: Vec::new(), trails: vec![NO_TRAIL; bounds.len()], count: bounds.len() as u32 };
         if !lights.is_empty() {
             s.build(&mut lights, 0, 0);
         }
         s
     }
 
-    fn build(
-        &mut self,
-        lights: &mut [(u32, LightBounds)],
-        trail: u64,
-        depth: usize,
-    ) -> LightBounds {
+    fn build(&mut self, lights: &mut [(u32, LightBounds)], trail: u64, depth: usize) -> LightBounds {
         let index = self.nodes.len();
         if lights.len() == 1 {
             let (light, b) = lights[0];
@@ -123,15 +108,8 @@ impl HierarchySampler {
             self.trails[light as usize] = [trail as u32, (trail >> 32) as u32];
             return b;
         }
-        assert!(
-            depth < MAX_DEPTH,
-            "light hierarchy deeper than its 64-bit trails"
-        );
-        let split = if depth < MEDIAN_SPLIT_DEPTH {
-            self.choose_split(lights)
-        } else {
-            median_split(lights)
-        };
+        assert!(depth < MAX_DEPTH, "light hierarchy deeper than its 64-bit trails");
+        let split = if depth < MEDIAN_SPLIT_DEPTH { self.choose_split(lights) } else { median_split(lights) };
         self.nodes.push(GpuLightNode::default());
         let (left, right) = lights.split_at_mut(split);
         let lb = self.build(left, trail, depth + 1);
@@ -166,16 +144,8 @@ impl HierarchySampler {
                 buckets[k] = Some(buckets[k].map_or(*b, |x| LightBounds::union(&x, b)));
             }
             for boundary in 1..BUCKETS {
-                let below = buckets[..boundary]
-                    .iter()
-                    .flatten()
-                    .copied()
-                    .reduce(|a, b| LightBounds::union(&a, &b));
-                let above = buckets[boundary..]
-                    .iter()
-                    .flatten()
-                    .copied()
-                    .reduce(|a, b| LightBounds::union(&a, &b));
+                let below = buckets[..boundary].iter().flatten().copied().reduce(|a, b| LightBounds::union(&a, &b));
+                let above = buckets[boundary..].iter().flatten().copied().reduce(|a, b| LightBounds::union(&a, &b));
                 let (Some(below), Some(above)) = (below, above) else {
                     continue;
                 };

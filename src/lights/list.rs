@@ -16,11 +16,7 @@ pub fn gpu_lights(scene: &Scene) -> Vec<GpuLight> {
         if area <= 0.0 || !area.is_finite() {
             continue; // a degenerate emitter cannot be sampled and emits nothing
         }
-        let sides = if material.double_sided {
-            LIGHT_TWO_SIDED
-        } else {
-            0
-        };
+        let sides = if material.double_sided { LIGHT_TWO_SIDED } else { 0 };
         lights.push(GpuLight {
             a: [a.x, a.y, a.z, area],
             b: [e1.x, e1.y, e1.z, f32::from_bits(t)],
@@ -38,10 +34,7 @@ pub fn gpu_lights(scene: &Scene) -> Vec<GpuLight> {
                 kind: LIGHT_POINT,
                 ..Default::default()
             },
-            PunctualKind::Spot {
-                inner_cone,
-                outer_cone,
-            } => {
+            PunctualKind::Spot { inner_cone, outer_cone } => {
                 let d = p.direction;
                 GpuLight {
                     a: [pos.x, pos.y, pos.z, 0.0],

@@ -27,15 +27,34 @@ pub enum SamplerKind {
     Power,
     /// Light BVH with spatial and orientation bounds, traversed by importance (Conty & Kulla).
     Hierarchy,
+    /// The talk's method: a learned partial CDF per hashed world-space cell over the lights that
+    /// were seen unoccluded from it, mixed with uniform selection (probability b).
+    Cdf,
+    /// The partial CDF mixed with the light hierarchy (the talk's MIS of both).
+    CdfHierarchy,
 }
 
 impl SamplerKind {
-    /// The `SAMPLER_*` constant of `layout.glsl`.
-    pub fn gpu_id(self) -> u32 {
+    /// Whether it learns partial CDFs in the hash grid.
+    pub fn is_guided(self) -> bool {
+        matches!(self, SamplerKind::Cdf | SamplerKind::CdfHierarchy)
+    }
+
+    /// The classic sampler behind it: itself, or a guided sampler's fallback.
+    pub fn fallback(self) -> SamplerKind {
         match self {
-            SamplerKind::Uniform => 0,
+            SamplerKind::Cdf => SamplerKind::Uniform,
+            SamplerKind::CdfHierarchy => SamplerKind::Hierarchy,
+            other => other,
+        }
+    }
+
+    /// The `SAMPLER_*` constant of `layout.glsl` for the classic sampler behind it.
+    pub fn gpu_id(self) -> u32 {
+        match self.fallback() {
             SamplerKind::Power => 1,
             SamplerKind::Hierarchy => 2,
+            _ => 0,
         }
     }
 
@@ -44,6 +63,8 @@ impl SamplerKind {
             SamplerKind::Uniform => "uniform",
             SamplerKind::Power => "power",
             SamplerKind::Hierarchy => "hierarchy",
+            SamplerKind::Cdf => "cdf",
+            SamplerKind::CdfHierarchy => "cdf-hierarchy",
         }
     }
 }
@@ -69,11 +90,13 @@ impl LightSet {
         }
     }
 
+    /// The classic sampler `kind` (for a guided kind: its fallback).
     pub fn sampler(&self, kind: SamplerKind) -> &dyn LightSampler {
-        match kind {
+        match kind.fallback() {
             SamplerKind::Uniform => &self.uniform,
             SamplerKind::Power => &self.power,
             SamplerKind::Hierarchy => &self.hierarchy,
+            _ => unreachable!("fallback() is a classic sampler"),
         }
     }
 }

@@ -12,35 +12,17 @@ impl PowerSampler {
     /// From the power of each light; all zero (or non-finite) falls back to uniform.
     pub fn new(powers: &[f32]) -> Self {
         let n = powers.len();
-        let clean: Vec<f64> = powers
-            .iter()
-            .map(|&p| {
-                if p.is_finite() && p > 0.0 {
-                    p as f64
-                } else {
-                    0.0
-                }
-            })
-            .collect();
+        let clean: Vec<f64> = powers.iter().map(|&p| if p.is_finite() && p > 0.0 { p as f64 } else { 0.0 }).collect();
         let total: f64 = clean.iter().sum();
-        let pmf: Vec<f64> = if total > 0.0 {
-            clean.iter().map(|p| p / total).collect()
-        } else {
-            vec![1.0 / n as f64; n]
-        };
+        let pmf: Vec<f64> =
+            if total > 0.0 { clean.iter().map(|p| p / total).collect() } else { vec![1.0 / n as f64; n] };
         let mut table: Vec<GpuAliasEntry> = pmf
             .iter()
             .enumerate()
-            .map(|(i, &p)| GpuAliasEntry {
-                prob: 1.0,
-                alias: i as u32,
-                pmf: p as f32,
-                _pad: 0,
-            })
+            .map(|(i, &p)| GpuAliasEntry { prob: 1.0, alias: i as u32, pmf: p as f32, _pad: 0 })
             .collect();
         let mut scaled: Vec<f64> = pmf.iter().map(|p| p * n as f64).collect();
-        let (mut small, mut large): (Vec<usize>, Vec<usize>) =
-            (0..n).partition(|&i| scaled[i] < 1.0);
+        let (mut small, mut large): (Vec<usize>, Vec<usize>) = (0..n).partition(|&i| scaled[i] < 1.0);
         while let (Some(s), Some(&l)) = (small.pop(), large.last()) {
             table[s].prob = scaled[s] as f32;
             table[s].alias = l as u32;

@@ -86,11 +86,7 @@ impl Tracer<'_> {
         Surface {
             position: w * pa + hit.u * pb + hit.v * pc,
             geometric_normal: ng,
-            shading_normal: if n.length_squared() > 0.0 {
-                n.normalize()
-            } else {
-                ng
-            },
+            shading_normal: if n.length_squared() > 0.0 { n.normalize() } else { ng },
             uv: w * uv(va) + hit.u * uv(vb) + hit.v * uv(vc),
             material: tri.material,
         }
@@ -160,24 +156,14 @@ impl Tracer<'_> {
             let ramp = ((cos_d - light.b[3]) / (light.c[0] - light.b[3]).max(1e-4)).clamp(0.0, 1.0);
             li *= ramp * ramp;
         }
-        Some(LightPoint {
-            wi,
-            dist,
-            li,
-            pdf: 1.0,
-            delta: true,
-        })
+        Some(LightPoint { wi, dist, li, pdf: 1.0, delta: true })
     }
 
     fn occluded(&self, origin: Vec3, target: Vec3) -> bool {
         let to = target - origin;
         let reach = to.length();
-        let ray = GpuRay {
-            origin: origin.to_array(),
-            tmin: 0.0,
-            dir: (to / reach).to_array(),
-            tmax: reach * (1.0 - 1e-4),
-        };
+        let ray =
+            GpuRay { origin: origin.to_array(), tmin: 0.0, dir: (to / reach).to_array(), tmax: reach * (1.0 - 1e-4) };
         self.shadow_rays.fetch_add(1, Ordering::Relaxed);
         bvh::trace(&self.a.bvh.nodes, &self.a.bvh.triangles, &ray, true).tri != MISS
     }
@@ -196,14 +182,9 @@ impl Tracer<'_> {
         let film = (Vec2::new((pixel % s.width) as f32, (pixel / s.width) as f32) + offset)
             / Vec2::new(s.width as f32, s.height as f32);
         let ndc = Vec2::new(2.0 * film.x - 1.0, 1.0 - 2.0 * film.y);
-        let dir =
-            (v4(camera.forward) + ndc.x * v4(camera.right) + ndc.y * v4(camera.up)).normalize();
-        let mut ray = GpuRay {
-            origin: v4(camera.origin).to_array(),
-            tmin: 0.0,
-            dir: dir.to_array(),
-            tmax: f32::INFINITY,
-        };
+        let dir = (v4(camera.forward) + ndc.x * v4(camera.right) + ndc.y * v4(camera.up)).normalize();
+        let mut ray =
+            GpuRay { origin: v4(camera.origin).to_array(), tmin: 0.0, dir: dir.to_array(), tmax: f32::INFINITY };
         let mut beta = Vec3::ONE;
         let mut radiance = Vec3::ZERO;
         let (mut prev_p, mut prev_n, mut prev_pdf) = (Vec3::ZERO, Vec3::ZERO, 0.0f32);
@@ -223,12 +204,8 @@ impl Tracer<'_> {
                 if depth > 0 && light != MISS {
                     let l = &self.a.light_set.lights[light as usize];
                     let cos_l = surf.geometric_normal.dot(wo).abs();
-                    let ctx = ShadingPoint {
-                        p: prev_p,
-                        n: prev_n,
-                    };
-                    let pdf_light =
-                        self.sampler.pmf(&ctx, light) * hit.t * hit.t / (cos_l * l.a[3]);
+                    let ctx = ShadingPoint { p: prev_p, n: prev_n };
+                    let pdf_light = self.sampler.pmf(&ctx, light) * hit.t * hit.t / (cos_l * l.a[3]);
                     weight = power_heuristic(prev_pdf, k_count as f32 * pdf_light);
                 }
                 radiance += beta * le * weight;
@@ -245,20 +222,12 @@ impl Tracer<'_> {
             if m.base_color_texture != MISS {
                 base *= self.texture(m.base_color_texture, surf.uv).truncate();
             }
-            let bsdf = Bsdf::new(
-                base,
-                if s.lambert_only { 0.0 } else { m.metallic },
-                m.roughness,
-                s.lambert_only,
-            );
+            let bsdf = Bsdf::new(base, if s.lambert_only { 0.0 } else { m.metallic }, m.roughness, s.lambert_only);
             let (tx, ty) = basis(ns);
             let local = |w: Vec3| Vec3::new(w.dot(tx), w.dot(ty), w.dot(ns));
             let wo_local = local(wo);
 
-            let ctx = ShadingPoint {
-                p: surf.position,
-                n: ng,
-            };
+            let ctx = ShadingPoint { p: surf.position, n: ng };
             for _ in 0..k_count {
                 let u_light = rng.next_f32();
                 let u_point = Vec2::new(rng.next_f32(), rng.next_f32());
@@ -286,8 +255,7 @@ impl Tracer<'_> {
                 } else {
                     power_heuristic(k_count as f32 * pdf_light, bsdf.pdf(wo_local, wi_local))
                 };
-                let contribution =
-                    beta * f * wi_local.z * lp.li * weight / (pdf_light * k_count as f32);
+                let contribution = beta * f * wi_local.z * lp.li * weight / (pdf_light * k_count as f32);
                 let origin = offset_origin(surf.position, ng, lp.wi);
                 if !self.occluded(origin, surf.position + lp.wi * lp.dist) {
                     radiance += contribution;
@@ -357,10 +325,7 @@ pub fn render_cpu(
                         sum += l;
                         sum2 += l * l;
                     }
-                    (
-                        sum.extend(settings.spp as f32).to_array(),
-                        sum2.extend(0.0).to_array(),
-                    )
+                    (sum.extend(settings.spp as f32).to_array(), sum2.extend(0.0).to_array())
                 })
                 .collect();
             progress(rows_done.fetch_add(1, Ordering::Relaxed) as u32 + 1, h);
@@ -370,11 +335,5 @@ pub fn render_cpu(
     let (s, s2): (Vec<[f32; 4]>, Vec<[f32; 4]>) = rows.into_iter().flatten().unzip();
     let mut image = PtImage::from_sums(w, h, &s, &s2);
     image.shadow_rays = tracer.shadow_rays.load(Ordering::Relaxed) as f64;
-    Ok((
-        image,
-        PtStats {
-            seconds: start.elapsed().as_secs_f64(),
-            passes: Vec::new(),
-        },
-    ))
+    Ok((image, PtStats { seconds: start.elapsed().as_secs_f64(), passes: Vec::new(), guide: None }))
 }

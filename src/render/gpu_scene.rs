@@ -28,9 +28,7 @@ pub struct SceneArrays {
 
 /// Corner positions of every triangle, in scene order: what the BVH is built over.
 pub fn triangle_corners(scene: &Scene) -> Vec<[Vec3; 3]> {
-    (0..scene.triangles.len())
-        .map(|t| scene.triangle_positions(t))
-        .collect()
+    (0..scene.triangles.len()).map(|t| scene.triangle_positions(t)).collect()
 }
 
 impl SceneArrays {
@@ -42,35 +40,14 @@ impl SceneArrays {
         let vertices = scene
             .vertices
             .iter()
-            .map(|v| GpuVertex {
-                position: v.position.to_array(),
-                u: v.uv.x,
-                normal: v.normal.to_array(),
-                v: v.uv.y,
-            })
+            .map(|v| GpuVertex { position: v.position.to_array(), u: v.uv.x, normal: v.normal.to_array(), v: v.uv.y })
             .collect();
-        let indices = scene
-            .triangles
-            .iter()
-            .map(|t| GpuTriIndices {
-                idx: t.indices,
-                material: t.material,
-            })
-            .collect();
+        let indices = scene.triangles.iter().map(|t| GpuTriIndices { idx: t.indices, material: t.material }).collect();
         let materials = scene.materials.iter().map(gpu_material).collect();
         let (textures, texels) = gpu_textures(scene);
         let light_set = LightSet::new(gpu_lights(scene));
         let tri_lights = triangle_lights(scene.triangles.len(), &light_set.lights);
-        Self {
-            bvh,
-            vertices,
-            indices,
-            materials,
-            textures,
-            texels,
-            light_set,
-            tri_lights,
-        }
+        Self { bvh, vertices, indices, materials, textures, texels, light_set, tri_lights }
     }
 
     pub fn light_count(&self) -> u32 {
@@ -133,25 +110,13 @@ impl GpuScene {
             texels: at(10),
             tri_lights: at(11),
         };
-        Ok(Self {
-            light_count: arrays.light_count(),
-            sampler_arrays: [at(6), at(7), at(8)],
-            arrays,
-            refs,
-            buffers,
-        })
+        Ok(Self { light_count: arrays.light_count(), sampler_arrays: [at(6), at(7), at(8)], arrays, refs, buffers })
     }
 
     /// The device addresses a shader needs to run light sampler `kind`.
     pub fn sampler_refs(&self, kind: SamplerKind) -> GpuSamplerRefs {
         let [alias, nodes, trails] = self.sampler_arrays;
-        GpuSamplerRefs {
-            alias,
-            nodes,
-            trails,
-            kind: kind.gpu_id(),
-            light_count: self.light_count,
-        }
+        GpuSamplerRefs { alias, nodes, trails, kind: kind.gpu_id(), light_count: self.light_count }
     }
 
     /// Bytes on the device.
@@ -164,11 +129,7 @@ fn gpu_material(m: &crate::scene::Material) -> GpuMaterial {
     GpuMaterial {
         base_color: m.base_color,
         emission: m.emission.to_array(),
-        flags: if m.double_sided {
-            MATERIAL_DOUBLE_SIDED
-        } else {
-            0
-        },
+        flags: if m.double_sided { MATERIAL_DOUBLE_SIDED } else { 0 },
         metallic: m.metallic,
         roughness: m.roughness,
         base_color_texture: m.base_color_texture.unwrap_or(MISS),
@@ -187,24 +148,12 @@ pub fn gpu_textures(scene: &Scene) -> (Vec<GpuTexture>, Vec<u32>) {
     let mut table = Vec::new();
     let mut texels = Vec::new();
     for t in &scene.textures {
-        let flags = if t.sampler.nearest {
-            TEXTURE_NEAREST
-        } else {
-            0
-        } | wrap(t.sampler.wrap_s) << TEXTURE_WRAP_S_SHIFT
+        let flags = if t.sampler.nearest { TEXTURE_NEAREST } else { 0 }
+            | wrap(t.sampler.wrap_s) << TEXTURE_WRAP_S_SHIFT
             | wrap(t.sampler.wrap_t) << TEXTURE_WRAP_T_SHIFT
             | if t.srgb { TEXTURE_SRGB } else { 0 };
-        table.push(GpuTexture {
-            offset: texels.len() as u32,
-            width: t.width,
-            height: t.height,
-            flags,
-        });
-        texels.extend(
-            t.rgba8
-                .chunks_exact(4)
-                .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]])),
-        );
+        table.push(GpuTexture { offset: texels.len() as u32, width: t.width, height: t.height, flags });
+        texels.extend(t.rgba8.chunks_exact(4).map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]])));
     }
     (table, texels)
 }

@@ -13,16 +13,9 @@ pub fn png_beside(exr: &Path) -> PathBuf {
 
 /// Fails, naming the pixel, when the image holds NaN or infinity: never write a silently wrong file.
 pub fn check_finite(image: &Image) -> Result<()> {
-    if let Some(i) = image
-        .rgb
-        .iter()
-        .position(|p| p.iter().any(|c| !c.is_finite()))
-    {
+    if let Some(i) = image.rgb.iter().position(|p| p.iter().any(|c| !c.is_finite())) {
         let (x, y) = (i as u32 % image.width, i as u32 / image.width);
-        bail!(
-            "the render produced a non-finite value at pixel ({x}, {y}): {:?}",
-            image.rgb[i]
-        );
+        bail!("the render produced a non-finite value at pixel ({x}, {y}): {:?}", image.rgb[i]);
     }
     Ok(())
 }
@@ -38,43 +31,23 @@ pub fn write_exr(image: &Image, path: &Path) -> Result<()> {
 
 fn srgb_encode(linear: f32) -> u8 {
     let c = linear.clamp(0.0, 1.0);
-    let s = if c <= 0.003_130_8 {
-        12.92 * c
-    } else {
-        1.055 * c.powf(1.0 / 2.4) - 0.055
-    };
+    let s = if c <= 0.003_130_8 { 12.92 * c } else { 1.055 * c.powf(1.0 / 2.4) - 0.055 };
     (s * 255.0 + 0.5) as u8
 }
 
 /// Exposure, then a clamp and the sRGB transfer curve: what you see is the EXR's values up to 1.
 pub fn write_png(image: &Image, path: &Path, exposure: f32) -> Result<()> {
     let scale = 2f32.powf(exposure);
-    let bytes: Vec<u8> = image
-        .rgb
-        .iter()
-        .flat_map(|p| p.map(|c| srgb_encode(c * scale)))
-        .collect();
-    image::save_buffer(
-        path,
-        &bytes,
-        image.width,
-        image.height,
-        image::ExtendedColorType::Rgb8,
-    )
-    .with_context(|| format!("writing {}", path.display()))
+    let bytes: Vec<u8> = image.rgb.iter().flat_map(|p| p.map(|c| srgb_encode(c * scale))).collect();
+    image::save_buffer(path, &bytes, image.width, image.height, image::ExtendedColorType::Rgb8)
+        .with_context(|| format!("writing {}", path.display()))
 }
 
 /// Reads an EXR's RGB channels back (for tests and references).
 pub fn read_exr(path: &Path) -> Result<Image> {
     let img = exr::prelude::read_first_rgba_layer_from_file(
         path,
-        |res: exr::math::Vec2<usize>, _| {
-            (
-                res.width(),
-                res.height(),
-                vec![[0f32; 3]; res.width() * res.height()],
-            )
-        },
+        |res: exr::math::Vec2<usize>, _| (res.width(), res.height(), vec![[0f32; 3]; res.width() * res.height()]),
         |(w, _, px): &mut (usize, usize, Vec<[f32; 3]>),
          pos: exr::math::Vec2<usize>,
          (r, g, b, _a): (f32, f32, f32, f32)| {
@@ -83,9 +56,5 @@ pub fn read_exr(path: &Path) -> Result<Image> {
     )
     .with_context(|| format!("reading {}", path.display()))?;
     let (w, h, rgb) = img.layer_data.channel_data.pixels;
-    Ok(Image {
-        width: w as u32,
-        height: h as u32,
-        rgb,
-    })
+    Ok(Image { width: w as u32, height: h as u32, rgb })
 }

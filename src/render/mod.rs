@@ -11,5 +11,5 @@ mod tracer;
 pub use camera::{camera_to_gpu, Image};
 pub use cpu::render_cpu;
 pub use gpu_scene::{GpuScene, SceneArrays};
-pub use path_tracer::{PathTracer, PixelFilter, PtImage, PtSettings, PtStats};
+pub use path_tracer::{GuideSettings, GuideStats, PathTracer, PixelFilter, PtImage, PtSettings, PtStats};
 pub use tracer::GpuTracer;

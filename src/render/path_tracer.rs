@@ -9,9 +9,7 @@ use super::gpu_scene::GpuScene;
 use crate::layout::*;
 use crate::lights::SamplerKind;
 use crate::scene::Camera;
-use crate::vk::{
-    groups_for, Buffer, Context, PassTime, Pipeline, Profiler, Recorder, ShaderLibrary,
-};
+use crate::vk::{groups_for, Buffer, Context, PassTime, Pipeline, Profiler, Recorder, ShaderLibrary};
 
 const LOCAL: u32 = 64;
 /// Samples per pixel per submission: keeps submissions short (watchdogs) and progress live.
@@ -38,6 +36,48 @@ impl PixelFilter {
     }
 }
 
+/// The hash grid of partial CDFs (`--sampler cdf`, `cdf-hierarchy`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GuideSettings {
+    /// Cells in the hash table.
+    pub table_size: u32,
+    /// Light references per cell (the k of the partial CDF).
+    pub k: u32,
+    /// Linear-probing bound: past it a lookup gives up (fallback sampling, counted).
+    pub max_probe: u32,
+    /// Fallback probability b.
+    pub b: f32,
+    /// Jitter descriptors on store and load (stochastic interpolation).
+    pub jitter: bool,
+    /// Quantized normal as part of the descriptor.
+    pub normal: bool,
+    /// Cells are about this many pixels across where the camera sees them.
+    pub pixels_per_cell: f32,
+    /// Finest cell edge as a fraction of the scene's bounding-box diagonal.
+    pub finest_cell: f32,
+    /// Learning-only iterations at the start; they count toward the spp budget.
+    pub warmup: u32,
+    /// Throw the warm-up samples away instead of keeping them (both are unbiased).
+    pub discard_warmup: bool,
+}
+
+impl Default for GuideSettings {
+    fn default() -> Self {
+        Self {
+            table_size: 1 << 18,
+            k: 16,
+            max_probe: 16,
+            b: 0.2,
+            jitter: true,
+            normal: false,
+            pixels_per_cell: 8.0,
+            finest_cell: 1e-4,
+            warmup: 0,
+            discard_warmup: false,
+        }
+    }
+}
+
 /// Everything a path-traced render is asked for.
 #[derive(Clone, Copy, Debug)]
 pub struct PtSettings {
@@ -53,14 +93,12 @@ pub struct PtSettings {
     pub pixel_filter: PixelFilter,
     /// Every material as Lambert with its base colour (`--materials lambert`).
     pub lambert_only: bool,
+    pub guide: GuideSettings,
 }
 
 impl PtSettings {
     pub fn check(&self) -> Result<()> {
-        ensure!(
-            self.width > 0 && self.height > 0,
-            "the image must be at least 1×1 pixels"
-        );
+        ensure!(self.width > 0 && self.height > 0, "the image must be at least 1×1 pixels");
         ensure!(
             (self.width as u64) * (self.height as u64) <= 1 << 25,
             "{}×{} pixels is too many",
@@ -68,15 +106,36 @@ impl PtSettings {
             self.height
         );
         ensure!(self.spp > 0, "--spp must be at least 1");
+        ensure!(self.max_depth >= 1 && self.max_depth <= 64, "--max-depth must be in 1..=64");
+        ensure!(self.shadow_rays >= 1 && self.shadow_rays <= 64, "--shadow-rays must be in 1..=64");
+        let g = &self.guide;
         ensure!(
-            self.max_depth >= 1 && self.max_depth <= 64,
-            "--max-depth must be in 1..=64"
+            g.b > 0.0 && g.b <= 1.0,
+            "--guide-b must be in (0, 1]: with b = 0 a light the cell never saw could not be sampled (bias)"
         );
+        ensure!(g.k >= 1 && g.k <= 256, "--guide-k must be in 1..=256");
         ensure!(
-            self.shadow_rays >= 1 && self.shadow_rays <= 64,
-            "--shadow-rays must be in 1..=64"
+            g.table_size >= 1 && (g.table_size as u64) * (g.k as u64) <= 1 << 28,
+            "--guide-table-size × --guide-k is too large"
+        );
+        ensure!(g.max_probe >= 1, "--guide-probe must be at least 1");
+        ensure!(g.pixels_per_cell > 0.0 && g.finest_cell > 0.0, "cell sizes must be positive");
+        ensure!(
+            !self.sampler.is_guided() || !g.discard_warmup || g.warmup < self.spp,
+            "--guide-warmup {} discards every one of the {} samples",
+            g.warmup,
+            self.spp
         );
         Ok(())
+    }
+
+    /// Iterations whose samples go into the image.
+    pub fn kept_samples(&self) -> u32 {
+        if self.sampler.is_guided() && self.guide.discard_warmup {
+            self.spp - self.guide.warmup.min(self.spp)
+        } else {
+            self.spp
+        }
     }
 }
 
@@ -100,33 +159,17 @@ impl PtImage {
         for (s, q) in sum.iter().zip(sum2) {
             let n = s[3].max(1.0);
             let m = [s[0] / n, s[1] / n, s[2] / n];
-            let v = std::array::from_fn(|c| {
-                if n > 1.0 {
-                    ((q[c] / n - m[c] * m[c]) / (n - 1.0)).max(0.0)
-                } else {
-                    0.0
-                }
-            });
+            let v =
+                std::array::from_fn(|c| if n > 1.0 { ((q[c] / n - m[c] * m[c]) / (n - 1.0)).max(0.0) } else { 0.0 });
             mean.push(m);
             var.push(v);
         }
         let shadow_rays = sum2.iter().map(|q| q[3] as f64).sum();
-        Self {
-            width,
-            height,
-            mean,
-            variance_of_mean: var,
-            spp: sum.first().map_or(0, |s| s[3] as u32),
-            shadow_rays,
-        }
+        Self { width, height, mean, variance_of_mean: var, spp: sum.first().map_or(0, |s| s[3] as u32), shadow_rays }
     }
 
     pub fn image(&self) -> super::Image {
-        super::Image {
-            width: self.width,
-            height: self.height,
-            rgb: self.mean.clone(),
-        }
+        super::Image { width: self.width, height: self.height, rgb: self.mean.clone() }
     }
 }
 
@@ -136,6 +179,21 @@ pub struct PtStats {
     pub seconds: f64,
     /// GPU time per pass of every submission, when profiled.
     pub passes: Vec<PassTime>,
+    /// Guided samplers only.
+    pub guide: Option<GuideStats>,
+}
+
+/// How the hash grid fared.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct GuideStats {
+    /// Lookups that ran past the probe bound (sampled by the fallback alone).
+    pub give_ups: u64,
+    /// Unoccluded samples of a light that found its cell's k entries taken.
+    pub full_drops: u64,
+    /// Cells in use / table size.
+    pub fill_ratio: f64,
+    /// Cells in use.
+    pub cells: u64,
 }
 
 pub struct PathTracer {
@@ -145,6 +203,77 @@ pub struct PathTracer {
     shade: Pipeline,
     shadow: Pipeline,
     accumulate: Pipeline,
+    guide_build: Pipeline,
+}
+
+/// The hash grid's device buffers for one render.
+struct GuideBuffers {
+    keys: Buffer,
+    cell_lights: Buffer,
+    counters: Buffer,
+    _rest: Vec<Buffer>,
+    refs: GpuGuideRefs,
+}
+
+impl GuideBuffers {
+    fn new(
+        ctx: &Context,
+        g: &GuideSettings,
+        scene: &GpuScene,
+        flags: u32,
+        camera: &Camera,
+        height: u32,
+    ) -> Result<Self> {
+        let slots = g.table_size as u64;
+        let entries = slots * g.k as u64;
+        let keys = Buffer::zeroed(ctx, "guide keys", slots * 4)?;
+        let cdf_keys = Buffer::zeroed(ctx, "guide sampling keys", slots * 4)?;
+        let cell_lights = Buffer::filled(ctx, "guide cell lights", entries * 4, MISS)?;
+        let cell_weights = Buffer::zeroed(ctx, "guide cell weights", entries * 4)?;
+        let cdf_lights = Buffer::filled(ctx, "guide cdf lights", entries * 4, MISS)?;
+        let cdf_values = Buffer::zeroed(ctx, "guide cdf values", entries * 4)?;
+        let counters = Buffer::zeroed(ctx, "guide counters", 16)?;
+        let root = &scene.bvh.nodes[0];
+        let diagonal = (glam::Vec3::from_array(root.max) - glam::Vec3::from_array(root.min)).length().max(1e-6);
+        let grid = crate::guide::GridParams::new(
+            camera.position(),
+            g.finest_cell * diagonal,
+            camera.yfov,
+            height,
+            g.pixels_per_cell,
+        );
+        let a = |b: &Buffer| split_address(b.address());
+        let refs = GpuGuideRefs {
+            keys: a(&keys),
+            cdf_keys: a(&cdf_keys),
+            cell_lights: a(&cell_lights),
+            cell_weights: a(&cell_weights),
+            cdf_lights: a(&cdf_lights),
+            cdf_values: a(&cdf_values),
+            counters: a(&counters),
+            table_size: g.table_size,
+            k: g.k,
+            max_probe: g.max_probe,
+            flags,
+            scale: grid.scale,
+            lod_factor2: grid.lod_factor2,
+            b: g.b,
+            _pad: 0,
+        };
+        Ok(Self { keys, cell_lights, counters, _rest: vec![cdf_keys, cell_weights, cdf_lights, cdf_values], refs })
+    }
+
+    fn stats(&self, ctx: &Context) -> Result<GuideStats> {
+        let counters: Vec<u32> = self.counters.read(ctx, 4)?;
+        let keys: Vec<u32> = self.keys.read(ctx, self.refs.table_size as usize)?;
+        let cells = keys.iter().filter(|&&k| k != 0).count() as u64;
+        Ok(GuideStats {
+            give_ups: counters[GUIDE_GIVE_UPS] as u64,
+            full_drops: counters[GUIDE_FULL_DROPS] as u64,
+            fill_ratio: cells as f64 / self.refs.table_size as f64,
+            cells,
+        })
+    }
 }
 
 impl PathTracer {
@@ -158,6 +287,7 @@ impl PathTracer {
             shade: make("pt_shade")?,
             shadow: make("pt_shadow")?,
             accumulate: make("pt_accumulate")?,
+            guide_build: make("guide_build")?,
         })
     }
 
@@ -173,6 +303,17 @@ impl PathTracer {
         settings.check()?;
         let ctx = &self.ctx;
         let paths = settings.width * settings.height;
+        let guided = settings.sampler.is_guided();
+        let g = &settings.guide;
+        let guide = if guided {
+            let flags = GUIDE_ENABLED
+                | GUIDE_LEARN
+                | if g.jitter { GUIDE_JITTER } else { 0 }
+                | if g.normal { GUIDE_NORMAL } else { 0 };
+            Some(GuideBuffers::new(ctx, g, scene, flags, camera, settings.height)?)
+        } else {
+            None
+        };
         let globals = GpuPtGlobals {
             scene: scene.refs,
             light_sampler: scene.sampler_refs(settings.sampler),
@@ -183,65 +324,54 @@ impl PathTracer {
             shadow_rays: settings.shadow_rays,
             seed: settings.seed,
             pixel_filter: settings.pixel_filter.gpu_id(),
-            flags: if settings.lambert_only {
-                PT_LAMBERT_ONLY
-            } else {
-                0
-            },
+            flags: if settings.lambert_only { PT_LAMBERT_ONLY } else { 0 },
             path_count: paths,
             _pad: [0; 2],
+            guide: guide.as_ref().map_or_else(GpuGuideRefs::default, |b| b.refs),
+            _pad2: [0; 2],
         };
         let n = paths as u64;
-        let g = Buffer::from_slice(ctx, "pt globals", &[globals])?;
-        let path_buf =
-            Buffer::zeroed(ctx, "paths", n * std::mem::size_of::<GpuPathState>() as u64)?;
+        let g_buf = Buffer::from_slice(ctx, "pt globals", &[globals])?;
+        let path_buf = Buffer::zeroed(ctx, "paths", n * std::mem::size_of::<GpuPathState>() as u64)?;
         let hit_buf = Buffer::zeroed(ctx, "hits", n * 16)?;
-        let shadow_buf = Buffer::zeroed(ctx, "shadow rays", n * settings.shadow_rays as u64 * 48)?;
+        let shadow_bytes = n * settings.shadow_rays as u64 * std::mem::size_of::<GpuShadowRay>() as u64;
+        let shadow_buf = Buffer::zeroed(ctx, "shadow rays", shadow_bytes)?;
         let sum = Buffer::zeroed(ctx, "radiance sum", n * 16)?;
         let sum2 = Buffer::zeroed(ctx, "radiance sum of squares", n * 16)?;
-        let bufs = [&g, &path_buf, &hit_buf, &shadow_buf, &sum, &sum2];
-        let sets = [
-            &self.camera,
-            &self.extend,
-            &self.shade,
-            &self.shadow,
-            &self.accumulate,
-        ]
-        .map(|p| p.bind(&bufs))
-        .into_iter()
-        .collect::<Result<Vec<_>>>()?;
+        let bufs = [&g_buf, &path_buf, &hit_buf, &shadow_buf, &sum, &sum2];
+        let pipelines = [&self.camera, &self.extend, &self.shade, &self.shadow, &self.accumulate, &self.guide_build];
+        let sets = pipelines.map(|p| p.bind(&bufs)).into_iter().collect::<Result<Vec<_>>>()?;
         let groups = groups_for(paths, LOCAL);
-        let mut profiler = if profile {
-            Some(Profiler::new(ctx, 512)?)
-        } else {
-            None
-        };
+        let build_groups = groups_for(g.table_size, LOCAL);
+        let mut profiler = if profile { Some(Profiler::new(ctx, 512)?) } else { None };
         let mut stats = PtStats::default();
         let start = std::time::Instant::now();
+        let warmup = if guided { g.warmup.min(settings.spp) } else { 0 };
         let mut done = 0;
         while done < settings.spp {
             let batch = SAMPLES_PER_SUBMIT.min(settings.spp - done);
             let record = |rec: &mut Recorder| {
                 for sample in done..done + batch {
-                    let mut pass = |name: &str, pipeline: &Pipeline, set: usize, depth: u32| {
+                    let mut pass = |name: &str, set: usize, depth: u32, groups: [u32; 3]| {
                         rec.begin_pass(name);
-                        let push = PtPush {
-                            depth,
-                            sample_index: sample,
-                            _pad: [0; 2],
-                        };
-                        rec.dispatch(pipeline, &sets[set], &push, groups);
+                        let push = PtPush { depth, sample_index: sample, _pad: [0; 2] };
+                        rec.dispatch(pipelines[set], &sets[set], &push, groups);
                         rec.end_pass();
                     };
-                    pass("camera", &self.camera, 0, 0);
+                    pass("camera", 0, 0, groups);
                     for depth in 0..=settings.max_depth {
-                        pass("extend", &self.extend, 1, depth);
-                        pass("shade", &self.shade, 2, depth);
+                        pass("extend", 1, depth, groups);
+                        pass("shade", 2, depth, groups);
                         if depth < settings.max_depth {
-                            pass("shadow", &self.shadow, 3, depth);
+                            pass("shadow", 3, depth, groups);
                         }
                     }
-                    pass("accumulate", &self.accumulate, 4, 0);
+                    if !(sample < warmup && g.discard_warmup) {
+                        pass("accumulate", 4, 0, groups);
+                    }
+                    if guided {
+                        pass("guide build", 5, 0, build_groups);
+                    }
                 }
             };
             match profiler.as_mut() {
@@ -255,11 +385,12 @@ impl PathTracer {
             progress(done, settings.spp);
         }
         stats.seconds = start.elapsed().as_secs_f64();
+        if let Some(gb) = &guide {
+            stats.guide = Some(gb.stats(ctx)?);
+            let _ = &gb.cell_lights;
+        }
         let s: Vec<[f32; 4]> = sum.read(ctx, paths as usize)?;
         let s2: Vec<[f32; 4]> = sum2.read(ctx, paths as usize)?;
-        Ok((
-            PtImage::from_sums(settings.width, settings.height, &s, &s2),
-            stats,
-        ))
+        Ok((PtImage::from_sums(settings.width, settings.height, &s, &s2), stats))
     }
 }

@@ -19,12 +19,7 @@ pub fn primary_rays(camera: &Camera, width: u32, height: u32) -> Vec<GpuRay> {
             let sx = 2.0 * (x as f32 + 0.5) / width as f32 - 1.0;
             let sy = 1.0 - 2.0 * (y as f32 + 0.5) / height as f32;
             let d = (f + sx * r + sy * u).normalize();
-            GpuRay {
-                origin: o.to_array(),
-                tmin: 0.0,
-                dir: d.to_array(),
-                tmax: f32::INFINITY,
-            }
+            GpuRay { origin: o.to_array(), tmin: 0.0, dir: d.to_array(), tmax: f32::INFINITY }
         })
         .collect()
 }
@@ -47,12 +42,7 @@ pub fn bounce_rays(scene: &Scene, rays: &[GpuRay], hits: &[GpuHit], seed: u32) -
             let mut rng = Rng::seed(i as u32, 1, seed);
             let d = cosine_direction(n, rng.next_f32(), rng.next_f32());
             let scale = 1e-4 * p.abs().max_element().max(1.0);
-            GpuRay {
-                origin: (p + n * scale).to_array(),
-                tmin: 0.0,
-                dir: d.to_array(),
-                tmax: f32::INFINITY,
-            }
+            GpuRay { origin: (p + n * scale).to_array(), tmin: 0.0, dir: d.to_array(), tmax: f32::INFINITY }
         })
         .collect()
 }
@@ -60,30 +50,18 @@ pub fn bounce_rays(scene: &Scene, rays: &[GpuRay], hits: &[GpuHit], seed: u32) -
 /// Rays between two uniform random points of the (slightly enlarged) bounds, with random `tmax`
 /// for some, so that both closest- and any-hit queries see hits, misses and cut-offs.
 pub fn random_rays(scene: &Scene, count: usize, seed: u32) -> Vec<GpuRay> {
-    let (lo, hi) = scene
-        .bounds()
-        .unwrap_or((Vec3::splat(-1.0), Vec3::splat(1.0)));
+    let (lo, hi) = scene.bounds().unwrap_or((Vec3::splat(-1.0), Vec3::splat(1.0)));
     let pad = (hi - lo) * 0.05;
     let (lo, hi) = (lo - pad, hi + pad);
     (0..count)
         .map(|i| {
             let mut rng = Rng::seed(i as u32, 2, seed);
-            let mut point =
-                || lo + (hi - lo) * Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32());
+            let mut point = || lo + (hi - lo) * Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32());
             let o = point();
             let t = point();
             let d = (t - o).normalize_or(Vec3::Z);
-            let tmax = if i % 2 == 0 {
-                f32::INFINITY
-            } else {
-                (t - o).length()
-            };
-            GpuRay {
-                origin: o.to_array(),
-                tmin: 0.0,
-                dir: d.to_array(),
-                tmax,
-            }
+            let tmax = if i % 2 == 0 { f32::INFINITY } else { (t - o).length() };
+            GpuRay { origin: o.to_array(), tmin: 0.0, dir: d.to_array(), tmax }
         })
         .collect()
 }

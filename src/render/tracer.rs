@@ -17,10 +17,7 @@ impl GpuTracer {
     pub fn new(ctx: &Context, shaders: &ShaderLibrary) -> Result<Self> {
         let push = std::mem::size_of::<TracePush>() as u32;
         let pipeline = Pipeline::new(ctx, "trace", shaders.get("trace")?, 2, push)?;
-        Ok(Self {
-            ctx: ctx.clone(),
-            pipeline,
-        })
+        Ok(Self { ctx: ctx.clone(), pipeline })
     }
 
     /// Traces `rays` and returns one hit each.
@@ -42,18 +39,9 @@ impl GpuTracer {
         profiler: Option<&mut Profiler>,
     ) -> Result<()> {
         let set = self.pipeline.bind(&[rays, hits])?;
-        let push = TracePush {
-            scene: scene.refs,
-            ray_count: count,
-            any_hit: any_hit as u32,
-            _pad: [0; 2],
-        };
+        let push = TracePush { scene: scene.refs, ray_count: count, any_hit: any_hit as u32, _pad: [0; 2] };
         let record = |rec: &mut crate::vk::Recorder| {
-            rec.begin_pass(if any_hit {
-                "trace any-hit"
-            } else {
-                "trace closest"
-            });
+            rec.begin_pass(if any_hit { "trace any-hit" } else { "trace closest" });
             rec.dispatch(&self.pipeline, &set, &push, groups_for(count, LOCAL));
             rec.end_pass();
         };

@@ -82,10 +82,7 @@ impl MeshData {
 
     /// The same mesh without texture coordinates (for untextured materials).
     pub fn without_uvs(self) -> Self {
-        Self {
-            uvs: Vec::new(),
-            ..self
-        }
+        Self { uvs: Vec::new(), ..self }
     }
 
     /// Adds `other`'s vertices and (offset) indices. Both must be indexed and agree on
@@ -105,50 +102,16 @@ impl MeshData {
 /// corners counter-clockwise as seen from outside.
 fn cuboid_faces(min: Vec3, max: Vec3) -> [[Vec3; 4]; 6] {
     let corner = |x: bool, y: bool, z: bool| {
-        Vec3::new(
-            if x { max.x } else { min.x },
-            if y { max.y } else { min.y },
-            if z { max.z } else { min.z },
-        )
+        Vec3::new(if x { max.x } else { min.x }, if y { max.y } else { min.y }, if z { max.z } else { min.z })
     };
     let (f, t) = (false, true);
     [
-        [
-            corner(t, f, f),
-            corner(t, t, f),
-            corner(t, t, t),
-            corner(t, f, t),
-        ], // +x
-        [
-            corner(f, f, f),
-            corner(f, f, t),
-            corner(f, t, t),
-            corner(f, t, f),
-        ], // -x
-        [
-            corner(f, t, f),
-            corner(f, t, t),
-            corner(t, t, t),
-            corner(t, t, f),
-        ], // +y
-        [
-            corner(f, f, f),
-            corner(t, f, f),
-            corner(t, f, t),
-            corner(f, f, t),
-        ], // -y
-        [
-            corner(f, f, t),
-            corner(t, f, t),
-            corner(t, t, t),
-            corner(f, t, t),
-        ], // +z
-        [
-            corner(f, f, f),
-            corner(f, t, f),
-            corner(t, t, f),
-            corner(t, f, f),
-        ], // -z
+        [corner(t, f, f), corner(t, t, f), corner(t, t, t), corner(t, f, t)], // +x
+        [corner(f, f, f), corner(f, f, t), corner(f, t, t), corner(f, t, f)], // -x
+        [corner(f, t, f), corner(f, t, t), corner(t, t, t), corner(t, t, f)], // +y
+        [corner(f, f, f), corner(t, f, f), corner(t, f, t), corner(f, f, t)], // -y
+        [corner(f, f, t), corner(t, f, t), corner(t, t, t), corner(f, t, t)], // +z
+        [corner(f, f, f), corner(f, t, f), corner(t, t, f), corner(t, f, f)], // -z
     ]
 }
 
@@ -206,11 +169,7 @@ impl MaterialDesc {
 
     /// Black, one-sided area emitter of radiance `rgb × strength`.
     pub fn emitter(name: &str, rgb: [f32; 3], strength: f32) -> Self {
-        Self {
-            emissive: rgb,
-            emissive_strength: strength,
-            ..Self::diffuse(name, [0.0; 3])
-        }
+        Self { emissive: rgb, emissive_strength: strength, ..Self::diffuse(name, [0.0; 3]) }
     }
 }
 
@@ -279,11 +238,7 @@ impl SamplerDesc {
 
 impl Default for SamplerDesc {
     fn default() -> Self {
-        Self {
-            nearest: false,
-            wrap_s: Self::REPEAT,
-            wrap_t: Self::REPEAT,
-        }
+        Self { nearest: false, wrap_s: Self::REPEAT, wrap_t: Self::REPEAT }
     }
 }
 
@@ -340,8 +295,7 @@ impl GltfBuilder {
             material["emissiveTexture"] = json!({ "index": t });
         }
         if m.emissive_strength != 1.0 {
-            material["extensions"] =
-                json!({ EMISSIVE_STRENGTH: { "emissiveStrength": num(m.emissive_strength) } });
+            material["extensions"] = json!({ EMISSIVE_STRENGTH: { "emissiveStrength": num(m.emissive_strength) } });
             self.use_extension(EMISSIVE_STRENGTH);
         }
         if m.double_sided {
@@ -353,10 +307,7 @@ impl GltfBuilder {
     /// A PNG image stored in the buffer and a texture sampling it.
     pub fn add_texture_png(&mut self, png: &[u8], sampler: SamplerDesc) -> usize {
         let view = self.add_view(png, None);
-        let image = push(
-            &mut self.images,
-            json!({ "bufferView": view, "mimeType": "image/png" }),
-        );
+        let image = push(&mut self.images, json!({ "bufferView": view, "mimeType": "image/png" }));
         let filter = if sampler.nearest { 9728 } else { 9729 };
         let sampler = push(
             &mut self.samplers,
@@ -367,72 +318,36 @@ impl GltfBuilder {
                 "wrapT": sampler.wrap_t,
             }),
         );
-        push(
-            &mut self.textures,
-            json!({ "source": image, "sampler": sampler }),
-        )
+        push(&mut self.textures, json!({ "source": image, "sampler": sampler }))
     }
 
     /// A mesh of one triangle-list primitive.
-    pub fn add_simple_mesh(
-        &mut self,
-        name: &str,
-        data: &MeshData,
-        material: Option<usize>,
-    ) -> usize {
-        self.add_mesh(
-            name,
-            &[PrimitiveDesc {
-                data,
-                material,
-                topology: Topology::Triangles,
-            }],
-        )
+    pub fn add_simple_mesh(&mut self, name: &str, data: &MeshData, material: Option<usize>) -> usize {
+        self.add_mesh(name, &[PrimitiveDesc { data, material, topology: Topology::Triangles }])
     }
 
     pub fn add_mesh(&mut self, name: &str, primitives: &[PrimitiveDesc]) -> usize {
         let primitives: Vec<Value> = primitives.iter().map(|p| self.primitive(p)).collect();
-        push(
-            &mut self.meshes,
-            json!({ "name": name, "primitives": primitives }),
-        )
+        push(&mut self.meshes, json!({ "name": name, "primitives": primitives }))
     }
 
     fn primitive(&mut self, p: &PrimitiveDesc) -> Value {
         let d = p.data;
         let n = d.positions.len();
         assert!(n > 0, "a primitive needs vertices");
-        assert!(
-            d.normals.is_empty() || d.normals.len() == n,
-            "one normal per position"
-        );
+        assert!(d.normals.is_empty() || d.normals.len() == n, "one normal per position");
         assert!(d.uvs.is_empty() || d.uvs.len() == n, "one uv per position");
 
         let mut attributes = Map::new();
-        attributes.insert(
-            "POSITION".into(),
-            json!(self.add_vec3_accessor(&d.positions, true)),
-        );
+        attributes.insert("POSITION".into(), json!(self.add_vec3_accessor(&d.positions, true)));
         if !d.normals.is_empty() {
-            attributes.insert(
-                "NORMAL".into(),
-                json!(self.add_vec3_accessor(&d.normals, false)),
-            );
+            attributes.insert("NORMAL".into(), json!(self.add_vec3_accessor(&d.normals, false)));
         }
         if !d.uvs.is_empty() {
-            let bytes: Vec<u8> = d
-                .uvs
-                .iter()
-                .flatten()
-                .flat_map(|x| x.to_le_bytes())
-                .collect();
+            let bytes: Vec<u8> = d.uvs.iter().flatten().flat_map(|x| x.to_le_bytes()).collect();
             let view = self.add_view(&bytes, Some(ARRAY_BUFFER));
-            let accessor =
-                json!({ "bufferView": view, "componentType": FLOAT, "count": n, "type": "VEC2" });
-            attributes.insert(
-                "TEXCOORD_0".into(),
-                json!(push(&mut self.accessors, accessor)),
-            );
+            let accessor = json!({ "bufferView": view, "componentType": FLOAT, "count": n, "type": "VEC2" });
+            attributes.insert("TEXCOORD_0".into(), json!(push(&mut self.accessors, accessor)));
         }
         let mut primitive = json!({ "attributes": attributes });
         if let Some(indices) = &d.indices {
@@ -449,18 +364,14 @@ impl GltfBuilder {
 
     /// `with_bounds`: POSITION accessors must carry min/max.
     fn add_vec3_accessor(&mut self, data: &[[f32; 3]], with_bounds: bool) -> usize {
-        let bytes: Vec<u8> = data
-            .iter()
-            .flatten()
-            .flat_map(|x| x.to_le_bytes())
-            .collect();
+        let bytes: Vec<u8> = data.iter().flatten().flat_map(|x| x.to_le_bytes()).collect();
         let view = self.add_view(&bytes, Some(ARRAY_BUFFER));
         let mut accessor = json!({ "bufferView": view, "componentType": FLOAT, "count": data.len(), "type": "VEC3" });
         if with_bounds {
-            let (lo, hi) = data.iter().fold(
-                (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)),
-                |(lo, hi), &p| (lo.min(p.into()), hi.max(p.into())),
-            );
+            let (lo, hi) =
+                data.iter().fold((Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY)), |(lo, hi), &p| {
+                    (lo.min(p.into()), hi.max(p.into()))
+                });
             accessor["min"] = nums(&lo.to_array());
             accessor["max"] = nums(&hi.to_array());
         }
@@ -471,16 +382,14 @@ impl GltfBuilder {
     fn add_index_accessor(&mut self, indices: &[u32]) -> usize {
         let small = indices.iter().all(|&i| i <= u16::MAX as u32);
         let bytes: Vec<u8> = if small {
-            indices
-                .iter()
-                .flat_map(|&i| (i as u16).to_le_bytes())
-                .collect()
+            indices.iter().flat_map(|&i| (i as u16).to_le_bytes()).collect()
         } else {
             indices.iter().flat_map(|&i| i.to_le_bytes()).collect()
         };
         let view = self.add_view(&bytes, Some(ELEMENT_ARRAY_BUFFER));
         let component = if small { UNSIGNED_SHORT } else { UNSIGNED_INT };
-        let accessor = json!({ "bufferView": view, "componentType": component, "count": indices.len(), "type": "SCALAR" });
+        let accessor =
+            json!({ "bufferView": view, "componentType": component, "count": indices.len(), "type": "SCALAR" });
         push(&mut self.accessors, accessor)
     }
 
@@ -488,8 +397,7 @@ impl GltfBuilder {
     /// alignment requirement) and returns the new buffer view.
     fn add_view(&mut self, bytes: &[u8], target: Option<u32>) -> usize {
         pad_to_4(&mut self.bin, 0);
-        let mut view =
-            json!({ "buffer": 0, "byteOffset": self.bin.len(), "byteLength": bytes.len() });
+        let mut view = json!({ "buffer": 0, "byteOffset": self.bin.len(), "byteLength": bytes.len() });
         if let Some(target) = target {
             view["target"] = json!(target);
         }
@@ -503,10 +411,7 @@ impl GltfBuilder {
         if let Some(a) = aspect_ratio {
             perspective["aspectRatio"] = num(a);
         }
-        push(
-            &mut self.cameras,
-            json!({ "name": name, "type": "perspective", "perspective": perspective }),
-        )
+        push(&mut self.cameras, json!({ "name": name, "type": "perspective", "perspective": perspective }))
     }
 
     /// A KHR_lights_punctual light; place it with a node (spots point down its -Z).
@@ -522,13 +427,8 @@ impl GltfBuilder {
             "color": nums(&light.color),
             "intensity": num(light.intensity),
         });
-        if let LightKind::Spot {
-            inner_cone,
-            outer_cone,
-        } = light.kind
-        {
-            value["spot"] =
-                json!({ "innerConeAngle": num(inner_cone), "outerConeAngle": num(outer_cone) });
+        if let LightKind::Spot { inner_cone, outer_cone } = light.kind {
+            value["spot"] = json!({ "innerConeAngle": num(inner_cone), "outerConeAngle": num(outer_cone) });
         }
         self.use_extension(LIGHTS_PUNCTUAL);
         push(&mut self.lights, value)
@@ -616,9 +516,7 @@ impl GltfBuilder {
         if let Some(uri) = uri {
             buffer["uri"] = json!(uri);
         }
-        let roots: Vec<usize> = (0..self.nodes.len())
-            .filter(|&i| !self.is_child[i])
-            .collect();
+        let roots: Vec<usize> = (0..self.nodes.len()).filter(|&i| !self.is_child[i]).collect();
         let mut root = json!({
             "asset": { "version": "2.0", "generator": "shadowguide scene generator" },
             "scene": 0,
@@ -650,12 +548,8 @@ impl GltfBuilder {
             root["extensionsUsed"] = json!(used);
         }
         root.sort_all_objects();
-        let mut text = if pretty {
-            serde_json::to_string_pretty(&root)
-        } else {
-            serde_json::to_string(&root)
-        }
-        .expect("a JSON value always serializes");
+        let mut text = if pretty { serde_json::to_string_pretty(&root) } else { serde_json::to_string(&root) }
+            .expect("a JSON value always serializes");
         if pretty {
             text.push('\n');
         }
@@ -677,10 +571,7 @@ fn pad_to_4(bytes: &mut Vec<u8>, fill: u8) {
 /// An f32 as the JSON number with the same shortest decimal form (0.63, not
 /// 0.6299999952316284), which parses back to the same f32.
 fn num(x: f32) -> Value {
-    let shortest: f64 = x
-        .to_string()
-        .parse()
-        .expect("f32 Display output parses as f64");
+    let shortest: f64 = x.to_string().parse().expect("f32 Display output parses as f64");
     serde_json::Number::from_f64(shortest).map_or(Value::Null, Value::Number)
 }
 
@@ -710,38 +601,16 @@ fn cornell() -> GltfBuilder {
     let quad = |corners| MeshData::quad(corners).without_uvs();
     // Corners counter-clockwise as seen from inside the room.
     let mut white_walls = quad([v(0., 0., 0.), v(0., 0., 1.), v(1., 0., 1.), v(1., 0., 0.)]); // floor
-    white_walls.append(&quad([
-        v(0., 1., 0.),
-        v(1., 1., 0.),
-        v(1., 1., 1.),
-        v(0., 1., 1.),
-    ])); // ceiling
-    white_walls.append(&quad([
-        v(0., 0., 0.),
-        v(1., 0., 0.),
-        v(1., 1., 0.),
-        v(0., 1., 0.),
-    ])); // back
+    white_walls.append(&quad([v(0., 1., 0.), v(1., 1., 0.), v(1., 1., 1.), v(0., 1., 1.)])); // ceiling
+    white_walls.append(&quad([v(0., 0., 0.), v(1., 0., 0.), v(1., 1., 0.), v(0., 1., 0.)])); // back
     let red_wall = quad([v(0., 0., 0.), v(0., 1., 0.), v(0., 1., 1.), v(0., 0., 1.)]);
     let green_wall = quad([v(1., 0., 0.), v(1., 0., 1.), v(1., 1., 1.), v(1., 1., 0.)]);
     let room = b.add_mesh(
         "room",
         &[
-            PrimitiveDesc {
-                data: &white_walls,
-                material: Some(white),
-                topology: Topology::Triangles,
-            },
-            PrimitiveDesc {
-                data: &red_wall,
-                material: Some(red),
-                topology: Topology::Triangles,
-            },
-            PrimitiveDesc {
-                data: &green_wall,
-                material: Some(green),
-                topology: Topology::Triangles,
-            },
+            PrimitiveDesc { data: &white_walls, material: Some(white), topology: Topology::Triangles },
+            PrimitiveDesc { data: &red_wall, material: Some(red), topology: Topology::Triangles },
+            PrimitiveDesc { data: &green_wall, material: Some(green), topology: Topology::Triangles },
         ],
     );
 
@@ -751,20 +620,11 @@ fn cornell() -> GltfBuilder {
     let light_mesh = b.add_simple_mesh("ceiling light", &light_quad, Some(light));
 
     // One unit cube, instanced twice with scale, rotation about y and translation.
-    let cube = b.add_simple_mesh(
-        "box",
-        &MeshData::cuboid(Vec3::splat(-0.5), Vec3::splat(0.5)).without_uvs(),
-        Some(white),
-    );
+    let cube =
+        b.add_simple_mesh("box", &MeshData::cuboid(Vec3::splat(-0.5), Vec3::splat(0.5)).without_uvs(), Some(white));
 
-    b.add_node(&NodeDesc {
-        mesh: Some(room),
-        ..NodeDesc::new("room")
-    });
-    b.add_node(&NodeDesc {
-        mesh: Some(light_mesh),
-        ..NodeDesc::new("ceiling light")
-    });
+    b.add_node(&NodeDesc { mesh: Some(room), ..NodeDesc::new("room") });
+    b.add_node(&NodeDesc { mesh: Some(light_mesh), ..NodeDesc::new("ceiling light") });
     b.add_node(&NodeDesc {
         mesh: Some(cube),
         translation: v(0.68, 0.15, 0.66),
@@ -780,11 +640,7 @@ fn cornell() -> GltfBuilder {
         ..NodeDesc::new("tall box")
     });
     let camera = b.add_camera("main", 0.69, Some(1.0));
-    b.add_node(&NodeDesc {
-        camera: Some(camera),
-        translation: v(0.5, 0.5, 2.1),
-        ..NodeDesc::new("camera")
-    });
+    b.add_node(&NodeDesc { camera: Some(camera), translation: v(0.5, 0.5, 2.1), ..NodeDesc::new("camera") });
     b
 }
 
@@ -794,9 +650,7 @@ fn terrain(n: u32) -> GltfBuilder {
     let mut b = GltfBuilder::new();
     let ground = b.add_material(&MaterialDesc::diffuse("ground", [0.5, 0.45, 0.4]));
     let lamp = b.add_material(&MaterialDesc::emitter("lamp", [1.0, 0.9, 0.7], 40.0));
-    let height = |x: f32, z: f32| {
-        0.08 * (9.0 * x).sin() * (7.0 * z).cos() + 0.02 * (31.0 * x + 17.0 * z).sin()
-    };
+    let height = |x: f32, z: f32| 0.08 * (9.0 * x).sin() * (7.0 * z).cos() + 0.02 * (31.0 * x + 17.0 * z).sin();
     let mut mesh = MeshData::default();
     for j in 0..=n {
         for i in 0..=n {
@@ -814,10 +668,7 @@ fn terrain(n: u32) -> GltfBuilder {
     }
     mesh.indices = Some(indices);
     let ground_mesh = b.add_simple_mesh("ground", &mesh, Some(ground));
-    b.add_node(&NodeDesc {
-        mesh: Some(ground_mesh),
-        ..NodeDesc::new("ground")
-    });
+    b.add_node(&NodeDesc { mesh: Some(ground_mesh), ..NodeDesc::new("ground") });
     let mut tiles = MeshData::default();
     for k in 0..8 {
         for l in 0..8 {
@@ -825,21 +676,13 @@ fn terrain(n: u32) -> GltfBuilder {
             let (s, y) = (0.01, 0.35);
             let v = Vec3::new;
             tiles.append(
-                &MeshData::quad([
-                    v(x - s, y, z - s),
-                    v(x + s, y, z - s),
-                    v(x + s, y, z + s),
-                    v(x - s, y, z + s),
-                ])
-                .without_uvs(),
+                &MeshData::quad([v(x - s, y, z - s), v(x + s, y, z - s), v(x + s, y, z + s), v(x - s, y, z + s)])
+                    .without_uvs(),
             );
         }
     }
     let tile_mesh = b.add_simple_mesh("lamps", &tiles, Some(lamp));
-    b.add_node(&NodeDesc {
-        mesh: Some(tile_mesh),
-        ..NodeDesc::new("lamps")
-    });
+    b.add_node(&NodeDesc { mesh: Some(tile_mesh), ..NodeDesc::new("lamps") });
     let camera = b.add_camera("main", 0.8, None);
     b.add_node(&NodeDesc {
         camera: Some(camera),
@@ -899,11 +742,7 @@ impl Choices {
 fn look_rotation(forward: Vec3) -> Quat {
     let back = -forward.normalize();
     // Straight up or down, +Y cannot be "up"; any horizontal axis will do.
-    let up_hint = if back.y.abs() > 0.999 {
-        Vec3::Z
-    } else {
-        Vec3::Y
-    };
+    let up_hint = if back.y.abs() > 0.999 { Vec3::Z } else { Vec3::Y };
     let right = up_hint.cross(back).normalize();
     let up = back.cross(right);
     Quat::from_rotation_axes(right, up, back)
@@ -922,10 +761,7 @@ fn add_look_at_camera(b: &mut GltfBuilder, name: &str, eye: Vec3, target: Vec3, 
 
 /// A node showing one mesh.
 fn add_mesh_node(b: &mut GltfBuilder, name: &str, mesh: usize) {
-    b.add_node(&NodeDesc {
-        mesh: Some(mesh),
-        ..NodeDesc::new(name)
-    });
+    b.add_node(&NodeDesc { mesh: Some(mesh), ..NodeDesc::new(name) });
 }
 
 /// A small square emitter of half-size `h` centred at `c`, facing down (a ceiling light).
@@ -954,17 +790,8 @@ struct EmitterPalette {
 }
 
 impl EmitterPalette {
-    fn new(
-        name: &'static str,
-        colours: &'static [(&'static str, [f32; 3])],
-        strengths: &'static [f32],
-    ) -> Self {
-        Self {
-            name,
-            colours,
-            strengths,
-            groups: vec![MeshData::default(); colours.len() * strengths.len()],
-        }
+    fn new(name: &'static str, colours: &'static [(&'static str, [f32; 3])], strengths: &'static [f32]) -> Self {
+        Self { name, colours, strengths, groups: vec![MeshData::default(); colours.len() * strengths.len()] }
     }
 
     fn len(&self) -> usize {
@@ -993,18 +820,11 @@ impl EmitterPalette {
             let (colour_name, rgb) = self.colours[m / self.strengths.len()];
             let strength = self.strengths[m % self.strengths.len()];
             let name = format!("{} {colour_name} {strength}", self.name);
-            parts.push((
-                b.add_material(&MaterialDesc::emitter(&name, rgb, strength)),
-                data,
-            ));
+            parts.push((b.add_material(&MaterialDesc::emitter(&name, rgb, strength)), data));
         }
         let primitives: Vec<PrimitiveDesc> = parts
             .iter()
-            .map(|&(material, data)| PrimitiveDesc {
-                data,
-                material: Some(material),
-                topology: Topology::Triangles,
-            })
+            .map(|&(material, data)| PrimitiveDesc { data, material: Some(material), topology: Topology::Triangles })
             .collect();
         b.add_mesh(self.name, &primitives)
     }
@@ -1046,10 +866,7 @@ struct MazeDoors {
 /// most rooms are out of sight of each other. Each doorway sits at a random place along its
 /// wall, which breaks the remaining straight lines of sight.
 fn maze_doors(n: usize, c: &mut Choices) -> MazeDoors {
-    let mut doors = MazeDoors {
-        east: vec![None; n * n],
-        north: vec![None; n * n],
-    };
+    let mut doors = MazeDoors { east: vec![None; n * n], north: vec![None; n * n] };
     let margin = 0.5 * MAZE_WALL + 0.5 * MAZE_DOOR_WIDTH + 0.15;
     let mut visited = vec![false; n * n];
     visited[0] = true;
@@ -1101,10 +918,7 @@ fn maze_wall(along_z: bool, line: f32, from: f32, to: f32, door: Option<f32>, ou
     match door {
         None => piece(from, to, 0.0, MAZE_HEIGHT),
         Some(centre) => {
-            let (l, r) = (
-                centre - 0.5 * MAZE_DOOR_WIDTH,
-                centre + 0.5 * MAZE_DOOR_WIDTH,
-            );
+            let (l, r) = (centre - 0.5 * MAZE_DOOR_WIDTH, centre + 0.5 * MAZE_DOOR_WIDTH);
             piece(from, l, 0.0, MAZE_HEIGHT);
             piece(r, to, 0.0, MAZE_HEIGHT);
             piece(l, r, MAZE_DOOR_HEIGHT, MAZE_HEIGHT);
@@ -1124,18 +938,10 @@ fn maze_walls(n: usize, doors: &MazeDoors) -> MeshData {
             let from = m as f32 * s;
             let (lo, hi) = (from - h, from + s + h);
             // x = line, between rooms (k - 1, m) and (k, m).
-            let door = if inner {
-                doors.east[m * n + k - 1]
-            } else {
-                None
-            };
+            let door = if inner { doors.east[m * n + k - 1] } else { None };
             maze_wall(true, line, lo, hi, door.map(|d| from + d), &mut walls);
             // z = line, between rooms (m, k - 1) and (m, k).
-            let door = if inner {
-                doors.north[(k - 1) * n + m]
-            } else {
-                None
-            };
+            let door = if inner { doors.north[(k - 1) * n + m] } else { None };
             maze_wall(false, line, lo, hi, door.map(|d| from + d), &mut walls);
         }
     }
@@ -1186,13 +992,7 @@ fn maze() -> GltfBuilder {
     let v = Vec3::new;
     let walls = maze_walls(n, &doors);
     // Counter-clockwise seen from above, and from below.
-    let floor = MeshData::quad([
-        v(0., 0., 0.),
-        v(0., 0., size),
-        v(size, 0., size),
-        v(size, 0., 0.),
-    ])
-    .without_uvs();
+    let floor = MeshData::quad([v(0., 0., 0.), v(0., 0., size), v(size, 0., size), v(size, 0., 0.)]).without_uvs();
     let ceiling = MeshData::quad([
         v(0., MAZE_HEIGHT, 0.),
         v(size, MAZE_HEIGHT, 0.),
@@ -1200,19 +1000,9 @@ fn maze() -> GltfBuilder {
         v(0., MAZE_HEIGHT, size),
     ])
     .without_uvs();
-    let part = |data, material| PrimitiveDesc {
-        data,
-        material: Some(material),
-        topology: Topology::Triangles,
-    };
-    let building = b.add_mesh(
-        "maze",
-        &[
-            part(&walls, plaster),
-            part(&floor, floor_material),
-            part(&ceiling, ceiling_material),
-        ],
-    );
+    let part = |data, material| PrimitiveDesc { data, material: Some(material), topology: Topology::Triangles };
+    let building =
+        b.add_mesh("maze", &[part(&walls, plaster), part(&floor, floor_material), part(&ceiling, ceiling_material)]);
     add_mesh_node(&mut b, "maze", building);
     let lamp_mesh = lamps.add_to(&mut b);
     add_mesh_node(&mut b, "lamps", lamp_mesh);
@@ -1223,22 +1013,10 @@ fn maze() -> GltfBuilder {
     let s = MAZE_ROOM_SIZE;
     let centre = v((m as f32 + 0.5) * s, 0.0, (m as f32 + 0.5) * s);
     let (door, outward) = [
-        (
-            doors.east[m * n + m].map(|d| v((m + 1) as f32 * s, 0.0, m as f32 * s + d)),
-            Vec3::X,
-        ),
-        (
-            doors.north[m * n + m].map(|d| v(m as f32 * s + d, 0.0, (m + 1) as f32 * s)),
-            Vec3::Z,
-        ),
-        (
-            doors.east[m * n + m - 1].map(|d| v(m as f32 * s, 0.0, m as f32 * s + d)),
-            -Vec3::X,
-        ),
-        (
-            doors.north[(m - 1) * n + m].map(|d| v(m as f32 * s + d, 0.0, m as f32 * s)),
-            -Vec3::Z,
-        ),
+        (doors.east[m * n + m].map(|d| v((m + 1) as f32 * s, 0.0, m as f32 * s + d)), Vec3::X),
+        (doors.north[m * n + m].map(|d| v(m as f32 * s + d, 0.0, (m + 1) as f32 * s)), Vec3::Z),
+        (doors.east[m * n + m - 1].map(|d| v(m as f32 * s, 0.0, m as f32 * s + d)), -Vec3::X),
+        (doors.north[(m - 1) * n + m].map(|d| v(m as f32 * s + d, 0.0, m as f32 * s)), -Vec3::Z),
     ]
     .into_iter()
     .find_map(|(door, outward)| door.map(|d| (d, outward)))
@@ -1270,11 +1048,8 @@ const WINDOW_COLOURS: &[(&str, [f32; 3])] = &[
     ("fluorescent", [0.85, 0.95, 1.0]),
     ("tv", [0.35, 0.5, 1.0]),
 ];
-const WINDOW_STRENGTHS: &[f32] = &[
-    0.02, 0.05, 0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0, 200.0, 500.0,
-];
-const LAMP_COLOURS: &[(&str, [f32; 3])] =
-    &[("sodium", [1.0, 0.62, 0.25]), ("led", [0.9, 0.95, 1.0])];
+const WINDOW_STRENGTHS: &[f32] = &[0.02, 0.05, 0.1, 0.2, 0.5, 1.0, 2.0, 5.0, 10.0, 20.0, 50.0, 100.0, 200.0, 500.0];
+const LAMP_COLOURS: &[(&str, [f32; 3])] = &[("sodium", [1.0, 0.62, 0.25]), ("led", [0.9, 0.95, 1.0])];
 const LAMP_STRENGTHS: &[f32] = &[400.0];
 const SIGN_COLOURS: &[(&str, [f32; 3])] = &[
     ("red", [1.0, 0.1, 0.15]),
@@ -1290,11 +1065,7 @@ const FACADES: [Vec3; 4] = [Vec3::X, Vec3::NEG_X, Vec3::Z, Vec3::NEG_Z];
 
 /// The corner of block (bx, bz) with the smallest coordinates, on the ground.
 fn block_origin(bx: usize, bz: usize) -> Vec3 {
-    Vec3::new(
-        STREET_WIDTH + bx as f32 * STREET_PITCH,
-        0.0,
-        STREET_WIDTH + bz as f32 * STREET_PITCH,
-    )
+    Vec3::new(STREET_WIDTH + bx as f32 * STREET_PITCH, 0.0, STREET_WIDTH + bz as f32 * STREET_PITCH)
 }
 
 /// Four buildings per block, one per quarter, each set back 1–3 m from its quarter's edges,
@@ -1305,23 +1076,15 @@ fn street_buildings(c: &mut Choices) -> Vec<(Vec3, Vec3)> {
     for bz in 0..STREET_BLOCKS_Z {
         for bx in 0..STREET_BLOCKS_X {
             for q in 0..4 {
-                let o = block_origin(bx, bz)
-                    + Vec3::new(
-                        (q % 2) as f32 * quarter,
-                        STREET_CURB,
-                        (q / 2) as f32 * quarter,
-                    );
+                let o =
+                    block_origin(bx, bz) + Vec3::new((q % 2) as f32 * quarter, STREET_CURB, (q / 2) as f32 * quarter);
                 let lo = o + Vec3::new(c.range(1.0, 3.0), 0.0, c.range(1.0, 3.0));
                 let mut storeys = 3 + c.below(8);
                 if c.chance(0.15) {
                     storeys += 6 + c.below(10);
                 }
                 let height = storeys as f32 * STREET_STOREY + 0.8; // + a parapet
-                let hi = o + Vec3::new(
-                    quarter - c.range(1.0, 3.0),
-                    height,
-                    quarter - c.range(1.0, 3.0),
-                );
+                let hi = o + Vec3::new(quarter - c.range(1.0, 3.0), height, quarter - c.range(1.0, 3.0));
                 buildings.push((lo, hi));
             }
         }
@@ -1351,11 +1114,8 @@ fn street_windows(buildings: &[(Vec3, Vec3)], c: &mut Choices) -> EmitterPalette
             let spacing = width / columns as f32;
             for storey in 0..storeys {
                 let shop = storey == 0;
-                let (w, h, sill, p) = if shop {
-                    ((spacing - 0.6).min(2.8), 2.2, 0.4, 0.6)
-                } else {
-                    (1.4, 1.6, 0.9, 0.4)
-                };
+                let (w, h, sill, p) =
+                    if shop { ((spacing - 0.6).min(2.8), 2.2, 0.4, 0.6) } else { (1.4, 1.6, 0.9, 0.4) };
                 for col in 0..columns {
                     if !c.chance(p) {
                         continue;
@@ -1385,16 +1145,10 @@ fn street_lamps(c: &mut Choices) -> (MeshData, EmitterPalette) {
                 for k in [-1.0, 0.0, 1.0] {
                     let foot = centre + n * (0.5 * STREET_BLOCK + 1.0) + tangent * (10.0 * k);
                     let pole = Vec3::new(0.08, 0.0, 0.08);
-                    poles.append(
-                        &MeshData::cuboid(foot - pole, foot + pole + Vec3::Y * height)
-                            .without_uvs(),
-                    );
+                    poles.append(&MeshData::cuboid(foot - pole, foot + pole + Vec3::Y * height).without_uvs());
                     let head = foot + n * 1.0 + Vec3::Y * height;
                     let housing = Vec3::new(0.35, 0.0, 0.35);
-                    poles.append(
-                        &MeshData::cuboid(head - housing, head + housing + Vec3::Y * 0.15)
-                            .without_uvs(),
-                    );
+                    poles.append(&MeshData::cuboid(head - housing, head + housing + Vec3::Y * 0.15).without_uvs());
                     let light = down_facing_square(head - Vec3::Y * 0.01, 0.3);
                     heads.add_random(c, &light);
                 }
@@ -1447,8 +1201,7 @@ fn street() -> GltfBuilder {
     ];
     let mut facade_meshes = vec![MeshData::default(); facade_colours.len()];
     for &(lo, hi) in &buildings {
-        facade_meshes[c.below(facade_colours.len())]
-            .append(&MeshData::cuboid(lo, hi).without_uvs());
+        facade_meshes[c.below(facade_colours.len())].append(&MeshData::cuboid(lo, hi).without_uvs());
     }
     let mut kerbs = MeshData::default();
     for bz in 0..STREET_BLOCKS_Z {
@@ -1458,10 +1211,8 @@ fn street() -> GltfBuilder {
             kerbs.append(&MeshData::cuboid(o, o + top).without_uvs());
         }
     }
-    let (x_end, z_end) = (
-        STREET_WIDTH + STREET_BLOCKS_X as f32 * STREET_PITCH,
-        STREET_WIDTH + STREET_BLOCKS_Z as f32 * STREET_PITCH,
-    );
+    let (x_end, z_end) =
+        (STREET_WIDTH + STREET_BLOCKS_X as f32 * STREET_PITCH, STREET_WIDTH + STREET_BLOCKS_Z as f32 * STREET_PITCH);
     let v = Vec3::new;
     let ground = MeshData::quad([
         v(-50.0, 0.0, -50.0),
@@ -1471,20 +1222,10 @@ fn street() -> GltfBuilder {
     ])
     .without_uvs();
 
-    let facade_materials: Vec<usize> = facade_colours
-        .iter()
-        .map(|&(name, rgb)| b.add_material(&MaterialDesc::diffuse(name, rgb)))
-        .collect();
-    let part = |data, material| PrimitiveDesc {
-        data,
-        material: Some(material),
-        topology: Topology::Triangles,
-    };
-    let mut city = vec![
-        part(&ground, asphalt),
-        part(&kerbs, pavement),
-        part(&poles, metal),
-    ];
+    let facade_materials: Vec<usize> =
+        facade_colours.iter().map(|&(name, rgb)| b.add_material(&MaterialDesc::diffuse(name, rgb))).collect();
+    let part = |data, material| PrimitiveDesc { data, material: Some(material), topology: Topology::Triangles };
+    let mut city = vec![part(&ground, asphalt), part(&kerbs, pavement), part(&poles, metal)];
     for (data, &material) in facade_meshes.iter().zip(&facade_materials) {
         if !data.positions.is_empty() {
             city.push(part(data, material));
@@ -1492,11 +1233,7 @@ fn street() -> GltfBuilder {
     }
     let city_mesh = b.add_mesh("city", &city);
     add_mesh_node(&mut b, "city", city_mesh);
-    for (name, palette) in [
-        ("windows", windows),
-        ("street lamps", lamps),
-        ("signs", signs),
-    ] {
+    for (name, palette) in [("windows", windows), ("street lamps", lamps), ("signs", signs)] {
         let mesh = palette.add_to(&mut b);
         add_mesh_node(&mut b, name, mesh);
     }
@@ -1529,96 +1266,16 @@ const POINT_LIGHTS: &[(&str, [f32; 3], [f32; 3], f32)] = &[
 /// the smoothest falloff, the rest with sharper edges.
 type SpotSpec = (&'static str, [f32; 3], [f32; 3], [f32; 3], f32, f32, f32);
 const SPOT_LIGHTS: &[SpotSpec] = &[
-    (
-        "spot floor nw",
-        [-4.0, 3.9, -4.0],
-        [-4.5, 0.0, -3.0],
-        [1.0, 0.9, 0.8],
-        30.0,
-        0.0,
-        0.35,
-    ),
-    (
-        "spot floor n",
-        [0.0, 3.9, -4.0],
-        [0.5, 0.0, -4.5],
-        [1.0, 0.5, 0.2],
-        20.0,
-        0.4,
-        0.5,
-    ),
-    (
-        "spot floor ne",
-        [4.0, 3.9, -4.0],
-        [4.5, 0.0, -4.8],
-        [0.4, 1.0, 0.5],
-        25.0,
-        0.0,
-        0.6,
-    ),
-    (
-        "spot floor sw",
-        [-4.0, 3.9, 4.0],
-        [-3.0, 0.0, 4.5],
-        [0.5, 0.6, 1.0],
-        40.0,
-        0.2,
-        0.25,
-    ),
-    (
-        "spot floor centre",
-        [0.0, 3.9, 0.0],
-        [0.2, 0.0, 0.3],
-        [1.0, 1.0, 1.0],
-        15.0,
-        0.0,
-        0.8,
-    ),
-    (
-        "spot floor se",
-        [4.0, 3.9, 4.0],
-        [3.5, 0.0, 3.0],
-        [1.0, 0.3, 0.8],
-        25.0,
-        0.3,
-        0.45,
-    ),
-    (
-        "spot west wall",
-        [-5.9, 2.5, 0.0],
-        [6.0, 1.5, 1.0],
-        [1.0, 0.8, 0.3],
-        60.0,
-        0.2,
-        0.25,
-    ),
-    (
-        "spot east wall",
-        [5.9, 2.5, -2.0],
-        [-6.0, 1.0, -2.5],
-        [0.3, 0.8, 1.0],
-        50.0,
-        0.0,
-        0.3,
-    ),
-    (
-        "spot back wall",
-        [0.0, 3.0, 5.9],
-        [0.0, 2.0, -6.0],
-        [1.0, 1.0, 0.9],
-        80.0,
-        0.15,
-        0.2,
-    ),
-    (
-        "spot grazing",
-        [2.0, 1.0, -5.9],
-        [1.0, 0.0, 0.0],
-        [0.9, 0.2, 0.2],
-        20.0,
-        0.0,
-        0.6,
-    ),
+    ("spot floor nw", [-4.0, 3.9, -4.0], [-4.5, 0.0, -3.0], [1.0, 0.9, 0.8], 30.0, 0.0, 0.35),
+    ("spot floor n", [0.0, 3.9, -4.0], [0.5, 0.0, -4.5], [1.0, 0.5, 0.2], 20.0, 0.4, 0.5),
+    ("spot floor ne", [4.0, 3.9, -4.0], [4.5, 0.0, -4.8], [0.4, 1.0, 0.5], 25.0, 0.0, 0.6),
+    ("spot floor sw", [-4.0, 3.9, 4.0], [-3.0, 0.0, 4.5], [0.5, 0.6, 1.0], 40.0, 0.2, 0.25),
+    ("spot floor centre", [0.0, 3.9, 0.0], [0.2, 0.0, 0.3], [1.0, 1.0, 1.0], 15.0, 0.0, 0.8),
+    ("spot floor se", [4.0, 3.9, 4.0], [3.5, 0.0, 3.0], [1.0, 0.3, 0.8], 25.0, 0.3, 0.45),
+    ("spot west wall", [-5.9, 2.5, 0.0], [6.0, 1.5, 1.0], [1.0, 0.8, 0.3], 60.0, 0.2, 0.25),
+    ("spot east wall", [5.9, 2.5, -2.0], [-6.0, 1.0, -2.5], [0.3, 0.8, 1.0], 50.0, 0.0, 0.3),
+    ("spot back wall", [0.0, 3.0, 5.9], [0.0, 2.0, -6.0], [1.0, 1.0, 0.9], 80.0, 0.15, 0.2),
+    ("spot grazing", [2.0, 1.0, -5.9], [1.0, 0.0, 0.0], [0.9, 0.2, 0.2], 20.0, 0.0, 0.6),
 ];
 
 /// A closed 12 × 4 × 12 m hall with four pillars and three crates, lit only by
@@ -1641,9 +1298,7 @@ fn punctual() -> GltfBuilder {
     }
     let mut pillars = MeshData::default();
     for (x, z) in [(-3.0, -3.0), (3.0, -3.0), (-3.0, 3.0), (3.0, 3.0)] {
-        pillars.append(
-            &MeshData::cuboid(v(x - 0.3, 0.0, z - 0.3), v(x + 0.3, 4.0, z + 0.3)).without_uvs(),
-        );
+        pillars.append(&MeshData::cuboid(v(x - 0.3, 0.0, z - 0.3), v(x + 0.3, 4.0, z + 0.3)).without_uvs());
     }
     let mut crates = MeshData::default();
     for (lo, hi) in [
@@ -1653,42 +1308,19 @@ fn punctual() -> GltfBuilder {
     ] {
         crates.append(&MeshData::cuboid(lo, hi).without_uvs());
     }
-    let part = |data, material| PrimitiveDesc {
-        data,
-        material: Some(material),
-        topology: Topology::Triangles,
-    };
-    let hall = b.add_mesh(
-        "hall",
-        &[
-            part(&walls, plaster),
-            part(&floor, tiles),
-            part(&pillars, stone),
-            part(&crates, wood),
-        ],
-    );
+    let part = |data, material| PrimitiveDesc { data, material: Some(material), topology: Topology::Triangles };
+    let hall =
+        b.add_mesh("hall", &[part(&walls, plaster), part(&floor, tiles), part(&pillars, stone), part(&crates, wood)]);
     add_mesh_node(&mut b, "hall", hall);
 
     for &(name, position, color, intensity) in POINT_LIGHTS {
-        let light = b.add_light(&LightDesc {
-            name: name.into(),
-            kind: LightKind::Point,
-            color,
-            intensity,
-        });
-        b.add_node(&NodeDesc {
-            light: Some(light),
-            translation: position.into(),
-            ..NodeDesc::new(name)
-        });
+        let light = b.add_light(&LightDesc { name: name.into(), kind: LightKind::Point, color, intensity });
+        b.add_node(&NodeDesc { light: Some(light), translation: position.into(), ..NodeDesc::new(name) });
     }
     for &(name, position, target, color, intensity, inner_cone, outer_cone) in SPOT_LIGHTS {
         let light = b.add_light(&LightDesc {
             name: name.into(),
-            kind: LightKind::Spot {
-                inner_cone,
-                outer_cone,
-            },
+            kind: LightKind::Spot { inner_cone, outer_cone },
             color,
             intensity,
         });
@@ -1711,12 +1343,7 @@ fn punctual() -> GltfBuilder {
 fn png(img: &image::RgbImage) -> Vec<u8> {
     let mut bytes = Vec::new();
     PngEncoder::new_with_quality(&mut bytes, CompressionType::Best, FilterType::NoFilter)
-        .write_image(
-            img.as_raw(),
-            img.width(),
-            img.height(),
-            image::ExtendedColorType::Rgb8,
-        )
+        .write_image(img.as_raw(), img.width(), img.height(), image::ExtendedColorType::Rgb8)
         .expect("encoding a PNG into memory cannot fail");
     bytes
 }
@@ -1771,19 +1398,11 @@ fn textured() -> GltfBuilder {
     let checker = b.add_texture_png(&checker_png(), SamplerDesc::default());
     let pixel_art = b.add_texture_png(
         &pixel_art_png(),
-        SamplerDesc {
-            nearest: true,
-            wrap_s: SamplerDesc::CLAMP_TO_EDGE,
-            wrap_t: SamplerDesc::CLAMP_TO_EDGE,
-        },
+        SamplerDesc { nearest: true, wrap_s: SamplerDesc::CLAMP_TO_EDGE, wrap_t: SamplerDesc::CLAMP_TO_EDGE },
     );
     let panel = b.add_texture_png(
         &panel_png(),
-        SamplerDesc {
-            nearest: false,
-            wrap_s: SamplerDesc::CLAMP_TO_EDGE,
-            wrap_t: SamplerDesc::CLAMP_TO_EDGE,
-        },
+        SamplerDesc { nearest: false, wrap_s: SamplerDesc::CLAMP_TO_EDGE, wrap_t: SamplerDesc::CLAMP_TO_EDGE },
     );
     let floor_material = b.add_material(&MaterialDesc {
         base_color_texture: Some(checker),
@@ -1807,25 +1426,15 @@ fn textured() -> GltfBuilder {
     });
 
     let v = Vec3::new;
-    let [right, left, ceiling, floor, _front, back] =
-        MeshData::room(v(-3.0, 0.0, -3.0), v(3.0, 3.0, 3.0));
+    let [right, left, ceiling, floor, _front, back] = MeshData::room(v(-3.0, 0.0, -3.0), v(3.0, 3.0, 3.0));
     let floor = floor.with_uv_transform([6.0, 6.0], [0.0, 0.0]);
     let mut whites = ceiling.without_uvs();
     whites.append(&back.without_uvs());
     // 2.4 × 1.6 m on the back wall, 1 cm in front; texture coordinates from -0.25 to 1.25.
-    let poster = MeshData::quad([
-        v(-1.2, 0.8, -2.99),
-        v(1.2, 0.8, -2.99),
-        v(1.2, 2.4, -2.99),
-        v(-1.2, 2.4, -2.99),
-    ])
-    .with_uv_transform([1.5, 1.5], [-0.25, -0.25]);
+    let poster = MeshData::quad([v(-1.2, 0.8, -2.99), v(1.2, 0.8, -2.99), v(1.2, 2.4, -2.99), v(-1.2, 2.4, -2.99)])
+        .with_uv_transform([1.5, 1.5], [-0.25, -0.25]);
     let cube = MeshData::cuboid(v(0.6, 0.0, -0.4), v(1.6, 1.0, 0.6));
-    let part = |data, material| PrimitiveDesc {
-        data,
-        material: Some(material),
-        topology: Topology::Triangles,
-    };
+    let part = |data, material| PrimitiveDesc { data, material: Some(material), topology: Topology::Triangles };
     let room = b.add_mesh(
         "room",
         &[

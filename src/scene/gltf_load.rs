@@ -19,9 +19,7 @@ use gltf::json::mesh::Semantic as JsonSemantic;
 use gltf::json::validation::Checked;
 use gltf::mesh::{Mode, Semantic};
 
-use super::{
-    Camera, Material, PunctualKind, PunctualLight, Sampler, Scene, Texture, Triangle, Vertex, Wrap,
-};
+use super::{Camera, Material, PunctualKind, PunctualLight, Sampler, Scene, Texture, Triangle, Vertex, Wrap};
 
 /// Why a glTF file could not be turned into a [`Scene`]. Each message names the file
 /// (or "in-memory glTF") and the object at fault.
@@ -46,76 +44,31 @@ pub enum SceneError {
     },
 
     #[error("{file}: buffer {buffer} holds {actual} bytes, fewer than its byteLength {declared}")]
-    TruncatedBuffer {
-        file: String,
-        buffer: usize,
-        declared: usize,
-        actual: usize,
-    },
+    TruncatedBuffer { file: String, buffer: usize, declared: usize, actual: usize },
 
     #[error("{file}: buffer view {view} spans bytes {start}..{end}, beyond buffer {buffer} of {buffer_len} bytes")]
-    ViewOutOfBounds {
-        file: String,
-        view: usize,
-        buffer: usize,
-        start: usize,
-        end: usize,
-        buffer_len: usize,
-    },
+    ViewOutOfBounds { file: String, view: usize, buffer: usize, start: usize, end: usize, buffer_len: usize },
 
     #[error("{file}: accessor {accessor}: {reason}")]
-    InvalidAccessor {
-        file: String,
-        accessor: usize,
-        reason: String,
-    },
+    InvalidAccessor { file: String, accessor: usize, reason: String },
 
     #[error("{file}: mesh {mesh} primitive {primitive} has no POSITION attribute")]
-    MissingPosition {
-        file: String,
-        mesh: String,
-        primitive: usize,
-    },
+    MissingPosition { file: String, mesh: String, primitive: usize },
 
     #[error("{file}: mesh {mesh} primitive {primitive}: vertex index {index} is out of range (the primitive has {vertex_count} vertices)")]
-    IndexOutOfRange {
-        file: String,
-        mesh: String,
-        primitive: usize,
-        index: u32,
-        vertex_count: usize,
-    },
+    IndexOutOfRange { file: String, mesh: String, primitive: usize, index: u32, vertex_count: usize },
 
     #[error("{file}: mesh {mesh} primitive {primitive}: vertex {vertex} has the non-finite world position {position}")]
-    NonFinitePosition {
-        file: String,
-        mesh: String,
-        primitive: usize,
-        vertex: usize,
-        position: Vec3,
-    },
+    NonFinitePosition { file: String, mesh: String, primitive: usize, vertex: usize, position: Vec3 },
 
     #[error("{file}: {what} refers to the external URI \"{uri}\", but the glTF was loaded from memory without a base directory (only data URIs and the GLB BIN chunk can be used)")]
-    ExternalUri {
-        file: String,
-        what: String,
-        uri: String,
-    },
+    ExternalUri { file: String, what: String, uri: String },
 
     #[error("{file}: {what} has an unusable URI \"{uri}\": {reason}")]
-    BadUri {
-        file: String,
-        what: String,
-        uri: String,
-        reason: String,
-    },
+    BadUri { file: String, what: String, uri: String, reason: String },
 
     #[error("{file}: image {image}: {reason}")]
-    Image {
-        file: String,
-        image: String,
-        reason: String,
-    },
+    Image { file: String, image: String, reason: String },
 
     #[error("{file}: invalid node hierarchy: {reason}")]
     BadHierarchy { file: String, reason: String },
@@ -124,10 +77,7 @@ pub enum SceneError {
     NoTriangles { file: String, warnings: Vec<String> },
 
     #[error("no camera named \"{name}\"; {}", camera_list(.available))]
-    NoSuchCamera {
-        name: String,
-        available: Vec<String>,
-    },
+    NoSuchCamera { name: String, available: Vec<String> },
 
     #[error("{file}: the glTF reader panicked (malformed input): {message}")]
     Panic { file: String, message: String },
@@ -156,11 +106,8 @@ type Result<T> = std::result::Result<T, SceneError>;
 /// a `.glb` file.
 pub fn load_gltf(path: &Path) -> Result<Scene> {
     let file = path.display().to_string();
-    let bytes = std::fs::read(path).map_err(|source| SceneError::Io {
-        file: file.clone(),
-        what: "the file".into(),
-        source,
-    })?;
+    let bytes =
+        std::fs::read(path).map_err(|source| SceneError::Io { file: file.clone(), what: "the file".into(), source })?;
     let base = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p,
         _ => Path::new("."),
@@ -192,12 +139,8 @@ fn load_guarded(bytes: &[u8], base: Option<&Path>, file: String) -> Result<Scene
 }
 
 fn load(bytes: &[u8], base: Option<&Path>, file: &str) -> Result<Scene> {
-    let gltf_err = |source| SceneError::Gltf {
-        file: file.to_string(),
-        source,
-    };
-    let gltf::Gltf { document, blob } =
-        gltf::Gltf::from_slice_without_validation(bytes).map_err(gltf_err)?;
+    let gltf_err = |source| SceneError::Gltf { file: file.to_string(), source };
+    let gltf::Gltf { document, blob } = gltf::Gltf::from_slice_without_validation(bytes).map_err(gltf_err)?;
     check_before_validation(&document, file)?;
     let document = gltf::Document::from_json(document.into_json()).map_err(gltf_err)?;
     check_after_validation(&document, file)?;
@@ -230,15 +173,8 @@ fn mesh_label(mesh: &gltf::Mesh) -> String {
 }
 
 /// A problem in the JSON reported like the gltf crate's own validation errors.
-fn json_error(
-    file: &str,
-    path: gltf::json::Path,
-    error: gltf::json::validation::Error,
-) -> SceneError {
-    SceneError::Gltf {
-        file: file.to_string(),
-        source: gltf::Error::Validation(vec![(path, error)]),
-    }
+fn json_error(file: &str, path: gltf::json::Path, error: gltf::json::validation::Error) -> SceneError {
+    SceneError::Gltf { file: file.to_string(), source: gltf::Error::Validation(vec![(path, error)]) }
 }
 
 /// Checks the JSON alone, before the gltf crate's validation: a missing POSITION gets
@@ -254,11 +190,7 @@ fn check_before_validation(doc: &gltf::Document, file: &str) -> Result<()> {
                     Some(name) => format!("\"{name}\" (#{m})"),
                     None => format!("#{m}"),
                 };
-                return Err(SceneError::MissingPosition {
-                    file: file.to_string(),
-                    mesh: label,
-                    primitive: p,
-                });
+                return Err(SceneError::MissingPosition { file: file.to_string(), mesh: label, primitive: p });
             };
             if accessor.value() >= root.accessors.len() {
                 let path = gltf::json::Path::new()
@@ -268,11 +200,7 @@ fn check_before_validation(doc: &gltf::Document, file: &str) -> Result<()> {
                     .index(p)
                     .field("attributes")
                     .key("POSITION");
-                return Err(json_error(
-                    file,
-                    path,
-                    gltf::json::validation::Error::IndexOutOfBounds,
-                ));
+                return Err(json_error(file, path, gltf::json::validation::Error::IndexOutOfBounds));
             }
         }
     }
@@ -294,14 +222,10 @@ fn check_after_validation(doc: &gltf::Document, file: &str) -> Result<()> {
     for (i, camera) in root.cameras.iter().enumerate() {
         let path = gltf::json::Path::new().field("cameras").index(i);
         match camera.type_ {
-            Checked::Valid(gltf::json::camera::Type::Perspective)
-                if camera.perspective.is_none() =>
-            {
+            Checked::Valid(gltf::json::camera::Type::Perspective) if camera.perspective.is_none() => {
                 return Err(json_error(file, path.field("perspective"), Missing));
             }
-            Checked::Valid(gltf::json::camera::Type::Orthographic)
-                if camera.orthographic.is_none() =>
-            {
+            Checked::Valid(gltf::json::camera::Type::Orthographic) if camera.orthographic.is_none() => {
                 return Err(json_error(file, path.field("orthographic"), Missing));
             }
             _ => {}
@@ -323,10 +247,9 @@ fn load_buffers(
     for buffer in doc.buffers() {
         let what = format!("buffer {}", buffer.index());
         let data = match buffer.source() {
-            gltf::buffer::Source::Bin => blob.take().ok_or_else(|| SceneError::Gltf {
-                file: file.to_string(),
-                source: gltf::Error::MissingBlob,
-            })?,
+            gltf::buffer::Source::Bin => blob
+                .take()
+                .ok_or_else(|| SceneError::Gltf { file: file.to_string(), source: gltf::Error::MissingBlob })?,
             gltf::buffer::Source::Uri(uri) => read_uri(uri, base, file, &what)?,
         };
         if data.len() < buffer.length() {
@@ -361,11 +284,7 @@ fn read_uri(uri: &str, base: Option<&Path>, file: &str, what: &str) -> Result<Ve
     }
     let relative = external_path(uri).map_err(bad_uri)?;
     let Some(base) = base else {
-        return Err(SceneError::ExternalUri {
-            file: file.to_string(),
-            what: what.to_string(),
-            uri: uri.to_string(),
-        });
+        return Err(SceneError::ExternalUri { file: file.to_string(), what: what.to_string(), uri: uri.to_string() });
     };
     let path = base.join(relative);
     std::fs::read(&path).map_err(|source| SceneError::Io {
@@ -380,25 +299,17 @@ fn decode_data_uri(rest: &str) -> std::result::Result<Vec<u8>, String> {
     if !header.ends_with(";base64") {
         return Err("only base64 data URIs are supported".into());
     }
-    BASE64
-        .decode(payload.trim())
-        .map_err(|e| format!("bad base64: {e}"))
+    BASE64.decode(payload.trim()).map_err(|e| format!("bad base64: {e}"))
 }
 
 /// The file path a non-data URI names: relative (percent-decoded) or `file:`.
 fn external_path(uri: &str) -> std::result::Result<PathBuf, String> {
-    if let Some(rest) = uri
-        .strip_prefix("file://")
-        .or_else(|| uri.strip_prefix("file:"))
-    {
+    if let Some(rest) = uri.strip_prefix("file://").or_else(|| uri.strip_prefix("file:")) {
         return Ok(PathBuf::from(percent_decode(rest)));
     }
     // RFC 3986 scheme: letters, digits, '+', '-', '.' before the first ':'.
     if let Some((scheme, _)) = uri.split_once(':') {
-        let is_scheme = !scheme.is_empty()
-            && scheme
-                .chars()
-                .all(|c| c.is_ascii_alphanumeric() || "+-.".contains(c));
+        let is_scheme = !scheme.is_empty() && scheme.chars().all(|c| c.is_ascii_alphanumeric() || "+-.".contains(c));
         if is_scheme {
             return Err(format!("unsupported URI scheme \"{scheme}:\""));
         }
@@ -411,9 +322,7 @@ fn percent_decode(s: &str) -> String {
     let mut out = Vec::with_capacity(bytes.len());
     let mut i = 0;
     while i < bytes.len() {
-        let hex = bytes
-            .get(i + 1..i + 3)
-            .and_then(|h| std::str::from_utf8(h).ok());
+        let hex = bytes.get(i + 1..i + 3).and_then(|h| std::str::from_utf8(h).ok());
         match (bytes[i], hex.and_then(|h| u8::from_str_radix(h, 16).ok())) {
             (b'%', Some(byte)) => {
                 out.push(byte);
@@ -452,11 +361,8 @@ fn check_views(doc: &gltf::Document, file: &str) -> Result<()> {
 
 fn check_accessors(doc: &gltf::Document, file: &str) -> Result<()> {
     for accessor in doc.accessors() {
-        let invalid = |reason: String| SceneError::InvalidAccessor {
-            file: file.to_string(),
-            accessor: accessor.index(),
-            reason,
-        };
+        let invalid =
+            |reason: String| SceneError::InvalidAccessor { file: file.to_string(), accessor: accessor.index(), reason };
         let size = accessor.size();
         if accessor.count() == 0 {
             return Err(invalid("count is 0".into()));
@@ -476,19 +382,11 @@ fn check_accessors(doc: &gltf::Document, file: &str) -> Result<()> {
         }
         if let Some(sparse) = accessor.sparse() {
             if sparse.count() == 0 || sparse.count() > accessor.count() {
-                return Err(invalid(format!(
-                    "sparse count {} is out of range",
-                    sparse.count()
-                )));
+                return Err(invalid(format!("sparse count {} is out of range", sparse.count())));
             }
             let indices = sparse.indices();
-            check_fits(
-                &indices.view(),
-                indices.offset(),
-                sparse.count(),
-                indices.index_type().size(),
-            )
-            .map_err(|r| invalid(format!("sparse indices {r}")))?;
+            check_fits(&indices.view(), indices.offset(), sparse.count(), indices.index_type().size())
+                .map_err(|r| invalid(format!("sparse indices {r}")))?;
             let values = sparse.values();
             check_fits(&values.view(), values.offset(), sparse.count(), size)
                 .map_err(|r| invalid(format!("sparse values {r}")))?;
@@ -501,12 +399,7 @@ fn check_accessors(doc: &gltf::Document, file: &str) -> Result<()> {
 const MAX_SPARSE_ONLY_COUNT: usize = 1 << 26;
 
 /// `count` elements of `size` bytes at `offset`, `byteStride` apart, must lie in `view`.
-fn check_fits(
-    view: &gltf::buffer::View,
-    offset: usize,
-    count: usize,
-    size: usize,
-) -> std::result::Result<(), String> {
+fn check_fits(view: &gltf::buffer::View, offset: usize, count: usize, size: usize) -> std::result::Result<(), String> {
     let stride = view.stride().unwrap_or(size);
     if stride < size {
         return Err(format!(
@@ -514,10 +407,7 @@ fn check_fits(
             view.index()
         ));
     }
-    let end = stride
-        .checked_mul(count - 1)
-        .and_then(|n| n.checked_add(size))
-        .and_then(|n| n.checked_add(offset));
+    let end = stride.checked_mul(count - 1).and_then(|n| n.checked_add(size)).and_then(|n| n.checked_add(offset));
     match end {
         Some(end) if end <= view.length() => Ok(()),
         _ => Err(format!(
@@ -580,10 +470,7 @@ impl Loader<'_> {
 
     fn finish(self) -> Result<Scene> {
         if self.scene.triangles.is_empty() {
-            return Err(SceneError::NoTriangles {
-                file: self.file.to_string(),
-                warnings: self.scene.warnings,
-            });
+            return Err(SceneError::NoTriangles { file: self.file.to_string(), warnings: self.scene.warnings });
         }
         Ok(self.scene)
     }
@@ -601,9 +488,7 @@ impl Loader<'_> {
 
     fn material(&mut self, m: &gltf::Material) -> Result<Material> {
         let index = m.index().unwrap_or(0);
-        let name = m
-            .name()
-            .map_or_else(|| format!("material {index}"), str::to_string);
+        let name = m.name().map_or_else(|| format!("material {index}"), str::to_string);
         let pbr = m.pbr_metallic_roughness();
         let base_color_texture = match pbr.base_color_texture() {
             Some(info) => Some(self.colour_texture(&info, &name, "baseColorTexture")?),
@@ -628,12 +513,7 @@ impl Loader<'_> {
     }
 
     /// A base colour or emissive texture: colour data, so sRGB-encoded.
-    fn colour_texture(
-        &mut self,
-        info: &gltf::texture::Info,
-        material: &str,
-        slot: &str,
-    ) -> Result<u32> {
+    fn colour_texture(&mut self, info: &gltf::texture::Info, material: &str, slot: &str) -> Result<u32> {
         if info.tex_coord() != 0 {
             self.warn(format!(
                 "material \"{material}\": {slot} uses TEXCOORD_{}; only TEXCOORD_0 is loaded",
@@ -682,9 +562,7 @@ impl Loader<'_> {
                 let buffer = &self.buffers[view.buffer().index()];
                 buffer[view.offset()..view.offset() + view.length()].to_vec()
             }
-            gltf::image::Source::Uri { uri, .. } => {
-                read_uri(uri, self.base, self.file, &format!("image {label}"))?
-            }
+            gltf::image::Source::Uri { uri, .. } => read_uri(uri, self.base, self.file, &format!("image {label}"))?,
         };
         let decoded = image::load_from_memory(&bytes).map_err(|e| SceneError::Image {
             file: self.file.to_string(),
@@ -692,11 +570,8 @@ impl Loader<'_> {
             reason: e.to_string(),
         })?;
         let rgba = decoded.to_rgba8();
-        let decoded = std::rc::Rc::new(DecodedImage {
-            width: rgba.width(),
-            height: rgba.height(),
-            rgba8: rgba.into_raw(),
-        });
+        let decoded =
+            std::rc::Rc::new(DecodedImage { width: rgba.width(), height: rgba.height(), rgba8: rgba.into_raw() });
         self.images[image.index()] = Some(decoded.clone());
         Ok(decoded)
     }
@@ -724,11 +599,8 @@ impl Loader<'_> {
             None => doc.nodes().filter(|n| parents[n.index()] == 0).collect(),
         };
         let max_depth = doc.nodes().len();
-        let mut stack: Vec<(gltf::Node, Mat4, usize)> = roots
-            .into_iter()
-            .rev()
-            .map(|n| (n, Mat4::IDENTITY, 0))
-            .collect();
+        let mut stack: Vec<(gltf::Node, Mat4, usize)> =
+            roots.into_iter().rev().map(|n| (n, Mat4::IDENTITY, 0)).collect();
         while let Some((node, parent, depth)) = stack.pop() {
             if depth >= max_depth {
                 return Err(self.bad_hierarchy(format!("node {} is part of a cycle", node.index())));
@@ -736,12 +608,7 @@ impl Loader<'_> {
             let world = parent * Mat4::from_cols_array_2d(&node.transform().matrix());
             self.visit(&node, world)?;
             let children: Vec<gltf::Node> = node.children().collect();
-            stack.extend(
-                children
-                    .into_iter()
-                    .rev()
-                    .map(|child| (child, world, depth + 1)),
-            );
+            stack.extend(children.into_iter().rev().map(|child| (child, world, depth + 1)));
         }
         Ok(())
     }
@@ -754,9 +621,7 @@ impl Loader<'_> {
             for child in node.children() {
                 parents[child.index()] += 1;
                 if parents[child.index()] > 1 {
-                    return Err(
-                        self.bad_hierarchy(format!("node {} has several parents", child.index()))
-                    );
+                    return Err(self.bad_hierarchy(format!("node {} has several parents", child.index())));
                 }
             }
         }
@@ -764,19 +629,13 @@ impl Loader<'_> {
     }
 
     fn bad_hierarchy(&self, reason: String) -> SceneError {
-        SceneError::BadHierarchy {
-            file: self.file.to_string(),
-            reason,
-        }
+        SceneError::BadHierarchy { file: self.file.to_string(), reason }
     }
 
     fn visit(&mut self, node: &gltf::Node, world: Mat4) -> Result<()> {
         if let Some(mesh) = node.mesh() {
             if node.skin().is_some() {
-                self.warn(format!(
-                    "node {}: skinning ignored, mesh drawn in bind pose",
-                    node.index()
-                ));
+                self.warn(format!("node {}: skinning ignored, mesh drawn in bind pose", node.index()));
             }
             for primitive in mesh.primitives() {
                 self.primitive(&mesh, &primitive, world)?;
@@ -793,24 +652,11 @@ impl Loader<'_> {
 
     // --- geometry
 
-    fn primitive(
-        &mut self,
-        mesh: &gltf::Mesh,
-        primitive: &gltf::Primitive,
-        world: Mat4,
-    ) -> Result<()> {
-        let label = PrimitiveLabel {
-            mesh: mesh_label(mesh),
-            primitive: primitive.index(),
-        };
+    fn primitive(&mut self, mesh: &gltf::Mesh, primitive: &gltf::Primitive, world: Mat4) -> Result<()> {
+        let label = PrimitiveLabel { mesh: mesh_label(mesh), primitive: primitive.index() };
         let mode = primitive.mode();
-        if !matches!(
-            mode,
-            Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan
-        ) {
-            self.warn(format!(
-                "{label}: skipped a {mode:?} primitive (only triangles are rendered)"
-            ));
+        if !matches!(mode, Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan) {
+            self.warn(format!("{label}: skipped a {mode:?} primitive (only triangles are rendered)"));
             return Ok(());
         }
         let data = self.read_primitive(primitive, &label)?;
@@ -818,31 +664,17 @@ impl Loader<'_> {
         self.emit(&data, world, material, &label)
     }
 
-    fn read_primitive(
-        &mut self,
-        primitive: &gltf::Primitive,
-        label: &PrimitiveLabel,
-    ) -> Result<PrimitiveData> {
+    fn read_primitive(&mut self, primitive: &gltf::Primitive, label: &PrimitiveLabel) -> Result<PrimitiveData> {
         let buffers = self.buffers;
         let reader = primitive.reader(|b| buffers.get(b.index()).map(Vec::as_slice));
-        let unreadable =
-            |a: gltf::Accessor| self.invalid_accessor(&a, label, "data cannot be read");
+        let unreadable = |a: gltf::Accessor| self.invalid_accessor(&a, label, "data cannot be read");
 
-        let position =
-            primitive
-                .get(&Semantic::Positions)
-                .ok_or_else(|| SceneError::MissingPosition {
-                    file: self.file.to_string(),
-                    mesh: label.mesh.clone(),
-                    primitive: label.primitive,
-                })?;
-        self.expect_type(
-            &position,
-            label,
-            "POSITION",
-            Dimensions::Vec3,
-            &[DataType::F32],
-        )?;
+        let position = primitive.get(&Semantic::Positions).ok_or_else(|| SceneError::MissingPosition {
+            file: self.file.to_string(),
+            mesh: label.mesh.clone(),
+            primitive: label.primitive,
+        })?;
+        self.expect_type(&position, label, "POSITION", Dimensions::Vec3, &[DataType::F32])?;
         let positions: Vec<Vec3> = match reader.read_positions() {
             Some(it) => it.map(Vec3::from).collect(),
             None => return Err(unreadable(position)),
@@ -853,13 +685,7 @@ impl Loader<'_> {
             Some(a) => {
                 self.expect_type(&a, label, "NORMAL", Dimensions::Vec3, &[DataType::F32])?;
                 self.expect_count(&a, label, "NORMAL", vertex_count)?;
-                Some(
-                    reader
-                        .read_normals()
-                        .ok_or_else(|| unreadable(a))?
-                        .map(Vec3::from)
-                        .collect(),
-                )
+                Some(reader.read_normals().ok_or_else(|| unreadable(a))?.map(Vec3::from).collect())
             }
             None => None,
         };
@@ -877,11 +703,7 @@ impl Loader<'_> {
             Some(a) => {
                 let types = [DataType::U8, DataType::U16, DataType::U32];
                 self.expect_type(&a, label, "indices", Dimensions::Scalar, &types)?;
-                reader
-                    .read_indices()
-                    .ok_or_else(|| unreadable(a))?
-                    .into_u32()
-                    .collect()
+                reader.read_indices().ok_or_else(|| unreadable(a))?.into_u32().collect()
             }
             None => (0..vertex_count as u32).collect(),
         };
@@ -896,25 +718,12 @@ impl Loader<'_> {
         }
         let mode = primitive.mode();
         if mode == Mode::Triangles && !indices.len().is_multiple_of(3) {
-            self.warn(format!(
-                "{label}: ignored {} trailing indices",
-                indices.len() % 3
-            ));
+            self.warn(format!("{label}: ignored {} trailing indices", indices.len() % 3));
         }
-        Ok(PrimitiveData {
-            positions,
-            normals,
-            uvs,
-            triangles: assemble_triangles(mode, &indices),
-        })
+        Ok(PrimitiveData { positions, normals, uvs, triangles: assemble_triangles(mode, &indices) })
     }
 
-    fn invalid_accessor(
-        &self,
-        accessor: &gltf::Accessor,
-        label: &PrimitiveLabel,
-        reason: &str,
-    ) -> SceneError {
+    fn invalid_accessor(&self, accessor: &gltf::Accessor, label: &PrimitiveLabel, reason: &str) -> SceneError {
         SceneError::InvalidAccessor {
             file: self.file.to_string(),
             accessor: accessor.index(),
@@ -951,33 +760,20 @@ impl Loader<'_> {
         if accessor.count() == count {
             return Ok(());
         }
-        let reason = format!(
-            "{semantic} has {} elements but POSITION has {count}",
-            accessor.count()
-        );
+        let reason = format!("{semantic} has {} elements but POSITION has {count}", accessor.count());
         Err(self.invalid_accessor(accessor, label, &reason))
     }
 
     /// Appends one primitive instance in world space. Vertices with a usable stored normal
     /// are shared between triangles; a vertex without one (no NORMAL attribute, or a zero /
     /// NaN normal) is duplicated per triangle with that triangle's face normal.
-    fn emit(
-        &mut self,
-        data: &PrimitiveData,
-        world: Mat4,
-        material: u32,
-        label: &PrimitiveLabel,
-    ) -> Result<()> {
+    fn emit(&mut self, data: &PrimitiveData, world: Mat4, material: u32, label: &PrimitiveLabel) -> Result<()> {
         let normal_matrix = Mat3::from_mat4(world).inverse().transpose();
         // A mirroring transform turns counter-clockwise into clockwise: swap two corners so
         // that the geometric front (CCW) stays on the side the normals point to.
         let mirrored = world.determinant() < 0.0;
 
-        let positions: Vec<Vec3> = data
-            .positions
-            .iter()
-            .map(|&p| world.transform_point3(p))
-            .collect();
+        let positions: Vec<Vec3> = data.positions.iter().map(|&p| world.transform_point3(p)).collect();
         if let Some(vertex) = positions.iter().position(|p| !p.is_finite()) {
             return Err(SceneError::NonFinitePosition {
                 file: self.file.to_string(),
@@ -988,21 +784,14 @@ impl Loader<'_> {
             });
         }
         let normals: Vec<Option<Vec3>> = match &data.normals {
-            Some(ns) => ns
-                .iter()
-                .map(|&n| (normal_matrix * n).try_normalize())
-                .collect(),
+            Some(ns) => ns.iter().map(|&n| (normal_matrix * n).try_normalize()).collect(),
             None => vec![None; positions.len()],
         };
         let uv = |i: usize| data.uvs.as_ref().map_or(Vec2::ZERO, |uvs| uvs[i]);
 
         let vertices = &mut self.scene.vertices;
         let mut push = |position: Vec3, normal: Vec3, uv: Vec2| {
-            vertices.push(Vertex {
-                position,
-                normal,
-                uv,
-            });
+            vertices.push(Vertex { position, normal, uv });
             vertices.len() as u32 - 1
         };
         let mut shared = vec![u32::MAX; positions.len()];
@@ -1030,9 +819,7 @@ impl Loader<'_> {
             self.scene.triangles.push(Triangle { indices, material });
         }
         if degenerate > 0 {
-            self.warn(format!(
-                "{label}: skipped {degenerate} degenerate (zero-area) triangles"
-            ));
+            self.warn(format!("{label}: skipped {degenerate} degenerate (zero-area) triangles"));
         }
         Ok(())
     }
@@ -1040,77 +827,49 @@ impl Loader<'_> {
     // --- lights and cameras
 
     fn light(&mut self, node: &gltf::Node, light: &gltf::khr_lights_punctual::Light, world: Mat4) {
-        let name = light
-            .name()
-            .or(node.name())
-            .map_or_else(|| format!("light {}", light.index()), str::to_string);
+        let name = light.name().or(node.name()).map_or_else(|| format!("light {}", light.index()), str::to_string);
         let kind = match light.kind() {
             gltf::khr_lights_punctual::Kind::Point => PunctualKind::Point,
-            gltf::khr_lights_punctual::Kind::Spot {
-                inner_cone_angle,
-                outer_cone_angle,
-            } => PunctualKind::Spot {
-                inner_cone: inner_cone_angle,
-                outer_cone: outer_cone_angle,
-            },
+            gltf::khr_lights_punctual::Kind::Spot { inner_cone_angle, outer_cone_angle } => {
+                PunctualKind::Spot { inner_cone: inner_cone_angle, outer_cone: outer_cone_angle }
+            }
             gltf::khr_lights_punctual::Kind::Directional => {
-                self.warn(format!(
-                    "light \"{name}\": directional lights are not supported yet; skipped"
-                ));
+                self.warn(format!("light \"{name}\": directional lights are not supported yet; skipped"));
                 return;
             }
         };
         let position = world.transform_point3(Vec3::ZERO);
         let intensity = Vec3::from(light.color()) * light.intensity();
         if !position.is_finite() || !intensity.is_finite() {
-            self.warn(format!(
-                "light \"{name}\": non-finite position or intensity; skipped"
-            ));
+            self.warn(format!("light \"{name}\": non-finite position or intensity; skipped"));
             return;
         }
         // A spot under a degenerate (zero-scale) transform has no direction; keep -Z.
-        let direction = world
-            .transform_vector3(Vec3::NEG_Z)
-            .try_normalize()
-            .unwrap_or(Vec3::NEG_Z);
-        self.scene.punctual_lights.push(PunctualLight {
-            name,
-            position,
-            direction,
-            intensity,
-            kind,
-        });
+        let direction = world.transform_vector3(Vec3::NEG_Z).try_normalize().unwrap_or(Vec3::NEG_Z);
+        self.scene.punctual_lights.push(PunctualLight { name, position, direction, intensity, kind });
     }
 
     fn camera(&mut self, node: &gltf::Node, camera: &gltf::Camera, world: Mat4) {
-        let name = camera.name().or(node.name()).map_or_else(
-            || format!("camera {}", self.scene.cameras.len()),
-            str::to_string,
-        );
+        let name = camera
+            .name()
+            .or(node.name())
+            .map_or_else(|| format!("camera {}", self.scene.cameras.len()), str::to_string);
         let yfov = match camera.projection() {
             gltf::camera::Projection::Perspective(p) => p.yfov(),
             gltf::camera::Projection::Orthographic(_) => {
-                self.warn(format!(
-                    "camera \"{name}\": orthographic cameras are not supported; skipped"
-                ));
+                self.warn(format!("camera \"{name}\": orthographic cameras are not supported; skipped"));
                 return;
             }
         };
         if !(yfov > 0.0 && yfov < std::f32::consts::PI) {
-            self.warn(format!(
-                "camera \"{name}\": yfov {yfov} is not in (0, π); skipped"
-            ));
+            self.warn(format!("camera \"{name}\": yfov {yfov} is not in (0, π); skipped"));
             return;
         }
         let Some(camera_to_world) = without_scale(world) else {
             self.warn(format!("camera \"{name}\": degenerate transform; skipped"));
             return;
         };
-        self.scene.cameras.push(Camera {
-            name,
-            camera_to_world,
-            yfov,
-        });
+        self.scene.cameras.push(Camera { name, camera_to_world, yfov });
     }
 }
 
@@ -1123,8 +882,7 @@ fn without_scale(m: Mat4) -> Option<Mat4> {
     let y = (y_in - z * z.dot(y_in)).try_normalize()?;
     let x = y.cross(z);
     let t = m.w_axis.truncate();
-    t.is_finite()
-        .then(|| Mat4::from_cols(x.extend(0.0), y.extend(0.0), z.extend(0.0), t.extend(1.0)))
+    t.is_finite().then(|| Mat4::from_cols(x.extend(0.0), y.extend(0.0), z.extend(0.0), t.extend(1.0)))
 }
 
 fn wrap(mode: gltf::texture::WrappingMode) -> Wrap {
@@ -1140,10 +898,7 @@ fn wrap(mode: gltf::texture::WrappingMode) -> Wrap {
 fn assemble_triangles(mode: Mode, indices: &[u32]) -> Vec<[u32; 3]> {
     let n = indices.len();
     match mode {
-        Mode::Triangles => indices
-            .chunks_exact(3)
-            .map(|c| [c[0], c[1], c[2]])
-            .collect(),
+        Mode::Triangles => indices.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect(),
         Mode::TriangleStrip => (0..n.saturating_sub(2))
             .map(|i| {
                 let [a, b, c] = [indices[i], indices[i + 1], indices[i + 2]];
@@ -1154,9 +909,7 @@ fn assemble_triangles(mode: Mode, indices: &[u32]) -> Vec<[u32; 3]> {
                 }
             })
             .collect(),
-        Mode::TriangleFan => (1..n.saturating_sub(1))
-            .map(|i| [indices[0], indices[i], indices[i + 1]])
-            .collect(),
+        Mode::TriangleFan => (1..n.saturating_sub(1)).map(|i| [indices[0], indices[i], indices[i + 1]]).collect(),
         _ => Vec::new(),
     }
 }

@@ -126,17 +126,8 @@ impl Camera {
         let back = (eye - target).normalize();
         let right = Vec3::Y.cross(back).try_normalize().unwrap_or(Vec3::X);
         let up = back.cross(right);
-        let camera_to_world = Mat4::from_cols(
-            right.extend(0.0),
-            up.extend(0.0),
-            back.extend(0.0),
-            eye.extend(1.0),
-        );
-        Self {
-            name: name.into(),
-            camera_to_world,
-            yfov,
-        }
+        let camera_to_world = Mat4::from_cols(right.extend(0.0), up.extend(0.0), back.extend(0.0), eye.extend(1.0));
+        Self { name: name.into(), camera_to_world, yfov }
     }
 
     /// A camera on +Z of the bounds looking at their centre, the whole box in view.
@@ -145,12 +136,7 @@ impl Camera {
         let radius = ((max - min).length() * 0.5).max(1e-3);
         let yfov = 45f32.to_radians();
         let distance = radius / (yfov * 0.5).sin();
-        Self::look_at(
-            "default framing camera",
-            center + Vec3::new(0.0, 0.0, distance),
-            center,
-            yfov,
-        )
+        Self::look_at("default framing camera", center + Vec3::new(0.0, 0.0, distance), center, yfov)
     }
 }
 
@@ -183,19 +169,12 @@ impl Scene {
     /// The camera named `name`, else the file's first, else one framing the scene.
     pub fn camera(&self, name: Option<&str>) -> Result<Camera, SceneError> {
         match name {
-            Some(n) => self
-                .cameras
-                .iter()
-                .find(|c| c.name == n)
-                .cloned()
-                .ok_or_else(|| SceneError::NoSuchCamera {
-                    name: n.to_string(),
-                    available: self.cameras.iter().map(|c| c.name.clone()).collect(),
-                }),
+            Some(n) => self.cameras.iter().find(|c| c.name == n).cloned().ok_or_else(|| SceneError::NoSuchCamera {
+                name: n.to_string(),
+                available: self.cameras.iter().map(|c| c.name.clone()).collect(),
+            }),
             None => Ok(self.cameras.first().cloned().unwrap_or_else(|| {
-                let (lo, hi) = self
-                    .bounds()
-                    .unwrap_or((Vec3::splat(-1.0), Vec3::splat(1.0)));
+                let (lo, hi) = self.bounds().unwrap_or((Vec3::splat(-1.0), Vec3::splat(1.0)));
                 Camera::framing(lo, hi)
             })),
         }

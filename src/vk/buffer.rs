@@ -41,55 +41,34 @@ impl Buffer {
         let device = ctx.device();
         let raw = unsafe {
             device.create_buffer(
-                &vk::BufferCreateInfo::default()
-                    .size(size)
-                    .usage(usage)
-                    .sharing_mode(vk::SharingMode::EXCLUSIVE),
+                &vk::BufferCreateInfo::default().size(size).usage(usage).sharing_mode(vk::SharingMode::EXCLUSIVE),
                 None,
             )
         }
         .with_context(|| format!("vkCreateBuffer failed for {name} ({size} bytes)"))?;
         let requirements = unsafe { device.get_buffer_memory_requirements(raw) };
-        let allocation = ctx
-            .inner
-            .allocator
-            .lock()
-            .unwrap()
-            .allocate(&AllocationCreateDesc {
-                name,
-                requirements,
-                location,
-                linear: true,
-                allocation_scheme: AllocationScheme::GpuAllocatorManaged,
-            });
+        let allocation = ctx.inner.allocator.lock().unwrap().allocate(&AllocationCreateDesc {
+            name,
+            requirements,
+            location,
+            linear: true,
+            allocation_scheme: AllocationScheme::GpuAllocatorManaged,
+        });
         let allocation = match allocation {
             Ok(a) => a,
             Err(e) => {
                 unsafe { device.destroy_buffer(raw, None) };
-                return Err(anyhow!(
-                    "out of GPU memory allocating {name} ({:.1} MiB): {e}",
-                    size as f64 / 1048576.0
-                ));
+                return Err(anyhow!("out of GPU memory allocating {name} ({:.1} MiB): {e}", size as f64 / 1048576.0));
             }
         };
         unsafe { device.bind_buffer_memory(raw, allocation.memory(), allocation.offset()) }?;
         let address = if usage.contains(vk::BufferUsageFlags::SHADER_DEVICE_ADDRESS) {
-            unsafe {
-                device
-                    .get_buffer_device_address(&vk::BufferDeviceAddressInfo::default().buffer(raw))
-            }
+            unsafe { device.get_buffer_device_address(&vk::BufferDeviceAddressInfo::default().buffer(raw)) }
         } else {
             0
         };
         ctx.name_object(raw, name);
-        Ok(Self {
-            ctx: ctx.inner.clone(),
-            raw,
-            allocation: Some(allocation),
-            size,
-            address,
-            name: name.to_string(),
-        })
+        Ok(Self { ctx: ctx.inner.clone(), raw, allocation: Some(allocation), size, address, name: name.to_string() })
     }
 
     /// A device-local storage buffer of `size` bytes, zero-filled.
@@ -99,16 +78,17 @@ impl Buffer {
         Ok(buffer)
     }
 
+    /// A device-local storage buffer of `size` bytes with every 32-bit word set to `word`.
+    pub fn filled(ctx: &Context, name: &str, size: u64, word: u32) -> Result<Self> {
+        let buffer = Self::create(ctx, name, size, STORAGE_USAGE, MemoryLocation::GpuOnly)?;
+        ctx.submit(|rec| rec.fill(&buffer, word))?;
+        Ok(buffer)
+    }
+
     /// A device-local storage buffer holding `data`.
     pub fn from_slice<T: Pod>(ctx: &Context, name: &str, data: &[T]) -> Result<Self> {
         let bytes: &[u8] = bytemuck::cast_slice(data);
-        let buffer = Self::create(
-            ctx,
-            name,
-            bytes.len() as u64,
-            STORAGE_USAGE,
-            MemoryLocation::GpuOnly,
-        )?;
+        let buffer = Self::create(ctx, name, bytes.len() as u64, STORAGE_USAGE, MemoryLocation::GpuOnly)?;
         buffer.write(ctx, data)?;
         Ok(buffer)
     }
@@ -146,12 +126,7 @@ impl Buffer {
     /// Copies the first `count` elements back to the host.
     pub fn read<T: Pod>(&self, ctx: &Context, count: usize) -> Result<Vec<T>> {
         let bytes = (count * std::mem::size_of::<T>()) as u64;
-        anyhow::ensure!(
-            bytes <= self.size,
-            "read of {bytes} bytes from {} ({} bytes)",
-            self.name,
-            self.size
-        );
+        anyhow::ensure!(bytes <= self.size, "read of {bytes} bytes from {} ({} bytes)", self.name, self.size);
         if count == 0 {
             return Ok(Vec::new());
         }
@@ -188,17 +163,12 @@ impl Buffer {
         let Some(a) = &self.allocation else {
             return Ok(());
         };
-        if a.memory_properties()
-            .contains(vk::MemoryPropertyFlags::HOST_COHERENT)
-        {
+        if a.memory_properties().contains(vk::MemoryPropertyFlags::HOST_COHERENT) {
             return Ok(());
         }
         let atom = ctx.info().non_coherent_atom_size;
         let start = a.offset() / atom * atom;
-        let range = [vk::MappedMemoryRange::default()
-            .memory(unsafe { a.memory() })
-            .offset(start)
-            .size(vk::WHOLE_SIZE)];
+        let range = [vk::MappedMemoryRange::default().memory(unsafe { a.memory() }).offset(start).size(vk::WHOLE_SIZE)];
         unsafe {
             if flush {
                 ctx.device().flush_mapped_memory_ranges(&range)?

@@ -34,9 +34,8 @@ pub fn groups_for(n: u32, local: u32) -> [u32; 3] {
 
 impl Recorder<'_> {
     fn barrier(&mut self) {
-        let stages = vk::PipelineStageFlags::COMPUTE_SHADER
-            | vk::PipelineStageFlags::TRANSFER
-            | vk::PipelineStageFlags::HOST;
+        let stages =
+            vk::PipelineStageFlags::COMPUTE_SHADER | vk::PipelineStageFlags::TRANSFER | vk::PipelineStageFlags::HOST;
         let barrier = vk::MemoryBarrier::default()
             .src_access_mask(vk::AccessFlags::SHADER_WRITE | vk::AccessFlags::TRANSFER_WRITE)
             .dst_access_mask(
@@ -60,44 +59,26 @@ impl Recorder<'_> {
     }
 
     pub fn fill_zero(&mut self, buffer: &Buffer) {
-        unsafe {
-            self.ctx
-                .device()
-                .cmd_fill_buffer(self.cb, buffer.raw, 0, vk::WHOLE_SIZE, 0)
-        };
+        self.fill(buffer, 0);
+    }
+
+    /// Sets every 32-bit word of `buffer` to `word`.
+    pub fn fill(&mut self, buffer: &Buffer, word: u32) {
+        unsafe { self.ctx.device().cmd_fill_buffer(self.cb, buffer.raw, 0, vk::WHOLE_SIZE, word) };
         self.barrier();
     }
 
     pub fn copy(&mut self, src: &Buffer, dst: &Buffer, bytes: u64) {
-        let region = [vk::BufferCopy {
-            src_offset: 0,
-            dst_offset: 0,
-            size: bytes,
-        }];
-        unsafe {
-            self.ctx
-                .device()
-                .cmd_copy_buffer(self.cb, src.raw, dst.raw, &region)
-        };
+        let region = [vk::BufferCopy { src_offset: 0, dst_offset: 0, size: bytes }];
+        unsafe { self.ctx.device().cmd_copy_buffer(self.cb, src.raw, dst.raw, &region) };
         self.barrier();
     }
 
     /// Runs `pipeline` over `groups` workgroups with `push` as its push constants.
-    pub fn dispatch<P: bytemuck::Pod>(
-        &mut self,
-        pipeline: &Pipeline,
-        set: &DescriptorSet,
-        push: &P,
-        groups: [u32; 3],
-    ) {
+    pub fn dispatch<P: bytemuck::Pod>(&mut self, pipeline: &Pipeline, set: &DescriptorSet, push: &P, groups: [u32; 3]) {
         let device = self.ctx.device();
         let bytes = bytemuck::bytes_of(push);
-        debug_assert_eq!(
-            bytes.len() as u32,
-            pipeline.push_size,
-            "push constants of {}",
-            pipeline.name
-        );
+        debug_assert_eq!(bytes.len() as u32, pipeline.push_size, "push constants of {}", pipeline.name);
         unsafe {
             device.cmd_bind_pipeline(self.cb, vk::PipelineBindPoint::COMPUTE, pipeline.raw);
             if set.raw != vk::DescriptorSet::null() {
@@ -111,13 +92,7 @@ impl Recorder<'_> {
                 );
             }
             if !bytes.is_empty() {
-                device.cmd_push_constants(
-                    self.cb,
-                    pipeline.layout,
-                    vk::ShaderStageFlags::COMPUTE,
-                    0,
-                    bytes,
-                );
+                device.cmd_push_constants(self.cb, pipeline.layout, vk::ShaderStageFlags::COMPUTE, 0, bytes);
             }
             device.cmd_dispatch(self.cb, groups[0], groups[1], groups[2]);
         }
@@ -126,10 +101,7 @@ impl Recorder<'_> {
 
     /// Opens a named pass: a debug label, and a timestamp when profiling.
     pub fn begin_pass(&mut self, name: &str) {
-        assert!(
-            self.open_pass.is_none(),
-            "pass {name} opened inside another pass"
-        );
+        assert!(self.open_pass.is_none(), "pass {name} opened inside another pass");
         if let Some(dbg) = &self.ctx.inner.debug_device {
             let cname = CString::new(name).unwrap_or_default();
             let label = vk::DebugUtilsLabelEXT::default().label_name(&cname);
@@ -162,19 +134,11 @@ impl Context {
     }
 
     /// As [`Context::submit`], with the passes timed into `profiler`.
-    pub fn submit_profiled<R>(
-        &self,
-        profiler: &mut Profiler,
-        record: impl FnOnce(&mut Recorder) -> R,
-    ) -> Result<R> {
+    pub fn submit_profiled<R>(&self, profiler: &mut Profiler, record: impl FnOnce(&mut Recorder) -> R) -> Result<R> {
         self.submit_inner(Some(profiler), record)
     }
 
-    fn submit_inner<R>(
-        &self,
-        profiler: Option<&mut Profiler>,
-        record: impl FnOnce(&mut Recorder) -> R,
-    ) -> Result<R> {
+    fn submit_inner<R>(&self, profiler: Option<&mut Profiler>, record: impl FnOnce(&mut Recorder) -> R) -> Result<R> {
         let device = self.device();
         let pool = self.inner.command_pool.lock().unwrap();
         let cb = unsafe {
@@ -190,16 +154,10 @@ impl Context {
             unsafe {
                 device.begin_command_buffer(
                     cb,
-                    &vk::CommandBufferBeginInfo::default()
-                        .flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT),
+                    &vk::CommandBufferBeginInfo::default().flags(vk::CommandBufferUsageFlags::ONE_TIME_SUBMIT),
                 )
             }?;
-            let mut rec = Recorder {
-                ctx: self,
-                cb,
-                profiler,
-                open_pass: None,
-            };
+            let mut rec = Recorder { ctx: self, cb, profiler, open_pass: None };
             if let Some(p) = rec.profiler.as_deref_mut() {
                 p.reset(self, cb);
             }
@@ -210,8 +168,7 @@ impl Context {
             let submit = [vk::SubmitInfo::default().command_buffers(&cbs)];
             {
                 let queue = self.inner.queue.lock().unwrap();
-                unsafe { device.queue_submit(*queue, &submit, fence) }
-                    .context("vkQueueSubmit failed")?;
+                unsafe { device.queue_submit(*queue, &submit, fence) }.context("vkQueueSubmit failed")?;
             }
             unsafe { device.wait_for_fences(&[fence], true, u64::MAX) }
                 .context("waiting for the GPU failed (device lost?)")?;

@@ -25,10 +25,7 @@ impl ContextOptions {
     /// Validation on when asked, or when `SHADOWGUIDE_VALIDATE=1`.
     pub fn from_cli(validate: bool, device: Option<String>) -> Self {
         let env = std::env::var("SHADOWGUIDE_VALIDATE").is_ok_and(|v| v == "1");
-        Self {
-            validate: validate || env,
-            device,
-        }
+        Self { validate: validate || env, device }
     }
 }
 
@@ -142,10 +139,8 @@ impl Drop for Inner {
     fn drop(&mut self) {
         unsafe {
             let _ = self.device.device_wait_idle();
-            self.device
-                .destroy_descriptor_pool(*self.descriptor_pool.get_mut().unwrap(), None);
-            self.device
-                .destroy_command_pool(*self.command_pool.get_mut().unwrap(), None);
+            self.device.destroy_descriptor_pool(*self.descriptor_pool.get_mut().unwrap(), None);
+            self.device.destroy_command_pool(*self.command_pool.get_mut().unwrap(), None);
             // The allocator frees its memory blocks through the device: drop it first.
             ManuallyDrop::drop(&mut self.allocator);
             self.device.destroy_device(None);
@@ -208,16 +203,13 @@ fn create_instance(entry: &ash::Entry, validate: bool, debug_utils: bool) -> Res
         .application_info(&app)
         .enabled_layer_names(&layers)
         .enabled_extension_names(&extensions);
-    unsafe { entry.create_instance(&info, None) }
-        .context("vkCreateInstance failed: is a Vulkan 1.2 driver installed?")
+    unsafe { entry.create_instance(&info, None) }.context("vkCreateInstance failed: is a Vulkan 1.2 driver installed?")
 }
 
 fn describe(instance: &ash::Instance, index: usize, pd: vk::PhysicalDevice) -> DeviceInfo {
     let mut subgroup = vk::PhysicalDeviceSubgroupProperties::default();
     let mut driver = vk::PhysicalDeviceDriverProperties::default();
-    let mut props2 = vk::PhysicalDeviceProperties2::default()
-        .push_next(&mut subgroup)
-        .push_next(&mut driver);
+    let mut props2 = vk::PhysicalDeviceProperties2::default().push_next(&mut subgroup).push_next(&mut driver);
     unsafe { instance.get_physical_device_properties2(pd, &mut props2) };
     let props = props2.properties;
     let limits = props.limits;
@@ -230,8 +222,7 @@ fn describe(instance: &ash::Instance, index: usize, pd: vk::PhysicalDevice) -> D
         .unwrap_or(0);
     let queue_family = compute_queue_family(instance, pd);
     let timestamp_valid_bits = queue_family
-        .map(|f| unsafe { instance.get_physical_device_queue_family_properties(pd) }[f as usize]
-            .timestamp_valid_bits)
+        .map(|f| unsafe { instance.get_physical_device_queue_family_properties(pd) }[f as usize].timestamp_valid_bits)
         .unwrap_or(0);
 
     let mut f12 = vk::PhysicalDeviceVulkan12Features::default();
@@ -246,21 +237,13 @@ fn describe(instance: &ash::Instance, index: usize, pd: vk::PhysicalDevice) -> D
     } else {
         None
     };
-    let cstr = |s: &[std::ffi::c_char]| {
-        unsafe { CStr::from_ptr(s.as_ptr()) }
-            .to_string_lossy()
-            .into_owned()
-    };
+    let cstr = |s: &[std::ffi::c_char]| unsafe { CStr::from_ptr(s.as_ptr()) }.to_string_lossy().into_owned();
     DeviceInfo {
         index,
         name: cstr(&props.device_name),
         device_type: props.device_type,
         api_version: props.api_version,
-        driver: format!(
-            "{} {}",
-            cstr(&driver.driver_name),
-            cstr(&driver.driver_info)
-        ),
+        driver: format!("{} {}", cstr(&driver.driver_name), cstr(&driver.driver_info)),
         max_storage_buffer_range: limits.max_storage_buffer_range,
         max_workgroup_invocations: limits.max_compute_work_group_invocations,
         max_workgroup_count: limits.max_compute_work_group_count,
@@ -275,10 +258,7 @@ fn describe(instance: &ash::Instance, index: usize, pd: vk::PhysicalDevice) -> D
 
 fn compute_queue_family(instance: &ash::Instance, pd: vk::PhysicalDevice) -> Option<u32> {
     let families = unsafe { instance.get_physical_device_queue_family_properties(pd) };
-    families
-        .iter()
-        .position(|f| f.queue_flags.contains(vk::QueueFlags::COMPUTE))
-        .map(|i| i as u32)
+    families.iter().position(|f| f.queue_flags.contains(vk::QueueFlags::COMPUTE)).map(|i| i as u32)
 }
 
 /// Every physical device, in the loader's order.
@@ -287,12 +267,7 @@ pub fn list_devices() -> Result<Vec<DeviceInfo>> {
     let instance = create_instance(&entry, false, false)?;
     let devices = unsafe { instance.enumerate_physical_devices() };
     let result = devices
-        .map(|ds| {
-            ds.iter()
-                .enumerate()
-                .map(|(i, &pd)| describe(&instance, i, pd))
-                .collect()
-        })
+        .map(|ds| ds.iter().enumerate().map(|(i, &pd)| describe(&instance, i, pd)).collect())
         .context("vkEnumeratePhysicalDevices failed");
     unsafe { instance.destroy_instance(None) };
     result
@@ -301,11 +276,7 @@ pub fn list_devices() -> Result<Vec<DeviceInfo>> {
 fn choose_device(infos: &[DeviceInfo], wanted: Option<&str>) -> Result<usize> {
     let usable = |d: &&DeviceInfo| d.unsupported.is_none();
     let listing = || {
-        infos
-            .iter()
-            .map(|d| format!("  {}: {} ({})", d.index, d.name, d.type_name()))
-            .collect::<Vec<_>>()
-            .join("\n")
+        infos.iter().map(|d| format!("  {}: {} ({})", d.index, d.name, d.type_name())).collect::<Vec<_>>().join("\n")
     };
     let chosen = match wanted {
         Some(w) => {
@@ -316,37 +287,21 @@ fn choose_device(infos: &[DeviceInfo], wanted: Option<&str>) -> Result<usize> {
                     infos.iter().find(|d| d.name.to_lowercase().contains(&lw))
                 }
             };
-            let d = found.ok_or_else(|| {
-                anyhow!(
-                    "no Vulkan device matches --device {w:?}; the devices are:\n{}",
-                    listing()
-                )
-            })?;
+            let d = found
+                .ok_or_else(|| anyhow!("no Vulkan device matches --device {w:?}; the devices are:\n{}", listing()))?;
             if let Some(why) = &d.unsupported {
-                bail!(
-                    "device {} ({}) cannot run shadowguide: {why}",
-                    d.index,
-                    d.name
-                );
+                bail!("device {} ({}) cannot run shadowguide: {why}", d.index, d.name);
             }
             d
         }
-        None => infos
-            .iter()
-            .filter(usable)
-            .min_by_key(|d| (d.preference(), d.index))
-            .ok_or_else(|| {
-                anyhow!(
-                    "no usable Vulkan device (Vulkan 1.2 with a compute queue and \
+        None => infos.iter().filter(usable).min_by_key(|d| (d.preference(), d.index)).ok_or_else(|| {
+            anyhow!(
+                "no usable Vulkan device (Vulkan 1.2 with a compute queue and \
                      bufferDeviceAddress). Devices found:\n{}\nOn Debian, \
                      `apt-get install mesa-vulkan-drivers` gives the CPU device lavapipe",
-                    if infos.is_empty() {
-                        "  (none)".to_string()
-                    } else {
-                        listing()
-                    }
-                )
-            })?,
+                if infos.is_empty() { "  (none)".to_string() } else { listing() }
+            )
+        })?,
     };
     Ok(chosen.index)
 }
@@ -368,8 +323,7 @@ impl Context {
             let loader = ash::ext::debug_utils::Instance::new(&entry, &instance);
             let info = vk::DebugUtilsMessengerCreateInfoEXT::default()
                 .message_severity(
-                    vk::DebugUtilsMessageSeverityFlagsEXT::WARNING
-                        | vk::DebugUtilsMessageSeverityFlagsEXT::ERROR,
+                    vk::DebugUtilsMessageSeverityFlagsEXT::WARNING | vk::DebugUtilsMessageSeverityFlagsEXT::ERROR,
                 )
                 .message_type(
                     vk::DebugUtilsMessageTypeFlagsEXT::GENERAL
@@ -385,22 +339,17 @@ impl Context {
             None
         };
 
-        let physicals = unsafe { instance.enumerate_physical_devices() }
-            .context("vkEnumeratePhysicalDevices failed")?;
-        let infos: Vec<DeviceInfo> = physicals
-            .iter()
-            .enumerate()
-            .map(|(i, &pd)| describe(&instance, i, pd))
-            .collect();
+        let physicals =
+            unsafe { instance.enumerate_physical_devices() }.context("vkEnumeratePhysicalDevices failed")?;
+        let infos: Vec<DeviceInfo> = physicals.iter().enumerate().map(|(i, &pd)| describe(&instance, i, pd)).collect();
         let index = choose_device(&infos, options.device.as_deref())?;
         let physical = physicals[index];
         let info = infos[index].clone();
         let queue_family = compute_queue_family(&instance, physical).unwrap();
 
         let priorities = [1.0f32];
-        let queue_info = [vk::DeviceQueueCreateInfo::default()
-            .queue_family_index(queue_family)
-            .queue_priorities(&priorities)];
+        let queue_info =
+            [vk::DeviceQueueCreateInfo::default().queue_family_index(queue_family).queue_priorities(&priorities)];
         let mut f12 = vk::PhysicalDeviceVulkan12Features::default().buffer_device_address(true);
         let features = vk::PhysicalDeviceFeatures::default();
         let device_info = vk::DeviceCreateInfo::default()
@@ -429,10 +378,7 @@ impl Context {
                 None,
             )
         }?;
-        let pool_sizes = [vk::DescriptorPoolSize {
-            ty: vk::DescriptorType::STORAGE_BUFFER,
-            descriptor_count: 4096,
-        }];
+        let pool_sizes = [vk::DescriptorPoolSize { ty: vk::DescriptorType::STORAGE_BUFFER, descriptor_count: 4096 }];
         let descriptor_pool = unsafe {
             device.create_descriptor_pool(
                 &vk::DescriptorPoolCreateInfo::default()
@@ -442,8 +388,7 @@ impl Context {
                 None,
             )
         }?;
-        let debug_device =
-            debug_utils.then(|| ash::ext::debug_utils::Device::new(&instance, &device));
+        let debug_device = debug_utils.then(|| ash::ext::debug_utils::Device::new(&instance, &device));
 
         log::info!(
             "Vulkan device {}: {} ({}, Vulkan {}, {})",
@@ -493,9 +438,7 @@ impl Context {
             let Ok(cname) = CString::new(name) else {
                 return;
             };
-            let info = vk::DebugUtilsObjectNameInfoEXT::default()
-                .object_handle(handle)
-                .object_name(&cname);
+            let info = vk::DebugUtilsObjectNameInfoEXT::default().object_handle(handle).object_name(&cname);
             let _ = unsafe { dbg.set_debug_utils_object_name(&info) };
         }
     }

@@ -10,9 +10,7 @@ mod shaders;
 
 pub use buffer::Buffer;
 pub use commands::{groups_for, Recorder};
-pub use context::{
-    list_devices, validation_layer_installed, Context, ContextOptions, DeviceInfo, ValidationLog,
-};
+pub use context::{list_devices, validation_layer_installed, Context, ContextOptions, DeviceInfo, ValidationLog};
 pub use pipeline::{DescriptorSet, Pipeline};
 pub use profiler::{PassTime, Profiler};
 pub use shaders::ShaderLibrary;

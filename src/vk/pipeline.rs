@@ -22,23 +22,12 @@ pub struct Pipeline {
 impl Pipeline {
     /// Creates a compute pipeline from SPIR-V with `bindings` storage buffers (bindings 0..N of
     /// set 0) and `push_size` bytes of push constants.
-    pub fn new(
-        ctx: &Context,
-        name: &str,
-        spirv: &[u32],
-        bindings: u32,
-        push_size: u32,
-    ) -> Result<Self> {
+    pub fn new(ctx: &Context, name: &str, spirv: &[u32], bindings: u32, push_size: u32) -> Result<Self> {
         let device = ctx.device();
         let limit = 128;
-        anyhow::ensure!(
-            push_size <= limit,
-            "{name}: {push_size} bytes of push constants (at most {limit})"
-        );
-        let module = unsafe {
-            device.create_shader_module(&vk::ShaderModuleCreateInfo::default().code(spirv), None)
-        }
-        .with_context(|| format!("vkCreateShaderModule failed for {name}"))?;
+        anyhow::ensure!(push_size <= limit, "{name}: {push_size} bytes of push constants (at most {limit})");
+        let module = unsafe { device.create_shader_module(&vk::ShaderModuleCreateInfo::default().code(spirv), None) }
+            .with_context(|| format!("vkCreateShaderModule failed for {name}"))?;
         let binding_list: Vec<_> = (0..bindings)
             .map(|b| {
                 vk::DescriptorSetLayoutBinding::default()
@@ -54,11 +43,7 @@ impl Pipeline {
                 None,
             )
         }?;
-        let ranges = [vk::PushConstantRange {
-            stage_flags: vk::ShaderStageFlags::COMPUTE,
-            offset: 0,
-            size: push_size,
-        }];
+        let ranges = [vk::PushConstantRange { stage_flags: vk::ShaderStageFlags::COMPUTE, offset: 0, size: push_size }];
         let set_layouts = [set_layout];
         let mut layout_info = vk::PipelineLayoutCreateInfo::default().set_layouts(&set_layouts);
         if push_size > 0 {
@@ -70,25 +55,12 @@ impl Pipeline {
             .stage(vk::ShaderStageFlags::COMPUTE)
             .module(module)
             .name(&entry);
-        let info = [vk::ComputePipelineCreateInfo::default()
-            .stage(stage)
-            .layout(layout)];
-        let created =
-            unsafe { device.create_compute_pipelines(vk::PipelineCache::null(), &info, None) };
+        let info = [vk::ComputePipelineCreateInfo::default().stage(stage).layout(layout)];
+        let created = unsafe { device.create_compute_pipelines(vk::PipelineCache::null(), &info, None) };
         unsafe { device.destroy_shader_module(module, None) };
-        let raw = created
-            .map_err(|(_, e)| e)
-            .with_context(|| format!("creating compute pipeline {name}"))?[0];
+        let raw = created.map_err(|(_, e)| e).with_context(|| format!("creating compute pipeline {name}"))?[0];
         ctx.name_object(raw, name);
-        Ok(Self {
-            ctx: ctx.inner.clone(),
-            raw,
-            layout,
-            set_layout,
-            bindings,
-            push_size,
-            name: name.to_string(),
-        })
+        Ok(Self { ctx: ctx.inner.clone(), raw, layout, set_layout, bindings, push_size, name: name.to_string() })
     }
 
     /// A descriptor set with `buffers[i]` at binding i.
@@ -101,31 +73,20 @@ impl Pipeline {
             buffers.len()
         );
         if self.bindings == 0 {
-            return Ok(DescriptorSet {
-                ctx: self.ctx.clone(),
-                raw: vk::DescriptorSet::null(),
-            });
+            return Ok(DescriptorSet { ctx: self.ctx.clone(), raw: vk::DescriptorSet::null() });
         }
         let device = &self.ctx.device;
         let pool = self.ctx.descriptor_pool.lock().unwrap();
         let layouts = [self.set_layout];
         let raw = unsafe {
             device.allocate_descriptor_sets(
-                &vk::DescriptorSetAllocateInfo::default()
-                    .descriptor_pool(*pool)
-                    .set_layouts(&layouts),
+                &vk::DescriptorSetAllocateInfo::default().descriptor_pool(*pool).set_layouts(&layouts),
             )
         }
         .with_context(|| format!("allocating a descriptor set for {}", self.name))?[0];
         let infos: Vec<[vk::DescriptorBufferInfo; 1]> = buffers
             .iter()
-            .map(|b| {
-                [vk::DescriptorBufferInfo {
-                    buffer: b.raw,
-                    offset: 0,
-                    range: vk::WHOLE_SIZE,
-                }]
-            })
+            .map(|b| [vk::DescriptorBufferInfo { buffer: b.raw, offset: 0, range: vk::WHOLE_SIZE }])
             .collect();
         let writes: Vec<_> = infos
             .iter()
@@ -140,10 +101,7 @@ impl Pipeline {
             .collect();
         unsafe { device.update_descriptor_sets(&writes, &[]) };
         drop(pool);
-        Ok(DescriptorSet {
-            ctx: self.ctx.clone(),
-            raw,
-        })
+        Ok(DescriptorSet { ctx: self.ctx.clone(), raw })
     }
 
     pub fn name(&self) -> &str {
@@ -156,9 +114,7 @@ impl Drop for Pipeline {
         unsafe {
             self.ctx.device.destroy_pipeline(self.raw, None);
             self.ctx.device.destroy_pipeline_layout(self.layout, None);
-            self.ctx
-                .device
-                .destroy_descriptor_set_layout(self.set_layout, None);
+            self.ctx.device.destroy_descriptor_set_layout(self.set_layout, None);
         }
     }
 }

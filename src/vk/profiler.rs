@@ -39,11 +39,8 @@ impl Profiler {
                 None,
             )
         }?;
-        let valid_mask = if info.timestamp_valid_bits >= 64 {
-            u64::MAX
-        } else {
-            (1u64 << info.timestamp_valid_bits) - 1
-        };
+        let valid_mask =
+            if info.timestamp_valid_bits >= 64 { u64::MAX } else { (1u64 << info.timestamp_valid_bits) - 1 };
         Ok(Self {
             ctx: ctx.inner.clone(),
             pool,
@@ -56,18 +53,10 @@ impl Profiler {
 
     pub(crate) fn reset(&mut self, ctx: &Context, cb: vk::CommandBuffer) {
         self.names.clear();
-        unsafe {
-            ctx.device()
-                .cmd_reset_query_pool(cb, self.pool, 0, 2 * self.capacity as u32)
-        };
+        unsafe { ctx.device().cmd_reset_query_pool(cb, self.pool, 0, 2 * self.capacity as u32) };
     }
 
-    pub(crate) fn begin(
-        &mut self,
-        ctx: &Context,
-        cb: vk::CommandBuffer,
-        name: &str,
-    ) -> Option<usize> {
+    pub(crate) fn begin(&mut self, ctx: &Context, cb: vk::CommandBuffer, name: &str) -> Option<usize> {
         if self.names.len() >= self.capacity {
             log::warn!("profiler full: pass {name} is not timed");
             return None;
@@ -75,24 +64,14 @@ impl Profiler {
         let slot = self.names.len();
         self.names.push(name.to_string());
         unsafe {
-            ctx.device().cmd_write_timestamp(
-                cb,
-                vk::PipelineStageFlags::TOP_OF_PIPE,
-                self.pool,
-                2 * slot as u32,
-            )
+            ctx.device().cmd_write_timestamp(cb, vk::PipelineStageFlags::TOP_OF_PIPE, self.pool, 2 * slot as u32)
         };
         Some(slot)
     }
 
     pub(crate) fn end(&mut self, ctx: &Context, cb: vk::CommandBuffer, slot: usize) {
         unsafe {
-            ctx.device().cmd_write_timestamp(
-                cb,
-                vk::PipelineStageFlags::BOTTOM_OF_PIPE,
-                self.pool,
-                2 * slot as u32 + 1,
-            )
+            ctx.device().cmd_write_timestamp(cb, vk::PipelineStageFlags::BOTTOM_OF_PIPE, self.pool, 2 * slot as u32 + 1)
         };
     }
 
@@ -118,10 +97,7 @@ impl Profiler {
                 let begin = ticks[2 * i] & self.valid_mask;
                 let end = ticks[2 * i + 1] & self.valid_mask;
                 let delta = end.wrapping_sub(begin) & self.valid_mask;
-                PassTime {
-                    name: name.clone(),
-                    ms: delta as f64 * self.period_ns * 1e-6,
-                }
+                PassTime { name: name.clone(), ms: delta as f64 * self.period_ns * 1e-6 }
             })
             .collect())
     }

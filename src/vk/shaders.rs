@@ -28,10 +28,7 @@ impl ShaderLibrary {
             .iter()
             .map(|(name, bytes)| Ok((name.to_string(), words(bytes)?)))
             .collect::<Result<_>>()?;
-        Ok(Self {
-            origin: "embedded".into(),
-            spirv,
-        })
+        Ok(Self { origin: "embedded".into(), spirv })
     }
 
     /// Compiles every `DIR/*.comp` with shaderc, includes from `DIR/include/`, as build.rs does.
@@ -48,10 +45,7 @@ impl ShaderLibrary {
         }
         let compiler = shaderc::Compiler::new().map_err(|e| anyhow!("shaderc: {e}"))?;
         let mut options = shaderc::CompileOptions::new().map_err(|e| anyhow!("shaderc: {e}"))?;
-        options.set_target_env(
-            shaderc::TargetEnv::Vulkan,
-            shaderc::EnvVersion::Vulkan1_2 as u32,
-        );
+        options.set_target_env(shaderc::TargetEnv::Vulkan, shaderc::EnvVersion::Vulkan1_2 as u32);
         options.set_source_language(shaderc::SourceLanguage::GLSL);
         // As build.rs runs glslangValidator: unoptimized, so both paths give the same SPIR-V results.
         options.set_optimization_level(shaderc::OptimizationLevel::Zero);
@@ -66,32 +60,19 @@ impl ShaderLibrary {
             candidates.push(inc.join(name));
             for c in candidates {
                 if let Ok(content) = std::fs::read_to_string(&c) {
-                    return Ok(shaderc::ResolvedInclude {
-                        resolved_name: c.display().to_string(),
-                        content,
-                    });
+                    return Ok(shaderc::ResolvedInclude { resolved_name: c.display().to_string(), content });
                 }
             }
-            Err(format!(
-                "cannot find include \"{name}\" (looked beside {from} and in {})",
-                inc.display()
-            ))
+            Err(format!("cannot find include \"{name}\" (looked beside {from} and in {})", inc.display()))
         });
 
         let mut spirv = HashMap::new();
         let mut errors = Vec::new();
         for file in &files {
             let name = file.file_stem().unwrap().to_string_lossy().to_string();
-            let source = std::fs::read_to_string(file)
-                .with_context(|| format!("reading {}", file.display()))?;
+            let source = std::fs::read_to_string(file).with_context(|| format!("reading {}", file.display()))?;
             let tag = file.display().to_string();
-            match compiler.compile_into_spirv(
-                &source,
-                shaderc::ShaderKind::Compute,
-                &tag,
-                "main",
-                Some(&options),
-            ) {
+            match compiler.compile_into_spirv(&source, shaderc::ShaderKind::Compute, &tag, "main", Some(&options)) {
                 Ok(artifact) => {
                     spirv.insert(name, artifact.as_binary().to_vec());
                 }
@@ -99,34 +80,19 @@ impl ShaderLibrary {
             }
         }
         if !errors.is_empty() {
-            bail!(
-                "GLSL compilation failed in --shader-dir {}:\n{}",
-                dir.display(),
-                errors.join("\n")
-            );
+            bail!("GLSL compilation failed in --shader-dir {}:\n{}", dir.display(), errors.join("\n"));
         }
         // A directory must provide every pass the binary knows, or the renderer would mix sources.
-        let missing: Vec<_> = embedded::EMBEDDED
-            .iter()
-            .map(|(n, _)| *n)
-            .filter(|n| !spirv.contains_key(*n))
-            .collect();
+        let missing: Vec<_> = embedded::EMBEDDED.iter().map(|(n, _)| *n).filter(|n| !spirv.contains_key(*n)).collect();
         if !missing.is_empty() {
             bail!(
                 "--shader-dir {} lacks {}",
                 dir.display(),
-                missing
-                    .iter()
-                    .map(|n| format!("{n}.comp"))
-                    .collect::<Vec<_>>()
-                    .join(", ")
+                missing.iter().map(|n| format!("{n}.comp")).collect::<Vec<_>>().join(", ")
             );
         }
         log::info!("compiled {} shaders from {}", spirv.len(), dir.display());
-        Ok(Self {
-            origin: dir.display().to_string(),
-            spirv,
-        })
+        Ok(Self { origin: dir.display().to_string(), spirv })
     }
 
     pub fn from_option(dir: Option<&Path>) -> Result<Self> {

@@ -12,16 +12,10 @@ use shadowguide::vk::{validation_layer_installed, Context, ContextOptions};
 pub fn gpu() -> Context {
     let installed = validation_layer_installed();
     if std::env::var("CI").is_ok_and(|v| v == "true") {
-        assert!(
-            installed,
-            "CI must run the Vulkan tests under VK_LAYER_KHRONOS_validation"
-        );
+        assert!(installed, "CI must run the Vulkan tests under VK_LAYER_KHRONOS_validation");
     }
-    let ctx = Context::new(&ContextOptions {
-        validate: installed,
-        device: std::env::var("SHADOWGUIDE_DEVICE").ok(),
-    })
-    .expect("creating the Vulkan context");
+    let ctx = Context::new(&ContextOptions { validate: installed, device: std::env::var("SHADOWGUIDE_DEVICE").ok() })
+        .expect("creating the Vulkan context");
     assert_eq!(ctx.validating(), installed);
     ctx
 }
@@ -29,36 +23,21 @@ pub fn gpu() -> Context {
 /// Fails the test on any validation warning or error seen on `ctx`.
 pub fn assert_validation_clean(ctx: &Context) {
     let problems = ctx.validation().problems();
-    assert_eq!(
-        problems,
-        0,
-        "validation messages: {:#?}",
-        ctx.validation().messages()
-    );
+    assert_eq!(problems, 0, "validation messages: {:#?}", ctx.validation().messages());
 }
 
 fn push_triangle(scene: &mut Scene, p: [Vec3; 3], material: u32) {
     let n = (p[1] - p[0]).cross(p[2] - p[0]).normalize_or(Vec3::Z);
     let base = scene.vertices.len() as u32;
     for q in p {
-        scene.vertices.push(Vertex {
-            position: q,
-            normal: n,
-            uv: Vec2::ZERO,
-        });
+        scene.vertices.push(Vertex { position: q, normal: n, uv: Vec2::ZERO });
     }
-    scene.triangles.push(Triangle {
-        indices: [base, base + 1, base + 2],
-        material,
-    });
+    scene.triangles.push(Triangle { indices: [base, base + 1, base + 2], material });
 }
 
 /// `count` random triangles of varied size and orientation in a unit cube.
 pub fn triangle_soup(count: usize, seed: u32) -> Scene {
-    let mut scene = Scene {
-        materials: vec![Material::default()],
-        ..Default::default()
-    };
+    let mut scene = Scene { materials: vec![Material::default()], ..Default::default() };
     let mut rng = Rng::seed(seed, 99, 5);
     let mut r = || rng.next_f32();
     for _ in 0..count {
@@ -74,35 +53,20 @@ pub fn triangle_soup(count: usize, seed: u32) -> Scene {
 /// A height field of `n × n` quads (2n² triangles) with sharing vertices: many adjacent triangles
 /// and shared edges, the near-tie case.
 pub fn terrain(n: u32) -> Scene {
-    let mut scene = Scene {
-        materials: vec![Material::default()],
-        ..Default::default()
-    };
-    let h = |x: f32, z: f32| {
-        0.15 * (7.0 * x).sin() * (5.0 * z).cos() + 0.05 * (23.0 * x + 11.0 * z).sin()
-    };
+    let mut scene = Scene { materials: vec![Material::default()], ..Default::default() };
+    let h = |x: f32, z: f32| 0.15 * (7.0 * x).sin() * (5.0 * z).cos() + 0.05 * (23.0 * x + 11.0 * z).sin();
     for j in 0..=n {
         for i in 0..=n {
             let (x, z) = (i as f32 / n as f32, j as f32 / n as f32);
-            scene.vertices.push(Vertex {
-                position: Vec3::new(x, h(x, z), z),
-                normal: Vec3::Y,
-                uv: Vec2::new(x, z),
-            });
+            scene.vertices.push(Vertex { position: Vec3::new(x, h(x, z), z), normal: Vec3::Y, uv: Vec2::new(x, z) });
         }
     }
     let id = |i: u32, j: u32| j * (n + 1) + i;
     for j in 0..n {
         for i in 0..n {
             let (a, b, c, d) = (id(i, j), id(i + 1, j), id(i + 1, j + 1), id(i, j + 1));
-            scene.triangles.push(Triangle {
-                indices: [a, d, c],
-                material: 0,
-            });
-            scene.triangles.push(Triangle {
-                indices: [a, c, b],
-                material: 0,
-            });
+            scene.triangles.push(Triangle { indices: [a, d, c], material: 0 });
+            scene.triangles.push(Triangle { indices: [a, c, b], material: 0 });
         }
     }
     scene
@@ -111,10 +75,7 @@ pub fn terrain(n: u32) -> Scene {
 /// Axis-aligned boxes on a grid, closed, with faces exactly axis-aligned: zero ray-direction
 /// components and flat slabs.
 pub fn box_city(n: u32) -> Scene {
-    let mut scene = Scene {
-        materials: vec![Material::default()],
-        ..Default::default()
-    };
+    let mut scene = Scene { materials: vec![Material::default()], ..Default::default() };
     let mut rng = Rng::seed(n, 3, 3);
     for j in 0..n {
         for i in 0..n {
@@ -128,49 +89,15 @@ pub fn box_city(n: u32) -> Scene {
 
 pub fn add_box(scene: &mut Scene, lo: Vec3, hi: Vec3, material: u32) {
     let c = |x: bool, y: bool, z: bool| {
-        Vec3::new(
-            if x { hi.x } else { lo.x },
-            if y { hi.y } else { lo.y },
-            if z { hi.z } else { lo.z },
-        )
+        Vec3::new(if x { hi.x } else { lo.x }, if y { hi.y } else { lo.y }, if z { hi.z } else { lo.z })
     };
     let faces = [
-        [
-            c(false, false, false),
-            c(false, true, false),
-            c(true, true, false),
-            c(true, false, false),
-        ],
-        [
-            c(false, false, true),
-            c(true, false, true),
-            c(true, true, true),
-            c(false, true, true),
-        ],
-        [
-            c(false, false, false),
-            c(false, false, true),
-            c(false, true, true),
-            c(false, true, false),
-        ],
-        [
-            c(true, false, false),
-            c(true, true, false),
-            c(true, true, true),
-            c(true, false, true),
-        ],
-        [
-            c(false, false, false),
-            c(true, false, false),
-            c(true, false, true),
-            c(false, false, true),
-        ],
-        [
-            c(false, true, false),
-            c(false, true, true),
-            c(true, true, true),
-            c(true, true, false),
-        ],
+        [c(false, false, false), c(false, true, false), c(true, true, false), c(true, false, false)],
+        [c(false, false, true), c(true, false, true), c(true, true, true), c(false, true, true)],
+        [c(false, false, false), c(false, false, true), c(false, true, true), c(false, true, false)],
+        [c(true, false, false), c(true, true, false), c(true, true, true), c(true, false, true)],
+        [c(false, false, false), c(true, false, false), c(true, false, true), c(false, false, true)],
+        [c(false, true, false), c(false, true, true), c(true, true, true), c(true, true, false)],
     ];
     for f in faces {
         push_triangle(scene, [f[0], f[1], f[2]], material);
@@ -209,10 +136,7 @@ pub fn many_lights(triangles: usize, punctual: usize, decades: f32, seed: u32) -
             PunctualKind::Point
         } else {
             let outer = 0.2 + 1.0 * r();
-            PunctualKind::Spot {
-                inner_cone: outer * r(),
-                outer_cone: outer,
-            }
+            PunctualKind::Spot { inner_cone: outer * r(), outer_cone: outer }
         };
         scene.punctual_lights.push(PunctualLight {
             name: format!("punctual {i}"),
@@ -228,10 +152,7 @@ pub fn many_lights(triangles: usize, punctual: usize, decades: f32, seed: u32) -
 /// A Lambertian square `[-h, h]²` at y = 0 facing up, albedo `albedo`.
 pub fn floor(half: f32, albedo: f32) -> Scene {
     let mut scene = Scene {
-        materials: vec![Material {
-            base_color: [albedo, albedo, albedo, 1.0],
-            ..Material::default()
-        }],
+        materials: vec![Material { base_color: [albedo, albedo, albedo, 1.0], ..Material::default() }],
         ..Default::default()
     };
     add_quad(

@@ -1,0 +1,54 @@
+// Between iterations: turns every cell's learned weights into normalized q and the cumulative Q
+// (the sampling snapshot), copies the keys, and frees the weakest entry of a full cell so that
+// new lights can enter (it keeps b · p_fb through the fallback). Twin: src/guide/cdf.rs.
+#version 460
+#extension GL_GOOGLE_include_directive : require
+
+#include "pt_common.glsl"
+#include "guide.glsl"
+
+layout(buffer_reference, std430, buffer_reference_align = 4) buffer GuideFloatsRW { float f[]; };
+
+void main() {
+    uint s = flat_invocation();
+    GuideRefs gr = g.guide;
+    if (s >= gr.table_size) return;
+    GuideUints keys = GuideUints(gr.keys);
+    GuideUints cdf_keys = GuideUints(gr.cdf_keys);
+    GuideUints lights = GuideUints(gr.cell_lights);
+    GuideFloatsRW weights = GuideFloatsRW(gr.cell_weights);
+    GuideUints out_lights = GuideUints(gr.cdf_lights);
+    GuideFloatsRW out_cum = GuideFloatsRW(gr.cdf_values);
+    uint base = s * gr.k;
+    cdf_keys.u[s] = keys.u[s];
+    float total = 0.0;
+    uint used = 0u;
+    uint weakest = 0u;
+    for (uint j = 0u; j < gr.k; ++j) {
+        out_lights.u[base + j] = MISS;
+        out_cum.f[base + j] = 0.0;
+        if (lights.u[base + j] == MISS) continue;
+        float w = weights.f[base + j];
+        used += 1u;
+        if (w > 0.0) total += w;
+        if (w < weights.f[base + weakest] || lights.u[base + weakest] == MISS) weakest = j;
+    }
+    if (total > 0.0 && !isinf(total)) {
+        float acc = 0.0;
+        uint n = 0u;
+        for (uint j = 0u; j < gr.k; ++j) {
+            uint l = lights.u[base + j];
+            float w = weights.f[base + j];
+            if (l == MISS || !(w > 0.0)) continue;
+            acc += w / total;
+            out_lights.u[base + n] = l;
+            out_cum.f[base + n] = acc;
+            n += 1u;
+        }
+        out_cum.f[base + n - 1u] = 1.0;
+    }
+    if (used == gr.k) {
+        lights.u[base + weakest] = MISS;
+        weights.f[base + weakest] = 0.0;
+    }
+}

@@ -1,0 +1,105 @@
+// The talk's light sampling (slide 6): per hash-grid cell, a partial CDF over the lights that
+// reached it, mixed with the fallback sampler (uniform or hierarchy) with probability b:
+//   p_i = (1 - b) q_i + b p_fb(i) for i in the cell, b p_fb(i) otherwise.
+// Learning (slide 7) adds cos · L / (p(x) · P(i)) of every unoccluded shadow ray to its light's
+// entry in the cell. Twin of src/guide/cdf.rs and src/render/cpu.rs.
+#ifndef GUIDE_GLSL
+#define GUIDE_GLSL
+
+#include "layout.glsl"
+#include "hash_grid.glsl"
+#include "light_samplers.glsl"
+
+layout(buffer_reference, std430, buffer_reference_align = 4) buffer GuideUints { uint u[]; };
+layout(buffer_reference, std430, buffer_reference_align = 4) readonly buffer GuideFloats { float f[]; };
+
+bool guide_enabled(GuideRefs gr) { return (gr.flags & GUIDE_ENABLED) != 0u; }
+
+GridParams guide_grid(GuideRefs gr, vec3 camera) {
+    return GridParams(camera, gr.scale, gr.lod_factor2, (gr.flags & GUIDE_JITTER) != 0u, (gr.flags & GUIDE_NORMAL) != 0u);
+}
+
+// The cell of a vertex: claimed in the learning table; returns the slot (MISS on give-up) and,
+// in `sample_cell`, the slot if the sampling snapshot holds this cell, else MISS.
+uint guide_lookup(GuideRefs gr, vec3 camera, vec3 p, vec3 n, vec2 u, out uint sample_cell) {
+    GridDescriptor d = grid_descriptor(guide_grid(gr, camera), p, n, u);
+    uint key = grid_hash2(d);
+    uint slot = grid_insert(gr.keys, gr.table_size, grid_hash(d), key, gr.max_probe);
+    if (slot == MISS) atomicAdd(GuideUints(gr.counters).u[GUIDE_GIVE_UPS], 1u);
+    sample_cell = (slot != MISS && GuideUints(gr.cdf_keys).u[slot] == key) ? slot : MISS;
+    if (sample_cell != MISS && GuideUints(gr.cdf_lights).u[slot * gr.k] == MISS) sample_cell = MISS;
+    return slot;
+}
+
+// q of `light` in a built cell, 0 when absent.
+float guide_q(GuideRefs gr, uint cell, uint light) {
+    GuideUints lights = GuideUints(gr.cdf_lights);
+    GuideFloats cum = GuideFloats(gr.cdf_values);
+    uint base = cell * gr.k;
+    for (uint j = 0u; j < gr.k; ++j) {
+        uint l = lights.u[base + j];
+        if (l == MISS) break;
+        if (l == light) return cum.f[base + j] - (j == 0u ? 0.0 : cum.f[base + j - 1u]);
+    }
+    return 0.0;
+}
+
+float guided_pmf(GuideRefs gr, SamplerRefs fallback, uint cell, vec3 p, vec3 n, uint light) {
+    float fb = light_pmf(fallback, p, n, light);
+    if (cell == MISS) return fb;
+    return (1.0 - gr.b) * guide_q(gr, cell, light) + gr.b * fb;
+}
+
+LightChoice guided_sample(GuideRefs gr, SamplerRefs fallback, uint cell, vec3 p, vec3 n, float u) {
+    if (cell == MISS) return light_sample(fallback, p, n, u);
+    uint light;
+    if (u < 1.0 - gr.b) {
+        // Binary search of the cumulative Q over the used entries.
+        u = min(u / (1.0 - gr.b), ONE_MINUS_EPSILON);
+        GuideUints lights = GuideUints(gr.cdf_lights);
+        GuideFloats cum = GuideFloats(gr.cdf_values);
+        uint base = cell * gr.k;
+        uint n_used = gr.k;
+        for (uint j = 1u; j < gr.k; ++j) {
+            if (lights.u[base + j] == MISS) { n_used = j; break; }
+        }
+        uint lo = 0u;
+        uint hi = n_used - 1u;
+        while (lo < hi) {
+            uint mid = (lo + hi) / 2u;
+            if (u < cum.f[base + mid]) hi = mid; else lo = mid + 1u;
+        }
+        light = lights.u[base + lo];
+    } else {
+        LightChoice c = light_sample(fallback, p, n, min((u - (1.0 - gr.b)) / gr.b, ONE_MINUS_EPSILON));
+        if (c.light == MISS) return c;
+        light = c.light;
+    }
+    return LightChoice(light, guided_pmf(gr, fallback, cell, p, n, light));
+}
+
+void atomic_add_float(uvec2 address, uint index, float value) {
+    GuideUints words = GuideUints(address);
+    uint old = words.u[index];
+    for (uint attempt = 0u; attempt < 64u; ++attempt) {
+        uint expected = old;
+        old = atomicCompSwap(words.u[index], expected, floatBitsToUint(uintBitsToFloat(expected) + value));
+        if (old == expected) return;
+    }
+}
+
+// Adds `weight` to `light`'s entry of `cell`, inserting the light if a slot is free.
+void guide_learn(GuideRefs gr, uint cell, uint light, float weight) {
+    GuideUints lights = GuideUints(gr.cell_lights);
+    uint base = cell * gr.k;
+    for (uint j = 0u; j < gr.k; ++j) {
+        uint prev = atomicCompSwap(lights.u[base + j], MISS, light);
+        if (prev == MISS || prev == light) {
+            atomic_add_float(gr.cell_weights, base + j, weight);
+            return;
+        }
+    }
+    atomicAdd(GuideUints(gr.counters).u[GUIDE_FULL_DROPS], 1u);
+}
+
+#endif
