@@ -4,7 +4,9 @@
 
 pub mod cdf;
 pub mod descriptor;
+pub mod grid;
 pub mod table;
 
 pub use cdf::{build_cell, CellCdf, Mixture};
 pub use descriptor::{cell_size, descriptor, hash, hash2, level_of_detail, Descriptor, GridParams};
+pub use grid::{CellRef, HashGrid};

@@ -1,0 +1,139 @@
+//! The whole hash grid of partial CDFs on the CPU: the twin of what the GPU passes keep in the
+//! `GuideRefs` buffers (lookup in `pt_shade`, learning in `pt_shadow`, `guide_build` between
+//! iterations), used by the CPU renderer and by the tests that look inside it.
+
+use std::sync::atomic::{AtomicU32, AtomicU64, Ordering};
+
+use glam::Vec3;
+
+use super::cdf::{build_cell, CellCdf, Mixture};
+use super::descriptor::{descriptor, hash, hash2, GridParams};
+use super::table;
+use crate::layout::MISS;
+use crate::lights::LightSampler;
+
+/// The cell of one vertex: where it learns, and where it samples from (None: fallback only).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct CellRef {
+    pub learn: Option<u32>,
+    pub sample: Option<u32>,
+}
+
+pub struct HashGrid {
+    pub params: GridParams,
+    pub k: usize,
+    pub b: f32,
+    pub max_probe: u32,
+    keys: Vec<AtomicU32>,
+    cell_lights: Vec<AtomicU32>,
+    /// f32 bits, added to by compare-and-swap as on the GPU.
+    cell_weights: Vec<AtomicU32>,
+    cdf_keys: Vec<u32>,
+    cdf_lights: Vec<u32>,
+    cdf_values: Vec<f32>,
+    give_ups: AtomicU64,
+    full_drops: AtomicU64,
+}
+
+fn atomics(n: usize, value: u32) -> Vec<AtomicU32> {
+    (0..n).map(|_| AtomicU32::new(value)).collect()
+}
+
+impl HashGrid {
+    pub fn new(params: GridParams, table_size: u32, k: u32, b: f32, max_probe: u32) -> Self {
+        let (slots, entries) = (table_size as usize, table_size as usize * k as usize);
+        Self {
+            params,
+            k: k as usize,
+            b,
+            max_probe,
+            keys: atomics(slots, 0),
+            cell_lights: atomics(entries, MISS),
+            cell_weights: atomics(entries, 0),
+            cdf_keys: vec![0; slots],
+            cdf_lights: vec![MISS; entries],
+            cdf_values: vec![0.0; entries],
+            give_ups: AtomicU64::new(0),
+            full_drops: AtomicU64::new(0),
+        }
+    }
+
+    /// Finds (claiming it if new) the cell of vertex `p` with normal `n`, jittered by `u`.
+    pub fn lookup(&self, p: Vec3, n: Vec3, u: [f32; 2]) -> CellRef {
+        let d = descriptor(&self.params, p, n, u);
+        let key = hash2(&d);
+        let learn = table::insert(&self.keys, hash(&d), key, self.max_probe);
+        if learn.is_none() {
+            self.give_ups.fetch_add(1, Ordering::Relaxed);
+        }
+        let sample =
+            learn.filter(|&s| self.cdf_keys[s as usize] == key && self.cdf_lights[s as usize * self.k] != MISS);
+        CellRef { learn, sample }
+    }
+
+    /// The built (sampling) CDF of a cell.
+    pub fn cell(&self, slot: u32) -> CellCdf<'_> {
+        let r = slot as usize * self.k..(slot as usize + 1) * self.k;
+        CellCdf { lights: &self.cdf_lights[r.clone()], cumulative: &self.cdf_values[r] }
+    }
+
+    /// The light-selection pmf at a vertex whose sampling cell is `sample`.
+    pub fn mixture<'a>(&'a self, sample: Option<u32>, fallback: &'a dyn LightSampler) -> Mixture<'a> {
+        Mixture { cell: sample.map(|s| self.cell(s)), fallback, b: self.b }
+    }
+
+    /// Adds `weight` to `light`'s entry of cell `slot`, inserting the light if an entry is free.
+    pub fn learn(&self, slot: u32, light: u32, weight: f32) {
+        let base = slot as usize * self.k;
+        for j in 0..self.k {
+            let entry = &self.cell_lights[base + j];
+            match entry.compare_exchange(MISS, light, Ordering::AcqRel, Ordering::Acquire) {
+                Ok(_) => {}
+                Err(existing) if existing == light => {}
+                Err(_) => continue,
+            }
+            let w = &self.cell_weights[base + j];
+            let _ = w.fetch_update(Ordering::AcqRel, Ordering::Acquire, |bits| {
+                Some((f32::from_bits(bits) + weight).to_bits())
+            });
+            return;
+        }
+        self.full_drops.fetch_add(1, Ordering::Relaxed);
+    }
+
+    /// Between iterations (as `guide_build.comp`): snapshot keys, normalize and prefix-sum every
+    /// cell, and free the weakest entry of each full cell.
+    pub fn build(&mut self) {
+        let k = self.k;
+        for s in 0..self.keys.len() {
+            self.cdf_keys[s] = self.keys[s].load(Ordering::Relaxed);
+            let r = s * k..(s + 1) * k;
+            let lights: Vec<u32> = self.cell_lights[r.clone()].iter().map(|a| a.load(Ordering::Relaxed)).collect();
+            let weights: Vec<f32> =
+                self.cell_weights[r.clone()].iter().map(|a| f32::from_bits(a.load(Ordering::Relaxed))).collect();
+            build_cell(&lights, &weights, &mut self.cdf_lights[r.clone()], &mut self.cdf_values[r.clone()]);
+            if lights.iter().all(|&l| l != MISS) {
+                let weakest = (0..k).min_by(|&a, &b| weights[a].total_cmp(&weights[b])).unwrap();
+                self.cell_lights[s * k + weakest].store(MISS, Ordering::Relaxed);
+                self.cell_weights[s * k + weakest].store(0, Ordering::Relaxed);
+            }
+        }
+    }
+
+    pub fn give_ups(&self) -> u64 {
+        self.give_ups.load(Ordering::Relaxed)
+    }
+
+    pub fn full_drops(&self) -> u64 {
+        self.full_drops.load(Ordering::Relaxed)
+    }
+
+    /// Cells in use.
+    pub fn cells(&self) -> u64 {
+        self.keys.iter().filter(|k| k.load(Ordering::Relaxed) != 0).count() as u64
+    }
+
+    pub fn table_size(&self) -> usize {
+        self.keys.len()
+    }
+}
