@@ -5,6 +5,7 @@
 pub mod bench;
 pub mod bsdf;
 pub mod bvh;
+pub mod eval;
 pub mod layout;
 pub mod lights;
 pub mod render;

@@ -36,7 +36,7 @@ pub fn write_exr(image: &Image, path: &Path) -> Result<()> {
     .with_context(|| format!("writing {}", path.display()))
 }
 
-fn srgb_encode(linear: f32) -> u8 {
+pub(crate) fn srgb_encode(linear: f32) -> u8 {
     let c = linear.clamp(0.0, 1.0);
     let s = if c <= 0.003_130_8 {
         12.92 * c
