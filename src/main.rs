@@ -298,13 +298,8 @@ fn render(args: RenderArgs) -> Result<()> {
             out
         }
         Backend::Cpu => {
-            anyhow::ensure!(
-                !settings.sampler.is_guided(),
-                "--sampler {} runs on the GPU backend only for now",
-                settings.sampler.name()
-            );
             eprintln!("on the CPU, {} threads", rayon::current_num_threads());
-            let bar = progress_bar(args.height as u64, "render (CPU)", "rows");
+            let bar = progress_bar(args.spp as u64, "render (CPU)", "spp");
             let out = render_cpu(&arrays, &camera, &settings, |done, _| bar.set_position(done as u64))?;
             bar.finish_and_clear();
             out

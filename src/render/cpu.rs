@@ -11,9 +11,10 @@ use rayon::prelude::*;
 
 use super::camera::camera_to_gpu;
 use super::gpu_scene::SceneArrays;
-use super::path_tracer::{PixelFilter, PtImage, PtSettings, PtStats};
+use super::path_tracer::{GuideStats, PixelFilter, PtImage, PtSettings, PtStats};
 use crate::bsdf::{basis, Bsdf};
 use crate::bvh;
+use crate::guide::{GridParams, HashGrid};
 use crate::layout::*;
 use crate::lights::{LightSampler, ShadingPoint};
 use crate::rng::Rng;
@@ -69,7 +70,10 @@ struct LightPoint {
 
 struct Tracer<'a> {
     a: &'a SceneArrays,
+    /// The classic sampler, or a guided sampler's fallback.
     sampler: &'a dyn LightSampler,
+    /// The hash grid of partial CDFs, for the guided samplers.
+    grid: Option<&'a HashGrid>,
     settings: &'a PtSettings,
     shadow_rays: AtomicU64,
 }
@@ -188,6 +192,7 @@ impl Tracer<'_> {
         let mut beta = Vec3::ONE;
         let mut radiance = Vec3::ZERO;
         let (mut prev_p, mut prev_n, mut prev_pdf) = (Vec3::ZERO, Vec3::ZERO, 0.0f32);
+        let mut prev_cell: Option<u32> = None;
         for depth in 0..=s.max_depth {
             let hit = bvh::trace(&self.a.bvh.nodes, &self.a.bvh.triangles, &ray, false);
             if hit.tri == MISS {
@@ -205,7 +210,12 @@ impl Tracer<'_> {
                     let l = &self.a.light_set.lights[light as usize];
                     let cos_l = surf.geometric_normal.dot(wo).abs();
                     let ctx = ShadingPoint { p: prev_p, n: prev_n };
-                    let pdf_light = self.sampler.pmf(&ctx, light) * hit.t * hit.t / (cos_l * l.a[3]);
+                    // The pmf NEE had at the previous vertex: same cell, same fallback.
+                    let pmf = match self.grid {
+                        Some(g) => g.mixture(prev_cell, self.sampler).pmf(&ctx, light),
+                        None => self.sampler.pmf(&ctx, light),
+                    };
+                    let pdf_light = pmf * hit.t * hit.t / (cos_l * l.a[3]);
                     weight = power_heuristic(prev_pdf, k_count as f32 * pdf_light);
                 }
                 radiance += beta * le * weight;
@@ -228,10 +238,17 @@ impl Tracer<'_> {
             let wo_local = local(wo);
 
             let ctx = ShadingPoint { p: surf.position, n: ng };
+            // The vertex's cell: learning claims it; sampling uses it if the snapshot learned it.
+            let cell = self.grid.map(|g| g.lookup(surf.position, ng, [rng.next_f32(), rng.next_f32()]));
+            let mixture = self.grid.map(|g| g.mixture(cell.and_then(|c| c.sample), self.sampler));
             for _ in 0..k_count {
                 let u_light = rng.next_f32();
                 let u_point = Vec2::new(rng.next_f32(), rng.next_f32());
-                let Some((light, pmf)) = self.sampler.sample(&ctx, u_light) else {
+                let choice = match &mixture {
+                    Some(m) => m.sample(&ctx, u_light),
+                    None => self.sampler.sample(&ctx, u_light),
+                };
+                let Some((light, pmf)) = choice else {
                     continue;
                 };
                 if pmf <= 0.0 {
@@ -259,6 +276,13 @@ impl Tracer<'_> {
                 let origin = offset_origin(surf.position, ng, lp.wi);
                 if !self.occluded(origin, surf.position + lp.wi * lp.dist) {
                     radiance += contribution;
+                    // Φ = cos · L / (p(x) · P(light)): what the cell learns from a visible sample.
+                    if let (Some(g), Some(slot)) = (self.grid, cell.and_then(|c| c.learn)) {
+                        let learn = wi_local.z * crate::bsdf::luminance(lp.li) / (lp.pdf * pmf);
+                        if learn > 0.0 && learn.is_finite() {
+                            g.learn(slot, light, learn);
+                        }
+                    }
                 }
             }
 
@@ -290,50 +314,73 @@ impl Tracer<'_> {
             prev_p = surf.position;
             prev_n = ng;
             prev_pdf = pdf;
+            prev_cell = cell.and_then(|c| c.sample);
         }
         radiance
     }
 }
 
-/// Renders on all cores; `progress(rows_done, rows)` as rows finish.
+/// The CPU twin of the grid that `PathTracer` allocates for a guided render.
+fn grid_for(arrays: &SceneArrays, camera: &Camera, settings: &PtSettings) -> HashGrid {
+    let g = &settings.guide;
+    let root = &arrays.bvh.nodes[0];
+    let diagonal = (Vec3::from_array(root.max) - Vec3::from_array(root.min)).length().max(1e-6);
+    let mut params =
+        GridParams::new(camera.position(), g.finest_cell * diagonal, camera.yfov, settings.height, g.pixels_per_cell);
+    params.jitter = g.jitter;
+    params.use_normal = g.normal;
+    HashGrid::new(params, g.table_size, g.k, g.b, g.max_probe)
+}
+
+/// Renders on all cores, one sample per pixel at a time (a guided sampler learns between them);
+/// `progress(done, spp)` after each.
 pub fn render_cpu(
     arrays: &SceneArrays,
     camera: &Camera,
     settings: &PtSettings,
-    progress: impl Fn(u32, u32) + Sync,
+    mut progress: impl FnMut(u32, u32),
 ) -> Result<(PtImage, PtStats)> {
     settings.check()?;
-    let tracer = Tracer {
-        a: arrays,
-        sampler: arrays.light_set.sampler(settings.sampler),
-        settings,
-        shadow_rays: AtomicU64::new(0),
-    };
+    let guided = settings.sampler.is_guided();
+    let mut grid = guided.then(|| grid_for(arrays, camera, settings));
     let cam = camera_to_gpu(camera, settings.width, settings.height);
     let start = Instant::now();
-    let rows_done = AtomicU64::new(0);
     let (w, h) = (settings.width, settings.height);
-    let rows: Vec<Vec<([f32; 4], [f32; 4])>> = (0..h)
-        .into_par_iter()
-        .map(|y| {
-            let row = (0..w)
-                .map(|x| {
-                    let pixel = y * w + x;
-                    let (mut sum, mut sum2) = (Vec3::ZERO, Vec3::ZERO);
-                    for sample in 0..settings.spp {
-                        let l = tracer.path(&cam, pixel, sample);
-                        sum += l;
-                        sum2 += l * l;
-                    }
-                    (sum.extend(settings.spp as f32).to_array(), sum2.extend(0.0).to_array())
-                })
-                .collect();
-            progress(rows_done.fetch_add(1, Ordering::Relaxed) as u32 + 1, h);
-            row
-        })
-        .collect();
-    let (s, s2): (Vec<[f32; 4]>, Vec<[f32; 4]>) = rows.into_iter().flatten().unzip();
-    let mut image = PtImage::from_sums(w, h, &s, &s2);
-    image.shadow_rays = tracer.shadow_rays.load(Ordering::Relaxed) as f64;
-    Ok((image, PtStats { seconds: start.elapsed().as_secs_f64(), passes: Vec::new(), guide: None }))
+    let mut sum = vec![[0f32; 4]; (w * h) as usize];
+    let mut sum2 = vec![[0f32; 4]; (w * h) as usize];
+    let shadow_rays = AtomicU64::new(0);
+    let warmup = if guided { settings.guide.warmup } else { 0 };
+    for sample in 0..settings.spp {
+        let tracer = Tracer {
+            a: arrays,
+            sampler: arrays.light_set.sampler(settings.sampler),
+            grid: grid.as_ref(),
+            settings,
+            shadow_rays: AtomicU64::new(0),
+        };
+        let keep = !(sample < warmup && settings.guide.discard_warmup);
+        sum.par_chunks_mut(w as usize).zip(sum2.par_chunks_mut(w as usize)).enumerate().for_each(|(y, (row, row2))| {
+            for x in 0..w as usize {
+                let l = tracer.path(&cam, y as u32 * w + x as u32, sample);
+                if keep {
+                    row[x] = [row[x][0] + l.x, row[x][1] + l.y, row[x][2] + l.z, row[x][3] + 1.0];
+                    row2[x] = [row2[x][0] + l.x * l.x, row2[x][1] + l.y * l.y, row2[x][2] + l.z * l.z, 0.0];
+                }
+            }
+        });
+        shadow_rays.fetch_add(tracer.shadow_rays.load(Ordering::Relaxed), Ordering::Relaxed);
+        if let Some(g) = grid.as_mut() {
+            g.build();
+        }
+        progress(sample + 1, settings.spp);
+    }
+    let mut image = PtImage::from_sums(w, h, &sum, &sum2);
+    image.shadow_rays = shadow_rays.load(Ordering::Relaxed) as f64;
+    let guide = grid.map(|g| GuideStats {
+        give_ups: g.give_ups(),
+        full_drops: g.full_drops(),
+        fill_ratio: g.cells() as f64 / g.table_size() as f64,
+        cells: g.cells(),
+    });
+    Ok((image, PtStats { seconds: start.elapsed().as_secs_f64(), passes: Vec::new(), guide }))
 }
