@@ -6,6 +6,7 @@
 pub mod bench;
 pub mod bsdf;
 pub mod bvh;
+pub mod compare;
 pub mod eval;
 pub mod guide;
 pub mod layout;

@@ -9,10 +9,10 @@ use clap::{Args, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 use shadowguide::bench;
+use shadowguide::compare::{self, CompareSpec, ReferenceSpec};
+use shadowguide::eval;
 use shadowguide::lights::SamplerKind;
-use shadowguide::render::{
-    image_io, render_cpu, GpuScene, GuideSettings, PathTracer, PixelFilter, PtSettings, SceneArrays,
-};
+use shadowguide::render::{image_io, Backend, Engine, GuideSettings, PixelFilter, PtSettings, PtStats, SceneArrays};
 use shadowguide::scene::{self, Scene};
 use shadowguide::vk::{list_devices, Context, ContextOptions, ShaderLibrary};
 
@@ -56,27 +56,22 @@ enum Command {
     BenchTrace(BenchTraceArgs),
     /// Write one of the built-in generated scenes as glTF.
     Scene(SceneArgs),
+    /// Render every sampler at every spp (and at equal time) against a reference: metrics,
+    /// EXRs, a side-by-side figure with zoomed crops and a convergence plot.
+    Compare(CompareArgs),
+    /// The fixed suite (maze and street × samplers × 16 and 64 spp): one markdown table.
+    Bench(BenchArgs),
 }
 
-#[derive(Args)]
-struct RenderArgs {
-    /// A .gltf or .glb file. Default: the embedded Cornell box (scenes/cornell.gltf).
-    scene: Option<PathBuf>,
-    /// Output EXR (linear f32); the tonemapped PNG is written beside it with the same name.
-    #[arg(long, default_value = "out.exr")]
-    out: PathBuf,
+/// How every path-traced image is made (shared by render, compare and bench).
+#[derive(Args, Clone)]
+struct FilmArgs {
     #[arg(long, default_value_t = 512)]
     width: u32,
     #[arg(long, default_value_t = 512)]
     height: u32,
-    /// Samples (camera paths) per pixel.
-    #[arg(long, default_value_t = 64)]
-    spp: u32,
     #[arg(long, default_value_t = 0)]
     seed: u32,
-    /// Light sampler for next-event estimation.
-    #[arg(long, value_enum, default_value_t = SamplerKind::Hierarchy)]
-    sampler: SamplerKind,
     /// Longest path in vertices after the camera, as pbrt-v4: 1 is direct lighting only.
     #[arg(long, default_value_t = 5)]
     max_depth: u32,
@@ -93,14 +88,104 @@ struct RenderArgs {
     /// The camera to render through (by name); default: the file's first, else one framing the scene.
     #[arg(long)]
     camera: Option<String>,
-    /// PNG exposure in stops (the EXR is never scaled).
-    #[arg(long, default_value_t = 0.0)]
-    exposure: f32,
     #[command(flatten)]
     guide: GuideArgs,
     /// Where to render: the Vulkan path tracer, or its CPU twin (the reference renderer).
     #[arg(long, value_enum, default_value_t = Backend::Gpu)]
     backend: Backend,
+    #[command(flatten)]
+    gpu: GpuArgs,
+}
+
+impl FilmArgs {
+    fn settings(&self, sampler: SamplerKind, spp: u32) -> PtSettings {
+        PtSettings {
+            width: self.width,
+            height: self.height,
+            spp,
+            seed: self.seed,
+            max_depth: self.max_depth,
+            shadow_rays: self.shadow_rays,
+            sampler,
+            pixel_filter: self.pixel_filter,
+            lambert_only: self.materials == Materials::Lambert,
+            guide: self.guide.settings(),
+        }
+    }
+}
+
+#[derive(Args)]
+struct RenderArgs {
+    /// A .gltf or .glb file. Default: the embedded Cornell box (scenes/cornell.gltf).
+    scene: Option<PathBuf>,
+    /// Output EXR (linear f32); the tonemapped PNG is written beside it with the same name.
+    #[arg(long, default_value = "out.exr")]
+    out: PathBuf,
+    /// Samples (camera paths) per pixel.
+    #[arg(long, default_value_t = 64)]
+    spp: u32,
+    /// Light sampler for next-event estimation.
+    #[arg(long, value_enum, default_value_t = SamplerKind::Hierarchy)]
+    sampler: SamplerKind,
+    /// PNG exposure in stops (the EXR is never scaled).
+    #[arg(long, default_value_t = 0.0)]
+    exposure: f32,
+    /// Time every GPU pass (timestamp queries): print a table and write a Chrome trace
+    /// (OUT.trace.json, opens in Perfetto).
+    #[arg(long)]
+    profile: bool,
+    #[command(flatten)]
+    film: FilmArgs,
+}
+
+#[derive(Args)]
+struct CompareArgs {
+    /// A .gltf or .glb file. Default: the embedded Cornell box.
+    scene: Option<PathBuf>,
+    /// Samplers to compare, comma-separated.
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "uniform,power,hierarchy")]
+    samplers: Vec<SamplerKind>,
+    /// Sample counts, comma-separated.
+    #[arg(long, value_delimiter = ',', default_value = "16,64")]
+    spp: Vec<u32>,
+    /// Also render each sampler for this many seconds (at the spp its measured speed affords).
+    #[arg(long, value_name = "SECONDS")]
+    equal_time: Option<f64>,
+    /// A trusted reference EXR; otherwise one is rendered (and cached in --out).
+    #[arg(long, conflicts_with = "reference_spp")]
+    reference: Option<PathBuf>,
+    /// Samples per pixel of the rendered reference.
+    #[arg(long, default_value_t = 1024)]
+    reference_spp: u32,
+    /// Sampler of the rendered reference (any unbiased one converges to the same image).
+    #[arg(long, value_enum, default_value_t = SamplerKind::Hierarchy)]
+    reference_sampler: SamplerKind,
+    /// Output folder: EXRs, metrics.json, side-by-side.png, convergence.png.
+    #[arg(long)]
+    out: PathBuf,
+    /// Time every GPU pass; per-render pass tables and Chrome traces.
+    #[arg(long)]
+    profile: bool,
+    #[command(flatten)]
+    film: FilmArgs,
+}
+
+#[derive(Args)]
+struct BenchArgs {
+    /// Output folder for the renders behind the table.
+    #[arg(long, default_value = "bench-out")]
+    out: PathBuf,
+    /// Image size of the suite.
+    #[arg(long, default_value_t = 320)]
+    width: u32,
+    #[arg(long, default_value_t = 200)]
+    height: u32,
+    /// Reference samples per pixel.
+    #[arg(long, default_value_t = 1024)]
+    reference_spp: u32,
+    /// Where to render; by default whichever backend is faster here.
+    #[arg(long, value_enum)]
+    backend: Option<Backend>,
     #[command(flatten)]
     gpu: GpuArgs,
 }
@@ -157,12 +242,6 @@ impl GuideArgs {
 }
 
 #[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
-enum Backend {
-    Gpu,
-    Cpu,
-}
-
-#[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 enum Materials {
     /// glTF metallic-roughness (GGX specular, Lambert diffuse).
     Gltf,
@@ -207,6 +286,8 @@ fn main() -> ExitCode {
         Command::Devices => devices(),
         Command::BenchTrace(a) => bench_trace(a),
         Command::Scene(a) => write_scene(a),
+        Command::Compare(a) => compare(a),
+        Command::Bench(a) => bench_suite(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -254,11 +335,10 @@ fn progress_bar(total: u64, what: &str, unit: &str) -> ProgressBar {
     bar
 }
 
-fn render(args: RenderArgs) -> Result<()> {
-    let scene = load_scene(args.scene.as_deref())?;
-    let camera = scene.camera(args.camera.as_deref())?;
+/// The scene's arrays on the requested backend.
+fn engine(scene: &Scene, backend: Backend, gpu: &GpuArgs) -> Result<Engine> {
     let build = Instant::now();
-    let arrays = SceneArrays::build(&scene)?;
+    let arrays = SceneArrays::build(scene)?;
     eprintln!(
         "{} triangles, {} lights, BVH {} nodes (depth {}) in {:.0} ms",
         scene.triangles.len(),
@@ -272,40 +352,18 @@ fn render(args: RenderArgs) -> Result<()> {
         "the scene has no lights: no emissive triangles (emissiveFactor > 0) and no \
          KHR_lights_punctual point or spot lights; it would render black"
     );
-    let settings = PtSettings {
-        width: args.width,
-        height: args.height,
-        spp: args.spp,
-        seed: args.seed,
-        max_depth: args.max_depth,
-        shadow_rays: args.shadow_rays,
-        sampler: args.sampler,
-        pixel_filter: args.pixel_filter,
-        lambert_only: args.materials == Materials::Lambert,
-        guide: args.guide.settings(),
-    };
-    settings.check()?;
-    let (result, stats) = match args.backend {
+    let engine = match backend {
         Backend::Gpu => {
-            let (ctx, shaders) = gpu_context(&args.gpu)?;
-            eprintln!("on {}", ctx.info().name);
-            let gpu_scene = GpuScene::upload_arrays(&ctx, arrays)?;
-            let tracer = PathTracer::new(&ctx, &shaders)?;
-            let bar = progress_bar(args.spp as u64, "render (GPU)", "spp");
-            let out = tracer.render(&gpu_scene, &camera, &settings, false, |done, _| bar.set_position(done as u64))?;
-            bar.finish_and_clear();
-            check_validation(&ctx)?;
-            out
+            let (ctx, shaders) = gpu_context(gpu)?;
+            Engine::gpu(&ctx, &shaders, arrays)?
         }
-        Backend::Cpu => {
-            eprintln!("on the CPU, {} threads", rayon::current_num_threads());
-            let bar = progress_bar(args.spp as u64, "render (CPU)", "spp");
-            let out = render_cpu(&arrays, &camera, &settings, |done, _| bar.set_position(done as u64))?;
-            bar.finish_and_clear();
-            out
-        }
+        Backend::Cpu => Engine::cpu(arrays),
     };
-    let seconds = stats.seconds;
+    eprintln!("on {}", engine.device_name());
+    Ok(engine)
+}
+
+fn print_guide_stats(stats: &PtStats) {
     if let Some(g) = stats.guide {
         eprintln!(
             "guide: {} cells ({:.2}% of the table), {} lookups gave up, {} visible samples found their cell full",
@@ -315,16 +373,36 @@ fn render(args: RenderArgs) -> Result<()> {
             g.full_drops
         );
     }
+}
+
+fn render(args: RenderArgs) -> Result<()> {
+    let scene = load_scene(args.scene.as_deref())?;
+    let camera = scene.camera(args.film.camera.as_deref())?;
+    let settings = args.film.settings(args.sampler, args.spp);
+    settings.check()?;
+    let engine = engine(&scene, args.film.backend, &args.film.gpu)?;
+    anyhow::ensure!(!args.profile || engine.backend() == Backend::Gpu, "--profile times GPU passes: use --backend gpu");
+    let bar = progress_bar(args.spp as u64, "render", "spp");
+    let (result, stats) = engine.render(&camera, &settings, args.profile, |done, _| bar.set_position(done as u64))?;
+    bar.finish_and_clear();
+    let seconds = stats.seconds;
+    print_guide_stats(&stats);
     let image = result.image();
     image_io::check_finite(&image)?;
     let png = image_io::png_beside(&args.out);
     image_io::write_exr(&image, &args.out)?;
     image_io::write_png(&image, &png, args.exposure)?;
-    let paths = args.width as f64 * args.height as f64 * args.spp as f64;
+    if args.profile {
+        let trace = args.out.with_extension("trace.json");
+        eval::write_chrome_trace(&trace, &stats.passes)?;
+        println!("GPU time per pass ({} spp):\n\n{}", args.spp, eval::pass_table(&stats.passes));
+        eprintln!("wrote {}", trace.display());
+    }
+    let paths = args.film.width as f64 * args.film.height as f64 * args.spp as f64;
     eprintln!(
         "{}×{} at {} spp, sampler {}, in {:.2} s: {:.3} M paths/s, {:.3} M shadow rays/s; wrote {} and {}",
-        args.width,
-        args.height,
+        args.film.width,
+        args.film.height,
         args.spp,
         args.sampler.name(),
         seconds,
@@ -333,6 +411,85 @@ fn render(args: RenderArgs) -> Result<()> {
         args.out.display(),
         png.display()
     );
+    Ok(())
+}
+
+fn compare(args: CompareArgs) -> Result<()> {
+    let scene = load_scene(args.scene.as_deref())?;
+    let camera = scene.camera(args.film.camera.as_deref())?;
+    let base = args.film.settings(SamplerKind::Hierarchy, 1);
+    base.check()?;
+    let engine = engine(&scene, args.film.backend, &args.film.gpu)?;
+    let spec = CompareSpec {
+        scene_id: compare::scene_id(args.scene.as_deref()),
+        samplers: args.samplers,
+        spps: args.spp,
+        equal_time: args.equal_time,
+        reference: match args.reference {
+            Some(p) => ReferenceSpec::File(p),
+            None => ReferenceSpec::Render { spp: args.reference_spp, sampler: args.reference_sampler },
+        },
+        out: args.out,
+        profile: args.profile,
+        backend: engine.backend(),
+        base,
+    };
+    let result = compare::compare(&engine, &camera, &spec, &mut |line| eprintln!("{line}"))?;
+    println!("{}", result.table);
+    eprintln!("wrote {}", spec.out.display());
+    Ok(())
+}
+
+fn bench_suite(args: BenchArgs) -> Result<()> {
+    let mut lines = String::new();
+    let samplers = vec![
+        SamplerKind::Uniform,
+        SamplerKind::Power,
+        SamplerKind::Hierarchy,
+        SamplerKind::Cdf,
+        SamplerKind::CdfHierarchy,
+    ];
+    for name in ["maze", "street"] {
+        let text = scene::generate::generate(name).context("built-in scene")?;
+        let scene = scene::load_gltf_slice(text.as_bytes(), None)?;
+        let camera = scene.camera(None)?;
+        let backend = args.backend.unwrap_or(Backend::Gpu);
+        let mut engine = engine(&scene, backend, &args.gpu)?;
+        let base = PtSettings {
+            width: args.width,
+            height: args.height,
+            spp: 1,
+            seed: 1,
+            max_depth: 1,
+            shadow_rays: 1,
+            sampler: SamplerKind::Hierarchy,
+            pixel_filter: PixelFilter::Box,
+            lambert_only: false,
+            guide: GuideSettings::default(),
+        };
+        let run_on = match args.backend {
+            Some(b) => b,
+            None => compare::fastest_backend(&engine, &camera, &base)?,
+        };
+        if run_on == Backend::Cpu && engine.backend() == Backend::Gpu {
+            eprintln!("the CPU twin is faster here: the suite runs on it");
+            engine = Engine::cpu(SceneArrays::build(&scene)?);
+        }
+        let spec = CompareSpec {
+            scene_id: format!("{name} (built-in)"),
+            samplers: samplers.clone(),
+            spps: vec![16, 64],
+            equal_time: None,
+            reference: ReferenceSpec::Render { spp: args.reference_spp, sampler: SamplerKind::Hierarchy },
+            out: args.out.join(name),
+            profile: false,
+            backend: run_on,
+            base,
+        };
+        let result = compare::compare(&engine, &camera, &spec, &mut |line| eprintln!("{name}: {line}"))?;
+        lines.push_str(&format!("### {name}\n\n{}\n", result.table));
+    }
+    println!("{lines}");
     Ok(())
 }
 

@@ -2,6 +2,7 @@
 
 mod camera;
 mod cpu;
+mod engine;
 pub mod gpu_scene;
 pub mod image_io;
 mod path_tracer;
@@ -10,6 +11,7 @@ mod tracer;
 
 pub use camera::{camera_to_gpu, Image};
 pub use cpu::render_cpu;
+pub use engine::{Backend, Engine};
 pub use gpu_scene::{GpuScene, SceneArrays};
 pub use path_tracer::{GuideSettings, GuideStats, PathTracer, PixelFilter, PtImage, PtSettings, PtStats};
 pub use tracer::GpuTracer;

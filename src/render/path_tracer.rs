@@ -67,10 +67,12 @@ impl Default for GuideSettings {
             table_size: 1 << 18,
             k: 16,
             max_probe: 16,
-            b: 0.2,
+            // Measured on the maze at 16 spp, direct light (see the closing note of the guiding
+            // issue): b = 0.5 and 16-pixel cells beat b = 0.2 and 8-pixel cells by 2.6×.
+            b: 0.5,
             jitter: true,
             normal: false,
-            pixels_per_cell: 8.0,
+            pixels_per_cell: 16.0,
             finest_cell: 1e-4,
             warmup: 0,
             discard_warmup: false,

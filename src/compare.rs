@@ -1,0 +1,357 @@
+//! `shadowguide compare`: every sampler at every spp (and at equal time) against one cached
+//! reference, with metrics, a side-by-side figure, a convergence plot and, when profiled, GPU pass
+//! tables and Chrome traces.
+
+use std::fmt::Write as _;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{bail, ensure, Context as _, Result};
+use serde_json::{json, Value};
+
+use crate::eval::{self, Metrics, Series};
+use crate::lights::SamplerKind;
+use crate::render::{image_io, Backend, Engine, GuideStats, Image, PtSettings, PtStats};
+use crate::scene::Camera;
+
+/// Where the reference comes from.
+#[derive(Clone, Debug)]
+pub enum ReferenceSpec {
+    /// An EXR the user trusts.
+    File(PathBuf),
+    /// Rendered (and cached in the output folder) at this spp with this sampler.
+    Render { spp: u32, sampler: SamplerKind },
+}
+
+#[derive(Clone, Debug)]
+pub struct CompareSpec {
+    /// What identifies the scene in the reference cache (file name and size, or "default").
+    pub scene_id: String,
+    pub samplers: Vec<SamplerKind>,
+    pub spps: Vec<u32>,
+    pub equal_time: Option<f64>,
+    pub reference: ReferenceSpec,
+    pub out: PathBuf,
+    pub profile: bool,
+    /// Where the compared renders run (the reference picks the faster backend itself).
+    pub backend: Backend,
+    /// Film, depth, filter, materials, guide: everything but sampler and spp.
+    pub base: PtSettings,
+}
+
+/// One render's figures.
+#[derive(Clone, Debug)]
+pub struct Row {
+    pub sampler: SamplerKind,
+    pub spp: u32,
+    pub equal_time: bool,
+    pub metrics: Metrics,
+    pub wall_s: f64,
+    /// Sum of the profiled passes; None when not profiled or on the CPU.
+    pub gpu_ms: Option<f64>,
+    pub paths_per_s: f64,
+    pub shadow_rays_per_s: f64,
+    pub guide: Option<GuideStats>,
+    pub exr: PathBuf,
+}
+
+impl Row {
+    fn to_json(&self) -> Value {
+        json!({
+            "sampler": self.sampler.name(),
+            "spp": self.spp,
+            "equal_time": self.equal_time,
+            "rel_mse": self.metrics.rel_mse,
+            "mape": self.metrics.mape,
+            "mse": self.metrics.mse,
+            "wall_s": self.wall_s,
+            "gpu_ms": self.gpu_ms,
+            "paths_per_s": self.paths_per_s,
+            "shadow_rays_per_s": self.shadow_rays_per_s,
+            "guide": self.guide.map(|g| json!({
+                "give_ups": g.give_ups, "full_drops": g.full_drops, "fill_ratio": g.fill_ratio, "cells": g.cells,
+            })),
+            "exr": self.exr.file_name().map(|n| n.to_string_lossy().to_string()),
+        })
+    }
+}
+
+/// What was compared, and where the files are.
+pub struct Comparison {
+    pub rows: Vec<Row>,
+    pub reference: Image,
+    pub reference_backend: Option<Backend>,
+    pub table: String,
+}
+
+fn settings_json(s: &PtSettings) -> Value {
+    json!({
+        "width": s.width, "height": s.height, "max_depth": s.max_depth, "shadow_rays": s.shadow_rays,
+        "pixel_filter": format!("{:?}", s.pixel_filter), "lambert_only": s.lambert_only,
+    })
+}
+
+/// The cache key of a rendered reference: everything that changes its expectation.
+fn reference_key(spec: &CompareSpec, spp: u32, sampler: SamplerKind) -> Value {
+    json!({ "scene": spec.scene_id, "settings": settings_json(&spec.base), "spp": spp, "sampler": sampler.name() })
+}
+
+fn gpu_ms(stats: &PtStats) -> Option<f64> {
+    (!stats.passes.is_empty()).then(|| stats.passes.iter().map(|p| p.ms).sum())
+}
+
+/// The backend that renders one spp of this scene faster (references take many).
+pub fn fastest_backend(engine: &Engine, camera: &Camera, base: &PtSettings) -> Result<Backend> {
+    if engine.backend() == Backend::Cpu {
+        return Ok(Backend::Cpu);
+    }
+    let probe = PtSettings { spp: 1, sampler: SamplerKind::Hierarchy, ..*base };
+    let mut seconds = Vec::new();
+    for backend in [Backend::Gpu, Backend::Cpu] {
+        let start = Instant::now();
+        engine.render_on(backend, camera, &probe, false, |_, _| {})?;
+        seconds.push(start.elapsed().as_secs_f64());
+    }
+    Ok(if seconds[0] <= seconds[1] { Backend::Gpu } else { Backend::Cpu })
+}
+
+fn reference(
+    engine: &Engine,
+    camera: &Camera,
+    spec: &CompareSpec,
+    log: &mut dyn FnMut(&str),
+) -> Result<(Image, Option<Backend>)> {
+    match &spec.reference {
+        ReferenceSpec::File(path) => {
+            let img = image_io::read_exr(path)?;
+            ensure!(
+                img.width == spec.base.width && img.height == spec.base.height,
+                "reference {} is {}×{}, the renders are {}×{}",
+                path.display(),
+                img.width,
+                img.height,
+                spec.base.width,
+                spec.base.height
+            );
+            Ok((img, None))
+        }
+        ReferenceSpec::Render { spp, sampler } => {
+            let exr = spec.out.join("reference.exr");
+            let key_file = spec.out.join("reference.json");
+            let key = reference_key(spec, *spp, *sampler);
+            if let Ok(text) = std::fs::read_to_string(&key_file) {
+                if serde_json::from_str::<Value>(&text).ok().as_ref() == Some(&key) && exr.exists() {
+                    log(&format!("reference: cached {}", exr.display()));
+                    return Ok((image_io::read_exr(&exr)?, None));
+                }
+            }
+            let backend = fastest_backend(engine, camera, &spec.base)?;
+            log(&format!("reference: {} at {spp} spp on the {backend:?} backend (the faster here)", sampler.name()));
+            let settings = PtSettings { spp: *spp, sampler: *sampler, seed: spec.base.seed ^ 0x5eed, ..spec.base };
+            let (img, _) = engine.render_on(backend, camera, &settings, false, |_, _| {})?;
+            let img = img.image();
+            image_io::check_finite(&img)?;
+            image_io::write_exr(&img, &exr)?;
+            std::fs::write(&key_file, serde_json::to_string_pretty(&key)?)?;
+            Ok((img, Some(backend)))
+        }
+    }
+}
+
+fn file_stem(sampler: SamplerKind, spp: u32, equal_time: bool) -> String {
+    if equal_time {
+        format!("{}-equal-time", sampler.name())
+    } else {
+        format!("{}-{spp}spp", sampler.name())
+    }
+}
+
+impl Engine {
+    /// Renders on `backend`: a GPU engine can also run the CPU twin over its arrays.
+    pub fn render_on(
+        &self,
+        backend: Backend,
+        camera: &Camera,
+        settings: &PtSettings,
+        profile: bool,
+        progress: impl FnMut(u32, u32),
+    ) -> Result<(crate::render::PtImage, PtStats)> {
+        match (backend, self) {
+            (Backend::Gpu, Engine::Cpu { .. }) => bail!("this engine has no Vulkan device"),
+            (Backend::Gpu, _) | (Backend::Cpu, Engine::Cpu { .. }) => self.render(camera, settings, profile, progress),
+            (Backend::Cpu, Engine::Gpu { .. }) => crate::render::render_cpu(self.arrays(), camera, settings, progress),
+        }
+    }
+}
+
+/// Runs the comparison and writes its files into `spec.out`; `log` gets progress lines.
+pub fn compare(engine: &Engine, camera: &Camera, spec: &CompareSpec, log: &mut dyn FnMut(&str)) -> Result<Comparison> {
+    ensure!(!spec.samplers.is_empty(), "--samplers lists no sampler");
+    ensure!(!spec.spps.is_empty() && spec.spps.iter().all(|&s| s > 0), "--spp needs positive sample counts");
+    std::fs::create_dir_all(&spec.out).with_context(|| format!("creating {}", spec.out.display()))?;
+    let (reference, reference_backend) = reference(engine, camera, spec, log)?;
+    let mut rows = Vec::new();
+    let mut profiles = String::new();
+    let mut runs: Vec<(SamplerKind, u32, bool)> =
+        spec.samplers.iter().flat_map(|&s| spec.spps.iter().map(move |&n| (s, n, false))).collect();
+    let mut i = 0;
+    while i < runs.len() {
+        let (sampler, spp, equal_time) = runs[i];
+        i += 1;
+        let settings = PtSettings { sampler, spp, ..spec.base };
+        let (img, stats) = engine.render_on(spec.backend, camera, &settings, spec.profile, |_, _| {})?;
+        let image = img.image();
+        image_io::check_finite(&image)?;
+        let stem = file_stem(sampler, spp, equal_time);
+        let exr = spec.out.join(format!("{stem}.exr"));
+        image_io::write_exr(&image, &exr)?;
+        let metrics = Metrics::of(&image.rgb, &reference.rgb)?;
+        let paths = settings.width as f64 * settings.height as f64 * spp as f64;
+        let row = Row {
+            sampler,
+            spp,
+            equal_time,
+            metrics,
+            wall_s: stats.seconds,
+            gpu_ms: gpu_ms(&stats),
+            paths_per_s: paths / stats.seconds,
+            shadow_rays_per_s: img.shadow_rays / stats.seconds,
+            guide: stats.guide,
+            exr,
+        };
+        log(&format!("{stem}: relMSE {:.4e} in {:.2} s", row.metrics.rel_mse, row.wall_s));
+        if spec.profile && !stats.passes.is_empty() {
+            eval::write_chrome_trace(&spec.out.join(format!("{stem}-trace.json")), &stats.passes)?;
+            writeln!(profiles, "\n{stem} — GPU time per pass:\n\n{}", eval::pass_table(&stats.passes))?;
+        }
+        // After a sampler's last spp: its equal-time run, at the spp its measured speed affords.
+        if let Some(budget) = spec.equal_time.filter(|_| !equal_time && Some(&spp) == spec.spps.last()) {
+            let per_spp = row.wall_s / spp as f64;
+            let afford = ((budget / per_spp).floor() as u32).max(1);
+            runs.insert(i, (sampler, afford, true));
+        }
+        rows.push(row);
+    }
+
+    let table = table(&rows, engine, spec);
+    write_json(engine, spec, &rows, reference_backend)?;
+    write_figures(spec, &rows, &reference)?;
+    Ok(Comparison { rows, reference, reference_backend, table: table + &profiles })
+}
+
+fn table(rows: &[Row], engine: &Engine, spec: &CompareSpec) -> String {
+    let mut t = String::new();
+    let b = &spec.base;
+    let _ = writeln!(
+        t,
+        "scene {}, {}×{}, max depth {}, {} shadow ray(s)/vertex, on {}\n",
+        spec.scene_id,
+        b.width,
+        b.height,
+        b.max_depth,
+        b.shadow_rays,
+        if spec.backend == Backend::Gpu {
+            engine.device_name()
+        } else {
+            format!("the CPU twin, {} threads", rayon::current_num_threads())
+        }
+    );
+    let _ = writeln!(t, "| sampler | spp | relMSE | MAPE | wall s | GPU ms | Mpaths/s | M shadow rays/s |");
+    let _ = writeln!(t, "|---|---:|---:|---:|---:|---:|---:|---:|");
+    for r in rows {
+        let spp = if r.equal_time { format!("{} (equal time)", r.spp) } else { r.spp.to_string() };
+        let gpu = r.gpu_ms.map_or("–".to_string(), |m| format!("{m:.1}"));
+        let _ = writeln!(
+            t,
+            "| {} | {spp} | {:.4e} | {:.4} | {:.2} | {gpu} | {:.3} | {:.3} |",
+            r.sampler.name(),
+            r.metrics.rel_mse,
+            r.metrics.mape,
+            r.wall_s,
+            r.paths_per_s / 1e6,
+            r.shadow_rays_per_s / 1e6
+        );
+    }
+    for r in rows.iter().filter(|r| r.guide.is_some()) {
+        let g = r.guide.unwrap();
+        let _ = writeln!(
+            t,
+            "\n{} at {} spp: {} cells ({:.2}% of the table), {} give-ups, {} full-cell drops",
+            r.sampler.name(),
+            r.spp,
+            g.cells,
+            100.0 * g.fill_ratio,
+            g.give_ups,
+            g.full_drops
+        );
+    }
+    t
+}
+
+fn write_json(engine: &Engine, spec: &CompareSpec, rows: &[Row], reference_backend: Option<Backend>) -> Result<()> {
+    let reference = match &spec.reference {
+        ReferenceSpec::File(p) => json!({ "file": p.display().to_string() }),
+        ReferenceSpec::Render { spp, sampler } => json!({
+            "spp": spp, "sampler": sampler.name(),
+            "backend": reference_backend.map(|b| format!("{b:?}")), "file": "reference.exr",
+        }),
+    };
+    let doc = json!({
+        "scene": spec.scene_id,
+        "device": if spec.backend == Backend::Gpu { engine.device_name() } else { format!("CPU twin, {} threads", rayon::current_num_threads()) },
+        "backend": format!("{:?}", spec.backend),
+        "settings": settings_json(&spec.base),
+        "reference": reference,
+        "rows": rows.iter().map(Row::to_json).collect::<Vec<_>>(),
+    });
+    let path = spec.out.join("metrics.json");
+    std::fs::write(&path, serde_json::to_string_pretty(&doc)?).with_context(|| format!("writing {}", path.display()))
+}
+
+fn write_figures(spec: &CompareSpec, rows: &[Row], reference: &Image) -> Result<()> {
+    // Side by side: every sampler at the largest spp, then the reference, with the same crops.
+    let top = *spec.spps.iter().max().unwrap();
+    let images: Vec<(String, Image)> = rows
+        .iter()
+        .filter(|r| r.spp == top && !r.equal_time)
+        .map(|r| Ok((format!("{} {top} spp", r.sampler.name()), image_io::read_exr(&r.exr)?)))
+        .collect::<Result<_>>()?;
+    let mut columns: Vec<(&str, &Image)> = images.iter().map(|(l, i)| (l.as_str(), i)).collect();
+    columns.push(("reference", reference));
+    let crops = eval::auto_crops(reference, 3);
+    eval::side_by_side(&columns, &crops, 0.0)?
+        .save(spec.out.join("side-by-side.png"))
+        .context("writing side-by-side.png")?;
+    // Convergence: error against spp and time, per sampler (log-log needs positive errors).
+    let series: Vec<Series> = spec
+        .samplers
+        .iter()
+        .map(|&s| Series {
+            label: s.name().to_string(),
+            points: rows
+                .iter()
+                .filter(|r| r.sampler == s && !r.equal_time && r.metrics.rel_mse > 0.0)
+                .map(|r| (r.spp, r.wall_s, r.metrics.rel_mse))
+                .collect(),
+        })
+        .filter(|s| !s.points.is_empty())
+        .collect();
+    if !series.is_empty() {
+        eval::convergence_plot(&spec.out.join("convergence.png"), &series)?;
+    }
+    Ok(())
+}
+
+/// A scene's identity for the reference cache: the file name and its size, or the default scene.
+pub fn scene_id(path: Option<&Path>) -> String {
+    match path {
+        Some(p) => {
+            let size = std::fs::metadata(p).map(|m| m.len()).unwrap_or(0);
+            format!(
+                "{} ({size} bytes)",
+                p.file_name().map_or_else(|| p.display().to_string(), |n| n.to_string_lossy().to_string())
+            )
+        }
+        None => "default (embedded cornell.gltf)".to_string(),
+    }
+}

@@ -1,0 +1,90 @@
+//! One renderer over either backend: the Vulkan path tracer or its CPU twin, so that commands and
+//! experiments do not care which one runs.
+
+use anyhow::Result;
+
+use super::cpu::render_cpu;
+use super::gpu_scene::{GpuScene, SceneArrays};
+use super::path_tracer::{PathTracer, PtImage, PtSettings, PtStats};
+use crate::scene::Camera;
+use crate::vk::{Context, ShaderLibrary};
+
+/// Where a render runs (`--backend`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+pub enum Backend {
+    /// The wavefront path tracer on the Vulkan device.
+    Gpu,
+    /// Its twin on all CPU cores (the reference renderer).
+    Cpu,
+}
+
+// One engine per process: the size of the GPU variant does not matter.
+#[allow(clippy::large_enum_variant)]
+pub enum Engine {
+    Gpu { ctx: Context, tracer: PathTracer, scene: GpuScene },
+    Cpu { arrays: SceneArrays },
+}
+
+impl Engine {
+    pub fn gpu(ctx: &Context, shaders: &ShaderLibrary, arrays: SceneArrays) -> Result<Self> {
+        Ok(Engine::Gpu {
+            ctx: ctx.clone(),
+            tracer: PathTracer::new(ctx, shaders)?,
+            scene: GpuScene::upload_arrays(ctx, arrays)?,
+        })
+    }
+
+    pub fn cpu(arrays: SceneArrays) -> Self {
+        Engine::Cpu { arrays }
+    }
+
+    pub fn backend(&self) -> Backend {
+        match self {
+            Engine::Gpu { .. } => Backend::Gpu,
+            Engine::Cpu { .. } => Backend::Cpu,
+        }
+    }
+
+    pub fn arrays(&self) -> &SceneArrays {
+        match self {
+            Engine::Gpu { scene, .. } => scene,
+            Engine::Cpu { arrays } => arrays,
+        }
+    }
+
+    /// The device's name, or the CPU's thread count.
+    pub fn device_name(&self) -> String {
+        match self {
+            Engine::Gpu { ctx, .. } => format!("{} ({})", ctx.info().name, ctx.info().type_name()),
+            Engine::Cpu { .. } => format!("CPU twin, {} threads", rayon::current_num_threads()),
+        }
+    }
+
+    /// Renders; per-pass GPU times in the stats when `profile` (GPU only).
+    pub fn render(
+        &self,
+        camera: &Camera,
+        settings: &PtSettings,
+        profile: bool,
+        progress: impl FnMut(u32, u32),
+    ) -> Result<(PtImage, PtStats)> {
+        let out = match self {
+            Engine::Gpu { tracer, scene, .. } => tracer.render(scene, camera, settings, profile, progress)?,
+            Engine::Cpu { arrays } => render_cpu(arrays, camera, settings, progress)?,
+        };
+        self.check_validation()?;
+        Ok(out)
+    }
+
+    /// Validation-layer messages are errors for the user too.
+    pub fn check_validation(&self) -> Result<()> {
+        if let Engine::Gpu { ctx, .. } = self {
+            let problems = ctx.validation().problems();
+            anyhow::ensure!(
+                problems == 0,
+                "the Vulkan validation layer reported {problems} problem(s); see the log above"
+            );
+        }
+        Ok(())
+    }
+}
