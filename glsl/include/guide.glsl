@@ -31,17 +31,19 @@ uint guide_lookup(GuideRefs gr, vec3 camera, vec3 p, vec3 n, vec2 u, out uint sa
     return slot;
 }
 
-// q of `light` in a built cell, 0 when absent.
+// q of `light` in a built cell, 0 when absent. Summed over every entry of the light: what
+// sampling picks it with, even if an entry were ever duplicated.
 float guide_q(GuideRefs gr, uint cell, uint light) {
     GuideUints lights = GuideUints(gr.cdf_lights);
     GuideFloats cum = GuideFloats(gr.cdf_values);
     uint base = cell * gr.k;
+    float q = 0.0;
     for (uint j = 0u; j < gr.k; ++j) {
         uint l = lights.u[base + j];
         if (l == MISS) break;
-        if (l == light) return cum.f[base + j] - (j == 0u ? 0.0 : cum.f[base + j - 1u]);
+        if (l == light) q += cum.f[base + j] - (j == 0u ? 0.0 : cum.f[base + j - 1u]);
     }
-    return 0.0;
+    return q;
 }
 
 float guided_pmf(GuideRefs gr, SamplerRefs fallback, uint cell, vec3 p, vec3 n, uint light) {
@@ -88,10 +90,18 @@ void atomic_add_float(uvec2 address, uint index, float value) {
     }
 }
 
-// Adds `weight` to `light`'s entry of `cell`, inserting the light if a slot is free.
+// Adds `weight` to `light`'s entry of `cell`, inserting the light if a slot is free. The light is
+// looked for everywhere first: eviction leaves holes before existing entries, and claiming the
+// first hole would otherwise duplicate a light that sits further on.
 void guide_learn(GuideRefs gr, uint cell, uint light, float weight) {
     GuideUints lights = GuideUints(gr.cell_lights);
     uint base = cell * gr.k;
+    for (uint j = 0u; j < gr.k; ++j) {
+        if (lights.u[base + j] == light) {
+            atomic_add_float(gr.cell_weights, base + j, weight);
+            return;
+        }
+    }
     for (uint j = 0u; j < gr.k; ++j) {
         uint prev = atomicCompSwap(lights.u[base + j], MISS, light);
         if (prev == MISS || prev == light) {

@@ -26,12 +26,13 @@ impl CellCdf<'_> {
         self.lights.iter().take_while(|&&l| l != MISS).count()
     }
 
-    /// q of `light` in this cell, 0 when absent.
+    /// q of `light` in this cell, 0 when absent: summed over all its entries, as sampling picks it.
     pub fn q(&self, light: u32) -> f32 {
         let n = self.len();
         (0..n)
-            .find(|&j| self.lights[j] == light)
-            .map_or(0.0, |j| self.cumulative[j] - if j == 0 { 0.0 } else { self.cumulative[j - 1] })
+            .filter(|&j| self.lights[j] == light)
+            .map(|j| self.cumulative[j] - if j == 0 { 0.0 } else { self.cumulative[j - 1] })
+            .sum()
     }
 
     /// The entry whose interval [Q_{j-1}, Q_j) holds u (binary search).

@@ -83,8 +83,18 @@ impl HashGrid {
     }
 
     /// Adds `weight` to `light`'s entry of cell `slot`, inserting the light if an entry is free.
+    /// The light is looked for everywhere first: eviction leaves holes before existing entries.
     pub fn learn(&self, slot: u32, light: u32, weight: f32) {
         let base = slot as usize * self.k;
+        let add = |j: usize| {
+            let _ = self.cell_weights[base + j].fetch_update(Ordering::AcqRel, Ordering::Acquire, |bits| {
+                Some((f32::from_bits(bits) + weight).to_bits())
+            });
+        };
+        if let Some(j) = (0..self.k).find(|&j| self.cell_lights[base + j].load(Ordering::Acquire) == light) {
+            add(j);
+            return;
+        }
         for j in 0..self.k {
             let entry = &self.cell_lights[base + j];
             match entry.compare_exchange(MISS, light, Ordering::AcqRel, Ordering::Acquire) {
@@ -92,10 +102,7 @@ impl HashGrid {
                 Err(existing) if existing == light => {}
                 Err(_) => continue,
             }
-            let w = &self.cell_weights[base + j];
-            let _ = w.fetch_update(Ordering::AcqRel, Ordering::Acquire, |bits| {
-                Some((f32::from_bits(bits) + weight).to_bits())
-            });
+            add(j);
             return;
         }
         self.full_drops.fetch_add(1, Ordering::Relaxed);

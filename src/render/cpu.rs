@@ -321,7 +321,7 @@ impl Tracer<'_> {
 }
 
 /// The CPU twin of the grid that `PathTracer` allocates for a guided render.
-fn grid_for(arrays: &SceneArrays, camera: &Camera, settings: &PtSettings) -> HashGrid {
+pub fn grid_for(arrays: &SceneArrays, camera: &Camera, settings: &PtSettings) -> HashGrid {
     let g = &settings.guide;
     let root = &arrays.bvh.nodes[0];
     let diagonal = (Vec3::from_array(root.max) - Vec3::from_array(root.min)).length().max(1e-6);
@@ -338,11 +338,24 @@ pub fn render_cpu(
     arrays: &SceneArrays,
     camera: &Camera,
     settings: &PtSettings,
+    progress: impl FnMut(u32, u32),
+) -> Result<(PtImage, PtStats)> {
+    let mut grid = settings.sampler.is_guided().then(|| grid_for(arrays, camera, settings));
+    render_cpu_with_grid(arrays, camera, settings, grid.as_mut(), progress)
+}
+
+/// As [`render_cpu`], learning into (and sampling from) a grid the caller keeps, so that it can
+/// look inside afterwards or go on learning. `grid` must be given exactly for guided samplers.
+pub fn render_cpu_with_grid(
+    arrays: &SceneArrays,
+    camera: &Camera,
+    settings: &PtSettings,
+    mut grid: Option<&mut HashGrid>,
     mut progress: impl FnMut(u32, u32),
 ) -> Result<(PtImage, PtStats)> {
     settings.check()?;
     let guided = settings.sampler.is_guided();
-    let mut grid = guided.then(|| grid_for(arrays, camera, settings));
+    anyhow::ensure!(guided == grid.is_some(), "a guided sampler needs a grid, and only a guided one");
     let cam = camera_to_gpu(camera, settings.width, settings.height);
     let start = Instant::now();
     let (w, h) = (settings.width, settings.height);
@@ -354,7 +367,7 @@ pub fn render_cpu(
         let tracer = Tracer {
             a: arrays,
             sampler: arrays.light_set.sampler(settings.sampler),
-            grid: grid.as_ref(),
+            grid: grid.as_deref(),
             settings,
             shadow_rays: AtomicU64::new(0),
         };
@@ -376,7 +389,7 @@ pub fn render_cpu(
     }
     let mut image = PtImage::from_sums(w, h, &sum, &sum2);
     image.shadow_rays = shadow_rays.load(Ordering::Relaxed) as f64;
-    let guide = grid.map(|g| GuideStats {
+    let guide = grid.as_deref().map(|g| GuideStats {
         give_ups: g.give_ups(),
         full_drops: g.full_drops(),
         fill_ratio: g.cells() as f64 / g.table_size() as f64,

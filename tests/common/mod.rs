@@ -185,3 +185,48 @@ pub fn add_emitter(scene: &mut Scene, radiance: Vec3, double_sided: bool) -> u32
     });
     scene.materials.len() as u32 - 1
 }
+
+/// The image's mean (all channels) and that mean's standard error.
+pub fn image_mean(img: &shadowguide::render::PtImage) -> (f64, f64) {
+    let n = img.mean.len() as f64;
+    let mean = img.mean.iter().map(|p| (p[0] + p[1] + p[2]) as f64).sum::<f64>() / n;
+    let var: f64 = img.variance_of_mean.iter().map(|v| (v[0] + v[1] + v[2]) as f64).sum();
+    (mean, var.sqrt() / n)
+}
+
+/// Means agree within 1% and within four standard errors, and are precise enough for 1% to bite.
+pub fn assert_same_mean(what: &str, a: (f64, f64), b: (f64, f64)) {
+    let diff = (a.0 - b.0).abs();
+    let sigma = (a.1 * a.1 + b.1 * b.1).sqrt();
+    eprintln!("{what}: {:.5} vs {:.5} (±{:.5}), relative difference {:.3}%", a.0, b.0, sigma, 100.0 * diff / b.0);
+    assert!(sigma < 0.004 * b.0, "{what}: means too noisy to test 1% (σ = {sigma})");
+    assert!(diff < 0.01 * b.0 && diff < 4.0 * sigma, "{what}: means {} and {} differ", a.0, b.0);
+}
+
+/// z-scores of a − b over blocks of 8 × 8 pixels (per-pixel variance estimates are unreliable for
+/// heavy-tailed samplers at moderate spp; block sums are not): (mean z², largest |z|).
+pub fn block_z_scores(a: &shadowguide::render::PtImage, b: &shadowguide::render::PtImage) -> (f64, f64) {
+    const B: u32 = 8;
+    let (mut sum, mut worst, mut n) = (0.0, 0f64, 0);
+    for by in 0..a.height / B {
+        for bx in 0..a.width / B {
+            for c in 0..3 {
+                let (mut d, mut var) = (0.0f64, 0.0f64);
+                for y in by * B..(by + 1) * B {
+                    for x in bx * B..(bx + 1) * B {
+                        let i = (y * a.width + x) as usize;
+                        d += (a.mean[i][c] - b.mean[i][c]) as f64;
+                        var += (a.variance_of_mean[i][c] + b.variance_of_mean[i][c]) as f64;
+                    }
+                }
+                if var > 0.0 {
+                    let z2 = d * d / var;
+                    sum += z2;
+                    worst = worst.max(z2.sqrt());
+                    n += 1;
+                }
+            }
+        }
+    }
+    (sum / n as f64, worst)
+}

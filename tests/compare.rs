@@ -1,0 +1,125 @@
+//! `compare` writes every promised file, one metrics row per sampler and spp, caches its
+//! reference, and profiled runs leave one Chrome-trace event per pass per iteration.
+
+mod common;
+
+use shadowguide::compare::{compare, CompareSpec, ReferenceSpec};
+use shadowguide::lights::SamplerKind;
+use shadowguide::render::{Backend, Engine, PixelFilter, PtSettings, SceneArrays};
+use shadowguide::scene;
+use shadowguide::vk::ShaderLibrary;
+
+fn base() -> PtSettings {
+    PtSettings {
+        width: 24,
+        height: 16,
+        spp: 1,
+        seed: 3,
+        max_depth: 2,
+        shadow_rays: 1,
+        sampler: SamplerKind::Hierarchy,
+        pixel_filter: PixelFilter::Box,
+        lambert_only: false,
+        guide: Default::default(),
+    }
+}
+
+fn out_dir(name: &str) -> std::path::PathBuf {
+    let d = std::env::temp_dir().join(format!("shadowguide-compare-{name}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    d
+}
+
+#[test]
+fn compare_writes_every_file_and_one_row_per_sampler_and_spp() {
+    let scene = scene::default_scene().unwrap();
+    let camera = scene.camera(None).unwrap();
+    let engine = Engine::cpu(SceneArrays::build(&scene).unwrap());
+    let out = out_dir("files");
+    let samplers = vec![SamplerKind::Uniform, SamplerKind::Hierarchy, SamplerKind::CdfHierarchy];
+    let spec = CompareSpec {
+        scene_id: "cornell".into(),
+        samplers: samplers.clone(),
+        spps: vec![1, 2],
+        equal_time: Some(0.01),
+        reference: ReferenceSpec::Render { spp: 8, sampler: SamplerKind::Hierarchy },
+        out: out.clone(),
+        profile: false,
+        backend: Backend::Cpu,
+        base: base(),
+    };
+    let mut log = Vec::new();
+    let result = compare(&engine, &camera, &spec, &mut |l| log.push(l.to_string())).unwrap();
+    for s in &samplers {
+        for spp in [1, 2] {
+            assert!(out.join(format!("{}-{spp}spp.exr", s.name())).is_file());
+        }
+        assert!(out.join(format!("{}-equal-time.exr", s.name())).is_file());
+    }
+    for f in ["metrics.json", "side-by-side.png", "convergence.png", "reference.exr", "reference.json"] {
+        assert!(out.join(f).is_file(), "{f} missing");
+    }
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).unwrap()).unwrap();
+    let rows = json["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), samplers.len() * 3, "2 spp + 1 equal-time row per sampler");
+    for s in &samplers {
+        for spp in [1u64, 2] {
+            let n =
+                rows.iter().filter(|r| r["sampler"] == s.name() && r["spp"] == spp && r["equal_time"] == false).count();
+            assert_eq!(n, 1, "{} at {spp} spp", s.name());
+        }
+    }
+    assert!(rows.iter().all(|r| r["rel_mse"].as_f64().unwrap() > 0.0));
+    assert!(result.table.lines().filter(|l| l.starts_with("| ")).count() >= samplers.len() * 3 + 1);
+    // More samples, less error: the 2-spp hierarchy render beats its 1-spp one on average.
+    let err = |s: &str, spp: u64| {
+        rows.iter().find(|r| r["sampler"] == s && r["spp"] == spp && r["equal_time"] == false).unwrap()["rel_mse"]
+            .as_f64()
+            .unwrap()
+    };
+    assert!(err("hierarchy", 2) < err("hierarchy", 1));
+
+    // A second run reuses the reference.
+    let mut log2 = Vec::new();
+    compare(&engine, &camera, &CompareSpec { equal_time: None, ..spec }, &mut |l| log2.push(l.to_string())).unwrap();
+    assert!(log2.iter().any(|l| l.contains("cached")), "{log2:?}");
+    let _ = std::fs::remove_dir_all(&out);
+}
+
+#[test]
+fn profiled_compare_writes_one_trace_event_per_pass_per_iteration() {
+    let scene = scene::default_scene().unwrap();
+    let camera = scene.camera(None).unwrap();
+    let ctx = common::gpu();
+    let engine = Engine::gpu(&ctx, &ShaderLibrary::embedded().unwrap(), SceneArrays::build(&scene).unwrap()).unwrap();
+    let out = out_dir("trace");
+    let spec = CompareSpec {
+        scene_id: "cornell".into(),
+        samplers: vec![SamplerKind::Hierarchy, SamplerKind::CdfHierarchy],
+        spps: vec![3],
+        equal_time: None,
+        reference: ReferenceSpec::Render { spp: 2, sampler: SamplerKind::Hierarchy },
+        out: out.clone(),
+        profile: true,
+        backend: Backend::Gpu,
+        base: base(),
+    };
+    compare(&engine, &camera, &spec, &mut |_| {}).unwrap();
+    let max_depth = spec.base.max_depth as usize;
+    for (sampler, guided) in [(SamplerKind::Hierarchy, false), (SamplerKind::CdfHierarchy, true)] {
+        let text = std::fs::read_to_string(out.join(format!("{}-3spp-trace.json", sampler.name()))).unwrap();
+        let trace: serde_json::Value = serde_json::from_str(&text).unwrap();
+        let events: Vec<&serde_json::Value> =
+            trace["traceEvents"].as_array().unwrap().iter().filter(|e| e["ph"] == "X").collect();
+        // camera, (extend, shade) per vertex, shadow per vertex but the last, accumulate, [guide build]
+        let per_iteration = 1 + 2 * (max_depth + 1) + max_depth + 1 + guided as usize;
+        assert_eq!(events.len(), 3 * per_iteration, "{}", sampler.name());
+        let count = |name: &str| events.iter().filter(|e| e["name"] == name).count();
+        assert_eq!(count("camera"), 3);
+        assert_eq!(count("extend"), 3 * (max_depth + 1));
+        assert_eq!(count("guide build"), if guided { 3 } else { 0 });
+    }
+    common::assert_validation_clean(&ctx);
+    let _ = std::fs::remove_dir_all(&out);
+}

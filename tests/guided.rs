@@ -1,0 +1,230 @@
+//! The talk's method: the mixture pmf, learning that concentrates on visible lights, and
+//! unbiasedness on the many-light scenes, on the CPU twin and against the GPU.
+
+mod common;
+
+use glam::Vec3;
+use shadowguide::bvh;
+use shadowguide::guide::{build_cell, CellCdf, Mixture};
+use shadowguide::layout::{GpuRay, LIGHT_TRIANGLE, MISS};
+use shadowguide::lights::{LightSampler, SamplerKind, ShadingPoint};
+use shadowguide::render::rays::primary_rays;
+use shadowguide::render::{
+    grid_for, render_cpu, render_cpu_with_grid, GpuScene, PathTracer, PixelFilter, PtSettings, SceneArrays,
+};
+use shadowguide::rng::Rng;
+use shadowguide::scene::{self, Camera, Scene};
+use shadowguide::vk::ShaderLibrary;
+
+fn settings(width: u32, height: u32, spp: u32, sampler: SamplerKind) -> PtSettings {
+    PtSettings {
+        width,
+        height,
+        spp,
+        seed: 11,
+        max_depth: 1,
+        shadow_rays: 1,
+        sampler,
+        pixel_filter: PixelFilter::Center,
+        lambert_only: false,
+        guide: Default::default(),
+    }
+}
+
+fn builtin(name: &str) -> (Scene, Camera) {
+    let scene = scene::load_gltf_slice(scene::generate::generate(name).unwrap().as_bytes(), None).unwrap();
+    let camera = scene.camera(None).unwrap();
+    (scene, camera)
+}
+
+#[test]
+fn the_mixture_pmf_sums_to_one_keeps_its_floor_and_matches_its_samples() {
+    let scene = common::many_lights(1000, 40, 4.0, 1);
+    let arrays = SceneArrays::build(&scene).unwrap();
+    let n = arrays.light_count();
+    let mut rng = Rng::seed(3, 3, 3);
+    for fallback_kind in [SamplerKind::Uniform, SamplerKind::Hierarchy] {
+        let fallback = arrays.light_set.sampler(fallback_kind);
+        for trial in 0..200 {
+            // A cell that learned 1..16 random lights with random weights.
+            let k = 16;
+            let used = 1 + (rng.next_f32() * 15.0) as usize;
+            let lights: Vec<u32> =
+                (0..k).map(|j| if j < used { (rng.next_f32() * n as f32) as u32 } else { MISS }).collect();
+            let weights: Vec<f32> = (0..k).map(|_| rng.next_f32() * 10.0).collect();
+            let (mut cl, mut cq) = (vec![MISS; k], vec![0.0; k]);
+            // Repeated light ids are allowed by build but not by learning: dedupe first.
+            let mut seen = std::collections::HashSet::new();
+            let lights: Vec<u32> = lights.iter().map(|&l| if l != MISS && seen.insert(l) { l } else { MISS }).collect();
+            assert!(build_cell(&lights, &weights, &mut cl, &mut cq));
+            let b = 0.1 + 0.8 * rng.next_f32();
+            let mixture = Mixture { cell: Some(CellCdf { lights: &cl, cumulative: &cq }), fallback, b };
+            let p = Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) * 12.0 - 1.0;
+            let nrm = (Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) - 0.5).normalize();
+            let ctx = ShadingPoint { p, n: nrm };
+            let fb_sum: f64 = (0..n).map(|l| fallback.pmf(&ctx, l) as f64).sum();
+            if fb_sum < 0.5 {
+                continue; // no light can contribute here: nothing to sample
+            }
+            let mut sum = 0.0f64;
+            for l in 0..n {
+                let pmf = mixture.pmf(&ctx, l);
+                let floor = b * fallback.pmf(&ctx, l);
+                assert!(pmf >= floor * (1.0 - 1e-6), "{fallback_kind:?} trial {trial}: light {l} below b·p_fb");
+                if fallback_kind == SamplerKind::Uniform {
+                    assert!(pmf > 0.0);
+                }
+                sum += pmf as f64;
+            }
+            assert!((sum - 1.0).abs() < 1e-4, "{fallback_kind:?} trial {trial}: pmf sums to {sum}");
+            if trial == 0 {
+                // Chi-square of 2^21 draws against the pmf, merging bins expected below 20.
+                let draws = 1 << 21;
+                let mut counts = vec![0u64; n as usize];
+                for _ in 0..draws {
+                    let (l, pmf) = mixture.sample(&ctx, rng.next_f32()).unwrap();
+                    assert!((pmf - mixture.pmf(&ctx, l)).abs() <= 1e-6);
+                    counts[l as usize] += 1;
+                }
+                let (mut chi2, mut df, mut rest_o, mut rest_e) = (0.0, 0usize, 0.0, 0.0);
+                for l in 0..n as usize {
+                    let e = mixture.pmf(&ctx, l as u32) as f64 * draws as f64;
+                    if e < 20.0 {
+                        rest_o += counts[l] as f64;
+                        rest_e += e;
+                    } else {
+                        chi2 += (counts[l] as f64 - e).powi(2) / e;
+                        df += 1;
+                    }
+                }
+                if rest_e > 0.0 {
+                    chi2 += (rest_o - rest_e).powi(2) / rest_e;
+                }
+                let critical = df as f64 + 6.0 * (2.0 * df as f64).sqrt();
+                assert!(chi2 < critical, "{fallback_kind:?}: chi² {chi2:.0} with {df} bins");
+            }
+        }
+    }
+}
+
+/// Lights (triangle ones) whose centroid `p` cannot see.
+fn occluded_lights(arrays: &SceneArrays, p: Vec3, n: Vec3) -> Vec<bool> {
+    let origin = p + n * 1e-3;
+    arrays
+        .light_set
+        .lights
+        .iter()
+        .map(|l| {
+            if l.kind & 0xff != LIGHT_TRIANGLE {
+                return false;
+            }
+            let a = Vec3::new(l.a[0], l.a[1], l.a[2]);
+            let c = a + (Vec3::new(l.b[0], l.b[1], l.b[2]) + Vec3::new(l.c[0], l.c[1], l.c[2])) / 3.0;
+            let d = c - origin;
+            let ray = GpuRay {
+                origin: origin.to_array(),
+                tmin: 0.0,
+                dir: d.normalize().to_array(),
+                tmax: d.length() * 0.999,
+            };
+            bvh::trace(&arrays.bvh.nodes, &arrays.bvh.triangles, &ray, true).tri != MISS
+        })
+        .collect()
+}
+
+#[test]
+fn learning_moves_pmf_mass_off_occluded_lights() {
+    let (scene, camera) = builtin("maze");
+    let arrays = SceneArrays::build(&scene).unwrap();
+    let s = settings(80, 50, 1, SamplerKind::CdfHierarchy);
+    let mut grid = grid_for(&arrays, &camera, &s);
+    let hierarchy = arrays.light_set.sampler(SamplerKind::Hierarchy);
+    // Shading points: the camera's primary hits on a coarse pixel grid.
+    let rays = primary_rays(&camera, 20, 12);
+    let points: Vec<(Vec3, Vec3, Vec<bool>)> = rays
+        .iter()
+        .filter_map(|r| {
+            let h = bvh::trace(&arrays.bvh.nodes, &arrays.bvh.triangles, r, false);
+            (h.tri != MISS).then(|| {
+                let [a, b, c] = scene.triangle_positions(h.tri as usize);
+                let mut n = (b - a).cross(c - a).normalize();
+                if n.dot(Vec3::from_array(r.dir)) > 0.0 {
+                    n = -n;
+                }
+                let p = Vec3::from_array(r.origin) + Vec3::from_array(r.dir) * h.t;
+                (p, n, occluded_lights(&arrays, p, n))
+            })
+        })
+        .collect();
+    assert!(points.len() > 100);
+    let occluded_mass = |grid: &shadowguide::guide::HashGrid, guided: bool| -> f64 {
+        let mut total = 0.0;
+        for (p, n, occluded) in &points {
+            let ctx = ShadingPoint { p: *p, n: *n };
+            let cell = grid.lookup(*p, *n, [0.5, 0.5]).sample.filter(|_| guided);
+            let m = grid.mixture(cell, hierarchy);
+            total +=
+                occluded.iter().enumerate().filter(|(_, &o)| o).map(|(l, _)| m.pmf(&ctx, l as u32) as f64).sum::<f64>();
+        }
+        total / points.len() as f64
+    };
+    let before = occluded_mass(&grid, false);
+    render_cpu_with_grid(&arrays, &camera, &PtSettings { spp: 2, ..s }, Some(&mut grid), |_, _| {}).unwrap();
+    let early = occluded_mass(&grid, true);
+    render_cpu_with_grid(&arrays, &camera, &PtSettings { spp: 14, seed: 12, ..s }, Some(&mut grid), |_, _| {}).unwrap();
+    let late = occluded_mass(&grid, true);
+    eprintln!(
+        "pmf mass on occluded lights: hierarchy {before:.3}, guided after 2 spp {early:.3}, after 16 spp {late:.3}"
+    );
+    assert!(before > 0.3, "the maze should hide most of the hierarchy's mass: {before}");
+    assert!(late < early && early < before, "learning does not shrink the occluded mass: {before} {early} {late}");
+    // b = 0.5 of the mass stays with the fallback; the learned half should be nearly all visible.
+    assert!(late < 0.6 * before, "after 16 spp the occluded mass is still {late} (hierarchy: {before})");
+}
+
+/// cdf and cdf-hierarchy converge to hierarchy's image (mean within 1%, 8×8 blocks within their
+/// error bars) on the CPU twin; spp are chosen per scene so the means are precise to ~0.3%.
+fn unbiased_on(name: &str, width: u32, height: u32, spp: u32) {
+    let (scene, camera) = builtin(name);
+    let arrays = SceneArrays::build(&scene).unwrap();
+    let render = |sampler| render_cpu(&arrays, &camera, &settings(width, height, spp, sampler), |_, _| {}).unwrap().0;
+    let reference = render(SamplerKind::Hierarchy);
+    let m_ref = common::image_mean(&reference);
+    for sampler in [SamplerKind::Cdf, SamplerKind::CdfHierarchy] {
+        let img = render(sampler);
+        common::assert_same_mean(&format!("{name}: {sampler:?} vs hierarchy"), common::image_mean(&img), m_ref);
+        let (z2, worst) = common::block_z_scores(&img, &reference);
+        eprintln!("{name} {sampler:?} vs hierarchy over 8×8 blocks: mean z² {z2:.3}, largest |z| {worst:.2}");
+        assert!(z2 < 2.0 && worst < 5.0, "{name}: {sampler:?} and hierarchy converge to different images");
+    }
+}
+
+#[test]
+fn guided_samplers_are_unbiased_on_the_maze() {
+    unbiased_on("maze", 48, 32, 128);
+}
+
+#[test]
+fn guided_samplers_are_unbiased_on_the_street() {
+    unbiased_on("street", 48, 32, 128);
+}
+
+#[test]
+fn gpu_and_cpu_guided_renders_agree() {
+    let (scene, camera) = builtin("maze");
+    let ctx = common::gpu();
+    let gpu_scene = GpuScene::upload(&ctx, &scene).unwrap();
+    let tracer = PathTracer::new(&ctx, &ShaderLibrary::embedded().unwrap()).unwrap();
+    let s = settings(40, 24, 128, SamplerKind::CdfHierarchy);
+    let (gpu, stats) = tracer.render(&gpu_scene, &camera, &s, false, |_, _| {}).unwrap();
+    let (cpu, cpu_stats) = render_cpu(&gpu_scene, &camera, &PtSettings { seed: 5, ..s }, |_, _| {}).unwrap();
+    let (g, c) = (stats.guide.unwrap(), cpu_stats.guide.unwrap());
+    assert!(g.cells > 0 && g.give_ups == 0, "{g:?}");
+    // The same descriptors on both sides: the cell counts agree closely (jitter draws differ).
+    assert!((g.cells as f64 - c.cells as f64).abs() < 0.1 * c.cells as f64, "GPU {g:?} vs CPU {c:?}");
+    common::assert_same_mean("maze cdf-hierarchy GPU vs CPU", common::image_mean(&gpu), common::image_mean(&cpu));
+    let (z2, worst) = common::block_z_scores(&gpu, &cpu);
+    eprintln!("GPU vs CPU cdf-hierarchy over 8×8 blocks: mean z² {z2:.3}, largest |z| {worst:.2}");
+    assert!(z2 < 2.0 && worst < 5.0);
+    common::assert_validation_clean(&ctx);
+}
