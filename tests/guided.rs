@@ -228,3 +228,32 @@ fn gpu_and_cpu_guided_renders_agree() {
     assert!(z2 < 2.0 && worst < 5.0);
     common::assert_validation_clean(&ctx);
 }
+
+#[test]
+fn the_oracle_is_unbiased_and_rejected_on_the_gpu() {
+    let (scene, camera) = builtin("maze");
+    let arrays = SceneArrays::build(&scene).unwrap();
+    let s = settings(24, 16, 16, SamplerKind::Oracle);
+    let oracle = render_cpu(&arrays, &camera, &s, |_, _| {}).unwrap().0;
+    let reference =
+        render_cpu(&arrays, &camera, &PtSettings { sampler: SamplerKind::Hierarchy, spp: 256, ..s }, |_, _| {})
+            .unwrap()
+            .0;
+    let (mo, mr) = (common::image_mean(&oracle), common::image_mean(&reference));
+    eprintln!("oracle {mo:?} vs hierarchy {mr:?}");
+    assert!((mo.0 - mr.0).abs() < 4.0 * (mo.1 * mo.1 + mr.1 * mr.1).sqrt(), "oracle {mo:?} vs hierarchy {mr:?}");
+    let (z2, worst) = common::block_z_scores(&oracle, &reference);
+    assert!(z2 < 2.0 && worst < 5.0, "oracle and hierarchy disagree (mean z² {z2}, worst {worst})");
+    // Per sample, the oracle is far less noisy than the hierarchy.
+    let var = |img: &shadowguide::render::PtImage, spp: f32| -> f32 {
+        img.variance_of_mean.iter().map(|v| v[0] + v[1] + v[2]).sum::<f32>() * spp
+    };
+    assert!(var(&oracle, 16.0) < 0.5 * var(&reference, 256.0), "the oracle should cut the per-sample variance");
+
+    let ctx = common::gpu();
+    let gpu_scene = GpuScene::upload(&ctx, &scene).unwrap();
+    let tracer = PathTracer::new(&ctx, &ShaderLibrary::embedded().unwrap()).unwrap();
+    let err =
+        tracer.render(&gpu_scene, &camera, &s, false, |_, _| {}).err().expect("oracle on the GPU must be refused");
+    assert!(format!("{err:#}").contains("--backend cpu"), "{err:#}");
+}

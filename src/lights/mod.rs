@@ -32,6 +32,9 @@ pub enum SamplerKind {
     Cdf,
     /// The partial CDF mixed with the light hierarchy (the talk's MIS of both).
     CdfHierarchy,
+    /// The limit (CPU backend only, O(lights) per vertex): every light's contribution with a shadow
+    /// ray to its centre, sampled in proportion (1% hierarchy floor keeps it unbiased).
+    Oracle,
 }
 
 impl SamplerKind {
@@ -44,7 +47,7 @@ impl SamplerKind {
     pub fn fallback(self) -> SamplerKind {
         match self {
             SamplerKind::Cdf => SamplerKind::Uniform,
-            SamplerKind::CdfHierarchy => SamplerKind::Hierarchy,
+            SamplerKind::CdfHierarchy | SamplerKind::Oracle => SamplerKind::Hierarchy,
             other => other,
         }
     }
@@ -65,6 +68,7 @@ impl SamplerKind {
             SamplerKind::Hierarchy => "hierarchy",
             SamplerKind::Cdf => "cdf",
             SamplerKind::CdfHierarchy => "cdf-hierarchy",
+            SamplerKind::Oracle => "oracle",
         }
     }
 }

@@ -16,7 +16,7 @@ use crate::bsdf::{basis, Bsdf};
 use crate::bvh;
 use crate::guide::{GridParams, HashGrid};
 use crate::layout::*;
-use crate::lights::{LightSampler, ShadingPoint};
+use crate::lights::{LightSampler, SamplerKind, ShadingPoint};
 use crate::rng::Rng;
 use crate::scene::Camera;
 use crate::texture;
@@ -78,7 +78,78 @@ struct Tracer<'a> {
     shadow_rays: AtomicU64,
 }
 
+/// The oracle's pmf at one vertex, and its CDF for sampling.
+struct Oracle {
+    pmf: Vec<f32>,
+    cdf: Vec<f32>,
+}
+
+impl Oracle {
+    fn sample(&self, u: f32) -> Option<(u32, f32)> {
+        let i = self.cdf.partition_point(|&c| c <= u).min(self.cdf.len() - 1);
+        let i =
+            (i..self.pmf.len()).find(|&j| self.pmf[j] > 0.0).or_else(|| (0..i).rev().find(|&j| self.pmf[j] > 0.0))?;
+        Some((i as u32, self.pmf[i]))
+    }
+}
+
+/// Share of the oracle's pmf that follows the hierarchy: every light keeps a non-zero probability
+/// wherever the hierarchy gives it one, so a light whose centre is hidden but that is partly
+/// visible is still sampled.
+const ORACLE_FLOOR: f32 = 0.01;
+
 impl Tracer<'_> {
+    /// Every light's contribution at this vertex, visibility included (one shadow ray to its
+    /// centre), made into a pmf: the best a light-selection pmf can do, at O(lights) rays.
+    fn oracle(
+        &self,
+        ctx: &ShadingPoint,
+        bsdf: &Bsdf,
+        wo_local: Vec3,
+        local: &dyn Fn(Vec3) -> Vec3,
+        ng: Vec3,
+    ) -> Oracle {
+        let lights = &self.a.light_set.lights;
+        let contributions: Vec<f32> = lights
+            .iter()
+            .map(|l| {
+                // The light's centre: u = (1/3, 1/3) maps to the centroid in sample_light_point.
+                let centre = Vec2::new(4.0 / 9.0, 0.5);
+                let Some(lp) = self.sample_light_point(l, ctx.p, centre) else { return 0.0 };
+                if ng.dot(lp.wi) <= 0.0 {
+                    return 0.0;
+                }
+                let wi = local(lp.wi);
+                let c = crate::bsdf::luminance(bsdf.eval(wo_local, wi) * lp.li) * wi.z / lp.pdf;
+                if c <= 0.0 || !c.is_finite() || self.occluded(offset_origin(ctx.p, ng, lp.wi), ctx.p + lp.wi * lp.dist)
+                {
+                    return 0.0;
+                }
+                c
+            })
+            .collect();
+        let total: f32 = contributions.iter().sum();
+        let pmf: Vec<f32> = (0..lights.len())
+            .map(|i| {
+                let fb = self.sampler.pmf(ctx, i as u32);
+                if total > 0.0 {
+                    (1.0 - ORACLE_FLOOR) * contributions[i] / total + ORACLE_FLOOR * fb
+                } else {
+                    fb
+                }
+            })
+            .collect();
+        let mut acc = 0.0;
+        let cdf = pmf
+            .iter()
+            .map(|p| {
+                acc += p;
+                acc
+            })
+            .collect();
+        Oracle { pmf, cdf }
+    }
+
     fn surface(&self, hit: &GpuHit) -> Surface {
         let tri = self.a.indices[hit.tri as usize];
         let [va, vb, vc] = tri.idx.map(|i| self.a.vertices[i as usize]);
@@ -193,6 +264,7 @@ impl Tracer<'_> {
         let mut radiance = Vec3::ZERO;
         let (mut prev_p, mut prev_n, mut prev_pdf) = (Vec3::ZERO, Vec3::ZERO, 0.0f32);
         let mut prev_cell: Option<u32> = None;
+        let mut prev_oracle: Option<Oracle> = None;
         for depth in 0..=s.max_depth {
             let hit = bvh::trace(&self.a.bvh.nodes, &self.a.bvh.triangles, &ray, false);
             if hit.tri == MISS {
@@ -211,9 +283,10 @@ impl Tracer<'_> {
                     let cos_l = surf.geometric_normal.dot(wo).abs();
                     let ctx = ShadingPoint { p: prev_p, n: prev_n };
                     // The pmf NEE had at the previous vertex: same cell, same fallback.
-                    let pmf = match self.grid {
-                        Some(g) => g.mixture(prev_cell, self.sampler).pmf(&ctx, light),
-                        None => self.sampler.pmf(&ctx, light),
+                    let pmf = match (&prev_oracle, self.grid) {
+                        (Some(o), _) => o.pmf[light as usize],
+                        (None, Some(g)) => g.mixture(prev_cell, self.sampler).pmf(&ctx, light),
+                        (None, None) => self.sampler.pmf(&ctx, light),
                     };
                     let pdf_light = pmf * hit.t * hit.t / (cos_l * l.a[3]);
                     weight = power_heuristic(prev_pdf, k_count as f32 * pdf_light);
@@ -241,12 +314,14 @@ impl Tracer<'_> {
             // The vertex's cell: learning claims it; sampling uses it if the snapshot learned it.
             let cell = self.grid.map(|g| g.lookup(surf.position, ng, [rng.next_f32(), rng.next_f32()]));
             let mixture = self.grid.map(|g| g.mixture(cell.and_then(|c| c.sample), self.sampler));
+            let oracle = (s.sampler == SamplerKind::Oracle).then(|| self.oracle(&ctx, &bsdf, wo_local, &local, ng));
             for _ in 0..k_count {
                 let u_light = rng.next_f32();
                 let u_point = Vec2::new(rng.next_f32(), rng.next_f32());
-                let choice = match &mixture {
-                    Some(m) => m.sample(&ctx, u_light),
-                    None => self.sampler.sample(&ctx, u_light),
+                let choice = match (&oracle, &mixture) {
+                    (Some(o), _) => o.sample(u_light),
+                    (None, Some(m)) => m.sample(&ctx, u_light),
+                    (None, None) => self.sampler.sample(&ctx, u_light),
                 };
                 let Some((light, pmf)) = choice else {
                     continue;
@@ -315,6 +390,7 @@ impl Tracer<'_> {
             prev_n = ng;
             prev_pdf = pdf;
             prev_cell = cell.and_then(|c| c.sample);
+            prev_oracle = oracle;
         }
         radiance
     }

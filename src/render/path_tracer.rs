@@ -303,6 +303,10 @@ impl PathTracer {
         mut progress: impl FnMut(u32, u32),
     ) -> Result<(PtImage, PtStats)> {
         settings.check()?;
+        ensure!(
+            settings.sampler != SamplerKind::Oracle,
+            "--sampler oracle traces a shadow ray to every light at every vertex: it runs on --backend cpu only"
+        );
         let ctx = &self.ctx;
         let paths = settings.width * settings.height;
         let guided = settings.sampler.is_guided();
