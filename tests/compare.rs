@@ -71,7 +71,8 @@ fn compare_writes_every_file_and_one_row_per_sampler_and_spp() {
         }
     }
     assert!(rows.iter().all(|r| r["rel_mse"].as_f64().unwrap() > 0.0));
-    assert!(result.table.lines().filter(|l| l.starts_with("| ")).count() >= samplers.len() * 3 + 1);
+    // Header row plus one row per render.
+    assert!(result.table.lines().filter(|l| l.starts_with("| ")).count() > samplers.len() * 3);
     // More samples, less error: the 2-spp hierarchy render beats its 1-spp one on average.
     let err = |s: &str, spp: u64| {
         rows.iter().find(|r| r["sampler"] == s && r["spp"] == spp && r["equal_time"] == false).unwrap()["rel_mse"]

@@ -7,7 +7,7 @@ use glam::Vec3;
 use shadowguide::bvh;
 use shadowguide::guide::{build_cell, CellCdf, Mixture};
 use shadowguide::layout::{GpuRay, LIGHT_TRIANGLE, MISS};
-use shadowguide::lights::{LightSampler, SamplerKind, ShadingPoint};
+use shadowguide::lights::{SamplerKind, ShadingPoint};
 use shadowguide::render::rays::primary_rays;
 use shadowguide::render::{
     grid_for, render_cpu, render_cpu_with_grid, GpuScene, PathTracer, PixelFilter, PtSettings, SceneArrays,
@@ -87,13 +87,13 @@ fn the_mixture_pmf_sums_to_one_keeps_its_floor_and_matches_its_samples() {
                     counts[l as usize] += 1;
                 }
                 let (mut chi2, mut df, mut rest_o, mut rest_e) = (0.0, 0usize, 0.0, 0.0);
-                for l in 0..n as usize {
+                for (l, &count) in counts.iter().enumerate() {
                     let e = mixture.pmf(&ctx, l as u32) as f64 * draws as f64;
                     if e < 20.0 {
-                        rest_o += counts[l] as f64;
+                        rest_o += count as f64;
                         rest_e += e;
                     } else {
-                        chi2 += (counts[l] as f64 - e).powi(2) / e;
+                        chi2 += (count as f64 - e).powi(2) / e;
                         df += 1;
                     }
                 }
@@ -253,7 +253,6 @@ fn the_oracle_is_unbiased_and_rejected_on_the_gpu() {
     let ctx = common::gpu();
     let gpu_scene = GpuScene::upload(&ctx, &scene).unwrap();
     let tracer = PathTracer::new(&ctx, &ShaderLibrary::embedded().unwrap()).unwrap();
-    let err =
-        tracer.render(&gpu_scene, &camera, &s, false, |_, _| {}).err().expect("oracle on the GPU must be refused");
+    let err = tracer.render(&gpu_scene, &camera, &s, false, |_, _| {}).expect_err("oracle on the GPU must be refused");
     assert!(format!("{err:#}").contains("--backend cpu"), "{err:#}");
 }
