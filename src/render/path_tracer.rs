@@ -67,12 +67,14 @@ impl Default for GuideSettings {
             table_size: 1 << 18,
             k: 16,
             max_probe: 16,
-            // Measured on the maze at 16 spp, direct light (see the closing note of the guiding
-            // issue): b = 0.5 and 16-pixel cells beat b = 0.2 and 8-pixel cells by 2.6×.
-            b: 0.5,
+            // Measured on the maze, 320×200, 16 spp, direct light, against a 2048-spp reference
+            // (closing note of the guiding issue): relMSE 6.2e-2 at b = 0.5 with 16-pixel cells,
+            // 4.3e-2 at b = 0.3 with 32-pixel cells (hierarchy: 0.27). Bigger cells learn faster
+            // at low spp and blur the learned visibility; 32 pixels is the middle of the sweep.
+            b: 0.3,
             jitter: true,
             normal: false,
-            pixels_per_cell: 16.0,
+            pixels_per_cell: 32.0,
             finest_cell: 1e-4,
             warmup: 0,
             discard_warmup: false,
