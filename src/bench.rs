@@ -64,8 +64,7 @@ pub fn bench_trace(
     let build_ms = bvh.build_time.as_secs_f64() * 1e3;
     let (nodes, depth) = (bvh.nodes.len(), bvh.depth);
     let bvh_mib = (bvh.node_bytes() + bvh.triangle_bytes()) as f64 / 1048576.0;
-    let cpu_bvh = Bvh { nodes: bvh.nodes.clone(), triangles: bvh.triangles.clone(), ..bvh };
-    let gpu_scene = GpuScene::upload_with_bvh(ctx, scene, cpu_bvh)?;
+    let gpu_scene = GpuScene::upload_with_bvh(ctx, scene, bvh)?;
     let tracer = GpuTracer::new(ctx, shaders)?;
 
     let primary = primary_rays(camera, width, width);

@@ -213,8 +213,8 @@ pub struct PathTracer {
 /// The hash grid's device buffers for one render.
 struct GuideBuffers {
     keys: Buffer,
-    cell_lights: Buffer,
     counters: Buffer,
+    /// Reached by the addresses in `refs`.
     _rest: Vec<Buffer>,
     refs: GpuGuideRefs,
 }
@@ -264,7 +264,7 @@ impl GuideBuffers {
             b: g.b,
             _pad: 0,
         };
-        Ok(Self { keys, cell_lights, counters, _rest: vec![cdf_keys, cell_weights, cdf_lights, cdf_values], refs })
+        Ok(Self { keys, counters, _rest: vec![cdf_keys, cell_lights, cell_weights, cdf_lights, cdf_values], refs })
     }
 
     fn stats(&self, ctx: &Context) -> Result<GuideStats> {
@@ -395,7 +395,6 @@ impl PathTracer {
         stats.seconds = start.elapsed().as_secs_f64();
         if let Some(gb) = &guide {
             stats.guide = Some(gb.stats(ctx)?);
-            let _ = &gb.cell_lights;
         }
         let s: Vec<[f32; 4]> = sum.read(ctx, paths as usize)?;
         let s2: Vec<[f32; 4]> = sum2.read(ctx, paths as usize)?;
