@@ -47,6 +47,10 @@ void main() {
         }
         out_cum.f[base + n - 1u] = 1.0;
     }
+    // The share of the visible weight the entries hold sets how much the cell trusts them.
+    float dropped = GuideFloatsRW(gr.cell_dropped).f[s];
+    float held = total > 0.0 ? total / (total + max(dropped, 0.0)) : 0.0;
+    GuideFloatsRW(gr.cdf_b).f[s] = max(gr.b, 1.0 - held);
     if (used == gr.k) {
         lights.u[base + weakest] = MISS;
         weights.f[base + weakest] = 0.0;

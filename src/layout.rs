@@ -256,6 +256,10 @@ pub struct GpuGuideRefs {
     pub cdf_lights: [u32; 2],
     pub cdf_values: [u32; 2],
     pub counters: [u32; 2],
+    /// Per cell: weight of visible samples that found the cell full.
+    pub cell_dropped: [u32; 2],
+    /// Per cell: its fallback probability, max(b, share of the weight the cell does not hold).
+    pub cdf_b: [u32; 2],
     pub table_size: u32,
     pub k: u32,
     pub max_probe: u32,

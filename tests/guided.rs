@@ -258,3 +258,35 @@ fn the_oracle_is_unbiased_and_rejected_on_the_gpu() {
     let err = tracer.render(&gpu_scene, &camera, &s, false, |_, _| {}).expect_err("oracle on the GPU must be refused");
     assert!(format!("{err:#}").contains("--backend cpu"), "{err:#}");
 }
+
+#[test]
+fn a_crowded_cell_trusts_its_partial_cdf_less() {
+    use shadowguide::guide::{GridParams, HashGrid};
+    let scene = common::many_lights(50, 0, 1.0, 2);
+    let arrays = SceneArrays::build(&scene).unwrap();
+    let fallback = arrays.light_set.sampler(SamplerKind::Uniform);
+    let params = GridParams { jitter: false, ..GridParams::new(Vec3::ZERO, 0.1, 0.8, 100, 16.0) };
+    let mut grid = HashGrid::new(params, 64, 2, 0.25, 8);
+    let (p, n) = (Vec3::new(1.0, 2.0, 3.0), Vec3::Y);
+    let slot = grid.lookup(p, n, [0.5, 0.5]).learn.unwrap();
+    // Two lights fit; a third and a fourth, as heavy as both together, are dropped.
+    grid.learn(slot, 1, 1.0);
+    grid.learn(slot, 2, 1.0);
+    grid.learn(slot, 3, 1.0);
+    grid.learn(slot, 4, 1.0);
+    grid.build();
+    let sample = grid.lookup(p, n, [0.5, 0.5]).sample;
+    assert_eq!(sample, Some(slot));
+    let m = grid.mixture(sample, fallback);
+    assert!((m.b - 0.5).abs() < 1e-6, "the cell holds half of what it saw: b = {}", m.b);
+    let ctx = ShadingPoint { p, n };
+    let sum: f32 = (0..arrays.light_count()).map(|l| m.pmf(&ctx, l)).sum();
+    assert!((sum - 1.0).abs() < 1e-5);
+    assert_eq!(grid.full_drops(), 2);
+    // An uncrowded cell keeps the configured b.
+    let other = grid.lookup(Vec3::new(-5.0, 0.0, 0.0), n, [0.5, 0.5]).learn.unwrap();
+    grid.learn(other, 7, 1.0);
+    grid.build();
+    let m = grid.mixture(grid.lookup(Vec3::new(-5.0, 0.0, 0.0), n, [0.5, 0.5]).sample, fallback);
+    assert!((m.b - 0.25).abs() < 1e-6);
+}

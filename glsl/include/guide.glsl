@@ -46,18 +46,26 @@ float guide_q(GuideRefs gr, uint cell, uint light) {
     return q;
 }
 
+// The cell's own fallback probability: b, or more where its k entries hold only part of the
+// visible weight it has seen (a crowded cell trusts its partial CDF less).
+float guide_cell_b(GuideRefs gr, uint cell) {
+    return GuideFloats(gr.cdf_b).f[cell];
+}
+
 float guided_pmf(GuideRefs gr, SamplerRefs fallback, uint cell, vec3 p, vec3 n, uint light) {
     float fb = light_pmf(fallback, p, n, light);
     if (cell == MISS) return fb;
-    return (1.0 - gr.b) * guide_q(gr, cell, light) + gr.b * fb;
+    float b = guide_cell_b(gr, cell);
+    return (1.0 - b) * guide_q(gr, cell, light) + b * fb;
 }
 
 LightChoice guided_sample(GuideRefs gr, SamplerRefs fallback, uint cell, vec3 p, vec3 n, float u) {
     if (cell == MISS) return light_sample(fallback, p, n, u);
     uint light;
-    if (u < 1.0 - gr.b) {
+    float b = guide_cell_b(gr, cell);
+    if (u < 1.0 - b) {
         // Binary search of the cumulative Q over the used entries.
-        u = min(u / (1.0 - gr.b), ONE_MINUS_EPSILON);
+        u = min(u / (1.0 - b), ONE_MINUS_EPSILON);
         GuideUints lights = GuideUints(gr.cdf_lights);
         GuideFloats cum = GuideFloats(gr.cdf_values);
         uint base = cell * gr.k;
@@ -73,7 +81,7 @@ LightChoice guided_sample(GuideRefs gr, SamplerRefs fallback, uint cell, vec3 p,
         }
         light = lights.u[base + lo];
     } else {
-        LightChoice c = light_sample(fallback, p, n, min((u - (1.0 - gr.b)) / gr.b, ONE_MINUS_EPSILON));
+        LightChoice c = light_sample(fallback, p, n, min((u - (1.0 - b)) / b, ONE_MINUS_EPSILON));
         if (c.light == MISS) return c;
         light = c.light;
     }
@@ -110,6 +118,7 @@ void guide_learn(GuideRefs gr, uint cell, uint light, float weight) {
         }
     }
     atomicAdd(GuideUints(gr.counters).u[GUIDE_FULL_DROPS], 1u);
+    atomic_add_float(gr.cell_dropped, cell, weight);
 }
 
 #endif

@@ -199,6 +199,8 @@ struct GuideRefs {
     uvec2 cdf_lights;
     uvec2 cdf_values;
     uvec2 counters;
+    uvec2 cell_dropped;  // per cell: weight of visible samples that found the cell full
+    uvec2 cdf_b;         // per cell: its fallback probability, max(b, share of weight not held)
     uint table_size;
     uint k;
     uint max_probe;

@@ -31,6 +31,10 @@ pub struct HashGrid {
     cdf_keys: Vec<u32>,
     cdf_lights: Vec<u32>,
     cdf_values: Vec<f32>,
+    /// Per cell: weight of visible samples that found the cell full (f32 bits).
+    cell_dropped: Vec<AtomicU32>,
+    /// Per cell: its fallback probability, max(b, share of the visible weight it does not hold).
+    cdf_b: Vec<f32>,
     give_ups: AtomicU64,
     full_drops: AtomicU64,
 }
@@ -53,6 +57,8 @@ impl HashGrid {
             cdf_keys: vec![0; slots],
             cdf_lights: vec![MISS; entries],
             cdf_values: vec![0.0; entries],
+            cell_dropped: atomics(slots, 0),
+            cdf_b: vec![b; slots],
             give_ups: AtomicU64::new(0),
             full_drops: AtomicU64::new(0),
         }
@@ -79,7 +85,8 @@ impl HashGrid {
 
     /// The light-selection pmf at a vertex whose sampling cell is `sample`.
     pub fn mixture<'a>(&'a self, sample: Option<u32>, fallback: &'a dyn LightSampler) -> Mixture<'a> {
-        Mixture { cell: sample.map(|s| self.cell(s)), fallback, b: self.b }
+        let b = sample.map_or(self.b, |s| self.cdf_b[s as usize]);
+        Mixture { cell: sample.map(|s| self.cell(s)), fallback, b }
     }
 
     /// Adds `weight` to `light`'s entry of cell `slot`, inserting the light if an entry is free.
@@ -106,6 +113,8 @@ impl HashGrid {
             return;
         }
         self.full_drops.fetch_add(1, Ordering::Relaxed);
+        let _ = self.cell_dropped[slot as usize]
+            .fetch_update(Ordering::AcqRel, Ordering::Acquire, |bits| Some((f32::from_bits(bits) + weight).to_bits()));
     }
 
     /// Between iterations (as `guide_build.comp`): snapshot keys, normalize and prefix-sum every
@@ -119,6 +128,11 @@ impl HashGrid {
             let weights: Vec<f32> =
                 self.cell_weights[r.clone()].iter().map(|a| f32::from_bits(a.load(Ordering::Relaxed))).collect();
             build_cell(&lights, &weights, &mut self.cdf_lights[r.clone()], &mut self.cdf_values[r.clone()]);
+            // The share of the visible weight the entries hold sets how much the cell trusts them.
+            let total: f32 = lights.iter().zip(&weights).filter(|(&l, &w)| l != MISS && w > 0.0).map(|(_, &w)| w).sum();
+            let dropped = f32::from_bits(self.cell_dropped[s].load(Ordering::Relaxed)).max(0.0);
+            let held = if total > 0.0 { total / (total + dropped) } else { 0.0 };
+            self.cdf_b[s] = self.b.max(1.0 - held);
             if lights.iter().all(|&l| l != MISS) {
                 let weakest = (0..k).min_by(|&a, &b| weights[a].total_cmp(&weights[b])).unwrap();
                 self.cell_lights[s * k + weakest].store(MISS, Ordering::Relaxed);

@@ -237,6 +237,8 @@ impl GuideBuffers {
         let cdf_lights = Buffer::filled(ctx, "guide cdf lights", entries * 4, MISS)?;
         let cdf_values = Buffer::zeroed(ctx, "guide cdf values", entries * 4)?;
         let counters = Buffer::zeroed(ctx, "guide counters", 16)?;
+        let cell_dropped = Buffer::zeroed(ctx, "guide dropped weight", slots * 4)?;
+        let cdf_b = Buffer::filled(ctx, "guide cell b", slots * 4, g.b.to_bits())?;
         let root = &scene.bvh.nodes[0];
         let diagonal = (glam::Vec3::from_array(root.max) - glam::Vec3::from_array(root.min)).length().max(1e-6);
         let grid = crate::guide::GridParams::new(
@@ -255,6 +257,8 @@ impl GuideBuffers {
             cdf_lights: a(&cdf_lights),
             cdf_values: a(&cdf_values),
             counters: a(&counters),
+            cell_dropped: a(&cell_dropped),
+            cdf_b: a(&cdf_b),
             table_size: g.table_size,
             k: g.k,
             max_probe: g.max_probe,
@@ -264,7 +268,12 @@ impl GuideBuffers {
             b: g.b,
             _pad: 0,
         };
-        Ok(Self { keys, counters, _rest: vec![cdf_keys, cell_lights, cell_weights, cdf_lights, cdf_values], refs })
+        Ok(Self {
+            keys,
+            counters,
+            _rest: vec![cdf_keys, cell_lights, cell_weights, cdf_lights, cdf_values, cell_dropped, cdf_b],
+            refs,
+        })
     }
 
     fn stats(&self, ctx: &Context) -> Result<GuideStats> {
