@@ -120,6 +120,7 @@ fn reference(
     camera: &Camera,
     spec: &CompareSpec,
     log: &mut dyn FnMut(&str),
+    render: &mut dyn FnMut(&str, u32, u32),
 ) -> Result<(Image, Option<Backend>)> {
     match &spec.reference {
         ReferenceSpec::File(path) => {
@@ -148,7 +149,7 @@ fn reference(
             let backend = fastest_backend(engine, camera, &spec.base)?;
             log(&format!("reference: {} at {spp} spp on the {backend:?} backend (the faster here)", sampler.name()));
             let settings = PtSettings { spp: *spp, sampler: *sampler, seed: spec.base.seed ^ 0x5eed, ..spec.base };
-            let (img, _) = engine.render_on(backend, camera, &settings, false, |_, _| {})?;
+            let (img, _) = engine.render_on(backend, camera, &settings, false, |d, t| render("reference", d, t))?;
             let img = img.image();
             image_io::check_finite(&img)?;
             image_io::write_exr(&img, &exr)?;
@@ -184,12 +185,19 @@ impl Engine {
     }
 }
 
-/// Runs the comparison and writes its files into `spec.out`; `log` gets progress lines.
-pub fn compare(engine: &Engine, camera: &Camera, spec: &CompareSpec, log: &mut dyn FnMut(&str)) -> Result<Comparison> {
+/// What `compare` tells its caller as it goes: finished steps, and per render (label, done, total).
+pub struct Progress<'a> {
+    pub log: &'a mut dyn FnMut(&str),
+    pub render: &'a mut dyn FnMut(&str, u32, u32),
+}
+
+/// Runs the comparison and writes its files into `spec.out`.
+pub fn compare(engine: &Engine, camera: &Camera, spec: &CompareSpec, progress: Progress) -> Result<Comparison> {
+    let Progress { log, render } = progress;
     ensure!(!spec.samplers.is_empty(), "--samplers lists no sampler");
     ensure!(!spec.spps.is_empty() && spec.spps.iter().all(|&s| s > 0), "--spp needs positive sample counts");
     std::fs::create_dir_all(&spec.out).with_context(|| format!("creating {}", spec.out.display()))?;
-    let (reference, reference_backend) = reference(engine, camera, spec, log)?;
+    let (reference, reference_backend) = reference(engine, camera, spec, log, render)?;
     let mut rows = Vec::new();
     let mut profiles = String::new();
     let mut runs: Vec<(SamplerKind, u32, bool)> =
@@ -199,10 +207,11 @@ pub fn compare(engine: &Engine, camera: &Camera, spec: &CompareSpec, log: &mut d
         let (sampler, spp, equal_time) = runs[i];
         i += 1;
         let settings = PtSettings { sampler, spp, ..spec.base };
-        let (img, stats) = engine.render_on(spec.backend, camera, &settings, spec.profile, |_, _| {})?;
+        let stem = file_stem(sampler, spp, equal_time);
+        let (img, stats) =
+            engine.render_on(spec.backend, camera, &settings, spec.profile, |d, t| render(&stem, d, t))?;
         let image = img.image();
         image_io::check_finite(&image)?;
-        let stem = file_stem(sampler, spp, equal_time);
         let exr = spec.out.join(format!("{stem}.exr"));
         image_io::write_exr(&image, &exr)?;
         let metrics = Metrics::of(&image.rgb, &reference.rgb)?;

@@ -447,10 +447,36 @@ fn compare(args: CompareArgs) -> Result<()> {
         backend: engine.backend(),
         base,
     };
-    let result = compare::compare(&engine, &camera, &spec, &mut |line| eprintln!("{line}"))?;
+    let result = run_compare(&engine, &camera, &spec, "")?;
     println!("{}", result.table);
     eprintln!("wrote {}", spec.out.display());
     Ok(())
+}
+
+/// `compare` with a progress bar per render and its log lines above the bars.
+fn run_compare(
+    engine: &Engine,
+    camera: &scene::Camera,
+    spec: &CompareSpec,
+    prefix: &str,
+) -> Result<compare::Comparison> {
+    let bar = progress_bar(1, "", "spp");
+    let prefix = if prefix.is_empty() { String::new() } else { format!("{prefix}: ") };
+    let result = compare::compare(
+        engine,
+        camera,
+        spec,
+        compare::Progress {
+            log: &mut |line| bar.println(format!("{prefix}{line}")),
+            render: &mut |label, done, total| {
+                bar.set_message(format!("{prefix}{label}"));
+                bar.set_length(total as u64);
+                bar.set_position(done as u64);
+            },
+        },
+    );
+    bar.finish_and_clear();
+    result
 }
 
 fn bench_suite(args: BenchArgs) -> Result<()> {
@@ -499,7 +525,7 @@ fn bench_suite(args: BenchArgs) -> Result<()> {
             backend: run_on,
             base,
         };
-        let result = compare::compare(&engine, &camera, &spec, &mut |line| eprintln!("{name}: {line}"))?;
+        let result = run_compare(&engine, &camera, &spec, name)?;
         lines.push_str(&format!("### {name}\n\n{}\n", result.table));
     }
     println!("{lines}");

@@ -3,7 +3,7 @@
 
 mod common;
 
-use shadowguide::compare::{compare, CompareSpec, ReferenceSpec};
+use shadowguide::compare::{compare, CompareSpec, Progress, ReferenceSpec};
 use shadowguide::lights::SamplerKind;
 use shadowguide::render::{Backend, Engine, PixelFilter, PtSettings, SceneArrays};
 use shadowguide::scene;
@@ -49,7 +49,23 @@ fn compare_writes_every_file_and_one_row_per_sampler_and_spp() {
         base: base(),
     };
     let mut log = Vec::new();
-    let result = compare(&engine, &camera, &spec, &mut |l| log.push(l.to_string())).unwrap();
+    let mut renders = std::collections::HashSet::new();
+    let result = compare(
+        &engine,
+        &camera,
+        &spec,
+        Progress {
+            log: &mut |l| log.push(l.to_string()),
+            render: &mut |label, _, _| {
+                renders.insert(label.to_string());
+            },
+        },
+    )
+    .unwrap();
+    assert!(
+        renders.contains("reference") && renders.contains("hierarchy-2spp"),
+        "progress of every render: {renders:?}"
+    );
     for s in &samplers {
         for spp in [1, 2] {
             assert!(out.join(format!("{}-{spp}spp.exr", s.name())).is_file());
@@ -83,7 +99,9 @@ fn compare_writes_every_file_and_one_row_per_sampler_and_spp() {
 
     // A second run reuses the reference.
     let mut log2 = Vec::new();
-    compare(&engine, &camera, &CompareSpec { equal_time: None, ..spec }, &mut |l| log2.push(l.to_string())).unwrap();
+    let spec2 = CompareSpec { equal_time: None, ..spec };
+    compare(&engine, &camera, &spec2, Progress { log: &mut |l| log2.push(l.to_string()), render: &mut |_, _, _| {} })
+        .unwrap();
     assert!(log2.iter().any(|l| l.contains("cached")), "{log2:?}");
     let _ = std::fs::remove_dir_all(&out);
 }
@@ -106,7 +124,7 @@ fn profiled_compare_writes_one_trace_event_per_pass_per_iteration() {
         backend: Backend::Gpu,
         base: base(),
     };
-    compare(&engine, &camera, &spec, &mut |_| {}).unwrap();
+    compare(&engine, &camera, &spec, Progress { log: &mut |_| {}, render: &mut |_, _, _| {} }).unwrap();
     let max_depth = spec.base.max_depth as usize;
     for (sampler, guided) in [(SamplerKind::Hierarchy, false), (SamplerKind::CdfHierarchy, true)] {
         let text = std::fs::read_to_string(out.join(format!("{}-3spp-trace.json", sampler.name()))).unwrap();

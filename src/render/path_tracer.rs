@@ -64,7 +64,9 @@ pub struct GuideSettings {
 impl Default for GuideSettings {
     fn default() -> Self {
         Self {
-            table_size: 1 << 18,
+            // The build pass visits every slot each iteration: 2^16 cells cost ~9 ms on lavapipe and
+            // hold the ~10^3–10^4 cells a 320×200…1080p view uses; a fuller table counts give-ups.
+            table_size: 1 << 16,
             k: 16,
             max_probe: 16,
             // Measured on the maze, 320×200, 16 spp, direct light, against a 2048-spp reference
