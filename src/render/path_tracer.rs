@@ -64,8 +64,9 @@ pub struct GuideSettings {
 impl Default for GuideSettings {
     fn default() -> Self {
         Self {
-            // The build pass visits every slot each iteration: 2^16 cells cost ~9 ms on lavapipe and
-            // hold the ~10^3–10^4 cells a 320×200…1080p view uses; a fuller table counts give-ups.
+            // The build pass visits every slot each iteration (34 ms per iteration at 2^18 slots on
+            // lavapipe); 2^16 cells hold the 10^3–10^4 a 320×200…1080p view used in our runs, and a
+            // fuller table counts its give-ups.
             table_size: 1 << 16,
             k: 16,
             max_probe: 16,
