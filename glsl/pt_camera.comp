@@ -11,8 +11,8 @@ float tent(float u) {
 void main() {
     uint i = flat_invocation();
     if (i >= g.path_count) return;
-    Rng rng = rng_seed(i, pc.sample_index, g.seed);
-    vec2 u = vec2(rng_next(rng), rng_next(rng));
+    PathRng rng = PathRng(i, pc.sample_index, g.seed, 0u);
+    vec2 u = vec2(path_rng_next(rng), path_rng_next(rng));
     vec2 offset = g.pixel_filter == FILTER_CENTER ? vec2(0.5)
                 : g.pixel_filter == FILTER_TENT ? vec2(0.5) + vec2(tent(u.x), tent(u.y))
                 : u;
@@ -28,7 +28,7 @@ void main() {
     p.prev_n = vec3(0.0);
     p.flags = PATH_ALIVE;
     p.radiance = vec3(0.0);
-    p.rng = rng.state;
+    p.rng = rng.dim;
     p.prev_cell = MISS;
     p._pad0 = 0u;
     p._pad1 = uvec2(0u);

@@ -96,7 +96,7 @@ void main() {
         paths[i].flags = 0u;
         return;
     }
-    Rng rng = Rng(path.rng);
+    PathRng rng = PathRng(path.pixel, pc.sample_index, g.seed, path.rng);
     Surface s = surface_at(g.scene, hit);
     Material m = MaterialArray(g.scene.materials).m[s.material];
     vec3 wo = -path.ray.dir;
@@ -142,15 +142,15 @@ void main() {
     uint learn_cell = MISS;
     uint sample_cell = MISS;
     if (guide_enabled(g.guide)) {
-        vec2 u_jitter = vec2(rng_next(rng), rng_next(rng));
+        vec2 u_jitter = vec2(path_rng_next(rng), path_rng_next(rng));
         learn_cell = guide_lookup(g.guide, g.camera.origin.xyz, s.position, ng, u_jitter, sample_cell);
         if ((g.guide.flags & GUIDE_LEARN) == 0u) learn_cell = MISS;
     }
 
     // Next-event estimation: K lights from the sampler, one shadow ray each.
     for (uint k = 0u; k < k_count; ++k) {
-        float u_light = rng_next(rng);
-        vec2 u_point = vec2(rng_next(rng), rng_next(rng));
+        float u_light = path_rng_next(rng);
+        vec2 u_point = vec2(path_rng_next(rng), path_rng_next(rng));
         LightChoice choice = guided_sample(g.guide, g.light_sampler, sample_cell, s.position, ng, u_light);
         if (choice.light == MISS || choice.pmf <= 0.0) continue;
         Light light = LightArray(g.scene.lights).l[choice.light];
@@ -175,7 +175,7 @@ void main() {
     }
 
     // Continue by BSDF sampling.
-    vec3 u_bsdf = vec3(rng_next(rng), rng_next(rng), rng_next(rng));
+    vec3 u_bsdf = vec3(path_rng_next(rng), path_rng_next(rng), path_rng_next(rng));
     vec3 wi_local;
     bool alive = bsdf_sample(bsdf, wo_local, u_bsdf, wi_local);
     vec3 wi = wi_local.x * tx + wi_local.y * ty + wi_local.z * ns;
@@ -188,7 +188,7 @@ void main() {
         float m_beta = max(path.throughput.x, max(path.throughput.y, path.throughput.z));
         if (m_beta < 1.0 && pc.depth + 1u > 1u) {
             float q = max(0.0, 1.0 - m_beta);
-            if (rng_next(rng) < q) alive = false;
+            if (path_rng_next(rng) < q) alive = false;
             else path.throughput /= 1.0 - q;
         }
     }
@@ -198,6 +198,6 @@ void main() {
     path.prev_n = ng;
     path.prev_bsdf_pdf = pdf;
     path.prev_cell = sample_cell;
-    path.rng = rng.state;
+    path.rng = rng.dim;
     paths[i] = path;
 }

@@ -136,7 +136,9 @@ fn occluded_lights(arrays: &SceneArrays, p: Vec3, n: Vec3) -> Vec<bool> {
 fn learning_moves_pmf_mass_off_occluded_lights() {
     let (scene, camera) = builtin("maze");
     let arrays = SceneArrays::build(&scene).unwrap();
-    let s = settings(80, 50, 1, SamplerKind::CdfHierarchy);
+    // Small cells (few samples each per iteration) so that learning takes several iterations.
+    let mut s = settings(80, 50, 1, SamplerKind::CdfHierarchy);
+    s.guide.pixels_per_cell = 4.0;
     let mut grid = grid_for(&arrays, &camera, &s);
     let hierarchy = arrays.light_set.sampler(SamplerKind::Hierarchy);
     // Shading points: the camera's primary hits on a coarse pixel grid.
@@ -169,12 +171,12 @@ fn learning_moves_pmf_mass_off_occluded_lights() {
         total / points.len() as f64
     };
     let before = occluded_mass(&grid, false);
-    render_cpu_with_grid(&arrays, &camera, &PtSettings { spp: 2, ..s }, Some(&mut grid), |_, _| {}).unwrap();
+    render_cpu_with_grid(&arrays, &camera, &PtSettings { spp: 1, ..s }, Some(&mut grid), |_, _| {}).unwrap();
     let early = occluded_mass(&grid, true);
-    render_cpu_with_grid(&arrays, &camera, &PtSettings { spp: 14, seed: 12, ..s }, Some(&mut grid), |_, _| {}).unwrap();
+    render_cpu_with_grid(&arrays, &camera, &PtSettings { spp: 15, seed: 12, ..s }, Some(&mut grid), |_, _| {}).unwrap();
     let late = occluded_mass(&grid, true);
     eprintln!(
-        "pmf mass on occluded lights: hierarchy {before:.3}, guided after 2 spp {early:.3}, after 16 spp {late:.3}"
+        "pmf mass on occluded lights: hierarchy {before:.3}, guided after 1 spp {early:.3}, after 16 spp {late:.3}"
     );
     assert!(before > 0.3, "the maze should hide most of the hierarchy's mass: {before}");
     assert!(late < early && early < before, "learning does not shrink the occluded mass: {before} {early} {late}");

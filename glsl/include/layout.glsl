@@ -165,7 +165,7 @@ struct PathState {
     vec3 prev_n;
     uint flags;
     vec3 radiance;        // this sample's estimate so far
-    uint rng;
+    uint rng;             // the next dimension of the path's sample stream
     uint prev_cell;       // guide cell whose pmf NEE used at prev_p (MISS: the fallback alone)
     uint _pad0;
     uvec2 _pad1;

@@ -17,7 +17,7 @@ use crate::bvh;
 use crate::guide::{GridParams, HashGrid};
 use crate::layout::*;
 use crate::lights::{LightSampler, SamplerKind, ShadingPoint};
-use crate::rng::Rng;
+use crate::rng::PathRng;
 use crate::scene::Camera;
 use crate::texture;
 
@@ -247,7 +247,7 @@ impl Tracer<'_> {
     fn path(&self, camera: &GpuCamera, pixel: u32, sample: u32) -> Vec3 {
         let s = self.settings;
         let k_count = s.shadow_rays;
-        let mut rng = Rng::seed(pixel, sample, s.seed);
+        let mut rng = PathRng::new(pixel, sample, s.seed);
         let u = Vec2::new(rng.next_f32(), rng.next_f32());
         let offset = match s.pixel_filter {
             PixelFilter::Center => Vec2::splat(0.5),

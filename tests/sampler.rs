@@ -1,0 +1,72 @@
+//! The paths' sample stream is low-discrepancy along a pixel's samples, dimension by dimension,
+//! and independent across pixels and dimensions.
+
+use shadowguide::rng::{PathRng, Rng};
+
+/// Largest deviation of a 16-bin histogram of `values` from its expected count.
+fn worst_bin_error(values: &[f32]) -> f64 {
+    let mut bins = [0u32; 16];
+    for v in values {
+        bins[((v * 16.0) as usize).min(15)] += 1;
+    }
+    let e = values.len() as f64 / 16.0;
+    bins.iter().map(|&b| (b as f64 - e).abs()).fold(0.0, f64::max)
+}
+
+fn dimension(pixel: u32, dim: usize, samples: u32) -> Vec<f32> {
+    (0..samples)
+        .map(|n| {
+            let mut r = PathRng::new(pixel, n, 9);
+            (0..dim).for_each(|_| {
+                r.next_f32();
+            });
+            r.next_f32()
+        })
+        .collect()
+}
+
+#[test]
+fn every_dimension_is_stratified_along_samples() {
+    // 256 samples in 16 bins: independent numbers miss the expected 16 by ~4 (σ) and their worst
+    // bin by ~7 on average; the scrambled Kronecker segments stay within a few.
+    let mut rng = Rng::seed(1, 2, 3);
+    let (mut ld, mut random) = (0.0, 0.0);
+    for pixel in [0, 7, 12345] {
+        for dim in 0..64 {
+            let err = worst_bin_error(&dimension(pixel, dim, 256));
+            assert!(err <= 6.0, "pixel {pixel}, dimension {dim}: a bin is {err} off");
+            ld += err;
+            random += worst_bin_error(&(0..256).map(|_| rng.next_f32()).collect::<Vec<_>>());
+        }
+    }
+    let (ld, random) = (ld / 192.0, random / 192.0);
+    eprintln!("worst bin error, mean over dimensions: low-discrepancy {ld:.2}, independent {random:.2}");
+    assert!(ld < 3.0 && random > 5.0, "low-discrepancy {ld}, independent {random}");
+}
+
+#[test]
+fn pixels_and_dimensions_are_decorrelated() {
+    // The same sample index at neighbouring pixels, and neighbouring dimensions at one pixel,
+    // are uncorrelated (|r| small over many pairs).
+    let corr = |a: &[f32], b: &[f32]| {
+        let n = a.len() as f64;
+        let (ma, mb) = (a.iter().map(|&x| x as f64).sum::<f64>() / n, b.iter().map(|&x| x as f64).sum::<f64>() / n);
+        let cov: f64 = a.iter().zip(b).map(|(&x, &y)| (x as f64 - ma) * (y as f64 - mb)).sum::<f64>() / n;
+        cov / (1.0 / 12.0)
+    };
+    let across: (Vec<f32>, Vec<f32>) =
+        (0..4096u32).map(|p| (PathRng::new(p, 3, 1).next_f32(), PathRng::new(p + 1, 3, 1).next_f32())).unzip();
+    assert!(corr(&across.0, &across.1).abs() < 0.05);
+    // Neighbouring dimensions at one pixel, over its samples.
+    let mut worst = 0f64;
+    for dim in 0..70 {
+        let a = dimension(5, dim, 1024);
+        let b = dimension(5, dim + 1, 1024);
+        let r = corr(&a, &b);
+        worst = worst.max(r.abs());
+        // Rank-1 lattices keep a little structure between some pairs (worst seen: |r| = 0.11
+        // over 1,024 samples, where independent numbers give about 0.03).
+        assert!(r.abs() < 0.15, "dimensions {dim} and {} correlate (r = {r:.3})", dim + 1);
+    }
+    eprintln!("largest correlation between neighbouring dimensions: {worst:.3}");
+}
