@@ -96,7 +96,7 @@ void main() {
         paths[i].flags = 0u;
         return;
     }
-    PathRng rng = PathRng(path.pixel, pc.sample_index, g.seed, path.rng);
+    PathRng rng = PathRng(path.pixel, pc.sample_index, g.seed, path.rng, (g.flags & PT_INDEPENDENT_SAMPLES) != 0u);
     Surface s = surface_at(g.scene, hit);
     Material m = MaterialArray(g.scene.materials).m[s.material];
     vec3 wo = -path.ray.dir;

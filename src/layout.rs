@@ -274,6 +274,8 @@ pub const FILTER_BOX: u32 = 0;
 pub const FILTER_CENTER: u32 = 1;
 pub const FILTER_TENT: u32 = 2;
 pub const PT_LAMBERT_ONLY: u32 = 1;
+/// Independent numbers instead of the low-discrepancy sequence (guided samplers; see `PathRng`).
+pub const PT_INDEPENDENT_SAMPLES: u32 = 2;
 
 /// What every path-tracer pass reads (binding 0).
 #[repr(C)]

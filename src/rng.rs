@@ -52,11 +52,18 @@ pub struct PathRng {
     sample: u32,
     seed: u32,
     dim: u32,
+    independent: bool,
 }
 
 impl PathRng {
     pub fn new(pixel: u32, sample: u32, seed: u32) -> Self {
-        Self { pixel, sample, seed, dim: 0 }
+        Self { pixel, sample, seed, dim: 0, independent: false }
+    }
+
+    /// Every number an independent hash: what a sampler that learns from earlier samples needs
+    /// (a Kronecker point is a function of the earlier points; the learned pmf would depend on it).
+    pub fn independent(self, independent: bool) -> Self {
+        Self { independent, ..self }
     }
 
     /// Uniform in [0, 1) with 24 bits: the next dimension.
@@ -65,7 +72,7 @@ impl PathRng {
         self.dim += 1;
         let shift = pcg_hash(self.pixel ^ pcg_hash(d ^ pcg_hash(self.seed)));
         let index = self.sample ^ pcg_hash(shift ^ 0x68e3_1da4);
-        let u = if d < 64 {
+        let u = if d < 64 && !self.independent {
             shift.wrapping_add(index.wrapping_mul(KRONECKER_ALPHA[d as usize]))
         } else {
             pcg_hash(shift ^ pcg_hash(self.sample))

@@ -40,6 +40,23 @@ fn every_dimension_is_stratified_along_samples() {
         }
     }
     let (ld, random) = (ld / 192.0, random / 192.0);
+    // The independent mode (guided samplers) is not stratified.
+    let indep: f64 = (0..64)
+        .map(|dim| {
+            let v: Vec<f32> = (0..256)
+                .map(|n| {
+                    let mut r = PathRng::new(3, n, 9).independent(true);
+                    (0..dim).for_each(|_| {
+                        r.next_f32();
+                    });
+                    r.next_f32()
+                })
+                .collect();
+            worst_bin_error(&v)
+        })
+        .sum::<f64>()
+        / 64.0;
+    assert!(indep > 5.0, "independent mode looks stratified: {indep}");
     eprintln!("worst bin error, mean over dimensions: low-discrepancy {ld:.2}, independent {random:.2}");
     assert!(ld < 3.0 && random > 5.0, "low-discrepancy {ld}, independent {random}");
 }

@@ -216,6 +216,7 @@ const uint FILTER_CENTER = 1u;
 const uint FILTER_TENT = 2u;
 
 const uint PT_LAMBERT_ONLY = 1u;
+const uint PT_INDEPENDENT_SAMPLES = 2u;  // see PathRng in common.glsl
 
 // The camera leads: its vec4s need 16-byte alignment, which the uvec2 refs after it do not.
 struct PtGlobals {

@@ -247,7 +247,7 @@ impl Tracer<'_> {
     fn path(&self, camera: &GpuCamera, pixel: u32, sample: u32) -> Vec3 {
         let s = self.settings;
         let k_count = s.shadow_rays;
-        let mut rng = PathRng::new(pixel, sample, s.seed);
+        let mut rng = PathRng::new(pixel, sample, s.seed).independent(s.independent_samples());
         let u = Vec2::new(rng.next_f32(), rng.next_f32());
         let offset = match s.pixel_filter {
             PixelFilter::Center => Vec2::splat(0.5),

@@ -136,6 +136,12 @@ impl PtSettings {
         Ok(())
     }
 
+    /// Whether the paths draw independent numbers instead of the low-discrepancy sequence: a sampler
+    /// that learns from earlier samples must not see numbers those samples determine.
+    pub fn independent_samples(&self) -> bool {
+        self.sampler.is_guided()
+    }
+
     /// Iterations whose samples go into the image.
     pub fn kept_samples(&self) -> u32 {
         if self.sampler.is_guided() && self.guide.discard_warmup {
@@ -344,7 +350,8 @@ impl PathTracer {
             shadow_rays: settings.shadow_rays,
             seed: settings.seed,
             pixel_filter: settings.pixel_filter.gpu_id(),
-            flags: if settings.lambert_only { PT_LAMBERT_ONLY } else { 0 },
+            flags: if settings.lambert_only { PT_LAMBERT_ONLY } else { 0 }
+                | if settings.independent_samples() { PT_INDEPENDENT_SAMPLES } else { 0 },
             path_count: paths,
             _pad: [0; 2],
             guide: guide.as_ref().map_or_else(GpuGuideRefs::default, |b| b.refs),
