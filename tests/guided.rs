@@ -292,3 +292,23 @@ fn a_crowded_cell_trusts_its_partial_cdf_less() {
     let m = grid.mixture(grid.lookup(Vec3::new(-5.0, 0.0, 0.0), n, [0.5, 0.5]).sample, fallback);
     assert!((m.b - 0.25).abs() < 1e-6);
 }
+
+#[test]
+fn warm_up_samples_are_kept_or_discarded_as_asked() {
+    let (scene, camera) = builtin("cornell");
+    let ctx = common::gpu();
+    let gpu_scene = GpuScene::upload(&ctx, &scene).unwrap();
+    let tracer = PathTracer::new(&ctx, &ShaderLibrary::embedded().unwrap()).unwrap();
+    for discard in [false, true] {
+        let mut s = settings(16, 12, 5, SamplerKind::CdfHierarchy);
+        s.guide.warmup = 2;
+        s.guide.discard_warmup = discard;
+        let expected = if discard { 3 } else { 5 };
+        assert_eq!(s.kept_samples(), expected);
+        let gpu = tracer.render(&gpu_scene, &camera, &s, false, |_, _| {}).unwrap().0;
+        let cpu = render_cpu(&gpu_scene, &camera, &s, |_, _| {}).unwrap().0;
+        assert_eq!((gpu.spp, cpu.spp), (expected, expected), "discard {discard}");
+        assert!(gpu.mean.iter().any(|p| p[0] > 0.0) && cpu.mean.iter().any(|p| p[0] > 0.0));
+    }
+    common::assert_validation_clean(&ctx);
+}
