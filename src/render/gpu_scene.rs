@@ -62,7 +62,7 @@ pub struct GpuScene {
     pub refs: GpuSceneRefs,
     sampler_arrays: [[u32; 2]; 3],
     /// Kept alive for the addresses in `refs`.
-    buffers: Vec<Buffer>,
+    _buffers: Vec<Buffer>,
 }
 
 impl Deref for GpuScene {
@@ -110,18 +110,19 @@ impl GpuScene {
             texels: at(10),
             tri_lights: at(11),
         };
-        Ok(Self { light_count: arrays.light_count(), sampler_arrays: [at(6), at(7), at(8)], arrays, refs, buffers })
+        Ok(Self {
+            light_count: arrays.light_count(),
+            sampler_arrays: [at(6), at(7), at(8)],
+            arrays,
+            refs,
+            _buffers: buffers,
+        })
     }
 
     /// The device addresses a shader needs to run light sampler `kind`.
     pub fn sampler_refs(&self, kind: SamplerKind) -> GpuSamplerRefs {
         let [alias, nodes, trails] = self.sampler_arrays;
         GpuSamplerRefs { alias, nodes, trails, kind: kind.gpu_id(), light_count: self.light_count }
-    }
-
-    /// Bytes on the device.
-    pub fn device_bytes(&self) -> u64 {
-        self.buffers.iter().map(|b| b.size()).sum()
     }
 }
 

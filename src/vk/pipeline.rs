@@ -103,10 +103,6 @@ impl Pipeline {
         drop(pool);
         Ok(DescriptorSet { ctx: self.ctx.clone(), raw })
     }
-
-    pub fn name(&self) -> &str {
-        &self.name
-    }
 }
 
 impl Drop for Pipeline {
