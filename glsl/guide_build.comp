@@ -50,7 +50,20 @@ void main() {
     // The share of the visible weight the entries hold sets how much the cell trusts them.
     float dropped = GuideFloatsRW(gr.cell_dropped).f[s];
     float held = total > 0.0 ? total / (total + max(dropped, 0.0)) : 0.0;
-    GuideFloatsRW(gr.cdf_b).f[s] = max(gr.b, 1.0 - held);
+    float b = max(gr.b, 1.0 - held);
+    // A cell that has seen enough samples takes the candidate b ≥ --guide-b with the least second
+    // moment (twin: guide::cdf::best_b).
+    GuideFloatsRW stats = GuideFloatsRW(gr.b_stats);
+    uint sb = s * GUIDE_B_STATS;
+    if ((gr.flags & GUIDE_LEARN_B) != 0u && stats.f[sb + GUIDE_B_CANDIDATE_COUNT] >= GUIDE_B_MIN_SAMPLES) {
+        uint best = MISS;
+        for (uint j = 0u; j < GUIDE_B_CANDIDATE_COUNT; ++j) {
+            if (GUIDE_B_CANDIDATES[j] < gr.b) continue;  // --guide-b is the floor
+            if (best == MISS || stats.f[sb + j] < stats.f[sb + best]) best = j;
+        }
+        if (best != MISS && !isinf(stats.f[sb + best])) b = GUIDE_B_CANDIDATES[best];
+    }
+    GuideFloatsRW(gr.cdf_b).f[s] = b;
     if (used == gr.k) {
         lights.u[base + weakest] = MISS;
         weights.f[base + weakest] = 0.0;

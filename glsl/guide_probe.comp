@@ -1,5 +1,5 @@
 // For the tests against src/guide: the descriptor, slot and key of a batch of vertices (mode 0),
-// or concurrent inserts of a batch of keys into a table (mode 1).
+// or concurrent inserts of a batch of keys into a table (mode 1), or the learned-b constants (mode 2).
 #version 460
 #extension GL_GOOGLE_include_directive : require
 
@@ -12,10 +12,12 @@ struct GuideQuery {
     float u0;
     vec3 n;
     float u1;
+    vec3 wo;
+    uint layer_half;  // layer | half << 8
 };
 
 layout(std430, binding = 0) readonly buffer Queries { GuideQuery queries[]; };
-layout(std430, binding = 1) writeonly buffer Out { uvec4 outs[]; };  // cell.xyz bits, level | normal << 8; or slot
+layout(std430, binding = 1) writeonly buffer Out { uvec4 outs[]; };  // cell.xyz bits, level | normal << 8 | direction << 16 | layer << 24 | half << 28; or slot
 layout(std430, binding = 2) writeonly buffer Hashes { uvec2 hashes[]; };  // (hash, key)
 layout(std430, binding = 3) buffer Counters { uint give_ups; };
 
@@ -23,7 +25,7 @@ layout(push_constant) uniform Push {
     vec3 camera;
     float scale;
     float lod_factor2;
-    uint flags;  // 1: jitter, 2: normals
+    uint flags;  // 1: jitter, 2: normals, 4: directions, 8: layers
     uint count;
     uint mode;
     uvec2 keys;  // mode 1: the table
@@ -34,6 +36,11 @@ layout(push_constant) uniform Push {
 void main() {
     uint i = flat_invocation();
     if (i >= pc.count) return;
+    if (pc.mode == 2u) {  // the learned-b constants, for comparison with guide::cdf
+        if (i < GUIDE_B_CANDIDATE_COUNT) outs[i] = uvec4(floatBitsToUint(GUIDE_B_CANDIDATES[i]), GUIDE_B_STATS,
+                                                         floatBitsToUint(GUIDE_B_MIN_SAMPLES), 0u);
+        return;
+    }
     if (pc.mode == 1u) {
         // Keys from Hashes' input form: queries[i].p.x bits = hash, .y bits = key.
         uint hash = floatBitsToUint(queries[i].p.x);
@@ -43,9 +50,11 @@ void main() {
         outs[i] = uvec4(slot, 0u, 0u, 0u);
         return;
     }
-    GridParams g = GridParams(pc.camera, pc.scale, pc.lod_factor2, (pc.flags & 1u) != 0u, (pc.flags & 2u) != 0u);
+    GridParams g = GridParams(pc.camera, pc.scale, pc.lod_factor2, (pc.flags & 1u) != 0u, (pc.flags & 2u) != 0u,
+                              (pc.flags & 4u) != 0u, (pc.flags & 8u) != 0u);
     GuideQuery q = queries[i];
-    GridDescriptor d = grid_descriptor(g, q.p, q.n, vec2(q.u0, q.u1));
-    outs[i] = uvec4(uvec3(d.cell), uint(d.level) | (d.normal << 8));
+    GridDescriptor d = grid_descriptor(g, q.p, q.n, q.wo, q.layer_half & 0xffu, vec2(q.u0, q.u1));
+    d.half_id = q.layer_half >> 8;
+    outs[i] = uvec4(uvec3(d.cell), uint(d.level) | (d.normal << 8) | (d.direction << 16) | (d.layer << 24) | (d.half_id << 28));
     hashes[i] = uvec2(grid_hash(d), grid_hash2(d));
 }

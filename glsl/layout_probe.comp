@@ -69,15 +69,15 @@ void main() {
     put3(p.prev_n); put(p.flags); put3(p.radiance); put(p.rng);
     put(p.prev_cell); put(p._pad0); put2(p._pad1);
     ShadowRay sr = shadows[1];
-    put_ray(sr.ray); put3(sr.contribution); put(sr.light); put(sr.cell); putf(sr.learn_weight); put2(sr._pad);
+    put_ray(sr.ray); put3(sr.contribution); put(sr.light); put(sr.cell); putf(sr.learn_weight); putf(sr.fb_share); putf(sr.q_share);
     PtGlobals g = globals[1];
     put_camera(g.camera); put_scene(g.scene); put_sampler(g.light_sampler);
     put(g.width); put(g.height); put(g.max_depth); put(g.shadow_rays);
     put(g.seed); put(g.pixel_filter); put(g.flags); put(g.path_count); put2(g._pad);
     GuideRefs gr = g.guide;
     put2(gr.keys); put2(gr.cdf_keys); put2(gr.cell_lights); put2(gr.cell_weights); put2(gr.cdf_lights);
-    put2(gr.cdf_values); put2(gr.counters); put2(gr.cell_dropped); put2(gr.cdf_b); put(gr.table_size); put(gr.k); put(gr.max_probe); put(gr.flags);
-    putf(gr.scale); putf(gr.lod_factor2); putf(gr.b); put(gr._pad); put2(g._pad2);
+    put2(gr.cdf_values); put2(gr.counters); put2(gr.cell_dropped); put2(gr.cdf_b); put2(gr.b_stats); put(gr.table_size); put(gr.k); put(gr.max_probe); put(gr.flags);
+    putf(gr.scale); putf(gr.lod_factor2); putf(gr.b); put(gr._pad);
     put4(queries[2]); put4(queries[3]);
     put_scene(pc.scene); put_sampler(pc.light_sampler);
     put(pc.a); put(pc.b); put(pc.c.x); put(pc.c.y);

@@ -143,7 +143,8 @@ void main() {
     uint sample_cell = MISS;
     if (guide_enabled(g.guide)) {
         vec2 u_jitter = vec2(path_rng_next(rng), path_rng_next(rng));
-        learn_cell = guide_lookup(g.guide, g.camera.origin.xyz, s.position, ng, u_jitter, sample_cell);
+        learn_cell = guide_lookup(g.guide, g.camera.origin.xyz, s.position, ng, wo, bsdf_layer(bsdf),
+                                  pixel_half(path.pixel, g.width), u_jitter, sample_cell);
         if ((g.guide.flags & GUIDE_LEARN) == 0u) learn_cell = MISS;
     }
 
@@ -170,8 +171,15 @@ void main() {
         float reach = length(to_target);
         // What the cell learns if the ray gets through: Φ = cos · L / (p(x) · P(light)).
         float learn = wi_local.z * luminance(lp.li) / (lp.pdf * choice.pmf);
+        // For the cell's b statistics: the light's fallback pmf and q, as shares of its pmf.
+        float fb_share = -1.0;
+        float q_share = 0.0;
+        if (learn_cell != MISS && sample_cell != MISS && (g.guide.flags & GUIDE_LEARN_B) != 0u) {
+            fb_share = light_pmf(g.light_sampler, s.position, ng, choice.light) / choice.pmf;
+            q_share = guide_q(g.guide, sample_cell, choice.light) / choice.pmf;
+        }
         shadows[i * k_count + k] = ShadowRay(Ray(origin, 0.0, to_target / reach, reach * (1.0 - 1e-4)),
-                                             contribution, choice.light, learn_cell, learn, uvec2(0u));
+                                             contribution, choice.light, learn_cell, learn, fb_share, q_share);
     }
 
     // Continue by BSDF sampling.

@@ -16,9 +16,12 @@ void main() {
         ShadowRay s = shadows[i * g.shadow_rays + k];
         if (s.contribution == vec3(0.0)) continue;
         traced += 1u;
-        if (trace_ray(g.scene, s.ray, true).tri != MISS) continue;
-        add += s.contribution;
-        if (s.cell != MISS && s.learn_weight > 0.0 && !isinf(s.learn_weight)) guide_learn(g.guide, s.cell, s.light, s.learn_weight);
+        bool visible = trace_ray(g.scene, s.ray, true).tri == MISS;
+        float learn = (visible && s.learn_weight > 0.0 && !isinf(s.learn_weight)) ? s.learn_weight : 0.0;
+        if (visible) add += s.contribution;
+        if (s.cell == MISS) continue;
+        if (learn > 0.0) guide_learn(g.guide, s.cell, s.light, learn);
+        if (s.fb_share >= 0.0) guide_learn_b(g.guide, s.cell, learn, s.fb_share, s.q_share);
     }
     if (add != vec3(0.0)) paths[i].radiance += add;
     // One path per pixel per sample: no other invocation touches this pixel's counter now.

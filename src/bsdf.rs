@@ -31,6 +31,12 @@ impl Bsdf {
         (spec / (spec + diff)).clamp(0.1, 0.9)
     }
 
+    /// The BSDF layer id of the guide's descriptor (`--guide-layer`): 1 where the glossy lobe
+    /// dominates the sampling weight, else 0. Twin: `bsdf_layer` in bsdf.glsl.
+    pub fn layer(&self) -> u32 {
+        (!self.lambert && self.specular_probability() >= 0.5) as u32
+    }
+
     pub fn eval(&self, wo: Vec3, wi: Vec3) -> Vec3 {
         if wo.z <= 0.0 || wi.z <= 0.0 {
             return Vec3::ZERO;

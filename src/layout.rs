@@ -235,13 +235,20 @@ pub struct GpuShadowRay {
     /// The guide cell that learns from this ray, or `MISS`.
     pub cell: u32,
     pub learn_weight: f32,
-    pub _pad: [u32; 2],
+    /// The sampled light's fallback pmf and q as shares of the pmf it was drawn with, for the
+    /// cell's b statistics; `fb_share` < 0: no statistics (no learned sampling cell).
+    pub fb_share: f32,
+    pub q_share: f32,
 }
 
 pub const GUIDE_ENABLED: u32 = 1;
 pub const GUIDE_JITTER: u32 = 2;
 pub const GUIDE_NORMAL: u32 = 4;
 pub const GUIDE_LEARN: u32 = 8;
+pub const GUIDE_DIRECTION: u32 = 16;
+pub const GUIDE_LAYER: u32 = 32;
+pub const GUIDE_SPLIT: u32 = 64;
+pub const GUIDE_LEARN_B: u32 = 128;
 pub const GUIDE_GIVE_UPS: usize = 0;
 pub const GUIDE_FULL_DROPS: usize = 1;
 
@@ -260,6 +267,8 @@ pub struct GpuGuideRefs {
     pub cell_dropped: [u32; 2],
     /// Per cell: its fallback probability, max(b, share of the weight the cell does not hold).
     pub cdf_b: [u32; 2],
+    /// Per cell: `B_STATS` f32 sums from which it learns its b.
+    pub b_stats: [u32; 2],
     pub table_size: u32,
     pub k: u32,
     pub max_probe: u32,
@@ -295,8 +304,10 @@ pub struct GpuPtGlobals {
     pub path_count: u32,
     pub _pad: [u32; 2],
     pub guide: GpuGuideRefs,
-    pub _pad2: [u32; 2],
 }
+
+// std430 rounds PtGlobals (it holds vec4s) up to 16 bytes; Rust must not need that rounding.
+const _: () = assert!(std::mem::size_of::<GpuPtGlobals>().is_multiple_of(16));
 
 /// Push constants of the path-tracer passes.
 #[repr(C)]

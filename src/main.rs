@@ -213,6 +213,21 @@ struct GuideArgs {
     /// Make the quantized normal part of a cell's descriptor.
     #[arg(long)]
     guide_normal: bool,
+    /// Make the incident direction (dominant axis and sign) part of a cell's descriptor: glossy
+    /// surfaces see different lights from different sides.
+    #[arg(long)]
+    guide_direction: bool,
+    /// Make the BSDF layer (diffuse- or glossy-dominated) part of a cell's descriptor.
+    #[arg(long)]
+    guide_layer: bool,
+    /// One set of cells learned by every pixel, with independent random numbers, instead of two
+    /// checkerboard halves of the pixels that learn for each other with low-discrepancy numbers.
+    #[arg(long)]
+    guide_no_split: bool,
+    /// Keep --guide-b in every cell instead of letting each cell choose its b by the second
+    /// moments its samples estimate for each candidate (0.05 … 1).
+    #[arg(long)]
+    guide_fixed_b: bool,
     /// Cells are about this many pixels across where the camera sees them.
     #[arg(long, default_value_t = GuideSettings::default().pixels_per_cell)]
     guide_cell_pixels: f32,
@@ -233,6 +248,10 @@ impl GuideArgs {
             b: self.guide_b,
             jitter: !self.guide_no_jitter,
             normal: self.guide_normal,
+            direction: self.guide_direction,
+            layer: self.guide_layer,
+            split: !self.guide_no_split,
+            learn_b: !self.guide_fixed_b,
             pixels_per_cell: self.guide_cell_pixels,
             warmup: self.guide_warmup,
             discard_warmup: self.guide_discard_warmup,

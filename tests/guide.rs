@@ -6,7 +6,7 @@ mod common;
 use std::collections::{HashMap, HashSet};
 
 use glam::Vec3;
-use shadowguide::guide::{self, GridParams};
+use shadowguide::guide::{self, Descriptor, GridParams, GridVertex};
 use shadowguide::rng::Rng;
 use shadowguide::vk::{groups_for, Buffer, Context, Pipeline, ShaderLibrary};
 
@@ -17,6 +17,9 @@ struct Query {
     u0: f32,
     n: [f32; 3],
     u1: f32,
+    wo: [f32; 3],
+    /// BSDF layer | pixel half << 8.
+    layer_half: u32,
 }
 
 #[repr(C)]
@@ -73,7 +76,9 @@ fn random_queries(count: usize, seed: u32) -> Vec<Query> {
             let scale = 10f32.powf(5.0 * r() - 1.0);
             let p = (Vec3::new(r(), r(), r()) - 0.5) * scale;
             let n = (Vec3::new(r(), r(), r()) - 0.5).normalize_or(Vec3::Y);
-            Query { p: p.to_array(), u0: r(), n: n.to_array(), u1: r() }
+            let wo = (Vec3::new(r(), r(), r()) - 0.5).normalize_or(Vec3::Z);
+            let layer_half = (r() < 0.5) as u32 | ((r() < 0.5) as u32) << 8;
+            Query { p: p.to_array(), u0: r(), n: n.to_array(), u1: r(), wo: wo.to_array(), layer_half }
         })
         .collect()
 }
@@ -85,21 +90,37 @@ fn descriptors_slots_and_keys_match_bit_for_bit() {
     let queries = random_queries(1 << 20, 1);
     let base = GridParams::new(Vec3::new(0.3, 0.2, 5.0), 0.01, 0.8, 720, 8.0);
     let mut levels = HashSet::new();
-    for (jitter, use_normal) in [(false, false), (true, false), (false, true), (true, true)] {
-        let params = GridParams { jitter, use_normal, ..base };
+    let parts = [
+        (false, false, false, false),
+        (true, false, false, false),
+        (false, true, false, false),
+        (true, true, false, false),
+        (true, false, true, false),
+        (false, false, false, true),
+        (true, true, true, true),
+    ];
+    for (jitter, use_normal, use_direction, use_layer) in parts {
+        let params = GridParams { jitter, use_normal, use_direction, use_layer, ..base };
         let push = ProbePush {
             camera: params.camera.to_array(),
             scale: params.scale,
             lod_factor2: params.lod_factor2,
-            flags: jitter as u32 | (use_normal as u32) << 1,
+            flags: jitter as u32 | (use_normal as u32) << 1 | (use_direction as u32) << 2 | (use_layer as u32) << 3,
             ..Default::default()
         };
         let (outs, hashes, _) = probe.run(&queries, push);
         let mut mismatches = 0;
         for (i, q) in queries.iter().enumerate() {
-            let d = guide::descriptor(&params, Vec3::from_array(q.p), Vec3::from_array(q.n), [q.u0, q.u1]);
+            let v = GridVertex {
+                p: Vec3::from_array(q.p),
+                n: Vec3::from_array(q.n),
+                wo: Vec3::from_array(q.wo),
+                layer: q.layer_half & 0xff,
+            };
+            let d = Descriptor { half: q.layer_half >> 8, ..guide::descriptor(&params, &v, [q.u0, q.u1]) };
             levels.insert(d.level);
-            let cpu = [d.cell[0] as u32, d.cell[1] as u32, d.cell[2] as u32, d.level as u32 | d.normal << 8];
+            let packed = d.level as u32 | d.normal << 8 | d.direction << 16 | d.layer << 24 | d.half << 28;
+            let cpu = [d.cell[0] as u32, d.cell[1] as u32, d.cell[2] as u32, packed];
             let cpu_hashes = [guide::hash(&d), guide::hash2(&d)];
             if outs[i] != cpu || hashes[i] != cpu_hashes {
                 if mismatches < 5 {
@@ -109,10 +130,43 @@ fn descriptors_slots_and_keys_match_bit_for_bit() {
             }
             assert_ne!(hashes[i][1], 0, "a key of 0 would read as an empty slot");
         }
-        assert_eq!(mismatches, 0, "jitter {jitter}, normals {use_normal}: {mismatches} of {} differ", queries.len());
+        assert_eq!(
+            mismatches,
+            0,
+            "jitter {jitter}, normals {use_normal}, directions {use_direction}, layers {use_layer}: {mismatches} of {} differ",
+            queries.len()
+        );
     }
     assert!(levels.len() >= 8, "the test covers too few levels of detail: {levels:?}");
     common::assert_validation_clean(&ctx);
+}
+
+#[test]
+fn learned_b_constants_agree() {
+    use shadowguide::guide::cdf::{B_CANDIDATES, B_MIN_SAMPLES, B_STATS};
+    let ctx = common::gpu();
+    let probe = Probe::new(&ctx);
+    let queries = vec![Query::default(); B_CANDIDATES.len()];
+    let (outs, _, _) = probe.run(&queries, ProbePush { mode: 2, ..Default::default() });
+    for (o, &b) in outs.iter().zip(&B_CANDIDATES) {
+        assert_eq!([f32::from_bits(o[0]), o[1] as f32, f32::from_bits(o[2])], [b, B_STATS as f32, B_MIN_SAMPLES]);
+    }
+}
+
+#[test]
+fn descriptor_parts_separate_cells_only_when_asked_for() {
+    let base = GridParams::new(Vec3::ZERO, 0.01, 0.8, 720, 8.0);
+    let a = GridVertex { p: Vec3::new(0.3, -0.2, 4.0), n: Vec3::Z, wo: Vec3::new(0.8, 0.0, 0.6), layer: 0 };
+    let b = GridVertex { wo: Vec3::new(-0.8, 0.0, 0.6), layer: 1, ..a };
+    let key = |params: &GridParams, v: &GridVertex| guide::hash2(&guide::descriptor(params, v, [0.5, 0.5]));
+    assert_eq!(key(&base, &a), key(&base, &b), "without the parts, direction and layer must not matter");
+    let with_direction = GridParams { use_direction: true, ..base };
+    assert_ne!(key(&with_direction, &a), key(&with_direction, &b));
+    assert_eq!(key(&with_direction, &a), key(&with_direction, &GridVertex { layer: 1, ..a }));
+    let with_layer = GridParams { use_layer: true, ..base };
+    assert_ne!(key(&with_layer, &a), key(&with_layer, &GridVertex { layer: 1, ..a }));
+    let d = guide::descriptor(&base, &a, [0.5, 0.5]);
+    assert_ne!(guide::hash2(&d), guide::hash2(&Descriptor { half: 1, ..d }), "the halves must be different cells");
 }
 
 /// Insert queries: `Query.p.x` carries the hash bits and `.y` the key bits.

@@ -5,7 +5,7 @@ mod common;
 
 use glam::Vec3;
 use shadowguide::bvh;
-use shadowguide::guide::{build_cell, CellCdf, Mixture};
+use shadowguide::guide::{build_cell, CellCdf, GridVertex, Mixture};
 use shadowguide::layout::{GpuRay, LIGHT_TRIANGLE, MISS};
 use shadowguide::lights::{SamplerKind, ShadingPoint};
 use shadowguide::render::rays::primary_rays;
@@ -163,7 +163,7 @@ fn learning_moves_pmf_mass_off_occluded_lights() {
         let mut total = 0.0;
         for (p, n, occluded) in &points {
             let ctx = ShadingPoint { p: *p, n: *n };
-            let cell = grid.lookup(*p, *n, [0.5, 0.5]).sample.filter(|_| guided);
+            let cell = grid.lookup(&GridVertex::new(*p, *n), [0.5, 0.5], 0).sample.filter(|_| guided);
             let m = grid.mixture(cell, hierarchy);
             total +=
                 occluded.iter().enumerate().filter(|(_, &o)| o).map(|(l, _)| m.pmf(&ctx, l as u32) as f64).sum::<f64>();
@@ -187,9 +187,19 @@ fn learning_moves_pmf_mass_off_occluded_lights() {
 /// cdf and cdf-hierarchy converge to hierarchy's image (mean within 1%, 8×8 blocks within their
 /// error bars) on the CPU twin; spp are chosen per scene so the means are precise to ~0.3%.
 fn unbiased_on(name: &str, width: u32, height: u32, spp: u32) {
+    unbiased_on_with(name, width, height, spp, true)
+}
+
+/// As [`unbiased_on`], with the pixels split into halves (low-discrepancy numbers) or not
+/// (independent numbers).
+fn unbiased_on_with(name: &str, width: u32, height: u32, spp: u32, split: bool) {
     let (scene, camera) = builtin(name);
     let arrays = SceneArrays::build(&scene).unwrap();
-    let render = |sampler| render_cpu(&arrays, &camera, &settings(width, height, spp, sampler), |_, _| {}).unwrap().0;
+    let render = |sampler| {
+        let mut s = settings(width, height, spp, sampler);
+        s.guide.split = split;
+        render_cpu(&arrays, &camera, &s, |_, _| {}).unwrap().0
+    };
     let reference = render(SamplerKind::Hierarchy);
     let m_ref = common::image_mean(&reference);
     for sampler in [SamplerKind::Cdf, SamplerKind::CdfHierarchy] {
@@ -210,7 +220,12 @@ fn guided_samplers_are_unbiased_on_the_maze() {
 
 #[test]
 fn guided_samplers_are_unbiased_on_the_street() {
-    unbiased_on("street", 48, 32, 128);
+    unbiased_on("street", 48, 32, 256);
+}
+
+#[test]
+fn guided_samplers_without_the_split_are_unbiased_on_the_street() {
+    unbiased_on_with("street", 48, 32, 128, false);
 }
 
 #[test]
@@ -270,14 +285,14 @@ fn a_crowded_cell_trusts_its_partial_cdf_less() {
     let params = GridParams { jitter: false, ..GridParams::new(Vec3::ZERO, 0.1, 0.8, 100, 16.0) };
     let mut grid = HashGrid::new(params, 64, 2, 0.25, 8);
     let (p, n) = (Vec3::new(1.0, 2.0, 3.0), Vec3::Y);
-    let slot = grid.lookup(p, n, [0.5, 0.5]).learn.unwrap();
+    let slot = grid.lookup(&GridVertex::new(p, n), [0.5, 0.5], 0).learn.unwrap();
     // Two lights fit; a third and a fourth, as heavy as both together, are dropped.
     grid.learn(slot, 1, 1.0);
     grid.learn(slot, 2, 1.0);
     grid.learn(slot, 3, 1.0);
     grid.learn(slot, 4, 1.0);
     grid.build();
-    let sample = grid.lookup(p, n, [0.5, 0.5]).sample;
+    let sample = grid.lookup(&GridVertex::new(p, n), [0.5, 0.5], 0).sample;
     assert_eq!(sample, Some(slot));
     let m = grid.mixture(sample, fallback);
     assert!((m.b - 0.5).abs() < 1e-6, "the cell holds half of what it saw: b = {}", m.b);
@@ -286,11 +301,29 @@ fn a_crowded_cell_trusts_its_partial_cdf_less() {
     assert!((sum - 1.0).abs() < 1e-5);
     assert_eq!(grid.full_drops(), 2);
     // An uncrowded cell keeps the configured b.
-    let other = grid.lookup(Vec3::new(-5.0, 0.0, 0.0), n, [0.5, 0.5]).learn.unwrap();
+    let other = grid.lookup(&GridVertex::new(Vec3::new(-5.0, 0.0, 0.0), n), [0.5, 0.5], 0).learn.unwrap();
     grid.learn(other, 7, 1.0);
     grid.build();
-    let m = grid.mixture(grid.lookup(Vec3::new(-5.0, 0.0, 0.0), n, [0.5, 0.5]).sample, fallback);
+    let m = grid.mixture(grid.lookup(&GridVertex::new(Vec3::new(-5.0, 0.0, 0.0), n), [0.5, 0.5], 0).sample, fallback);
     assert!((m.b - 0.25).abs() < 1e-6);
+}
+
+#[test]
+fn split_halves_sample_what_the_other_half_learned() {
+    use shadowguide::guide::{GridParams, HashGrid};
+    let params = GridParams { jitter: false, ..GridParams::new(Vec3::ZERO, 0.1, 0.8, 100, 16.0) };
+    let mut grid = HashGrid::new(params, 64, 4, 0.25, 8);
+    grid.split = true;
+    let v = GridVertex::new(Vec3::new(1.0, 2.0, 3.0), Vec3::Y);
+    let (a, b) = (grid.lookup(&v, [0.5, 0.5], 0), grid.lookup(&v, [0.5, 0.5], 1));
+    assert_ne!(a.learn, b.learn, "the halves must learn into different cells");
+    grid.learn(a.learn.unwrap(), 3, 1.0);
+    grid.build();
+    // Half 1 samples from what half 0 learned; half 0 has nothing learned by half 1 yet.
+    assert_eq!(grid.lookup(&v, [0.5, 0.5], 1).sample, a.learn);
+    assert_eq!(grid.lookup(&v, [0.5, 0.5], 0).sample, None);
+    assert_eq!(shadowguide::guide::pixel_half(0, 10) ^ shadowguide::guide::pixel_half(1, 10), 1);
+    assert_eq!(shadowguide::guide::pixel_half(0, 10) ^ shadowguide::guide::pixel_half(10, 10), 1, "a checkerboard");
 }
 
 #[test]
@@ -311,4 +344,52 @@ fn warm_up_samples_are_kept_or_discarded_as_asked() {
         assert!(gpu.mean.iter().any(|p| p[0] > 0.0) && cpu.mean.iter().any(|p| p[0] > 0.0));
     }
     common::assert_validation_clean(&ctx);
+}
+
+#[test]
+fn a_cell_learns_a_large_b_where_its_cdf_misses_and_a_small_one_where_it_fits() {
+    use shadowguide::guide::cdf::{best_b, B_CANDIDATES, B_MIN_SAMPLES, B_STATS};
+    use shadowguide::guide::{GridParams, HashGrid};
+    let params = GridParams { jitter: false, ..GridParams::new(Vec3::ZERO, 0.1, 0.8, 100, 16.0) };
+    let mut grid = HashGrid::new(params, 64, 4, 0.1, 8);
+    grid.learn_b = true;
+    let fits = grid.lookup(&GridVertex::new(Vec3::new(1.0, 2.0, 3.0), Vec3::Y), [0.5, 0.5], 0).learn.unwrap();
+    let misses = grid.lookup(&GridVertex::new(Vec3::new(-5.0, 0.0, 0.0), Vec3::Y), [0.5, 0.5], 0).learn.unwrap();
+    let too_few = grid.lookup(&GridVertex::new(Vec3::new(9.0, 0.0, 0.0), Vec3::Y), [0.5, 0.5], 0).learn.unwrap();
+    // Every cell has a learned CDF, so the b it gets is visible through the mixture.
+    for slot in [fits, misses, too_few] {
+        grid.learn(slot, 1, 1.0);
+    }
+    for _ in 0..64 {
+        // Drawn with b = 0.3: a light the fallback rarely picks (fb 0.01) but q holds — or the
+        // reverse: every visible light is one q does not hold.
+        let (fb, q) = (0.01, 0.5);
+        let pmf = 0.3 * fb + 0.7 * q;
+        grid.learn_b_stats(fits, 1.0, fb / pmf, q / pmf);
+        grid.learn_b_stats(misses, 1.0, 1.0 / 0.3, 0.0);
+    }
+    grid.learn_b_stats(too_few, 1.0, 1.0 / 0.3, 0.0);
+    grid.build();
+    let b_of = |slot: u32| grid.mixture(Some(slot), grid_fallback()).b;
+    assert_eq!(b_of(fits), 0.1, "the CDF fits: the smallest b allowed (--guide-b 0.1)");
+    assert_eq!(b_of(misses), 1.0, "the CDF misses every visible light: all fallback");
+    assert_eq!(b_of(too_few), 0.1, "one sample is too few to learn from");
+    // The floor and the sample count, on the statistics directly.
+    let mut stats = [0f32; B_STATS];
+    stats[..B_CANDIDATES.len()].copy_from_slice(&[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0]);
+    stats[B_CANDIDATES.len()] = B_MIN_SAMPLES;
+    assert_eq!(best_b(&stats, 0.0), Some(B_CANDIDATES[0]));
+    assert_eq!(best_b(&stats, 0.25), Some(0.3));
+    stats[B_CANDIDATES.len()] = B_MIN_SAMPLES - 1.0;
+    assert_eq!(best_b(&stats, 0.0), None);
+}
+
+/// A fallback for mixtures whose pmf the test does not evaluate.
+fn grid_fallback() -> &'static dyn shadowguide::lights::LightSampler {
+    use std::sync::OnceLock;
+    static ARRAYS: OnceLock<SceneArrays> = OnceLock::new();
+    ARRAYS
+        .get_or_init(|| SceneArrays::build(&common::many_lights(4, 0, 1.0, 3)).unwrap())
+        .light_set
+        .sampler(SamplerKind::Uniform)
 }

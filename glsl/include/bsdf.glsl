@@ -53,6 +53,11 @@ float specular_probability(Bsdf b) {
     return clamp(spec / (spec + diff), 0.1, 0.9);
 }
 
+// The BSDF layer id of the guide's descriptor: 1 where the glossy lobe dominates. Twin: Bsdf::layer.
+uint bsdf_layer(Bsdf b) {
+    return (!b.lambert && specular_probability(b) >= 0.5) ? 1u : 0u;
+}
+
 vec3 bsdf_eval(Bsdf b, vec3 wo, vec3 wi) {
     if (wo.z <= 0.0 || wi.z <= 0.0) return vec3(0.0);
     if (b.lambert) return b.base_color / PI;

@@ -16,18 +16,34 @@ layout(buffer_reference, std430, buffer_reference_align = 4) readonly buffer Gui
 bool guide_enabled(GuideRefs gr) { return (gr.flags & GUIDE_ENABLED) != 0u; }
 
 GridParams guide_grid(GuideRefs gr, vec3 camera) {
-    return GridParams(camera, gr.scale, gr.lod_factor2, (gr.flags & GUIDE_JITTER) != 0u, (gr.flags & GUIDE_NORMAL) != 0u);
+    return GridParams(camera, gr.scale, gr.lod_factor2, (gr.flags & GUIDE_JITTER) != 0u, (gr.flags & GUIDE_NORMAL) != 0u,
+                      (gr.flags & GUIDE_DIRECTION) != 0u, (gr.flags & GUIDE_LAYER) != 0u);
 }
 
-// The cell of a vertex: claimed in the learning table; returns the slot (MISS on give-up) and,
-// in `sample_cell`, the slot if the sampling snapshot holds this cell, else MISS.
-uint guide_lookup(GuideRefs gr, vec3 camera, vec3 p, vec3 n, vec2 u, out uint sample_cell) {
-    GridDescriptor d = grid_descriptor(guide_grid(gr, camera), p, n, u);
+// Which half of the pixels a pixel is in: a checkerboard, so both halves are in every cell.
+uint pixel_half(uint index, uint width) {
+    return (index % width + index / width) & 1u;
+}
+
+// The cell of a vertex of a path from a pixel of `half_id`: claimed in the learning table;
+// returns the slot (MISS on give-up) and, in `sample_cell`, the cell it samples from if the
+// sampling snapshot has learned it, else MISS. Split: each half of the pixels learns its own
+// cells and samples from the other half's (twin: HashGrid::lookup).
+uint guide_lookup(GuideRefs gr, vec3 camera, vec3 p, vec3 n, vec3 wo, uint layer, uint half_id, vec2 u,
+                  out uint sample_cell) {
+    GridDescriptor d = grid_descriptor(guide_grid(gr, camera), p, n, wo, layer, u);
+    bool split = (gr.flags & GUIDE_SPLIT) != 0u;
+    d.half_id = split ? half_id : 0u;
     uint key = grid_hash2(d);
     uint slot = grid_insert(gr.keys, gr.table_size, grid_hash(d), key, gr.max_probe);
     if (slot == MISS) atomicAdd(GuideUints(gr.counters).u[GUIDE_GIVE_UPS], 1u);
-    sample_cell = (slot != MISS && GuideUints(gr.cdf_keys).u[slot] == key) ? slot : MISS;
-    if (sample_cell != MISS && GuideUints(gr.cdf_lights).u[slot * gr.k] == MISS) sample_cell = MISS;
+    if (split) {
+        d.half_id = 1u - half_id;
+        sample_cell = grid_find(gr.cdf_keys, gr.table_size, grid_hash(d), grid_hash2(d), gr.max_probe);
+    } else {
+        sample_cell = (slot != MISS && GuideUints(gr.cdf_keys).u[slot] == key) ? slot : MISS;
+    }
+    if (sample_cell != MISS && GuideUints(gr.cdf_lights).u[sample_cell * gr.k] == MISS) sample_cell = MISS;
     return slot;
 }
 
@@ -119,6 +135,21 @@ void guide_learn(GuideRefs gr, uint cell, uint light, float weight) {
     }
     atomicAdd(GuideUints(gr.counters).u[GUIDE_FULL_DROPS], 1u);
     atomic_add_float(gr.cell_dropped, cell, weight);
+}
+
+// One light sample of `cell` into its b statistics: for each candidate b', Φ² / (b'·fb + (1−b')·q)
+// (fb, q: shares of the pmf it was drawn with) estimates the second moment b' would have had.
+// Twin: HashGrid::learn_b_stats and guide::cdf::b_moment.
+void guide_learn_b(GuideRefs gr, uint cell, float phi, float fb_share, float q_share) {
+    uint base = cell * GUIDE_B_STATS;
+    if (phi > 0.0) {
+        for (uint j = 0u; j < GUIDE_B_CANDIDATE_COUNT; ++j) {
+            float b = GUIDE_B_CANDIDATES[j];
+            float share = b * fb_share + (1.0 - b) * q_share;
+            atomic_add_float(gr.b_stats, base + j, share > 0.0 ? phi * phi / share : uintBitsToFloat(0x7f800000u));
+        }
+    }
+    atomic_add_float(gr.b_stats, base + GUIDE_B_CANDIDATE_COUNT, 1.0);
 }
 
 #endif

@@ -16,12 +16,19 @@ struct GridParams {
     float lod_factor2;  // (pixel angle · pixels per cell / scale)²
     bool jitter;
     bool use_normal;
+    bool use_direction;
+    bool use_layer;
 };
+
+const uint GRID_NO_BUCKET = 6u;
 
 struct GridDescriptor {
     ivec3 cell;
     int level;
-    uint normal;  // 0..5 dominant axis and sign; 6: normals not used
+    uint normal;     // 0..5 dominant axis and sign; GRID_NO_BUCKET: normals not used
+    uint direction;  // the incident direction's bucket, likewise
+    uint layer;      // BSDF layer id; 0 when layers are not used
+    uint half_id;    // which half of the pixels learns the cell (split); 0 when not split
 };
 
 int grid_level(GridParams g, vec3 p) {
@@ -37,7 +44,7 @@ float grid_cell_size(GridParams g, int level) {
     return s;
 }
 
-uint grid_normal_bucket(vec3 n) {
+uint grid_direction_bucket(vec3 n) {
     vec3 a = abs(n);
     if (a.x >= a.y && a.x >= a.z) return n.x < 0.0 ? 1u : 0u;
     if (a.y >= a.z) return n.y < 0.0 ? 3u : 2u;
@@ -48,7 +55,8 @@ int grid_quantize(float v) {
     return int(clamp(floor(v), -1.0e9, 1.0e9));
 }
 
-GridDescriptor grid_descriptor(GridParams g, vec3 p, vec3 n, vec2 u) {
+// The descriptor of a vertex at p with normal n, toward wo, of BSDF layer `layer` (of half 0).
+GridDescriptor grid_descriptor(GridParams g, vec3 p, vec3 n, vec3 wo, uint layer, vec2 u) {
     precise vec3 x = p;
     if (g.jitter) {
         float size = grid_cell_size(g, grid_level(g, p));
@@ -65,7 +73,10 @@ GridDescriptor grid_descriptor(GridParams g, vec3 p, vec3 n, vec2 u) {
     GridDescriptor d;
     d.cell = ivec3(grid_quantize(q.x), grid_quantize(q.y), grid_quantize(q.z));
     d.level = level;
-    d.normal = g.use_normal ? grid_normal_bucket(n) : 6u;
+    d.normal = g.use_normal ? grid_direction_bucket(n) : GRID_NO_BUCKET;
+    d.direction = g.use_direction ? grid_direction_bucket(wo) : GRID_NO_BUCKET;
+    d.layer = g.use_layer ? layer : 0u;
+    d.half_id = 0u;
     return d;
 }
 
@@ -76,6 +87,9 @@ uint grid_hash_words(uint seed, GridDescriptor d) {
     h = pcg_hash(h ^ uint(d.cell.z));
     h = pcg_hash(h ^ uint(d.level));
     h = pcg_hash(h ^ d.normal);
+    h = pcg_hash(h ^ d.direction);
+    h = pcg_hash(h ^ d.layer);
+    h = pcg_hash(h ^ d.half_id);
     return h;
 }
 
@@ -94,6 +108,20 @@ uint grid_insert(uvec2 keys_address, uint size, uint hash, uint key, uint max_pr
         uint s = (start + i) % size;
         uint prev = atomicCompSwap(keys.k[s], 0u, key);
         if (prev == 0u || prev == key) return s;
+    }
+    return MISS;
+}
+
+// Finds the slot of `key` in a table nobody writes (the sampling snapshot); MISS if absent.
+uint grid_find(uvec2 keys_address, uint size, uint hash, uint key, uint max_probe) {
+    KeyArray keys = KeyArray(keys_address);
+    uint start = hash % size;
+    uint probes = min(max_probe, size);
+    for (uint i = 0u; i < probes; ++i) {
+        uint s = (start + i) % size;
+        uint k = keys.k[s];
+        if (k == key) return s;
+        if (k == 0u) return MISS;
     }
     return MISS;
 }

@@ -177,13 +177,22 @@ struct ShadowRay {
     uint light;
     uint cell;           // guide cell that learns from this ray (MISS: none)
     float learn_weight;  // cos · L / (p(x) · P(light)) when unoccluded
-    uvec2 _pad;
+    float fb_share;      // the light's fallback pmf / its pmf, for the b statistics; < 0: none
+    float q_share;       // its q / its pmf
 };
 
 const uint GUIDE_ENABLED = 1u;
 const uint GUIDE_JITTER = 2u;
 const uint GUIDE_NORMAL = 4u;
 const uint GUIDE_LEARN = 8u;
+const uint GUIDE_DIRECTION = 16u;  // incident direction in the descriptor
+const uint GUIDE_LAYER = 32u;      // BSDF layer id in the descriptor
+const uint GUIDE_SPLIT = 64u;      // checkerboard halves learn for each other
+const uint GUIDE_LEARN_B = 128u;   // each cell chooses its b among GUIDE_B_CANDIDATES
+const uint GUIDE_B_CANDIDATE_COUNT = 8u;
+const float GUIDE_B_CANDIDATES[8] = float[8](0.05, 0.1, 0.2, 0.3, 0.5, 0.7, 0.85, 1.0);
+const uint GUIDE_B_STATS = GUIDE_B_CANDIDATE_COUNT + 1u;  // a second-moment sum per candidate, a count
+const float GUIDE_B_MIN_SAMPLES = 32.0;
 
 // Guide counters (in GuideRefs.counters).
 const uint GUIDE_GIVE_UPS = 0u;    // lookups that ran past the probe bound
@@ -201,6 +210,7 @@ struct GuideRefs {
     uvec2 counters;
     uvec2 cell_dropped;  // per cell: weight of visible samples that found the cell full
     uvec2 cdf_b;         // per cell: its fallback probability, max(b, share of weight not held)
+    uvec2 b_stats;       // per cell: GUIDE_B_STATS sums from which it learns its b
     uint table_size;
     uint k;
     uint max_probe;
@@ -232,8 +242,7 @@ struct PtGlobals {
     uint flags;
     uint path_count;
     uvec2 _pad;
-    GuideRefs guide;
-    uvec2 _pad2;  // std430 rounds the struct to 16 bytes; said explicitly so Rust matches
+    GuideRefs guide;  // ends on a 16-byte boundary: std430 would round the struct up, Rust would not
 };
 
 #endif

@@ -101,6 +101,11 @@ impl Mixture<'_> {
         Some((light, self.pmf(ctx, light)))
     }
 
+    /// (p_fb(light), q_light) when the cell has learned something: what `learn_b` weighs b by.
+    pub fn parts(&self, ctx: &ShadingPoint, light: u32) -> Option<(f32, f32)> {
+        self.learned().map(|cell| (self.fallback.pmf(ctx, light), cell.q(light)))
+    }
+
     pub fn pmf(&self, ctx: &ShadingPoint, light: u32) -> f32 {
         let fb = self.fallback.pmf(ctx, light);
         match self.learned() {
@@ -108,4 +113,40 @@ impl Mixture<'_> {
             None => fb,
         }
     }
+}
+
+/// The fallback probabilities a cell chooses among when it learns its b (twin: `GUIDE_B_CANDIDATES`
+/// in layout.glsl, compared by tests/guide.rs).
+pub const B_CANDIDATES: [f32; 8] = [0.05, 0.1, 0.2, 0.3, 0.5, 0.7, 0.85, 1.0];
+
+/// Per cell: one second-moment sum per candidate, then the number of samples.
+pub const B_STATS: usize = B_CANDIDATES.len() + 1;
+
+/// Fewer samples than this and a cell keeps the configured b.
+pub const B_MIN_SAMPLES: f32 = 32.0;
+
+/// What one light sample adds to the second-moment sum of candidate b′, given the sampled light's
+/// fallback pmf and q as shares `fb`, `q` of the pmf it was drawn with and its learning weight
+/// Φ = c / p: with c the sample's (visible) contribution, E_p[c² / (p_b′ · p)] = E_{p_b′}[(c / p_b′)²]
+/// is the second moment one would have had with b′ (MIS one-sample reweighting).
+pub fn b_moment(phi: f32, fb: f32, q: f32, b: f32) -> f32 {
+    let share = b * fb + (1.0 - b) * q;
+    if share > 0.0 {
+        phi * phi / share
+    } else {
+        f32::INFINITY
+    }
+}
+
+/// The candidate b of at least `floor` with the smallest estimated second moment, or None with
+/// too few samples. The floor (`--guide-b`) guards against rare bright samples a cell has not seen
+/// yet: below it, an estimate from a few hundred samples picks too small a b too often.
+pub fn best_b(stats: &[f32], floor: f32) -> Option<f32> {
+    let (sums, count) = stats.split_at(B_CANDIDATES.len());
+    if count[0].is_nan() || count[0] < B_MIN_SAMPLES {
+        return None;
+    }
+    let best =
+        (0..B_CANDIDATES.len()).filter(|&j| B_CANDIDATES[j] >= floor).min_by(|&a, &b| sums[a].total_cmp(&sums[b]))?;
+    sums[best].is_finite().then_some(B_CANDIDATES[best])
 }

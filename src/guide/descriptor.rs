@@ -22,6 +22,10 @@ pub struct GridParams {
     pub lod_factor2: f32,
     pub jitter: bool,
     pub use_normal: bool,
+    /// The incident direction's bucket as part of the descriptor (`--guide-direction`).
+    pub use_direction: bool,
+    /// The BSDF layer id as part of the descriptor (`--guide-layer`).
+    pub use_layer: bool,
 }
 
 impl GridParams {
@@ -30,20 +34,56 @@ impl GridParams {
     pub fn new(camera: Vec3, scale: f32, yfov: f32, height: u32, pixels_per_cell: f32) -> Self {
         let pixel_angle = 2.0 * (yfov * 0.5).tan() / height as f32;
         let k = pixel_angle * pixels_per_cell / scale;
-        Self { camera, scale, lod_factor2: k * k, jitter: true, use_normal: false }
+        Self {
+            camera,
+            scale,
+            lod_factor2: k * k,
+            jitter: true,
+            use_normal: false,
+            use_direction: false,
+            use_layer: false,
+        }
     }
 }
 
 /// The most levels a grid has (cells up to 2^MAX_LEVEL × scale).
 pub const MAX_LEVEL: i32 = 24;
 
-/// A quantized descriptor: integer cell coordinates at a level, and a normal bucket.
+/// A direction bucket that is not part of the descriptor.
+pub const NO_BUCKET: u32 = 6;
+
+/// What a descriptor is made of at one path vertex.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GridVertex {
+    pub p: Vec3,
+    /// Unit normal, on the side of `wo`.
+    pub n: Vec3,
+    /// Unit direction toward where the path came from.
+    pub wo: Vec3,
+    /// BSDF layer id: 0 diffuse-dominated, 1 glossy-dominated (see `bsdf_layer`).
+    pub layer: u32,
+}
+
+impl GridVertex {
+    /// A vertex seen head-on, of layer 0.
+    pub fn new(p: Vec3, n: Vec3) -> Self {
+        Self { p, n, wo: n, layer: 0 }
+    }
+}
+
+/// A quantized descriptor: integer cell coordinates at a level, and the optional parts.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub struct Descriptor {
     pub cell: [i32; 3],
     pub level: i32,
-    /// 0..6: the normal's dominant axis and sign; 6 when normals are not part of the descriptor.
+    /// 0..6: the normal's dominant axis and sign; `NO_BUCKET` when normals are not used.
     pub normal: u32,
+    /// 0..6: the incident direction's dominant axis and sign; `NO_BUCKET` when not used.
+    pub direction: u32,
+    /// The BSDF layer id; 0 when layers are not used.
+    pub layer: u32,
+    /// Which half of the pixels learns into the cell (see `HashGrid::split`); 0 when not split.
+    pub half: u32,
 }
 
 fn dist2(a: Vec3, b: Vec3) -> f32 {
@@ -71,7 +111,8 @@ fn tangents(n: Vec3) -> (Vec3, Vec3) {
     crate::bsdf::basis(n)
 }
 
-fn normal_bucket(n: Vec3) -> u32 {
+/// The dominant axis and sign of a direction: 0..6.
+pub fn direction_bucket(n: Vec3) -> u32 {
     let a = n.abs();
     if a.x >= a.y && a.x >= a.z {
         (n.x < 0.0) as u32
@@ -86,8 +127,9 @@ fn quantize(v: f32) -> i32 {
     v.floor().clamp(-1.0e9, 1.0e9) as i32
 }
 
-/// The descriptor of vertex `p` with normal `n`; `u` jitters it (ignored without jitter).
-pub fn descriptor(params: &GridParams, p: Vec3, n: Vec3, u: [f32; 2]) -> Descriptor {
+/// The descriptor of vertex `v` (of half 0); `u` jitters it (ignored without jitter).
+pub fn descriptor(params: &GridParams, v: &GridVertex, u: [f32; 2]) -> Descriptor {
+    let (p, n) = (v.p, v.n);
     let mut x = p;
     if params.jitter {
         let size = cell_size(params, level_of_detail(params, p));
@@ -101,13 +143,18 @@ pub fn descriptor(params: &GridParams, p: Vec3, n: Vec3, u: [f32; 2]) -> Descrip
     Descriptor {
         cell: [quantize(x.x * inv), quantize(x.y * inv), quantize(x.z * inv)],
         level,
-        normal: if params.use_normal { normal_bucket(n) } else { 6 },
+        normal: if params.use_normal { direction_bucket(n) } else { NO_BUCKET },
+        direction: if params.use_direction { direction_bucket(v.wo) } else { NO_BUCKET },
+        layer: if params.use_layer { v.layer } else { 0 },
+        half: 0,
     }
 }
 
 fn hash_words(seed: u32, d: &Descriptor) -> u32 {
     let mut h = seed;
-    for w in [d.cell[0] as u32, d.cell[1] as u32, d.cell[2] as u32, d.level as u32, d.normal] {
+    let words =
+        [d.cell[0] as u32, d.cell[1] as u32, d.cell[2] as u32, d.level as u32, d.normal, d.direction, d.layer, d.half];
+    for w in words {
         h = pcg_hash(h ^ w);
     }
     h

@@ -4,10 +4,8 @@
 
 use std::sync::atomic::{AtomicU32, AtomicU64, Ordering};
 
-use glam::Vec3;
-
-use super::cdf::{build_cell, CellCdf, Mixture};
-use super::descriptor::{descriptor, hash, hash2, GridParams};
+use super::cdf::{b_moment, best_b, build_cell, CellCdf, Mixture, B_CANDIDATES, B_STATS};
+use super::descriptor::{descriptor, hash, hash2, Descriptor, GridParams, GridVertex};
 use super::table;
 use crate::layout::MISS;
 use crate::lights::LightSampler;
@@ -24,6 +22,12 @@ pub struct HashGrid {
     pub k: usize,
     pub b: f32,
     pub max_probe: u32,
+    /// Two interleaved halves of the pixels (see [`pixel_half`]) learn separate cells, and each
+    /// samples from the other's: the CDF a path samples with is then a function of other pixels'
+    /// samples only, so the paths may keep their low-discrepancy numbers without bias.
+    pub split: bool,
+    /// Each cell picks its b among `B_CANDIDATES` by the second moments its samples estimate.
+    pub learn_b: bool,
     keys: Vec<AtomicU32>,
     cell_lights: Vec<AtomicU32>,
     /// f32 bits, added to by compare-and-swap as on the GPU.
@@ -35,6 +39,8 @@ pub struct HashGrid {
     cell_dropped: Vec<AtomicU32>,
     /// Per cell: its fallback probability, max(b, share of the visible weight it does not hold).
     cdf_b: Vec<f32>,
+    /// Per cell, `B_STATS` f32 sums (see `learn_b_stats`).
+    b_stats: Vec<AtomicU32>,
     give_ups: AtomicU64,
     full_drops: AtomicU64,
 }
@@ -51,6 +57,8 @@ impl HashGrid {
             k: k as usize,
             b,
             max_probe,
+            split: false,
+            learn_b: false,
             keys: atomics(slots, 0),
             cell_lights: atomics(entries, MISS),
             cell_weights: atomics(entries, 0),
@@ -59,22 +67,29 @@ impl HashGrid {
             cdf_values: vec![0.0; entries],
             cell_dropped: atomics(slots, 0),
             cdf_b: vec![b; slots],
+            b_stats: atomics(slots * B_STATS, 0),
             give_ups: AtomicU64::new(0),
             full_drops: AtomicU64::new(0),
         }
     }
 
-    /// Finds (claiming it if new) the cell of vertex `p` with normal `n`, jittered by `u`.
-    pub fn lookup(&self, p: Vec3, n: Vec3, u: [f32; 2]) -> CellRef {
-        let d = descriptor(&self.params, p, n, u);
-        let key = hash2(&d);
-        let learn = table::insert(&self.keys, hash(&d), key, self.max_probe);
+    /// Finds (claiming it if new) the learning cell of vertex `v` of a path from a pixel of
+    /// `half`, jittered by `u`, and the cell it samples from if the snapshot has learned it.
+    pub fn lookup(&self, v: &GridVertex, u: [f32; 2], half: u32) -> CellRef {
+        let d = descriptor(&self.params, v, u);
+        let learn_d = Descriptor { half: if self.split { half } else { 0 }, ..d };
+        let key = hash2(&learn_d);
+        let learn = table::insert(&self.keys, hash(&learn_d), key, self.max_probe);
         if learn.is_none() {
             self.give_ups.fetch_add(1, Ordering::Relaxed);
         }
-        let sample =
-            learn.filter(|&s| self.cdf_keys[s as usize] == key && self.cdf_lights[s as usize * self.k] != MISS);
-        CellRef { learn, sample }
+        let sample = if self.split {
+            let other = Descriptor { half: 1 - half, ..d };
+            table::find(&self.cdf_keys, hash(&other), hash2(&other), self.max_probe)
+        } else {
+            learn.filter(|&s| self.cdf_keys[s as usize] == key)
+        };
+        CellRef { learn, sample: sample.filter(|&s| self.cdf_lights[s as usize * self.k] != MISS) }
     }
 
     /// The built (sampling) CDF of a cell.
@@ -117,6 +132,23 @@ impl HashGrid {
             .fetch_update(Ordering::AcqRel, Ordering::Acquire, |bits| Some((f32::from_bits(bits) + weight).to_bits()));
     }
 
+    /// Adds one light sample of the learning cell `slot` to its b statistics: `phi` its learning
+    /// weight (0 when occluded), `fb` and `q` the sampled light's fallback pmf and q divided by
+    /// the pmf it was drawn with.
+    pub fn learn_b_stats(&self, slot: u32, phi: f32, fb: f32, q: f32) {
+        let base = slot as usize * B_STATS;
+        let add = |i: usize, v: f32| {
+            let _ = self.b_stats[base + i]
+                .fetch_update(Ordering::AcqRel, Ordering::Acquire, |bits| Some((f32::from_bits(bits) + v).to_bits()));
+        };
+        if phi > 0.0 {
+            for (i, &b) in B_CANDIDATES.iter().enumerate() {
+                add(i, b_moment(phi, fb, q, b));
+            }
+        }
+        add(B_CANDIDATES.len(), 1.0);
+    }
+
     /// Between iterations (as `guide_build.comp`): snapshot keys, normalize and prefix-sum every
     /// cell, and free the weakest entry of each full cell.
     pub fn build(&mut self) {
@@ -132,7 +164,14 @@ impl HashGrid {
             let total: f32 = lights.iter().zip(&weights).filter(|(&l, &w)| l != MISS && w > 0.0).map(|(_, &w)| w).sum();
             let dropped = f32::from_bits(self.cell_dropped[s].load(Ordering::Relaxed)).max(0.0);
             let held = if total > 0.0 { total / (total + dropped) } else { 0.0 };
-            self.cdf_b[s] = self.b.max(1.0 - held);
+            let stats: Vec<f32> = self.b_stats[s * B_STATS..(s + 1) * B_STATS]
+                .iter()
+                .map(|a| f32::from_bits(a.load(Ordering::Relaxed)))
+                .collect();
+            self.cdf_b[s] = match best_b(&stats, self.b).filter(|_| self.learn_b) {
+                Some(b) => b,
+                None => self.b.max(1.0 - held),
+            };
             if lights.iter().all(|&l| l != MISS) {
                 let weakest = (0..k).min_by(|&a, &b| weights[a].total_cmp(&weights[b])).unwrap();
                 self.cell_lights[s * k + weakest].store(MISS, Ordering::Relaxed);
@@ -157,4 +196,10 @@ impl HashGrid {
     pub fn table_size(&self) -> usize {
         self.keys.len()
     }
+}
+
+/// Which half of the pixels pixel `index` of an image `width` wide is in: a checkerboard, so that
+/// both halves are in every cell. Twin: `pixel_half` in guide.glsl.
+pub fn pixel_half(index: u32, width: u32) -> u32 {
+    (index % width + index / width) & 1
 }

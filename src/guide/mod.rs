@@ -8,5 +8,5 @@ pub mod grid;
 pub mod table;
 
 pub use cdf::{build_cell, CellCdf, Mixture};
-pub use descriptor::{cell_size, descriptor, hash, hash2, level_of_detail, Descriptor, GridParams};
-pub use grid::{CellRef, HashGrid};
+pub use descriptor::{cell_size, descriptor, hash, hash2, level_of_detail, Descriptor, GridParams, GridVertex};
+pub use grid::{pixel_half, CellRef, HashGrid};

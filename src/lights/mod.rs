@@ -32,8 +32,8 @@ pub enum SamplerKind {
     Cdf,
     /// The partial CDF mixed with the light hierarchy (the talk's MIS of both).
     CdfHierarchy,
-    /// The limit (CPU backend only, O(lights) per vertex): every light's contribution with a shadow
-    /// ray to its centre, sampled in proportion (1% hierarchy floor keeps it unbiased).
+    /// The limit (CPU backend only, O(lights) per vertex): every light's contribution with shadow
+    /// rays to four points of it, sampled in proportion (1% hierarchy floor keeps it unbiased).
     Oracle,
 }
 

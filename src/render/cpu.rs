@@ -14,7 +14,7 @@ use super::gpu_scene::SceneArrays;
 use super::path_tracer::{GuideStats, PixelFilter, PtImage, PtSettings, PtStats};
 use crate::bsdf::{basis, Bsdf};
 use crate::bvh;
-use crate::guide::{GridParams, HashGrid};
+use crate::guide::{pixel_half, GridParams, GridVertex, HashGrid};
 use crate::layout::*;
 use crate::lights::{LightSampler, SamplerKind, ShadingPoint};
 use crate::rng::PathRng;
@@ -93,14 +93,20 @@ impl Oracle {
     }
 }
 
+/// Where the oracle looks at an area light: a 2×2 stratification of the unit square that
+/// `sample_light_point` maps onto the triangle, so a partly hidden light gets a partial share.
+const ORACLE_POINTS: [Vec2; 4] =
+    [Vec2::new(0.25, 0.25), Vec2::new(0.75, 0.25), Vec2::new(0.25, 0.75), Vec2::new(0.75, 0.75)];
+
 /// Share of the oracle's pmf that follows the hierarchy: every light keeps a non-zero probability
 /// wherever the hierarchy gives it one, so a light whose centre is hidden but that is partly
 /// visible is still sampled.
 const ORACLE_FLOOR: f32 = 0.01;
 
 impl Tracer<'_> {
-    /// Every light's contribution at this vertex, visibility included (one shadow ray to its
-    /// centre), made into a pmf: the best a light-selection pmf can do, at O(lights) rays.
+    /// Every light's contribution at this vertex, visibility included (a shadow ray to each of
+    /// `ORACLE_POINTS` points spread over an area light, one to a point light), made into a pmf:
+    /// the best a light-selection pmf can do, at O(lights) rays.
     fn oracle(
         &self,
         ctx: &ShadingPoint,
@@ -110,22 +116,25 @@ impl Tracer<'_> {
         ng: Vec3,
     ) -> Oracle {
         let lights = &self.a.light_set.lights;
+        let contribution_at = |l: &GpuLight, u: Vec2| -> f32 {
+            let Some(lp) = self.sample_light_point(l, ctx.p, u) else { return 0.0 };
+            if ng.dot(lp.wi) <= 0.0 {
+                return 0.0;
+            }
+            let wi = local(lp.wi);
+            let c = crate::bsdf::luminance(bsdf.eval(wo_local, wi) * lp.li) * wi.z / lp.pdf;
+            if c <= 0.0 || !c.is_finite() || self.occluded(offset_origin(ctx.p, ng, lp.wi), ctx.p + lp.wi * lp.dist) {
+                return 0.0;
+            }
+            c
+        };
         let contributions: Vec<f32> = lights
             .iter()
             .map(|l| {
-                // The light's centre: u = (1/3, 1/3) maps to the centroid in sample_light_point.
-                let centre = Vec2::new(4.0 / 9.0, 0.5);
-                let Some(lp) = self.sample_light_point(l, ctx.p, centre) else { return 0.0 };
-                if ng.dot(lp.wi) <= 0.0 {
-                    return 0.0;
+                if l.kind & 0xff != LIGHT_TRIANGLE {
+                    return contribution_at(l, Vec2::ZERO);
                 }
-                let wi = local(lp.wi);
-                let c = crate::bsdf::luminance(bsdf.eval(wo_local, wi) * lp.li) * wi.z / lp.pdf;
-                if c <= 0.0 || !c.is_finite() || self.occluded(offset_origin(ctx.p, ng, lp.wi), ctx.p + lp.wi * lp.dist)
-                {
-                    return 0.0;
-                }
-                c
+                ORACLE_POINTS.iter().map(|&u| contribution_at(l, u)).sum::<f32>() / ORACLE_POINTS.len() as f32
             })
             .collect();
         let total: f32 = contributions.iter().sum();
@@ -312,7 +321,9 @@ impl Tracer<'_> {
 
             let ctx = ShadingPoint { p: surf.position, n: ng };
             // The vertex's cell: learning claims it; sampling uses it if the snapshot learned it.
-            let cell = self.grid.map(|g| g.lookup(surf.position, ng, [rng.next_f32(), rng.next_f32()]));
+            let vertex = GridVertex { p: surf.position, n: ng, wo, layer: bsdf.layer() };
+            let half = pixel_half(pixel, s.width);
+            let cell = self.grid.map(|g| g.lookup(&vertex, [rng.next_f32(), rng.next_f32()], half));
             let mixture = self.grid.map(|g| g.mixture(cell.and_then(|c| c.sample), self.sampler));
             let oracle = (s.sampler == SamplerKind::Oracle).then(|| self.oracle(&ctx, &bsdf, wo_local, &local, ng));
             for _ in 0..k_count {
@@ -349,14 +360,19 @@ impl Tracer<'_> {
                 };
                 let contribution = beta * f * wi_local.z * lp.li * weight / (pdf_light * k_count as f32);
                 let origin = offset_origin(surf.position, ng, lp.wi);
-                if !self.occluded(origin, surf.position + lp.wi * lp.dist) {
+                let visible = !self.occluded(origin, surf.position + lp.wi * lp.dist);
+                // Φ = cos · L / (p(x) · P(light)): what the cell learns from a visible sample.
+                let learn = wi_local.z * crate::bsdf::luminance(lp.li) / (lp.pdf * pmf);
+                let learn = if visible && learn > 0.0 && learn.is_finite() { learn } else { 0.0 };
+                if visible {
                     radiance += contribution;
-                    // Φ = cos · L / (p(x) · P(light)): what the cell learns from a visible sample.
-                    if let (Some(g), Some(slot)) = (self.grid, cell.and_then(|c| c.learn)) {
-                        let learn = wi_local.z * crate::bsdf::luminance(lp.li) / (lp.pdf * pmf);
-                        if learn > 0.0 && learn.is_finite() {
-                            g.learn(slot, light, learn);
-                        }
+                }
+                if let (Some(g), Some(slot)) = (self.grid, cell.and_then(|c| c.learn)) {
+                    if learn > 0.0 {
+                        g.learn(slot, light, learn);
+                    }
+                    if let Some((fb, q)) = mixture.as_ref().and_then(|m| m.parts(&ctx, light)) {
+                        g.learn_b_stats(slot, learn, fb / pmf, q / pmf);
                     }
                 }
             }
@@ -405,7 +421,12 @@ pub fn grid_for(arrays: &SceneArrays, camera: &Camera, settings: &PtSettings) ->
         GridParams::new(camera.position(), g.finest_cell * diagonal, camera.yfov, settings.height, g.pixels_per_cell);
     params.jitter = g.jitter;
     params.use_normal = g.normal;
-    HashGrid::new(params, g.table_size, g.k, g.b, g.max_probe)
+    params.use_direction = g.direction;
+    params.use_layer = g.layer;
+    let mut grid = HashGrid::new(params, g.table_size, g.k, g.b, g.max_probe);
+    grid.split = g.split;
+    grid.learn_b = g.learn_b;
+    grid
 }
 
 /// Renders on all cores, one sample per pixel at a time (a guided sampler learns between them);

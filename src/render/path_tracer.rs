@@ -51,6 +51,15 @@ pub struct GuideSettings {
     pub jitter: bool,
     /// Quantized normal as part of the descriptor.
     pub normal: bool,
+    /// Quantized incident direction as part of the descriptor.
+    pub direction: bool,
+    /// BSDF layer id (diffuse- or glossy-dominated) as part of the descriptor.
+    pub layer: bool,
+    /// Two checkerboard halves of the pixels learn separate cells and sample from each other's,
+    /// so the paths keep their low-discrepancy numbers (off: one set of cells, independent numbers).
+    pub split: bool,
+    /// Every cell chooses its b among `guide::cdf::B_CANDIDATES` by estimated second moments.
+    pub learn_b: bool,
     /// Cells are about this many pixels across where the camera sees them.
     pub pixels_per_cell: f32,
     /// Finest cell edge as a fraction of the scene's bounding-box diagonal.
@@ -77,6 +86,10 @@ impl Default for GuideSettings {
             b: 0.3,
             jitter: true,
             normal: false,
+            direction: false,
+            layer: false,
+            split: true,
+            learn_b: true,
             pixels_per_cell: 32.0,
             finest_cell: 1e-4,
             warmup: 0,
@@ -137,9 +150,10 @@ impl PtSettings {
     }
 
     /// Whether the paths draw independent numbers instead of the low-discrepancy sequence: a sampler
-    /// that learns from earlier samples must not see numbers those samples determine.
+    /// that learns from earlier samples must not see numbers those samples determine — unless
+    /// the pixels are split, and a path samples only what other pixels' paths taught.
     pub fn independent_samples(&self) -> bool {
-        self.sampler.is_guided()
+        self.sampler.is_guided() && !self.guide.split
     }
 
     /// Iterations whose samples go into the image.
@@ -248,6 +262,7 @@ impl GuideBuffers {
         let counters = Buffer::zeroed(ctx, "guide counters", 16)?;
         let cell_dropped = Buffer::zeroed(ctx, "guide dropped weight", slots * 4)?;
         let cdf_b = Buffer::filled(ctx, "guide cell b", slots * 4, g.b.to_bits())?;
+        let b_stats = Buffer::zeroed(ctx, "guide b statistics", slots * 4 * crate::guide::cdf::B_STATS as u64)?;
         let root = &scene.bvh.nodes[0];
         let diagonal = (glam::Vec3::from_array(root.max) - glam::Vec3::from_array(root.min)).length().max(1e-6);
         let grid = crate::guide::GridParams::new(
@@ -268,6 +283,7 @@ impl GuideBuffers {
             counters: a(&counters),
             cell_dropped: a(&cell_dropped),
             cdf_b: a(&cdf_b),
+            b_stats: a(&b_stats),
             table_size: g.table_size,
             k: g.k,
             max_probe: g.max_probe,
@@ -280,7 +296,7 @@ impl GuideBuffers {
         Ok(Self {
             keys,
             counters,
-            _rest: vec![cdf_keys, cell_lights, cell_weights, cdf_lights, cdf_values, cell_dropped, cdf_b],
+            _rest: vec![cdf_keys, cell_lights, cell_weights, cdf_lights, cdf_values, cell_dropped, cdf_b, b_stats],
             refs,
         })
     }
@@ -335,7 +351,11 @@ impl PathTracer {
             let flags = GUIDE_ENABLED
                 | GUIDE_LEARN
                 | if g.jitter { GUIDE_JITTER } else { 0 }
-                | if g.normal { GUIDE_NORMAL } else { 0 };
+                | if g.normal { GUIDE_NORMAL } else { 0 }
+                | if g.direction { GUIDE_DIRECTION } else { 0 }
+                | if g.layer { GUIDE_LAYER } else { 0 }
+                | if g.split { GUIDE_SPLIT } else { 0 }
+                | if g.learn_b { GUIDE_LEARN_B } else { 0 };
             Some(GuideBuffers::new(ctx, g, scene, flags, camera, settings.height)?)
         } else {
             None
@@ -355,7 +375,6 @@ impl PathTracer {
             path_count: paths,
             _pad: [0; 2],
             guide: guide.as_ref().map_or_else(GpuGuideRefs::default, |b| b.refs),
-            _pad2: [0; 2],
         };
         let n = paths as u64;
         let g_buf = Buffer::from_slice(ctx, "pt globals", &[globals])?;
