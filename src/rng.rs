@@ -66,6 +66,15 @@ impl PathRng {
         Self { independent, ..self }
     }
 
+    /// Uniform in [0, 1) with 24 bits, an independent hash that takes no dimension: for numbers
+    /// that need no stratification (the guide's jitter), so that every sampler gives the same
+    /// dimensions to the pixel, light, point and BSDF. `k` tells apart several at one vertex.
+    pub fn side_f32(&self, k: u32) -> f32 {
+        let h =
+            pcg_hash(self.pixel ^ pcg_hash(self.dim ^ pcg_hash(self.seed ^ pcg_hash(self.sample ^ (0x51de_0000 + k)))));
+        (h >> 8) as f32 * (1.0 / 16_777_216.0)
+    }
+
     /// Uniform in [0, 1) with 24 bits: the next dimension.
     pub fn next_f32(&mut self) -> f32 {
         let d = self.dim;

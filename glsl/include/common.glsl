@@ -54,6 +54,14 @@ struct PathRng {
     bool independent;
 };
 
+// An independent hash that takes no dimension, for numbers that need no stratification (the
+// guide's jitter): every sampler then gives the same dimensions to pixel, light, point and BSDF.
+// Twin: PathRng::side_f32.
+float path_rng_side(PathRng r, uint k) {
+    uint h = pcg_hash(r.pixel ^ pcg_hash(r.dim ^ pcg_hash(r.seed ^ pcg_hash(r.sample_index ^ (0x51de0000u + k)))));
+    return float(h >> 8) * (1.0 / 16777216.0);
+}
+
 float path_rng_next(inout PathRng r) {
     uint d = r.dim++;
     uint shift = pcg_hash(r.pixel ^ pcg_hash(d ^ pcg_hash(r.seed)));

@@ -323,7 +323,7 @@ impl Tracer<'_> {
             // The vertex's cell: learning claims it; sampling uses it if the snapshot learned it.
             let vertex = GridVertex { p: surf.position, n: ng, wo, layer: bsdf.layer() };
             let half = pixel_half(pixel, s.width);
-            let cell = self.grid.map(|g| g.lookup(&vertex, [rng.next_f32(), rng.next_f32()], half));
+            let cell = self.grid.map(|g| g.lookup(&vertex, [rng.side_f32(0), rng.side_f32(1)], half));
             let mixture = self.grid.map(|g| g.mixture(cell.and_then(|c| c.sample), self.sampler));
             let oracle = (s.sampler == SamplerKind::Oracle).then(|| self.oracle(&ctx, &bsdf, wo_local, &local, ng));
             for _ in 0..k_count {
