@@ -53,15 +53,27 @@ void main() {
     float b = max(gr.b, 1.0 - held);
     // A cell that has seen enough samples takes the candidate b ≥ --guide-b with the least second
     // moment (twin: guide::cdf::best_b).
+    // Its statistics start from its half's over all cells (guide_prior.comp), scaled to
+    // GUIDE_B_PRIOR_SAMPLES samples.
     GuideFloatsRW stats = GuideFloatsRW(gr.b_stats);
+    GuideFloatsRW prior = GuideFloatsRW(gr.b_prior);
     uint sb = s * GUIDE_B_STATS;
-    if ((gr.flags & GUIDE_LEARN_B) != 0u && stats.f[sb + GUIDE_B_CANDIDATE_COUNT] >= GUIDE_B_MIN_SAMPLES) {
+    uint pb = GuideUints(gr.cell_half).u[s] * GUIDE_B_STATS;
+    float prior_count = prior.f[pb + GUIDE_B_CANDIDATE_COUNT];
+    float scale = prior_count > 0.0 ? GUIDE_B_PRIOR_SAMPLES / prior_count : 0.0;
+    float count = stats.f[sb + GUIDE_B_CANDIDATE_COUNT] + prior_count * scale;
+    if ((gr.flags & GUIDE_LEARN_B) != 0u && count >= GUIDE_B_MIN_SAMPLES) {
         uint best = MISS;
+        float best_moment = 0.0;
         for (uint j = 0u; j < GUIDE_B_CANDIDATE_COUNT; ++j) {
             if (GUIDE_B_CANDIDATES[j] < gr.b) continue;  // --guide-b is the floor
-            if (best == MISS || stats.f[sb + j] < stats.f[sb + best]) best = j;
+            float moment = stats.f[sb + j] + prior.f[pb + j] * scale;
+            if (best == MISS || moment < best_moment) {
+                best = j;
+                best_moment = moment;
+            }
         }
-        if (best != MISS && !isinf(stats.f[sb + best])) b = GUIDE_B_CANDIDATES[best];
+        if (best != MISS && !isinf(best_moment)) b = GUIDE_B_CANDIDATES[best];
     }
     GuideFloatsRW(gr.cdf_b).f[s] = b;
     if (used == gr.k) {

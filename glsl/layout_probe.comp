@@ -76,7 +76,7 @@ void main() {
     put(g.seed); put(g.pixel_filter); put(g.flags); put(g.path_count); put2(g._pad);
     GuideRefs gr = g.guide;
     put2(gr.keys); put2(gr.cdf_keys); put2(gr.cell_lights); put2(gr.cell_weights); put2(gr.cdf_lights);
-    put2(gr.cdf_values); put2(gr.counters); put2(gr.cell_dropped); put2(gr.cdf_b); put2(gr.b_stats); put(gr.table_size); put(gr.k); put(gr.max_probe); put(gr.flags);
+    put2(gr.cdf_values); put2(gr.counters); put2(gr.cell_dropped); put2(gr.cdf_b); put2(gr.b_stats); put2(gr.cell_half); put2(gr.b_prior); put(gr.table_size); put(gr.k); put(gr.max_probe); put(gr.flags);
     putf(gr.scale); putf(gr.lod_factor2); putf(gr.b); put(gr._pad);
     put4(queries[2]); put4(queries[3]);
     put_scene(pc.scene); put_sampler(pc.light_sampler);

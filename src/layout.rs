@@ -269,6 +269,10 @@ pub struct GpuGuideRefs {
     pub cdf_b: [u32; 2],
     /// Per cell: `B_STATS` f32 sums from which it learns its b.
     pub b_stats: [u32; 2],
+    /// Per cell: the half of the pixels that learns it (0 when not split).
+    pub cell_half: [u32; 2],
+    /// 2 × `B_STATS` f32: each half's b statistics summed over its cells (`guide_prior.comp`).
+    pub b_prior: [u32; 2],
     pub table_size: u32,
     pub k: u32,
     pub max_probe: u32,

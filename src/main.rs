@@ -398,11 +398,13 @@ fn engine(scene: &Scene, backend: Backend, gpu: &GpuArgs) -> Result<Engine> {
 fn print_guide_stats(stats: &PtStats) {
     if let Some(g) = stats.guide {
         eprintln!(
-            "guide: {} cells ({:.2}% of the table), {} lookups gave up, {} visible samples found their cell full",
+            "guide: {} cells ({:.2}% of the table), {} lookups gave up, {} visible samples found their cell full, \
+             mean b over the cells {:.3}",
             g.cells,
             100.0 * g.fill_ratio,
             g.give_ups,
-            g.full_drops
+            g.full_drops,
+            g.mean_b
         );
     }
 }

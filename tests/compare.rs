@@ -131,13 +131,15 @@ fn profiled_compare_writes_one_trace_event_per_pass_per_iteration() {
         let trace: serde_json::Value = serde_json::from_str(&text).unwrap();
         let events: Vec<&serde_json::Value> =
             trace["traceEvents"].as_array().unwrap().iter().filter(|e| e["ph"] == "X").collect();
-        // camera, (extend, shade) per vertex, shadow per vertex but the last, accumulate, [guide build]
-        let per_iteration = 1 + 2 * (max_depth + 1) + max_depth + 1 + guided as usize;
+        // camera, (extend, shade) per vertex, shadow per vertex but the last, accumulate,
+        // [guide prior, guide build]
+        let per_iteration = 1 + 2 * (max_depth + 1) + max_depth + 1 + 2 * guided as usize;
         assert_eq!(events.len(), 3 * per_iteration, "{}", sampler.name());
         let count = |name: &str| events.iter().filter(|e| e["name"] == name).count();
         assert_eq!(count("camera"), 3);
         assert_eq!(count("extend"), 3 * (max_depth + 1));
         assert_eq!(count("guide build"), if guided { 3 } else { 0 });
+        assert_eq!(count("guide prior"), if guided { 3 } else { 0 });
     }
     common::assert_validation_clean(&ctx);
     let _ = std::fs::remove_dir_all(&out);

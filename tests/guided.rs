@@ -139,6 +139,8 @@ fn learning_moves_pmf_mass_off_occluded_lights() {
     // Small cells (few samples each per iteration) so that learning takes several iterations.
     let mut s = settings(80, 50, 1, SamplerKind::CdfHierarchy);
     s.guide.pixels_per_cell = 4.0;
+    // What the CDFs learn, not how much each cell trusts them: every cell keeps b.
+    s.guide.learn_b = false;
     let mut grid = grid_for(&arrays, &camera, &s);
     let hierarchy = arrays.light_set.sampler(SamplerKind::Hierarchy);
     // Shading points: the camera's primary hits on a coarse pixel grid.
@@ -234,13 +236,20 @@ fn gpu_and_cpu_guided_renders_agree() {
     let ctx = common::gpu();
     let gpu_scene = GpuScene::upload(&ctx, &scene).unwrap();
     let tracer = PathTracer::new(&ctx, &ShaderLibrary::embedded().unwrap()).unwrap();
-    let s = settings(40, 24, 128, SamplerKind::CdfHierarchy);
+    let mut s = settings(40, 24, 128, SamplerKind::CdfHierarchy);
+    // Small cells, and every candidate b allowed: many cells, each choosing its own b.
+    s.guide.pixels_per_cell = 12.0;
+    s.guide.b = 0.05;
     let (gpu, stats) = tracer.render(&gpu_scene, &camera, &s, false, |_, _| {}).unwrap();
     let (cpu, cpu_stats) = render_cpu(&gpu_scene, &camera, &PtSettings { seed: 5, ..s }, |_, _| {}).unwrap();
     let (g, c) = (stats.guide.unwrap(), cpu_stats.guide.unwrap());
+    eprintln!("GPU {g:?}\nCPU {c:?}");
     assert!(g.cells > 0 && g.give_ups == 0, "{g:?}");
     // The same descriptors on both sides: the cell counts agree closely (jitter draws differ).
     assert!((g.cells as f64 - c.cells as f64).abs() < 0.1 * c.cells as f64, "GPU {g:?} vs CPU {c:?}");
+    // Both learn b per cell from the same statistics and prior: about the same b on average,
+    // and well above the floor of 0.05 (else neither learned).
+    assert!((g.mean_b - c.mean_b).abs() < 0.1 * c.mean_b && c.mean_b > 0.1, "GPU {g:?} vs CPU {c:?}");
     common::assert_same_mean("maze cdf-hierarchy GPU vs CPU", common::image_mean(&gpu), common::image_mean(&cpu));
     let (z2, worst) = common::block_z_scores(&gpu, &cpu);
     eprintln!("GPU vs CPU cdf-hierarchy over 8×8 blocks: mean z² {z2:.3}, largest |z| {worst:.2}");
@@ -351,29 +360,44 @@ fn a_cell_learns_a_large_b_where_its_cdf_misses_and_a_small_one_where_it_fits() 
     use shadowguide::guide::cdf::{best_b, B_CANDIDATES, B_MIN_SAMPLES, B_STATS};
     use shadowguide::guide::{GridParams, HashGrid};
     let params = GridParams { jitter: false, ..GridParams::new(Vec3::ZERO, 0.1, 0.8, 100, 16.0) };
-    let mut grid = HashGrid::new(params, 64, 4, 0.1, 8);
-    grid.learn_b = true;
-    let fits = grid.lookup(&GridVertex::new(Vec3::new(1.0, 2.0, 3.0), Vec3::Y), [0.5, 0.5], 0).learn.unwrap();
-    let misses = grid.lookup(&GridVertex::new(Vec3::new(-5.0, 0.0, 0.0), Vec3::Y), [0.5, 0.5], 0).learn.unwrap();
-    let too_few = grid.lookup(&GridVertex::new(Vec3::new(9.0, 0.0, 0.0), Vec3::Y), [0.5, 0.5], 0).learn.unwrap();
-    // Every cell has a learned CDF, so the b it gets is visible through the mixture.
-    for slot in [fits, misses, too_few] {
+    let new_grid = || {
+        let mut grid = HashGrid::new(params, 64, 4, 0.1, 8);
+        grid.learn_b = true;
+        grid
+    };
+    let cell = |grid: &HashGrid, x: f32| {
+        let slot = grid.lookup(&GridVertex::new(Vec3::new(x, 2.0, 3.0), Vec3::Y), [0.5, 0.5], 0).learn.unwrap();
+        // A learned CDF, so that the b the cell gets shows through the mixture.
         grid.learn(slot, 1, 1.0);
-    }
-    for _ in 0..64 {
-        // Drawn with b = 0.3: a light the fallback rarely picks (fb 0.01) but q holds — or the
-        // reverse: every visible light is one q does not hold.
-        let (fb, q) = (0.01, 0.5);
-        let pmf = 0.3 * fb + 0.7 * q;
-        grid.learn_b_stats(fits, 1.0, fb / pmf, q / pmf);
-        grid.learn_b_stats(misses, 1.0, 1.0 / 0.3, 0.0);
-    }
-    grid.learn_b_stats(too_few, 1.0, 1.0 / 0.3, 0.0);
+        slot
+    };
+    // Drawn with b = 0.3: a light the fallback rarely picks (fb 0.01) but q holds — or one that
+    // q does not hold at all.
+    let (fb, q) = (0.01, 0.5);
+    let pmf = 0.3 * fb + 0.7 * q;
+    let fit =
+        |grid: &HashGrid, slot: u32, n: usize| (0..n).for_each(|_| grid.learn_b_stats(slot, 1.0, fb / pmf, q / pmf));
+    let miss =
+        |grid: &HashGrid, slot: u32, n: usize| (0..n).for_each(|_| grid.learn_b_stats(slot, 1.0, 1.0 / 0.3, 0.0));
+    let b_of = |grid: &HashGrid, slot: u32| grid.mixture(Some(slot), grid_fallback()).b;
+
+    let mut grid = new_grid();
+    let (fits, misses) = (cell(&grid, 1.0), cell(&grid, -5.0));
+    fit(&grid, fits, 4096);
+    miss(&grid, misses, 4096);
     grid.build();
-    let b_of = |slot: u32| grid.mixture(Some(slot), grid_fallback()).b;
-    assert_eq!(b_of(fits), 0.1, "the CDF fits: the smallest b allowed (--guide-b 0.1)");
-    assert_eq!(b_of(misses), 1.0, "the CDF misses every visible light: all fallback");
-    assert_eq!(b_of(too_few), 0.1, "one sample is too few to learn from");
+    assert_eq!(b_of(&grid, fits), 0.1, "the CDF fits: the smallest b allowed (--guide-b 0.1)");
+    assert!(b_of(&grid, misses) >= 0.85, "the CDF misses every visible light: b = {}", b_of(&grid, misses));
+
+    // A cell with one sample follows its half's prior, not that sample.
+    let mut grid = new_grid();
+    let (misses, new) = (cell(&grid, -5.0), cell(&grid, 9.0));
+    miss(&grid, misses, 4096);
+    fit(&grid, new, 1);
+    grid.build();
+    // (Alone, one sample is too few: it would keep --guide-b.)
+    assert!(b_of(&grid, new) >= 0.85, "a new cell in an image whose CDFs miss: b = {}", b_of(&grid, new));
+
     // The floor and the sample count, on the statistics directly.
     let mut stats = [0f32; B_STATS];
     stats[..B_CANDIDATES.len()].copy_from_slice(&[1.0, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0]);

@@ -37,6 +37,7 @@ uint guide_lookup(GuideRefs gr, vec3 camera, vec3 p, vec3 n, vec3 wo, uint layer
     uint key = grid_hash2(d);
     uint slot = grid_insert(gr.keys, gr.table_size, grid_hash(d), key, gr.max_probe);
     if (slot == MISS) atomicAdd(GuideUints(gr.counters).u[GUIDE_GIVE_UPS], 1u);
+    else if (split) GuideUints(gr.cell_half).u[slot] = half_id;  // every writer writes the same
     if (split) {
         d.half_id = 1u - half_id;
         sample_cell = grid_find(gr.cdf_keys, gr.table_size, grid_hash(d), grid_hash2(d), gr.max_probe);

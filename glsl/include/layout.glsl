@@ -193,6 +193,7 @@ const uint GUIDE_B_CANDIDATE_COUNT = 8u;
 const float GUIDE_B_CANDIDATES[8] = float[8](0.05, 0.1, 0.2, 0.3, 0.5, 0.7, 0.85, 1.0);
 const uint GUIDE_B_STATS = GUIDE_B_CANDIDATE_COUNT + 1u;  // a second-moment sum per candidate, a count
 const float GUIDE_B_MIN_SAMPLES = 32.0;
+const float GUIDE_B_PRIOR_SAMPLES = 256.0;  // a cell's statistics start from its half's, scaled to this
 
 // Guide counters (in GuideRefs.counters).
 const uint GUIDE_GIVE_UPS = 0u;    // lookups that ran past the probe bound
@@ -211,6 +212,8 @@ struct GuideRefs {
     uvec2 cell_dropped;  // per cell: weight of visible samples that found the cell full
     uvec2 cdf_b;         // per cell: its fallback probability, max(b, share of weight not held)
     uvec2 b_stats;       // per cell: GUIDE_B_STATS sums from which it learns its b
+    uvec2 cell_half;     // per cell: the half of the pixels that learns it (0 when not split)
+    uvec2 b_prior;       // 2 × GUIDE_B_STATS: each half's b statistics summed over its cells
     uint table_size;
     uint k;
     uint max_probe;

@@ -122,6 +122,10 @@ pub const B_CANDIDATES: [f32; 8] = [0.05, 0.1, 0.2, 0.3, 0.5, 0.7, 0.85, 1.0];
 /// Per cell: one second-moment sum per candidate, then the number of samples.
 pub const B_STATS: usize = B_CANDIDATES.len() + 1;
 
+/// What a cell's statistics start from: its half's statistics over all cells, scaled to this
+/// many samples, so a cell with few samples leans on what the whole image learned.
+pub const B_PRIOR_SAMPLES: f32 = 256.0;
+
 /// Fewer samples than this and a cell keeps the configured b.
 pub const B_MIN_SAMPLES: f32 = 32.0;
 

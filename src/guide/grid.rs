@@ -4,7 +4,7 @@
 
 use std::sync::atomic::{AtomicU32, AtomicU64, Ordering};
 
-use super::cdf::{b_moment, best_b, build_cell, CellCdf, Mixture, B_CANDIDATES, B_STATS};
+use super::cdf::{b_moment, best_b, build_cell, CellCdf, Mixture, B_CANDIDATES, B_PRIOR_SAMPLES, B_STATS};
 use super::descriptor::{descriptor, hash, hash2, Descriptor, GridParams, GridVertex};
 use super::table;
 use crate::layout::MISS;
@@ -41,6 +41,8 @@ pub struct HashGrid {
     cdf_b: Vec<f32>,
     /// Per cell, `B_STATS` f32 sums (see `learn_b_stats`).
     b_stats: Vec<AtomicU32>,
+    /// Per cell: the half of the pixels that learns it (0 when not split).
+    cell_half: Vec<AtomicU32>,
     give_ups: AtomicU64,
     full_drops: AtomicU64,
 }
@@ -68,6 +70,7 @@ impl HashGrid {
             cell_dropped: atomics(slots, 0),
             cdf_b: vec![b; slots],
             b_stats: atomics(slots * B_STATS, 0),
+            cell_half: atomics(slots, 0),
             give_ups: AtomicU64::new(0),
             full_drops: AtomicU64::new(0),
         }
@@ -80,8 +83,11 @@ impl HashGrid {
         let learn_d = Descriptor { half: if self.split { half } else { 0 }, ..d };
         let key = hash2(&learn_d);
         let learn = table::insert(&self.keys, hash(&learn_d), key, self.max_probe);
-        if learn.is_none() {
-            self.give_ups.fetch_add(1, Ordering::Relaxed);
+        match learn {
+            None => {
+                self.give_ups.fetch_add(1, Ordering::Relaxed);
+            }
+            Some(s) => self.cell_half[s as usize].store(learn_d.half, Ordering::Relaxed),
         }
         let sample = if self.split {
             let other = Descriptor { half: 1 - half, ..d };
@@ -153,6 +159,27 @@ impl HashGrid {
     /// cell, and free the weakest entry of each full cell.
     pub fn build(&mut self) {
         let k = self.k;
+        let stats_of = |s: usize| -> Vec<f32> {
+            self.b_stats[s * B_STATS..(s + 1) * B_STATS]
+                .iter()
+                .map(|a| f32::from_bits(a.load(Ordering::Relaxed)))
+                .collect()
+        };
+        // Each half's statistics over all its cells: the prior of a cell with few samples.
+        let mut prior = [[0f32; B_STATS]; 2];
+        for s in 0..self.keys.len() {
+            let half = self.cell_half[s].load(Ordering::Relaxed) as usize;
+            for (p, v) in prior[half].iter_mut().zip(stats_of(s)) {
+                *p += v;
+            }
+        }
+        for p in prior.iter_mut() {
+            let count = p[B_STATS - 1];
+            if count > 0.0 {
+                let scale = B_PRIOR_SAMPLES / count;
+                p.iter_mut().for_each(|v| *v *= scale);
+            }
+        }
         for s in 0..self.keys.len() {
             self.cdf_keys[s] = self.keys[s].load(Ordering::Relaxed);
             let r = s * k..(s + 1) * k;
@@ -164,10 +191,8 @@ impl HashGrid {
             let total: f32 = lights.iter().zip(&weights).filter(|(&l, &w)| l != MISS && w > 0.0).map(|(_, &w)| w).sum();
             let dropped = f32::from_bits(self.cell_dropped[s].load(Ordering::Relaxed)).max(0.0);
             let held = if total > 0.0 { total / (total + dropped) } else { 0.0 };
-            let stats: Vec<f32> = self.b_stats[s * B_STATS..(s + 1) * B_STATS]
-                .iter()
-                .map(|a| f32::from_bits(a.load(Ordering::Relaxed)))
-                .collect();
+            let half = self.cell_half[s].load(Ordering::Relaxed) as usize;
+            let stats: Vec<f32> = stats_of(s).iter().zip(&prior[half]).map(|(c, p)| c + p).collect();
             self.cdf_b[s] = match best_b(&stats, self.b).filter(|_| self.learn_b) {
                 Some(b) => b,
                 None => self.b.max(1.0 - held),
@@ -186,6 +211,21 @@ impl HashGrid {
 
     pub fn full_drops(&self) -> u64 {
         self.full_drops.load(Ordering::Relaxed)
+    }
+
+    /// The fallback probability averaged over the cells in use.
+    pub fn mean_b(&self) -> f64 {
+        let (sum, n) = self
+            .keys
+            .iter()
+            .zip(&self.cdf_b)
+            .filter(|(k, _)| k.load(Ordering::Relaxed) != 0)
+            .fold((0.0, 0u64), |(s, n), (_, &b)| (s + b as f64, n + 1));
+        if n > 0 {
+            sum / n as f64
+        } else {
+            0.0
+        }
     }
 
     /// Cells in use.

@@ -491,6 +491,7 @@ pub fn render_cpu_with_grid(
         full_drops: g.full_drops(),
         fill_ratio: g.cells() as f64 / g.table_size() as f64,
         cells: g.cells(),
+        mean_b: g.mean_b(),
     });
     Ok((image, PtStats { seconds: start.elapsed().as_secs_f64(), passes: Vec::new(), guide }))
 }

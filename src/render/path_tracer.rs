@@ -80,9 +80,11 @@ impl Default for GuideSettings {
             k: 16,
             max_probe: 16,
             // Measured on the maze, 320×200, 16 spp, direct light, against a 2048-spp reference
-            // (closing note of the guiding issue): relMSE 6.2e-2 at b = 0.5 with 16-pixel cells,
-            // 4.3e-2 at b = 0.3 with 32-pixel cells (hierarchy: 0.27). Bigger cells learn faster
-            // at low spp and blur the learned visibility; 32 pixels is the middle of the sweep.
+            // (closing notes of the guiding issue). b, the floor of each cell's learned b: 0.3.
+            // Cells with the split halves (each learns from half the pixels) and learned b:
+            // relMSE 5.8e-2 at 16 pixels, 3.8e-2 at 32, 3.3e-2 at 64, 3.2e-2 at 128; at 8 paths of
+            // length 4 (160×100) 64 pixels beat both 32 and 128, and the street is best at 64 too.
+            // Bigger cells learn faster at low spp and blur the learned visibility.
             b: 0.3,
             jitter: true,
             normal: false,
@@ -90,7 +92,7 @@ impl Default for GuideSettings {
             layer: false,
             split: true,
             learn_b: true,
-            pixels_per_cell: 32.0,
+            pixels_per_cell: 64.0,
             finest_cell: 1e-4,
             warmup: 0,
             discard_warmup: false,
@@ -221,6 +223,8 @@ pub struct GuideStats {
     pub fill_ratio: f64,
     /// Cells in use.
     pub cells: u64,
+    /// The fallback probability b averaged over the cells in use (each learns its own).
+    pub mean_b: f64,
 }
 
 pub struct PathTracer {
@@ -231,11 +235,13 @@ pub struct PathTracer {
     shadow: Pipeline,
     accumulate: Pipeline,
     guide_build: Pipeline,
+    guide_prior: Pipeline,
 }
 
 /// The hash grid's device buffers for one render.
 struct GuideBuffers {
     keys: Buffer,
+    cdf_b: Buffer,
     counters: Buffer,
     /// Reached by the addresses in `refs`.
     _rest: Vec<Buffer>,
@@ -263,6 +269,8 @@ impl GuideBuffers {
         let cell_dropped = Buffer::zeroed(ctx, "guide dropped weight", slots * 4)?;
         let cdf_b = Buffer::filled(ctx, "guide cell b", slots * 4, g.b.to_bits())?;
         let b_stats = Buffer::zeroed(ctx, "guide b statistics", slots * 4 * crate::guide::cdf::B_STATS as u64)?;
+        let cell_half = Buffer::zeroed(ctx, "guide cell halves", slots * 4)?;
+        let b_prior = Buffer::zeroed(ctx, "guide b prior", 2 * 4 * crate::guide::cdf::B_STATS as u64)?;
         let root = &scene.bvh.nodes[0];
         let diagonal = (glam::Vec3::from_array(root.max) - glam::Vec3::from_array(root.min)).length().max(1e-6);
         let grid = crate::guide::GridParams::new(
@@ -284,6 +292,8 @@ impl GuideBuffers {
             cell_dropped: a(&cell_dropped),
             cdf_b: a(&cdf_b),
             b_stats: a(&b_stats),
+            cell_half: a(&cell_half),
+            b_prior: a(&b_prior),
             table_size: g.table_size,
             k: g.k,
             max_probe: g.max_probe,
@@ -295,8 +305,19 @@ impl GuideBuffers {
         };
         Ok(Self {
             keys,
+            cdf_b,
             counters,
-            _rest: vec![cdf_keys, cell_lights, cell_weights, cdf_lights, cdf_values, cell_dropped, cdf_b, b_stats],
+            _rest: vec![
+                cdf_keys,
+                cell_lights,
+                cell_weights,
+                cdf_lights,
+                cdf_values,
+                cell_dropped,
+                b_stats,
+                cell_half,
+                b_prior,
+            ],
             refs,
         })
     }
@@ -305,7 +326,10 @@ impl GuideBuffers {
         let counters: Vec<u32> = self.counters.read(ctx, 4)?;
         let keys: Vec<u32> = self.keys.read(ctx, self.refs.table_size as usize)?;
         let cells = keys.iter().filter(|&&k| k != 0).count() as u64;
+        let b: Vec<f32> = self.cdf_b.read(ctx, self.refs.table_size as usize)?;
+        let b_sum: f64 = keys.iter().zip(&b).filter(|(&k, _)| k != 0).map(|(_, &b)| b as f64).sum();
         Ok(GuideStats {
+            mean_b: if cells > 0 { b_sum / cells as f64 } else { 0.0 },
             give_ups: counters[GUIDE_GIVE_UPS] as u64,
             full_drops: counters[GUIDE_FULL_DROPS] as u64,
             fill_ratio: cells as f64 / self.refs.table_size as f64,
@@ -326,6 +350,7 @@ impl PathTracer {
             shadow: make("pt_shadow")?,
             accumulate: make("pt_accumulate")?,
             guide_build: make("guide_build")?,
+            guide_prior: make("guide_prior")?,
         })
     }
 
@@ -385,7 +410,15 @@ impl PathTracer {
         let sum = Buffer::zeroed(ctx, "radiance sum", n * 16)?;
         let sum2 = Buffer::zeroed(ctx, "radiance sum of squares", n * 16)?;
         let bufs = [&g_buf, &path_buf, &hit_buf, &shadow_buf, &sum, &sum2];
-        let pipelines = [&self.camera, &self.extend, &self.shade, &self.shadow, &self.accumulate, &self.guide_build];
+        let pipelines = [
+            &self.camera,
+            &self.extend,
+            &self.shade,
+            &self.shadow,
+            &self.accumulate,
+            &self.guide_build,
+            &self.guide_prior,
+        ];
         let sets = pipelines.map(|p| p.bind(&bufs)).into_iter().collect::<Result<Vec<_>>>()?;
         let groups = groups_for(paths, LOCAL);
         let build_groups = groups_for(g.table_size, LOCAL);
@@ -414,6 +447,9 @@ impl PathTracer {
                     }
                     if !(sample < warmup && g.discard_warmup) {
                         pass("accumulate", 4, 0, groups);
+                    }
+                    if guided && g.learn_b {
+                        pass("guide prior", 6, 0, [1, 1, 1]);
                     }
                     if guided {
                         pass("guide build", 5, 0, build_groups);
