@@ -231,12 +231,13 @@ struct GuideArgs {
     /// Cells are about this many pixels across where the camera sees them.
     #[arg(long, default_value_t = GuideSettings::default().pixels_per_cell)]
     guide_cell_pixels: f32,
-    /// Learning-only iterations at the start; they count toward --spp.
-    #[arg(long, default_value_t = 0)]
-    guide_warmup: u32,
-    /// Leave the warm-up samples out of the image (by default they are kept: they are unbiased).
+    /// Learning iterations at the start, left out of the image; they count toward --spp.
+    /// Default: 1 when --spp is at least 2 (the first iteration has no CDF to sample with).
     #[arg(long)]
-    guide_discard_warmup: bool,
+    guide_warmup: Option<u32>,
+    /// Keep the warm-up samples in the image (they are unbiased too, only noisier).
+    #[arg(long)]
+    guide_keep_warmup: bool,
 }
 
 impl GuideArgs {
@@ -254,7 +255,7 @@ impl GuideArgs {
             learn_b: !self.guide_fixed_b,
             pixels_per_cell: self.guide_cell_pixels,
             warmup: self.guide_warmup,
-            discard_warmup: self.guide_discard_warmup,
+            discard_warmup: !self.guide_keep_warmup,
             ..GuideSettings::default()
         }
     }

@@ -343,7 +343,7 @@ fn warm_up_samples_are_kept_or_discarded_as_asked() {
     let tracer = PathTracer::new(&ctx, &ShaderLibrary::embedded().unwrap()).unwrap();
     for discard in [false, true] {
         let mut s = settings(16, 12, 5, SamplerKind::CdfHierarchy);
-        s.guide.warmup = 2;
+        s.guide.warmup = Some(2);
         s.guide.discard_warmup = discard;
         let expected = if discard { 3 } else { 5 };
         assert_eq!(s.kept_samples(), expected);

@@ -459,7 +459,7 @@ pub fn render_cpu_with_grid(
     let mut sum = vec![[0f32; 4]; (w * h) as usize];
     let mut sum2 = vec![[0f32; 4]; (w * h) as usize];
     let shadow_rays = AtomicU64::new(0);
-    let warmup = if guided { settings.guide.warmup } else { 0 };
+    let warmup = settings.warmup();
     for sample in 0..settings.spp {
         let tracer = Tracer {
             a: arrays,

@@ -64,8 +64,10 @@ pub struct GuideSettings {
     pub pixels_per_cell: f32,
     /// Finest cell edge as a fraction of the scene's bounding-box diagonal.
     pub finest_cell: f32,
-    /// Learning-only iterations at the start; they count toward the spp budget.
-    pub warmup: u32,
+    /// Learning iterations at the start; they count toward the spp budget. None: one, when
+    /// there are at least two samples per pixel (the first iteration has no CDF to sample with: its
+    /// single unstratified fallback sample is the noisiest of the render).
+    pub warmup: Option<u32>,
     /// Throw the warm-up samples away instead of keeping them (both are unbiased).
     pub discard_warmup: bool,
 }
@@ -94,8 +96,11 @@ impl Default for GuideSettings {
             learn_b: true,
             pixels_per_cell: 64.0,
             finest_cell: 1e-4,
-            warmup: 0,
-            discard_warmup: false,
+            // Measured (closing note of the guiding issue): leaving the first iteration out of the
+            // image cuts the maze's relMSE at 16 spp from 3.2e-2 to 1.5e-2 and at 8 paths of length
+            // 4 from 0.23 to 0.17, and costs a single-light scene its 16th sample (+7%).
+            warmup: None,
+            discard_warmup: true,
         }
     }
 }
@@ -143,9 +148,9 @@ impl PtSettings {
         ensure!(g.max_probe >= 1, "--guide-probe must be at least 1");
         ensure!(g.pixels_per_cell > 0.0 && g.finest_cell > 0.0, "cell sizes must be positive");
         ensure!(
-            !self.sampler.is_guided() || !g.discard_warmup || g.warmup < self.spp,
-            "--guide-warmup {} discards every one of the {} samples",
-            g.warmup,
+            !self.sampler.is_guided() || !g.discard_warmup || self.warmup() < self.spp,
+            "--guide-warmup {} discards every one of the {} samples (--guide-keep-warmup keeps them)",
+            self.warmup(),
             self.spp
         );
         Ok(())
@@ -158,10 +163,21 @@ impl PtSettings {
         self.sampler.is_guided() && !self.guide.split
     }
 
+    /// Warm-up iterations of this render (0 for the classic samplers).
+    pub fn warmup(&self) -> u32 {
+        if !self.sampler.is_guided() {
+            return 0;
+        }
+        match self.guide.warmup {
+            Some(n) => n.min(self.spp),
+            None => (self.spp > 1) as u32,
+        }
+    }
+
     /// Iterations whose samples go into the image.
     pub fn kept_samples(&self) -> u32 {
         if self.sampler.is_guided() && self.guide.discard_warmup {
-            self.spp - self.guide.warmup.min(self.spp)
+            self.spp - self.warmup()
         } else {
             self.spp
         }
@@ -425,7 +441,7 @@ impl PathTracer {
         let mut profiler = if profile { Some(Profiler::new(ctx, 512)?) } else { None };
         let mut stats = PtStats::default();
         let start = std::time::Instant::now();
-        let warmup = if guided { g.warmup.min(settings.spp) } else { 0 };
+        let warmup = settings.warmup();
         let mut done = 0;
         while done < settings.spp {
             let batch = SAMPLES_PER_SUBMIT.min(settings.spp - done);
