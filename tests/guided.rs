@@ -417,3 +417,32 @@ fn grid_fallback() -> &'static dyn shadowguide::lights::LightSampler {
         .light_set
         .sampler(SamplerKind::Uniform)
 }
+
+#[test]
+fn direction_and_layer_parts_split_cells_alike_on_gpu_and_cpu() {
+    let (scene, camera) = builtin("textured");
+    let ctx = common::gpu();
+    let gpu_scene = GpuScene::upload(&ctx, &scene).unwrap();
+    let tracer = PathTracer::new(&ctx, &ShaderLibrary::embedded().unwrap()).unwrap();
+    let mut s = settings(40, 24, 4, SamplerKind::CdfHierarchy);
+    s.max_depth = 3;
+    s.guide.pixels_per_cell = 8.0;
+    let cells = |s: &PtSettings| {
+        let g = tracer.render(&gpu_scene, &camera, s, false, |_, _| {}).unwrap().1.guide.unwrap().cells;
+        let c = render_cpu(&gpu_scene, &camera, s, |_, _| {}).unwrap().1.guide.unwrap().cells;
+        (g, c)
+    };
+    let plain = cells(&s);
+    s.guide.direction = true;
+    s.guide.layer = true;
+    let parted = cells(&s);
+    eprintln!("cells (GPU, CPU): plain {plain:?}, with direction and layer {parted:?}");
+    // The same descriptors and jitter on both sides: the counts differ only where a hit point's
+    // last bits put it in another cell.
+    for (g, c) in [plain, parted] {
+        assert!((g as f64 - c as f64).abs() < 0.05 * c as f64, "GPU {g} vs CPU {c} cells");
+    }
+    // Bounce directions from everywhere: the direction part splits most cells several ways.
+    assert!(parted.1 as f64 > 1.5 * plain.1 as f64, "{parted:?} vs {plain:?}");
+    common::assert_validation_clean(&ctx);
+}

@@ -371,7 +371,7 @@ impl Tracer<'_> {
                     if learn > 0.0 {
                         g.learn(slot, light, learn);
                     }
-                    if let Some((fb, q)) = mixture.as_ref().and_then(|m| m.parts(&ctx, light)) {
+                    if let Some((fb, q)) = mixture.as_ref().filter(|_| g.learn_b).and_then(|m| m.parts(&ctx, light)) {
                         g.learn_b_stats(slot, learn, fb / pmf, q / pmf);
                     }
                 }
