@@ -21,6 +21,8 @@ void main() {
     GuideFloatsRW out_cum = GuideFloatsRW(gr.cdf_values);
     uint base = s * gr.k;
     cdf_keys.u[s] = keys.u[s];
+    // An unclaimed slot has never had entries: its built CDF is still the empty one it started as.
+    if (keys.u[s] == 0u) return;
     float total = 0.0;
     uint used = 0u;
     uint weakest = 0u;

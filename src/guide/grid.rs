@@ -182,6 +182,10 @@ impl HashGrid {
         }
         for s in 0..self.keys.len() {
             self.cdf_keys[s] = self.keys[s].load(Ordering::Relaxed);
+            // An unclaimed slot has never had entries: its built CDF is still the empty one.
+            if self.cdf_keys[s] == 0 {
+                continue;
+            }
             let r = s * k..(s + 1) * k;
             let lights: Vec<u32> = self.cell_lights[r.clone()].iter().map(|a| a.load(Ordering::Relaxed)).collect();
             let weights: Vec<f32> =
