@@ -152,7 +152,9 @@ void main() {
     for (uint k = 0u; k < k_count; ++k) {
         float u_light = path_rng_next(rng);
         vec2 u_point = vec2(path_rng_next(rng), path_rng_next(rng));
-        LightChoice choice = guided_sample(g.guide, g.light_sampler, sample_cell, s.position, ng, u_light);
+        float fb;
+        float q;
+        LightChoice choice = guided_sample(g.guide, g.light_sampler, sample_cell, s.position, ng, u_light, fb, q);
         if (choice.light == MISS || choice.pmf <= 0.0) continue;
         Light light = LightArray(g.scene.lights).l[choice.light];
         LightPoint lp;
@@ -175,8 +177,8 @@ void main() {
         float fb_share = -1.0;
         float q_share = 0.0;
         if (learn_cell != MISS && sample_cell != MISS && (g.guide.flags & GUIDE_LEARN_B) != 0u) {
-            fb_share = light_pmf(g.light_sampler, s.position, ng, choice.light) / choice.pmf;
-            q_share = guide_q(g.guide, sample_cell, choice.light) / choice.pmf;
+            fb_share = fb / choice.pmf;
+            q_share = q / choice.pmf;
         }
         shadows[i * k_count + k] = ShadowRay(Ray(origin, 0.0, to_target / reach, reach * (1.0 - 1e-4)),
                                              contribution, choice.light, learn_cell, learn, fb_share, q_share);

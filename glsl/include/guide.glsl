@@ -69,15 +69,33 @@ float guide_cell_b(GuideRefs gr, uint cell) {
     return GuideFloats(gr.cdf_b).f[cell];
 }
 
-float guided_pmf(GuideRefs gr, SamplerRefs fallback, uint cell, vec3 p, vec3 n, uint light) {
-    float fb = light_pmf(fallback, p, n, light);
+// The mixture pmf of `light`, with its parts: the fallback's pmf and the cell's q (0 without one).
+float guided_pmf_parts(GuideRefs gr, SamplerRefs fallback, uint cell, vec3 p, vec3 n, uint light, out float fb,
+                       out float q) {
+    fb = light_pmf(fallback, p, n, light);
+    q = 0.0;
     if (cell == MISS) return fb;
     float b = guide_cell_b(gr, cell);
-    return (1.0 - b) * guide_q(gr, cell, light) + b * fb;
+    q = guide_q(gr, cell, light);
+    return (1.0 - b) * q + b * fb;
 }
 
-LightChoice guided_sample(GuideRefs gr, SamplerRefs fallback, uint cell, vec3 p, vec3 n, float u) {
-    if (cell == MISS) return light_sample(fallback, p, n, u);
+float guided_pmf(GuideRefs gr, SamplerRefs fallback, uint cell, vec3 p, vec3 n, uint light) {
+    float fb;
+    float q;
+    return guided_pmf_parts(gr, fallback, cell, p, n, light, fb, q);
+}
+
+// A light from the mixture, and its pmf's parts (as guided_pmf_parts) for the cell's b statistics.
+LightChoice guided_sample(GuideRefs gr, SamplerRefs fallback, uint cell, vec3 p, vec3 n, float u, out float fb,
+                          out float q) {
+    q = 0.0;
+    if (cell == MISS) {
+        LightChoice c = light_sample(fallback, p, n, u);
+        fb = c.pmf;
+        return c;
+    }
+    fb = 0.0;
     uint light;
     float b = guide_cell_b(gr, cell);
     if (u < 1.0 - b) {
@@ -102,7 +120,7 @@ LightChoice guided_sample(GuideRefs gr, SamplerRefs fallback, uint cell, vec3 p,
         if (c.light == MISS) return c;
         light = c.light;
     }
-    return LightChoice(light, guided_pmf(gr, fallback, cell, p, n, light));
+    return LightChoice(light, guided_pmf_parts(gr, fallback, cell, p, n, light, fb, q));
 }
 
 void atomic_add_float(uvec2 address, uint index, float value) {

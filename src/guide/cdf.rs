@@ -76,6 +76,16 @@ pub fn build_cell(lights: &[u32], weights: &[f32], out_lights: &mut [u32], out_c
     true
 }
 
+/// A light drawn from a [`Mixture`].
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GuidedChoice {
+    pub light: u32,
+    pub pmf: f32,
+    /// The light's (p_fb, q) when the cell has learned something: what the cell's b statistics
+    /// weigh each candidate b by.
+    pub parts: Option<(f32, f32)>,
+}
+
 /// The mixture of a cell's partial CDF with a fallback sampler.
 pub struct Mixture<'a> {
     pub cell: Option<CellCdf<'a>>,
@@ -90,20 +100,21 @@ impl Mixture<'_> {
     }
 
     pub fn sample(&self, ctx: &ShadingPoint, u: f32) -> Option<(u32, f32)> {
+        self.sample_parts(ctx, u).map(|c| (c.light, c.pmf))
+    }
+
+    /// As [`Mixture::sample`], with the pmf's parts.
+    pub fn sample_parts(&self, ctx: &ShadingPoint, u: f32) -> Option<GuidedChoice> {
         let Some(cell) = self.learned() else {
-            return self.fallback.sample(ctx, u);
+            return self.fallback.sample(ctx, u).map(|(light, pmf)| GuidedChoice { light, pmf, parts: None });
         };
         let light = if u < 1.0 - self.b {
             cell.pick((u / (1.0 - self.b)).min(ONE_MINUS_EPSILON))
         } else {
             self.fallback.sample(ctx, ((u - (1.0 - self.b)) / self.b).min(ONE_MINUS_EPSILON))?.0
         };
-        Some((light, self.pmf(ctx, light)))
-    }
-
-    /// (p_fb(light), q_light) when the cell has learned something: what `learn_b` weighs b by.
-    pub fn parts(&self, ctx: &ShadingPoint, light: u32) -> Option<(f32, f32)> {
-        self.learned().map(|cell| (self.fallback.pmf(ctx, light), cell.q(light)))
+        let (fb, q) = (self.fallback.pmf(ctx, light), cell.q(light));
+        Some(GuidedChoice { light, pmf: (1.0 - self.b) * q + self.b * fb, parts: Some((fb, q)) })
     }
 
     pub fn pmf(&self, ctx: &ShadingPoint, light: u32) -> f32 {

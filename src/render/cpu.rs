@@ -329,12 +329,13 @@ impl Tracer<'_> {
             for _ in 0..k_count {
                 let u_light = rng.next_f32();
                 let u_point = Vec2::new(rng.next_f32(), rng.next_f32());
+                // The guided pmf's parts (fallback pmf, q) feed the cell's b statistics.
                 let choice = match (&oracle, &mixture) {
-                    (Some(o), _) => o.sample(u_light),
-                    (None, Some(m)) => m.sample(&ctx, u_light),
-                    (None, None) => self.sampler.sample(&ctx, u_light),
+                    (Some(o), _) => o.sample(u_light).map(|(l, p)| (l, p, None)),
+                    (None, Some(m)) => m.sample_parts(&ctx, u_light).map(|c| (c.light, c.pmf, c.parts)),
+                    (None, None) => self.sampler.sample(&ctx, u_light).map(|(l, p)| (l, p, None)),
                 };
-                let Some((light, pmf)) = choice else {
+                let Some((light, pmf, parts)) = choice else {
                     continue;
                 };
                 if pmf <= 0.0 {
@@ -371,7 +372,7 @@ impl Tracer<'_> {
                     if learn > 0.0 {
                         g.learn(slot, light, learn);
                     }
-                    if let Some((fb, q)) = mixture.as_ref().filter(|_| g.learn_b).and_then(|m| m.parts(&ctx, light)) {
+                    if let Some((fb, q)) = parts.filter(|_| g.learn_b) {
                         g.learn_b_stats(slot, learn, fb / pmf, q / pmf);
                     }
                 }
