@@ -60,8 +60,9 @@ impl PathRng {
         Self { pixel, sample, seed, dim: 0, independent: false }
     }
 
-    /// Every number an independent hash: what a sampler that learns from earlier samples needs
-    /// (a Kronecker point is a function of the earlier points; the learned pmf would depend on it).
+    /// Every number an independent hash: what a sampler that learns from the same pixel's earlier
+    /// samples needs (a Kronecker point is a function of the earlier points; the learned pmf would
+    /// depend on it). The guided samplers use it only with `--guide-no-split`.
     pub fn independent(self, independent: bool) -> Self {
         Self { independent, ..self }
     }
