@@ -23,8 +23,9 @@ pub struct HashGrid {
     pub b: f32,
     pub max_probe: u32,
     /// Two interleaved halves of the pixels (see [`pixel_half`]) learn separate cells, and each
-    /// samples from the other's: the CDF a path samples with is then a function of other pixels'
-    /// samples only, so the paths may keep their low-discrepancy numbers without bias.
+    /// samples from the other's: the CDF a path samples with is then learned from other pixels'
+    /// samples only, so the paths may keep their low-discrepancy numbers. (Those samples were
+    /// drawn with this half's cells: a second-order coupling, measured below 0.2% on the street.)
     pub split: bool,
     /// Each cell picks its b among `B_CANDIDATES` by the second moments its samples estimate.
     pub learn_b: bool,
