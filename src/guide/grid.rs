@@ -115,11 +115,7 @@ impl HashGrid {
     /// The light is looked for everywhere first: eviction leaves holes before existing entries.
     pub fn learn(&self, slot: u32, light: u32, weight: f32) {
         let base = slot as usize * self.k;
-        let add = |j: usize| {
-            let _ = self.cell_weights[base + j].fetch_update(Ordering::AcqRel, Ordering::Acquire, |bits| {
-                Some((f32::from_bits(bits) + weight).to_bits())
-            });
-        };
+        let add = |j: usize| add_f32(&self.cell_weights[base + j], weight);
         if let Some(j) = (0..self.k).find(|&j| self.cell_lights[base + j].load(Ordering::Acquire) == light) {
             add(j);
             return;
@@ -135,25 +131,20 @@ impl HashGrid {
             return;
         }
         self.full_drops.fetch_add(1, Ordering::Relaxed);
-        let _ = self.cell_dropped[slot as usize]
-            .fetch_update(Ordering::AcqRel, Ordering::Acquire, |bits| Some((f32::from_bits(bits) + weight).to_bits()));
+        add_f32(&self.cell_dropped[slot as usize], weight);
     }
 
     /// Adds one light sample of the learning cell `slot` to its b statistics: `phi` its learning
     /// weight (0 when occluded), `fb` and `q` the sampled light's fallback pmf and q divided by
     /// the pmf it was drawn with.
     pub fn learn_b_stats(&self, slot: u32, phi: f32, fb: f32, q: f32) {
-        let base = slot as usize * B_STATS;
-        let add = |i: usize, v: f32| {
-            let _ = self.b_stats[base + i]
-                .fetch_update(Ordering::AcqRel, Ordering::Acquire, |bits| Some((f32::from_bits(bits) + v).to_bits()));
-        };
+        let stats = &self.b_stats[slot as usize * B_STATS..(slot as usize + 1) * B_STATS];
         if phi > 0.0 {
-            for (i, &b) in B_CANDIDATES.iter().enumerate() {
-                add(i, b_moment(phi, fb, q, b));
+            for (sum, &b) in stats.iter().zip(&B_CANDIDATES) {
+                add_f32(sum, b_moment(phi, fb, q, b));
             }
         }
-        add(B_CANDIDATES.len(), 1.0);
+        add_f32(&stats[B_CANDIDATES.len()], 1.0);
     }
 
     /// Between iterations (as `guide_build.comp`): snapshot keys, normalize and prefix-sum every
@@ -247,4 +238,9 @@ impl HashGrid {
 /// both halves are in every cell. Twin: `pixel_half` in guide.glsl.
 pub fn pixel_half(index: u32, width: u32) -> u32 {
     (index % width + index / width) & 1
+}
+
+/// Adds to an f32 kept as bits, by compare-and-swap as the GPU does (`atomic_add_float`).
+fn add_f32(a: &AtomicU32, v: f32) {
+    let _ = a.fetch_update(Ordering::AcqRel, Ordering::Acquire, |bits| Some((f32::from_bits(bits) + v).to_bits()));
 }
