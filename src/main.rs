@@ -197,8 +197,9 @@ struct GuideArgs {
     /// Light references per cell: the k of the partial CDF.
     #[arg(long, default_value_t = GuideSettings::default().k)]
     guide_k: u32,
-    /// Probability b of sampling the fallback (uniform or hierarchy) instead of the cell's CDF;
-    /// every light keeps at least b times its fallback probability, so the estimate is unbiased.
+    /// Probability b of sampling the fallback (uniform or hierarchy) instead of the cell's CDF:
+    /// the smallest b a cell may learn (every cell's b with --guide-fixed-b). Every light keeps at
+    /// least b times its fallback probability, so the estimate is unbiased.
     #[arg(long, default_value_t = GuideSettings::default().b)]
     guide_b: f32,
     /// Cells in the hash table.
