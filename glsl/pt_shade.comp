@@ -87,8 +87,9 @@ bool sample_light_point(Light light, vec3 p, vec2 u, out LightPoint lp) {
 void main() {
     uint i = flat_invocation();
     if (i >= g.path_count) return;
-    uint k_count = g.shadow_rays;
-    for (uint k = 0u; k < k_count; ++k) shadows[i * k_count + k].contribution = vec3(0.0);
+    uint k_count = pc.shadow_rays;
+    uint first_shadow = i * g.shadow_rays;
+    for (uint k = 0u; k < k_count; ++k) shadows[first_shadow + k].contribution = vec3(0.0);
     PathState path = paths[i];
     if ((path.flags & PATH_ALIVE) == 0u) return;
     Hit hit = hits[i];
@@ -180,8 +181,8 @@ void main() {
             fb_share = fb / choice.pmf;
             q_share = q / choice.pmf;
         }
-        shadows[i * k_count + k] = ShadowRay(Ray(origin, 0.0, to_target / reach, reach * (1.0 - 1e-4)),
-                                             contribution, choice.light, learn_cell, learn, fb_share, q_share);
+        shadows[first_shadow + k] = ShadowRay(Ray(origin, 0.0, to_target / reach, reach * (1.0 - 1e-4)),
+                                              contribution, choice.light, learn_cell, learn, fb_share, q_share);
     }
 
     // Continue by BSDF sampling.

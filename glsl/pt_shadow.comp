@@ -12,7 +12,7 @@ void main() {
     if (i >= g.path_count) return;
     vec3 add = vec3(0.0);
     uint traced = 0u;
-    for (uint k = 0u; k < g.shadow_rays; ++k) {
+    for (uint k = 0u; k < pc.shadow_rays; ++k) {
         ShadowRay s = shadows[i * g.shadow_rays + k];
         if (s.contribution == vec3(0.0)) continue;
         traced += 1u;

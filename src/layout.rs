@@ -301,6 +301,7 @@ pub struct GpuPtGlobals {
     pub width: u32,
     pub height: u32,
     pub max_depth: u32,
+    /// The most shadow rays a vertex traces in this render: the shadow buffer's stride per path.
     pub shadow_rays: u32,
     pub seed: u32,
     pub pixel_filter: u32,
@@ -321,7 +322,9 @@ pub struct PtPush {
     pub depth: u32,
     /// Sample (iteration) index, for seeding.
     pub sample_index: u32,
-    pub _pad: [u32; 2],
+    /// This iteration's shadow rays per vertex (more while the guide warms up).
+    pub shadow_rays: u32,
+    pub _pad: u32,
 }
 
 /// Push constants of `trace.comp`.

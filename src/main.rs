@@ -239,6 +239,9 @@ struct GuideArgs {
     /// Keep the warm-up samples in the image (they are unbiased too, only noisier).
     #[arg(long)]
     guide_keep_warmup: bool,
+    /// Shadow rays per vertex in the warm-up iterations: more for the first CDFs to learn from.
+    #[arg(long, default_value_t = GuideSettings::default().warmup_shadow_rays)]
+    guide_warmup_shadow_rays: u32,
 }
 
 impl GuideArgs {
@@ -257,6 +260,7 @@ impl GuideArgs {
             pixels_per_cell: self.guide_cell_pixels,
             warmup: self.guide_warmup,
             discard_warmup: !self.guide_keep_warmup,
+            warmup_shadow_rays: self.guide_warmup_shadow_rays,
             ..GuideSettings::default()
         }
     }

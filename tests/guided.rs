@@ -10,7 +10,8 @@ use shadowguide::layout::{GpuRay, LIGHT_TRIANGLE, MISS};
 use shadowguide::lights::{SamplerKind, ShadingPoint};
 use shadowguide::render::rays::primary_rays;
 use shadowguide::render::{
-    grid_for, render_cpu, render_cpu_with_grid, GpuScene, PathTracer, PixelFilter, PtSettings, SceneArrays,
+    grid_for, render_cpu, render_cpu_with_grid, GpuScene, GuideSettings, PathTracer, PixelFilter, PtSettings,
+    SceneArrays,
 };
 use shadowguide::rng::Rng;
 use shadowguide::scene::{self, Camera, Scene};
@@ -351,6 +352,21 @@ fn warm_up_samples_are_kept_or_discarded_as_asked() {
         let cpu = render_cpu(&gpu_scene, &camera, &s, |_, _| {}).unwrap().0;
         assert_eq!((gpu.spp, cpu.spp), (expected, expected), "discard {discard}");
         assert!(gpu.mean.iter().any(|p| p[0] > 0.0) && cpu.mean.iter().any(|p| p[0] > 0.0));
+    }
+    // The warm-up traces its own number of shadow rays: 2 warm-up iterations at 4 and 3 at 1 per
+    // vertex trace (8 + 3) / (2 + 3) = 2.2 times the rays of 5 iterations at 1.
+    let mut s = settings(16, 12, 5, SamplerKind::CdfHierarchy);
+    s.guide.warmup = Some(2);
+    let rays = |s: &PtSettings| {
+        let gpu = tracer.render(&gpu_scene, &camera, s, false, |_, _| {}).unwrap().0.shadow_rays;
+        let cpu = render_cpu(&gpu_scene, &camera, s, |_, _| {}).unwrap().0.shadow_rays;
+        (gpu, cpu)
+    };
+    let one = rays(&PtSettings { guide: GuideSettings { warmup_shadow_rays: 1, ..s.guide }, ..s });
+    let four = rays(&PtSettings { guide: GuideSettings { warmup_shadow_rays: 4, ..s.guide }, ..s });
+    eprintln!("shadow rays (GPU, CPU): {one:?} with 1 in the warm-up, {four:?} with 4");
+    for ratio in [four.0 / one.0, four.1 / one.1] {
+        assert!((ratio - 2.2).abs() < 0.15, "warm-up shadow rays: ratio {ratio}");
     }
     common::assert_validation_clean(&ctx);
 }

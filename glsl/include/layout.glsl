@@ -239,7 +239,7 @@ struct PtGlobals {
     uint width;
     uint height;
     uint max_depth;
-    uint shadow_rays;
+    uint shadow_rays;  // the most shadow rays a vertex traces in this render: the shadow buffer's stride
     uint seed;
     uint pixel_filter;
     uint flags;

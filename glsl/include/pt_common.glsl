@@ -15,7 +15,8 @@ layout(std430, binding = 5) buffer Accum2 { vec4 accum2[]; };  // Σ L² per pix
 layout(push_constant) uniform Push {
     uint depth;
     uint sample_index;
-    uvec2 _pad;
+    uint shadow_rays;  // this iteration's shadow rays per vertex (more while the guide warms up)
+    uint _pad;
 } pc;
 
 #endif

@@ -255,7 +255,7 @@ impl Tracer<'_> {
     /// One camera path: its radiance estimate.
     fn path(&self, camera: &GpuCamera, pixel: u32, sample: u32) -> Vec3 {
         let s = self.settings;
-        let k_count = s.shadow_rays;
+        let k_count = s.shadow_rays_at(sample);
         let mut rng = PathRng::new(pixel, sample, s.seed).independent(s.independent_samples());
         let u = Vec2::new(rng.next_f32(), rng.next_f32());
         let offset = match s.pixel_filter {

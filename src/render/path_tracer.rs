@@ -70,6 +70,8 @@ pub struct GuideSettings {
     pub warmup: Option<u32>,
     /// Throw the warm-up samples away instead of keeping them (both are unbiased).
     pub discard_warmup: bool,
+    /// Shadow rays per vertex in the warm-up iterations: more data for the first CDFs.
+    pub warmup_shadow_rays: u32,
 }
 
 impl Default for GuideSettings {
@@ -101,6 +103,9 @@ impl Default for GuideSettings {
             // 4 from 0.23 to 0.17, and costs a single-light scene its 16th sample (+7%).
             warmup: None,
             discard_warmup: true,
+            // Measured on the maze, 16 spp direct: 1 → 1.46e-2, 4 → 1.12e-2 (+5% time), 8 → 1.03e-2
+            // (+20% time); at 8 paths of length 4 0.167 → 0.15, and the street 0.292 → 0.263.
+            warmup_shadow_rays: 4,
         }
     }
 }
@@ -135,6 +140,10 @@ impl PtSettings {
         ensure!(self.spp > 0, "--spp must be at least 1");
         ensure!(self.max_depth >= 1 && self.max_depth <= 64, "--max-depth must be in 1..=64");
         ensure!(self.shadow_rays >= 1 && self.shadow_rays <= 64, "--shadow-rays must be in 1..=64");
+        ensure!(
+            self.guide.warmup_shadow_rays >= 1 && self.guide.warmup_shadow_rays <= 64,
+            "--guide-warmup-shadow-rays must be in 1..=64"
+        );
         let g = &self.guide;
         ensure!(
             g.b > 0.0 && g.b <= 1.0,
@@ -171,6 +180,24 @@ impl PtSettings {
         match self.guide.warmup {
             Some(n) => n.min(self.spp),
             None => (self.spp > 1) as u32,
+        }
+    }
+
+    /// Shadow rays per vertex in iteration `sample`.
+    pub fn shadow_rays_at(&self, sample: u32) -> u32 {
+        if sample < self.warmup() {
+            self.guide.warmup_shadow_rays
+        } else {
+            self.shadow_rays
+        }
+    }
+
+    /// The most shadow rays per vertex of any iteration.
+    pub fn max_shadow_rays(&self) -> u32 {
+        if self.warmup() > 0 {
+            self.shadow_rays.max(self.guide.warmup_shadow_rays)
+        } else {
+            self.shadow_rays
         }
     }
 
@@ -408,7 +435,7 @@ impl PathTracer {
             width: settings.width,
             height: settings.height,
             max_depth: settings.max_depth,
-            shadow_rays: settings.shadow_rays,
+            shadow_rays: settings.max_shadow_rays(),
             seed: settings.seed,
             pixel_filter: settings.pixel_filter.gpu_id(),
             flags: if settings.lambert_only { PT_LAMBERT_ONLY } else { 0 }
@@ -421,7 +448,7 @@ impl PathTracer {
         let g_buf = Buffer::from_slice(ctx, "pt globals", &[globals])?;
         let path_buf = Buffer::zeroed(ctx, "paths", n * std::mem::size_of::<GpuPathState>() as u64)?;
         let hit_buf = Buffer::zeroed(ctx, "hits", n * 16)?;
-        let shadow_bytes = n * settings.shadow_rays as u64 * std::mem::size_of::<GpuShadowRay>() as u64;
+        let shadow_bytes = n * settings.max_shadow_rays() as u64 * std::mem::size_of::<GpuShadowRay>() as u64;
         let shadow_buf = Buffer::zeroed(ctx, "shadow rays", shadow_bytes)?;
         let sum = Buffer::zeroed(ctx, "radiance sum", n * 16)?;
         let sum2 = Buffer::zeroed(ctx, "radiance sum of squares", n * 16)?;
@@ -449,7 +476,12 @@ impl PathTracer {
                 for sample in done..done + batch {
                     let mut pass = |name: &str, set: usize, depth: u32, groups: [u32; 3]| {
                         rec.begin_pass(name);
-                        let push = PtPush { depth, sample_index: sample, _pad: [0; 2] };
+                        let push = PtPush {
+                            depth,
+                            sample_index: sample,
+                            shadow_rays: settings.shadow_rays_at(sample),
+                            _pad: 0,
+                        };
                         rec.dispatch(pipelines[set], &sets[set], &push, groups);
                         rec.end_pass();
                     };
