@@ -150,9 +150,13 @@ void main() {
     }
 
     // Next-event estimation: K lights from the sampler, one shadow ray each.
+    // The warm-up's extra rays draw side numbers, so every iteration keeps the same dimensions.
     for (uint k = 0u; k < k_count; ++k) {
-        float u_light = path_rng_next(rng);
-        vec2 u_point = vec2(path_rng_next(rng), path_rng_next(rng));
+        bool stratified = k < pc.stratified_rays;
+        uint side = 2u + 3u * k;
+        float u_light = stratified ? path_rng_next(rng) : path_rng_side(rng, side);
+        vec2 u_point = stratified ? vec2(path_rng_next(rng), path_rng_next(rng))
+                                  : vec2(path_rng_side(rng, side + 1u), path_rng_side(rng, side + 2u));
         float fb;
         float q;
         LightChoice choice = guided_sample(g.guide, g.light_sampler, sample_cell, s.position, ng, u_light, fb, q);

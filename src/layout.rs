@@ -324,7 +324,8 @@ pub struct PtPush {
     pub sample_index: u32,
     /// This iteration's shadow rays per vertex (more while the guide warms up).
     pub shadow_rays: u32,
-    pub _pad: u32,
+    /// How many of them draw from the sequence; the rest from side hashes.
+    pub stratified_rays: u32,
 }
 
 /// Push constants of `trace.comp`.

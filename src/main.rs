@@ -232,13 +232,13 @@ struct GuideArgs {
     /// Cells are about this many pixels across where the camera sees them.
     #[arg(long, default_value_t = GuideSettings::default().pixels_per_cell)]
     guide_cell_pixels: f32,
-    /// Learning iterations at the start, left out of the image; they count toward --spp.
-    /// Default: 1 when --spp is at least 2 (the first iteration has no CDF to sample with).
+    /// Learning iterations at the start, with --guide-warmup-shadow-rays; they count toward
+    /// --spp. Default: 1 when --spp is at least 2 (the first iteration has no CDF to sample with).
     #[arg(long)]
     guide_warmup: Option<u32>,
-    /// Keep the warm-up samples in the image (they are unbiased too, only noisier).
+    /// Leave the warm-up samples out of the image (by default they are kept: they are unbiased).
     #[arg(long)]
-    guide_keep_warmup: bool,
+    guide_discard_warmup: bool,
     /// Shadow rays per vertex in the warm-up iterations: more for the first CDFs to learn from.
     #[arg(long, default_value_t = GuideSettings::default().warmup_shadow_rays)]
     guide_warmup_shadow_rays: u32,
@@ -259,7 +259,7 @@ impl GuideArgs {
             learn_b: !self.guide_fixed_b,
             pixels_per_cell: self.guide_cell_pixels,
             warmup: self.guide_warmup,
-            discard_warmup: !self.guide_keep_warmup,
+            discard_warmup: self.guide_discard_warmup,
             warmup_shadow_rays: self.guide_warmup_shadow_rays,
             ..GuideSettings::default()
         }

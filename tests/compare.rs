@@ -134,8 +134,7 @@ fn profiled_compare_writes_one_trace_event_per_pass_per_iteration() {
         // camera, (extend, shade) per vertex, shadow per vertex but the last, accumulate,
         // [guide prior, guide build]
         let per_iteration = 1 + 2 * (max_depth + 1) + max_depth + 1 + 2 * guided as usize;
-        // A guided render leaves its first iteration (the warm-up) out of the image: no accumulate.
-        assert_eq!(events.len(), 3 * per_iteration - guided as usize, "{}", sampler.name());
+        assert_eq!(events.len(), 3 * per_iteration, "{}", sampler.name());
         let count = |name: &str| events.iter().filter(|e| e["name"] == name).count();
         assert_eq!(count("camera"), 3);
         assert_eq!(count("extend"), 3 * (max_depth + 1));

@@ -248,9 +248,11 @@ fn gpu_and_cpu_guided_renders_agree() {
     assert!(g.cells > 0 && g.give_ups == 0, "{g:?}");
     // The same descriptors on both sides: the cell counts agree closely (jitter draws differ).
     assert!((g.cells as f64 - c.cells as f64).abs() < 0.1 * c.cells as f64, "GPU {g:?} vs CPU {c:?}");
-    // Both learn b per cell from the same statistics and prior: about the same b on average,
-    // and well above the floor of 0.05 (else neither learned).
-    assert!((g.mean_b - c.mean_b).abs() < 0.1 * c.mean_b && c.mean_b > 0.1, "GPU {g:?} vs CPU {c:?}");
+    // Both learn b per cell from the same statistics and prior: about the same b on average (each
+    // cell's b is one of a few candidates: the mean of ~150 differs by ~0.02 between seeds), and
+    // well above the floor of 0.05 (else one side did not learn).
+    assert!((g.mean_b - c.mean_b).abs() < 0.25 * c.mean_b, "GPU {g:?} vs CPU {c:?}");
+    assert!(g.mean_b > 0.15 && c.mean_b > 0.15, "GPU {g:?} vs CPU {c:?}");
     common::assert_same_mean("maze cdf-hierarchy GPU vs CPU", common::image_mean(&gpu), common::image_mean(&cpu));
     let (z2, worst) = common::block_z_scores(&gpu, &cpu);
     eprintln!("GPU vs CPU cdf-hierarchy over 8×8 blocks: mean z² {z2:.3}, largest |z| {worst:.2}");

@@ -16,7 +16,7 @@ layout(push_constant) uniform Push {
     uint depth;
     uint sample_index;
     uint shadow_rays;  // this iteration's shadow rays per vertex (more while the guide warms up)
-    uint _pad;
+    uint stratified_rays;  // how many of them draw from the sequence; the rest from side hashes
 } pc;
 
 #endif

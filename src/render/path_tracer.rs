@@ -64,9 +64,9 @@ pub struct GuideSettings {
     pub pixels_per_cell: f32,
     /// Finest cell edge as a fraction of the scene's bounding-box diagonal.
     pub finest_cell: f32,
-    /// Learning iterations at the start; they count toward the spp budget. None: one, when
-    /// there are at least two samples per pixel (the first iteration has no CDF to sample with: its
-    /// single unstratified fallback sample is the noisiest of the render).
+    /// Learning iterations at the start, with `warmup_shadow_rays`; they count toward the spp
+    /// budget. None: one, when there are at least two samples per pixel (the first iteration has
+    /// no CDF to sample with: it is the one that learns most).
     pub warmup: Option<u32>,
     /// Throw the warm-up samples away instead of keeping them (both are unbiased).
     pub discard_warmup: bool,
@@ -98,13 +98,13 @@ impl Default for GuideSettings {
             learn_b: true,
             pixels_per_cell: 64.0,
             finest_cell: 1e-4,
-            // Measured (closing note of the guiding issue): leaving the first iteration out of the
-            // image cuts the maze's relMSE at 16 spp from 3.2e-2 to 1.5e-2 and at 8 paths of length
-            // 4 from 0.23 to 0.17, and costs a single-light scene its 16th sample (+7%).
+            // Measured (closing note of the guiding issue), 16 spp: a one-iteration warm-up with 4
+            // shadow rays per vertex, kept in the image: maze 1.47e-2 (hierarchy 6.45e-2), street
+            // 0.237 (0.252), Cornell +1–3%; left out of the image: maze 1.12e-2, but street 0.263
+            // and Cornell +9% (the 16th sample is missing). With 1 shadow ray, left out: maze
+            // 1.46e-2; kept: 3.2e-2 (its single unstratified fallback sample is the render's noisiest).
             warmup: None,
-            discard_warmup: true,
-            // Measured on the maze, 16 spp direct: 1 → 1.46e-2, 4 → 1.12e-2 (+5% time), 8 → 1.03e-2
-            // (+20% time); at 8 paths of length 4 0.167 → 0.15, and the street 0.292 → 0.263.
+            discard_warmup: false,
             warmup_shadow_rays: 4,
         }
     }
@@ -158,7 +158,7 @@ impl PtSettings {
         ensure!(g.pixels_per_cell > 0.0 && g.finest_cell > 0.0, "cell sizes must be positive");
         ensure!(
             !self.sampler.is_guided() || !g.discard_warmup || self.warmup() < self.spp,
-            "--guide-warmup {} discards every one of the {} samples (--guide-keep-warmup keeps them)",
+            "--guide-warmup {} --guide-discard-warmup discards every one of the {} samples",
             self.warmup(),
             self.spp
         );
@@ -480,7 +480,7 @@ impl PathTracer {
                             depth,
                             sample_index: sample,
                             shadow_rays: settings.shadow_rays_at(sample),
-                            _pad: 0,
+                            stratified_rays: settings.shadow_rays,
                         };
                         rec.dispatch(pipelines[set], &sets[set], &push, groups);
                         rec.end_pass();
