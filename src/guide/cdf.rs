@@ -137,7 +137,7 @@ pub const B_STATS: usize = B_CANDIDATES.len() + 1;
 /// many samples, so a cell with few samples leans on what the whole image learned.
 pub const B_PRIOR_SAMPLES: f32 = 256.0;
 
-/// Fewer samples than this and a cell keeps the configured b.
+/// Fewer samples than this (its half's prior included) and a cell keeps the configured b.
 pub const B_MIN_SAMPLES: f32 = 32.0;
 
 /// What one light sample adds to the second-moment sum of candidate b′, given the sampled light's

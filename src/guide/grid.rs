@@ -159,7 +159,8 @@ impl HashGrid {
         };
         // Each half's statistics over all its cells: the prior of a cell with few samples.
         let mut prior = [[0f32; B_STATS]; 2];
-        for s in 0..self.keys.len() {
+        // (Only when learning b: guide_prior.comp runs only then.)
+        for s in (0..self.keys.len()).filter(|_| self.learn_b) {
             let half = self.cell_half[s].load(Ordering::Relaxed) as usize;
             for (p, v) in prior[half].iter_mut().zip(stats_of(s)) {
                 *p += v;

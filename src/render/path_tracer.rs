@@ -70,7 +70,8 @@ pub struct GuideSettings {
     pub warmup: Option<u32>,
     /// Throw the warm-up samples away instead of keeping them (both are unbiased).
     pub discard_warmup: bool,
-    /// Shadow rays per vertex in the warm-up iterations: more data for the first CDFs.
+    /// Shadow rays per vertex in the warm-up iterations (at least `shadow_rays`): more data for
+    /// the first CDFs.
     pub warmup_shadow_rays: u32,
 }
 
@@ -183,10 +184,10 @@ impl PtSettings {
         }
     }
 
-    /// Shadow rays per vertex in iteration `sample`.
+    /// Shadow rays per vertex in iteration `sample`: never fewer than `--shadow-rays`.
     pub fn shadow_rays_at(&self, sample: u32) -> u32 {
         if sample < self.warmup() {
-            self.guide.warmup_shadow_rays
+            self.shadow_rays.max(self.guide.warmup_shadow_rays)
         } else {
             self.shadow_rays
         }
@@ -194,11 +195,7 @@ impl PtSettings {
 
     /// The most shadow rays per vertex of any iteration.
     pub fn max_shadow_rays(&self) -> u32 {
-        if self.warmup() > 0 {
-            self.shadow_rays.max(self.guide.warmup_shadow_rays)
-        } else {
-            self.shadow_rays
-        }
+        self.shadow_rays_at(0)
     }
 
     /// Iterations whose samples go into the image.
