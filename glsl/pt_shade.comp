@@ -143,7 +143,7 @@ void main() {
     uint learn_cell = MISS;
     uint sample_cell = MISS;
     if (guide_enabled(g.guide)) {
-        vec2 u_jitter = vec2(path_rng_side(rng, 0u), path_rng_side(rng, 1u));
+        vec2 u_jitter = vec2(path_rng_pixel(rng, 0u), path_rng_pixel(rng, 1u));
         learn_cell = guide_lookup(g.guide, g.camera.origin.xyz, s.position, ng, wo, bsdf_layer(bsdf),
                                   pixel_half(path.pixel, g.width), u_jitter, sample_cell);
         if ((g.guide.flags & GUIDE_LEARN) == 0u) learn_cell = MISS;

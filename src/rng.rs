@@ -68,11 +68,22 @@ impl PathRng {
     }
 
     /// Uniform in [0, 1) with 24 bits, an independent hash that takes no dimension: for numbers
-    /// that need no stratification (the guide's jitter), so that every sampler gives the same
-    /// dimensions to the pixel, light, point and BSDF. `k` tells apart several at one vertex.
+    /// that need no stratification (the warm-up's extra shadow rays), so that every sampler gives
+    /// the same dimensions to the pixel, light, point and BSDF. `k` tells apart several at one
+    /// vertex. Twin: `path_rng_side`.
     pub fn side_f32(&self, k: u32) -> f32 {
         let h =
             pcg_hash(self.pixel ^ pcg_hash(self.dim ^ pcg_hash(self.seed ^ pcg_hash(self.sample ^ (0x51de_0000 + k)))));
+        (h >> 8) as f32 * (1.0 / 16_777_216.0)
+    }
+
+    /// As [`PathRng::side_f32`], but the same in every sample of the pixel (it takes the vertex's
+    /// dimension, not the sample index): the guide's jitter. A pixel then keeps its cell from
+    /// sample to sample, so its low-discrepancy light numbers meet the same CDF (changing cells
+    /// breaks their stratification: 15% more error on the maze with trained CDFs), while
+    /// neighbouring pixels still dither the cell boundaries. Twin: `path_rng_pixel`.
+    pub fn pixel_f32(&self, k: u32) -> f32 {
+        let h = pcg_hash(self.pixel ^ pcg_hash(self.dim ^ pcg_hash(self.seed ^ (0x5e11_0000 + k))));
         (h >> 8) as f32 * (1.0 / 16_777_216.0)
     }
 

@@ -371,9 +371,11 @@ fn warm_up_samples_are_kept_or_discarded_as_asked() {
         assert!((ratio - 2.2).abs() < 0.15, "warm-up shadow rays: ratio {ratio}");
     }
     // The warm-up never traces fewer rays than the rest of the render.
-    let many = PtSettings { shadow_rays: 8, ..s };
-    assert_eq!((many.shadow_rays_at(0), many.shadow_rays_at(4), many.max_shadow_rays()), (8, 8, 8));
-    assert_eq!((s.shadow_rays_at(1), s.shadow_rays_at(2), s.max_shadow_rays()), (4, 1, 4));
+    let n = s.guide.warmup_shadow_rays + 2;
+    let many = PtSettings { shadow_rays: n, ..s };
+    assert_eq!((many.shadow_rays_at(0), many.shadow_rays_at(4), many.max_shadow_rays()), (n, n, n));
+    let w = s.guide.warmup_shadow_rays;
+    assert_eq!((s.shadow_rays_at(1), s.shadow_rays_at(2), s.max_shadow_rays()), (w, 1, w));
     common::assert_validation_clean(&ctx);
 }
 

@@ -323,12 +323,18 @@ impl Tracer<'_> {
             // The vertex's cell: learning claims it; sampling uses it if the snapshot learned it.
             let vertex = GridVertex { p: surf.position, n: ng, wo, layer: bsdf.layer() };
             let half = pixel_half(pixel, s.width);
-            let cell = self.grid.map(|g| g.lookup(&vertex, [rng.side_f32(0), rng.side_f32(1)], half));
+            let cell = self.grid.map(|g| g.lookup(&vertex, [rng.pixel_f32(0), rng.pixel_f32(1)], half));
             let mixture = self.grid.map(|g| g.mixture(cell.and_then(|c| c.sample), self.sampler));
             let oracle = (s.sampler == SamplerKind::Oracle).then(|| self.oracle(&ctx, &bsdf, wo_local, &local, ng));
-            for _ in 0..k_count {
-                let u_light = rng.next_f32();
-                let u_point = Vec2::new(rng.next_f32(), rng.next_f32());
+            for k in 0..k_count {
+                // The warm-up's extra rays draw side numbers (as pt_shade): the same dimensions in
+                // every iteration.
+                let side = 2 + 3 * k;
+                let (u_light, u_point) = if k < s.shadow_rays {
+                    (rng.next_f32(), Vec2::new(rng.next_f32(), rng.next_f32()))
+                } else {
+                    (rng.side_f32(side), Vec2::new(rng.side_f32(side + 1), rng.side_f32(side + 2)))
+                };
                 // The guided pmf's parts (fallback pmf, q) feed the cell's b statistics.
                 let choice = match (&oracle, &mixture) {
                     (Some(o), _) => o.sample(u_light).map(|(l, p)| (l, p, None)),

@@ -106,7 +106,7 @@ impl Default for GuideSettings {
             // 1.46e-2; kept: 3.2e-2 (its single unstratified fallback sample is the render's noisiest).
             warmup: None,
             discard_warmup: false,
-            warmup_shadow_rays: 4,
+            warmup_shadow_rays: 16,
         }
     }
 }
