@@ -115,12 +115,16 @@ LightChoice guided_sample(GuideRefs gr, SamplerRefs fallback, uint cell, vec3 p,
             if (u < cum.f[base + mid]) hi = mid; else lo = mid + 1u;
         }
         light = lights.u[base + lo];
+        fb = light_pmf(fallback, p, n, light);
     } else {
+        // The fallback's sample carries its pmf: no second traversal of the hierarchy.
         LightChoice c = light_sample(fallback, p, n, min((u - (1.0 - b)) / b, ONE_MINUS_EPSILON));
         if (c.light == MISS) return c;
         light = c.light;
+        fb = c.pmf;
     }
-    return LightChoice(light, guided_pmf_parts(gr, fallback, cell, p, n, light, fb, q));
+    q = guide_q(gr, cell, light);
+    return LightChoice(light, (1.0 - b) * q + b * fb);
 }
 
 void atomic_add_float(uvec2 address, uint index, float value) {

@@ -108,12 +108,14 @@ impl Mixture<'_> {
         let Some(cell) = self.learned() else {
             return self.fallback.sample(ctx, u).map(|(light, pmf)| GuidedChoice { light, pmf, parts: None });
         };
-        let light = if u < 1.0 - self.b {
-            cell.pick((u / (1.0 - self.b)).min(ONE_MINUS_EPSILON))
+        let (light, fb) = if u < 1.0 - self.b {
+            let light = cell.pick((u / (1.0 - self.b)).min(ONE_MINUS_EPSILON));
+            (light, self.fallback.pmf(ctx, light))
         } else {
-            self.fallback.sample(ctx, ((u - (1.0 - self.b)) / self.b).min(ONE_MINUS_EPSILON))?.0
+            // The fallback's sample carries its pmf: no second traversal of the hierarchy.
+            self.fallback.sample(ctx, ((u - (1.0 - self.b)) / self.b).min(ONE_MINUS_EPSILON))?
         };
-        let (fb, q) = (self.fallback.pmf(ctx, light), cell.q(light));
+        let q = cell.q(light);
         Some(GuidedChoice { light, pmf: (1.0 - self.b) * q + self.b * fb, parts: Some((fb, q)) })
     }
 
