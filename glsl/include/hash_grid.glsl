@@ -106,6 +106,11 @@ uint grid_insert(uvec2 keys_address, uint size, uint hash, uint key, uint max_pr
     uint probes = min(max_probe, size);
     for (uint i = 0u; i < probes; ++i) {
         uint s = (start + i) % size;
+        // Read first: most lookups find their cell claimed, and a read costs no atomic. (A stale 0
+        // only sends us to the compare-and-swap; a claimed key never changes.)
+        uint seen = keys.k[s];
+        if (seen == key) return s;
+        if (seen != 0u) continue;
         uint prev = atomicCompSwap(keys.k[s], 0u, key);
         if (prev == 0u || prev == key) return s;
     }

@@ -88,7 +88,11 @@ impl HashGrid {
             None => {
                 self.give_ups.fetch_add(1, Ordering::Relaxed);
             }
-            Some(s) => self.cell_half[s as usize].store(learn_d.half, Ordering::Relaxed),
+            // Written once: stores on every lookup would bounce the line between cores.
+            Some(s) if self.cell_half[s as usize].load(Ordering::Relaxed) != learn_d.half => {
+                self.cell_half[s as usize].store(learn_d.half, Ordering::Relaxed)
+            }
+            Some(_) => {}
         }
         let sample = if self.split {
             let other = Descriptor { half: 1 - half, ..d };

@@ -13,6 +13,13 @@ pub fn insert(keys: &[AtomicU32], hash: u32, key: u32, max_probe: u32) -> Slot {
     let start = hash % len;
     for i in 0..max_probe.min(len) {
         let s = (start + i) % len;
+        // Read first (as grid_insert): most lookups find their cell claimed, and a read takes no
+        // cache line away from the other cores.
+        match keys[s as usize].load(Ordering::Acquire) {
+            k if k == key => return Some(s),
+            0 => {}
+            _ => continue,
+        }
         match keys[s as usize].compare_exchange(0, key, Ordering::AcqRel, Ordering::Acquire) {
             Ok(_) => return Some(s),
             Err(existing) if existing == key => return Some(s),
