@@ -208,9 +208,12 @@ struct GuideArgs {
     /// Linear-probing bound; a lookup that finds no slot within it uses the fallback (counted).
     #[arg(long, default_value_t = GuideSettings::default().max_probe)]
     guide_probe: u32,
-    /// Quantize without jitter (shows the cell boundaries that jitter turns into noise).
+    /// Jitter each position in its tangent plane by up to a cell before quantizing, on learning
+    /// and on sampling (the talk's stochastic interpolation: cell boundaries become noise). Off by
+    /// default: the estimate is unbiased either way, and jitter spreads each cell's learning over
+    /// twice its width (measured: 10–15% more error on the maze, none gained elsewhere)
     #[arg(long)]
-    guide_no_jitter: bool,
+    guide_jitter: bool,
     /// Make the quantized normal part of a cell's descriptor.
     #[arg(long)]
     guide_normal: bool,
@@ -252,7 +255,7 @@ impl GuideArgs {
             k: self.guide_k,
             max_probe: self.guide_probe,
             b: self.guide_b,
-            jitter: !self.guide_no_jitter,
+            jitter: self.guide_jitter,
             normal: self.guide_normal,
             direction: self.guide_direction,
             layer: self.guide_layer,

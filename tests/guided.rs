@@ -190,18 +190,26 @@ fn learning_moves_pmf_mass_off_occluded_lights() {
 /// cdf and cdf-hierarchy converge to hierarchy's image (mean within 1%, 8×8 blocks within their
 /// error bars) on the CPU twin; spp are chosen per scene so the means are precise to ~0.3%.
 fn unbiased_on(name: &str, width: u32, height: u32, spp: u32) {
-    unbiased_on_with(name, width, height, spp, true)
+    unbiased_on_with(name, width, height, spp, true, 1)
 }
 
 /// As [`unbiased_on`], with the pixels split into halves (low-discrepancy numbers) or not
 /// (independent numbers).
-fn unbiased_on_with(name: &str, width: u32, height: u32, spp: u32, split: bool) {
+/// `seeds` independent renders (each learning from scratch) of `spp / seeds` samples, averaged:
+/// guided estimates are heavy-tailed at low spp (a light a cell has not learned costs 1 / (b·p_fb)
+/// when it is found), so one render's mean strays further than its own variance estimate says.
+fn unbiased_on_with(name: &str, width: u32, height: u32, spp: u32, split: bool, seeds: u32) {
     let (scene, camera) = builtin(name);
     let arrays = SceneArrays::build(&scene).unwrap();
     let render = |sampler| {
-        let mut s = settings(width, height, spp, sampler);
-        s.guide.split = split;
-        render_cpu(&arrays, &camera, &s, |_, _| {}).unwrap().0
+        let renders: Vec<_> = (0..seeds)
+            .map(|seed| {
+                let mut s = PtSettings { seed: 11 + seed, ..settings(width, height, spp / seeds, sampler) };
+                s.guide.split = split;
+                render_cpu(&arrays, &camera, &s, |_, _| {}).unwrap().0
+            })
+            .collect();
+        average(&renders)
     };
     let reference = render(SamplerKind::Hierarchy);
     let m_ref = common::image_mean(&reference);
@@ -216,6 +224,20 @@ fn unbiased_on_with(name: &str, width: u32, height: u32, spp: u32, split: bool) 
     }
 }
 
+/// The mean of independent renders, with the variance of that mean.
+fn average(renders: &[shadowguide::render::PtImage]) -> shadowguide::render::PtImage {
+    let n = renders.len() as f32;
+    let mut out = renders[0].clone();
+    for (i, (m, v)) in out.mean.iter_mut().zip(out.variance_of_mean.iter_mut()).enumerate() {
+        for c in 0..3 {
+            m[c] = renders.iter().map(|r| r.mean[i][c]).sum::<f32>() / n;
+            v[c] = renders.iter().map(|r| r.variance_of_mean[i][c]).sum::<f32>() / (n * n);
+        }
+    }
+    out.spp = renders.iter().map(|r| r.spp).sum();
+    out
+}
+
 #[test]
 fn guided_samplers_are_unbiased_on_the_maze() {
     unbiased_on("maze", 48, 32, 512);
@@ -228,7 +250,8 @@ fn guided_samplers_are_unbiased_on_the_street() {
 
 #[test]
 fn guided_samplers_without_the_split_are_unbiased_on_the_street() {
-    unbiased_on_with("street", 48, 32, 128, false);
+    // Independent numbers: noisier than the split's, so eight runs of 64 spp.
+    unbiased_on_with("street", 48, 32, 512, false, 8);
 }
 
 #[test]
@@ -241,6 +264,8 @@ fn gpu_and_cpu_guided_renders_agree() {
     // Small cells, and every candidate b allowed: many cells, each choosing its own b.
     s.guide.pixels_per_cell = 12.0;
     s.guide.b = 0.05;
+    // With the jitter (off by default), so that both sides render with it too.
+    s.guide.jitter = true;
     let (gpu, stats) = tracer.render(&gpu_scene, &camera, &s, false, |_, _| {}).unwrap();
     let (cpu, cpu_stats) = render_cpu(&gpu_scene, &camera, &PtSettings { seed: 5, ..s }, |_, _| {}).unwrap();
     let (g, c) = (stats.guide.unwrap(), cpu_stats.guide.unwrap());

@@ -82,16 +82,24 @@ impl Default for GuideSettings {
             // lavapipe); 2^16 cells hold the 10^3–10^4 a 320×200…1080p view used in our runs, and a
             // fuller table counts its give-ups.
             table_size: 1 << 16,
-            k: 16,
+            // k 32 against 16 (16 spp, 16 warm-up shadow rays, no jitter): maze direct 7.3e-3 vs
+            // 8.3e-3, 8 paths of length 4 9.7e-2 vs 1.0e-1, street 0.20 vs 0.24, the rest equal.
+            k: 32,
             max_probe: 16,
             // Measured on the maze, 320×200, 16 spp, direct light, against a 2048-spp reference
-            // (closing notes of the guiding issue). b, the floor of each cell's learned b: 0.3.
+            // (closing notes of the guiding issue). b, the floor of each cell's learned b: 0.2
+            // (with 16 warm-up shadow rays, k 32, no jitter; 0.3 before those): maze direct
+            // 6.3e-3/6.6e-3 (seeds 0, 1) vs 7.3e-3/7.2e-3 at 0.3, 8 paths of length 4 9.2e-2 vs
+            // 9.6e-2 (four seeds), street +1%, Cornell, textured and punctual within 1%.
             // Cells with the split halves (each learns from half the pixels) and learned b:
             // relMSE 5.8e-2 at 16 pixels, 3.8e-2 at 32, 3.3e-2 at 64, 3.2e-2 at 128; at 8 paths of
             // length 4 (160×100) 64 pixels beat both 32 and 128, and the street is best at 64 too.
             // Bigger cells learn faster at low spp and blur the learned visibility.
-            b: 0.3,
-            jitter: true,
+            b: 0.2,
+            // Jitter (±half a cell) against none, with k 32: maze direct 7.9e-3 (±quarter cell
+            // 7.7e-3) vs 7.3e-3; with k 16 the maze, street, textured and punctual scenes all
+            // lose with it, Cornell ties.
+            jitter: false,
             normal: false,
             direction: false,
             layer: false,
