@@ -125,7 +125,7 @@ struct RenderArgs {
     #[arg(long, default_value_t = 64)]
     spp: u32,
     /// Light sampler for next-event estimation.
-    #[arg(long, value_enum, default_value_t = SamplerKind::Hierarchy)]
+    #[arg(long, value_enum, default_value_t = SamplerKind::CdfHierarchy)]
     sampler: SamplerKind,
     /// PNG exposure in stops (the EXR is never scaled).
     #[arg(long, default_value_t = 0.0)]
@@ -143,7 +143,7 @@ struct CompareArgs {
     /// A .gltf or .glb file. Default: the embedded Cornell box.
     scene: Option<PathBuf>,
     /// Samplers to compare, comma-separated.
-    #[arg(long, value_enum, value_delimiter = ',', default_value = "uniform,power,hierarchy")]
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "uniform,power,hierarchy,cdf-hierarchy")]
     samplers: Vec<SamplerKind>,
     /// Sample counts, comma-separated.
     #[arg(long, value_delimiter = ',', default_value = "16,64")]

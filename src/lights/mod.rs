@@ -30,7 +30,9 @@ pub enum SamplerKind {
     /// The talk's method: a learned partial CDF per hashed world-space cell over the lights that
     /// were seen unoccluded from it, mixed with uniform selection (probability b).
     Cdf,
-    /// The partial CDF mixed with the light hierarchy (the talk's MIS of both).
+    /// The partial CDF mixed with the light hierarchy (the talk's MIS of both); the default: it
+    /// measured no worse than `hierarchy` at equal spp on every built-in scene, far better where
+    /// lights are hidden.
     CdfHierarchy,
     /// The limit (CPU backend only, O(lights) per vertex): every light's contribution with shadow
     /// rays to four points of it, sampled in proportion (1% hierarchy floor keeps it unbiased).
