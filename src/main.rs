@@ -211,7 +211,7 @@ struct GuideArgs {
     /// Jitter each position in its tangent plane by up to a cell before quantizing, on learning
     /// and on sampling (the talk's stochastic interpolation: cell boundaries become noise). Off by
     /// default: the estimate is unbiased either way, and jitter spreads each cell's learning over
-    /// twice its width (measured: 10–15% more error on the maze, none gained elsewhere)
+    /// twice its width (measured: 20% more error on the maze, nothing gained elsewhere)
     #[arg(long)]
     guide_jitter: bool,
     /// Make the quantized normal part of a cell's descriptor.
