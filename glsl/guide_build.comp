@@ -17,32 +17,40 @@ void main() {
     GuideUints cdf_keys = GuideUints(gr.cdf_keys);
     GuideUints lights = GuideUints(gr.cell_lights);
     GuideFloatsRW weights = GuideFloatsRW(gr.cell_weights);
+    GuideUints counts = GuideUints(gr.cell_counts);
     GuideUints out_lights = GuideUints(gr.cdf_lights);
     GuideFloatsRW out_cum = GuideFloatsRW(gr.cdf_values);
     uint base = s * gr.k;
     cdf_keys.u[s] = keys.u[s];
     // An unclaimed slot has never had entries: its built CDF is still the empty one it started as.
     if (keys.u[s] == 0u) return;
-    float total = 0.0;
+    float total = 0.0;       // Σ of the entries' means: q_j = mean_j / total
+    float seen = 0.0;        // Σ of their weights: against the dropped weight
+    float weakest_mean = 0.0;
     uint used = 0u;
-    uint weakest = 0u;
+    uint weakest = MISS;
     for (uint j = 0u; j < gr.k; ++j) {
         out_lights.u[base + j] = MISS;
         out_cum.f[base + j] = 0.0;
         if (lights.u[base + j] == MISS) continue;
         float w = weights.f[base + j];
+        float m = guide_entry_mean(w, counts.u[base + j]);
         used += 1u;
-        if (w > 0.0) total += w;
-        if (w < weights.f[base + weakest] || lights.u[base + weakest] == MISS) weakest = j;
+        if (w > 0.0) seen += w;
+        if (m > 0.0) total += m;
+        if (weakest == MISS || m < weakest_mean) {
+            weakest = j;
+            weakest_mean = m;
+        }
     }
     if (total > 0.0 && !isinf(total)) {
         float acc = 0.0;
         uint n = 0u;
         for (uint j = 0u; j < gr.k; ++j) {
             uint l = lights.u[base + j];
-            float w = weights.f[base + j];
-            if (l == MISS || !(w > 0.0)) continue;
-            acc += w / total;
+            float m = guide_entry_mean(weights.f[base + j], counts.u[base + j]);
+            if (l == MISS || !(m > 0.0)) continue;
+            acc += m / total;
             out_lights.u[base + n] = l;
             out_cum.f[base + n] = acc;
             n += 1u;
@@ -51,7 +59,7 @@ void main() {
     }
     // The share of the visible weight the entries hold sets how much the cell trusts them.
     float dropped = GuideFloatsRW(gr.cell_dropped).f[s];
-    float held = total > 0.0 ? total / (total + max(dropped, 0.0)) : 0.0;
+    float held = seen > 0.0 ? seen / (seen + max(dropped, 0.0)) : 0.0;
     float b = max(gr.b, 1.0 - held);
     // A cell that has seen enough samples takes the candidate b ≥ --guide-b with the least second
     // moment (twin: guide::cdf::best_b).
@@ -81,5 +89,6 @@ void main() {
     if (used == gr.k) {
         lights.u[base + weakest] = MISS;
         weights.f[base + weakest] = 0.0;
+        counts.u[base + weakest] = 0u;
     }
 }

@@ -176,8 +176,9 @@ void main() {
         vec3 target = s.position + lp.wi * lp.dist;
         vec3 to_target = target - origin;
         float reach = length(to_target);
-        // What the cell learns if the ray gets through: Φ = cos · L / (p(x) · P(light)).
-        float learn = wi_local.z * luminance(lp.li) / (lp.pdf * choice.pmf);
+        // What the cell learns if the ray gets through: cos · L / p(x), the light's contribution
+        // given that it was drawn (its cell entry keeps the mean over the samples that drew it).
+        float learn = wi_local.z * luminance(lp.li) / lp.pdf;
         // For the cell's b statistics: the light's fallback pmf and q, as shares of its pmf.
         float fb_share = -1.0;
         float q_share = 0.0;
@@ -186,7 +187,8 @@ void main() {
             q_share = q / choice.pmf;
         }
         shadows[first_shadow + k] = ShadowRay(Ray(origin, 0.0, to_target / reach, reach * (1.0 - 1e-4)),
-                                              contribution, choice.light, learn_cell, learn, fb_share, q_share);
+                                              contribution, choice.light, learn_cell, learn, choice.pmf, fb_share, q_share,
+                                              0u, 0u, 0u);
     }
 
     // Continue by BSDF sampling.

@@ -20,8 +20,10 @@ void main() {
         float learn = (visible && s.learn_weight > 0.0 && !isinf(s.learn_weight)) ? s.learn_weight : 0.0;
         if (visible) add += s.contribution;
         if (s.cell == MISS) continue;
-        if (learn > 0.0) guide_learn(g.guide, s.cell, s.light, learn);
-        if (s.fb_share >= 0.0) guide_learn_b(g.guide, s.cell, learn, s.fb_share, s.q_share);
+        // Occluded samples count too: an entry keeps its light's mean contribution, visibility in.
+        guide_learn(g.guide, s.cell, s.light, learn);
+        // Φ = cos · L / (p(x) · P(light)) for the b statistics.
+        if (s.fb_share >= 0.0) guide_learn_b(g.guide, s.cell, learn / s.pmf, s.fb_share, s.q_share);
     }
     if (add != vec3(0.0)) paths[i].radiance += add;
     // One path per pixel per sample: no other invocation touches this pixel's counter now.

@@ -234,11 +234,15 @@ pub struct GpuShadowRay {
     pub light: u32,
     /// The guide cell that learns from this ray, or `MISS`.
     pub cell: u32,
+    /// cos · L / p(x): the light's contribution given that it was drawn (learned if unoccluded).
     pub learn_weight: f32,
+    /// The pmf the light was drawn with.
+    pub pmf: f32,
     /// The sampled light's fallback pmf and q as shares of the pmf it was drawn with, for the
     /// cell's b statistics; `fb_share` < 0: no statistics (no learned sampling cell).
     pub fb_share: f32,
     pub q_share: f32,
+    pub _pad: [u32; 3],
 }
 
 pub const GUIDE_ENABLED: u32 = 1;
@@ -273,6 +277,8 @@ pub struct GpuGuideRefs {
     pub cell_half: [u32; 2],
     /// 2 × `B_STATS` f32: each half's b statistics summed over its cells (`guide_prior.comp`).
     pub b_prior: [u32; 2],
+    /// Per entry: how many samples drew its light from the cell, visible or not.
+    pub cell_counts: [u32; 2],
     pub table_size: u32,
     pub k: u32,
     pub max_probe: u32,
@@ -280,7 +286,7 @@ pub struct GpuGuideRefs {
     pub scale: f32,
     pub lod_factor2: f32,
     pub b: f32,
-    pub _pad: u32,
+    pub _pad: [u32; 3],
 }
 
 pub const FILTER_BOX: u32 = 0;

@@ -346,6 +346,31 @@ fn a_crowded_cell_trusts_its_partial_cdf_less() {
 }
 
 #[test]
+fn a_cell_follows_each_lights_mean_contribution_occluded_samples_included() {
+    use shadowguide::guide::{GridParams, HashGrid};
+    let params = GridParams { jitter: false, ..GridParams::new(Vec3::ZERO, 0.1, 0.8, 100, 16.0) };
+    let mut grid = HashGrid::new(params, 64, 4, 0.25, 8);
+    let (p, n) = (Vec3::new(1.0, 2.0, 3.0), Vec3::Y);
+    let slot = grid.lookup(&GridVertex::new(p, n), [0.5, 0.5], 0).learn.unwrap();
+    // Light 1: ten samples, all seen with contribution 1. Light 2: ten samples, half occluded, the
+    // seen ones with contribution 1, drawn ten times as often as light 3 (one sample, seen at 1):
+    // a sum would give 2 five times light 3's weight; the means give it half.
+    for i in 0..10 {
+        grid.learn(slot, 1, 1.0);
+        grid.learn(slot, 2, if i % 2 == 0 { 1.0 } else { 0.0 });
+    }
+    grid.learn(slot, 3, 1.0);
+    // Light 4 was only ever occluded: it never takes an entry.
+    grid.learn(slot, 4, 0.0);
+    grid.build();
+    let cell = grid.cell(slot);
+    let q = |l: u32| cell.q(l);
+    let (q1, q2, q3) = (q(1), q(2), q(3));
+    assert!((q1 - 0.4).abs() < 1e-6 && (q2 - 0.2).abs() < 1e-6 && (q3 - 0.4).abs() < 1e-6, "{q1} {q2} {q3}");
+    assert_eq!((q(4), cell.len()), (0.0, 3));
+}
+
+#[test]
 fn split_halves_sample_what_the_other_half_learned() {
     use shadowguide::guide::{GridParams, HashGrid};
     let params = GridParams { jitter: false, ..GridParams::new(Vec3::ZERO, 0.1, 0.8, 100, 16.0) };

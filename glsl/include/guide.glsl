@@ -137,21 +137,33 @@ void atomic_add_float(uvec2 address, uint index, float value) {
     }
 }
 
-// Adds `weight` to `light`'s entry of `cell`, inserting the light if a slot is free. The light is
+// An entry's mean contribution: what its q is proportional to (twin: guide::cdf::entry_mean).
+float guide_entry_mean(float weight, uint count) {
+    return count > 0u && weight > 0.0 ? weight / float(count) : 0.0;
+}
+
+// One sample of `light` from `cell`: counts it in the light's entry and adds `weight` (its
+// contribution given the light, 0 when occluded), inserting the light if it was seen and a slot is
+// free; the entry's mean, weight / count, is what the cell's q follows. The light is
 // looked for everywhere first: eviction leaves holes before existing entries, and claiming the
 // first hole would otherwise duplicate a light that sits further on.
 void guide_learn(GuideRefs gr, uint cell, uint light, float weight) {
     GuideUints lights = GuideUints(gr.cell_lights);
+    GuideUints counts = GuideUints(gr.cell_counts);
     uint base = cell * gr.k;
     for (uint j = 0u; j < gr.k; ++j) {
         if (lights.u[base + j] == light) {
-            atomic_add_float(gr.cell_weights, base + j, weight);
+            atomicAdd(counts.u[base + j], 1u);
+            if (weight > 0.0) atomic_add_float(gr.cell_weights, base + j, weight);
             return;
         }
     }
+    // Only a visible sample brings a light in.
+    if (!(weight > 0.0)) return;
     for (uint j = 0u; j < gr.k; ++j) {
         uint prev = atomicCompSwap(lights.u[base + j], MISS, light);
         if (prev == MISS || prev == light) {
+            atomicAdd(counts.u[base + j], 1u);
             atomic_add_float(gr.cell_weights, base + j, weight);
             return;
         }

@@ -176,9 +176,13 @@ struct ShadowRay {
     vec3 contribution;  // added to the path's radiance when unoccluded; zero: no ray
     uint light;
     uint cell;           // guide cell that learns from this ray (MISS: none)
-    float learn_weight;  // cos · L / (p(x) · P(light)) when unoccluded
+    float learn_weight;  // cos · L / p(x): the light's contribution given it was drawn, if unoccluded
+    float pmf;           // P(light): the pmf it was drawn with
     float fb_share;      // the light's fallback pmf / its pmf, for the b statistics; < 0: none
     float q_share;       // its q / its pmf
+    uint _pad0;
+    uint _pad1;
+    uint _pad2;
 };
 
 const uint GUIDE_ENABLED = 1u;
@@ -214,6 +218,7 @@ struct GuideRefs {
     uvec2 b_stats;       // per cell: GUIDE_B_STATS sums from which it learns its b
     uvec2 cell_half;     // per cell: the half of the pixels that learns it (0 when not split)
     uvec2 b_prior;       // 2 × GUIDE_B_STATS: each half's b statistics summed over its cells
+    uvec2 cell_counts;   // per entry: how many samples drew its light from the cell, seen or not
     uint table_size;
     uint k;
     uint max_probe;
@@ -221,7 +226,9 @@ struct GuideRefs {
     float scale;
     float lod_factor2;
     float b;
-    uint _pad;
+    uint _pad0;
+    uint _pad1;
+    uint _pad2;
 };
 
 const uint FILTER_BOX = 0u;

@@ -51,6 +51,17 @@ impl CellCdf<'_> {
     }
 }
 
+/// An entry's mean contribution, weight / count: what its q is proportional to. The mean rather
+/// than the sum Σ c / (p(x)·P(light)): a sum's rare terms with a small P(light) make it noisy
+/// (measured on the maze: 5% more error at 16 spp). Twin: `guide_entry_mean`.
+pub fn entry_mean(weight: f32, count: u32) -> f32 {
+    if count > 0 && weight > 0.0 {
+        weight / count as f32
+    } else {
+        0.0
+    }
+}
+
 /// Builds cell `lights`/`weights` into (lights, cumulative) with q_i = w_i / Σw: used entries
 /// first, in slot order. Returns false when the cell has no weight.
 pub fn build_cell(lights: &[u32], weights: &[f32], out_lights: &mut [u32], out_cumulative: &mut [f32]) -> bool {

@@ -4,7 +4,7 @@
 
 use std::sync::atomic::{AtomicU32, AtomicU64, Ordering};
 
-use super::cdf::{b_moment, best_b, build_cell, CellCdf, Mixture, B_CANDIDATES, B_PRIOR_SAMPLES, B_STATS};
+use super::cdf::{b_moment, best_b, build_cell, entry_mean, CellCdf, Mixture, B_CANDIDATES, B_PRIOR_SAMPLES, B_STATS};
 use super::descriptor::{descriptor, hash, hash2, Descriptor, GridParams, GridVertex};
 use super::table;
 use crate::layout::MISS;
@@ -33,6 +33,8 @@ pub struct HashGrid {
     cell_lights: Vec<AtomicU32>,
     /// f32 bits, added to by compare-and-swap as on the GPU.
     cell_weights: Vec<AtomicU32>,
+    /// Per entry: the samples that drew its light from the cell, visible or not.
+    cell_counts: Vec<AtomicU32>,
     cdf_keys: Vec<u32>,
     cdf_lights: Vec<u32>,
     cdf_values: Vec<f32>,
@@ -65,6 +67,7 @@ impl HashGrid {
             keys: atomics(slots, 0),
             cell_lights: atomics(entries, MISS),
             cell_weights: atomics(entries, 0),
+            cell_counts: atomics(entries, 0),
             cdf_keys: vec![0; slots],
             cdf_lights: vec![MISS; entries],
             cdf_values: vec![0.0; entries],
@@ -115,13 +118,24 @@ impl HashGrid {
         Mixture { cell: sample.map(|s| self.cell(s)), fallback, b }
     }
 
-    /// Adds `weight` to `light`'s entry of cell `slot`, inserting the light if an entry is free.
-    /// The light is looked for everywhere first: eviction leaves holes before existing entries.
+    /// One sample of `light` from cell `slot`: counts it in the light's entry and adds `weight` (its
+    /// contribution given the light, 0 when occluded), inserting the light if it was seen and an
+    /// entry is free. The light is looked for everywhere first: eviction leaves holes before
+    /// existing entries.
     pub fn learn(&self, slot: u32, light: u32, weight: f32) {
         let base = slot as usize * self.k;
-        let add = |j: usize| add_f32(&self.cell_weights[base + j], weight);
+        let add = |j: usize| {
+            self.cell_counts[base + j].fetch_add(1, Ordering::Relaxed);
+            if weight > 0.0 {
+                add_f32(&self.cell_weights[base + j], weight);
+            }
+        };
         if let Some(j) = (0..self.k).find(|&j| self.cell_lights[base + j].load(Ordering::Acquire) == light) {
             add(j);
+            return;
+        }
+        // Only a visible sample brings a light in.
+        if weight.is_nan() || weight <= 0.0 {
             return;
         }
         for j in 0..self.k {
@@ -187,7 +201,12 @@ impl HashGrid {
             let lights: Vec<u32> = self.cell_lights[r.clone()].iter().map(|a| a.load(Ordering::Relaxed)).collect();
             let weights: Vec<f32> =
                 self.cell_weights[r.clone()].iter().map(|a| f32::from_bits(a.load(Ordering::Relaxed))).collect();
-            build_cell(&lights, &weights, &mut self.cdf_lights[r.clone()], &mut self.cdf_values[r.clone()]);
+            let means: Vec<f32> = weights
+                .iter()
+                .zip(&self.cell_counts[r.clone()])
+                .map(|(&w, c)| entry_mean(w, c.load(Ordering::Relaxed)))
+                .collect();
+            build_cell(&lights, &means, &mut self.cdf_lights[r.clone()], &mut self.cdf_values[r.clone()]);
             // The share of the visible weight the entries hold sets how much the cell trusts them.
             let total: f32 = lights.iter().zip(&weights).filter(|(&l, &w)| l != MISS && w > 0.0).map(|(_, &w)| w).sum();
             let dropped = f32::from_bits(self.cell_dropped[s].load(Ordering::Relaxed)).max(0.0);
@@ -199,9 +218,11 @@ impl HashGrid {
                 None => self.b.max(1.0 - held),
             };
             if lights.iter().all(|&l| l != MISS) {
-                let weakest = (0..k).min_by(|&a, &b| weights[a].total_cmp(&weights[b])).unwrap();
+                // The first of the smallest means (as guide_build).
+                let weakest = (0..k).fold(0, |w, j| if means[j] < means[w] { j } else { w });
                 self.cell_lights[s * k + weakest].store(MISS, Ordering::Relaxed);
                 self.cell_weights[s * k + weakest].store(0, Ordering::Relaxed);
+                self.cell_counts[s * k + weakest].store(0, Ordering::Relaxed);
             }
         }
     }

@@ -368,18 +368,18 @@ impl Tracer<'_> {
                 let contribution = beta * f * wi_local.z * lp.li * weight / (pdf_light * k_count as f32);
                 let origin = offset_origin(surf.position, ng, lp.wi);
                 let visible = !self.occluded(origin, surf.position + lp.wi * lp.dist);
-                // Φ = cos · L / (p(x) · P(light)): what the cell learns from a visible sample.
-                let learn = wi_local.z * crate::bsdf::luminance(lp.li) / (lp.pdf * pmf);
+                // cos · L / p(x), the light's contribution given that it was drawn: what the cell's
+                // entry averages (0 when occluded).
+                let learn = wi_local.z * crate::bsdf::luminance(lp.li) / lp.pdf;
                 let learn = if visible && learn > 0.0 && learn.is_finite() { learn } else { 0.0 };
                 if visible {
                     radiance += contribution;
                 }
                 if let (Some(g), Some(slot)) = (self.grid, cell.and_then(|c| c.learn)) {
-                    if learn > 0.0 {
-                        g.learn(slot, light, learn);
-                    }
+                    g.learn(slot, light, learn);
+                    // Φ = cos · L / (p(x) · P(light)) for the b statistics.
                     if let Some((fb, q)) = parts.filter(|_| g.learn_b) {
-                        g.learn_b_stats(slot, learn, fb / pmf, q / pmf);
+                        g.learn_b_stats(slot, learn / pmf, fb / pmf, q / pmf);
                     }
                 }
             }

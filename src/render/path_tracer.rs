@@ -311,6 +311,7 @@ impl GuideBuffers {
         let cdf_keys = Buffer::zeroed(ctx, "guide sampling keys", slots * 4)?;
         let cell_lights = Buffer::filled(ctx, "guide cell lights", entries * 4, MISS)?;
         let cell_weights = Buffer::zeroed(ctx, "guide cell weights", entries * 4)?;
+        let cell_counts = Buffer::zeroed(ctx, "guide cell sample counts", entries * 4)?;
         let cdf_lights = Buffer::filled(ctx, "guide cdf lights", entries * 4, MISS)?;
         let cdf_values = Buffer::zeroed(ctx, "guide cdf values", entries * 4)?;
         let counters = Buffer::zeroed(ctx, "guide counters", 16)?;
@@ -342,6 +343,7 @@ impl GuideBuffers {
             b_stats: a(&b_stats),
             cell_half: a(&cell_half),
             b_prior: a(&b_prior),
+            cell_counts: a(&cell_counts),
             table_size: g.table_size,
             k: g.k,
             max_probe: g.max_probe,
@@ -349,7 +351,7 @@ impl GuideBuffers {
             scale: grid.scale,
             lod_factor2: grid.lod_factor2,
             b: g.b,
-            _pad: 0,
+            _pad: [0; 3],
         };
         Ok(Self {
             keys,
@@ -365,6 +367,7 @@ impl GuideBuffers {
                 b_stats,
                 cell_half,
                 b_prior,
+                cell_counts,
             ],
             refs,
         })
