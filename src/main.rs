@@ -242,8 +242,8 @@ struct GuideArgs {
     /// Leave the warm-up samples out of the image (by default they are kept: they are unbiased).
     #[arg(long)]
     guide_discard_warmup: bool,
-    /// Shadow rays per vertex in the warm-up iterations (at least --shadow-rays): more for the
-    /// first CDFs to learn from.
+    /// Shadow rays per vertex in the warm-up iterations (at least --shadow-rays, at most the
+    /// scene's number of lights): more for the first CDFs to learn from.
     #[arg(long, default_value_t = GuideSettings::default().warmup_shadow_rays)]
     guide_warmup_shadow_rays: u32,
 }

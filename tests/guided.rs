@@ -405,10 +405,16 @@ fn warm_up_samples_are_kept_or_discarded_as_asked() {
         assert_eq!((gpu.spp, cpu.spp), (expected, expected), "discard {discard}");
         assert!(gpu.mean.iter().any(|p| p[0] > 0.0) && cpu.mean.iter().any(|p| p[0] > 0.0));
     }
-    // The warm-up traces its own number of shadow rays: 2 warm-up iterations at 4 and 3 at 1 per
-    // vertex trace (8 + 3) / (2 + 3) = 2.2 times the rays of 5 iterations at 1.
+    // The warm-up traces its own number of shadow rays, but no more per vertex than there are
+    // lights: the box has two, so 2 warm-up iterations at 4 (capped to 2) and 3 at 1 per vertex
+    // trace (4 + 3) / (2 + 3) = 1.4 times the rays of 5 iterations at 1.
     let mut s = settings(16, 12, 5, SamplerKind::CdfHierarchy);
     s.guide.warmup = Some(2);
+    assert_eq!(gpu_scene.light_count(), 2);
+    let four_rays = PtSettings { guide: GuideSettings { warmup_shadow_rays: 4, ..s.guide }, ..s };
+    assert_eq!(four_rays.for_scene(2).guide.warmup_shadow_rays, 2);
+    assert_eq!(four_rays.for_scene(1000).guide.warmup_shadow_rays, 4);
+    assert_eq!(PtSettings { shadow_rays: 3, ..four_rays }.for_scene(1).guide.warmup_shadow_rays, 3);
     let rays = |s: &PtSettings| {
         let gpu = tracer.render(&gpu_scene, &camera, s, false, |_, _| {}).unwrap().0.shadow_rays;
         let cpu = render_cpu(&gpu_scene, &camera, s, |_, _| {}).unwrap().0.shadow_rays;
@@ -418,7 +424,7 @@ fn warm_up_samples_are_kept_or_discarded_as_asked() {
     let four = rays(&PtSettings { guide: GuideSettings { warmup_shadow_rays: 4, ..s.guide }, ..s });
     eprintln!("shadow rays (GPU, CPU): {one:?} with 1 in the warm-up, {four:?} with 4");
     for ratio in [four.0 / one.0, four.1 / one.1] {
-        assert!((ratio - 2.2).abs() < 0.15, "warm-up shadow rays: ratio {ratio}");
+        assert!((ratio - 1.4).abs() < 0.1, "warm-up shadow rays: ratio {ratio}");
     }
     // The warm-up never traces fewer rays than the rest of the render.
     let n = s.guide.warmup_shadow_rays + 2;

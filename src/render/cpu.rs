@@ -458,6 +458,7 @@ pub fn render_cpu_with_grid(
     mut progress: impl FnMut(u32, u32),
 ) -> Result<(PtImage, PtStats)> {
     settings.check()?;
+    let settings = &settings.for_scene(arrays.light_count());
     let guided = settings.sampler.is_guided();
     anyhow::ensure!(guided == grid.is_some(), "a guided sampler needs a grid, and only a guided one");
     let cam = camera_to_gpu(camera, settings.width, settings.height);
