@@ -1,11 +1,13 @@
 // For the tests against src/guide: the descriptor, slot and key of a batch of vertices (mode 0),
-// or concurrent inserts of a batch of keys into a table (mode 1), or the learned-b constants (mode 2).
+// or concurrent inserts of a batch of keys into a table (mode 1), or the learned-b constants (mode 2),
+// or concurrent light samples learned into cells (mode 3).
 #version 460
 #extension GL_GOOGLE_include_directive : require
 
 #include "common.glsl"
 #include "layout.glsl"
 #include "hash_grid.glsl"
+#include "guide.glsl"
 
 struct GuideQuery {
     vec3 p;
@@ -28,14 +30,22 @@ layout(push_constant) uniform Push {
     uint flags;  // 1: jitter, 2: normals, 4: directions, 8: layers
     uint count;
     uint mode;
-    uvec2 keys;  // mode 1: the table
+    uvec2 keys;  // mode 1: the table; mode 3: a buffer holding the GuideRefs
     uint table_size;
     uint max_probe;
 } pc;
 
+layout(buffer_reference, std430, buffer_reference_align = 8) readonly buffer GuideRefsBuffer { GuideRefs refs; };
+
 void main() {
     uint i = flat_invocation();
     if (i >= pc.count) return;
+    if (pc.mode == 3u) {
+        // One light sample per invocation: queries[i].p = (cell bits, light bits, weight).
+        GuideRefs gr = GuideRefsBuffer(pc.keys).refs;
+        guide_learn(gr, floatBitsToUint(queries[i].p.x), floatBitsToUint(queries[i].p.y), queries[i].p.z);
+        return;
+    }
     if (pc.mode == 2u) {  // the learned-b constants, for comparison with guide::cdf
         if (i < GUIDE_B_CANDIDATE_COUNT) outs[i] = uvec4(floatBitsToUint(GUIDE_B_CANDIDATES[i]), GUIDE_B_STATS,
                                                          floatBitsToUint(GUIDE_B_MIN_SAMPLES), 0u);

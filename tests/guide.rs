@@ -1,5 +1,5 @@
 //! The hash grid of src/guide against its GLSL twin (guide_probe.comp): descriptors, slots and
-//! keys bit for bit, and the lock-free insert under concurrency.
+//! keys bit for bit, the lock-free insert under concurrency, and learning (counts and weights).
 
 mod common;
 
@@ -252,5 +252,84 @@ fn a_full_table_gives_up_cleanly_and_counts() {
     let cpu_table: Vec<std::sync::atomic::AtomicU32> = (0..size).map(|_| 0.into()).collect();
     let cpu_give_ups = pairs.iter().filter(|&&(h, k)| guide::table::insert(&cpu_table, h, k, size).is_none()).count();
     assert_eq!(cpu_give_ups as u32, 3000 - size);
+    common::assert_validation_clean(&ctx);
+}
+
+/// `guide_learn` on the GPU, many invocations at once, against `HashGrid::learn`: the same entries,
+/// counts and (integer, hence exact) weight sums. The first batch brings every light into its cell
+/// with one visible sample, so that the second batch's order cannot matter; lights the second batch
+/// only ever sees occluded must not enter.
+#[test]
+fn gpu_learning_counts_and_sums_like_the_cpu_twin() {
+    use shadowguide::layout::{split_address, GpuGuideRefs, GUIDE_FULL_DROPS, MISS};
+    let ctx = common::gpu();
+    let probe = Probe::new(&ctx);
+    let (cells, k) = (8u32, 32u32);
+    let mut rng = Rng::seed(5, 6, 7);
+    let sample = |cell: u32, light: u32, weight: f32| Query {
+        p: [f32::from_bits(cell), f32::from_bits(light), weight],
+        ..Default::default()
+    };
+    // Per cell 20 seen lights and 4 that are only ever occluded (ids 100 +).
+    let mut first = Vec::new();
+    let mut second = Vec::new();
+    for cell in 0..cells {
+        for l in 0..20 {
+            first.push(sample(cell, cell * 1000 + l, 1.0));
+        }
+        for _ in 0..600 {
+            let l = (rng.next_f32() * 24.0) as u32;
+            let (light, weight) = if l < 20 {
+                (cell * 1000 + l, (rng.next_f32() * 3.0) as u32 as f32)
+            } else {
+                (cell * 1000 + 100 + l, 0.0)
+            };
+            second.push(sample(cell, light, weight));
+        }
+    }
+    let entries = (cells * k) as u64;
+    let lights = Buffer::filled(&ctx, "cell lights", entries * 4, MISS).unwrap();
+    let weights = Buffer::zeroed(&ctx, "cell weights", entries * 4).unwrap();
+    let counts = Buffer::zeroed(&ctx, "cell counts", entries * 4).unwrap();
+    let counters = Buffer::zeroed(&ctx, "counters", 16).unwrap();
+    let dropped = Buffer::zeroed(&ctx, "dropped", cells as u64 * 4).unwrap();
+    let refs = GpuGuideRefs {
+        cell_lights: split_address(lights.address()),
+        cell_weights: split_address(weights.address()),
+        cell_counts: split_address(counts.address()),
+        counters: split_address(counters.address()),
+        cell_dropped: split_address(dropped.address()),
+        table_size: cells,
+        k,
+        ..Default::default()
+    };
+    let refs_buffer = Buffer::from_slice(&ctx, "guide refs", &[refs]).unwrap();
+    let push = ProbePush { mode: 3, keys: split_address(refs_buffer.address()), ..Default::default() };
+    probe.run(&first, push);
+    probe.run(&second, push);
+
+    let params = GridParams::new(Vec3::ZERO, 0.1, 0.8, 100, 16.0);
+    let grid = guide::HashGrid::new(params, cells, k, 0.2, 8);
+    for q in first.iter().chain(&second) {
+        grid.learn(q.p[0].to_bits(), q.p[1].to_bits(), q.p[2]);
+    }
+    let (gl, gw, gc): (Vec<u32>, Vec<f32>, Vec<u32>) = (
+        lights.read(&ctx, entries as usize).unwrap(),
+        weights.read(&ctx, entries as usize).unwrap(),
+        counts.read(&ctx, entries as usize).unwrap(),
+    );
+    for cell in 0..cells {
+        let r = (cell * k) as usize..((cell + 1) * k) as usize;
+        let mut gpu: Vec<(u32, u32, u32)> =
+            r.filter(|&e| gl[e] != MISS).map(|e| (gl[e], gw[e].to_bits(), gc[e])).collect();
+        let mut cpu: Vec<(u32, u32, u32)> = grid.entries(cell).iter().map(|&(l, w, c)| (l, w.to_bits(), c)).collect();
+        gpu.sort();
+        cpu.sort();
+        assert_eq!(cpu.len(), 20, "cell {cell}: only seen lights take entries");
+        assert_eq!(gpu, cpu, "cell {cell}");
+        let samples: u32 = cpu.iter().map(|e| e.2).sum();
+        assert!(samples > 500, "cell {cell}: the occluded samples of its lights are counted too");
+    }
+    assert_eq!(counters.read::<u32>(&ctx, 4).unwrap()[GUIDE_FULL_DROPS], 0);
     common::assert_validation_clean(&ctx);
 }

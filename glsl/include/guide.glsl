@@ -1,8 +1,9 @@
 // The talk's light sampling (slide 6): per hash-grid cell, a partial CDF over the lights that
 // reached it, mixed with the fallback sampler (uniform or hierarchy) with probability b:
 //   p_i = (1 - b) q_i + b p_fb(i) for i in the cell, b p_fb(i) otherwise.
-// Learning (slide 7) adds cos · L / (p(x) · P(i)) of every unoccluded shadow ray to its light's
-// entry in the cell. Twin of src/guide/cdf.rs and src/render/cpu.rs.
+// Learning (slide 7): every shadow ray counts a sample of its light in the cell and, when
+// unoccluded, adds cos · L / p(x); q_i follows each entry's mean. Twin of src/guide/cdf.rs,
+// src/guide/grid.rs and src/render/cpu.rs.
 #ifndef GUIDE_GLSL
 #define GUIDE_GLSL
 

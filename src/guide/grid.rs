@@ -106,6 +106,19 @@ impl HashGrid {
         CellRef { learn, sample: sample.filter(|&s| self.cdf_lights[s as usize * self.k] != MISS) }
     }
 
+    /// The learning entries of a cell in use, as (light, summed weight, sample count).
+    pub fn entries(&self, slot: u32) -> Vec<(u32, f32, u32)> {
+        let base = slot as usize * self.k;
+        (base..base + self.k)
+            .filter(|&e| self.cell_lights[e].load(Ordering::Relaxed) != MISS)
+            .map(|e| {
+                let light = self.cell_lights[e].load(Ordering::Relaxed);
+                let weight = f32::from_bits(self.cell_weights[e].load(Ordering::Relaxed));
+                (light, weight, self.cell_counts[e].load(Ordering::Relaxed))
+            })
+            .collect()
+    }
+
     /// The built (sampling) CDF of a cell.
     pub fn cell(&self, slot: u32) -> CellCdf<'_> {
         let r = slot as usize * self.k..(slot as usize + 1) * self.k;
