@@ -84,7 +84,10 @@ impl Default for GuideSettings {
             table_size: 1 << 16,
             // k 32 against 16 (16 spp, 16 warm-up shadow rays, no jitter): maze direct 7.3e-3 vs
             // 8.3e-3, 8 paths of length 4 9.7e-2 vs 1.0e-1, street 0.20 vs 0.24, the rest equal.
-            k: 32,
+            // k 64 against 32 (mean-contribution cells): street 0.17/0.16 vs 0.21/0.20 (its cells
+            // see more than 32 lights; fewer full-cell drops also make its shadow pass faster),
+            // every other scene within 1%; 16 MiB per buffer of entries at 2^16 cells.
+            k: 64,
             max_probe: 16,
             // Measured on the maze, 320×200, 16 spp, direct light, against a 2048-spp reference
             // (closing notes of the guiding issue). b, the floor of each cell's learned b: 0.2
