@@ -86,9 +86,15 @@ void main() {
         if (best != MISS && !isinf(best_moment)) b = GUIDE_B_CANDIDATES[best];
     }
     GuideFloatsRW(gr.cdf_b).f[s] = b;
+    // Evict the weakest entry of a full cell by moving the last one into it: the entries stay
+    // packed, so learning's search ends at the first free entry.
     if (used == gr.k) {
-        lights.u[base + weakest] = MISS;
-        weights.f[base + weakest] = 0.0;
-        counts.u[base + weakest] = 0u;
+        uint last = base + gr.k - 1u;
+        lights.u[base + weakest] = lights.u[last];
+        weights.f[base + weakest] = weights.f[last];
+        counts.u[base + weakest] = counts.u[last];
+        lights.u[last] = MISS;
+        weights.f[last] = 0.0;
+        counts.u[last] = 0u;
     }
 }

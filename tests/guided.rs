@@ -371,6 +371,29 @@ fn a_cell_follows_each_lights_mean_contribution_occluded_samples_included() {
 }
 
 #[test]
+fn eviction_keeps_a_full_cells_entries_packed_and_unique() {
+    use shadowguide::guide::{GridParams, HashGrid};
+    let params = GridParams { jitter: false, ..GridParams::new(Vec3::ZERO, 0.1, 0.8, 100, 16.0) };
+    let mut grid = HashGrid::new(params, 64, 4, 0.25, 8);
+    let slot = grid.lookup(&GridVertex::new(Vec3::ONE, Vec3::Y), [0.5, 0.5], 0).learn.unwrap();
+    // Lights 1..4 with means 4, 1, 3, 2: the build evicts light 2 (the second entry).
+    for (light, mean) in [(1, 4.0), (2, 1.0), (3, 3.0), (4, 2.0)] {
+        grid.learn(slot, light, mean);
+    }
+    grid.build();
+    let lights = |g: &HashGrid| g.entries(slot).iter().map(|e| e.0).collect::<Vec<_>>();
+    assert_eq!(lights(&grid), vec![1, 4, 3], "the last entry fills the evicted one");
+    // Light 4 sits before the free entry now: learning finds it instead of adding it twice, and
+    // an occluded sample of an absent light neither enters nor counts as dropped.
+    grid.learn(slot, 4, 2.0);
+    grid.learn(slot, 9, 0.0);
+    assert_eq!(grid.entries(slot).iter().find(|e| e.0 == 4).map(|e| e.2), Some(2));
+    assert_eq!((lights(&grid), grid.full_drops()), (vec![1, 4, 3], 0));
+    grid.learn(slot, 5, 1.0);
+    assert_eq!(lights(&grid), vec![1, 4, 3, 5]);
+}
+
+#[test]
 fn split_halves_sample_what_the_other_half_learned() {
     use shadowguide::guide::{GridParams, HashGrid};
     let params = GridParams { jitter: false, ..GridParams::new(Vec3::ZERO, 0.1, 0.8, 100, 16.0) };

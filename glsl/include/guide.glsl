@@ -145,23 +145,23 @@ float guide_entry_mean(float weight, uint count) {
 
 // One sample of `light` from `cell`: counts it in the light's entry and adds `weight` (its
 // contribution given the light, 0 when occluded), inserting the light if it was seen and a slot is
-// free; the entry's mean, weight / count, is what the cell's q follows. The light is
-// looked for everywhere first: eviction leaves holes before existing entries, and claiming the
-// first hole would otherwise duplicate a light that sits further on.
+// free; the entry's mean, weight / count, is what the cell's q follows. Entries stay packed
+// (inserts take the first free one, guide_build fills an evicted entry with the last), so the first
+// free entry ends the search. Twin: HashGrid::learn.
 void guide_learn(GuideRefs gr, uint cell, uint light, float weight) {
     GuideUints lights = GuideUints(gr.cell_lights);
     GuideUints counts = GuideUints(gr.cell_counts);
     uint base = cell * gr.k;
     for (uint j = 0u; j < gr.k; ++j) {
-        if (lights.u[base + j] == light) {
+        uint seen = lights.u[base + j];
+        if (seen == light) {
             atomicAdd(counts.u[base + j], 1u);
             if (weight > 0.0) atomic_add_float(gr.cell_weights, base + j, weight);
             return;
         }
-    }
-    // Only a visible sample brings a light in.
-    if (!(weight > 0.0)) return;
-    for (uint j = 0u; j < gr.k; ++j) {
+        if (seen != MISS) continue;
+        // The light is not in the cell: only a visible sample brings it in.
+        if (!(weight > 0.0)) return;
         uint prev = atomicCompSwap(lights.u[base + j], MISS, light);
         if (prev == MISS || prev == light) {
             atomicAdd(counts.u[base + j], 1u);
@@ -169,6 +169,8 @@ void guide_learn(GuideRefs gr, uint cell, uint light, float weight) {
             return;
         }
     }
+    // A full cell: what it cannot hold of the visible weight it saw raises its b.
+    if (!(weight > 0.0)) return;
     atomicAdd(GuideUints(gr.counters).u[GUIDE_FULL_DROPS], 1u);
     atomic_add_float(gr.cell_dropped, cell, weight);
 }

@@ -133,8 +133,8 @@ impl HashGrid {
 
     /// One sample of `light` from cell `slot`: counts it in the light's entry and adds `weight` (its
     /// contribution given the light, 0 when occluded), inserting the light if it was seen and an
-    /// entry is free. The light is looked for everywhere first: eviction leaves holes before
-    /// existing entries.
+    /// entry is free. Entries stay packed (inserts take the first free one, `build` fills an
+    /// evicted entry with the last), so the first free entry ends the search.
     pub fn learn(&self, slot: u32, light: u32, weight: f32) {
         let base = slot as usize * self.k;
         let add = |j: usize| {
@@ -143,22 +143,30 @@ impl HashGrid {
                 add_f32(&self.cell_weights[base + j], weight);
             }
         };
-        if let Some(j) = (0..self.k).find(|&j| self.cell_lights[base + j].load(Ordering::Acquire) == light) {
-            add(j);
-            return;
-        }
-        // Only a visible sample brings a light in.
-        if weight.is_nan() || weight <= 0.0 {
-            return;
-        }
         for j in 0..self.k {
             let entry = &self.cell_lights[base + j];
+            match entry.load(Ordering::Acquire) {
+                l if l == light => {
+                    add(j);
+                    return;
+                }
+                MISS => {}
+                _ => continue,
+            }
+            // The light is not in the cell: only a visible sample brings it in.
+            if weight.is_nan() || weight <= 0.0 {
+                return;
+            }
             match entry.compare_exchange(MISS, light, Ordering::AcqRel, Ordering::Acquire) {
                 Ok(_) => {}
                 Err(existing) if existing == light => {}
                 Err(_) => continue,
             }
             add(j);
+            return;
+        }
+        // A full cell: what it cannot hold of the visible weight it saw raises its b.
+        if weight.is_nan() || weight <= 0.0 {
             return;
         }
         self.full_drops.fetch_add(1, Ordering::Relaxed);
@@ -231,11 +239,16 @@ impl HashGrid {
                 None => self.b.max(1.0 - held),
             };
             if lights.iter().all(|&l| l != MISS) {
-                // The first of the smallest means (as guide_build).
+                // Evict the first of the smallest means (as guide_build) by moving the last entry
+                // into it: the entries stay packed.
                 let weakest = (0..k).fold(0, |w, j| if means[j] < means[w] { j } else { w });
-                self.cell_lights[s * k + weakest].store(MISS, Ordering::Relaxed);
-                self.cell_weights[s * k + weakest].store(0, Ordering::Relaxed);
-                self.cell_counts[s * k + weakest].store(0, Ordering::Relaxed);
+                let (to, from) = (s * k + weakest, s * k + k - 1);
+                for array in [&self.cell_lights, &self.cell_weights, &self.cell_counts] {
+                    array[to].store(array[from].load(Ordering::Relaxed), Ordering::Relaxed);
+                }
+                self.cell_lights[from].store(MISS, Ordering::Relaxed);
+                self.cell_weights[from].store(0, Ordering::Relaxed);
+                self.cell_counts[from].store(0, Ordering::Relaxed);
             }
         }
     }
