@@ -15,7 +15,7 @@ use shadowguide::render::{
 };
 use shadowguide::rng::Rng;
 use shadowguide::scene::{self, Camera, Scene};
-use shadowguide::vk::ShaderLibrary;
+use shadowguide::vk::{Context, ShaderLibrary};
 
 fn settings(width: u32, height: u32, spp: u32, sampler: SamplerKind) -> PtSettings {
     PtSettings {
@@ -36,6 +36,15 @@ fn builtin(name: &str) -> (Scene, Camera) {
     let scene = scene::load_gltf_slice(scene::generate::generate(name).unwrap().as_bytes(), None).unwrap();
     let camera = scene.camera(None).unwrap();
     (scene, camera)
+}
+
+/// A built-in scene uploaded to the test device, with the path tracer that renders it.
+fn on_gpu(name: &str) -> (Context, GpuScene, PathTracer, Camera) {
+    let (scene, camera) = builtin(name);
+    let ctx = common::gpu();
+    let gpu_scene = GpuScene::upload(&ctx, &scene).unwrap();
+    let tracer = PathTracer::new(&ctx, &ShaderLibrary::embedded().unwrap()).unwrap();
+    (ctx, gpu_scene, tracer, camera)
 }
 
 #[test]
@@ -256,10 +265,7 @@ fn guided_samplers_without_the_split_are_unbiased_on_the_street() {
 
 #[test]
 fn gpu_and_cpu_guided_renders_agree() {
-    let (scene, camera) = builtin("maze");
-    let ctx = common::gpu();
-    let gpu_scene = GpuScene::upload(&ctx, &scene).unwrap();
-    let tracer = PathTracer::new(&ctx, &ShaderLibrary::embedded().unwrap()).unwrap();
+    let (ctx, gpu_scene, tracer, camera) = on_gpu("maze");
     let mut s = settings(40, 24, 128, SamplerKind::CdfHierarchy);
     // Small cells, and every candidate b allowed: many cells, each choosing its own b.
     s.guide.pixels_per_cell = 12.0;
@@ -413,10 +419,7 @@ fn split_halves_sample_what_the_other_half_learned() {
 
 #[test]
 fn warm_up_samples_are_kept_or_discarded_as_asked() {
-    let (scene, camera) = builtin("cornell");
-    let ctx = common::gpu();
-    let gpu_scene = GpuScene::upload(&ctx, &scene).unwrap();
-    let tracer = PathTracer::new(&ctx, &ShaderLibrary::embedded().unwrap()).unwrap();
+    let (ctx, gpu_scene, tracer, camera) = on_gpu("cornell");
     for discard in [false, true] {
         let mut s = settings(16, 12, 5, SamplerKind::CdfHierarchy);
         s.guide.warmup = Some(2);
@@ -523,10 +526,7 @@ fn grid_fallback() -> &'static dyn shadowguide::lights::LightSampler {
 
 #[test]
 fn direction_and_layer_parts_split_cells_alike_on_gpu_and_cpu() {
-    let (scene, camera) = builtin("textured");
-    let ctx = common::gpu();
-    let gpu_scene = GpuScene::upload(&ctx, &scene).unwrap();
-    let tracer = PathTracer::new(&ctx, &ShaderLibrary::embedded().unwrap()).unwrap();
+    let (ctx, gpu_scene, tracer, camera) = on_gpu("textured");
     let mut s = settings(40, 24, 4, SamplerKind::CdfHierarchy);
     s.max_depth = 3;
     s.guide.pixels_per_cell = 8.0;

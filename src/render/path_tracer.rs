@@ -70,8 +70,8 @@ pub struct GuideSettings {
     pub warmup: Option<u32>,
     /// Throw the warm-up samples away instead of keeping them (both are unbiased).
     pub discard_warmup: bool,
-    /// Shadow rays per vertex in the warm-up iterations (at least `shadow_rays`): more data for
-    /// the first CDFs.
+    /// Shadow rays per vertex in the warm-up iterations (at least `shadow_rays`, at most the
+    /// scene's lights: see [`PtSettings::for_scene`]): more data for the first CDFs.
     pub warmup_shadow_rays: u32,
 }
 
@@ -117,6 +117,9 @@ impl Default for GuideSettings {
             // 1.46e-2; kept: 3.2e-2 (its single unstratified fallback sample is the render's noisiest).
             warmup: None,
             discard_warmup: false,
+            // 16 against 4 (kept, k 16, per-sample jitter): maze 1.02e-2 vs 1.47e-2, 8 paths of
+            // length 4 0.120 vs 0.151, street +2%; with per-pixel cells 32 gives the maze 8.4e-3
+            // against 16's 9.4e-3 at 40% more time.
             warmup_shadow_rays: 16,
         }
     }
