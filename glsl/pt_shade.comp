@@ -110,9 +110,11 @@ void main() {
         if (pc.depth > 0u && light != MISS) {
             Light l = LightArray(g.scene.lights).l[light];
             float cos_l = abs(dot(s.geometric_normal, wo));
-            // The pmf NEE had at the previous vertex: same cell, same fallback.
+            // The pmf NEE had at the previous vertex: same cell, same fallback; the distance from
+            // the point NEE measures from (the ray started at an offset of it).
+            vec3 from_prev = s.position - path.prev_p;
             float pdf_light = guided_pmf(g.guide, g.light_sampler, path.prev_cell, path.prev_p, path.prev_n, light)
-                            * hit.t * hit.t / (cos_l * l.a.w);
+                            * dot(from_prev, from_prev) / (cos_l * l.a.w);
             weight = power_heuristic(path.prev_bsdf_pdf, float(k_count) * pdf_light);
         }
         path.radiance += path.throughput * le * weight;

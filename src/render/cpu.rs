@@ -297,7 +297,8 @@ impl Tracer<'_> {
                         (None, Some(g)) => g.mixture(prev_cell, self.sampler).pmf(&ctx, light),
                         (None, None) => self.sampler.pmf(&ctx, light),
                     };
-                    let pdf_light = pmf * hit.t * hit.t / (cos_l * l.a[3]);
+                    // The distance from the point NEE measures from (the ray started at an offset).
+                    let pdf_light = pmf * surf.position.distance_squared(prev_p) / (cos_l * l.a[3]);
                     weight = power_heuristic(prev_pdf, k_count as f32 * pdf_light);
                 }
                 radiance += beta * le * weight;

@@ -2,6 +2,8 @@
 //! installed, and procedurally built scenes.
 #![allow(dead_code)]
 
+pub mod furnace;
+
 use glam::{Vec2, Vec3};
 use shadowguide::rng::Rng;
 use shadowguide::scene::{Material, Scene, Triangle, Vertex};
@@ -26,7 +28,7 @@ pub fn assert_validation_clean(ctx: &Context) {
     assert_eq!(problems, 0, "validation messages: {:#?}", ctx.validation().messages());
 }
 
-fn push_triangle(scene: &mut Scene, p: [Vec3; 3], material: u32) {
+pub fn push_triangle(scene: &mut Scene, p: [Vec3; 3], material: u32) {
     let n = (p[1] - p[0]).cross(p[2] - p[0]).normalize_or(Vec3::Z);
     let base = scene.vertices.len() as u32;
     for q in p {
