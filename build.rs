@@ -10,6 +10,9 @@ use std::process::Command;
 
 const GLSLANG: &str = "glslangValidator";
 
+// `// variant NAME: MACRO…` lines: the same parser ShaderLibrary::compile_dir uses.
+include!("src/vk/variants.rs");
+
 fn main() {
     let manifest = PathBuf::from(env::var("CARGO_MANIFEST_DIR").unwrap());
     let out_dir = PathBuf::from(env::var("OUT_DIR").unwrap());
@@ -31,10 +34,22 @@ fn main() {
     let mut failures = Vec::new();
     for shader in &shaders {
         let stem = shader.file_stem().unwrap().to_string_lossy().to_string();
-        let spv = out_dir.join(format!("{stem}.spv"));
-        match compile(shader, &include, &spv) {
-            Ok(()) => writeln!(table, "    ({stem:?}, include_bytes!({:?})),", spv.display()).unwrap(),
-            Err(message) => failures.push(message),
+        let source = fs::read_to_string(shader).unwrap_or_default();
+        let variants = match shader_variants(&source) {
+            Ok(v) => v,
+            Err(e) => {
+                failures.push(format!("{}: {e}", shader.display()));
+                continue;
+            }
+        };
+        let plain = Variant { name: String::new(), defines: Vec::new() };
+        for variant in std::iter::once(&plain).chain(&variants) {
+            let name = if variant.name.is_empty() { stem.clone() } else { format!("{stem}.{}", variant.name) };
+            let spv = out_dir.join(format!("{name}.spv"));
+            match compile(shader, &include, &variant.defines, &spv) {
+                Ok(()) => writeln!(table, "    ({name:?}, include_bytes!({:?})),", spv.display()).unwrap(),
+                Err(message) => failures.push(message),
+            }
         }
     }
     table.push_str("];\n");
@@ -57,10 +72,14 @@ fn sorted_files(dir: &Path, keep: impl Fn(&Path) -> bool) -> Vec<PathBuf> {
     files
 }
 
-fn compile(shader: &Path, include: &Path, spv: &Path) -> Result<(), String> {
+fn compile(shader: &Path, include: &Path, defines: &[(String, Option<String>)], spv: &Path) -> Result<(), String> {
     let output = Command::new(GLSLANG)
         .args(["-V", "--target-env", "vulkan1.2", "-g0"])
         .arg("-I".to_string() + &include.display().to_string())
+        .args(defines.iter().map(|(k, v)| match v {
+            Some(v) => format!("-D{k}={v}"),
+            None => format!("-D{k}"),
+        }))
         .arg(shader)
         .arg("-o")
         .arg(spv)
@@ -82,8 +101,9 @@ fn compile(shader: &Path, include: &Path, spv: &Path) -> Result<(), String> {
     let mut text = String::from_utf8_lossy(&output.stdout).to_string();
     text.push_str(&String::from_utf8_lossy(&output.stderr));
     let errors: Vec<&str> = text.lines().filter(|l| l.contains("ERROR") || l.contains("error")).collect();
+    let with = defines.iter().map(|(k, _)| format!(" -D{k}")).collect::<String>();
     Err(format!(
-        "{} ({}):\n{}",
+        "{}{with} ({}):\n{}",
         shader.display(),
         output.status,
         if errors.is_empty() { text.trim().to_string() } else { errors.join("\n") }

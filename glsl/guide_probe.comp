@@ -1,6 +1,10 @@
 // For the tests against src/guide: the descriptor, slot and key of a batch of vertices (mode 0),
 // or concurrent inserts of a batch of keys into a table (mode 1), or the learned-b constants (mode 2),
 // or concurrent light samples learned into cells (mode 3).
+// Learning (mode 3) with float atomics, and with a CAS loop that gives up after one attempt (so
+// that the give-up counter is tested):
+// variant atomic_float: ATOMIC_FLOAT
+// variant one_attempt: ATOMIC_FLOAT_ATTEMPTS=1u
 #version 460
 #extension GL_GOOGLE_include_directive : require
 

@@ -1,5 +1,7 @@
 // Path tracer, pass 4: the shadow rays of every path (any hit); unoccluded ones add their
 // contribution. One invocation per path, so the K rays of a path never race on its radiance.
+// Float atomics where the device has them (see atomic_add_float in guide.glsl):
+// variant atomic_float: ATOMIC_FLOAT
 #version 460
 #extension GL_GOOGLE_include_directive : require
 

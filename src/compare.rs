@@ -69,7 +69,7 @@ impl Row {
             "paths_per_s": self.paths_per_s,
             "shadow_rays_per_s": self.shadow_rays_per_s,
             "guide": self.guide.map(|g| json!({
-                "give_ups": g.give_ups, "full_drops": g.full_drops, "fill_ratio": g.fill_ratio, "cells": g.cells, "mean_b": g.mean_b,
+                "give_ups": g.give_ups, "full_drops": g.full_drops, "float_give_ups": g.float_give_ups, "fill_ratio": g.fill_ratio, "cells": g.cells, "mean_b": g.mean_b,
             })),
             "exr": self.exr.file_name().map(|n| n.to_string_lossy().to_string()),
         })
@@ -285,13 +285,15 @@ fn table(rows: &[Row], engine: &Engine, spec: &CompareSpec) -> String {
         let g = r.guide.unwrap();
         let _ = writeln!(
             t,
-            "\n{} at {} spp: {} cells ({:.2}% of the table), {} give-ups, {} full-cell drops, mean b {:.3}",
+            "\n{} at {} spp: {} cells ({:.2}% of the table), {} give-ups, {} full-cell drops, \
+             {} lost float additions, mean b {:.3}",
             r.sampler.name(),
             r.spp,
             g.cells,
             100.0 * g.fill_ratio,
             g.give_ups,
             g.full_drops,
+            g.float_give_ups,
             g.mean_b
         );
     }

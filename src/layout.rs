@@ -255,6 +255,8 @@ pub const GUIDE_SPLIT: u32 = 64;
 pub const GUIDE_LEARN_B: u32 = 128;
 pub const GUIDE_GIVE_UPS: usize = 0;
 pub const GUIDE_FULL_DROPS: usize = 1;
+/// Float additions the compare-and-swap loop gave up on (devices without float atomics).
+pub const GUIDE_FLOAT_GIVE_UPS: usize = 2;
 
 /// The hash grid of partial CDFs by device address (`GuideRefs` in layout.glsl).
 #[repr(C)]

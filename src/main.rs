@@ -409,11 +409,12 @@ fn print_guide_stats(stats: &PtStats) {
     if let Some(g) = stats.guide {
         eprintln!(
             "guide: {} cells ({:.2}% of the table), {} lookups gave up, {} visible samples found their cell full, \
-             mean b over the cells {:.3}",
+             {} float additions lost to contention, mean b over the cells {:.3}",
             g.cells,
             100.0 * g.fill_ratio,
             g.give_ups,
             g.full_drops,
+            g.float_give_ups,
             g.mean_b
         );
     }
@@ -579,10 +580,11 @@ fn devices() -> Result<()> {
             d.subgroup_size
         );
         println!(
-            "   timestamps {} ns/tick, {} valid bits; device-local heap {:.1} GiB",
+            "   timestamps {} ns/tick, {} valid bits; device-local heap {:.1} GiB; float atomic add {}",
             d.timestamp_period_ns,
             d.timestamp_valid_bits,
-            d.heap_bytes as f64 / (1u64 << 30) as f64
+            d.heap_bytes as f64 / (1u64 << 30) as f64,
+            if d.float_atomic_add { "yes" } else { "no (a compare-and-swap loop that counts its give-ups)" }
         );
         match &d.unsupported {
             Some(why) => println!("   cannot run shadowguide: {why}"),

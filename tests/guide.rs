@@ -43,9 +43,14 @@ struct Probe {
 
 impl Probe {
     fn new(ctx: &Context) -> Self {
+        Self::variant(ctx, "guide_probe")
+    }
+
+    /// `guide_probe` or one of its `// variant`s (`guide_probe.atomic_float`, …).
+    fn variant(ctx: &Context, name: &str) -> Self {
         let shaders = ShaderLibrary::embedded().unwrap();
         let push = std::mem::size_of::<ProbePush>() as u32;
-        let pipeline = Pipeline::new(ctx, "guide_probe", shaders.get("guide_probe").unwrap(), 4, push).unwrap();
+        let pipeline = Pipeline::new(ctx, name, shaders.get(name).unwrap(), 4, push).unwrap();
         Self { ctx: ctx.clone(), pipeline }
     }
 
@@ -255,22 +260,15 @@ fn a_full_table_gives_up_cleanly_and_counts() {
     common::assert_validation_clean(&ctx);
 }
 
-/// `guide_learn` on the GPU, many invocations at once, against `HashGrid::learn`: the same entries,
-/// counts and (integer, hence exact) weight sums. The first batch brings every light into its cell
-/// with one visible sample, so that the second batch's order cannot matter; lights the second batch
-/// only ever sees occluded must not enter.
-#[test]
-fn gpu_learning_counts_and_sums_like_the_cpu_twin() {
-    use shadowguide::layout::{split_address, GpuGuideRefs, GUIDE_FULL_DROPS, MISS};
-    let ctx = common::gpu();
-    let probe = Probe::new(&ctx);
-    let (cells, k) = (8u32, 32u32);
+/// Light samples for `guide_learn` (mode 3): per cell, one visible sample of each of 20 lights
+/// (so that the second batch's order cannot matter), then 600 of random lights with weights 0, 1
+/// or 2 (integers: every sum is exact in any order), some of 4 lights only ever occluded.
+fn learning_batches(cells: u32) -> (Vec<Query>, Vec<Query>) {
     let mut rng = Rng::seed(5, 6, 7);
     let sample = |cell: u32, light: u32, weight: f32| Query {
         p: [f32::from_bits(cell), f32::from_bits(light), weight],
         ..Default::default()
     };
-    // Per cell 20 seen lights and 4 that are only ever occluded (ids 100 +).
     let mut first = Vec::new();
     let mut second = Vec::new();
     for cell in 0..cells {
@@ -287,12 +285,23 @@ fn gpu_learning_counts_and_sums_like_the_cpu_twin() {
             second.push(sample(cell, light, weight));
         }
     }
+    (first, second)
+}
+
+/// What `guide_learn` left in the cells' entries: per cell, sorted (light, weight, count).
+type LearnedCells = Vec<Vec<(u32, f32, u32)>>;
+
+/// Runs both batches through the probe `variant` on `cells` cells of `k` entries; returns the
+/// learned entries and the guide counters.
+fn learn_on_gpu(ctx: &Context, variant: &str, cells: u32, k: u32, batches: &[&[Query]]) -> (LearnedCells, Vec<u32>) {
+    use shadowguide::layout::{split_address, GpuGuideRefs, MISS};
+    let probe = Probe::variant(ctx, variant);
     let entries = (cells * k) as u64;
-    let lights = Buffer::filled(&ctx, "cell lights", entries * 4, MISS).unwrap();
-    let weights = Buffer::zeroed(&ctx, "cell weights", entries * 4).unwrap();
-    let counts = Buffer::zeroed(&ctx, "cell counts", entries * 4).unwrap();
-    let counters = Buffer::zeroed(&ctx, "counters", 16).unwrap();
-    let dropped = Buffer::zeroed(&ctx, "dropped", cells as u64 * 4).unwrap();
+    let lights = Buffer::filled(ctx, "cell lights", entries * 4, MISS).unwrap();
+    let weights = Buffer::zeroed(ctx, "cell weights", entries * 4).unwrap();
+    let counts = Buffer::zeroed(ctx, "cell counts", entries * 4).unwrap();
+    let counters = Buffer::zeroed(ctx, "counters", 16).unwrap();
+    let dropped = Buffer::zeroed(ctx, "dropped", cells as u64 * 4).unwrap();
     let refs = GpuGuideRefs {
         cell_lights: split_address(lights.address()),
         cell_weights: split_address(weights.address()),
@@ -303,33 +312,97 @@ fn gpu_learning_counts_and_sums_like_the_cpu_twin() {
         k,
         ..Default::default()
     };
-    let refs_buffer = Buffer::from_slice(&ctx, "guide refs", &[refs]).unwrap();
+    let refs_buffer = Buffer::from_slice(ctx, "guide refs", &[refs]).unwrap();
     let push = ProbePush { mode: 3, keys: split_address(refs_buffer.address()), ..Default::default() };
-    probe.run(&first, push);
-    probe.run(&second, push);
-
-    let params = GridParams::new(Vec3::ZERO, 0.1, 0.8, 100, 16.0);
-    let grid = guide::HashGrid::new(params, cells, k, 0.2, 8);
-    for q in first.iter().chain(&second) {
-        grid.learn(q.p[0].to_bits(), q.p[1].to_bits(), q.p[2]);
+    for batch in batches {
+        probe.run(batch, push);
     }
     let (gl, gw, gc): (Vec<u32>, Vec<f32>, Vec<u32>) = (
-        lights.read(&ctx, entries as usize).unwrap(),
-        weights.read(&ctx, entries as usize).unwrap(),
-        counts.read(&ctx, entries as usize).unwrap(),
+        lights.read(ctx, entries as usize).unwrap(),
+        weights.read(ctx, entries as usize).unwrap(),
+        counts.read(ctx, entries as usize).unwrap(),
     );
-    for cell in 0..cells {
-        let r = (cell * k) as usize..((cell + 1) * k) as usize;
-        let mut gpu: Vec<(u32, u32, u32)> =
-            r.filter(|&e| gl[e] != MISS).map(|e| (gl[e], gw[e].to_bits(), gc[e])).collect();
-        let mut cpu: Vec<(u32, u32, u32)> = grid.entries(cell).iter().map(|&(l, w, c)| (l, w.to_bits(), c)).collect();
-        gpu.sort();
-        cpu.sort();
-        assert_eq!(cpu.len(), 20, "cell {cell}: only seen lights take entries");
-        assert_eq!(gpu, cpu, "cell {cell}");
-        let samples: u32 = cpu.iter().map(|e| e.2).sum();
-        assert!(samples > 500, "cell {cell}: the occluded samples of its lights are counted too");
+    let learned = (0..cells)
+        .map(|cell| {
+            let r = (cell * k) as usize..((cell + 1) * k) as usize;
+            let mut e: Vec<(u32, f32, u32)> = r.filter(|&e| gl[e] != MISS).map(|e| (gl[e], gw[e], gc[e])).collect();
+            e.sort_by_key(|x| x.0);
+            e
+        })
+        .collect();
+    (learned, counters.read(ctx, 4).unwrap())
+}
+
+/// The CPU twin's entries after the same samples.
+fn learn_on_cpu(cells: u32, k: u32, batches: &[&[Query]]) -> LearnedCells {
+    let params = GridParams::new(Vec3::ZERO, 0.1, 0.8, 100, 16.0);
+    let grid = guide::HashGrid::new(params, cells, k, 0.2, 8);
+    for q in batches.iter().flat_map(|b| b.iter()) {
+        grid.learn(q.p[0].to_bits(), q.p[1].to_bits(), q.p[2]);
     }
-    assert_eq!(counters.read::<u32>(&ctx, 4).unwrap()[GUIDE_FULL_DROPS], 0);
+    (0..cells)
+        .map(|cell| {
+            let mut e = grid.entries(cell);
+            e.sort_by_key(|x| x.0);
+            e
+        })
+        .collect()
+}
+
+/// `guide_learn` on the GPU, many invocations at once, against `HashGrid::learn`: the same entries,
+/// counts and (integer, hence exact) weight sums, with the compare-and-swap loop and, where the
+/// device has them, float atomics. Lights only ever seen occluded must not enter.
+#[test]
+fn gpu_learning_counts_and_sums_like_the_cpu_twin() {
+    use shadowguide::layout::{GUIDE_FLOAT_GIVE_UPS, GUIDE_FULL_DROPS};
+    let ctx = common::gpu();
+    let (cells, k) = (8u32, 32u32);
+    let (first, second) = learning_batches(cells);
+    let batches: [&[Query]; 2] = [&first, &second];
+    let cpu = learn_on_cpu(cells, k, &batches);
+    let mut variants = vec!["guide_probe"];
+    if ctx.info().float_atomic_add {
+        variants.push("guide_probe.atomic_float");
+    }
+    for variant in variants {
+        let (gpu, counters) = learn_on_gpu(&ctx, variant, cells, k, &batches);
+        for cell in 0..cells as usize {
+            assert_eq!(cpu[cell].len(), 20, "cell {cell}: only seen lights take entries");
+            assert_eq!(gpu[cell], cpu[cell], "{variant}, cell {cell}");
+            let samples: u32 = cpu[cell].iter().map(|e| e.2).sum();
+            assert!(samples > 500, "cell {cell}: the occluded samples of its lights are counted too");
+        }
+        assert_eq!(counters[GUIDE_FULL_DROPS], 0, "{variant}");
+        assert_eq!(counters[GUIDE_FLOAT_GIVE_UPS], 0, "{variant}: float additions were lost");
+    }
+    common::assert_validation_clean(&ctx);
+}
+
+/// The compare-and-swap loop's give-ups are counted, never silent: with one attempt (the probe's
+/// `one_attempt` variant) contention loses additions, and the weight each cell lacks against the
+/// twin is exactly what the counted give-ups can explain (every lost weight is 1 or 2); counts,
+/// integer atomics, stay exact.
+#[test]
+fn lost_float_additions_are_counted() {
+    use shadowguide::layout::GUIDE_FLOAT_GIVE_UPS;
+    let ctx = common::gpu();
+    let (cells, k) = (8u32, 32u32);
+    let (first, second) = learning_batches(cells);
+    let batches: [&[Query]; 2] = [&first, &second];
+    let cpu = learn_on_cpu(cells, k, &batches);
+    let (gpu, counters) = learn_on_gpu(&ctx, "guide_probe.one_attempt", cells, k, &batches);
+    let give_ups = counters[GUIDE_FLOAT_GIVE_UPS] as f64;
+    let mut lacking = 0.0f64;
+    for cell in 0..cells as usize {
+        assert_eq!(gpu[cell].len(), cpu[cell].len(), "cell {cell}");
+        for (g, c) in gpu[cell].iter().zip(&cpu[cell]) {
+            assert_eq!((g.0, g.2), (c.0, c.2), "cell {cell}: lights and counts are exact");
+            assert!(g.1 <= c.1, "cell {cell}: the GPU has more weight than it was given");
+            lacking += (c.1 - g.1) as f64;
+        }
+    }
+    eprintln!("one attempt per float addition: {give_ups} give-ups, weight {lacking} lost");
+    assert!(give_ups > 0.0, "no contention: the test cannot see a give-up");
+    assert!(give_ups <= lacking && lacking <= 2.0 * give_ups, "{lacking} weight lost for {give_ups} give-ups");
     common::assert_validation_clean(&ctx);
 }

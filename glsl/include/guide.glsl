@@ -128,15 +128,32 @@ LightChoice guided_sample(GuideRefs gr, SamplerRefs fallback, uint cell, vec3 p,
     return LightChoice(light, (1.0 - b) * q + b * fb);
 }
 
-void atomic_add_float(uvec2 address, uint index, float value) {
+// Adds `value` to the float at `index` of the array at `address`: one atomic where the device
+// has float atomics (the `atomic_float` variants of the learning shaders, chosen when the device
+// reports shaderBufferFloat32AtomicAdd), else a compare-and-swap loop that gives up after
+// ATOMIC_FLOAT_ATTEMPTS tries under contention and counts it (GUIDE_FLOAT_GIVE_UPS): a lost
+// weight is reported, never silent. Twin: guide::grid::add_f32 (which never gives up).
+#ifdef ATOMIC_FLOAT
+#extension GL_EXT_shader_atomic_float : require
+layout(buffer_reference, std430, buffer_reference_align = 4) buffer GuideAtomicFloats { float f[]; };
+void atomic_add_float(GuideRefs gr, uvec2 address, uint index, float value) {
+    atomicAdd(GuideAtomicFloats(address).f[index], value);
+}
+#else
+#ifndef ATOMIC_FLOAT_ATTEMPTS
+#define ATOMIC_FLOAT_ATTEMPTS 64u
+#endif
+void atomic_add_float(GuideRefs gr, uvec2 address, uint index, float value) {
     GuideUints words = GuideUints(address);
     uint old = words.u[index];
-    for (uint attempt = 0u; attempt < 64u; ++attempt) {
+    for (uint attempt = 0u; attempt < ATOMIC_FLOAT_ATTEMPTS; ++attempt) {
         uint expected = old;
         old = atomicCompSwap(words.u[index], expected, floatBitsToUint(uintBitsToFloat(expected) + value));
         if (old == expected) return;
     }
+    atomicAdd(GuideUints(gr.counters).u[GUIDE_FLOAT_GIVE_UPS], 1u);
 }
+#endif
 
 // An entry's mean contribution: what its q is proportional to (twin: guide::cdf::entry_mean).
 float guide_entry_mean(float weight, uint count) {
@@ -156,7 +173,7 @@ void guide_learn(GuideRefs gr, uint cell, uint light, float weight) {
         uint seen = lights.u[base + j];
         if (seen == light) {
             atomicAdd(counts.u[base + j], 1u);
-            if (weight > 0.0) atomic_add_float(gr.cell_weights, base + j, weight);
+            if (weight > 0.0) atomic_add_float(gr, gr.cell_weights, base + j, weight);
             return;
         }
         if (seen != MISS) continue;
@@ -165,14 +182,14 @@ void guide_learn(GuideRefs gr, uint cell, uint light, float weight) {
         uint prev = atomicCompSwap(lights.u[base + j], MISS, light);
         if (prev == MISS || prev == light) {
             atomicAdd(counts.u[base + j], 1u);
-            atomic_add_float(gr.cell_weights, base + j, weight);
+            atomic_add_float(gr, gr.cell_weights, base + j, weight);
             return;
         }
     }
     // A full cell: what it cannot hold of the visible weight it saw raises its b.
     if (!(weight > 0.0)) return;
     atomicAdd(GuideUints(gr.counters).u[GUIDE_FULL_DROPS], 1u);
-    atomic_add_float(gr.cell_dropped, cell, weight);
+    atomic_add_float(gr, gr.cell_dropped, cell, weight);
 }
 
 // One light sample of `cell` into its b statistics: for each candidate b', Φ² / (b'·fb + (1−b')·q)
@@ -184,10 +201,10 @@ void guide_learn_b(GuideRefs gr, uint cell, float phi, float fb_share, float q_s
         for (uint j = 0u; j < GUIDE_B_CANDIDATE_COUNT; ++j) {
             float b = GUIDE_B_CANDIDATES[j];
             float share = b * fb_share + (1.0 - b) * q_share;
-            atomic_add_float(gr.b_stats, base + j, share > 0.0 ? phi * phi / share : uintBitsToFloat(0x7f800000u));
+            atomic_add_float(gr, gr.b_stats, base + j, share > 0.0 ? phi * phi / share : uintBitsToFloat(0x7f800000u));
         }
     }
-    atomic_add_float(gr.b_stats, base + GUIDE_B_CANDIDATE_COUNT, 1.0);
+    atomic_add_float(gr, gr.b_stats, base + GUIDE_B_CANDIDATE_COUNT, 1.0);
 }
 
 #endif

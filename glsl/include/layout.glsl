@@ -202,6 +202,7 @@ const float GUIDE_B_PRIOR_SAMPLES = 256.0;  // a cell's statistics start from it
 // Guide counters (in GuideRefs.counters).
 const uint GUIDE_GIVE_UPS = 0u;    // lookups that ran past the probe bound
 const uint GUIDE_FULL_DROPS = 1u;  // visible samples of a light not in a full cell
+const uint GUIDE_FLOAT_GIVE_UPS = 2u;  // float additions lost to contention (CAS loop only)
 
 // The hash grid of partial CDFs: learning writes keys / cell_*, sampling reads the snapshot
 // cdf_keys / cdf_* built from them before the iteration (double buffering).

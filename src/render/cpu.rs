@@ -498,6 +498,7 @@ pub fn render_cpu_with_grid(
     let guide = grid.as_deref().map(|g| GuideStats {
         give_ups: g.give_ups(),
         full_drops: g.full_drops(),
+        float_give_ups: 0,
         fill_ratio: g.cells() as f64 / g.table_size() as f64,
         cells: g.cells(),
         mean_b: g.mean_b(),

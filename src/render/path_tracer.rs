@@ -283,6 +283,9 @@ pub struct GuideStats {
     pub give_ups: u64,
     /// Unoccluded samples of a light that found its cell's k entries taken.
     pub full_drops: u64,
+    /// Float additions (learned weights, b statistics) that the compare-and-swap loop gave up on
+    /// under contention: 0 on devices with float atomics and on the CPU.
+    pub float_give_ups: u64,
     /// Cells in use / table size.
     pub fill_ratio: f64,
     /// Cells in use.
@@ -399,6 +402,7 @@ impl GuideBuffers {
             mean_b: if cells > 0 { b_sum / cells as f64 } else { 0.0 },
             give_ups: counters[GUIDE_GIVE_UPS] as u64,
             full_drops: counters[GUIDE_FULL_DROPS] as u64,
+            float_give_ups: counters[GUIDE_FLOAT_GIVE_UPS] as u64,
             fill_ratio: cells as f64 / self.refs.table_size as f64,
             cells,
         })
@@ -414,7 +418,8 @@ impl PathTracer {
             camera: make("pt_camera")?,
             extend: make("pt_extend")?,
             shade: make("pt_shade")?,
-            shadow: make("pt_shadow")?,
+            // Learning adds floats: one atomic each where the device can.
+            shadow: make(if ctx.info().float_atomic_add { "pt_shadow.atomic_float" } else { "pt_shadow" })?,
             accumulate: make("pt_accumulate")?,
             guide_build: make("guide_build")?,
             guide_prior: make("guide_prior")?,

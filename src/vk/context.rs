@@ -45,6 +45,9 @@ pub struct DeviceInfo {
     pub timestamp_valid_bits: u32,
     pub heap_bytes: u64,
     pub non_coherent_atom_size: u64,
+    /// `VK_EXT_shader_atomic_float` with `shaderBufferFloat32AtomicAdd`: float atomic adds in
+    /// storage buffers (enabled on the device when present; the learning passes then use them).
+    pub float_atomic_add: bool,
     /// Why this device cannot run shadowguide, if it cannot.
     pub unsupported: Option<String>,
 }
@@ -226,8 +229,14 @@ fn describe(instance: &ash::Instance, index: usize, pd: vk::PhysicalDevice) -> D
         .unwrap_or(0);
 
     let mut f12 = vk::PhysicalDeviceVulkan12Features::default();
+    let mut atomic_float = vk::PhysicalDeviceShaderAtomicFloatFeaturesEXT::default();
+    let has_atomic_float = device_extension_available(instance, pd, ash::ext::shader_atomic_float::NAME);
     let mut f2 = vk::PhysicalDeviceFeatures2::default().push_next(&mut f12);
+    if has_atomic_float {
+        f2 = f2.push_next(&mut atomic_float);
+    }
     unsafe { instance.get_physical_device_features2(pd, &mut f2) };
+    let float_atomic_add = has_atomic_float && atomic_float.shader_buffer_float32_atomic_add == vk::TRUE;
     let unsupported = if props.api_version < vk::API_VERSION_1_2 {
         Some("Vulkan 1.2 or newer is required".to_string())
     } else if queue_family.is_none() {
@@ -252,8 +261,14 @@ fn describe(instance: &ash::Instance, index: usize, pd: vk::PhysicalDevice) -> D
         timestamp_valid_bits,
         heap_bytes,
         non_coherent_atom_size: limits.non_coherent_atom_size.max(1),
+        float_atomic_add,
         unsupported,
     }
+}
+
+fn device_extension_available(instance: &ash::Instance, pd: vk::PhysicalDevice, name: &CStr) -> bool {
+    let extensions = unsafe { instance.enumerate_device_extension_properties(pd) }.unwrap_or_default();
+    extensions.iter().any(|e| e.extension_name_as_c_str().is_ok_and(|n| n == name))
 }
 
 fn compute_queue_family(instance: &ash::Instance, pd: vk::PhysicalDevice) -> Option<u32> {
@@ -351,11 +366,19 @@ impl Context {
         let queue_info =
             [vk::DeviceQueueCreateInfo::default().queue_family_index(queue_family).queue_priorities(&priorities)];
         let mut f12 = vk::PhysicalDeviceVulkan12Features::default().buffer_device_address(true);
+        let mut atomic_float = vk::PhysicalDeviceShaderAtomicFloatFeaturesEXT::default()
+            .shader_buffer_float32_atomic_add(info.float_atomic_add);
         let features = vk::PhysicalDeviceFeatures::default();
-        let device_info = vk::DeviceCreateInfo::default()
+        let extensions =
+            if info.float_atomic_add { vec![ash::ext::shader_atomic_float::NAME.as_ptr()] } else { Vec::new() };
+        let mut device_info = vk::DeviceCreateInfo::default()
             .queue_create_infos(&queue_info)
             .enabled_features(&features)
+            .enabled_extension_names(&extensions)
             .push_next(&mut f12);
+        if info.float_atomic_add {
+            device_info = device_info.push_next(&mut atomic_float);
+        }
         let device = unsafe { instance.create_device(physical, &device_info, None) }
             .with_context(|| format!("vkCreateDevice failed on {}", info.name))?;
         let queue = unsafe { device.get_device_queue(queue_family, 0) };

@@ -7,6 +7,9 @@ mod context;
 mod pipeline;
 mod profiler;
 mod shaders;
+/// `// variant NAME: MACRO…` lines in a shader: extra compilations with macros defined (also read
+/// by build.rs).
+mod variants;
 
 pub use buffer::Buffer;
 pub use commands::{groups_for, Recorder};

@@ -7,6 +7,8 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{anyhow, bail, Context as _, Result};
 
+use super::variants::{shader_variants, Variant};
+
 mod embedded {
     include!(concat!(env!("OUT_DIR"), "/shaders.rs"));
 }
@@ -72,11 +74,26 @@ impl ShaderLibrary {
             let name = file.file_stem().unwrap().to_string_lossy().to_string();
             let source = std::fs::read_to_string(file).with_context(|| format!("reading {}", file.display()))?;
             let tag = file.display().to_string();
-            match compiler.compile_into_spirv(&source, shaderc::ShaderKind::Compute, &tag, "main", Some(&options)) {
-                Ok(artifact) => {
-                    spirv.insert(name, artifact.as_binary().to_vec());
+            let variants = match shader_variants(&source) {
+                Ok(v) => v,
+                Err(e) => {
+                    errors.push(format!("{tag}: {e}"));
+                    continue;
                 }
-                Err(e) => errors.push(format!("{e}")),
+            };
+            let plain = Variant { name: String::new(), defines: Vec::new() };
+            for variant in std::iter::once(&plain).chain(&variants) {
+                let mut with = options.clone();
+                for (k, v) in &variant.defines {
+                    with.add_macro_definition(k, v.as_deref());
+                }
+                let key = if variant.name.is_empty() { name.clone() } else { format!("{name}.{}", variant.name) };
+                match compiler.compile_into_spirv(&source, shaderc::ShaderKind::Compute, &tag, "main", Some(&with)) {
+                    Ok(artifact) => {
+                        spirv.insert(key, artifact.as_binary().to_vec());
+                    }
+                    Err(e) => errors.push(format!("{e}")),
+                }
             }
         }
         if !errors.is_empty() {
@@ -88,7 +105,14 @@ impl ShaderLibrary {
             bail!(
                 "--shader-dir {} lacks {}",
                 dir.display(),
-                missing.iter().map(|n| format!("{n}.comp")).collect::<Vec<_>>().join(", ")
+                missing
+                    .iter()
+                    .map(|n| match n.split_once('.') {
+                        Some((stem, variant)) => format!("the `// variant {variant}` of {stem}.comp"),
+                        None => format!("{n}.comp"),
+                    })
+                    .collect::<Vec<_>>()
+                    .join(", ")
             );
         }
         log::info!("compiled {} shaders from {}", spirv.len(), dir.display());
