@@ -389,11 +389,7 @@ fn engine(scene: &Scene, backend: Backend, gpu: &GpuArgs) -> Result<Engine> {
         arrays.bvh.depth,
         build.elapsed().as_secs_f64() * 1e3,
     );
-    anyhow::ensure!(
-        arrays.light_count() > 0,
-        "the scene has no lights: no emissive triangles (emissiveFactor > 0) and no \
-         KHR_lights_punctual point or spot lights; it would render black"
-    );
+    arrays.check_lights()?;
     let engine = match backend {
         Backend::Gpu => {
             let (ctx, shaders) = gpu_context(gpu)?;

@@ -679,6 +679,30 @@ fn point_and_spot_lights() {
     assert_close(s.position, v(5.0, -1.0, 0.0), 1e-6, "spot position");
 }
 
+/// A negative or non-finite intensity is an error that names the light and the file; so is a
+/// negative emission, naming the material: the samplers would disagree about such a light.
+#[test]
+fn negative_or_non_finite_lights_and_emission_are_errors_naming_them() {
+    for (intensity, color) in [(-2.0, [1.0, 1.0, 1.0]), (4.0, [1.0, -0.5, 1.0]), (1e30, [1e30, 1.0, 1.0])] {
+        let mut b = builder_with_triangle();
+        let light = b.add_light(&LightDesc { name: "bulb".into(), kind: LightKind::Point, color, intensity });
+        b.add_node(&NodeDesc { light: Some(light), ..NodeDesc::new("lamp") });
+        let err = load_text(&b.finish()).unwrap_err();
+        assert!(matches!(err, SceneError::BadLight { .. }), "{err}");
+        let text = err.to_string();
+        assert!(text.contains("\"bulb\"") && text.contains("in-memory glTF"), "{text}");
+    }
+    for (emissive, strength) in [([1.0, -1.0, 0.0], 1.0), ([1.0, 1.0, 1.0], -3.0), ([1.0, 0.0, 2.0], 3e38)] {
+        let mut b = GltfBuilder::new();
+        let m = b.add_material(&MaterialDesc::emitter("glow", emissive, strength));
+        let mesh = b.add_simple_mesh("tri", &unit_triangle(), Some(m));
+        b.add_node(&NodeDesc { mesh: Some(mesh), ..NodeDesc::new("tri node") });
+        let err = load_text(&b.finish()).unwrap_err();
+        assert!(matches!(err, SceneError::BadEmission { .. }), "{emissive:?} × {strength}: {err}");
+        assert!(err.to_string().contains("\"glow\""), "{err}");
+    }
+}
+
 #[test]
 fn cameras_by_name_first_and_framing() {
     let mut b = builder_with_triangle();

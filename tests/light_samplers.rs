@@ -76,13 +76,19 @@ fn pmfs_sum_to_one_and_gpu_matches_cpu() {
     let scene = common::many_lights(1000, 40, 4.0, 1);
     let ctx = common::gpu();
     let gpu_scene = GpuScene::upload(&ctx, &scene).unwrap();
+    assert!(gpu_scene.light_count >= 1000);
+    assert_twins_agree(&ctx, &gpu_scene, &queries(1000, 2));
+    common::assert_validation_clean(&ctx);
+}
+
+/// For every classic sampler at every query: the CPU pmf sums to one, the GPU's pmf of every
+/// light equals the CPU's, and both sample the same light with the pmf it has.
+fn assert_twins_agree(ctx: &Context, gpu_scene: &GpuScene, qs: &[GpuLightQuery]) {
     let n = gpu_scene.light_count as usize;
-    assert!(n >= 1000);
-    let qs = queries(1000, 2);
-    let probe = Probe::new(&ctx);
+    let probe = Probe::new(ctx);
     for kind in KINDS {
         let cpu = gpu_scene.light_set.sampler(kind);
-        let (samples, gpu_pmfs) = probe.run(&gpu_scene, kind, &qs, true);
+        let (samples, gpu_pmfs) = probe.run(gpu_scene, kind, qs, true);
         let mut worst = 0f32;
         for (qi, q) in qs.iter().enumerate() {
             let ctx = point(q);
@@ -102,6 +108,41 @@ fn pmfs_sum_to_one_and_gpu_matches_cpu() {
         }
         eprintln!("{kind:?}: largest |GPU − CPU| pmf difference {worst:e}");
     }
+}
+
+/// A light hierarchy as deep as its trails allow: 65 small triangles on the x axis at x = 1.9^i with
+/// power 2^i, so that every cost-driven split peels off the farthest, strongest light and the two
+/// nearest lie at depth 64 (LIGHT_TREE_MAX_DEPTH). Queries near them must sample them, on the GPU
+/// as on the CPU, and every pmf still sums to one: a walk that stops a level short returns nothing.
+#[test]
+fn the_deepest_hierarchy_the_trails_allow_is_walked_to_its_leaves() {
+    use shadowguide::layout::LIGHT_TREE_MAX_DEPTH;
+    let mut scene = shadowguide::scene::Scene::default();
+    for i in 0..=LIGHT_TREE_MAX_DEPTH {
+        let x = 1.9f32.powi(i as i32);
+        let emitter = common::add_emitter(&mut scene, Vec3::splat(2f32.powi(i as i32)), false);
+        // Facing −x, toward the queries near the origin.
+        let c = |y: f32, z: f32| Vec3::new(x, y, z);
+        common::push_triangle(&mut scene, [c(0.0, 0.0), c(0.0, 0.1), c(0.1, 0.0)], emitter);
+    }
+    let ctx = common::gpu();
+    let gpu_scene = GpuScene::upload(&ctx, &scene).unwrap();
+    let depth = gpu_scene.light_set.hierarchy.depth();
+    assert_eq!(depth, LIGHT_TREE_MAX_DEPTH as usize, "the scene no longer builds the deepest hierarchy");
+    let mut rng = Rng::seed(9, 9, 9);
+    let qs: Vec<GpuLightQuery> = (0..2000)
+        .map(|_| {
+            let p = Vec3::new(-0.5 - rng.next_f32(), rng.next_f32() * 0.2, rng.next_f32() * 0.2);
+            GpuLightQuery { p: p.to_array(), u: rng.next_f32(), n: [1.0, 0.0, 0.0], _pad: 0 }
+        })
+        .collect();
+    assert_twins_agree(&ctx, &gpu_scene, &qs);
+    // The deepest leaves are the nearest triangles, at a pmf of about 1% (64 branchings): the
+    // GPU's samples must reach them.
+    let (samples, _) = Probe::new(&ctx).run(&gpu_scene, SamplerKind::Hierarchy, &qs, false);
+    let hierarchy = &gpu_scene.light_set.hierarchy;
+    let hits = samples.iter().filter(|s| s[0] != MISS && hierarchy.depth_of(s[0]) == Some(depth)).count();
+    assert!(hits >= 5, "only {hits} of {} samples reached the deepest leaves", qs.len());
     common::assert_validation_clean(&ctx);
 }
 

@@ -163,3 +163,34 @@ fn samplers_converge_to_the_same_image_on_gpu_and_cpu() {
     }
     common::assert_validation_clean(&ctx);
 }
+
+/// A scene whose only light has no power is refused by both renderers with a message that says
+/// so (the light hierarchy would have no node for the GPU to read); so is a negative emission.
+#[test]
+fn scenes_without_power_or_with_negative_emission_are_refused() {
+    let mut scene = common::floor(1.0, 0.5);
+    scene.punctual_lights.push(PunctualLight {
+        name: "off".into(),
+        position: Vec3::Y,
+        direction: -Vec3::Y,
+        intensity: Vec3::ZERO,
+        kind: PunctualKind::Point,
+    });
+    let camera = Camera::look_at("above", Vec3::new(0.0, 3.0, 1.0), Vec3::ZERO, 0.9);
+    let s = settings(8, 8, 1, 1);
+    let arrays = SceneArrays::build(&scene).unwrap();
+    assert_eq!(arrays.light_count(), 1);
+    let err = render_cpu(&arrays, &camera, &s, |_, _| {}).unwrap_err().to_string();
+    assert!(err.contains("zero power"), "CPU: {err}");
+    let ctx = common::gpu();
+    let gpu = GpuScene::upload(&ctx, &scene).unwrap();
+    let tracer = PathTracer::new(&ctx, &ShaderLibrary::embedded().unwrap()).unwrap();
+    let err = tracer.render(&gpu, &camera, &s, false, |_, _| {}).unwrap_err().to_string();
+    assert!(err.contains("zero power"), "GPU: {err}");
+    common::assert_validation_clean(&ctx);
+
+    let emitter = common::add_emitter(&mut scene, Vec3::new(1.0, -0.5, 1.0), false);
+    scene.triangles[0].material = emitter;
+    let err = SceneArrays::build(&scene).err().expect("a negative emission must be refused").to_string();
+    assert!(err.contains("\"emitter\"") && err.contains("negative"), "{err}");
+}

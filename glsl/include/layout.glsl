@@ -95,6 +95,7 @@ struct AliasEntry {
 const uint LIGHT_NODE_LEAF = 1u;
 const uint LIGHT_NODE_TWO_SIDED = 2u;
 const uvec2 NO_TRAIL = uvec2(0xffffffffu);
+const uint LIGHT_TREE_MAX_DEPTH = 64u;  // the deepest leaf (one trail bit per level); twin in layout.rs
 
 struct LightNode {
     vec3 bmin;

@@ -68,7 +68,7 @@ LightChoice hierarchy_sample(SamplerRefs s, vec3 p, vec3 n, float u) {
     if (light_node_importance(nodes.n[0], p, n) == 0.0) return LightChoice(MISS, 0.0);
     uint index = 0u;
     float pmf = 1.0;
-    for (uint guard = 0u; guard < 64u; ++guard) {
+    for (uint depth = 0u; depth <= LIGHT_TREE_MAX_DEPTH; ++depth) {
         LightNode node = nodes.n[index];
         if ((node.flags & LIGHT_NODE_LEAF) != 0u) return LightChoice(node.child_or_light, pmf);
         uint c0 = index + 1u;
@@ -93,7 +93,7 @@ float hierarchy_pmf(SamplerRefs s, vec3 p, vec3 n, uint light) {
     if (trail == NO_TRAIL || light_node_importance(nodes.n[0], p, n) == 0.0) return 0.0;
     uint index = 0u;
     float pmf = 1.0;
-    for (uint depth = 0u; depth < 64u; ++depth) {
+    for (uint depth = 0u; depth <= LIGHT_TREE_MAX_DEPTH; ++depth) {
         LightNode node = nodes.n[index];
         if ((node.flags & LIGHT_NODE_LEAF) != 0u) return pmf;
         uint c0 = index + 1u;

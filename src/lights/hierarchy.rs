@@ -7,13 +7,16 @@ use glam::Vec3;
 
 use super::bounds::LightBounds;
 use super::sampler::{LightSampler, ShadingPoint, ONE_MINUS_EPSILON};
-use crate::layout::{GpuLightNode, LIGHT_NODE_LEAF, LIGHT_NODE_TWO_SIDED, NO_TRAIL};
+use crate::layout::{GpuLightNode, LIGHT_NODE_LEAF, LIGHT_NODE_TWO_SIDED, LIGHT_TREE_MAX_DEPTH, NO_TRAIL};
 
 const BUCKETS: usize = 12;
-/// Trails are 64 bits: one per level.
-const MAX_DEPTH: usize = 64;
-/// Below this depth, splits halve the light count so that 2^24 lights still fit the trails.
-const MEDIAN_SPLIT_DEPTH: usize = 40;
+/// Trails are 64 bits, one per level: no leaf lies deeper than this.
+const MAX_DEPTH: usize = LIGHT_TREE_MAX_DEPTH as usize;
+
+/// Levels that halving splits need to turn `lights` lights into leaves: ⌈log2 lights⌉.
+fn halving_levels(lights: usize) -> usize {
+    lights.next_power_of_two().trailing_zeros() as usize
+}
 
 pub struct HierarchySampler {
     pub nodes: Vec<GpuLightNode>,
@@ -108,8 +111,15 @@ impl HierarchySampler {
             self.trails[light as usize] = [trail as u32, (trail >> 32) as u32];
             return b;
         }
-        assert!(depth < MAX_DEPTH, "light hierarchy deeper than its 64-bit trails");
-        let split = if depth < MEDIAN_SPLIT_DEPTH { self.choose_split(lights) } else { median_split(lights) };
+        // The cost-driven split may peel off a single light; it is taken only while even that
+        // leaves the bigger child room to finish by halving within MAX_DEPTH (halving always
+        // can: the root needs ⌈log2 n⌉ ≤ 32 levels).
+        let split = if depth + 1 + halving_levels(lights.len() - 1) <= MAX_DEPTH {
+            self.choose_split(lights)
+        } else {
+            median_split(lights)
+        };
+        debug_assert!(depth + halving_levels(lights.len()) <= MAX_DEPTH);
         self.nodes.push(GpuLightNode::default());
         let (left, right) = lights.split_at_mut(split);
         let lb = self.build(left, trail, depth + 1);
@@ -175,6 +185,29 @@ impl HierarchySampler {
         }
     }
 
+    /// The depth of `light`'s leaf (0: the root), None when it is not in the tree.
+    pub fn depth_of(&self, light: u32) -> Option<usize> {
+        let t = *self.trails.get(light as usize)?;
+        if t == NO_TRAIL {
+            return None;
+        }
+        let trail = t[0] as u64 | (t[1] as u64) << 32;
+        let mut node = 0usize;
+        for depth in 0..=MAX_DEPTH {
+            let n = &self.nodes[node];
+            if n.flags & LIGHT_NODE_LEAF != 0 {
+                return Some(depth);
+            }
+            node = if trail >> depth & 1 == 1 { n.child_or_light as usize } else { node + 1 };
+        }
+        None
+    }
+
+    /// The depth of the deepest leaf.
+    pub fn depth(&self) -> usize {
+        (0..self.count).filter_map(|l| self.depth_of(l)).max().unwrap_or(0)
+    }
+
     fn importance(&self, node: usize, ctx: &ShadingPoint) -> f32 {
         node_bounds(&self.nodes[node]).importance(ctx.p, ctx.n)
     }
@@ -199,7 +232,7 @@ impl LightSampler for HierarchySampler {
         }
         let mut node = 0usize;
         let mut pmf = 1.0f32;
-        loop {
+        for _depth in 0..=MAX_DEPTH {
             let n = &self.nodes[node];
             if n.flags & LIGHT_NODE_LEAF != 0 {
                 return Some((n.child_or_light, pmf));
@@ -216,6 +249,7 @@ impl LightSampler for HierarchySampler {
                 pmf *= 1.0 - p0;
             }
         }
+        unreachable!("the builder keeps every leaf within MAX_DEPTH")
     }
 
     fn pmf(&self, ctx: &ShadingPoint, light: u32) -> f32 {
@@ -228,7 +262,7 @@ impl LightSampler for HierarchySampler {
         let mut trail = t[0] as u64 | (t[1] as u64) << 32;
         let mut node = 0usize;
         let mut pmf = 1.0f32;
-        loop {
+        for _depth in 0..=MAX_DEPTH {
             let n = &self.nodes[node];
             if n.flags & LIGHT_NODE_LEAF != 0 {
                 return pmf;
@@ -240,6 +274,7 @@ impl LightSampler for HierarchySampler {
             node = if second { c1 } else { c0 };
             trail >>= 1;
         }
+        unreachable!("the builder keeps every leaf within MAX_DEPTH")
     }
 
     fn light_count(&self) -> u32 {

@@ -459,6 +459,7 @@ pub fn render_cpu_with_grid(
     mut progress: impl FnMut(u32, u32),
 ) -> Result<(PtImage, PtStats)> {
     settings.check()?;
+    arrays.check_lights()?;
     let settings = &settings.for_scene(arrays.light_count());
     let guided = settings.sampler.is_guided();
     anyhow::ensure!(guided == grid.is_some(), "a guided sampler needs a grid, and only a guided one");

@@ -31,12 +31,36 @@ pub fn triangle_corners(scene: &Scene) -> Vec<[Vec3; 3]> {
     (0..scene.triangles.len()).map(|t| scene.triangle_positions(t)).collect()
 }
 
+/// Emitted radiance and intensities must be finite and not negative: the light samplers would
+/// disagree about such a light (the hierarchy drops a light without power, uniform selection
+/// keeps it). The glTF loader refuses them with the file's name; this guards scenes built in code.
+fn check_emitters(scene: &Scene) -> Result<()> {
+    for m in &scene.materials {
+        anyhow::ensure!(
+            m.emission.is_finite() && m.emission.min_element() >= 0.0,
+            "material \"{}\" has the emission {}: emitted radiance must be finite and not negative",
+            m.name,
+            m.emission
+        );
+    }
+    for l in &scene.punctual_lights {
+        anyhow::ensure!(
+            l.intensity.is_finite() && l.intensity.min_element() >= 0.0,
+            "light \"{}\" has the intensity {}: it must be finite and not negative",
+            l.name,
+            l.intensity
+        );
+    }
+    Ok(())
+}
+
 impl SceneArrays {
     pub fn build(scene: &Scene) -> Result<Self> {
-        Ok(Self::with_bvh(scene, Bvh::build(&triangle_corners(scene))?))
+        Self::with_bvh(scene, Bvh::build(&triangle_corners(scene))?)
     }
 
-    pub fn with_bvh(scene: &Scene, bvh: Bvh) -> Self {
+    pub fn with_bvh(scene: &Scene, bvh: Bvh) -> Result<Self> {
+        check_emitters(scene)?;
         let vertices = scene
             .vertices
             .iter()
@@ -47,11 +71,29 @@ impl SceneArrays {
         let (textures, texels) = gpu_textures(scene);
         let light_set = LightSet::new(gpu_lights(scene));
         let tri_lights = triangle_lights(scene.triangles.len(), &light_set.lights);
-        Self { bvh, vertices, indices, materials, textures, texels, light_set, tri_lights }
+        Ok(Self { bvh, vertices, indices, materials, textures, texels, light_set, tri_lights })
     }
 
     pub fn light_count(&self) -> u32 {
         self.light_set.lights.len() as u32
+    }
+
+    /// Whether there is light to sample: refuses a scene without lights, or whose lights all
+    /// have zero power (black emission, zero intensity, a spot of zero angle), which would
+    /// render black and leave the light hierarchy without a node.
+    pub fn check_lights(&self) -> Result<()> {
+        anyhow::ensure!(
+            self.light_count() > 0,
+            "the scene has no lights: no emissive triangles (emissiveFactor > 0) and no \
+             KHR_lights_punctual point or spot lights; it would render black"
+        );
+        anyhow::ensure!(
+            !self.light_set.hierarchy.nodes.is_empty(),
+            "all {} lights of the scene have zero power (black emission colour, zero intensity or \
+             a spot cone of zero angle): there is no light to sample and the image would be black",
+            self.light_count()
+        );
+        Ok(())
     }
 }
 
@@ -78,7 +120,7 @@ impl GpuScene {
     }
 
     pub fn upload_with_bvh(ctx: &Context, scene: &Scene, bvh: Bvh) -> Result<Self> {
-        Self::upload_arrays(ctx, SceneArrays::with_bvh(scene, bvh))
+        Self::upload_arrays(ctx, SceneArrays::with_bvh(scene, bvh)?)
     }
 
     pub fn upload_arrays(ctx: &Context, arrays: SceneArrays) -> Result<Self> {

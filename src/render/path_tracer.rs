@@ -436,6 +436,7 @@ impl PathTracer {
         mut progress: impl FnMut(u32, u32),
     ) -> Result<(PtImage, PtStats)> {
         settings.check()?;
+        scene.check_lights()?;
         let settings = &settings.for_scene(scene.light_count());
         ensure!(
             settings.sampler != SamplerKind::Oracle,

@@ -70,6 +70,12 @@ pub enum SceneError {
     #[error("{file}: image {image}: {reason}")]
     Image { file: String, image: String, reason: String },
 
+    #[error("{file}: material \"{material}\" has the emission {emission} (emissiveFactor × emissive strength): emitted radiance must be finite and not negative")]
+    BadEmission { file: String, material: String, emission: Vec3 },
+
+    #[error("{file}: light \"{light}\" has the intensity {intensity} (colour × intensity): it must be finite and not negative")]
+    BadLight { file: String, light: String, intensity: Vec3 },
+
     #[error("{file}: invalid node hierarchy: {reason}")]
     BadHierarchy { file: String, reason: String },
 
@@ -499,13 +505,18 @@ impl Loader<'_> {
             None => None,
         };
         let strength = m.emissive_strength().unwrap_or(1.0);
+        // Negative radiance has no meaning: the light samplers would disagree about it (the
+        // hierarchy drops a light without power, uniform selection keeps it).
+        let emission = Vec3::from(m.emissive_factor()) * strength;
+        if !emission.is_finite() || emission.min_element() < 0.0 {
+            return Err(SceneError::BadEmission { file: self.file.to_string(), material: name, emission });
+        }
         Ok(Material {
             base_color: pbr.base_color_factor(),
             base_color_texture,
             metallic: pbr.metallic_factor(),
             roughness: pbr.roughness_factor(),
-            // Negative radiance has no meaning and would break light sampling.
-            emission: (Vec3::from(m.emissive_factor()) * strength).max(Vec3::ZERO),
+            emission,
             emissive_texture,
             double_sided: m.double_sided(),
             name,
@@ -642,7 +653,7 @@ impl Loader<'_> {
             }
         }
         if let Some(light) = node.light() {
-            self.light(node, &light, world);
+            self.light(node, &light, world)?;
         }
         if let Some(camera) = node.camera() {
             self.camera(node, &camera, world);
@@ -826,7 +837,7 @@ impl Loader<'_> {
 
     // --- lights and cameras
 
-    fn light(&mut self, node: &gltf::Node, light: &gltf::khr_lights_punctual::Light, world: Mat4) {
+    fn light(&mut self, node: &gltf::Node, light: &gltf::khr_lights_punctual::Light, world: Mat4) -> Result<()> {
         let name = light.name().or(node.name()).map_or_else(|| format!("light {}", light.index()), str::to_string);
         let kind = match light.kind() {
             gltf::khr_lights_punctual::Kind::Point => PunctualKind::Point,
@@ -835,18 +846,22 @@ impl Loader<'_> {
             }
             gltf::khr_lights_punctual::Kind::Directional => {
                 self.warn(format!("light \"{name}\": directional lights are not supported yet; skipped"));
-                return;
+                return Ok(());
             }
         };
-        let position = world.transform_point3(Vec3::ZERO);
         let intensity = Vec3::from(light.color()) * light.intensity();
-        if !position.is_finite() || !intensity.is_finite() {
-            self.warn(format!("light \"{name}\": non-finite position or intensity; skipped"));
-            return;
+        if !intensity.is_finite() || intensity.min_element() < 0.0 {
+            return Err(SceneError::BadLight { file: self.file.to_string(), light: name, intensity });
+        }
+        let position = world.transform_point3(Vec3::ZERO);
+        if !position.is_finite() {
+            self.warn(format!("light \"{name}\": non-finite position (its node's transform); skipped"));
+            return Ok(());
         }
         // A spot under a degenerate (zero-scale) transform has no direction; keep -Z.
         let direction = world.transform_vector3(Vec3::NEG_Z).try_normalize().unwrap_or(Vec3::NEG_Z);
         self.scene.punctual_lights.push(PunctualLight { name, position, direction, intensity, kind });
+        Ok(())
     }
 
     fn camera(&mut self, node: &gltf::Node, camera: &gltf::Camera, world: Mat4) {
