@@ -194,3 +194,80 @@ fn scenes_without_power_or_with_negative_emission_are_refused() {
     let err = SceneArrays::build(&scene).err().expect("a negative emission must be refused").to_string();
     assert!(err.contains("\"emitter\"") && err.contains("negative"), "{err}");
 }
+
+/// A floor and three boxes of glossy materials (GGX metal at roughness 0.05 and 0.3, a smooth
+/// dielectric) under an area light and a spot light.
+fn glossy_room() -> (Scene, Camera) {
+    use shadowguide::scene::Material;
+    let mut scene = common::floor(4.0, 0.5);
+    let v = Vec3::new;
+    for (i, (base, metallic, roughness)) in
+        [([0.95, 0.7, 0.3], 1.0, 0.05), ([0.8, 0.8, 0.85], 1.0, 0.3), ([0.2, 0.4, 0.8], 0.0, 0.05)].iter().enumerate()
+    {
+        scene.materials.push(Material {
+            name: format!("glossy {i}"),
+            base_color: [base[0], base[1], base[2], 1.0],
+            metallic: *metallic,
+            roughness: *roughness,
+            ..Material::default()
+        });
+        let m = scene.materials.len() as u32 - 1;
+        let lo = v(-2.5 + 1.8 * i as f32, 0.0, -0.5 - 0.4 * i as f32);
+        common::add_box(&mut scene, lo, lo + v(1.0, 0.8 + 0.4 * i as f32, 1.0), m);
+    }
+    let emitter = common::add_emitter(&mut scene, Vec3::splat(6.0), false);
+    let q = |x: f32, z: f32| v(x, 3.0, z);
+    common::add_quad(&mut scene, [q(-1.0, -1.0), q(1.0, -1.0), q(1.0, 0.0), q(-1.0, 0.0)], emitter);
+    scene.punctual_lights.push(PunctualLight {
+        name: "spot".into(),
+        position: v(2.5, 2.5, 2.5),
+        direction: v(-1.0, -1.0, -1.0).normalize(),
+        intensity: Vec3::splat(20.0),
+        kind: PunctualKind::Spot { inner_cone: 0.3, outer_cone: 0.6 },
+    });
+    let camera = Camera::look_at("glossy", v(0.5, 2.0, 5.0), v(0.0, 0.5, -0.5), 0.9);
+    (scene, camera)
+}
+
+/// GPU and CPU at the same seed draw the same numbers, so their images agree pixel by pixel except
+/// where a path's floating-point arithmetic legitimately diverges (a bounce decided by the last
+/// bit); the rest must agree to float precision, and the whole within error bars.
+fn assert_same_seed_images_agree(what: &str, scene: &Scene, camera: &Camera, s: &PtSettings) {
+    let ctx = common::gpu();
+    let gpu = gpu_render(&ctx, scene, camera, s);
+    let cpu = cpu_render(scene, camera, s);
+    let mut diverged = 0;
+    for (g, c) in gpu.mean.iter().zip(&cpu.mean) {
+        let scale = g.iter().chain(c).fold(1e-3f32, |m, &x| m.max(x.abs()));
+        if (0..3).any(|k| (g[k] - c[k]).abs() > 1e-4 * scale) {
+            diverged += 1;
+        }
+    }
+    assert!(common::image_mean(&cpu).0 > 0.01, "{what}: the image is black");
+    let share = diverged as f64 / gpu.mean.len() as f64;
+    let (z2, worst) = common::block_z_scores(&gpu, &cpu);
+    eprintln!(
+        "{what}: {diverged} of {} pixels differ beyond 1e-4 ({:.2}%); blocks: mean z² {z2:.3}, largest |z| {worst:.2}",
+        gpu.mean.len(),
+        100.0 * share
+    );
+    assert!(share < 0.02, "{what}: {:.2}% of the pixels differ between GPU and CPU at the same seed", 100.0 * share);
+    assert!(z2 < 2.0 && worst < 5.0, "{what}: GPU and CPU images differ beyond their error bars");
+    common::assert_validation_clean(&ctx);
+}
+
+#[test]
+fn gpu_and_cpu_agree_pixel_by_pixel_on_glossy_and_metal_surfaces() {
+    let (scene, camera) = glossy_room();
+    let s = PtSettings { lambert_only: false, ..settings(64, 48, 16, 4) };
+    assert_same_seed_images_agree("glossy room", &scene, &camera, &s);
+}
+
+#[test]
+fn gpu_and_cpu_agree_pixel_by_pixel_on_the_textured_scene() {
+    use shadowguide::scene;
+    let scene = scene::load_gltf_slice(scene::generate::generate("textured").unwrap().as_bytes(), None).unwrap();
+    let camera = scene.camera(None).unwrap();
+    let s = PtSettings { lambert_only: false, ..settings(64, 48, 16, 3) };
+    assert_same_seed_images_agree("textured", &scene, &camera, &s);
+}
