@@ -49,7 +49,7 @@ impl Bsdf {
         let dg = ggx_d(h, self.alpha) * smith_g2(wo, wi, self.alpha) / (4.0 * wo.z * wi.z);
         let f_dielectric = schlick(Vec3::splat(0.04), voh);
         let f_metal = schlick(self.base_color, voh);
-        let dielectric = (Vec3::ONE - f_dielectric) * self.base_color / PI + f_dielectric * dg;
+        let dielectric = dielectric_diffuse(wo.z, wi.z) * self.base_color / PI + f_dielectric * dg;
         let metal = f_metal * dg;
         dielectric.lerp(metal, self.metallic)
     }
@@ -83,13 +83,28 @@ impl Bsdf {
     }
 }
 
+/// The dielectric's diffuse weight: what the specular layer lets through on the way in and on the
+/// way out, (1 − F(n·wo))(1 − F(n·wi)), normalized by the cosine-weighted mean of 1 − F so that the
+/// diffuse albedo is exactly (1 − F(n·wo))·base. Reciprocal, and with the specular lobe's albedo
+/// (at most F(n·wo)) never above 1. (glTF's reference mix, (1 − F(v·h)) per direction, reflects
+/// up to 1.49 of the incident energy at grazing incidence: tests/bsdf.rs.) Twin: bsdf.glsl.
+fn dielectric_diffuse(cos_o: f32, cos_i: f32) -> f32 {
+    // ∫ (1 − F(μ)) 2μ dμ over [0, 1] for Schlick's F with F0 = 0.04: 1 − F0 − (1 − F0)/21.
+    const MEAN_TRANSMISSION: f32 = 0.96 - 0.96 / 21.0;
+    let through = |c: f32| 1.0 - schlick(Vec3::splat(0.04), c).x;
+    through(cos_o) * through(cos_i) / MEAN_TRANSMISSION
+}
+
 pub fn luminance(c: Vec3) -> f32 {
     c.dot(Vec3::new(0.2126, 0.7152, 0.0722))
 }
 
+/// GGX's D. The denominator's 1 − h.z²(1 − α²) is written as (h.x² + h.y²) + h.z²α²: at low
+/// roughness the subtraction would cancel near the peak (α = 0.0025: a few per cent of D per ulp
+/// of h.z), which also made the GPU and CPU twins disagree there.
 fn ggx_d(h: Vec3, a: f32) -> f32 {
     let a2 = a * a;
-    let t = h.z * h.z * (a2 - 1.0) + 1.0;
+    let t = (h.x * h.x + h.y * h.y) + h.z * h.z * a2;
     a2 / (PI * t * t)
 }
 

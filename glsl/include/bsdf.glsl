@@ -20,9 +20,11 @@ Bsdf make_bsdf(vec3 base_color, float metallic, float roughness, bool lambert_on
 
 float luminance(vec3 c) { return dot(c, vec3(0.2126, 0.7152, 0.0722)); }
 
+// The denominator's 1 - h.z²(1 - α²) as (h.x² + h.y²) + h.z²α²: no cancellation near the peak at
+// low roughness (twin: ggx_d in src/bsdf.rs).
 float ggx_d(vec3 h, float a) {
     float a2 = a * a;
-    float t = h.z * h.z * (a2 - 1.0) + 1.0;
+    float t = (h.x * h.x + h.y * h.y) + h.z * h.z * a2;
     return a2 / (PI * t * t);
 }
 
@@ -58,6 +60,15 @@ uint bsdf_layer(Bsdf b) {
     return (!b.lambert && specular_probability(b) >= 0.5) ? 1u : 0u;
 }
 
+// The dielectric's diffuse weight, (1 - F(n·wo))(1 - F(n·wi)) over the cosine-weighted mean of
+// 1 - F: reciprocal, diffuse albedo (1 - F(n·wo))·base, total albedo at most 1 (twin: src/bsdf.rs).
+float dielectric_diffuse(float cos_o, float cos_i) {
+    const float MEAN_TRANSMISSION = 0.96 - 0.96 / 21.0;
+    float through_o = 1.0 - schlick(vec3(0.04), cos_o).x;
+    float through_i = 1.0 - schlick(vec3(0.04), cos_i).x;
+    return through_o * through_i / MEAN_TRANSMISSION;
+}
+
 vec3 bsdf_eval(Bsdf b, vec3 wo, vec3 wi) {
     if (wo.z <= 0.0 || wi.z <= 0.0) return vec3(0.0);
     if (b.lambert) return b.base_color / PI;
@@ -66,7 +77,7 @@ vec3 bsdf_eval(Bsdf b, vec3 wo, vec3 wi) {
     float dg = ggx_d(h, b.alpha) * smith_g2(wo, wi, b.alpha) / (4.0 * wo.z * wi.z);
     vec3 f_dielectric = schlick(vec3(0.04), voh);
     vec3 f_metal = schlick(b.base_color, voh);
-    vec3 dielectric = (1.0 - f_dielectric) * b.base_color / PI + f_dielectric * dg;
+    vec3 dielectric = dielectric_diffuse(wo.z, wi.z) * b.base_color / PI + f_dielectric * dg;
     vec3 metal = f_metal * dg;
     return mix(dielectric, metal, b.metallic);
 }
