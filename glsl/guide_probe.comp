@@ -1,6 +1,8 @@
 // For the tests against src/guide: the descriptor, slot and key of a batch of vertices (mode 0),
 // or concurrent inserts of a batch of keys into a table (mode 1), or the learned-b constants (mode 2),
-// or concurrent light samples learned into cells (mode 3).
+// or concurrent light samples learned into cells (mode 3), or samples into the cells' b statistics
+// (mode 4), or the split lookup of a batch of vertices (mode 5), or guided light samples and pmfs
+// (mode 6). Modes 3-6 find the table through pc.keys, the address of a GuideProbeRefs.
 // Learning (mode 3) with float atomics, and with a CAS loop that gives up after one attempt (so
 // that the give-up counter is tested):
 // variant atomic_float: ATOMIC_FLOAT
@@ -39,15 +41,48 @@ layout(push_constant) uniform Push {
     uint max_probe;
 } pc;
 
-layout(buffer_reference, std430, buffer_reference_align = 8) readonly buffer GuideRefsBuffer { GuideRefs refs; };
+// The table, the fallback sampler and the camera (twin: GuideProbeRefs in tests/guide.rs).
+layout(buffer_reference, std430, buffer_reference_align = 16) readonly buffer GuideProbeRefs {
+    GuideRefs guide;
+    SamplerRefs fallback;
+    vec4 camera;
+};
 
 void main() {
     uint i = flat_invocation();
     if (i >= pc.count) return;
+    GuideQuery q = queries[i];
     if (pc.mode == 3u) {
-        // One light sample per invocation: queries[i].p = (cell bits, light bits, weight).
-        GuideRefs gr = GuideRefsBuffer(pc.keys).refs;
-        guide_learn(gr, floatBitsToUint(queries[i].p.x), floatBitsToUint(queries[i].p.y), queries[i].p.z);
+        // One light sample per invocation: p = (cell bits, light bits, weight).
+        GuideRefs gr = GuideProbeRefs(pc.keys).guide;
+        guide_learn(gr, floatBitsToUint(q.p.x), floatBitsToUint(q.p.y), q.p.z);
+        return;
+    }
+    if (pc.mode == 4u) {
+        // One sample into a cell's b statistics: p = (cell bits, Φ, fallback share), u0 = q share.
+        GuideRefs gr = GuideProbeRefs(pc.keys).guide;
+        guide_learn_b(gr, floatBitsToUint(q.p.x), q.p.y, q.p.z, q.u0);
+        return;
+    }
+    if (pc.mode == 5u) {
+        // The learning slot and the sampling cell of a vertex (layer | half << 8, jitter u0, u1).
+        GuideProbeRefs r = GuideProbeRefs(pc.keys);
+        uint sample_cell;
+        uint slot = guide_lookup(r.guide, r.camera.xyz, q.p, q.n, q.wo, q.layer_half & 0xffu, q.layer_half >> 8,
+                                 vec2(q.u0, q.u1), sample_cell);
+        outs[i] = uvec4(slot, sample_cell, 0u, 0u);
+        return;
+    }
+    if (pc.mode == 6u) {
+        // A light from the cell `layer_half` (MISS: none) at p with normal n for u = u0, its pmf and
+        // parts; and the pmf and parts of the light in wo.x's bits.
+        GuideProbeRefs r = GuideProbeRefs(pc.keys);
+        float fb;
+        float qv;
+        LightChoice c = guided_sample(r.guide, r.fallback, q.layer_half, q.p, q.n, q.u0, fb, qv);
+        outs[i] = uvec4(c.light, floatBitsToUint(c.pmf), floatBitsToUint(fb), floatBitsToUint(qv));
+        float pmf = guided_pmf_parts(r.guide, r.fallback, q.layer_half, q.p, q.n, floatBitsToUint(q.wo.x), fb, qv);
+        hashes[i] = uvec2(floatBitsToUint(pmf), floatBitsToUint(fb));
         return;
     }
     if (pc.mode == 2u) {  // the learned-b constants, for comparison with guide::cdf
@@ -66,7 +101,6 @@ void main() {
     }
     GridParams g = GridParams(pc.camera, pc.scale, pc.lod_factor2, (pc.flags & 1u) != 0u, (pc.flags & 2u) != 0u,
                               (pc.flags & 4u) != 0u, (pc.flags & 8u) != 0u);
-    GuideQuery q = queries[i];
     GridDescriptor d = grid_descriptor(g, q.p, q.n, q.wo, q.layer_half & 0xffu, vec2(q.u0, q.u1));
     d.half_id = q.layer_half >> 8;
     outs[i] = uvec4(uvec3(d.cell), uint(d.level) | (d.normal << 8) | (d.direction << 16) | (d.layer << 24) | (d.half_id << 28));

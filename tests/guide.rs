@@ -174,6 +174,17 @@ fn descriptor_parts_separate_cells_only_when_asked_for() {
     assert_ne!(guide::hash2(&d), guide::hash2(&Descriptor { half: 1, ..d }), "the halves must be different cells");
 }
 
+/// What modes 3–6 of guide_probe.comp read through `ProbePush::keys` (`GuideProbeRefs` there).
+#[repr(C)]
+#[derive(Clone, Copy, Default, bytemuck::Pod, bytemuck::Zeroable)]
+struct GuideProbeRefs {
+    guide: shadowguide::layout::GpuGuideRefs,
+    fallback: shadowguide::layout::GpuSamplerRefs,
+    camera: [f32; 4],
+}
+
+const _: () = assert!(std::mem::size_of::<GuideProbeRefs>() == 192, "std430 layout of GuideProbeRefs");
+
 /// Insert queries: `Query.p.x` carries the hash bits and `.y` the key bits.
 fn insert_queries(pairs: &[(u32, u32)]) -> Vec<Query> {
     pairs.iter().map(|&(h, k)| Query { p: [f32::from_bits(h), f32::from_bits(k), 0.0], ..Default::default() }).collect()
@@ -312,7 +323,8 @@ fn learn_on_gpu(ctx: &Context, variant: &str, cells: u32, k: u32, batches: &[&[Q
         k,
         ..Default::default()
     };
-    let refs_buffer = Buffer::from_slice(ctx, "guide refs", &[refs]).unwrap();
+    let refs_buffer =
+        Buffer::from_slice(ctx, "guide refs", &[GuideProbeRefs { guide: refs, ..Default::default() }]).unwrap();
     let push = ProbePush { mode: 3, keys: split_address(refs_buffer.address()), ..Default::default() };
     for batch in batches {
         probe.run(batch, push);
@@ -404,5 +416,273 @@ fn lost_float_additions_are_counted() {
     eprintln!("one attempt per float addition: {give_ups} give-ups, weight {lacking} lost");
     assert!(give_ups > 0.0, "no contention: the test cannot see a give-up");
     assert!(give_ups <= lacking && lacking <= 2.0 * give_ups, "{lacking} weight lost for {give_ups} give-ups");
+    common::assert_validation_clean(&ctx);
+}
+
+/// One guided iteration on the GPU against the CPU twin, kernel by kernel: the split lookup
+/// (`guide_lookup`, `grid_insert`, `grid_find`), learning into full cells (`guide_learn`), the b
+/// statistics (`guide_learn_b`), the passes between iterations (`guide_prior`, `guide_build`: q,
+/// the cumulative CDF, the b choice, eviction keeping entries packed), and sampling
+/// (`guided_sample`, `guided_pmf`) against `Mixture` for the same u. Cells are matched by their
+/// keys (two threads may claim colliding slots in either order); integer weights keep every sum
+/// exact, so entries, counts and q compare exactly or to 1e-6.
+#[test]
+fn a_guided_iteration_on_the_gpu_equals_the_cpu_twin_kernel_by_kernel() {
+    use shadowguide::layout::{split_address, GUIDE_FULL_DROPS, MISS};
+    use shadowguide::lights::{SamplerKind, ShadingPoint};
+    use shadowguide::render::{grid_params, GpuScene, GuideBuffers, GuideSettings, PathTracer};
+    use std::collections::BTreeMap;
+
+    let ctx = common::gpu();
+    let probe = Probe::new(&ctx);
+    let scene = common::many_lights(300, 10, 2.0, 4);
+    let gpu_scene = GpuScene::upload(&ctx, &scene).unwrap();
+    let lights = gpu_scene.light_count;
+    let fallback = gpu_scene.light_set.sampler(SamplerKind::Hierarchy);
+    let settings = GuideSettings {
+        table_size: 1 << 12,
+        k: 8,
+        jitter: true,
+        split: true,
+        learn_b: true,
+        pixels_per_cell: 4.0,
+        ..GuideSettings::default()
+    };
+    let camera = shadowguide::scene::Camera::look_at("c", Vec3::new(5.0, 6.0, 25.0), Vec3::splat(5.0), 0.8);
+    let params = grid_params(&settings, &gpu_scene, &camera, 200);
+    let mut grid = guide::HashGrid::new(params, settings.table_size, settings.k, settings.b, settings.max_probe);
+    grid.split = true;
+    grid.learn_b = true;
+    let buffers = GuideBuffers::new(&ctx, &settings, &params, settings.gpu_flags()).unwrap();
+    let probe_refs = GuideProbeRefs {
+        guide: buffers.refs,
+        fallback: gpu_scene.sampler_refs(SamplerKind::CdfHierarchy),
+        camera: camera.position().extend(1.0).to_array(),
+    };
+    let refs_buffer = Buffer::from_slice(&ctx, "guide probe refs", &[probe_refs]).unwrap();
+    let push = |mode| ProbePush { mode, keys: split_address(refs_buffer.address()), ..Default::default() };
+
+    // Vertices around 150 points, so that cells see many of them, in both halves.
+    let mut rng = Rng::seed(21, 22, 23);
+    let centres: Vec<Vec3> =
+        (0..150).map(|_| Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) * 10.0).collect();
+    let vertices: Vec<Query> = (0..6000)
+        .map(|i| {
+            let p =
+                centres[i % centres.len()] + (Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) - 0.5) * 0.05;
+            let n = (Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) - 0.5).normalize_or(Vec3::Y);
+            let half = (rng.next_f32() < 0.5) as u32;
+            Query {
+                p: p.to_array(),
+                u0: rng.next_f32(),
+                n: n.to_array(),
+                u1: rng.next_f32(),
+                wo: n.to_array(),
+                layer_half: half << 8,
+            }
+        })
+        .collect();
+    let vertex = |q: &Query| GridVertex {
+        p: Vec3::from_array(q.p),
+        n: Vec3::from_array(q.n),
+        wo: Vec3::from_array(q.wo),
+        layer: 0,
+    };
+    let lookup_cpu = |grid: &guide::HashGrid| -> Vec<guide::CellRef> {
+        vertices.iter().map(|q| grid.lookup(&vertex(q), [q.u0, q.u1], q.layer_half >> 8)).collect()
+    };
+
+    // The lookup: the learning cell of every vertex holds the same key on both sides.
+    let cpu_cells = lookup_cpu(&grid);
+    let (gpu_cells, _, _) = probe.run(&vertices, push(5));
+    let gpu_keys: Vec<u32> = buffers.keys.read(&ctx, settings.table_size as usize).unwrap();
+    let mut key_of = Vec::new();
+    for (i, (c, g)) in cpu_cells.iter().zip(&gpu_cells).enumerate() {
+        let slot = c.learn.expect("no give-ups in a table this empty");
+        assert_ne!(g[0], MISS, "vertex {i}: the GPU gave up");
+        assert_eq!(gpu_keys[g[0] as usize], grid.key(slot), "vertex {i}: GPU and CPU cells hold different keys");
+        assert_eq!((c.sample, g[1]), (None, MISS), "vertex {i}: nothing is built yet");
+        key_of.push(grid.key(slot));
+    }
+    let cells: BTreeMap<u32, (u32, u32)> =
+        cpu_cells.iter().zip(&gpu_cells).zip(&key_of).map(|((c, g), &key)| (key, (c.learn.unwrap(), g[0]))).collect();
+    eprintln!("{} vertices in {} cells", vertices.len(), cells.len());
+    assert!(cells.len() > 200 && cells.len() < 2000, "{} cells: the test wants shared, not lonely ones", cells.len());
+
+    // Learning: every cell sees 12 lights but holds 8. One visible sample of each of the first 8
+    // fills it (in one batch, so the order of the next cannot matter); then samples of all 12,
+    // some occluded (weight 0), the last 4 dropped as the cell is full.
+    let lights_of =
+        |key: u32| -> Vec<u32> { (0..12).map(|j| (key.wrapping_mul(31).wrapping_add(j * 97)) % lights).collect() };
+    let sample = |slot: u32, light: u32, w: f32| Query {
+        p: [f32::from_bits(slot), f32::from_bits(light), w],
+        ..Default::default()
+    };
+    let (mut first_cpu, mut first_gpu) = (Vec::new(), Vec::new());
+    for (&key, &(cs, gs)) in &cells {
+        let mut seen = std::collections::HashSet::new();
+        for &l in lights_of(key).iter().filter(|&&l| seen.insert(l)).take(8) {
+            first_cpu.push(sample(cs, l, 1.0));
+            first_gpu.push(sample(gs, l, 1.0));
+        }
+    }
+    let (mut second_cpu, mut second_gpu, mut b_cpu, mut b_gpu) = (Vec::new(), Vec::new(), Vec::new(), Vec::new());
+    for &key in &key_of {
+        let (cs, gs) = cells[&key];
+        for _ in 0..6 {
+            let l = lights_of(key)[(rng.next_f32() * 12.0) as usize];
+            let w = (rng.next_f32() * 4.0) as u32 as f32;
+            second_cpu.push(sample(cs, l, w));
+            second_gpu.push(sample(gs, l, w));
+            // b statistics: Φ and the shares of the fallback and of q in the pmf it was drawn with.
+            let (phi, fb, q) = (w * (0.5 + rng.next_f32()), 0.05 + rng.next_f32(), rng.next_f32());
+            let stat = |slot: u32| Query { p: [f32::from_bits(slot), phi, fb], u0: q, ..Default::default() };
+            b_cpu.push(stat(cs));
+            b_gpu.push(stat(gs));
+        }
+    }
+    for q in first_cpu.iter().chain(&second_cpu) {
+        grid.learn(q.p[0].to_bits(), q.p[1].to_bits(), q.p[2]);
+    }
+    for q in &b_cpu {
+        grid.learn_b_stats(q.p[0].to_bits(), q.p[1], q.p[2], q.u0);
+    }
+    probe.run(&first_gpu, push(3));
+    probe.run(&second_gpu, push(3));
+    probe.run(&b_gpu, push(4));
+    let counters: Vec<u32> = buffers.counters.read(&ctx, 4).unwrap();
+    assert_eq!(counters[GUIDE_FULL_DROPS] as u64, grid.full_drops(), "full-cell drops");
+    assert!(grid.full_drops() > 100, "the cells must overflow for the test to see eviction");
+
+    // Between iterations.
+    grid.build();
+    let tracer = PathTracer::new(&ctx, &ShaderLibrary::embedded().unwrap()).unwrap();
+    tracer.build_guide(&buffers).unwrap();
+    let entries = (settings.table_size * settings.k) as usize;
+    let (k, read_u32, read_f32) = (
+        settings.k as usize,
+        |b: &Buffer, n: usize| -> Vec<u32> { b.read(&ctx, n).unwrap() },
+        |b: &Buffer, n: usize| -> Vec<f32> { b.read(&ctx, n).unwrap() },
+    );
+    let (g_lights, g_weights, g_counts) = (
+        read_u32(&buffers.cell_lights, entries),
+        read_f32(&buffers.cell_weights, entries),
+        read_u32(&buffers.cell_counts, entries),
+    );
+    let (g_cdf_lights, g_cdf_values) = (read_u32(&buffers.cdf_lights, entries), read_f32(&buffers.cdf_values, entries));
+    let g_b = read_f32(&buffers.cdf_b, settings.table_size as usize);
+    let mut b_differ = 0;
+    for (&key, &(cs, gs)) in &cells {
+        let gs = gs as usize;
+        // The built CDF: the same q for every light.
+        let cpu_q: BTreeMap<u32, f32> = {
+            let c = grid.cell(cs);
+            (0..c.len()).map(|j| (c.lights[j], c.q(c.lights[j]))).collect()
+        };
+        let gpu_q: BTreeMap<u32, f32> = (0..k)
+            .take_while(|&j| g_cdf_lights[gs * k + j] != MISS)
+            .map(|j| {
+                let below = if j == 0 { 0.0 } else { g_cdf_values[gs * k + j - 1] };
+                (g_cdf_lights[gs * k + j], g_cdf_values[gs * k + j] - below)
+            })
+            .collect();
+        assert_eq!(cpu_q.keys().collect::<Vec<_>>(), gpu_q.keys().collect::<Vec<_>>(), "cell {key:#x}: CDF lights");
+        for (l, q) in &cpu_q {
+            assert!((q - gpu_q[l]).abs() <= 1e-6 * q.max(1e-3), "cell {key:#x} light {l}: q {q} vs {}", gpu_q[l]);
+        }
+        let last = g_cdf_values[gs * k + gpu_q.len().max(1) - 1];
+        assert!(gpu_q.is_empty() || last == 1.0, "cell {key:#x}: the CDF ends at {last}");
+        // The b choice (from learned statistics and each half's prior).
+        let cpu_b = grid.mixture(Some(cs), fallback).b;
+        if cpu_b != g_b[gs] {
+            b_differ += 1;
+        }
+        // Eviction: a full cell frees its weakest entry and stays packed.
+        let mean = |w: f32, c: u32| if c > 0 { w / c as f32 } else { 0.0 };
+        let cpu_entries: BTreeMap<u32, (f32, u32)> = grid.entries(cs).iter().map(|&(l, w, c)| (l, (w, c))).collect();
+        let used = (0..k).take_while(|&j| g_lights[gs * k + j] != MISS).count();
+        assert!((used..k).all(|j| g_lights[gs * k + j] == MISS), "cell {key:#x}: GPU entries not packed");
+        let gpu_entries: BTreeMap<u32, (f32, u32)> =
+            (0..used).map(|j| (g_lights[gs * k + j], (g_weights[gs * k + j], g_counts[gs * k + j]))).collect();
+        assert_eq!(cpu_entries.len(), k - 1, "cell {key:#x}: the CPU evicted no entry");
+        assert_eq!(gpu_entries.len(), k - 1, "cell {key:#x}: the GPU evicted no entry");
+        // Where means tie, either twin may evict either light: the evicted ones must tie.
+        let only_cpu: Vec<_> = cpu_entries.iter().filter(|(l, _)| !gpu_entries.contains_key(l)).collect();
+        let only_gpu: Vec<_> = gpu_entries.iter().filter(|(l, _)| !cpu_entries.contains_key(l)).collect();
+        assert_eq!(only_cpu.len(), only_gpu.len());
+        for ((_, &(wc, cc)), (_, &(wg, cg))) in only_cpu.iter().zip(&only_gpu) {
+            assert_eq!(mean(wc, cc), mean(wg, cg), "cell {key:#x}: the twins evicted lights of different means");
+        }
+        for (l, e) in &cpu_entries {
+            if let Some(g) = gpu_entries.get(l) {
+                assert_eq!(e, g, "cell {key:#x} light {l}: weight and count");
+            }
+        }
+    }
+    let mut chosen: BTreeMap<u32, usize> = BTreeMap::new();
+    for &(_, gs) in cells.values() {
+        *chosen.entry(g_b[gs as usize].to_bits()).or_default() += 1;
+    }
+    eprintln!(
+        "b differs in {b_differ} of {} cells; the GPU's b: {:?}",
+        cells.len(),
+        chosen.iter().map(|(b, n)| (f32::from_bits(*b), *n)).collect::<Vec<_>>()
+    );
+    assert!(chosen.len() > 1, "every cell kept one b: the test cannot see the b choice");
+    assert!(b_differ * 100 <= cells.len(), "b differs in {b_differ} of {} cells", cells.len());
+
+    // The split lookup after the build: each half samples the other's cell, where it exists.
+    let cpu_cells = lookup_cpu(&grid);
+    let (gpu_cells, _, _) = probe.run(&vertices, push(5));
+    let cdf_keys: Vec<u32> = buffers.cdf_keys.read(&ctx, settings.table_size as usize).unwrap();
+    let mut sampled = 0;
+    for (i, (c, g)) in cpu_cells.iter().zip(&gpu_cells).enumerate() {
+        match (c.sample, g[1]) {
+            (None, MISS) => {}
+            (Some(cs), gs) if gs != MISS => {
+                assert_eq!(cdf_keys[gs as usize], grid.key(cs), "vertex {i}: sampling cells hold different keys");
+                sampled += 1;
+            }
+            other => panic!("vertex {i}: sampling cells {other:?}"),
+        }
+    }
+    assert!(sampled > vertices.len() / 2, "only {sampled} vertices found the other half's cell");
+
+    // Sampling: guided_sample and guided_pmf against Mixture over the GPU's own snapshot.
+    let queries: Vec<Query> = vertices
+        .iter()
+        .zip(&gpu_cells)
+        .map(|(v, g)| Query {
+            u0: rng.next_f32(),
+            wo: [f32::from_bits((rng.next_f32() * lights as f32) as u32), 0.0, 0.0],
+            layer_half: g[1],
+            ..*v
+        })
+        .collect();
+    let (outs, hashes, _) = probe.run(&queries, push(6));
+    for (i, q) in queries.iter().enumerate() {
+        let cell = (q.layer_half != MISS).then_some(q.layer_half as usize);
+        let snapshot = cell.map(|c| shadowguide::guide::CellCdf {
+            lights: &g_cdf_lights[c * k..(c + 1) * k],
+            cumulative: &g_cdf_values[c * k..(c + 1) * k],
+        });
+        let mixture = guide::Mixture { cell: snapshot, fallback, b: cell.map_or(settings.b, |c| g_b[c]) };
+        let ctx_point = ShadingPoint { p: Vec3::from_array(q.p), n: Vec3::from_array(q.n) };
+        let choice = mixture.sample_parts(&ctx_point, q.u0).expect("a light can always be drawn here");
+        let (fb, qv) = choice.parts.unwrap_or((choice.pmf, 0.0));
+        let gpu = (outs[i][0], f32::from_bits(outs[i][1]), f32::from_bits(outs[i][2]), f32::from_bits(outs[i][3]));
+        assert_eq!(gpu.0, choice.light, "query {i}: GPU and CPU drew different lights for u = {}", q.u0);
+        for (what, a, b) in [("pmf", gpu.1, choice.pmf), ("fallback pmf", gpu.2, fb), ("q", gpu.3, qv)] {
+            assert!((a - b).abs() <= 1e-6 * b.abs().max(1e-6), "query {i}: {what} GPU {a} CPU {b}");
+        }
+        let light = q.wo[0].to_bits();
+        let (pmf, fb) = (f32::from_bits(hashes[i][0]), f32::from_bits(hashes[i][1]));
+        let (cpu_pmf, cpu_fb) = (mixture.pmf(&ctx_point, light), fallback.pmf(&ctx_point, light));
+        assert!(
+            (pmf - cpu_pmf).abs() <= 1e-6 * cpu_pmf.max(1e-6),
+            "query {i}: pmf of light {light}: GPU {pmf} CPU {cpu_pmf}"
+        );
+        assert!((fb - cpu_fb).abs() <= 1e-6 * cpu_fb.max(1e-6), "query {i}: fallback pmf GPU {fb} CPU {cpu_fb}");
+    }
     common::assert_validation_clean(&ctx);
 }

@@ -119,6 +119,11 @@ impl HashGrid {
             .collect()
     }
 
+    /// The verification key of the learning table's slot `slot` (0: free).
+    pub fn key(&self, slot: u32) -> u32 {
+        self.keys[slot as usize].load(Ordering::Relaxed)
+    }
+
     /// The built (sampling) CDF of a cell.
     pub fn cell(&self, slot: u32) -> CellCdf<'_> {
         let r = slot as usize * self.k..(slot as usize + 1) * self.k;

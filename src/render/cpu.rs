@@ -11,10 +11,10 @@ use rayon::prelude::*;
 
 use super::camera::camera_to_gpu;
 use super::gpu_scene::SceneArrays;
-use super::path_tracer::{GuideStats, PixelFilter, PtImage, PtSettings, PtStats};
+use super::path_tracer::{grid_params, GuideStats, PixelFilter, PtImage, PtSettings, PtStats};
 use crate::bsdf::{basis, Bsdf};
 use crate::bvh;
-use crate::guide::{pixel_half, GridParams, GridVertex, HashGrid};
+use crate::guide::{pixel_half, GridVertex, HashGrid};
 use crate::layout::*;
 use crate::lights::{LightSampler, SamplerKind, ShadingPoint};
 use crate::rng::PathRng;
@@ -423,15 +423,7 @@ impl Tracer<'_> {
 /// The CPU twin of the grid that `PathTracer` allocates for a guided render.
 pub fn grid_for(arrays: &SceneArrays, camera: &Camera, settings: &PtSettings) -> HashGrid {
     let g = &settings.guide;
-    let root = &arrays.bvh.nodes[0];
-    let diagonal = (Vec3::from_array(root.max) - Vec3::from_array(root.min)).length().max(1e-6);
-    let mut params =
-        GridParams::new(camera.position(), g.finest_cell * diagonal, camera.yfov, settings.height, g.pixels_per_cell);
-    params.jitter = g.jitter;
-    params.use_normal = g.normal;
-    params.use_direction = g.direction;
-    params.use_layer = g.layer;
-    let mut grid = HashGrid::new(params, g.table_size, g.k, g.b, g.max_probe);
+    let mut grid = HashGrid::new(grid_params(g, arrays, camera, settings.height), g.table_size, g.k, g.b, g.max_probe);
     grid.split = g.split;
     grid.learn_b = g.learn_b;
     grid

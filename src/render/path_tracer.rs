@@ -5,7 +5,8 @@
 use anyhow::{ensure, Result};
 
 use super::camera::camera_to_gpu;
-use super::gpu_scene::GpuScene;
+use super::gpu_scene::{GpuScene, SceneArrays};
+use crate::guide::GridParams;
 use crate::layout::*;
 use crate::lights::SamplerKind;
 use crate::scene::Camera;
@@ -305,64 +306,92 @@ pub struct PathTracer {
     guide_prior: Pipeline,
 }
 
-/// The hash grid's device buffers for one render.
-struct GuideBuffers {
-    keys: Buffer,
-    cdf_b: Buffer,
-    counters: Buffer,
-    /// Reached by the addresses in `refs`.
-    _rest: Vec<Buffer>,
-    refs: GpuGuideRefs,
+/// The grid geometry of a guided render: the finest cell a fraction of the scene's diagonal, cells
+/// `pixels_per_cell` pixels across where the camera sees them, the descriptor parts asked for.
+/// The same for the GPU and its CPU twin (`grid_for`).
+pub fn grid_params(g: &GuideSettings, arrays: &SceneArrays, camera: &Camera, height: u32) -> GridParams {
+    let root = &arrays.bvh.nodes[0];
+    let diagonal = (glam::Vec3::from_array(root.max) - glam::Vec3::from_array(root.min)).length().max(1e-6);
+    GridParams {
+        jitter: g.jitter,
+        use_normal: g.normal,
+        use_direction: g.direction,
+        use_layer: g.layer,
+        ..GridParams::new(camera.position(), g.finest_cell * diagonal, camera.yfov, height, g.pixels_per_cell)
+    }
+}
+
+impl GuideSettings {
+    /// The `GUIDE_*` flags of a guided render with these settings.
+    pub fn gpu_flags(&self) -> u32 {
+        GUIDE_ENABLED
+            | GUIDE_LEARN
+            | if self.jitter { GUIDE_JITTER } else { 0 }
+            | if self.normal { GUIDE_NORMAL } else { 0 }
+            | if self.direction { GUIDE_DIRECTION } else { 0 }
+            | if self.layer { GUIDE_LAYER } else { 0 }
+            | if self.split { GUIDE_SPLIT } else { 0 }
+            | if self.learn_b { GUIDE_LEARN_B } else { 0 }
+    }
+}
+
+/// The hash grid's device buffers for one render (the GPU side of `guide::HashGrid`): learning
+/// writes `keys` and `cell_*`, sampling reads the `cdf_*` snapshot that the guide passes build.
+pub struct GuideBuffers {
+    pub keys: Buffer,
+    pub cdf_keys: Buffer,
+    pub cell_lights: Buffer,
+    pub cell_weights: Buffer,
+    pub cell_counts: Buffer,
+    pub cdf_lights: Buffer,
+    pub cdf_values: Buffer,
+    /// `GUIDE_GIVE_UPS`, `GUIDE_FULL_DROPS`, `GUIDE_FLOAT_GIVE_UPS`.
+    pub counters: Buffer,
+    pub cell_dropped: Buffer,
+    pub cdf_b: Buffer,
+    pub b_stats: Buffer,
+    pub cell_half: Buffer,
+    pub b_prior: Buffer,
+    /// Their addresses, the table's size and the grid geometry, for the shaders.
+    pub refs: GpuGuideRefs,
 }
 
 impl GuideBuffers {
-    fn new(
-        ctx: &Context,
-        g: &GuideSettings,
-        scene: &GpuScene,
-        flags: u32,
-        camera: &Camera,
-        height: u32,
-    ) -> Result<Self> {
+    pub fn new(ctx: &Context, g: &GuideSettings, grid: &GridParams, flags: u32) -> Result<Self> {
         let slots = g.table_size as u64;
         let entries = slots * g.k as u64;
-        let keys = Buffer::zeroed(ctx, "guide keys", slots * 4)?;
-        let cdf_keys = Buffer::zeroed(ctx, "guide sampling keys", slots * 4)?;
-        let cell_lights = Buffer::filled(ctx, "guide cell lights", entries * 4, MISS)?;
-        let cell_weights = Buffer::zeroed(ctx, "guide cell weights", entries * 4)?;
-        let cell_counts = Buffer::zeroed(ctx, "guide cell sample counts", entries * 4)?;
-        let cdf_lights = Buffer::filled(ctx, "guide cdf lights", entries * 4, MISS)?;
-        let cdf_values = Buffer::zeroed(ctx, "guide cdf values", entries * 4)?;
-        let counters = Buffer::zeroed(ctx, "guide counters", 16)?;
-        let cell_dropped = Buffer::zeroed(ctx, "guide dropped weight", slots * 4)?;
-        let cdf_b = Buffer::filled(ctx, "guide cell b", slots * 4, g.b.to_bits())?;
-        let b_stats = Buffer::zeroed(ctx, "guide b statistics", slots * 4 * crate::guide::cdf::B_STATS as u64)?;
-        let cell_half = Buffer::zeroed(ctx, "guide cell halves", slots * 4)?;
-        let b_prior = Buffer::zeroed(ctx, "guide b prior", 2 * 4 * crate::guide::cdf::B_STATS as u64)?;
-        let root = &scene.bvh.nodes[0];
-        let diagonal = (glam::Vec3::from_array(root.max) - glam::Vec3::from_array(root.min)).length().max(1e-6);
-        let grid = crate::guide::GridParams::new(
-            camera.position(),
-            g.finest_cell * diagonal,
-            camera.yfov,
-            height,
-            g.pixels_per_cell,
-        );
+        let b_stats = crate::guide::cdf::B_STATS as u64;
+        let buffers = Self {
+            keys: Buffer::zeroed(ctx, "guide keys", slots * 4)?,
+            cdf_keys: Buffer::zeroed(ctx, "guide sampling keys", slots * 4)?,
+            cell_lights: Buffer::filled(ctx, "guide cell lights", entries * 4, MISS)?,
+            cell_weights: Buffer::zeroed(ctx, "guide cell weights", entries * 4)?,
+            cell_counts: Buffer::zeroed(ctx, "guide cell sample counts", entries * 4)?,
+            cdf_lights: Buffer::filled(ctx, "guide cdf lights", entries * 4, MISS)?,
+            cdf_values: Buffer::zeroed(ctx, "guide cdf values", entries * 4)?,
+            counters: Buffer::zeroed(ctx, "guide counters", 16)?,
+            cell_dropped: Buffer::zeroed(ctx, "guide dropped weight", slots * 4)?,
+            cdf_b: Buffer::filled(ctx, "guide cell b", slots * 4, g.b.to_bits())?,
+            b_stats: Buffer::zeroed(ctx, "guide b statistics", slots * 4 * b_stats)?,
+            cell_half: Buffer::zeroed(ctx, "guide cell halves", slots * 4)?,
+            b_prior: Buffer::zeroed(ctx, "guide b prior", 2 * 4 * b_stats)?,
+            refs: GpuGuideRefs::default(),
+        };
         let a = |b: &Buffer| split_address(b.address());
         let refs = GpuGuideRefs {
-            keys: a(&keys),
-            cdf_keys: a(&cdf_keys),
-            cell_lights: a(&cell_lights),
-            cell_weights: a(&cell_weights),
-            cdf_lights: a(&cdf_lights),
-            cdf_values: a(&cdf_values),
-            counters: a(&counters),
-            cell_dropped: a(&cell_dropped),
-            cdf_b: a(&cdf_b),
-            b_stats: a(&b_stats),
-            cell_half: a(&cell_half),
-            b_prior: a(&b_prior),
-            cell_counts: a(&cell_counts),
+            keys: a(&buffers.keys),
+            cdf_keys: a(&buffers.cdf_keys),
+            cell_lights: a(&buffers.cell_lights),
+            cell_weights: a(&buffers.cell_weights),
+            cdf_lights: a(&buffers.cdf_lights),
+            cdf_values: a(&buffers.cdf_values),
+            counters: a(&buffers.counters),
+            cell_dropped: a(&buffers.cell_dropped),
+            cdf_b: a(&buffers.cdf_b),
+            b_stats: a(&buffers.b_stats),
+            cell_half: a(&buffers.cell_half),
+            b_prior: a(&buffers.b_prior),
+            cell_counts: a(&buffers.cell_counts),
             table_size: g.table_size,
             k: g.k,
             max_probe: g.max_probe,
@@ -372,24 +401,7 @@ impl GuideBuffers {
             b: g.b,
             _pad: [0; 3],
         };
-        Ok(Self {
-            keys,
-            cdf_b,
-            counters,
-            _rest: vec![
-                cdf_keys,
-                cell_lights,
-                cell_weights,
-                cdf_lights,
-                cdf_values,
-                cell_dropped,
-                b_stats,
-                cell_half,
-                b_prior,
-                cell_counts,
-            ],
-            refs,
-        })
+        Ok(Self { refs, ..buffers })
     }
 
     fn stats(&self, ctx: &Context) -> Result<GuideStats> {
@@ -426,6 +438,25 @@ impl PathTracer {
         })
     }
 
+    /// The passes between two iterations of a guided render, on their own: each half's b prior
+    /// (when learning b) and the sampling snapshot (`HashGrid::build`'s twin). For the tests.
+    pub fn build_guide(&self, guide: &GuideBuffers) -> Result<()> {
+        let ctx = &self.ctx;
+        let globals = GpuPtGlobals { guide: guide.refs, ..bytemuck::Zeroable::zeroed() };
+        let g_buf = Buffer::from_slice(ctx, "pt globals", &[globals])?;
+        let unused = Buffer::zeroed(ctx, "unbound", 16)?;
+        let bufs = [&g_buf, &unused, &unused, &unused, &unused, &unused];
+        let prior = self.guide_prior.bind(&bufs)?;
+        let build = self.guide_build.bind(&bufs)?;
+        let push = PtPush { depth: 0, sample_index: 0, shadow_rays: 0, stratified_rays: 0 };
+        ctx.submit(|rec| {
+            if guide.refs.flags & GUIDE_LEARN_B != 0 {
+                rec.dispatch(&self.guide_prior, &prior, &push, [1, 1, 1]);
+            }
+            rec.dispatch(&self.guide_build, &build, &push, groups_for(guide.refs.table_size, LOCAL));
+        })
+    }
+
     /// Renders; `progress(done, total)` after each submission; per-pass GPU times when `profile`.
     pub fn render(
         &self,
@@ -447,15 +478,8 @@ impl PathTracer {
         let guided = settings.sampler.is_guided();
         let g = &settings.guide;
         let guide = if guided {
-            let flags = GUIDE_ENABLED
-                | GUIDE_LEARN
-                | if g.jitter { GUIDE_JITTER } else { 0 }
-                | if g.normal { GUIDE_NORMAL } else { 0 }
-                | if g.direction { GUIDE_DIRECTION } else { 0 }
-                | if g.layer { GUIDE_LAYER } else { 0 }
-                | if g.split { GUIDE_SPLIT } else { 0 }
-                | if g.learn_b { GUIDE_LEARN_B } else { 0 };
-            Some(GuideBuffers::new(ctx, g, scene, flags, camera, settings.height)?)
+            let grid = grid_params(g, scene, camera, settings.height);
+            Some(GuideBuffers::new(ctx, g, &grid, g.gpu_flags())?)
         } else {
             None
         };
