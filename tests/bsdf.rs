@@ -10,7 +10,7 @@ mod common;
 use glam::{DVec3, Vec3};
 use shadowguide::bsdf::{basis, Bsdf};
 use shadowguide::rng::Rng;
-use shadowguide::vk::{groups_for, Buffer, Context, Pipeline, ShaderLibrary};
+use shadowguide::vk::{groups_for, Buffer, Context, Pipeline};
 
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, bytemuck::Pod, bytemuck::Zeroable)]
@@ -75,9 +75,7 @@ struct Probe {
 
 impl Probe {
     fn new(ctx: &Context) -> Self {
-        let shaders = ShaderLibrary::embedded().unwrap();
-        let pipeline = Pipeline::new(ctx, "bsdf_probe", shaders.get("bsdf_probe").unwrap(), 2, 4).unwrap();
-        Self { ctx: ctx.clone(), pipeline }
+        Self { ctx: ctx.clone(), pipeline: common::probe_pipeline(ctx, "bsdf_probe", 2, 4) }
     }
 
     fn run(&self, queries: &[BsdfQuery]) -> Vec<BsdfResult> {

@@ -48,10 +48,8 @@ impl Probe {
 
     /// `guide_probe` or one of its `// variant`s (`guide_probe.atomic_float`, …).
     fn variant(ctx: &Context, name: &str) -> Self {
-        let shaders = ShaderLibrary::embedded().unwrap();
         let push = std::mem::size_of::<ProbePush>() as u32;
-        let pipeline = Pipeline::new(ctx, name, shaders.get(name).unwrap(), 4, push).unwrap();
-        Self { ctx: ctx.clone(), pipeline }
+        Self { ctx: ctx.clone(), pipeline: common::probe_pipeline(ctx, name, 4, push) }
     }
 
     /// Runs the probe over `queries`; returns (outs, hashes, give-ups).

@@ -8,7 +8,7 @@ use shadowguide::layout::{GpuLightQuery, LightProbePush, MISS};
 use shadowguide::lights::{SamplerKind, ShadingPoint};
 use shadowguide::render::GpuScene;
 use shadowguide::rng::Rng;
-use shadowguide::vk::{groups_for, Buffer, Context, Pipeline, ShaderLibrary};
+use shadowguide::vk::{groups_for, Buffer, Context, Pipeline};
 
 const KINDS: [SamplerKind; 3] = [SamplerKind::Uniform, SamplerKind::Power, SamplerKind::Hierarchy];
 
@@ -35,10 +35,8 @@ struct Probe {
 
 impl Probe {
     fn new(ctx: &Context) -> Self {
-        let shaders = ShaderLibrary::embedded().unwrap();
         let push = std::mem::size_of::<LightProbePush>() as u32;
-        let pipeline = Pipeline::new(ctx, "light_probe", shaders.get("light_probe").unwrap(), 3, push).unwrap();
-        Self { ctx: ctx.clone(), pipeline }
+        Self { ctx: ctx.clone(), pipeline: common::probe_pipeline(ctx, "light_probe", 3, push) }
     }
 
     /// (samples, pmfs): one sample per query, and pmf of every light per query when `all_pmfs`.

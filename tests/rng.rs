@@ -5,7 +5,7 @@
 mod common;
 
 use shadowguide::rng::{pcg_hash, PathRng};
-use shadowguide::vk::{groups_for, Buffer, Pipeline, ShaderLibrary};
+use shadowguide::vk::{groups_for, Buffer};
 
 const DIMS: usize = 72;
 const WORDS: usize = DIMS + 2 * (DIMS / 8);
@@ -36,8 +36,7 @@ fn cpu_stream(q: &RngQuery) -> Vec<u32> {
 #[test]
 fn glsl_and_rust_paths_draw_the_same_numbers() {
     let ctx = common::gpu();
-    let shaders = ShaderLibrary::embedded().unwrap();
-    let pipeline = Pipeline::new(&ctx, "rng_probe", shaders.get("rng_probe").unwrap(), 2, 4).unwrap();
+    let pipeline = common::probe_pipeline(&ctx, "rng_probe", 2, 4);
     // Pixels and samples over their whole range, including the first samples and large indices.
     let queries: Vec<RngQuery> = (0..20_000u32)
         .map(|i| RngQuery {

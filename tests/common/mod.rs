@@ -7,7 +7,7 @@ pub mod furnace;
 use glam::{Vec2, Vec3};
 use shadowguide::rng::Rng;
 use shadowguide::scene::{Material, Scene, Triangle, Vertex};
-use shadowguide::vk::{validation_layer_installed, Context, ContextOptions};
+use shadowguide::vk::{validation_layer_installed, Context, ContextOptions, Pipeline, ShaderLibrary};
 
 /// A context on the default device, validating when VK_LAYER_KHRONOS_validation is installed.
 /// In CI (`CI=true`) the layer must be installed: `.ci/run` installs it.
@@ -20,6 +20,13 @@ pub fn gpu() -> Context {
         .expect("creating the Vulkan context");
     assert_eq!(ctx.validating(), installed);
     ctx
+}
+
+/// The compute pipeline of the embedded shader `name` (a probe), with `bindings` storage buffers
+/// and `push` bytes of push constants.
+pub fn probe_pipeline(ctx: &Context, name: &str, bindings: u32, push: u32) -> Pipeline {
+    let shaders = ShaderLibrary::embedded().unwrap();
+    Pipeline::new(ctx, name, shaders.get(name).unwrap(), bindings, push).unwrap()
 }
 
 /// Fails the test on any validation warning or error seen on `ctx`.
