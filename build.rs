@@ -35,18 +35,16 @@ fn main() {
     for shader in &shaders {
         let stem = shader.file_stem().unwrap().to_string_lossy().to_string();
         let source = fs::read_to_string(shader).unwrap_or_default();
-        let variants = match shader_variants(&source) {
-            Ok(v) => v,
+        let compilations = match compilations(&stem, &source) {
+            Ok(c) => c,
             Err(e) => {
                 failures.push(format!("{}: {e}", shader.display()));
                 continue;
             }
         };
-        let plain = Variant { name: String::new(), defines: Vec::new() };
-        for variant in std::iter::once(&plain).chain(&variants) {
-            let name = if variant.name.is_empty() { stem.clone() } else { format!("{stem}.{}", variant.name) };
+        for (name, defines) in compilations {
             let spv = out_dir.join(format!("{name}.spv"));
-            match compile(shader, &include, &variant.defines, &spv) {
+            match compile(shader, &include, &defines, &spv) {
                 Ok(()) => writeln!(table, "    ({name:?}, include_bytes!({:?})),", spv.display()).unwrap(),
                 Err(message) => failures.push(message),
             }

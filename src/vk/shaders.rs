@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{anyhow, bail, Context as _, Result};
 
-use super::variants::{shader_variants, Variant};
+use super::variants::compilations;
 
 mod embedded {
     include!(concat!(env!("OUT_DIR"), "/shaders.rs"));
@@ -74,20 +74,18 @@ impl ShaderLibrary {
             let name = file.file_stem().unwrap().to_string_lossy().to_string();
             let source = std::fs::read_to_string(file).with_context(|| format!("reading {}", file.display()))?;
             let tag = file.display().to_string();
-            let variants = match shader_variants(&source) {
-                Ok(v) => v,
+            let compilations = match compilations(&name, &source) {
+                Ok(c) => c,
                 Err(e) => {
                     errors.push(format!("{tag}: {e}"));
                     continue;
                 }
             };
-            let plain = Variant { name: String::new(), defines: Vec::new() };
-            for variant in std::iter::once(&plain).chain(&variants) {
+            for (key, defines) in compilations {
                 let mut with = options.clone();
-                for (k, v) in &variant.defines {
+                for (k, v) in &defines {
                     with.add_macro_definition(k, v.as_deref());
                 }
-                let key = if variant.name.is_empty() { name.clone() } else { format!("{name}.{}", variant.name) };
                 match compiler.compile_into_spirv(&source, shaderc::ShaderKind::Compute, &tag, "main", Some(&with)) {
                     Ok(artifact) => {
                         spirv.insert(key, artifact.as_binary().to_vec());

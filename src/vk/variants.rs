@@ -3,13 +3,15 @@
 // `include!`s this file, so it uses nothing from the crate) and by `ShaderLibrary::compile_dir`:
 // the embedded and the run-time-compiled libraries hold the same variants.
 
+/// Macros to define and their values (None: defined without a value).
+pub type Defines = Vec<(String, Option<String>)>;
+
 /// One extra compilation of a shader.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Variant {
     /// Appended to the file stem after a dot.
     pub name: String,
-    /// Macros and their values (None: defined without a value).
-    pub defines: Vec<(String, Option<String>)>,
+    pub defines: Defines,
 }
 
 /// The variants a shader's source declares, in order.
@@ -26,7 +28,7 @@ pub fn shader_variants(source: &str) -> Result<Vec<Variant>, String> {
         if name.is_empty() || !name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_') {
             return Err(format!("line {}: variant name {name:?} must be letters, digits and _", line_no + 1));
         }
-        let defines: Vec<(String, Option<String>)> = macros
+        let defines: Defines = macros
             .split_whitespace()
             .map(|m| match m.split_once('=') {
                 Some((k, v)) => (k.to_string(), Some(v.to_string())),
@@ -39,4 +41,12 @@ pub fn shader_variants(source: &str) -> Result<Vec<Variant>, String> {
         variants.push(Variant { name: name.to_string(), defines });
     }
     Ok(variants)
+}
+
+/// Every compilation of the shader `stem` with `source`: the plain one named `stem`, then each
+/// variant as `stem.NAME`, with the macros it defines.
+pub fn compilations(stem: &str, source: &str) -> Result<Vec<(String, Defines)>, String> {
+    let plain = (stem.to_string(), Vec::new());
+    let variants = shader_variants(source)?.into_iter().map(|v| (format!("{stem}.{}", v.name), v.defines));
+    Ok(std::iter::once(plain).chain(variants).collect())
 }
