@@ -390,6 +390,9 @@ fn engine(scene: &Scene, backend: Backend, gpu: &GpuArgs) -> Result<Engine> {
         build.elapsed().as_secs_f64() * 1e3,
     );
     arrays.check_lights()?;
+    if let Some(w) = arrays.emitters_on_surfaces_warning(|m| scene.materials[m as usize].name.clone()) {
+        eprintln!("warning: {w}");
+    }
     let engine = match backend {
         Backend::Gpu => {
             let (ctx, shaders) = gpu_context(gpu)?;

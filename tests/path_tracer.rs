@@ -195,6 +195,37 @@ fn scenes_without_power_or_with_negative_emission_are_refused() {
     assert!(err.contains("\"emitter\"") && err.contains("negative"), "{err}");
 }
 
+/// A 6 × 2.5 × 6 room whose ceiling carries a down-facing square light `offset` below it (negative:
+/// above, hidden behind the ceiling), `tilt` radians about the x axis.
+fn room_with_ceiling_light(offset: f32, tilt: f32) -> SceneArrays {
+    let mut scene = common::floor(3.0, 0.5);
+    let v = Vec3::new;
+    common::add_quad(&mut scene, [v(-3.0, 2.5, -3.0), v(3.0, 2.5, -3.0), v(3.0, 2.5, 3.0), v(-3.0, 2.5, 3.0)], 0);
+    let emitter = common::add_emitter(&mut scene, Vec3::splat(5.0), false);
+    let corner = |x: f32, z: f32| v(x, 2.5 - offset + z * tilt.sin(), z * tilt.cos());
+    common::add_quad(&mut scene, [corner(-0.3, -0.3), corner(0.3, -0.3), corner(0.3, 0.3), corner(-0.3, 0.3)], emitter);
+    SceneArrays::build(&scene).unwrap()
+}
+
+/// Issue 10's maze disagreed with Mitsuba by 1.3× and our samplers with each other by 1.7× when its
+/// panels lay in the ceiling's plane (camera and BSDF rays z-fight, shadow rays reach the panel):
+/// such emitters are found and named, and an emitter a millimetre in front of its wall is not.
+#[test]
+fn emitters_in_the_plane_of_a_surface_are_reported() {
+    // The tolerance is 1e-5 of the room's diagonal (9.1 m): 91 µm.
+    for offset in [0.0, 5e-5, -5e-5] {
+        let arrays = room_with_ceiling_light(offset, 0.0);
+        assert_eq!(arrays.emitters_on_surfaces().len(), 2, "offset {offset}: both triangles lie on the ceiling");
+        let warning = arrays.emitters_on_surfaces_warning(|_| "panel".into()).unwrap();
+        assert!(warning.contains("2 emitting triangles") && warning.contains("\"panel\""), "{warning}");
+    }
+    for (offset, tilt, why) in [(1e-3, 0.0, "1 mm in front"), (-1e-3, 0.0, "1 mm behind"), (0.0, 0.1, "tilted 6°")] {
+        let arrays = room_with_ceiling_light(offset, tilt);
+        assert!(arrays.emitters_on_surfaces().is_empty(), "{why}: not on the ceiling");
+        assert!(arrays.emitters_on_surfaces_warning(|_| "panel".into()).is_none());
+    }
+}
+
 /// A floor and three boxes of glossy materials (GGX metal at roughness 0.05 and 0.3, a smooth
 /// dielectric) under an area light and a spot light.
 fn glossy_room() -> (Scene, Camera) {

@@ -9,6 +9,7 @@ use serde_json::Value;
 use shadowguide::bvh::{trace, Bvh};
 use shadowguide::layout::{GpuHit, GpuRay, MISS};
 use shadowguide::render::gpu_scene::triangle_corners;
+use shadowguide::render::SceneArrays;
 use shadowguide::scene::generate::{self, MAZE_ROOMS, MAZE_ROOM_SIZE};
 use shadowguide::scene::{load_gltf, PunctualKind, Scene, Wrap};
 
@@ -70,6 +71,16 @@ fn committed_scenes_are_under_10_mb_and_have_a_main_camera() {
         let bytes = std::fs::metadata(scene_path(name)).unwrap().len();
         assert!(bytes < 10_000_000, "{name}.gltf is {bytes} bytes");
         load(name);
+    }
+}
+
+/// Their emitters hang in front of walls and ceilings, never in their planes (see
+/// `emitters_in_the_plane_of_a_surface_are_reported`).
+#[test]
+fn no_builtin_emitter_lies_on_another_surface() {
+    for name in generate::NAMES {
+        let arrays = SceneArrays::build(&load(name)).unwrap();
+        assert_eq!(arrays.emitters_on_surfaces(), Vec::<u32>::new(), "{name}");
     }
 }
 

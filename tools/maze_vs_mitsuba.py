@@ -32,7 +32,8 @@ if "--compare" in sys.argv:
             print(f"  luminance [{lo}, {hi}): {m.sum():6d} px, ours/mitsuba {ours[m].mean() / ref[m].mean():.4f} ± {se:.4f}")
     sys.exit(0)
 random.seed(7)
-PANEL = float(os.environ.get('PANEL', '0.005'))  # emitters this far off the ceiling / wall
+PANEL = float(os.environ.get('PANEL', '0.005'))  # ceiling panels this far below the ceiling
+SCONCE = float(os.environ.get('SCONCE', str(PANEL)))  # wall sconces this far off the wall
 N, S, T, H = 16, 4.0, 0.1, 2.5
 DOOR_W, DOOR_H = 0.9, 2.0
 groups = {}  # material name -> (list of triangles (3x3), material dict)
@@ -101,10 +102,10 @@ for j in range(N):
             quad(e, (cx-hw,y,cz-hw), (cx+hw,y,cz-hw), (cx+hw,y,cz+hw), (cx-hw,y,cz+hw))
         # Two sconces on the room's south (z = z0 + h) and west (x = x0 + h) wall faces.
         cx = x0 + random.uniform(0.5, S-0.5); e = emitter()
-        z = z0 + h + PANEL
+        z = z0 + h + SCONCE
         quad(e, (cx-0.1,1.6,z), (cx+0.1,1.6,z), (cx+0.1,1.9,z), (cx-0.1,1.9,z))
         cz = z0 + random.uniform(0.5, S-0.5); e = emitter()
-        x = x0 + h + PANEL
+        x = x0 + h + SCONCE
         quad(e, (x,1.6,cz+0.1), (x,1.6,cz-0.1), (x,1.9,cz-0.1), (x,1.9,cz+0.1))
 for _ in range(64):
     i, j = random.randrange(N), random.randrange(N)
@@ -146,7 +147,7 @@ if "--mitsuba" in sys.argv:
     import mitsuba as mi
     mi.set_variant("scalar_rgb")
     spp = int(os.environ.get("SPP", "256"))
-    scene = {"type": "scene", "integrator": {"type": "path", "max_depth": 2, "hide_emitters": False},
+    scene = {"type": "scene", "integrator": ({"type": "path", "max_depth": 2, "hide_emitters": False} if not os.environ.get("DIRECT") else {"type": "direct", "emitter_samples": 1, "bsdf_samples": int(os.environ["DIRECT"])}),
              "sensor": {"type": "perspective", "fov": float(np.degrees(YFOV)), "fov_axis": "y",
                         "to_world": mi.ScalarTransform4f().look_at(origin=eye.tolist(), target=target.tolist(), up=[0,1,0]),
                         "film": {"type": "hdrfilm", "width": W, "height": HGT, "rfilter": {"type": "box"}, "pixel_format": "rgb"},

@@ -2,6 +2,7 @@
 //! triangles here, and its 32-byte `small_bvh2_node` is exactly our std430 node), flattened into
 //! the arrays the GPU traverses, and traversed by a Rust twin over the very same arrays.
 
+mod overlap;
 mod traverse;
 
 use std::time::{Duration, Instant};

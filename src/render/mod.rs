@@ -1,6 +1,7 @@
 //! The one place that drives `vk` with scene, BVH and lights: uploads, passes, read-backs.
 
 mod camera;
+mod coplanar;
 mod cpu;
 mod engine;
 pub mod gpu_scene;
