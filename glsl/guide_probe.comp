@@ -33,7 +33,7 @@ layout(push_constant) uniform Push {
     vec3 camera;
     float scale;
     float lod_factor2;
-    uint flags;  // 1: jitter, 2: normals, 4: directions, 8: layers
+    uint flags;  // GUIDE_JITTER, GUIDE_NORMAL, GUIDE_DIRECTION, GUIDE_LAYER
     uint count;
     uint mode;
     uvec2 keys;  // mode 1: the table; mode 3: a buffer holding the GuideRefs
@@ -99,8 +99,9 @@ void main() {
         outs[i] = uvec4(slot, 0u, 0u, 0u);
         return;
     }
-    GridParams g = GridParams(pc.camera, pc.scale, pc.lod_factor2, (pc.flags & 1u) != 0u, (pc.flags & 2u) != 0u,
-                              (pc.flags & 4u) != 0u, (pc.flags & 8u) != 0u);
+    GridParams g = GridParams(pc.camera, pc.scale, pc.lod_factor2, (pc.flags & GUIDE_JITTER) != 0u,
+                              (pc.flags & GUIDE_NORMAL) != 0u, (pc.flags & GUIDE_DIRECTION) != 0u,
+                              (pc.flags & GUIDE_LAYER) != 0u);
     GridDescriptor d = grid_descriptor(g, q.p, q.n, q.wo, q.layer_half & 0xffu, vec2(q.u0, q.u1));
     d.half_id = q.layer_half >> 8;
     outs[i] = uvec4(uvec3(d.cell), uint(d.level) | (d.normal << 8) | (d.direction << 16) | (d.layer << 24) | (d.half_id << 28));

@@ -11,8 +11,9 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 use shadowguide::bench;
 use shadowguide::compare::{self, CompareSpec, ReferenceSpec};
 use shadowguide::eval;
+use shadowguide::guide::GuideSettings;
 use shadowguide::lights::SamplerKind;
-use shadowguide::render::{image_io, Backend, Engine, GuideSettings, PixelFilter, PtSettings, PtStats, SceneArrays};
+use shadowguide::render::{image_io, Backend, Engine, PixelFilter, PtSettings, PtStats, SceneArrays};
 use shadowguide::scene::{self, Scene};
 use shadowguide::vk::{list_devices, Context, ContextOptions, ShaderLibrary};
 

@@ -7,6 +7,7 @@ use std::collections::{HashMap, HashSet};
 
 use glam::Vec3;
 use shadowguide::guide::{self, Descriptor, GridParams, GridVertex};
+use shadowguide::layout::{GUIDE_DIRECTION, GUIDE_JITTER, GUIDE_LAYER, GUIDE_NORMAL};
 use shadowguide::rng::Rng;
 use shadowguide::vk::{groups_for, Buffer, Context, Pipeline, ShaderLibrary};
 
@@ -108,7 +109,15 @@ fn descriptors_slots_and_keys_match_bit_for_bit() {
             camera: params.camera.to_array(),
             scale: params.scale,
             lod_factor2: params.lod_factor2,
-            flags: jitter as u32 | (use_normal as u32) << 1 | (use_direction as u32) << 2 | (use_layer as u32) << 3,
+            flags: [
+                (jitter, GUIDE_JITTER),
+                (use_normal, GUIDE_NORMAL),
+                (use_direction, GUIDE_DIRECTION),
+                (use_layer, GUIDE_LAYER),
+            ]
+            .iter()
+            .filter(|(on, _)| *on)
+            .fold(0, |flags, (_, bit)| flags | bit),
             ..Default::default()
         };
         let (outs, hashes, _) = probe.run(&queries, push);
@@ -346,7 +355,7 @@ fn learn_on_gpu(ctx: &Context, variant: &str, cells: u32, k: u32, batches: &[&[Q
 /// The CPU twin's entries after the same samples.
 fn learn_on_cpu(cells: u32, k: u32, batches: &[&[Query]]) -> LearnedCells {
     let params = GridParams::new(Vec3::ZERO, 0.1, 0.8, 100, 16.0);
-    let grid = guide::HashGrid::new(params, cells, k, 0.2, 8);
+    let grid = guide::HashGrid::new(&common::plain_grid_settings(cells, k, 0.2, 8), params);
     for q in batches.iter().flat_map(|b| b.iter()) {
         grid.learn(q.p[0].to_bits(), q.p[1].to_bits(), q.p[2]);
     }
@@ -426,9 +435,10 @@ fn lost_float_additions_are_counted() {
 /// exact, so entries, counts and q compare exactly or to 1e-6.
 #[test]
 fn a_guided_iteration_on_the_gpu_equals_the_cpu_twin_kernel_by_kernel() {
+    use shadowguide::guide::GuideSettings;
     use shadowguide::layout::{split_address, GUIDE_FULL_DROPS, MISS};
     use shadowguide::lights::{SamplerKind, ShadingPoint};
-    use shadowguide::render::{grid_params, GpuScene, GuideBuffers, GuideSettings, PathTracer};
+    use shadowguide::render::{GpuScene, GuideBuffers, PathTracer};
     use std::collections::BTreeMap;
 
     let ctx = common::gpu();
@@ -447,10 +457,8 @@ fn a_guided_iteration_on_the_gpu_equals_the_cpu_twin_kernel_by_kernel() {
         ..GuideSettings::default()
     };
     let camera = shadowguide::scene::Camera::look_at("c", Vec3::new(5.0, 6.0, 25.0), Vec3::splat(5.0), 0.8);
-    let params = grid_params(&settings, &gpu_scene, &camera, 200);
-    let mut grid = guide::HashGrid::new(params, settings.table_size, settings.k, settings.b, settings.max_probe);
-    grid.split = true;
-    grid.learn_b = true;
+    let params = settings.grid_params(camera.position(), camera.yfov, 200, gpu_scene.diagonal());
+    let mut grid = guide::HashGrid::new(&settings, params);
     let buffers = GuideBuffers::new(&ctx, &settings, &params, settings.gpu_flags()).unwrap();
     let probe_refs = GuideProbeRefs {
         guide: buffers.refs,

@@ -5,13 +5,12 @@ mod common;
 
 use glam::Vec3;
 use shadowguide::bvh;
-use shadowguide::guide::{build_cell, CellCdf, GridVertex, Mixture};
+use shadowguide::guide::{build_cell, CellCdf, GridVertex, GuideSettings, Mixture};
 use shadowguide::layout::{GpuRay, LIGHT_TRIANGLE, MISS};
 use shadowguide::lights::{SamplerKind, ShadingPoint};
 use shadowguide::render::rays::primary_rays;
 use shadowguide::render::{
-    grid_for, render_cpu, render_cpu_with_grid, GpuScene, GuideSettings, PathTracer, PixelFilter, PtSettings,
-    SceneArrays,
+    grid_for, render_cpu, render_cpu_with_grid, GpuScene, PathTracer, PixelFilter, PtSettings, SceneArrays,
 };
 use shadowguide::rng::Rng;
 use shadowguide::scene::{self, Camera, Scene};
@@ -325,8 +324,8 @@ fn a_crowded_cell_trusts_its_partial_cdf_less() {
     let scene = common::many_lights(50, 0, 1.0, 2);
     let arrays = SceneArrays::build(&scene).unwrap();
     let fallback = arrays.light_set.sampler(SamplerKind::Uniform);
-    let params = GridParams { jitter: false, ..GridParams::new(Vec3::ZERO, 0.1, 0.8, 100, 16.0) };
-    let mut grid = HashGrid::new(params, 64, 2, 0.25, 8);
+    let params = GridParams::new(Vec3::ZERO, 0.1, 0.8, 100, 16.0);
+    let mut grid = HashGrid::new(&common::plain_grid_settings(64, 2, 0.25, 8), params);
     let (p, n) = (Vec3::new(1.0, 2.0, 3.0), Vec3::Y);
     let slot = grid.lookup(&GridVertex::new(p, n), [0.5, 0.5], 0).learn.unwrap();
     // Two lights fit; a third and a fourth, as heavy as both together, are dropped.
@@ -354,8 +353,8 @@ fn a_crowded_cell_trusts_its_partial_cdf_less() {
 #[test]
 fn a_cell_follows_each_lights_mean_contribution_occluded_samples_included() {
     use shadowguide::guide::{GridParams, HashGrid};
-    let params = GridParams { jitter: false, ..GridParams::new(Vec3::ZERO, 0.1, 0.8, 100, 16.0) };
-    let mut grid = HashGrid::new(params, 64, 4, 0.25, 8);
+    let params = GridParams::new(Vec3::ZERO, 0.1, 0.8, 100, 16.0);
+    let mut grid = HashGrid::new(&common::plain_grid_settings(64, 4, 0.25, 8), params);
     let (p, n) = (Vec3::new(1.0, 2.0, 3.0), Vec3::Y);
     let slot = grid.lookup(&GridVertex::new(p, n), [0.5, 0.5], 0).learn.unwrap();
     // Light 1: ten samples, all seen with contribution 1. Light 2: ten samples, half occluded, the
@@ -379,8 +378,8 @@ fn a_cell_follows_each_lights_mean_contribution_occluded_samples_included() {
 #[test]
 fn eviction_keeps_a_full_cells_entries_packed_and_unique() {
     use shadowguide::guide::{GridParams, HashGrid};
-    let params = GridParams { jitter: false, ..GridParams::new(Vec3::ZERO, 0.1, 0.8, 100, 16.0) };
-    let mut grid = HashGrid::new(params, 64, 4, 0.25, 8);
+    let params = GridParams::new(Vec3::ZERO, 0.1, 0.8, 100, 16.0);
+    let mut grid = HashGrid::new(&common::plain_grid_settings(64, 4, 0.25, 8), params);
     let slot = grid.lookup(&GridVertex::new(Vec3::ONE, Vec3::Y), [0.5, 0.5], 0).learn.unwrap();
     // Lights 1..4 with means 4, 1, 3, 2: the build evicts light 2 (the second entry).
     for (light, mean) in [(1, 4.0), (2, 1.0), (3, 3.0), (4, 2.0)] {
@@ -402,8 +401,8 @@ fn eviction_keeps_a_full_cells_entries_packed_and_unique() {
 #[test]
 fn split_halves_sample_what_the_other_half_learned() {
     use shadowguide::guide::{GridParams, HashGrid};
-    let params = GridParams { jitter: false, ..GridParams::new(Vec3::ZERO, 0.1, 0.8, 100, 16.0) };
-    let mut grid = HashGrid::new(params, 64, 4, 0.25, 8);
+    let params = GridParams::new(Vec3::ZERO, 0.1, 0.8, 100, 16.0);
+    let mut grid = HashGrid::new(&common::plain_grid_settings(64, 4, 0.25, 8), params);
     grid.split = true;
     let v = GridVertex::new(Vec3::new(1.0, 2.0, 3.0), Vec3::Y);
     let (a, b) = (grid.lookup(&v, [0.5, 0.5], 0), grid.lookup(&v, [0.5, 0.5], 1));
@@ -465,9 +464,9 @@ fn warm_up_samples_are_kept_or_discarded_as_asked() {
 fn a_cell_learns_a_large_b_where_its_cdf_misses_and_a_small_one_where_it_fits() {
     use shadowguide::guide::cdf::{best_b, B_CANDIDATES, B_MIN_SAMPLES, B_STATS};
     use shadowguide::guide::{GridParams, HashGrid};
-    let params = GridParams { jitter: false, ..GridParams::new(Vec3::ZERO, 0.1, 0.8, 100, 16.0) };
+    let params = GridParams::new(Vec3::ZERO, 0.1, 0.8, 100, 16.0);
     let new_grid = || {
-        let mut grid = HashGrid::new(params, 64, 4, 0.1, 8);
+        let mut grid = HashGrid::new(&common::plain_grid_settings(64, 4, 0.1, 8), params);
         grid.learn_b = true;
         grid
     };

@@ -30,7 +30,8 @@ pub struct GridParams {
 
 impl GridParams {
     /// Cells of about `pixels_per_cell` pixels across wherever they are seen from the camera:
-    /// finest `scale`, pixel angle from the vertical field of view and image height.
+    /// finest `scale`, pixel angle from the vertical field of view and image height; no jitter
+    /// and no descriptor parts (`GuideSettings::grid_params` sets them as asked).
     pub fn new(camera: Vec3, scale: f32, yfov: f32, height: u32, pixels_per_cell: f32) -> Self {
         let pixel_angle = 2.0 * (yfov * 0.5).tan() / height as f32;
         let k = pixel_angle * pixels_per_cell / scale;
@@ -38,7 +39,7 @@ impl GridParams {
             camera,
             scale,
             lod_factor2: k * k,
-            jitter: true,
+            jitter: false,
             use_normal: false,
             use_direction: false,
             use_layer: false,

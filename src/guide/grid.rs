@@ -6,6 +6,7 @@ use std::sync::atomic::{AtomicU32, AtomicU64, Ordering};
 
 use super::cdf::{b_moment, best_b, build_cell, entry_mean, CellCdf, Mixture, B_CANDIDATES, B_PRIOR_SAMPLES, B_STATS};
 use super::descriptor::{descriptor, hash, hash2, Descriptor, GridParams, GridVertex};
+use super::settings::GuideSettings;
 use super::table;
 use crate::layout::MISS;
 use crate::lights::LightSampler;
@@ -55,15 +56,17 @@ fn atomics(n: usize, value: u32) -> Vec<AtomicU32> {
 }
 
 impl HashGrid {
-    pub fn new(params: GridParams, table_size: u32, k: u32, b: f32, max_probe: u32) -> Self {
+    /// An empty table sized and behaving as `settings` say, over the grid geometry `params`.
+    pub fn new(settings: &GuideSettings, params: GridParams) -> Self {
+        let GuideSettings { table_size, k, b, max_probe, split, learn_b, .. } = *settings;
         let (slots, entries) = (table_size as usize, table_size as usize * k as usize);
         Self {
             params,
             k: k as usize,
             b,
             max_probe,
-            split: false,
-            learn_b: false,
+            split,
+            learn_b,
             keys: atomics(slots, 0),
             cell_lights: atomics(entries, MISS),
             cell_weights: atomics(entries, 0),

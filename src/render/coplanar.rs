@@ -50,10 +50,7 @@ impl Plane {
 
 impl SceneArrays {
     fn same_plane_tolerance(&self) -> f32 {
-        self.bvh
-            .nodes
-            .first()
-            .map_or(0.0, |root| SAME_PLANE * (Vec3::from_array(root.max) - Vec3::from_array(root.min)).length())
+        SAME_PLANE * self.diagonal()
     }
 
     fn corners(&self, t: usize) -> [Vec3; 3] {

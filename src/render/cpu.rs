@@ -11,7 +11,7 @@ use rayon::prelude::*;
 
 use super::camera::camera_to_gpu;
 use super::gpu_scene::SceneArrays;
-use super::path_tracer::{grid_params, GuideStats, PixelFilter, PtImage, PtSettings, PtStats};
+use super::path_tracer::{GuideStats, PixelFilter, PtImage, PtSettings, PtStats};
 use crate::bsdf::{basis, Bsdf};
 use crate::bvh;
 use crate::guide::{pixel_half, GridVertex, HashGrid};
@@ -423,10 +423,7 @@ impl Tracer<'_> {
 /// The CPU twin of the grid that `PathTracer` allocates for a guided render.
 pub fn grid_for(arrays: &SceneArrays, camera: &Camera, settings: &PtSettings) -> HashGrid {
     let g = &settings.guide;
-    let mut grid = HashGrid::new(grid_params(g, arrays, camera, settings.height), g.table_size, g.k, g.b, g.max_probe);
-    grid.split = g.split;
-    grid.learn_b = g.learn_b;
-    grid
+    HashGrid::new(g, g.grid_params(camera.position(), camera.yfov, settings.height, arrays.diagonal()))
 }
 
 /// Renders on all cores, one sample per pixel at a time (a guided sampler learns between them);

@@ -74,6 +74,11 @@ impl SceneArrays {
         Ok(Self { bvh, vertices, indices, materials, textures, texels, light_set, tri_lights })
     }
 
+    /// The length of the scene bounds' diagonal (the BVH root's box).
+    pub fn diagonal(&self) -> f32 {
+        self.bvh.nodes.first().map_or(0.0, |root| (Vec3::from_array(root.max) - Vec3::from_array(root.min)).length())
+    }
+
     pub fn light_count(&self) -> u32 {
         self.light_set.lights.len() as u32
     }

@@ -14,7 +14,5 @@ pub use camera::{camera_to_gpu, Image};
 pub use cpu::{grid_for, render_cpu, render_cpu_with_grid};
 pub use engine::{Backend, Engine};
 pub use gpu_scene::{GpuScene, SceneArrays};
-pub use path_tracer::{
-    grid_params, GuideBuffers, GuideSettings, GuideStats, PathTracer, PixelFilter, PtImage, PtSettings, PtStats,
-};
+pub use path_tracer::{GuideBuffers, GuideStats, PathTracer, PixelFilter, PtImage, PtSettings, PtStats};
 pub use tracer::GpuTracer;

@@ -5,8 +5,8 @@
 use anyhow::{ensure, Result};
 
 use super::camera::camera_to_gpu;
-use super::gpu_scene::{GpuScene, SceneArrays};
-use crate::guide::GridParams;
+use super::gpu_scene::GpuScene;
+use crate::guide::{GridParams, GuideSettings};
 use crate::layout::*;
 use crate::lights::SamplerKind;
 use crate::scene::Camera;
@@ -33,95 +33,6 @@ impl PixelFilter {
             PixelFilter::Box => FILTER_BOX,
             PixelFilter::Center => FILTER_CENTER,
             PixelFilter::Tent => FILTER_TENT,
-        }
-    }
-}
-
-/// The hash grid of partial CDFs (`--sampler cdf`, `cdf-hierarchy`).
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct GuideSettings {
-    /// Cells in the hash table.
-    pub table_size: u32,
-    /// Light references per cell (the k of the partial CDF).
-    pub k: u32,
-    /// Linear-probing bound: past it a lookup gives up (fallback sampling, counted).
-    pub max_probe: u32,
-    /// Fallback probability b.
-    pub b: f32,
-    /// Jitter descriptors on store and load (stochastic interpolation).
-    pub jitter: bool,
-    /// Quantized normal as part of the descriptor.
-    pub normal: bool,
-    /// Quantized incident direction as part of the descriptor.
-    pub direction: bool,
-    /// BSDF layer id (diffuse- or glossy-dominated) as part of the descriptor.
-    pub layer: bool,
-    /// Two checkerboard halves of the pixels learn separate cells and sample from each other's,
-    /// so the paths keep their low-discrepancy numbers (off: one set of cells, independent numbers).
-    pub split: bool,
-    /// Every cell chooses its b among `guide::cdf::B_CANDIDATES` by estimated second moments.
-    pub learn_b: bool,
-    /// Cells are about this many pixels across where the camera sees them.
-    pub pixels_per_cell: f32,
-    /// Finest cell edge as a fraction of the scene's bounding-box diagonal.
-    pub finest_cell: f32,
-    /// Learning iterations at the start, with `warmup_shadow_rays`; they count toward the spp
-    /// budget. None: one, when there are at least two samples per pixel (the first iteration has
-    /// no CDF to sample with: it is the one that learns most).
-    pub warmup: Option<u32>,
-    /// Throw the warm-up samples away instead of keeping them (both are unbiased).
-    pub discard_warmup: bool,
-    /// Shadow rays per vertex in the warm-up iterations (at least `shadow_rays`, at most the
-    /// scene's lights: see [`PtSettings::for_scene`]): more data for the first CDFs.
-    pub warmup_shadow_rays: u32,
-}
-
-impl Default for GuideSettings {
-    fn default() -> Self {
-        Self {
-            // The build pass visits every slot each iteration (34 ms per iteration at 2^18 slots on
-            // lavapipe); 2^16 cells hold the 10^3–10^4 a 320×200…1080p view used in our runs, and a
-            // fuller table counts its give-ups.
-            table_size: 1 << 16,
-            // k 32 against 16 (16 spp, 16 warm-up shadow rays, no jitter): maze direct 7.3e-3 vs
-            // 8.3e-3, 8 paths of length 4 9.7e-2 vs 1.0e-1, street 0.20 vs 0.24, the rest equal.
-            // k 64 against 32 (mean-contribution cells): street 0.17/0.16 vs 0.21/0.20 (its cells
-            // see more than 32 lights; fewer full-cell drops also make its shadow pass faster),
-            // every other scene within 1%; 16 MiB per buffer of entries at 2^16 cells.
-            k: 64,
-            max_probe: 16,
-            // Measured on the maze, 320×200, 16 spp, direct light, against a 2048-spp reference
-            // (closing notes of the guiding issue). b, the floor of each cell's learned b: 0.2
-            // (with 16 warm-up shadow rays, k 32, no jitter; 0.3 before those): maze direct
-            // 6.3e-3/6.6e-3 (seeds 0, 1) vs 7.3e-3/7.2e-3 at 0.3, 8 paths of length 4 9.2e-2 vs
-            // 9.6e-2 (four seeds), street +1%, Cornell, textured and punctual within 1%.
-            // Cells with the split halves (each learns from half the pixels) and learned b:
-            // relMSE 5.8e-2 at 16 pixels, 3.8e-2 at 32, 3.3e-2 at 64, 3.2e-2 at 128; at 8 paths of
-            // length 4 (160×100) 64 pixels beat both 32 and 128, and the street is best at 64 too.
-            // Bigger cells learn faster at low spp and blur the learned visibility.
-            b: 0.2,
-            // Jitter (±half a cell) against none, with k 32: maze direct 7.9e-3 (±quarter cell
-            // 7.7e-3) vs 7.3e-3; with k 16 the maze, street, textured and punctual scenes all
-            // lose with it, Cornell ties.
-            jitter: false,
-            normal: false,
-            direction: false,
-            layer: false,
-            split: true,
-            learn_b: true,
-            pixels_per_cell: 64.0,
-            finest_cell: 1e-4,
-            // Measured (closing note of the guiding issue), 16 spp: a one-iteration warm-up with 4
-            // shadow rays per vertex, kept in the image: maze 1.47e-2 (hierarchy 6.45e-2), street
-            // 0.237 (0.252), Cornell +1–3%; left out of the image: maze 1.12e-2, but street 0.263
-            // and Cornell +9% (the 16th sample is missing). With 1 shadow ray, left out: maze
-            // 1.46e-2; kept: 3.2e-2 (its single unstratified fallback sample is the render's noisiest).
-            warmup: None,
-            discard_warmup: false,
-            // 16 against 4 (kept, k 16, per-sample jitter): maze 1.02e-2 vs 1.47e-2, 8 paths of
-            // length 4 0.120 vs 0.151, street +2%; with per-pixel cells 32 gives the maze 8.4e-3
-            // against 16's 9.4e-3 at 40% more time.
-            warmup_shadow_rays: 16,
         }
     }
 }
@@ -156,22 +67,8 @@ impl PtSettings {
         ensure!(self.spp > 0, "--spp must be at least 1");
         ensure!(self.max_depth >= 1 && self.max_depth <= 64, "--max-depth must be in 1..=64");
         ensure!(self.shadow_rays >= 1 && self.shadow_rays <= 64, "--shadow-rays must be in 1..=64");
-        ensure!(
-            self.guide.warmup_shadow_rays >= 1 && self.guide.warmup_shadow_rays <= 64,
-            "--guide-warmup-shadow-rays must be in 1..=64"
-        );
+        self.guide.check()?;
         let g = &self.guide;
-        ensure!(
-            g.b > 0.0 && g.b <= 1.0,
-            "--guide-b must be in (0, 1]: with b = 0 a light the cell never saw could not be sampled (bias)"
-        );
-        ensure!(g.k >= 1 && g.k <= 256, "--guide-k must be in 1..=256");
-        ensure!(
-            g.table_size >= 1 && (g.table_size as u64) * (g.k as u64) <= 1 << 28,
-            "--guide-table-size × --guide-k is too large"
-        );
-        ensure!(g.max_probe >= 1, "--guide-probe must be at least 1");
-        ensure!(g.pixels_per_cell > 0.0 && g.finest_cell > 0.0, "cell sizes must be positive");
         ensure!(
             !self.sampler.is_guided() || !g.discard_warmup || self.warmup() < self.spp,
             "--guide-warmup {} --guide-discard-warmup discards every one of the {} samples",
@@ -304,35 +201,6 @@ pub struct PathTracer {
     accumulate: Pipeline,
     guide_build: Pipeline,
     guide_prior: Pipeline,
-}
-
-/// The grid geometry of a guided render: the finest cell a fraction of the scene's diagonal, cells
-/// `pixels_per_cell` pixels across where the camera sees them, the descriptor parts asked for.
-/// The same for the GPU and its CPU twin (`grid_for`).
-pub fn grid_params(g: &GuideSettings, arrays: &SceneArrays, camera: &Camera, height: u32) -> GridParams {
-    let root = &arrays.bvh.nodes[0];
-    let diagonal = (glam::Vec3::from_array(root.max) - glam::Vec3::from_array(root.min)).length().max(1e-6);
-    GridParams {
-        jitter: g.jitter,
-        use_normal: g.normal,
-        use_direction: g.direction,
-        use_layer: g.layer,
-        ..GridParams::new(camera.position(), g.finest_cell * diagonal, camera.yfov, height, g.pixels_per_cell)
-    }
-}
-
-impl GuideSettings {
-    /// The `GUIDE_*` flags of a guided render with these settings.
-    pub fn gpu_flags(&self) -> u32 {
-        GUIDE_ENABLED
-            | GUIDE_LEARN
-            | if self.jitter { GUIDE_JITTER } else { 0 }
-            | if self.normal { GUIDE_NORMAL } else { 0 }
-            | if self.direction { GUIDE_DIRECTION } else { 0 }
-            | if self.layer { GUIDE_LAYER } else { 0 }
-            | if self.split { GUIDE_SPLIT } else { 0 }
-            | if self.learn_b { GUIDE_LEARN_B } else { 0 }
-    }
 }
 
 /// The hash grid's device buffers for one render (the GPU side of `guide::HashGrid`): learning
@@ -478,7 +346,7 @@ impl PathTracer {
         let guided = settings.sampler.is_guided();
         let g = &settings.guide;
         let guide = if guided {
-            let grid = grid_params(g, scene, camera, settings.height);
+            let grid = g.grid_params(camera.position(), camera.yfov, settings.height, scene.diagonal());
             Some(GuideBuffers::new(ctx, g, &grid, g.gpu_flags())?)
         } else {
             None

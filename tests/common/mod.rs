@@ -239,3 +239,17 @@ pub fn block_z_scores(a: &shadowguide::render::PtImage, b: &shadowguide::render:
     }
     (sum / n as f64, worst)
 }
+
+/// A table of `table_size` cells of `k` entries, fallback `b`, probing bound `max_probe`, one set
+/// of cells (no split halves) and a fixed b: the plain grid the kernel tests build by hand.
+pub fn plain_grid_settings(table_size: u32, k: u32, b: f32, max_probe: u32) -> shadowguide::guide::GuideSettings {
+    shadowguide::guide::GuideSettings {
+        table_size,
+        k,
+        b,
+        max_probe,
+        split: false,
+        learn_b: false,
+        ..Default::default()
+    }
+}

@@ -1,0 +1,124 @@
+//! How a guided render's grid is set up (`--guide-*`): one struct that yields the grid's geometry
+//! (`GridParams`) for both twins and the `GUIDE_*` flags for the GPU. The measurements behind the
+//! defaults are in docs/tuning.md.
+
+use anyhow::{ensure, Result};
+use glam::Vec3;
+
+use super::descriptor::GridParams;
+use crate::layout::{
+    GUIDE_DIRECTION, GUIDE_ENABLED, GUIDE_JITTER, GUIDE_LAYER, GUIDE_LEARN, GUIDE_LEARN_B, GUIDE_NORMAL, GUIDE_SPLIT,
+};
+
+/// The hash grid of partial CDFs (`--sampler cdf`, `cdf-hierarchy`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GuideSettings {
+    /// Cells in the hash table.
+    pub table_size: u32,
+    /// Light references per cell (the k of the partial CDF).
+    pub k: u32,
+    /// Linear-probing bound: past it a lookup gives up (fallback sampling, counted).
+    pub max_probe: u32,
+    /// Fallback probability b (each cell's learned b never goes below it).
+    pub b: f32,
+    /// Jitter descriptors on store and load (stochastic interpolation).
+    pub jitter: bool,
+    /// Quantized normal as part of the descriptor.
+    pub normal: bool,
+    /// Quantized incident direction as part of the descriptor.
+    pub direction: bool,
+    /// BSDF layer id (diffuse- or glossy-dominated) as part of the descriptor.
+    pub layer: bool,
+    /// Two checkerboard halves of the pixels learn separate cells and sample from each other's,
+    /// so the paths keep their low-discrepancy numbers (off: one set of cells, independent numbers).
+    pub split: bool,
+    /// Every cell chooses its b among `guide::cdf::B_CANDIDATES` by estimated second moments.
+    pub learn_b: bool,
+    /// Cells are about this many pixels across where the camera sees them.
+    pub pixels_per_cell: f32,
+    /// Finest cell edge as a fraction of the scene's bounding-box diagonal.
+    pub finest_cell: f32,
+    /// Learning iterations at the start, with `warmup_shadow_rays`; they count toward the spp
+    /// budget. None: one, when there are at least two samples per pixel (the first iteration has
+    /// no CDF to sample with: it is the one that learns most).
+    pub warmup: Option<u32>,
+    /// Throw the warm-up samples away instead of keeping them (both are unbiased).
+    pub discard_warmup: bool,
+    /// Shadow rays per vertex in the warm-up iterations (at least `--shadow-rays`, at most the
+    /// scene's lights: see `PtSettings::for_scene`): more data for the first CDFs.
+    pub warmup_shadow_rays: u32,
+}
+
+impl Default for GuideSettings {
+    fn default() -> Self {
+        Self {
+            // Holds the 10^3–10^4 cells a 320×200 … 1080p view uses; the build pass visits every
+            // slot each iteration, so a bigger table costs time on every scene.
+            table_size: 1 << 16,
+            // The street's cells see more than 32 lights; 64 costs 16 MiB per entry buffer.
+            k: 64,
+            max_probe: 16,
+            b: 0.2,
+            // Off: it cost the maze 20% and gained nothing elsewhere (it moves the pmf, never the
+            // estimate, so there are no cell artefacts to hide).
+            jitter: false,
+            normal: false,
+            direction: false,
+            layer: false,
+            split: true,
+            learn_b: true,
+            pixels_per_cell: 64.0,
+            finest_cell: 1e-4,
+            warmup: None,
+            discard_warmup: false,
+            warmup_shadow_rays: 16,
+        }
+    }
+}
+
+impl GuideSettings {
+    /// Refuses settings that would bias the image or cannot be allocated, naming the option.
+    pub fn check(&self) -> Result<()> {
+        ensure!(
+            self.warmup_shadow_rays >= 1 && self.warmup_shadow_rays <= 64,
+            "--guide-warmup-shadow-rays must be in 1..=64"
+        );
+        ensure!(
+            self.b > 0.0 && self.b <= 1.0,
+            "--guide-b must be in (0, 1]: with b = 0 a light the cell never saw could not be sampled (bias)"
+        );
+        ensure!(self.k >= 1 && self.k <= 256, "--guide-k must be in 1..=256");
+        ensure!(
+            self.table_size >= 1 && (self.table_size as u64) * (self.k as u64) <= 1 << 28,
+            "--guide-table-size × --guide-k is too large"
+        );
+        ensure!(self.max_probe >= 1, "--guide-probe must be at least 1");
+        ensure!(self.pixels_per_cell > 0.0 && self.finest_cell > 0.0, "cell sizes must be positive");
+        Ok(())
+    }
+
+    /// The grid geometry: the finest cell a fraction of the scene's diagonal, cells
+    /// `pixels_per_cell` pixels across where a camera at `camera` with vertical field of view
+    /// `yfov` sees them in an image `height` pixels tall, and the descriptor parts asked for.
+    pub fn grid_params(&self, camera: Vec3, yfov: f32, height: u32, scene_diagonal: f32) -> GridParams {
+        GridParams {
+            jitter: self.jitter,
+            use_normal: self.normal,
+            use_direction: self.direction,
+            use_layer: self.layer,
+            ..GridParams::new(camera, self.finest_cell * scene_diagonal.max(1e-6), yfov, height, self.pixels_per_cell)
+        }
+    }
+
+    /// The `GUIDE_*` flags of a guided render with these settings.
+    pub fn gpu_flags(&self) -> u32 {
+        GUIDE_ENABLED
+            | GUIDE_LEARN
+            | if self.jitter { GUIDE_JITTER } else { 0 }
+            | if self.normal { GUIDE_NORMAL } else { 0 }
+            | if self.direction { GUIDE_DIRECTION } else { 0 }
+            | if self.layer { GUIDE_LAYER } else { 0 }
+            | if self.split { GUIDE_SPLIT } else { 0 }
+            | if self.learn_b { GUIDE_LEARN_B } else { 0 }
+    }
+}
