@@ -1,9 +1,7 @@
-// For the tests against src/guide: the descriptor, slot and key of a batch of vertices (mode 0),
-// or concurrent inserts of a batch of keys into a table (mode 1), or the learned-b constants (mode 2),
-// or concurrent light samples learned into cells (mode 3), or samples into the cells' b statistics
-// (mode 4), or the split lookup of a batch of vertices (mode 5), or guided light samples and pmfs
-// (mode 6). Modes 3-6 find the table through pc.keys, the address of a GuideProbeRefs.
-// Learning (mode 3) with float atomics, and with a CAS loop that gives up after one attempt (so
+// For the tests against src/guide (tests/guide.rs, whose `Mode` numbers these): one guide kernel per
+// mode over a batch. The LEARN, LEARN_B, LOOKUP and GUIDED modes find the table through pc.keys, the
+// address of a GuideProbeRefs.
+// Learning (MODE_LEARN) with float atomics, and with a CAS loop that gives up after one attempt (so
 // that the give-up counter is tested):
 // variant atomic_float: ATOMIC_FLOAT
 // variant one_attempt: ATOMIC_FLOAT_ATTEMPTS=1u
@@ -36,7 +34,7 @@ layout(push_constant) uniform Push {
     uint flags;  // GUIDE_JITTER, GUIDE_NORMAL, GUIDE_DIRECTION, GUIDE_LAYER
     uint count;
     uint mode;
-    uvec2 keys;  // mode 1: the table; mode 3: a buffer holding the GuideRefs
+    uvec2 keys;  // MODE_INSERT: the table; the others: a GuideProbeRefs
     uint table_size;
     uint max_probe;
 } pc;
@@ -48,23 +46,30 @@ layout(buffer_reference, std430, buffer_reference_align = 16) readonly buffer Gu
     vec4 camera;
 };
 
+const uint MODE_DESCRIPTOR = 0u;  // descriptor, slot and key of each vertex
+const uint MODE_INSERT = 1u;      // concurrent inserts of keys into a table
+const uint MODE_LEARN = 3u;       // concurrent light samples learned into cells
+const uint MODE_LEARN_B = 4u;     // samples into the cells' b statistics
+const uint MODE_LOOKUP = 5u;      // the split lookup of each vertex
+const uint MODE_GUIDED = 6u;      // guided light samples and pmfs
+
 void main() {
     uint i = flat_invocation();
     if (i >= pc.count) return;
     GuideQuery q = queries[i];
-    if (pc.mode == 3u) {
+    if (pc.mode == MODE_LEARN) {
         // One light sample per invocation: p = (cell bits, light bits, weight).
         GuideRefs gr = GuideProbeRefs(pc.keys).guide;
         guide_learn(gr, floatBitsToUint(q.p.x), floatBitsToUint(q.p.y), q.p.z);
         return;
     }
-    if (pc.mode == 4u) {
+    if (pc.mode == MODE_LEARN_B) {
         // One sample into a cell's b statistics: p = (cell bits, Φ, fallback share), u0 = q share.
         GuideRefs gr = GuideProbeRefs(pc.keys).guide;
         guide_learn_b(gr, floatBitsToUint(q.p.x), q.p.y, q.p.z, q.u0);
         return;
     }
-    if (pc.mode == 5u) {
+    if (pc.mode == MODE_LOOKUP) {
         // The learning slot and the sampling cell of a vertex (layer | half << 8, jitter u0, u1).
         GuideProbeRefs r = GuideProbeRefs(pc.keys);
         uint sample_cell;
@@ -73,7 +78,7 @@ void main() {
         outs[i] = uvec4(slot, sample_cell, 0u, 0u);
         return;
     }
-    if (pc.mode == 6u) {
+    if (pc.mode == MODE_GUIDED) {
         // A light from the cell `layer_half` (MISS: none) at p with normal n for u = u0, its pmf and
         // parts; and the pmf and parts of the light in wo.x's bits.
         GuideProbeRefs r = GuideProbeRefs(pc.keys);
@@ -85,12 +90,7 @@ void main() {
         hashes[i] = uvec2(floatBitsToUint(pmf), floatBitsToUint(fb));
         return;
     }
-    if (pc.mode == 2u) {  // the learned-b constants, for comparison with guide::cdf
-        if (i < GUIDE_B_CANDIDATE_COUNT) outs[i] = uvec4(floatBitsToUint(GUIDE_B_CANDIDATES[i]), GUIDE_B_STATS,
-                                                         floatBitsToUint(GUIDE_B_MIN_SAMPLES), 0u);
-        return;
-    }
-    if (pc.mode == 1u) {
+    if (pc.mode == MODE_INSERT) {
         // Keys from Hashes' input form: queries[i].p.x bits = hash, .y bits = key.
         uint hash = floatBitsToUint(queries[i].p.x);
         uint key = floatBitsToUint(queries[i].p.y);

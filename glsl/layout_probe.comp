@@ -1,5 +1,6 @@
 // Reads element 1 of every shared struct array through the same declarations the passes use and
-// writes each field's bits in declaration order; tests/layout.rs checks them against what Rust wrote.
+// writes each field's bits in declaration order, then every constant of layout.glsl; tests/layout.rs
+// checks them against what Rust wrote and declares.
 #version 460
 #extension GL_GOOGLE_include_directive : require
 
@@ -37,6 +38,52 @@ void put_scene(SceneRefs s) {
     put2(s.lights); put2(s.textures); put2(s.texels); put2(s.tri_lights);
 }
 void put_sampler(SamplerRefs s) { put2(s.alias); put2(s.nodes); put2(s.trails); put(s.kind); put(s.light_count); }
+
+// In the order of CONSTANTS in tests/layout.rs.
+void put_constants() {
+    put(MISS);
+    put(MATERIAL_DOUBLE_SIDED);
+    put(TEXTURE_NEAREST);
+    put(TEXTURE_WRAP_REPEAT);
+    put(TEXTURE_WRAP_MIRRORED);
+    put(TEXTURE_WRAP_CLAMP);
+    put(TEXTURE_WRAP_S_SHIFT);
+    put(TEXTURE_WRAP_T_SHIFT);
+    put(TEXTURE_SRGB);
+    put(LIGHT_TRIANGLE);
+    put(LIGHT_POINT);
+    put(LIGHT_SPOT);
+    put(LIGHT_TWO_SIDED);
+    put(LIGHT_NODE_LEAF);
+    put(LIGHT_NODE_TWO_SIDED);
+    put(LIGHT_TREE_MAX_DEPTH);
+    put(SAMPLER_UNIFORM);
+    put(SAMPLER_POWER);
+    put(SAMPLER_HIERARCHY);
+    put(PATH_ALIVE);
+    put(GUIDE_ENABLED);
+    put(GUIDE_JITTER);
+    put(GUIDE_NORMAL);
+    put(GUIDE_LEARN);
+    put(GUIDE_DIRECTION);
+    put(GUIDE_LAYER);
+    put(GUIDE_SPLIT);
+    put(GUIDE_LEARN_B);
+    put(GUIDE_B_CANDIDATE_COUNT);
+    put(GUIDE_B_STATS);
+    put(GUIDE_GIVE_UPS);
+    put(GUIDE_FULL_DROPS);
+    put(GUIDE_FLOAT_GIVE_UPS);
+    put(FILTER_BOX);
+    put(FILTER_CENTER);
+    put(FILTER_TENT);
+    put(PT_LAMBERT_ONLY);
+    put(PT_INDEPENDENT_SAMPLES);
+    put2(NO_TRAIL);
+    for (uint i = 0u; i < GUIDE_B_CANDIDATE_COUNT; ++i) putf(GUIDE_B_CANDIDATES[i]);
+    putf(GUIDE_B_MIN_SAMPLES);
+    putf(GUIDE_B_PRIOR_SAMPLES);
+}
 
 void main() {
     BvhNode node = NodeArray(pc.scene.nodes).n[1];
@@ -82,4 +129,5 @@ void main() {
     put4(queries[2]); put4(queries[3]);
     put_scene(pc.scene); put_sampler(pc.light_sampler);
     put(pc.a); put(pc.b); put(pc.c.x); put(pc.c.y);
+    put_constants();
 }

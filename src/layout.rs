@@ -184,6 +184,11 @@ pub struct GpuSamplerRefs {
     pub light_count: u32,
 }
 
+/// `GpuSamplerRefs::kind`: the classic sampler a GPU light choice walks.
+pub const SAMPLER_UNIFORM: u32 = 0;
+pub const SAMPLER_POWER: u32 = 1;
+pub const SAMPLER_HIERARCHY: u32 = 2;
+
 /// A light-sampler query for `light_probe.comp`: shading point, normal, random number.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]

@@ -23,6 +23,16 @@ struct Query {
     layer_half: u32,
 }
 
+/// `MODE_*` of guide_probe.comp: which kernel it runs.
+mod mode {
+    pub const DESCRIPTOR: u32 = 0;
+    pub const INSERT: u32 = 1;
+    pub const LEARN: u32 = 3;
+    pub const LEARN_B: u32 = 4;
+    pub const LOOKUP: u32 = 5;
+    pub const GUIDED: u32 = 6;
+}
+
 #[repr(C)]
 #[derive(Clone, Copy, Default, bytemuck::Pod, bytemuck::Zeroable)]
 struct ProbePush {
@@ -118,6 +128,7 @@ fn descriptors_slots_and_keys_match_bit_for_bit() {
             .iter()
             .filter(|(on, _)| *on)
             .fold(0, |flags, (_, bit)| flags | bit),
+            mode: mode::DESCRIPTOR,
             ..Default::default()
         };
         let (outs, hashes, _) = probe.run(&queries, push);
@@ -154,18 +165,6 @@ fn descriptors_slots_and_keys_match_bit_for_bit() {
 }
 
 #[test]
-fn learned_b_constants_agree() {
-    use shadowguide::guide::cdf::{B_CANDIDATES, B_MIN_SAMPLES, B_STATS};
-    let ctx = common::gpu();
-    let probe = Probe::new(&ctx);
-    let queries = vec![Query::default(); B_CANDIDATES.len()];
-    let (outs, _, _) = probe.run(&queries, ProbePush { mode: 2, ..Default::default() });
-    for (o, &b) in outs.iter().zip(&B_CANDIDATES) {
-        assert_eq!([f32::from_bits(o[0]), o[1] as f32, f32::from_bits(o[2])], [b, B_STATS as f32, B_MIN_SAMPLES]);
-    }
-}
-
-#[test]
 fn descriptor_parts_separate_cells_only_when_asked_for() {
     let base = GridParams::new(Vec3::ZERO, 0.01, 0.8, 720, 8.0);
     let a = GridVertex { p: Vec3::new(0.3, -0.2, 4.0), n: Vec3::Z, wo: Vec3::new(0.8, 0.0, 0.6), layer: 0 };
@@ -181,7 +180,7 @@ fn descriptor_parts_separate_cells_only_when_asked_for() {
     assert_ne!(guide::hash2(&d), guide::hash2(&Descriptor { half: 1, ..d }), "the halves must be different cells");
 }
 
-/// What modes 3–6 of guide_probe.comp read through `ProbePush::keys` (`GuideProbeRefs` there).
+/// What the LEARN, LEARN_B, LOOKUP and GUIDED modes of guide_probe.comp read through `ProbePush::keys` (`GuideProbeRefs` there).
 #[repr(C)]
 #[derive(Clone, Copy, Default, bytemuck::Pod, bytemuck::Zeroable)]
 struct GuideProbeRefs {
@@ -199,7 +198,7 @@ fn insert_queries(pairs: &[(u32, u32)]) -> Vec<Query> {
 
 fn table_push(keys: &Buffer, size: u32, max_probe: u32) -> ProbePush {
     ProbePush {
-        mode: 1,
+        mode: mode::INSERT,
         keys: shadowguide::layout::split_address(keys.address()),
         table_size: size,
         max_probe,
@@ -278,7 +277,7 @@ fn a_full_table_gives_up_cleanly_and_counts() {
     common::assert_validation_clean(&ctx);
 }
 
-/// Light samples for `guide_learn` (mode 3): per cell, one visible sample of each of 20 lights
+/// Light samples for `guide_learn` (`mode::LEARN`): per cell, one visible sample of each of 20 lights
 /// (so that the second batch's order cannot matter), then 600 of random lights with weights 0, 1
 /// or 2 (integers: every sum is exact in any order), some of 4 lights only ever occluded.
 fn learning_batches(cells: u32) -> (Vec<Query>, Vec<Query>) {
@@ -332,7 +331,7 @@ fn learn_on_gpu(ctx: &Context, variant: &str, cells: u32, k: u32, batches: &[&[Q
     };
     let refs_buffer =
         Buffer::from_slice(ctx, "guide refs", &[GuideProbeRefs { guide: refs, ..Default::default() }]).unwrap();
-    let push = ProbePush { mode: 3, keys: split_address(refs_buffer.address()), ..Default::default() };
+    let push = ProbePush { mode: mode::LEARN, keys: split_address(refs_buffer.address()), ..Default::default() };
     for batch in batches {
         probe.run(batch, push);
     }
@@ -500,7 +499,7 @@ fn a_guided_iteration_on_the_gpu_equals_the_cpu_twin_kernel_by_kernel() {
 
     // The lookup: the learning cell of every vertex holds the same key on both sides.
     let cpu_cells = lookup_cpu(&grid);
-    let (gpu_cells, _, _) = probe.run(&vertices, push(5));
+    let (gpu_cells, _, _) = probe.run(&vertices, push(mode::LOOKUP));
     let gpu_keys: Vec<u32> = buffers.keys.read(&ctx, settings.table_size as usize).unwrap();
     let mut key_of = Vec::new();
     for (i, (c, g)) in cpu_cells.iter().zip(&gpu_cells).enumerate() {
@@ -553,9 +552,9 @@ fn a_guided_iteration_on_the_gpu_equals_the_cpu_twin_kernel_by_kernel() {
     for q in &b_cpu {
         grid.learn_b_stats(q.p[0].to_bits(), q.p[1], q.p[2], q.u0);
     }
-    probe.run(&first_gpu, push(3));
-    probe.run(&second_gpu, push(3));
-    probe.run(&b_gpu, push(4));
+    probe.run(&first_gpu, push(mode::LEARN));
+    probe.run(&second_gpu, push(mode::LEARN));
+    probe.run(&b_gpu, push(mode::LEARN_B));
     let counters: Vec<u32> = buffers.counters.read(&ctx, 4).unwrap();
     assert_eq!(counters[GUIDE_FULL_DROPS] as u64, grid.full_drops(), "full-cell drops");
     assert!(grid.full_drops() > 100, "the cells must overflow for the test to see eviction");
@@ -639,7 +638,7 @@ fn a_guided_iteration_on_the_gpu_equals_the_cpu_twin_kernel_by_kernel() {
 
     // The split lookup after the build: each half samples the other's cell, where it exists.
     let cpu_cells = lookup_cpu(&grid);
-    let (gpu_cells, _, _) = probe.run(&vertices, push(5));
+    let (gpu_cells, _, _) = probe.run(&vertices, push(mode::LOOKUP));
     let cdf_keys: Vec<u32> = buffers.cdf_keys.read(&ctx, settings.table_size as usize).unwrap();
     let mut sampled = 0;
     for (i, (c, g)) in cpu_cells.iter().zip(&gpu_cells).enumerate() {
@@ -665,7 +664,7 @@ fn a_guided_iteration_on_the_gpu_equals_the_cpu_twin_kernel_by_kernel() {
             ..*v
         })
         .collect();
-    let (outs, hashes, _) = probe.run(&queries, push(6));
+    let (outs, hashes, _) = probe.run(&queries, push(mode::GUIDED));
     for (i, q) in queries.iter().enumerate() {
         let cell = (q.layer_half != MISS).then_some(q.layer_half as usize);
         let snapshot = cell.map(|c| shadowguide::guide::CellCdf {

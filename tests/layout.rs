@@ -20,6 +20,77 @@ fn words_of<T: Pod>(v: &T) -> Vec<u32> {
     bytemuck::pod_collect_to_vec(bytemuck::bytes_of(v))
 }
 
+/// Every `const` of layout.glsl with its Rust twin, in the order `put_constants` writes them
+/// (then NO_TRAIL and the learned-b floats, checked below).
+const CONSTANTS: &[(&str, u32)] = &[
+    ("MISS", MISS),
+    ("MATERIAL_DOUBLE_SIDED", MATERIAL_DOUBLE_SIDED),
+    ("TEXTURE_NEAREST", TEXTURE_NEAREST),
+    ("TEXTURE_WRAP_REPEAT", TEXTURE_WRAP_REPEAT),
+    ("TEXTURE_WRAP_MIRRORED", TEXTURE_WRAP_MIRRORED),
+    ("TEXTURE_WRAP_CLAMP", TEXTURE_WRAP_CLAMP),
+    ("TEXTURE_WRAP_S_SHIFT", TEXTURE_WRAP_S_SHIFT),
+    ("TEXTURE_WRAP_T_SHIFT", TEXTURE_WRAP_T_SHIFT),
+    ("TEXTURE_SRGB", TEXTURE_SRGB),
+    ("LIGHT_TRIANGLE", LIGHT_TRIANGLE),
+    ("LIGHT_POINT", LIGHT_POINT),
+    ("LIGHT_SPOT", LIGHT_SPOT),
+    ("LIGHT_TWO_SIDED", LIGHT_TWO_SIDED),
+    ("LIGHT_NODE_LEAF", LIGHT_NODE_LEAF),
+    ("LIGHT_NODE_TWO_SIDED", LIGHT_NODE_TWO_SIDED),
+    ("LIGHT_TREE_MAX_DEPTH", LIGHT_TREE_MAX_DEPTH),
+    ("SAMPLER_UNIFORM", SAMPLER_UNIFORM),
+    ("SAMPLER_POWER", SAMPLER_POWER),
+    ("SAMPLER_HIERARCHY", SAMPLER_HIERARCHY),
+    ("PATH_ALIVE", PATH_ALIVE),
+    ("GUIDE_ENABLED", GUIDE_ENABLED),
+    ("GUIDE_JITTER", GUIDE_JITTER),
+    ("GUIDE_NORMAL", GUIDE_NORMAL),
+    ("GUIDE_LEARN", GUIDE_LEARN),
+    ("GUIDE_DIRECTION", GUIDE_DIRECTION),
+    ("GUIDE_LAYER", GUIDE_LAYER),
+    ("GUIDE_SPLIT", GUIDE_SPLIT),
+    ("GUIDE_LEARN_B", GUIDE_LEARN_B),
+    ("GUIDE_B_CANDIDATE_COUNT", shadowguide::guide::cdf::B_CANDIDATES.len() as u32),
+    ("GUIDE_B_STATS", shadowguide::guide::cdf::B_STATS as u32),
+    ("GUIDE_GIVE_UPS", GUIDE_GIVE_UPS as u32),
+    ("GUIDE_FULL_DROPS", GUIDE_FULL_DROPS as u32),
+    ("GUIDE_FLOAT_GIVE_UPS", GUIDE_FLOAT_GIVE_UPS as u32),
+    ("FILTER_BOX", FILTER_BOX),
+    ("FILTER_CENTER", FILTER_CENTER),
+    ("FILTER_TENT", FILTER_TENT),
+    ("PT_LAMBERT_ONLY", PT_LAMBERT_ONLY),
+    ("PT_INDEPENDENT_SAMPLES", PT_INDEPENDENT_SAMPLES),
+];
+const FLOAT_CONSTANTS: [&str; 4] = ["NO_TRAIL", "GUIDE_B_CANDIDATES", "GUIDE_B_MIN_SAMPLES", "GUIDE_B_PRIOR_SAMPLES"];
+
+/// The words `put_constants` writes, from the Rust declarations.
+fn constant_words() -> Vec<u32> {
+    use shadowguide::guide::cdf::{B_CANDIDATES, B_MIN_SAMPLES, B_PRIOR_SAMPLES};
+    let mut words: Vec<u32> = CONSTANTS.iter().map(|&(_, v)| v).collect();
+    words.extend(NO_TRAIL);
+    words.extend(B_CANDIDATES.iter().map(|b| b.to_bits()));
+    words.extend([B_MIN_SAMPLES.to_bits(), B_PRIOR_SAMPLES.to_bits()]);
+    words
+}
+
+/// Every constant layout.glsl declares has a row above: none is left to agree by luck.
+#[test]
+fn every_glsl_constant_is_checked() {
+    let text = include_str!("../glsl/include/layout.glsl");
+    let declared: Vec<&str> = text
+        .lines()
+        .filter_map(|l| l.strip_prefix("const "))
+        .filter_map(|l| l.split_whitespace().nth(1))
+        .map(|name| name.split('[').next().unwrap())
+        .collect();
+    assert!(declared.len() > 30, "parsed too few constants: {declared:?}");
+    for name in declared {
+        let checked = CONSTANTS.iter().any(|&(n, _)| n == name) || FLOAT_CONSTANTS.contains(&name);
+        assert!(checked, "{name} in layout.glsl has no row in CONSTANTS (tests/layout.rs)");
+    }
+}
+
 #[repr(C)]
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
 struct ProbePush {
@@ -89,6 +160,8 @@ fn rust_and_glsl_layouts_agree() {
     expected.extend(words_of(&scene));
     expected.extend(words_of(&sampler));
     expected.extend([0xA1, 0xB2, 0xC3, 0xC4]);
+    let constants_start = expected.len();
+    expected.extend(constant_words());
 
     let out = Buffer::zeroed(&ctx, "probe out", 8192).unwrap();
     let pipeline = Pipeline::new(
@@ -106,7 +179,11 @@ fn rust_and_glsl_layouts_agree() {
 
     let got: Vec<u32> = out.read(&ctx, expected.len()).unwrap();
     for (i, (g, w)) in got.iter().zip(&expected).enumerate() {
-        assert_eq!(g, w, "word {i}: GLSL read {g:#x}, Rust wrote {w:#x}");
+        let what = match i.checked_sub(constants_start) {
+            Some(c) => CONSTANTS.get(c).map_or("a float constant", |&(name, _)| name).to_string(),
+            None => format!("word {i}"),
+        };
+        assert_eq!(g, w, "{what}: GLSL read {g:#x}, Rust wrote {w:#x}");
     }
     // Push constants fit the 128 bytes every Vulkan device guarantees.
     for size in [

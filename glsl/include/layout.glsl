@@ -63,6 +63,8 @@ const uint TEXTURE_NEAREST = 1u;
 const uint TEXTURE_WRAP_REPEAT = 0u;
 const uint TEXTURE_WRAP_MIRRORED = 1u;
 const uint TEXTURE_WRAP_CLAMP = 2u;
+const uint TEXTURE_WRAP_S_SHIFT = 1u;  // two bits of wrap mode each
+const uint TEXTURE_WRAP_T_SHIFT = 3u;
 const uint TEXTURE_SRGB = 32u;
 
 struct Texture {

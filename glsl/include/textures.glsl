@@ -20,8 +20,8 @@ int wrap_texel(int i, int size, uint mode) {
 }
 
 vec4 texel(SceneRefs scene, Texture t, int x, int y) {
-    x = wrap_texel(x, int(t.width), (t.flags >> 1) & 3u);
-    y = wrap_texel(y, int(t.height), (t.flags >> 3) & 3u);
+    x = wrap_texel(x, int(t.width), (t.flags >> TEXTURE_WRAP_S_SHIFT) & 3u);
+    y = wrap_texel(y, int(t.height), (t.flags >> TEXTURE_WRAP_T_SHIFT) & 3u);
     vec4 c = unpackUnorm4x8(UintArray(scene.texels).u[t.offset + uint(y) * t.width + uint(x)]);
     if ((t.flags & TEXTURE_SRGB) != 0u) {
         c.rgb = vec3(srgb_to_linear(c.r), srgb_to_linear(c.g), srgb_to_linear(c.b));

@@ -16,7 +16,7 @@ pub use power::PowerSampler;
 pub use sampler::{LightSampler, ShadingPoint, ONE_MINUS_EPSILON};
 pub use uniform::UniformSampler;
 
-use crate::layout::GpuLight;
+use crate::layout::{GpuLight, SAMPLER_HIERARCHY, SAMPLER_POWER, SAMPLER_UNIFORM};
 
 /// Which light sampler NEE uses (`--sampler`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, clap::ValueEnum)]
@@ -57,9 +57,9 @@ impl SamplerKind {
     /// The `SAMPLER_*` constant of `layout.glsl` for the classic sampler behind it.
     pub fn gpu_id(self) -> u32 {
         match self.fallback() {
-            SamplerKind::Power => 1,
-            SamplerKind::Hierarchy => 2,
-            _ => 0,
+            SamplerKind::Power => SAMPLER_POWER,
+            SamplerKind::Hierarchy => SAMPLER_HIERARCHY,
+            _ => SAMPLER_UNIFORM,
         }
     }
 
