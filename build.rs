@@ -1,4 +1,5 @@
-//! Compiles every `glsl/*.comp` to SPIR-V with Debian's `glslangValidator` and embeds the result,
+//! Compiles every `glsl/**/*.comp` to SPIR-V with Debian's `glslangValidator` (includes resolved
+//! beside the including file, then from `glsl/`) and embeds the result,
 //! and adds the static glslang / SPIRV-Tools archives that Debian's `libshaderc_combined.a` lacks
 //! (see ../shared/NOTES-platform.md: the Debian shaderc is under-linked).
 
@@ -17,23 +18,25 @@ fn main() {
     let manifest = PathBuf::from(env::var("CARGO_MANIFEST_DIR").unwrap());
     let out_dir = PathBuf::from(env::var("OUT_DIR").unwrap());
     let glsl = manifest.join("glsl");
-    let include = glsl.join("include");
 
     println!("cargo:rerun-if-changed=build.rs");
-    println!("cargo:rerun-if-changed={}", glsl.display());
-    println!("cargo:rerun-if-changed={}", include.display());
-    for dir in [&glsl, &include] {
-        for file in sorted_files(dir, |_| true) {
-            println!("cargo:rerun-if-changed={}", file.display());
-        }
+    let files = files_under(&glsl);
+    for path in files.iter().chain(&directories_under(&glsl)) {
+        println!("cargo:rerun-if-changed={}", path.display());
     }
 
-    let shaders = sorted_files(&glsl, |p| p.extension().is_some_and(|e| e == "comp"));
-    let mut table = String::from("/// SPIR-V of every `glsl/*.comp`, compiled by build.rs.\n");
-    table.push_str("pub const EMBEDDED: &[(&str, &[u8])] = &[\n");
+    let shaders: Vec<&PathBuf> = files.iter().filter(|p| p.extension().is_some_and(|e| e == "comp")).collect();
+    let mut table =
+        String::from("/// SPIR-V of every `glsl/**/*.comp` by name, with the folder it is in, compiled by build.rs.\n");
+    table.push_str("pub const EMBEDDED: &[(&str, &str, &[u8])] = &[\n");
     let mut failures = Vec::new();
-    for shader in &shaders {
+    let mut seen = std::collections::BTreeMap::new();
+    for shader in shaders {
         let stem = shader.file_stem().unwrap().to_string_lossy().to_string();
+        let folder = shader.parent().unwrap().strip_prefix(&glsl).unwrap().to_string_lossy().to_string();
+        if let Some(other) = seen.insert(stem.clone(), shader.clone()) {
+            failures.push(format!("{} and {}: shader names must be unique", other.display(), shader.display()));
+        }
         let source = fs::read_to_string(shader).unwrap_or_default();
         let compilations = match compilations(&stem, &source) {
             Ok(c) => c,
@@ -44,8 +47,8 @@ fn main() {
         };
         for (name, defines) in compilations {
             let spv = out_dir.join(format!("{name}.spv"));
-            match compile(shader, &include, &defines, &spv) {
-                Ok(()) => writeln!(table, "    ({name:?}, include_bytes!({:?})),", spv.display()).unwrap(),
+            match compile(shader, &glsl, &defines, &spv) {
+                Ok(()) => writeln!(table, "    ({name:?}, {folder:?}, include_bytes!({:?})),", spv.display()).unwrap(),
                 Err(message) => failures.push(message),
             }
         }
@@ -62,12 +65,30 @@ fn main() {
     link_debian_shaderc();
 }
 
-fn sorted_files(dir: &Path, keep: impl Fn(&Path) -> bool) -> Vec<PathBuf> {
-    let mut files: Vec<PathBuf> =
-        fs::read_dir(dir).map(|rd| rd.filter_map(|e| e.ok().map(|e| e.path())).collect()).unwrap_or_default();
-    files.retain(|p| p.is_file() && keep(p));
+/// Every file below `dir`, sorted.
+fn files_under(dir: &Path) -> Vec<PathBuf> {
+    let mut files = Vec::new();
+    for entry in fs::read_dir(dir).into_iter().flatten().flatten() {
+        let path = entry.path();
+        if path.is_dir() {
+            files.extend(files_under(&path));
+        } else if path.is_file() {
+            files.push(path);
+        }
+    }
     files.sort();
     files
+}
+
+/// `dir` and every folder below it (so that a new file anywhere reruns build.rs).
+fn directories_under(dir: &Path) -> Vec<PathBuf> {
+    let mut dirs = vec![dir.to_path_buf()];
+    for entry in fs::read_dir(dir).into_iter().flatten().flatten() {
+        if entry.path().is_dir() {
+            dirs.extend(directories_under(&entry.path()));
+        }
+    }
+    dirs
 }
 
 fn compile(shader: &Path, include: &Path, defines: &[(String, Option<String>)], spv: &Path) -> Result<(), String> {

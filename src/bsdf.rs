@@ -1,4 +1,4 @@
-//! The Rust twin of `glsl/include/bsdf.glsl`: Lambert, and glTF metallic-roughness (GGX, height-
+//! The Rust twin of `glsl/bsdf.glsl`: Lambert, and glTF metallic-roughness (GGX, height-
 //! correlated Smith, visible-normal sampling; Lambert diffuse under a dielectric Fresnel), in a
 //! local frame with the normal on +z.
 

@@ -1,4 +1,4 @@
-//! Buffer layouts shared with GLSL (`glsl/include/layout.glsl`): declared once per language, and
+//! Buffer layouts shared with GLSL (`glsl/layout.glsl`): declared once per language, and
 //! `tests/layout.rs` proves that a shader reads every field where Rust wrote it.
 
 use bytemuck::{Pod, Zeroable};

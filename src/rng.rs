@@ -1,4 +1,4 @@
-//! The Rust twin of `glsl/include/common.glsl`'s random numbers: PCG hash seeding, a PCG stream,
+//! The Rust twin of `glsl/common.glsl`'s random numbers: PCG hash seeding, a PCG stream,
 //! and the paths' low-discrepancy sample stream, so CPU and GPU draw the same numbers for the same
 //! (pixel, sample, seed).
 

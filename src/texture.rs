@@ -1,4 +1,4 @@
-//! The Rust twin of `glsl/include/textures.glsl`: nearest or bilinear, glTF wrap modes, sRGB
+//! The Rust twin of `glsl/texture.glsl`: nearest or bilinear, glTF wrap modes, sRGB
 //! decoded per texel before filtering, over the same packed texel array.
 
 use glam::{Vec2, Vec4};

@@ -1,5 +1,5 @@
 //! The buffer layouts that Rust writes (src/layout.rs) are the ones GLSL reads
-//! (glsl/include/layout.glsl): `layout_probe.comp` reads element 1 of every shared array through
+//! (glsl/layout.glsl): `layout_probe.comp` reads element 1 of every shared array through
 //! the shaders' own declarations and writes each field's bits in declaration order. Element 1, not
 //! 0, so that a wrong array stride shows as well as a wrong offset.
 
@@ -77,7 +77,7 @@ fn constant_words() -> Vec<u32> {
 /// Every constant layout.glsl declares has a row above: none is left to agree by luck.
 #[test]
 fn every_glsl_constant_is_checked() {
-    let text = include_str!("../glsl/include/layout.glsl");
+    let text = include_str!("../glsl/layout.glsl");
     let declared: Vec<&str> = text
         .lines()
         .filter_map(|l| l.strip_prefix("const "))

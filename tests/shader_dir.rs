@@ -10,15 +10,20 @@ use shadowguide::render::{GpuScene, PathTracer, PixelFilter, PtImage, PtSettings
 use shadowguide::scene::{Camera, PunctualKind, PunctualLight};
 use shadowguide::vk::{Context, ShaderLibrary};
 
+/// A copy of `glsl/` without the test probes, which a shader directory need not carry.
 fn copy_glsl(to: &Path) {
-    let from = Path::new(env!("CARGO_MANIFEST_DIR")).join("glsl");
-    std::fs::create_dir_all(to.join("include")).unwrap();
-    for sub in ["", "include"] {
-        for e in std::fs::read_dir(from.join(sub)).unwrap() {
-            let p = e.unwrap().path();
-            if p.is_file() {
-                std::fs::copy(&p, to.join(sub).join(p.file_name().unwrap())).unwrap();
-            }
+    copy_tree(&Path::new(env!("CARGO_MANIFEST_DIR")).join("glsl"), to);
+}
+
+fn copy_tree(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for e in std::fs::read_dir(from).unwrap() {
+        let p = e.unwrap().path();
+        let name = p.file_name().unwrap();
+        if p.is_dir() && name != shadowguide::vk::PROBE_FOLDER {
+            copy_tree(&p, &to.join(name));
+        } else if p.is_file() {
+            std::fs::copy(&p, to.join(name)).unwrap();
         }
     }
 }
@@ -63,7 +68,7 @@ fn an_edited_shader_changes_the_result() {
     let dir = temp_dir("shaders");
     copy_glsl(&dir);
     let unedited = ShaderLibrary::compile_dir(&dir).unwrap();
-    let pass = dir.join("pt_accumulate.comp");
+    let pass = dir.join("render/pt_accumulate.comp");
     let source = std::fs::read_to_string(&pass).unwrap();
     let anchor = "vec3 l = paths[i].radiance;";
     assert!(source.contains(anchor), "pt_accumulate.comp changed: update this test's anchor");
@@ -88,7 +93,7 @@ fn an_edited_shader_changes_the_result() {
 fn a_broken_shader_names_file_and_line() {
     let dir = temp_dir("broken");
     copy_glsl(&dir);
-    let trace = dir.join("trace.comp");
+    let trace = dir.join("render/trace.comp");
     let mut lines: Vec<String> = std::fs::read_to_string(&trace).unwrap().lines().map(String::from).collect();
     let at = lines.iter().position(|l| l.contains("void main()")).unwrap();
     lines.insert(at + 1, "    this is not glsl;".into());
@@ -99,5 +104,13 @@ fn a_broken_shader_names_file_and_line() {
 
     let missing = ShaderLibrary::compile_dir(&dir.join("nope")).err().expect("a missing dir is an error");
     assert!(format!("{missing:#}").contains("cannot read"), "{missing:#}");
+
+    // A directory without a pass is refused, naming it (and the variants it lacks).
+    let incomplete = temp_dir("incomplete");
+    copy_glsl(&incomplete);
+    std::fs::remove_file(incomplete.join("render/pt_shadow.comp")).unwrap();
+    let err = format!("{:#}", ShaderLibrary::compile_dir(&incomplete).err().expect("a pass is missing"));
+    assert!(err.contains("render/pt_shadow.comp") && err.contains("variant atomic_float"), "{err}");
+    let _ = std::fs::remove_dir_all(&incomplete);
     let _ = std::fs::remove_dir_all(&dir);
 }

@@ -17,7 +17,7 @@ use crate::layout::{GpuBvhNode, GpuTriangle};
 
 pub use traverse::{trace, trace_batch};
 
-/// The GLSL traversal stack holds this many nodes (`BVH_STACK_SIZE` in glsl/include/bvh.glsl).
+/// The GLSL traversal stack holds this many nodes (`BVH_STACK_SIZE` in glsl/bvh/traverse.glsl).
 pub const STACK_SIZE: usize = 64;
 
 /// A BVH in its GPU layout.

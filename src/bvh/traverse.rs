@@ -1,4 +1,4 @@
-//! The CPU twin of glsl/include/bvh.glsl: the same tests in the same order over the same arrays,
+//! The CPU twin of glsl/bvh/traverse.glsl: the same tests in the same order over the same arrays,
 //! so that hits agree with the GPU's triangle for triangle except at near-ties.
 
 use glam::Vec3;

@@ -3,7 +3,7 @@
 //!
 //!   p_i = (1 − b) q_i + b p_fb(i)  for i in the cell,   b p_fb(i)  otherwise.
 //!
-//! Twin of the GLSL in `glsl/include/guide.glsl`.
+//! Twin of the GLSL in `glsl/guide/guide.glsl`.
 
 use crate::layout::MISS;
 use crate::lights::{LightSampler, ShadingPoint, ONE_MINUS_EPSILON};

@@ -3,7 +3,7 @@
 //! point's level, optionally a quantized normal, and two hashes of that descriptor: the slot and
 //! the verification key stored in its place.
 //!
-//! Bit-exact twin of `glsl/include/hash_grid.glsl`: only IEEE additions, multiplications and one
+//! Bit-exact twin of `glsl/guide/hash_grid.glsl`: only IEEE additions, multiplications and one
 //! square root-free path (the GLSL side marks them `precise` so nothing is fused), and the level is
 //! read off the float exponent instead of calling `log2`.
 

@@ -1,6 +1,6 @@
 //! The talk's method: partial CDFs over the lights that really reach a cell, learned from shadow
 //! rays into a lock-free hash grid of world-space cells, sampled in a mixture with a fallback.
-//! Plain Rust here (the CPU twins); the GLSL is `glsl/include/hash_grid.glsl` and `guide.glsl`.
+//! Plain Rust here (the CPU twins); the GLSL is `glsl/guide/hash_grid.glsl` and `guide.glsl`.
 
 pub mod cdf;
 pub mod descriptor;

@@ -1,4 +1,4 @@
-//! The lock-free linear-probing hash table (CPU twin of `glsl/include/hash_grid.glsl`): a slot is
+//! The lock-free linear-probing hash table (CPU twin of `glsl/guide/hash_grid.glsl`): a slot is
 //! claimed by compare-and-swap of its verification key (0 = empty), probing at most `max_probe`
 //! slots; past that the lookup gives up and the caller falls back (and counts it).
 

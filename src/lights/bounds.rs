@@ -1,6 +1,6 @@
 //! Spatial and directional bounds of emitters, and the importance of a cluster of lights for a
 //! shading point (Conty & Kulla 2018, in the form of pbrt-v4's `LightBounds::Importance`).
-//! `glsl/include/light_hierarchy.glsl` has the same function; keep them in step.
+//! `glsl/lights/samplers.glsl` has the same function; keep them in step.
 
 use glam::Vec3;
 

@@ -1,5 +1,5 @@
 //! Lights and light samplers. Every sampler is one interface, in Rust here and in GLSL
-//! (`glsl/include/light_samplers.glsl`): `sample(ctx, u) -> (light, pmf)` and `pmf(ctx, light)`,
+//! (`glsl/lights/samplers.glsl`): `sample(ctx, u) -> (light, pmf)` and `pmf(ctx, light)`,
 //! where `pmf` is what MIS needs when a BSDF-sampled ray hits an emitter.
 
 mod bounds;

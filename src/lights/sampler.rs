@@ -1,5 +1,5 @@
 //! The light-sampler interface shared by every sampler (its GLSL twin:
-//! `glsl/include/light_samplers.glsl`).
+//! `glsl/lights/samplers.glsl`).
 
 use glam::Vec3;
 

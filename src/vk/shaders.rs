@@ -13,7 +13,10 @@ mod embedded {
     include!(concat!(env!("OUT_DIR"), "/shaders.rs"));
 }
 
-/// All compute shaders by name (file stem of `glsl/NAME.comp`).
+/// Test probes live in this folder of `glsl/`: a `--shader-dir` need not carry them.
+pub const PROBE_FOLDER: &str = "probes";
+
+/// All compute shaders by name (the file stem of `glsl/FOLDER/NAME.comp`; names are unique).
 pub struct ShaderLibrary {
     origin: String,
     spirv: HashMap<String, Vec<u32>>,
@@ -28,19 +31,18 @@ impl ShaderLibrary {
     pub fn embedded() -> Result<Self> {
         let spirv = embedded::EMBEDDED
             .iter()
-            .map(|(name, bytes)| Ok((name.to_string(), words(bytes)?)))
+            .map(|(name, _, bytes)| Ok((name.to_string(), words(bytes)?)))
             .collect::<Result<_>>()?;
         Ok(Self { origin: "embedded".into(), spirv })
     }
 
-    /// Compiles every `DIR/*.comp` with shaderc, includes from `DIR/include/`, as build.rs does.
+    /// Compiles every `DIR/**/*.comp` with shaderc, includes beside the including file or from
+    /// `DIR`, as build.rs does. Every shader the binary embeds must be there, except the probes.
     pub fn compile_dir(dir: &Path) -> Result<Self> {
-        let include_dir = dir.join("include");
-        let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
-            .with_context(|| format!("--shader-dir {}: cannot read the directory", dir.display()))?
-            .filter_map(|e| e.ok().map(|e| e.path()))
-            .filter(|p| p.extension().is_some_and(|e| e == "comp"))
-            .collect();
+        let include_dir = dir.to_path_buf();
+        std::fs::read_dir(dir).with_context(|| format!("--shader-dir {}: cannot read the directory", dir.display()))?;
+        let mut files: Vec<PathBuf> =
+            files_under(dir).into_iter().filter(|p| p.extension().is_some_and(|e| e == "comp")).collect();
         files.sort();
         if files.is_empty() {
             bail!("--shader-dir {}: no .comp shaders in it", dir.display());
@@ -98,7 +100,11 @@ impl ShaderLibrary {
             bail!("GLSL compilation failed in --shader-dir {}:\n{}", dir.display(), errors.join("\n"));
         }
         // A directory must provide every pass the binary knows, or the renderer would mix sources.
-        let missing: Vec<_> = embedded::EMBEDDED.iter().map(|(n, _)| *n).filter(|n| !spirv.contains_key(*n)).collect();
+        let missing: Vec<_> = embedded::EMBEDDED
+            .iter()
+            .filter(|(n, folder, _)| *folder != PROBE_FOLDER && !spirv.contains_key(*n))
+            .map(|(n, folder, _)| format!("{folder}/{n}"))
+            .collect();
         if !missing.is_empty() {
             bail!(
                 "--shader-dir {} lacks {}",
@@ -117,6 +123,11 @@ impl ShaderLibrary {
         Ok(Self { origin: dir.display().to_string(), spirv })
     }
 
+    /// Names of the embedded shaders and the `glsl/` folder each is in.
+    pub fn embedded_names() -> impl Iterator<Item = (&'static str, &'static str)> {
+        embedded::EMBEDDED.iter().map(|(name, folder, _)| (*name, *folder))
+    }
+
     pub fn from_option(dir: Option<&Path>) -> Result<Self> {
         match dir {
             Some(d) => Self::compile_dir(d),
@@ -130,4 +141,18 @@ impl ShaderLibrary {
             .map(Vec::as_slice)
             .ok_or_else(|| anyhow!("no shader {name}.comp in the {} shaders", self.origin))
     }
+}
+
+/// Every file below `dir` (unreadable folders are skipped: their shaders show up as missing).
+fn files_under(dir: &Path) -> Vec<PathBuf> {
+    let mut files = Vec::new();
+    for entry in std::fs::read_dir(dir).into_iter().flatten().flatten() {
+        let path = entry.path();
+        if path.is_dir() {
+            files.extend(files_under(&path));
+        } else {
+            files.push(path);
+        }
+    }
+    files
 }

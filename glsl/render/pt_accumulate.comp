@@ -3,7 +3,7 @@
 #version 460
 #extension GL_GOOGLE_include_directive : require
 
-#include "pt_common.glsl"
+#include "render/pt_common.glsl"
 
 void main() {
     uint i = flat_invocation();

@@ -2,8 +2,8 @@
 #version 460
 #extension GL_GOOGLE_include_directive : require
 
-#include "pt_common.glsl"
-#include "bvh.glsl"
+#include "render/pt_common.glsl"
+#include "bvh/traverse.glsl"
 
 void main() {
     uint i = flat_invocation();

@@ -10,8 +10,8 @@
 
 #include "common.glsl"
 #include "layout.glsl"
-#include "hash_grid.glsl"
-#include "guide.glsl"
+#include "guide/hash_grid.glsl"
+#include "guide/guide.glsl"
 
 struct GuideQuery {
     vec3 p;

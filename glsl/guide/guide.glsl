@@ -8,8 +8,8 @@
 #define GUIDE_GLSL
 
 #include "layout.glsl"
-#include "hash_grid.glsl"
-#include "light_samplers.glsl"
+#include "guide/hash_grid.glsl"
+#include "lights/samplers.glsl"
 
 layout(buffer_reference, std430, buffer_reference_align = 4) buffer GuideUints { uint u[]; };
 layout(buffer_reference, std430, buffer_reference_align = 4) readonly buffer GuideFloats { float f[]; };

@@ -4,12 +4,12 @@
 #version 460
 #extension GL_GOOGLE_include_directive : require
 
-#include "pt_common.glsl"
-#include "shading.glsl"
+#include "render/pt_common.glsl"
+#include "render/shading.glsl"
 #include "bsdf.glsl"
-#include "textures.glsl"
-#include "light_samplers.glsl"
-#include "guide.glsl"
+#include "texture.glsl"
+#include "lights/samplers.glsl"
+#include "guide/guide.glsl"
 
 float power_heuristic(float a, float b) {
     float a2 = a * a;

@@ -5,9 +5,9 @@
 #version 460
 #extension GL_GOOGLE_include_directive : require
 
-#include "pt_common.glsl"
-#include "bvh.glsl"
-#include "guide.glsl"
+#include "render/pt_common.glsl"
+#include "bvh/traverse.glsl"
+#include "guide/guide.glsl"
 
 void main() {
     uint i = flat_invocation();

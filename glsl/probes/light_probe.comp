@@ -4,7 +4,7 @@
 #extension GL_GOOGLE_include_directive : require
 
 #include "common.glsl"
-#include "light_samplers.glsl"
+#include "lights/samplers.glsl"
 
 struct Query {
     vec3 p;

@@ -4,8 +4,8 @@
 #version 460
 #extension GL_GOOGLE_include_directive : require
 
-#include "pt_common.glsl"
-#include "guide.glsl"
+#include "render/pt_common.glsl"
+#include "guide/guide.glsl"
 
 layout(buffer_reference, std430, buffer_reference_align = 4) buffer PriorOut { float f[]; };
 

@@ -4,7 +4,7 @@
 #extension GL_GOOGLE_include_directive : require
 
 #include "common.glsl"
-#include "bvh.glsl"
+#include "bvh/traverse.glsl"
 
 layout(std430, binding = 0) readonly buffer Rays { Ray rays[]; };
 layout(std430, binding = 1) writeonly buffer Hits { Hit hits[]; };
