@@ -8,7 +8,7 @@ use anyhow::{Context as _, Result};
 use clap::{Args, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
-use shadowguide::bench;
+use shadowguide::bench::{self, suite};
 use shadowguide::compare::{self, CompareSpec, ReferenceSpec};
 use shadowguide::eval;
 use shadowguide::guide::GuideSettings;
@@ -300,7 +300,7 @@ struct SceneArgs {
     /// One of the built-in scenes (`scenes/` holds the committed ones; `terrain`, 1M triangles, is
     /// for benchmarks and generated on demand).
     #[arg(value_parser = clap::builder::PossibleValuesParser::new(
-        scene::generate::NAMES.iter().chain(scene::generate::ON_DEMAND)
+        scene::builtin::NAMES.iter().chain(scene::builtin::ON_DEMAND)
     ))]
     name: String,
     /// Output .gltf file.
@@ -513,31 +513,14 @@ fn run_compare(
 
 fn bench_suite(args: BenchArgs) -> Result<()> {
     let mut lines = String::new();
-    let samplers = vec![
-        SamplerKind::Uniform,
-        SamplerKind::Power,
-        SamplerKind::Hierarchy,
-        SamplerKind::Cdf,
-        SamplerKind::CdfHierarchy,
-    ];
-    for name in ["maze", "street"] {
-        let text = scene::generate::generate(name).context("built-in scene")?;
+    for entry in suite::SUITE {
+        let name = entry.name;
+        let text = scene::builtin::generate(name).context("built-in scene")?;
         let scene = scene::load_gltf_slice(text.as_bytes(), None)?;
         let camera = scene.camera(None)?;
         let backend = args.backend.unwrap_or(Backend::Gpu);
         let mut engine = engine(&scene, backend, &args.gpu)?;
-        let base = PtSettings {
-            width: args.width,
-            height: args.height,
-            spp: 1,
-            seed: 1,
-            max_depth: 1,
-            shadow_rays: 1,
-            sampler: SamplerKind::Hierarchy,
-            pixel_filter: PixelFilter::Box,
-            lambert_only: false,
-            guide: GuideSettings::default(),
-        };
+        let base = suite::base_settings(args.width, args.height);
         let run_on = match args.backend {
             Some(b) => b,
             None => compare::fastest_backend(&engine, &camera, &base)?,
@@ -548,10 +531,10 @@ fn bench_suite(args: BenchArgs) -> Result<()> {
         }
         let spec = CompareSpec {
             scene_id: format!("{name} (built-in)"),
-            samplers: samplers.clone(),
-            spps: vec![16, 64],
+            samplers: entry.samplers.to_vec(),
+            spps: entry.spps.to_vec(),
             equal_time: None,
-            reference: ReferenceSpec::Render { spp: args.reference_spp, sampler: SamplerKind::Hierarchy },
+            reference: ReferenceSpec::Render { spp: args.reference_spp, sampler: suite::REFERENCE_SAMPLER },
             out: args.out.join(name),
             profile: false,
             backend: run_on,
@@ -605,7 +588,7 @@ fn bench_trace(args: BenchTraceArgs) -> Result<()> {
 }
 
 fn write_scene(args: SceneArgs) -> Result<()> {
-    let text = scene::generate::generate(&args.name).with_context(|| format!("no built-in scene {:?}", args.name))?;
+    let text = scene::builtin::generate(&args.name).with_context(|| format!("no built-in scene {:?}", args.name))?;
     std::fs::write(&args.out, text).with_context(|| format!("writing {}", args.out.display()))?;
     eprintln!("wrote {}", args.out.display());
     Ok(())

@@ -8,8 +8,9 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use glam::{Mat3, Mat4, Quat, Vec3};
 use serde_json::Value;
-use shadowguide::scene::generate::{
-    self, GltfBuilder, LightDesc, LightKind, MaterialDesc, MeshData, NodeDesc, PrimitiveDesc, SamplerDesc, Topology,
+use shadowguide::scene::builtin;
+use shadowguide::scene::gltf_writer::{
+    GltfBuilder, LightDesc, LightKind, MaterialDesc, MeshData, NodeDesc, PrimitiveDesc, SamplerDesc, Topology,
 };
 use shadowguide::scene::{load_gltf, load_gltf_slice, PunctualKind, Scene, SceneError, Wrap};
 
@@ -93,9 +94,9 @@ fn manifest_path(rel: &str) -> PathBuf {
 
 #[test]
 fn committed_scenes_match_their_generators() {
-    for name in generate::NAMES {
-        let generated = generate::generate(name).unwrap();
-        assert_eq!(generated, generate::generate(name).unwrap(), "{name}: generator is not deterministic");
+    for name in builtin::NAMES {
+        let generated = builtin::generate(name).unwrap();
+        assert_eq!(generated, builtin::generate(name).unwrap(), "{name}: generator is not deterministic");
         let path = manifest_path(&format!("scenes/{name}.gltf"));
         if std::env::var_os("SHADOWGUIDE_UPDATE_SCENES").is_some() {
             std::fs::write(&path, &generated).unwrap();
@@ -107,12 +108,12 @@ fn committed_scenes_match_their_generators() {
             path.display()
         );
     }
-    assert_eq!(generate::generate("no such scene"), None);
+    assert_eq!(builtin::generate("no such scene"), None);
 }
 
 #[test]
 fn cornell_is_valid_gltf() {
-    let text = generate::generate("cornell").unwrap();
+    let text = builtin::generate("cornell").unwrap();
     let doc: Value = serde_json::from_str(&text).unwrap();
     assert_eq!(doc["asset"]["version"], "2.0");
     assert!(doc.get("extensionsRequired").is_none());

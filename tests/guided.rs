@@ -32,7 +32,7 @@ fn settings(width: u32, height: u32, spp: u32, sampler: SamplerKind) -> PtSettin
 }
 
 fn builtin(name: &str) -> (Scene, Camera) {
-    let scene = scene::load_gltf_slice(scene::generate::generate(name).unwrap().as_bytes(), None).unwrap();
+    let scene = scene::load_gltf_slice(scene::builtin::generate(name).unwrap().as_bytes(), None).unwrap();
     let camera = scene.camera(None).unwrap();
     (scene, camera)
 }

@@ -10,7 +10,7 @@ mod common;
 
 use shadowguide::lights::SamplerKind;
 use shadowguide::render::{render_cpu, GpuScene, PathTracer, PixelFilter, PtImage, PtSettings, SceneArrays};
-use shadowguide::scene::{self, generate};
+use shadowguide::scene::{self, builtin};
 use shadowguide::vk::ShaderLibrary;
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -71,8 +71,8 @@ fn every_builtin_scene_renders_the_recorded_bits_on_both_backends() {
     let device = format!("{} on {}", ctx.info().name, cpu_model());
     let tracer = PathTracer::new(&ctx, &ShaderLibrary::embedded().unwrap()).unwrap();
     let mut now = BTreeMap::new();
-    for name in generate::NAMES {
-        let scene = scene::load_gltf_slice(generate::generate(name).unwrap().as_bytes(), None).unwrap();
+    for name in builtin::NAMES {
+        let scene = scene::load_gltf_slice(builtin::generate(name).unwrap().as_bytes(), None).unwrap();
         let camera = scene.camera(None).unwrap();
         let arrays = SceneArrays::build(&scene).unwrap();
         let gpu = GpuScene::upload(&ctx, &scene).unwrap();

@@ -297,7 +297,7 @@ fn gpu_and_cpu_agree_pixel_by_pixel_on_glossy_and_metal_surfaces() {
 #[test]
 fn gpu_and_cpu_agree_pixel_by_pixel_on_the_textured_scene() {
     use shadowguide::scene;
-    let scene = scene::load_gltf_slice(scene::generate::generate("textured").unwrap().as_bytes(), None).unwrap();
+    let scene = scene::load_gltf_slice(scene::builtin::generate("textured").unwrap().as_bytes(), None).unwrap();
     let camera = scene.camera(None).unwrap();
     let s = PtSettings { lambert_only: false, ..settings(64, 48, 16, 3) };
     assert_same_seed_images_agree("textured", &scene, &camera, &s);

@@ -10,7 +10,7 @@ use shadowguide::bvh::{trace, Bvh};
 use shadowguide::layout::{GpuHit, GpuRay, MISS};
 use shadowguide::render::gpu_scene::triangle_corners;
 use shadowguide::render::SceneArrays;
-use shadowguide::scene::generate::{self, MAZE_ROOMS, MAZE_ROOM_SIZE};
+use shadowguide::scene::builtin::{self, MAZE_ROOMS, MAZE_ROOM_SIZE};
 use shadowguide::scene::{load_gltf, PunctualKind, Scene, Wrap};
 
 fn scene_path(name: &str) -> PathBuf {
@@ -67,7 +67,7 @@ fn occluded(bvh: &Bvh, from: Vec3, to: Vec3) -> bool {
 
 #[test]
 fn committed_scenes_are_under_10_mb_and_have_a_main_camera() {
-    for name in generate::NAMES {
+    for name in builtin::NAMES {
         let bytes = std::fs::metadata(scene_path(name)).unwrap().len();
         assert!(bytes < 10_000_000, "{name}.gltf is {bytes} bytes");
         load(name);
@@ -78,7 +78,7 @@ fn committed_scenes_are_under_10_mb_and_have_a_main_camera() {
 /// `emitters_in_the_plane_of_a_surface_are_reported`).
 #[test]
 fn no_builtin_emitter_lies_on_another_surface() {
-    for name in generate::NAMES {
+    for name in builtin::NAMES {
         let arrays = SceneArrays::build(&load(name)).unwrap();
         assert_eq!(arrays.emitters_on_surfaces(), Vec::<u32>::new(), "{name}");
     }

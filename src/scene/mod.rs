@@ -1,8 +1,9 @@
 //! glTF 2.0 → a flat world-space scene: triangles, materials, emitters, punctual lights, cameras.
 //! Plain data: no Vulkan here.
 
-pub mod generate;
+pub mod builtin;
 mod gltf_load;
+pub mod gltf_writer;
 
 use glam::{Mat4, Vec2, Vec3};
 
