@@ -10,8 +10,9 @@ use anyhow::{bail, ensure, Context as _, Result};
 use serde_json::{json, Value};
 
 use crate::eval::{self, Metrics, Series};
+use crate::film::{self, Image};
 use crate::lights::SamplerKind;
-use crate::render::{image_io, Backend, Engine, GuideStats, Image, PtSettings, PtStats};
+use crate::render::{Backend, Engine, GuideStats, PtSettings, PtStats};
 use crate::scene::Camera;
 
 /// Where the reference comes from.
@@ -124,7 +125,7 @@ fn reference(
 ) -> Result<(Image, Option<Backend>)> {
     match &spec.reference {
         ReferenceSpec::File(path) => {
-            let img = image_io::read_exr(path)?;
+            let img = film::read_exr(path)?;
             ensure!(
                 img.width == spec.base.width && img.height == spec.base.height,
                 "reference {} is {}×{}, the renders are {}×{}",
@@ -143,7 +144,7 @@ fn reference(
             if let Ok(text) = std::fs::read_to_string(&key_file) {
                 if serde_json::from_str::<Value>(&text).ok().as_ref() == Some(&key) && exr.exists() {
                     log(&format!("reference: cached {}", exr.display()));
-                    return Ok((image_io::read_exr(&exr)?, None));
+                    return Ok((film::read_exr(&exr)?, None));
                 }
             }
             let backend = fastest_backend(engine, camera, &spec.base)?;
@@ -151,8 +152,8 @@ fn reference(
             let settings = PtSettings { spp: *spp, sampler: *sampler, seed: spec.base.seed ^ 0x5eed, ..spec.base };
             let (img, _) = engine.render_on(backend, camera, &settings, false, |d, t| render("reference", d, t))?;
             let img = img.image();
-            image_io::check_finite(&img)?;
-            image_io::write_exr(&img, &exr)?;
+            film::check_finite(&img)?;
+            film::write_exr(&img, &exr)?;
             std::fs::write(&key_file, serde_json::to_string_pretty(&key)?)?;
             Ok((img, Some(backend)))
         }
@@ -211,9 +212,9 @@ pub fn compare(engine: &Engine, camera: &Camera, spec: &CompareSpec, progress: P
         let (img, stats) =
             engine.render_on(spec.backend, camera, &settings, spec.profile, |d, t| render(&stem, d, t))?;
         let image = img.image();
-        image_io::check_finite(&image)?;
+        film::check_finite(&image)?;
         let exr = spec.out.join(format!("{stem}.exr"));
-        image_io::write_exr(&image, &exr)?;
+        film::write_exr(&image, &exr)?;
         let metrics = Metrics::of(&image.rgb, &reference.rgb)?;
         let paths = settings.width as f64 * settings.height as f64 * spp as f64;
         let row = Row {
@@ -326,7 +327,7 @@ fn write_figures(spec: &CompareSpec, rows: &[Row], reference: &Image) -> Result<
     let images: Vec<(String, Image)> = rows
         .iter()
         .filter(|r| r.spp == top && !r.equal_time)
-        .map(|r| Ok((format!("{} {top} spp", r.sampler.name()), image_io::read_exr(&r.exr)?)))
+        .map(|r| Ok((format!("{} {top} spp", r.sampler.name()), film::read_exr(&r.exr)?)))
         .collect::<Result<_>>()?;
     let mut columns: Vec<(&str, &Image)> = images.iter().map(|(l, i)| (l.as_str(), i)).collect();
     columns.push(("reference", reference));

@@ -2,20 +2,22 @@
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use std::time::Instant;
 
 use anyhow::{Context as _, Result};
 use clap::{Args, Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
+mod cli;
+
+use cli::{BackendArg, PixelFilterArg, SamplerArg};
 use shadowguide::bench::{self, suite};
 use shadowguide::compare::{self, CompareSpec, ReferenceSpec};
 use shadowguide::eval;
+use shadowguide::film;
 use shadowguide::guide::GuideSettings;
 use shadowguide::lights::SamplerKind;
-use shadowguide::render::{image_io, Backend, Engine, PixelFilter, PtSettings, PtStats, SceneArrays};
+use shadowguide::render::{list_devices, Backend, Engine, GpuOptions, PtSettings, PtStats};
 use shadowguide::scene::{self, Scene};
-use shadowguide::vk::{list_devices, Context, ContextOptions, ShaderLibrary};
 
 #[derive(Parser)]
 #[command(
@@ -80,8 +82,8 @@ struct FilmArgs {
     #[arg(long, default_value_t = 1)]
     shadow_rays: u32,
     /// Where camera rays go within their pixel.
-    #[arg(long, value_enum, default_value_t = PixelFilter::Box)]
-    pixel_filter: PixelFilter,
+    #[arg(long, value_enum, default_value_t = PixelFilterArg::Box)]
+    pixel_filter: PixelFilterArg,
     /// `lambert`: every material becomes Lambert with its (textured) base colour as albedo,
     /// emission kept — for comparisons with renderers on equal terms.
     #[arg(long, value_enum, default_value_t = Materials::Gltf)]
@@ -92,8 +94,8 @@ struct FilmArgs {
     #[command(flatten)]
     guide: GuideArgs,
     /// Where to render: the Vulkan path tracer, or its CPU twin (the reference renderer).
-    #[arg(long, value_enum, default_value_t = Backend::Gpu)]
-    backend: Backend,
+    #[arg(long, value_enum, default_value_t = BackendArg::Gpu)]
+    backend: BackendArg,
     #[command(flatten)]
     gpu: GpuArgs,
 }
@@ -108,7 +110,7 @@ impl FilmArgs {
             max_depth: self.max_depth,
             shadow_rays: self.shadow_rays,
             sampler,
-            pixel_filter: self.pixel_filter,
+            pixel_filter: self.pixel_filter.into(),
             lambert_only: self.materials == Materials::Lambert,
             guide: self.guide.settings(),
         }
@@ -126,8 +128,8 @@ struct RenderArgs {
     #[arg(long, default_value_t = 64)]
     spp: u32,
     /// Light sampler for next-event estimation.
-    #[arg(long, value_enum, default_value_t = SamplerKind::CdfHierarchy)]
-    sampler: SamplerKind,
+    #[arg(long, value_enum, default_value_t = SamplerArg::CdfHierarchy)]
+    sampler: SamplerArg,
     /// PNG exposure in stops (the EXR is never scaled).
     #[arg(long, default_value_t = 0.0)]
     exposure: f32,
@@ -145,7 +147,7 @@ struct CompareArgs {
     scene: Option<PathBuf>,
     /// Samplers to compare, comma-separated.
     #[arg(long, value_enum, value_delimiter = ',', default_value = "uniform,power,hierarchy,cdf-hierarchy")]
-    samplers: Vec<SamplerKind>,
+    samplers: Vec<SamplerArg>,
     /// Sample counts, comma-separated.
     #[arg(long, value_delimiter = ',', default_value = "16,64")]
     spp: Vec<u32>,
@@ -159,8 +161,8 @@ struct CompareArgs {
     #[arg(long, default_value_t = 1024)]
     reference_spp: u32,
     /// Sampler of the rendered reference (any unbiased one converges to the same image).
-    #[arg(long, value_enum, default_value_t = SamplerKind::Hierarchy)]
-    reference_sampler: SamplerKind,
+    #[arg(long, value_enum, default_value_t = SamplerArg::Hierarchy)]
+    reference_sampler: SamplerArg,
     /// Output folder: EXRs, metrics.json, side-by-side.png, convergence.png.
     #[arg(long)]
     out: PathBuf,
@@ -186,7 +188,7 @@ struct BenchArgs {
     reference_spp: u32,
     /// Where to render; by default whichever backend is faster here.
     #[arg(long, value_enum)]
-    backend: Option<Backend>,
+    backend: Option<BackendArg>,
     #[command(flatten)]
     gpu: GpuArgs,
 }
@@ -352,17 +354,10 @@ fn load_scene(path: Option<&Path>) -> Result<Scene> {
     Ok(scene)
 }
 
-fn gpu_context(args: &GpuArgs) -> Result<(Context, ShaderLibrary)> {
-    let ctx = Context::new(&ContextOptions::from_cli(args.validate, args.device.clone()))?;
-    let shaders = ShaderLibrary::from_option(args.shader_dir.as_deref())?;
-    Ok((ctx, shaders))
-}
-
-/// Validation messages are errors for the user too: say how many there were.
-fn check_validation(ctx: &Context) -> Result<()> {
-    let problems = ctx.validation().problems();
-    anyhow::ensure!(problems == 0, "the Vulkan validation layer reported {problems} problem(s); see the log above");
-    Ok(())
+impl GpuArgs {
+    fn options(&self) -> GpuOptions {
+        GpuOptions { device: self.device.clone(), validate: self.validate, shader_dir: self.shader_dir.clone() }
+    }
 }
 
 fn progress_bar(total: u64, what: &str, unit: &str) -> ProgressBar {
@@ -380,28 +375,20 @@ fn progress_bar(total: u64, what: &str, unit: &str) -> ProgressBar {
 
 /// The scene's arrays on the requested backend.
 fn engine(scene: &Scene, backend: Backend, gpu: &GpuArgs) -> Result<Engine> {
-    let build = Instant::now();
-    let arrays = SceneArrays::build(scene)?;
+    let engine = Engine::open(scene, backend, &gpu.options())?;
+    let arrays = engine.arrays();
     eprintln!(
-        "{} triangles, {} lights, BVH {} nodes (depth {}) in {:.0} ms",
+        "{} triangles, {} lights, BVH {} nodes (depth {}) built in {:.0} ms; on {}",
         scene.triangles.len(),
         arrays.light_count(),
         arrays.bvh.nodes.len(),
         arrays.bvh.depth,
-        build.elapsed().as_secs_f64() * 1e3,
+        arrays.bvh.build_time.as_secs_f64() * 1e3,
+        engine.device_name()
     );
-    arrays.check_lights()?;
     if let Some(w) = arrays.emitters_on_surfaces_warning(|m| scene.materials[m as usize].name.clone()) {
         eprintln!("warning: {w}");
     }
-    let engine = match backend {
-        Backend::Gpu => {
-            let (ctx, shaders) = gpu_context(gpu)?;
-            Engine::gpu(&ctx, &shaders, arrays)?
-        }
-        Backend::Cpu => Engine::cpu(arrays),
-    };
-    eprintln!("on {}", engine.device_name());
     Ok(engine)
 }
 
@@ -423,9 +410,9 @@ fn print_guide_stats(stats: &PtStats) {
 fn render(args: RenderArgs) -> Result<()> {
     let scene = load_scene(args.scene.as_deref())?;
     let camera = scene.camera(args.film.camera.as_deref())?;
-    let settings = args.film.settings(args.sampler, args.spp);
+    let settings = args.film.settings(args.sampler.into(), args.spp);
     settings.check()?;
-    let engine = engine(&scene, args.film.backend, &args.film.gpu)?;
+    let engine = engine(&scene, args.film.backend.into(), &args.film.gpu)?;
     anyhow::ensure!(!args.profile || engine.backend() == Backend::Gpu, "--profile times GPU passes: use --backend gpu");
     let bar = progress_bar(args.spp as u64, "render", "spp");
     let (result, stats) = engine.render(&camera, &settings, args.profile, |done, _| bar.set_position(done as u64))?;
@@ -433,10 +420,10 @@ fn render(args: RenderArgs) -> Result<()> {
     let seconds = stats.seconds;
     print_guide_stats(&stats);
     let image = result.image();
-    image_io::check_finite(&image)?;
-    let png = image_io::png_beside(&args.out);
-    image_io::write_exr(&image, &args.out)?;
-    image_io::write_png(&image, &png, args.exposure)?;
+    film::check_finite(&image)?;
+    let png = film::png_beside(&args.out);
+    film::write_exr(&image, &args.out)?;
+    film::write_png(&image, &png, args.exposure)?;
     if args.profile {
         let trace = args.out.with_extension("trace.json");
         eval::write_chrome_trace(&trace, &stats.passes)?;
@@ -449,7 +436,7 @@ fn render(args: RenderArgs) -> Result<()> {
         args.film.width,
         args.film.height,
         args.spp,
-        args.sampler.name(),
+        settings.sampler.name(),
         seconds,
         paths / seconds / 1e6,
         result.shadow_rays / seconds / 1e6,
@@ -464,15 +451,15 @@ fn compare(args: CompareArgs) -> Result<()> {
     let camera = scene.camera(args.film.camera.as_deref())?;
     let base = args.film.settings(SamplerKind::Hierarchy, 1);
     base.check()?;
-    let engine = engine(&scene, args.film.backend, &args.film.gpu)?;
+    let engine = engine(&scene, args.film.backend.into(), &args.film.gpu)?;
     let spec = CompareSpec {
         scene_id: compare::scene_id(args.scene.as_deref()),
-        samplers: args.samplers,
+        samplers: args.samplers.into_iter().map(SamplerKind::from).collect(),
         spps: args.spp,
         equal_time: args.equal_time,
         reference: match args.reference {
             Some(p) => ReferenceSpec::File(p),
-            None => ReferenceSpec::Render { spp: args.reference_spp, sampler: args.reference_sampler },
+            None => ReferenceSpec::Render { spp: args.reference_spp, sampler: args.reference_sampler.into() },
         },
         out: args.out,
         profile: args.profile,
@@ -518,16 +505,16 @@ fn bench_suite(args: BenchArgs) -> Result<()> {
         let text = scene::builtin::generate(name).context("built-in scene")?;
         let scene = scene::load_gltf_slice(text.as_bytes(), None)?;
         let camera = scene.camera(None)?;
-        let backend = args.backend.unwrap_or(Backend::Gpu);
+        let backend = args.backend.map_or(Backend::Gpu, Backend::from);
         let mut engine = engine(&scene, backend, &args.gpu)?;
         let base = suite::base_settings(args.width, args.height);
         let run_on = match args.backend {
-            Some(b) => b,
+            Some(b) => b.into(),
             None => compare::fastest_backend(&engine, &camera, &base)?,
         };
         if run_on == Backend::Cpu && engine.backend() == Backend::Gpu {
             eprintln!("the CPU twin is faster here: the suite runs on it");
-            engine = Engine::cpu(SceneArrays::build(&scene)?);
+            engine = Engine::open(&scene, Backend::Cpu, &args.gpu.options())?;
         }
         let spec = CompareSpec {
             scene_id: format!("{name} (built-in)"),
@@ -580,9 +567,7 @@ fn devices() -> Result<()> {
 fn bench_trace(args: BenchTraceArgs) -> Result<()> {
     let scene = load_scene(args.scene.as_deref())?;
     let camera = scene.camera(args.camera.as_deref())?;
-    let (ctx, shaders) = gpu_context(&args.gpu)?;
-    let report = bench::bench_trace(&ctx, &shaders, &scene, &camera, args.width, args.repeat.max(1))?;
-    check_validation(&ctx)?;
+    let report = bench::bench_trace(&args.gpu.options(), &scene, &camera, args.width, args.repeat.max(1))?;
     print!("{report}");
     Ok(())
 }

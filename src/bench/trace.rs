@@ -8,9 +8,8 @@ use anyhow::Result;
 use crate::bvh::{self, Bvh};
 use crate::layout::{GpuHit, GpuRay, MISS};
 use crate::render::rays::{bounce_rays, primary_rays};
-use crate::render::{gpu_scene::triangle_corners, GpuScene, GpuTracer};
+use crate::render::{gpu_scene::triangle_corners, GpuOptions, GpuTracer};
 use crate::scene::{Camera, Scene};
-use crate::vk::{Buffer, Context, Profiler, ShaderLibrary};
 
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
@@ -26,20 +25,6 @@ struct Row {
     hit_fraction: f64,
 }
 
-fn gpu_ms(ctx: &Context, tracer: &GpuTracer, scene: &GpuScene, rays: &[GpuRay], any: bool, repeat: u32) -> Result<f64> {
-    let ray_buf = Buffer::from_slice(ctx, "bench rays", rays)?;
-    let hit_buf = Buffer::zeroed(ctx, "bench hits", rays.len() as u64 * 16)?;
-    let mut profiler = Profiler::new(ctx, 4)?;
-    let n = rays.len() as u32;
-    tracer.trace_buffers(scene, &ray_buf, &hit_buf, n, any, None)?; // warm-up: first dispatch is slow
-    let mut times = Vec::new();
-    for _ in 0..repeat {
-        tracer.trace_buffers(scene, &ray_buf, &hit_buf, n, any, Some(&mut profiler))?;
-        times.push(profiler.results()?.iter().map(|p| p.ms).sum());
-    }
-    Ok(median(times))
-}
-
 fn cpu_ms(bvh: &Bvh, rays: &[GpuRay], any: bool, repeat: u32) -> (f64, Vec<GpuHit>) {
     let mut times = Vec::new();
     let mut hits = Vec::new();
@@ -52,20 +37,13 @@ fn cpu_ms(bvh: &Bvh, rays: &[GpuRay], any: bool, repeat: u32) -> (f64, Vec<GpuHi
 }
 
 /// Runs the benchmark and returns its report (a markdown table).
-pub fn bench_trace(
-    ctx: &Context,
-    shaders: &ShaderLibrary,
-    scene: &Scene,
-    camera: &Camera,
-    width: u32,
-    repeat: u32,
-) -> Result<String> {
+pub fn bench_trace(gpu: &GpuOptions, scene: &Scene, camera: &Camera, width: u32, repeat: u32) -> Result<String> {
     let bvh = Bvh::build(&triangle_corners(scene))?;
     let build_ms = bvh.build_time.as_secs_f64() * 1e3;
     let (nodes, depth) = (bvh.nodes.len(), bvh.depth);
     let bvh_mib = (bvh.node_bytes() + bvh.triangle_bytes()) as f64 / 1048576.0;
-    let gpu_scene = GpuScene::upload_with_bvh(ctx, scene, bvh)?;
-    let tracer = GpuTracer::new(ctx, shaders)?;
+    let tracer = GpuTracer::open(gpu)?;
+    let gpu_scene = tracer.upload(scene, bvh)?;
 
     let primary = primary_rays(camera, width, width);
     let primary_hits = tracer.trace(&gpu_scene, &primary, false)?;
@@ -77,7 +55,7 @@ pub fn bench_trace(
             continue;
         }
         for (query, any) in [("closest", false), ("any", true)] {
-            let gpu = gpu_ms(ctx, &tracer, &gpu_scene, rays, any, repeat)?;
+            let gpu = tracer.time(&gpu_scene, rays, any, repeat)?;
             let (cpu, hits) = cpu_ms(bvh, rays, any, repeat);
             let hit_fraction = hits.iter().filter(|h| h.tri != MISS).count() as f64 / hits.len() as f64;
             rows.push(Row { rays: label, query, count: rays.len(), gpu_ms: gpu, cpu_ms: cpu, hit_fraction });
@@ -85,13 +63,7 @@ pub fn bench_trace(
     }
 
     let mut out = String::new();
-    writeln!(
-        out,
-        "scene: {} triangles; device: {} ({})",
-        scene.triangles.len(),
-        ctx.info().name,
-        ctx.info().type_name()
-    )?;
+    writeln!(out, "scene: {} triangles; device: {}", scene.triangles.len(), tracer.device_name())?;
     writeln!(
         out,
         "BVH: built in {build_ms:.0} ms, {nodes} nodes, depth {depth}, {bvh_mib:.1} MiB (nodes + triangles); \
@@ -120,5 +92,6 @@ pub fn bench_trace(
         out,
         "\nGPU time from timestamp queries (median of {repeat}); CPU time is wall clock (median of {repeat})."
     )?;
+    tracer.check_validation()?;
     Ok(out)
 }

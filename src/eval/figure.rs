@@ -10,7 +10,7 @@
 //! ```
 //!
 //! `column_width` is the images' width, capped at [`MAX_COLUMN_WIDTH`]; the crops' row fills that
-//! width: `tile = (column_width − (n − 1)·GAP) / n`. Tonemapping is `image_io::write_png`'s
+//! width: `tile = (column_width − (n − 1)·GAP) / n`. Tonemapping is `film::write_png`'s
 //! (exposure in stops, clamp, sRGB); NaN shows black.
 
 use anyhow::{bail, ensure, Result};
@@ -18,8 +18,7 @@ use image::imageops::{self, FilterType};
 use image::{Rgb, Rgb32FImage, RgbImage};
 
 use super::font::draw_text_centred;
-use crate::render::image_io::srgb_encode;
-use crate::render::Image;
+use crate::film::{srgb_encode, Image};
 
 /// Widest a column gets; wider images are downscaled (box-like triangle filter, in linear RGB).
 pub const MAX_COLUMN_WIDTH: u32 = 320;

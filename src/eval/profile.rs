@@ -2,7 +2,7 @@
 
 use std::fmt::Write as _;
 
-use crate::vk::PassTime;
+use crate::timing::PassTime;
 
 /// The times of every pass of one name.
 #[derive(Clone, Debug, PartialEq)]

@@ -12,7 +12,7 @@ use std::path::Path;
 use anyhow::{ensure, Context as _, Result};
 use serde_json::{json, Value};
 
-use crate::vk::PassTime;
+use crate::timing::PassTime;
 
 /// The trace of `passes` as a JSON object `{"traceEvents": [...], "displayTimeUnit": "ms"}`.
 /// Fails on a negative or non-finite time, naming the pass.

@@ -19,7 +19,7 @@ pub use uniform::UniformSampler;
 use crate::layout::{GpuLight, SAMPLER_HIERARCHY, SAMPLER_POWER, SAMPLER_UNIFORM};
 
 /// Which light sampler NEE uses (`--sampler`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum SamplerKind {
     /// Every light with probability 1/n.
     Uniform,

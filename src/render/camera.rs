@@ -3,14 +3,6 @@
 use crate::layout::GpuCamera;
 use crate::scene::Camera;
 
-/// A linear RGB image, row-major from the top-left.
-#[derive(Clone, Debug)]
-pub struct Image {
-    pub width: u32,
-    pub height: u32,
-    pub rgb: Vec<[f32; 3]>,
-}
-
 /// The camera as the shaders take it, for a `width × height` film.
 pub fn camera_to_gpu(camera: &Camera, width: u32, height: u32) -> GpuCamera {
     let m = camera.camera_to_world;

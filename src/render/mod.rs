@@ -5,14 +5,14 @@ mod coplanar;
 mod cpu;
 mod engine;
 pub mod gpu_scene;
-pub mod image_io;
 mod path_tracer;
 pub mod rays;
 mod tracer;
 
-pub use camera::{camera_to_gpu, Image};
+pub use crate::vk::DeviceInfo;
+pub use camera::camera_to_gpu;
 pub use cpu::{grid_for, render_cpu, render_cpu_with_grid};
-pub use engine::{Backend, Engine};
+pub use engine::{list_devices, Backend, Engine, GpuOptions};
 pub use gpu_scene::{GpuScene, SceneArrays};
 pub use path_tracer::{GuideBuffers, GuideStats, PathTracer, PixelFilter, PtImage, PtSettings, PtStats};
 pub use tracer::GpuTracer;

@@ -6,18 +6,20 @@ use anyhow::{ensure, Result};
 
 use super::camera::camera_to_gpu;
 use super::gpu_scene::GpuScene;
+use crate::film::Image;
 use crate::guide::{GridParams, GuideSettings};
 use crate::layout::*;
 use crate::lights::SamplerKind;
 use crate::scene::Camera;
-use crate::vk::{groups_for, Buffer, Context, PassTime, Pipeline, Profiler, Recorder, ShaderLibrary};
+use crate::timing::PassTime;
+use crate::vk::{groups_for, Buffer, Context, Pipeline, Profiler, Recorder, ShaderLibrary};
 
 const LOCAL: u32 = 64;
 /// Samples per pixel per submission: keeps submissions short (watchdogs) and progress live.
 const SAMPLES_PER_SUBMIT: u32 = 2;
 
 /// Where camera rays go within their pixel (`--pixel-filter`).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, clap::ValueEnum)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum PixelFilter {
     /// Uniform over the pixel's square: a one-pixel box filter, as renderers compared with use.
     Box,
@@ -159,8 +161,8 @@ impl PtImage {
         Self { width, height, mean, variance_of_mean: var, spp: sum.first().map_or(0, |s| s[3] as u32), shadow_rays }
     }
 
-    pub fn image(&self) -> super::Image {
-        super::Image { width: self.width, height: self.height, rgb: self.mean.clone() }
+    pub fn image(&self) -> Image {
+        Image { width: self.width, height: self.height, rgb: self.mean.clone() }
     }
 }
 

@@ -2,11 +2,18 @@
 
 use anyhow::Result;
 
+use super::engine::{ensure_validation_clean, GpuOptions};
 use super::gpu_scene::GpuScene;
+use crate::bvh::Bvh;
 use crate::layout::{GpuHit, GpuRay, TracePush};
+use crate::scene::Scene;
 use crate::vk::{groups_for, Buffer, Context, Pipeline, Profiler, ShaderLibrary};
 
 const LOCAL: u32 = 64;
+
+fn hits_bytes(count: usize) -> u64 {
+    (count * std::mem::size_of::<GpuHit>()) as u64
+}
 
 pub struct GpuTracer {
     ctx: Context,
@@ -20,10 +27,48 @@ impl GpuTracer {
         Ok(Self { ctx: ctx.clone(), pipeline })
     }
 
+    /// A tracer on the device `gpu` names.
+    pub fn open(gpu: &GpuOptions) -> Result<Self> {
+        let (ctx, shaders) = gpu.open()?;
+        Self::new(&ctx, &shaders)
+    }
+
+    /// `scene` on this tracer's device, over an already built BVH.
+    pub fn upload(&self, scene: &Scene, bvh: Bvh) -> Result<GpuScene> {
+        GpuScene::upload_with_bvh(&self.ctx, scene, bvh)
+    }
+
+    /// The device's name and type.
+    pub fn device_name(&self) -> String {
+        format!("{} ({})", self.ctx.info().name, self.ctx.info().type_name())
+    }
+
+    /// Fails when the validation layer reported anything so far.
+    pub fn check_validation(&self) -> Result<()> {
+        ensure_validation_clean(&self.ctx)
+    }
+
+    /// The median GPU time in ms (timestamp queries) of `repeat` dispatches tracing `rays`,
+    /// after one untimed warm-up dispatch (the first is slow: lavapipe compiles the shader).
+    pub fn time(&self, scene: &GpuScene, rays: &[GpuRay], any_hit: bool, repeat: u32) -> Result<f64> {
+        let ray_buf = Buffer::from_slice(&self.ctx, "bench rays", rays)?;
+        let hit_buf = Buffer::zeroed(&self.ctx, "bench hits", hits_bytes(rays.len()))?;
+        let mut profiler = Profiler::new(&self.ctx, 4)?;
+        let n = rays.len() as u32;
+        self.trace_buffers(scene, &ray_buf, &hit_buf, n, any_hit, None)?;
+        let mut times = Vec::new();
+        for _ in 0..repeat.max(1) {
+            self.trace_buffers(scene, &ray_buf, &hit_buf, n, any_hit, Some(&mut profiler))?;
+            times.push(profiler.results()?.iter().map(|p| p.ms).sum::<f64>());
+        }
+        times.sort_by(f64::total_cmp);
+        Ok(times[times.len() / 2])
+    }
+
     /// Traces `rays` and returns one hit each.
     pub fn trace(&self, scene: &GpuScene, rays: &[GpuRay], any_hit: bool) -> Result<Vec<GpuHit>> {
         let ray_buf = Buffer::from_slice(&self.ctx, "rays", rays)?;
-        let hit_buf = Buffer::zeroed(&self.ctx, "hits", (rays.len() * 16) as u64)?;
+        let hit_buf = Buffer::zeroed(&self.ctx, "hits", hits_bytes(rays.len()))?;
         self.trace_buffers(scene, &ray_buf, &hit_buf, rays.len() as u32, any_hit, None)?;
         hit_buf.read(&self.ctx, rays.len())
     }

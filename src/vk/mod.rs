@@ -15,5 +15,5 @@ pub use buffer::Buffer;
 pub use commands::{groups_for, Recorder};
 pub use context::{list_devices, validation_layer_installed, Context, ContextOptions, DeviceInfo, ValidationLog};
 pub use pipeline::{DescriptorSet, Pipeline};
-pub use profiler::{PassTime, Profiler};
+pub use profiler::Profiler;
 pub use shaders::{ShaderLibrary, PROBE_FOLDER};

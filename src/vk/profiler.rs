@@ -1,17 +1,12 @@
 //! GPU time per named pass from timestamp queries.
 
-use anyhow::Result;
-use ash::vk;
 use std::sync::Arc;
 
-use super::context::{Context, Inner};
+use anyhow::Result;
+use ash::vk;
 
-/// GPU time of one pass of one submission.
-#[derive(Clone, Debug)]
-pub struct PassTime {
-    pub name: String,
-    pub ms: f64,
-}
+use super::context::{Context, Inner};
+use crate::timing::PassTime;
 
 /// Timestamp query pool for up to `capacity` passes per submission.
 pub struct Profiler {

@@ -1,10 +1,18 @@
-//! Writing images: linear f32 EXR (the data) and a tonemapped sRGB PNG (for looking at).
+//! The film: a linear RGB image, written as linear f32 EXR (the data) and as a tonemapped sRGB PNG
+//! (for looking at). Plain data below `render` and `eval`, so that measuring images needs neither
+//! a renderer nor Vulkan.
 
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context as _, Result};
 
-use super::Image;
+/// A linear RGB image, row-major from the top-left.
+#[derive(Clone, Debug)]
+pub struct Image {
+    pub width: u32,
+    pub height: u32,
+    pub rgb: Vec<[f32; 3]>,
+}
 
 /// `x.exr` → `x.png`, beside it.
 pub fn png_beside(exr: &Path) -> PathBuf {
@@ -29,7 +37,8 @@ pub fn write_exr(image: &Image, path: &Path) -> Result<()> {
     .with_context(|| format!("writing {}", path.display()))
 }
 
-pub(crate) fn srgb_encode(linear: f32) -> u8 {
+/// The sRGB transfer curve of a clamped linear value, as an 8-bit code.
+pub fn srgb_encode(linear: f32) -> u8 {
     let c = linear.clamp(0.0, 1.0);
     let s = if c <= 0.003_130_8 { 12.92 * c } else { 1.055 * c.powf(1.0 / 2.4) - 0.055 };
     (s * 255.0 + 0.5) as u8

@@ -1,0 +1,80 @@
+//! The command line's value enums (what `--help` lists, with the explanations) and how each maps
+//! onto the library's own types, which know nothing of clap.
+
+use clap::ValueEnum;
+
+use shadowguide::lights::SamplerKind;
+use shadowguide::render::{Backend, PixelFilter};
+
+/// Which light sampler NEE uses (`--sampler`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum SamplerArg {
+    /// Every light with probability 1/n.
+    Uniform,
+    /// In proportion to emitted power (alias table).
+    Power,
+    /// Light BVH with spatial and orientation bounds, traversed by importance (Conty & Kulla).
+    Hierarchy,
+    /// The talk's method: a learned partial CDF per hashed world-space cell over the lights that
+    /// were seen unoccluded from it, mixed with uniform selection (probability b).
+    Cdf,
+    /// The partial CDF mixed with the light hierarchy (the talk's MIS of both); the default: it
+    /// measured no worse than `hierarchy` at equal spp on every built-in scene, far better where
+    /// lights are hidden.
+    CdfHierarchy,
+    /// The limit (CPU backend only, O(lights) per vertex): every light's contribution with shadow
+    /// rays to four points of it, sampled in proportion (1% hierarchy floor keeps it unbiased).
+    Oracle,
+}
+
+impl From<SamplerArg> for SamplerKind {
+    fn from(s: SamplerArg) -> Self {
+        match s {
+            SamplerArg::Uniform => SamplerKind::Uniform,
+            SamplerArg::Power => SamplerKind::Power,
+            SamplerArg::Hierarchy => SamplerKind::Hierarchy,
+            SamplerArg::Cdf => SamplerKind::Cdf,
+            SamplerArg::CdfHierarchy => SamplerKind::CdfHierarchy,
+            SamplerArg::Oracle => SamplerKind::Oracle,
+        }
+    }
+}
+
+/// Where camera rays go within their pixel (`--pixel-filter`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum PixelFilterArg {
+    /// Uniform over the pixel's square: a one-pixel box filter, as renderers compared with use.
+    Box,
+    /// Every ray through the pixel centre.
+    Center,
+    /// A tent of radius one pixel (smoother, slightly blurrier).
+    Tent,
+}
+
+impl From<PixelFilterArg> for PixelFilter {
+    fn from(f: PixelFilterArg) -> Self {
+        match f {
+            PixelFilterArg::Box => PixelFilter::Box,
+            PixelFilterArg::Center => PixelFilter::Center,
+            PixelFilterArg::Tent => PixelFilter::Tent,
+        }
+    }
+}
+
+/// Where a render runs (`--backend`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum BackendArg {
+    /// The wavefront path tracer on the Vulkan device.
+    Gpu,
+    /// Its twin on all CPU cores (the reference renderer).
+    Cpu,
+}
+
+impl From<BackendArg> for Backend {
+    fn from(b: BackendArg) -> Self {
+        match b {
+            BackendArg::Gpu => Backend::Gpu,
+            BackendArg::Cpu => Backend::Cpu,
+        }
+    }
+}
