@@ -8,8 +8,8 @@ use shadowguide::eval::{
     auto_crops, chrome_trace, convergence_image, convergence_plot, mape, mse, pass_summary, pass_table, rel_mse,
     side_by_side, write_chrome_trace, CropRect, Metrics, Series, CROP_COLOURS, PLOT_SIZE,
 };
-use shadowguide::render::{image_io, Image};
-use shadowguide::vk::PassTime;
+use shadowguide::film::{self, Image};
+use shadowguide::timing::PassTime;
 
 fn tmp(name: &str) -> PathBuf {
     let dir = PathBuf::from(env!("CARGO_TARGET_TMPDIR")).join("eval");
@@ -153,7 +153,7 @@ fn figure_tonemaps_like_write_png_and_zooms_the_crop() {
     let img = image(40, 24, |x, y| [x as f32 / 20.0, y as f32 / 30.0, 0.3]);
     let png = tmp("tonemap.png");
     for exposure in [0.0, 1.0] {
-        image_io::write_png(&img, &png, exposure).unwrap();
+        film::write_png(&img, &png, exposure).unwrap();
         let written = image::open(&png).unwrap().to_rgb8();
         let crop = CropRect { x: 4, y: 4, size: 8 };
         let fig = side_by_side(&[("x", &img)], &[crop], exposure).unwrap();

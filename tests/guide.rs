@@ -436,7 +436,7 @@ fn lost_float_additions_are_counted() {
 fn a_guided_iteration_on_the_gpu_equals_the_cpu_twin_kernel_by_kernel() {
     use shadowguide::guide::GuideSettings;
     use shadowguide::layout::{split_address, GUIDE_FULL_DROPS, MISS};
-    use shadowguide::lights::{SamplerKind, ShadingPoint};
+    use shadowguide::lights::{LightSampler, SamplerKind, ShadingPoint};
     use shadowguide::render::{GpuScene, GuideBuffers, PathTracer};
     use std::collections::BTreeMap;
 
@@ -673,7 +673,7 @@ fn a_guided_iteration_on_the_gpu_equals_the_cpu_twin_kernel_by_kernel() {
         });
         let mixture = guide::Mixture { cell: snapshot, fallback, b: cell.map_or(settings.b, |c| g_b[c]) };
         let ctx_point = ShadingPoint { p: Vec3::from_array(q.p), n: Vec3::from_array(q.n) };
-        let choice = mixture.sample_parts(&ctx_point, q.u0).expect("a light can always be drawn here");
+        let choice = mixture.choose(&ctx_point, q.u0).expect("a light can always be drawn here");
         let (fb, qv) = choice.parts.unwrap_or((choice.pmf, 0.0));
         let gpu = (outs[i][0], f32::from_bits(outs[i][1]), f32::from_bits(outs[i][2]), f32::from_bits(outs[i][3]));
         assert_eq!(gpu.0, choice.light, "query {i}: GPU and CPU drew different lights for u = {}", q.u0);

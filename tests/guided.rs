@@ -7,7 +7,7 @@ use glam::Vec3;
 use shadowguide::bvh;
 use shadowguide::guide::{build_cell, CellCdf, GridVertex, GuideSettings, Mixture};
 use shadowguide::layout::{GpuRay, LIGHT_TRIANGLE, MISS};
-use shadowguide::lights::{SamplerKind, ShadingPoint};
+use shadowguide::lights::{LightSampler, SamplerKind, ShadingPoint};
 use shadowguide::render::rays::primary_rays;
 use shadowguide::render::{
     grid_for, render_cpu, render_cpu_with_grid, GpuScene, PathTracer, PixelFilter, PtSettings, SceneArrays,

@@ -19,6 +19,9 @@ use std::path::PathBuf;
 /// through float atomics whose order the scheduler picks, so their bits vary from run to run.
 const SAMPLERS: [SamplerKind; 3] = [SamplerKind::Uniform, SamplerKind::Power, SamplerKind::Hierarchy];
 
+/// The oracle too (CPU only), where it is affordable: it traces a shadow ray to every light.
+const ORACLE_MAX_LIGHTS: u32 = 100;
+
 fn settings(sampler: SamplerKind) -> PtSettings {
     PtSettings {
         width: 24,
@@ -83,6 +86,10 @@ fn every_builtin_scene_renders_the_recorded_bits_on_both_backends() {
             now.insert(format!("{name} cpu {label}"), hash(&cpu));
             let img = tracer.render(&gpu, &camera, &s, false, |_, _| {}).unwrap().0;
             now.insert(format!("{name} gpu {label}"), hash(&img));
+        }
+        if arrays.light_count() <= ORACLE_MAX_LIGHTS {
+            let oracle = render_cpu(&arrays, &camera, &settings(SamplerKind::Oracle), |_, _| {}).unwrap().0;
+            now.insert(format!("{name} cpu oracle"), hash(&oracle));
         }
     }
     common::assert_validation_clean(&ctx);

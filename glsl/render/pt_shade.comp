@@ -9,6 +9,7 @@
 #include "bsdf.glsl"
 #include "texture.glsl"
 #include "lights/samplers.glsl"
+#include "lights/point.glsl"
 #include "guide/guide.glsl"
 
 float power_heuristic(float a, float b) {
@@ -17,71 +18,8 @@ float power_heuristic(float a, float b) {
     return a2 + b2 > 0.0 ? a2 / (a2 + b2) : 0.0;
 }
 
-vec3 emitted(Material m, vec2 uv) {
-    vec3 e = m.emission;
-    if (m.emissive_texture != MISS) e *= sample_texture(g.scene, m.emissive_texture, uv).rgb;
-    return e;
-}
-
 bool emits_toward(Material m, vec3 n, vec3 w) {
     return (m.flags & MATERIAL_DOUBLE_SIDED) != 0u || dot(n, w) > 0.0;
-}
-
-// A point on `light` seen from `p`: direction, distance, incident radiance (or intensity / d²)
-// and the solid-angle pdf of the point given the light (1 for delta lights).
-struct LightPoint {
-    vec3 wi;
-    float dist;
-    vec3 li;
-    float pdf;
-    bool delta;
-};
-
-bool sample_light_point(Light light, vec3 p, vec2 u, out LightPoint lp) {
-    uint kind = light.kind & 0xffu;
-    if (kind == LIGHT_TRIANGLE) {
-        float su = sqrt(u.x);
-        vec2 b = vec2(su * (1.0 - u.y), su * u.y);
-        vec3 x = light.a.xyz + b.x * light.b.xyz + b.y * light.c.xyz;
-        vec3 d = x - p;
-        float dist2 = dot(d, d);
-        if (dist2 <= 0.0) return false;
-        lp.dist = sqrt(dist2);
-        lp.wi = d / lp.dist;
-        vec3 nl = normalize(cross(light.b.xyz, light.c.xyz));
-        float cos_l = dot(nl, -lp.wi);
-        if ((light.kind & LIGHT_TWO_SIDED) != 0u) cos_l = abs(cos_l);
-        if (cos_l <= 0.0) return false;
-        lp.pdf = dist2 / (cos_l * light.a.w);
-        uint tri = floatBitsToUint(light.b.w);
-        TriIndices t = IndexArray(g.scene.indices).i[tri];
-        Material m = MaterialArray(g.scene.materials).m[t.material];
-        vec2 uv = vec2(0.0);
-        if (m.emissive_texture != MISS) {
-            VertexArray v = VertexArray(g.scene.vertices);
-            Vertex v0 = v.v[t.idx.x];
-            Vertex v1 = v.v[t.idx.y];
-            Vertex v2 = v.v[t.idx.z];
-            uv = (1.0 - b.x - b.y) * vec2(v0.u, v0.v) + b.x * vec2(v1.u, v1.v) + b.y * vec2(v2.u, v2.v);
-        }
-        lp.li = emitted(m, uv);
-        lp.delta = false;
-        return true;
-    }
-    vec3 d = light.a.xyz - p;
-    float dist2 = dot(d, d);
-    if (dist2 <= 0.0) return false;
-    lp.dist = sqrt(dist2);
-    lp.wi = d / lp.dist;
-    lp.li = light.emission / dist2;
-    if (kind == LIGHT_SPOT) {
-        float cos_d = dot(light.b.xyz, -lp.wi);
-        float ramp = clamp((cos_d - light.b.w) / max(light.c.x - light.b.w, 1e-4), 0.0, 1.0);
-        lp.li *= ramp * ramp;
-    }
-    lp.pdf = 1.0;
-    lp.delta = true;
-    return true;
 }
 
 void main() {
@@ -104,7 +42,7 @@ void main() {
 
     // Emission: in full from the camera, MIS-weighted against NEE after a BSDF bounce.
     if (m.emission != vec3(0.0) && emits_toward(m, s.geometric_normal, wo)) {
-        vec3 le = emitted(m, s.uv);
+        vec3 le = emitted(g.scene, m, s.uv);
         float weight = 1.0;
         uint light = UintArray(g.scene.tri_lights).u[hit.tri];
         if (pc.depth > 0u && light != MISS) {
@@ -165,7 +103,7 @@ void main() {
         if (choice.light == MISS || choice.pmf <= 0.0) continue;
         Light light = LightArray(g.scene.lights).l[choice.light];
         LightPoint lp;
-        if (!sample_light_point(light, s.position, u_point, lp)) continue;
+        if (!sample_light_point(g.scene, light, s.position, u_point, lp)) continue;
         if (dot(ng, lp.wi) <= 0.0) continue;
         vec3 wi_local = vec3(dot(lp.wi, tx), dot(lp.wi, ty), dot(lp.wi, ns));
         vec3 f = bsdf_eval(bsdf, wo_local, wi_local);

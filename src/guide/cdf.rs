@@ -6,7 +6,7 @@
 //! Twin of the GLSL in `glsl/guide/guide.glsl`.
 
 use crate::layout::MISS;
-use crate::lights::{LightSampler, ShadingPoint, ONE_MINUS_EPSILON};
+use crate::lights::{LightChoice, LightSampler, ShadingPoint, ONE_MINUS_EPSILON};
 
 /// A built cell: light ids (MISS = unused) and the cumulative Q_j, non-decreasing, last = 1.
 #[derive(Clone, Copy, Debug)]
@@ -87,16 +87,6 @@ pub fn build_cell(lights: &[u32], weights: &[f32], out_lights: &mut [u32], out_c
     true
 }
 
-/// A light drawn from a [`Mixture`].
-#[derive(Clone, Copy, Debug, PartialEq)]
-pub struct GuidedChoice {
-    pub light: u32,
-    pub pmf: f32,
-    /// The light's (p_fb, q) when the cell has learned something: what the cell's b statistics
-    /// weigh each candidate b by.
-    pub parts: Option<(f32, f32)>,
-}
-
 /// The mixture of a cell's partial CDF with a fallback sampler.
 pub struct Mixture<'a> {
     pub cell: Option<CellCdf<'a>>,
@@ -110,14 +100,9 @@ impl Mixture<'_> {
         self.cell.as_ref().filter(|c| !c.is_empty())
     }
 
-    pub fn sample(&self, ctx: &ShadingPoint, u: f32) -> Option<(u32, f32)> {
-        self.sample_parts(ctx, u).map(|c| (c.light, c.pmf))
-    }
-
-    /// As [`Mixture::sample`], with the pmf's parts.
-    pub fn sample_parts(&self, ctx: &ShadingPoint, u: f32) -> Option<GuidedChoice> {
+    fn choose_mixed(&self, ctx: &ShadingPoint, u: f32) -> Option<LightChoice> {
         let Some(cell) = self.learned() else {
-            return self.fallback.sample(ctx, u).map(|(light, pmf)| GuidedChoice { light, pmf, parts: None });
+            return self.fallback.sample(ctx, u).map(|(light, pmf)| LightChoice { light, pmf, parts: None });
         };
         let (light, fb) = if u < 1.0 - self.b {
             let light = cell.pick((u / (1.0 - self.b)).min(ONE_MINUS_EPSILON));
@@ -127,15 +112,29 @@ impl Mixture<'_> {
             self.fallback.sample(ctx, ((u - (1.0 - self.b)) / self.b).min(ONE_MINUS_EPSILON))?
         };
         let q = cell.q(light);
-        Some(GuidedChoice { light, pmf: (1.0 - self.b) * q + self.b * fb, parts: Some((fb, q)) })
+        Some(LightChoice { light, pmf: (1.0 - self.b) * q + self.b * fb, parts: Some((fb, q)) })
+    }
+}
+
+impl LightSampler for Mixture<'_> {
+    fn sample(&self, ctx: &ShadingPoint, u: f32) -> Option<(u32, f32)> {
+        self.choose_mixed(ctx, u).map(|c| (c.light, c.pmf))
     }
 
-    pub fn pmf(&self, ctx: &ShadingPoint, light: u32) -> f32 {
+    fn pmf(&self, ctx: &ShadingPoint, light: u32) -> f32 {
         let fb = self.fallback.pmf(ctx, light);
         match self.learned() {
             Some(cell) => (1.0 - self.b) * cell.q(light) + self.b * fb,
             None => fb,
         }
+    }
+
+    fn light_count(&self) -> u32 {
+        self.fallback.light_count()
+    }
+
+    fn choose(&self, ctx: &ShadingPoint, u: f32) -> Option<LightChoice> {
+        self.choose_mixed(ctx, u)
     }
 }
 

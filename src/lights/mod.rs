@@ -5,6 +5,8 @@
 mod bounds;
 mod hierarchy;
 mod list;
+mod oracle;
+mod point;
 mod power;
 mod sampler;
 mod uniform;
@@ -12,8 +14,10 @@ mod uniform;
 pub use bounds::{importance, light_power, DirectionCone, LightBounds};
 pub use hierarchy::HierarchySampler;
 pub use list::gpu_lights;
+pub use oracle::{OracleSampler, ORACLE_FLOOR, ORACLE_POINTS};
+pub use point::{sample_light_point, LightPoint};
 pub use power::PowerSampler;
-pub use sampler::{LightSampler, ShadingPoint, ONE_MINUS_EPSILON};
+pub use sampler::{LightChoice, LightSampler, ShadingPoint, ONE_MINUS_EPSILON};
 pub use uniform::UniformSampler;
 
 use crate::layout::{GpuLight, SAMPLER_HIERARCHY, SAMPLER_POWER, SAMPLER_UNIFORM};

@@ -21,4 +21,18 @@ pub trait LightSampler: Sync {
     fn pmf(&self, ctx: &ShadingPoint, light: u32) -> f32;
     /// Number of lights it chooses among.
     fn light_count(&self) -> u32;
+    /// As `sample`, with the pmf's parts where the sampler mixes a learned CDF with a fallback.
+    fn choose(&self, ctx: &ShadingPoint, u: f32) -> Option<LightChoice> {
+        self.sample(ctx, u).map(|(light, pmf)| LightChoice { light, pmf, parts: None })
+    }
+}
+
+/// A light drawn by a sampler, with its pmf.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct LightChoice {
+    pub light: u32,
+    pub pmf: f32,
+    /// The light's (p_fb, q) when a guided cell has learned something: what the cell's b
+    /// statistics weigh each candidate b by. None for the classic samplers.
+    pub parts: Option<(f32, f32)>,
 }

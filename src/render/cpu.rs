@@ -14,9 +14,11 @@ use super::gpu_scene::SceneArrays;
 use super::path_tracer::{GuideStats, PixelFilter, PtImage, PtSettings, PtStats};
 use crate::bsdf::{basis, Bsdf};
 use crate::bvh;
-use crate::guide::{pixel_half, GridVertex, HashGrid};
+use crate::guide::{pixel_half, GridVertex, HashGrid, Mixture};
 use crate::layout::*;
-use crate::lights::{LightSampler, SamplerKind, ShadingPoint};
+use crate::lights::{
+    sample_light_point, LightChoice, LightPoint, LightSampler, OracleSampler, SamplerKind, ShadingPoint, ORACLE_POINTS,
+};
 use crate::rng::PathRng;
 use crate::scene::Camera;
 use crate::texture;
@@ -60,14 +62,6 @@ struct Surface {
     material: u32,
 }
 
-struct LightPoint {
-    wi: Vec3,
-    dist: f32,
-    li: Vec3,
-    pdf: f32,
-    delta: bool,
-}
-
 struct Tracer<'a> {
     a: &'a SceneArrays,
     /// The classic sampler, or a guided sampler's fallback.
@@ -78,30 +72,23 @@ struct Tracer<'a> {
     shadow_rays: AtomicU64,
 }
 
-/// The oracle's pmf at one vertex, and its CDF for sampling.
-struct Oracle {
-    pmf: Vec<f32>,
-    cdf: Vec<f32>,
+/// The light sampler NEE uses at one vertex, chosen once: the oracle's pmf there, a guided cell's
+/// mixture, or the classic sampler. Kept for the next vertex's MIS weight on a BSDF hit.
+enum VertexSampler<'a> {
+    Oracle(OracleSampler),
+    Guided(Mixture<'a>),
+    Classic(&'a dyn LightSampler),
 }
 
-impl Oracle {
-    fn sample(&self, u: f32) -> Option<(u32, f32)> {
-        let i = self.cdf.partition_point(|&c| c <= u).min(self.cdf.len() - 1);
-        let i =
-            (i..self.pmf.len()).find(|&j| self.pmf[j] > 0.0).or_else(|| (0..i).rev().find(|&j| self.pmf[j] > 0.0))?;
-        Some((i as u32, self.pmf[i]))
+impl VertexSampler<'_> {
+    fn get(&self) -> &dyn LightSampler {
+        match self {
+            VertexSampler::Oracle(o) => o,
+            VertexSampler::Guided(m) => m,
+            VertexSampler::Classic(s) => *s,
+        }
     }
 }
-
-/// Where the oracle looks at an area light: a 2×2 stratification of the unit square that
-/// `sample_light_point` maps onto the triangle, so a partly hidden light gets a partial share.
-const ORACLE_POINTS: [Vec2; 4] =
-    [Vec2::new(0.25, 0.25), Vec2::new(0.75, 0.25), Vec2::new(0.25, 0.75), Vec2::new(0.75, 0.75)];
-
-/// Share of the oracle's pmf that follows the hierarchy: every light keeps a non-zero probability
-/// wherever the hierarchy gives it one, so a light whose centre is hidden but that is partly
-/// visible is still sampled.
-const ORACLE_FLOOR: f32 = 0.01;
 
 impl Tracer<'_> {
     /// Every light's contribution at this vertex, visibility included (a shadow ray to each of
@@ -114,7 +101,7 @@ impl Tracer<'_> {
         wo_local: Vec3,
         local: &dyn Fn(Vec3) -> Vec3,
         ng: Vec3,
-    ) -> Oracle {
+    ) -> OracleSampler {
         let lights = &self.a.light_set.lights;
         let contribution_at = |l: &GpuLight, u: Vec2| -> f32 {
             let Some(lp) = self.sample_light_point(l, ctx.p, u) else { return 0.0 };
@@ -137,26 +124,7 @@ impl Tracer<'_> {
                 ORACLE_POINTS.iter().map(|&u| contribution_at(l, u)).sum::<f32>() / ORACLE_POINTS.len() as f32
             })
             .collect();
-        let total: f32 = contributions.iter().sum();
-        let pmf: Vec<f32> = (0..lights.len())
-            .map(|i| {
-                let fb = self.sampler.pmf(ctx, i as u32);
-                if total > 0.0 {
-                    (1.0 - ORACLE_FLOOR) * contributions[i] / total + ORACLE_FLOOR * fb
-                } else {
-                    fb
-                }
-            })
-            .collect();
-        let mut acc = 0.0;
-        let cdf = pmf
-            .iter()
-            .map(|p| {
-                acc += p;
-                acc
-            })
-            .collect();
-        Oracle { pmf, cdf }
+        OracleSampler::new(&contributions, self.sampler, ctx)
     }
 
     fn surface(&self, hit: &GpuHit) -> Surface {
@@ -190,57 +158,21 @@ impl Tracer<'_> {
     }
 
     fn sample_light_point(&self, light: &GpuLight, p: Vec3, u: Vec2) -> Option<LightPoint> {
-        let kind = light.kind & 0xff;
-        if kind == LIGHT_TRIANGLE {
-            let su = u.x.sqrt();
-            let b = Vec2::new(su * (1.0 - u.y), su * u.y);
-            let x = v4(light.a) + b.x * v4(light.b) + b.y * v4(light.c);
-            let d = x - p;
-            let dist2 = d.length_squared();
-            if dist2 <= 0.0 {
-                return None;
-            }
-            let dist = dist2.sqrt();
-            let wi = d / dist;
-            let nl = v4(light.b).cross(v4(light.c)).normalize();
-            let mut cos_l = nl.dot(-wi);
-            if light.kind & LIGHT_TWO_SIDED != 0 {
-                cos_l = cos_l.abs();
-            }
-            if cos_l <= 0.0 {
-                return None;
-            }
-            let tri = self.a.indices[light.b[3].to_bits() as usize];
-            let m = &self.a.materials[tri.material as usize];
-            let uv = if m.emissive_texture != MISS {
-                let [v0, v1, v2] = tri.idx.map(|i| self.a.vertices[i as usize]);
-                let uv = |x: GpuVertex| Vec2::new(x.u, x.v);
-                (1.0 - b.x - b.y) * uv(v0) + b.x * uv(v1) + b.y * uv(v2)
-            } else {
-                Vec2::ZERO
-            };
-            return Some(LightPoint {
-                wi,
-                dist,
-                li: self.emitted(m, uv),
-                pdf: dist2 / (cos_l * light.a[3]),
-                delta: false,
-            });
-        }
-        let d = v4(light.a) - p;
-        let dist2 = d.length_squared();
-        if dist2 <= 0.0 {
-            return None;
-        }
-        let dist = dist2.sqrt();
-        let wi = d / dist;
-        let mut li = v3(light.emission) / dist2;
-        if kind == LIGHT_SPOT {
-            let cos_d = v4(light.b).dot(-wi);
-            let ramp = ((cos_d - light.b[3]) / (light.c[0] - light.b[3]).max(1e-4)).clamp(0.0, 1.0);
-            li *= ramp * ramp;
-        }
-        Some(LightPoint { wi, dist, li, pdf: 1.0, delta: true })
+        sample_light_point(light, p, u, |triangle, b| self.emitted_at(triangle, b))
+    }
+
+    /// What emitting triangle `triangle` sends out at barycentric `b` (its texture included).
+    fn emitted_at(&self, triangle: u32, b: Vec2) -> Vec3 {
+        let tri = self.a.indices[triangle as usize];
+        let m = &self.a.materials[tri.material as usize];
+        let uv = if m.emissive_texture != MISS {
+            let [v0, v1, v2] = tri.idx.map(|i| self.a.vertices[i as usize]);
+            let uv = |x: GpuVertex| Vec2::new(x.u, x.v);
+            (1.0 - b.x - b.y) * uv(v0) + b.x * uv(v1) + b.y * uv(v2)
+        } else {
+            Vec2::ZERO
+        };
+        self.emitted(m, uv)
     }
 
     fn occluded(&self, origin: Vec3, target: Vec3) -> bool {
@@ -272,8 +204,7 @@ impl Tracer<'_> {
         let mut beta = Vec3::ONE;
         let mut radiance = Vec3::ZERO;
         let (mut prev_p, mut prev_n, mut prev_pdf) = (Vec3::ZERO, Vec3::ZERO, 0.0f32);
-        let mut prev_cell: Option<u32> = None;
-        let mut prev_oracle: Option<Oracle> = None;
+        let mut prev_sampler: Option<VertexSampler> = None;
         for depth in 0..=s.max_depth {
             let hit = bvh::trace(&self.a.bvh.nodes, &self.a.bvh.triangles, &ray, false);
             if hit.tri == MISS {
@@ -292,11 +223,7 @@ impl Tracer<'_> {
                     let cos_l = surf.geometric_normal.dot(wo).abs();
                     let ctx = ShadingPoint { p: prev_p, n: prev_n };
                     // The pmf NEE had at the previous vertex: same cell, same fallback.
-                    let pmf = match (&prev_oracle, self.grid) {
-                        (Some(o), _) => o.pmf[light as usize],
-                        (None, Some(g)) => g.mixture(prev_cell, self.sampler).pmf(&ctx, light),
-                        (None, None) => self.sampler.pmf(&ctx, light),
-                    };
+                    let pmf = prev_sampler.as_ref().map_or(0.0, |p| p.get().pmf(&ctx, light));
                     // The distance from the point NEE measures from (the ray started at an offset).
                     let pdf_light = pmf * surf.position.distance_squared(prev_p) / (cos_l * l.a[3]);
                     weight = power_heuristic(prev_pdf, k_count as f32 * pdf_light);
@@ -325,8 +252,13 @@ impl Tracer<'_> {
             let vertex = GridVertex { p: surf.position, n: ng, wo, layer: bsdf.layer() };
             let half = pixel_half(pixel, s.width);
             let cell = self.grid.map(|g| g.lookup(&vertex, [rng.pixel_f32(0), rng.pixel_f32(1)], half));
-            let mixture = self.grid.map(|g| g.mixture(cell.and_then(|c| c.sample), self.sampler));
-            let oracle = (s.sampler == SamplerKind::Oracle).then(|| self.oracle(&ctx, &bsdf, wo_local, &local, ng));
+            let nee = if s.sampler == SamplerKind::Oracle {
+                VertexSampler::Oracle(self.oracle(&ctx, &bsdf, wo_local, &local, ng))
+            } else if let Some(g) = self.grid {
+                VertexSampler::Guided(g.mixture(cell.and_then(|c| c.sample), self.sampler))
+            } else {
+                VertexSampler::Classic(self.sampler)
+            };
             for k in 0..k_count {
                 // The warm-up's extra rays draw side numbers (as pt_shade): the same dimensions in
                 // every iteration.
@@ -337,12 +269,7 @@ impl Tracer<'_> {
                     (rng.side_f32(side), Vec2::new(rng.side_f32(side + 1), rng.side_f32(side + 2)))
                 };
                 // The guided pmf's parts (fallback pmf, q) feed the cell's b statistics.
-                let choice = match (&oracle, &mixture) {
-                    (Some(o), _) => o.sample(u_light).map(|(l, p)| (l, p, None)),
-                    (None, Some(m)) => m.sample_parts(&ctx, u_light).map(|c| (c.light, c.pmf, c.parts)),
-                    (None, None) => self.sampler.sample(&ctx, u_light).map(|(l, p)| (l, p, None)),
-                };
-                let Some((light, pmf, parts)) = choice else {
+                let Some(LightChoice { light, pmf, parts }) = nee.get().choose(&ctx, u_light) else {
                     continue;
                 };
                 if pmf <= 0.0 {
@@ -413,8 +340,7 @@ impl Tracer<'_> {
             prev_p = surf.position;
             prev_n = ng;
             prev_pdf = pdf;
-            prev_cell = cell.and_then(|c| c.sample);
-            prev_oracle = oracle;
+            prev_sampler = Some(nee);
         }
         radiance
     }

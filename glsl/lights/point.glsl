@@ -1,0 +1,73 @@
+// A point on a light for next-event estimation, and what it emits toward the shading point
+// (Rust twin: src/lights/point.rs).
+#ifndef LIGHT_POINT_GLSL
+#define LIGHT_POINT_GLSL
+
+#include "layout.glsl"
+#include "texture.glsl"
+
+// What an emitting material sends out at texture coordinates `uv`.
+vec3 emitted(SceneRefs scene, Material m, vec2 uv) {
+    vec3 e = m.emission;
+    if (m.emissive_texture != MISS) e *= sample_texture(scene, m.emissive_texture, uv).rgb;
+    return e;
+}
+
+// A point on `light` seen from `p`: direction, distance, incident radiance (or intensity / d²)
+// and the solid-angle pdf of the point given the light (1 for delta lights).
+struct LightPoint {
+    vec3 wi;
+    float dist;
+    vec3 li;
+    float pdf;
+    bool delta;
+};
+
+bool sample_light_point(SceneRefs scene, Light light, vec3 p, vec2 u, out LightPoint lp) {
+    uint kind = light.kind & 0xffu;
+    if (kind == LIGHT_TRIANGLE) {
+        float su = sqrt(u.x);
+        vec2 b = vec2(su * (1.0 - u.y), su * u.y);
+        vec3 x = light.a.xyz + b.x * light.b.xyz + b.y * light.c.xyz;
+        vec3 d = x - p;
+        float dist2 = dot(d, d);
+        if (dist2 <= 0.0) return false;
+        lp.dist = sqrt(dist2);
+        lp.wi = d / lp.dist;
+        vec3 nl = normalize(cross(light.b.xyz, light.c.xyz));
+        float cos_l = dot(nl, -lp.wi);
+        if ((light.kind & LIGHT_TWO_SIDED) != 0u) cos_l = abs(cos_l);
+        if (cos_l <= 0.0) return false;
+        lp.pdf = dist2 / (cos_l * light.a.w);
+        uint tri = floatBitsToUint(light.b.w);
+        TriIndices t = IndexArray(scene.indices).i[tri];
+        Material m = MaterialArray(scene.materials).m[t.material];
+        vec2 uv = vec2(0.0);
+        if (m.emissive_texture != MISS) {
+            VertexArray v = VertexArray(scene.vertices);
+            Vertex v0 = v.v[t.idx.x];
+            Vertex v1 = v.v[t.idx.y];
+            Vertex v2 = v.v[t.idx.z];
+            uv = (1.0 - b.x - b.y) * vec2(v0.u, v0.v) + b.x * vec2(v1.u, v1.v) + b.y * vec2(v2.u, v2.v);
+        }
+        lp.li = emitted(scene, m, uv);
+        lp.delta = false;
+        return true;
+    }
+    vec3 d = light.a.xyz - p;
+    float dist2 = dot(d, d);
+    if (dist2 <= 0.0) return false;
+    lp.dist = sqrt(dist2);
+    lp.wi = d / lp.dist;
+    lp.li = light.emission / dist2;
+    if (kind == LIGHT_SPOT) {
+        float cos_d = dot(light.b.xyz, -lp.wi);
+        float ramp = clamp((cos_d - light.b.w) / max(light.c.x - light.b.w, 1e-4), 0.0, 1.0);
+        lp.li *= ramp * ramp;
+    }
+    lp.pdf = 1.0;
+    lp.delta = true;
+    return true;
+}
+
+#endif
