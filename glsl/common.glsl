@@ -21,18 +21,6 @@ uint pcg_hash(uint v) {
     return (word >> 22u) ^ word;
 }
 
-struct Rng { uint state; };
-
-Rng rng_seed(uint a, uint b, uint c) {
-    return Rng(pcg_hash(a ^ pcg_hash(b ^ pcg_hash(c))));
-}
-
-float rng_next(inout Rng rng) {
-    rng.state = rng.state * 747796405u + 2891336453u;
-    uint word = ((rng.state >> ((rng.state >> 28u) + 4u)) ^ rng.state) * 277803737u;
-    word = (word >> 22u) ^ word;
-    return float(word >> 8) * (1.0 / 16777216.0);
-}
 
 // The samples of a path: dimension d of sample n at a pixel is the Kronecker point m·α_d (mod 1,
 // α_d = frac(√p_d), p_d the d-th prime, in 32-bit fixed point so the sum is exact) at the index

@@ -266,6 +266,8 @@ pub const GUIDE_GIVE_UPS: usize = 0;
 pub const GUIDE_FULL_DROPS: usize = 1;
 /// Float additions the compare-and-swap loop gave up on (devices without float atomics).
 pub const GUIDE_FLOAT_GIVE_UPS: usize = 2;
+/// Words in the guide's counter buffer: the three counters above, padded to 16 bytes.
+pub const GUIDE_COUNTERS: u64 = 4;
 
 /// The hash grid of partial CDFs by device address (`GuideRefs` in layout.glsl).
 #[repr(C)]

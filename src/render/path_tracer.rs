@@ -12,7 +12,7 @@ use crate::layout::*;
 use crate::lights::SamplerKind;
 use crate::scene::Camera;
 use crate::timing::PassTime;
-use crate::vk::{groups_for, Buffer, Context, Pipeline, Profiler, Recorder, ShaderLibrary};
+use crate::vk::{groups_for, Buffer, Context, DescriptorSet, Pipeline, Profiler, Recorder, ShaderLibrary};
 
 const LOCAL: u32 = 64;
 /// Samples per pixel per submission: keeps submissions short (watchdogs) and progress live.
@@ -194,6 +194,7 @@ pub struct GuideStats {
     pub mean_b: f64,
 }
 
+/// The path tracer's passes, each compiled against the one binding table [`PtBuffers`].
 pub struct PathTracer {
     ctx: Context,
     camera: Pipeline,
@@ -203,6 +204,56 @@ pub struct PathTracer {
     accumulate: Pipeline,
     guide_build: Pipeline,
     guide_prior: Pipeline,
+}
+
+/// What every path-tracer pass binds, in the binding order of `glsl/render/pt_common.glsl`.
+struct PtBuffers {
+    globals: Buffer,
+    paths: Buffer,
+    hits: Buffer,
+    shadows: Buffer,
+    sum: Buffer,
+    sum2: Buffer,
+}
+
+impl PtBuffers {
+    const COUNT: u32 = 6;
+
+    /// For `paths` paths of up to `shadow_rays` shadow rays per vertex.
+    fn new(ctx: &Context, globals: &GpuPtGlobals, paths: u64, shadow_rays: u64) -> Result<Self> {
+        Ok(Self {
+            globals: Buffer::from_slice(ctx, "pt globals", std::slice::from_ref(globals))?,
+            paths: Buffer::zeroed_array::<GpuPathState>(ctx, "paths", paths)?,
+            hits: Buffer::zeroed_array::<GpuHit>(ctx, "hits", paths)?,
+            shadows: Buffer::zeroed_array::<GpuShadowRay>(ctx, "shadow rays", paths * shadow_rays)?,
+            sum: Buffer::zeroed_array::<[f32; 4]>(ctx, "radiance sum", paths)?,
+            sum2: Buffer::zeroed_array::<[f32; 4]>(ctx, "radiance sum of squares", paths)?,
+        })
+    }
+
+    fn table(&self) -> [&Buffer; Self::COUNT as usize] {
+        [&self.globals, &self.paths, &self.hits, &self.shadows, &self.sum, &self.sum2]
+    }
+}
+
+/// A pass ready to record: its pipeline and its descriptor set over the binding table.
+struct Bound<'a> {
+    name: &'static str,
+    pipeline: &'a Pipeline,
+    set: DescriptorSet,
+}
+
+impl<'a> Bound<'a> {
+    fn new(name: &'static str, pipeline: &'a Pipeline, buffers: &PtBuffers) -> Result<Self> {
+        Ok(Self { name, pipeline, set: pipeline.bind(&buffers.table())? })
+    }
+}
+
+/// Passes of one sample of `settings`: camera, extend and shade per vertex, shadow below the
+/// last vertex, accumulate, and the guide's two. What the profiler must have room for.
+fn passes_per_sample(settings: &PtSettings) -> usize {
+    let depth = settings.max_depth as usize;
+    1 + 2 * (depth + 1) + depth + 1 + 2
 }
 
 /// The hash grid's device buffers for one render (the GPU side of `guide::HashGrid`): learning
@@ -232,19 +283,19 @@ impl GuideBuffers {
         let entries = slots * g.k as u64;
         let b_stats = crate::guide::cdf::B_STATS as u64;
         let buffers = Self {
-            keys: Buffer::zeroed(ctx, "guide keys", slots * 4)?,
-            cdf_keys: Buffer::zeroed(ctx, "guide sampling keys", slots * 4)?,
-            cell_lights: Buffer::filled(ctx, "guide cell lights", entries * 4, MISS)?,
-            cell_weights: Buffer::zeroed(ctx, "guide cell weights", entries * 4)?,
-            cell_counts: Buffer::zeroed(ctx, "guide cell sample counts", entries * 4)?,
-            cdf_lights: Buffer::filled(ctx, "guide cdf lights", entries * 4, MISS)?,
-            cdf_values: Buffer::zeroed(ctx, "guide cdf values", entries * 4)?,
-            counters: Buffer::zeroed(ctx, "guide counters", 16)?,
-            cell_dropped: Buffer::zeroed(ctx, "guide dropped weight", slots * 4)?,
-            cdf_b: Buffer::filled(ctx, "guide cell b", slots * 4, g.b.to_bits())?,
-            b_stats: Buffer::zeroed(ctx, "guide b statistics", slots * 4 * b_stats)?,
-            cell_half: Buffer::zeroed(ctx, "guide cell halves", slots * 4)?,
-            b_prior: Buffer::zeroed(ctx, "guide b prior", 2 * 4 * b_stats)?,
+            keys: Buffer::zeroed_array::<u32>(ctx, "guide keys", slots)?,
+            cdf_keys: Buffer::zeroed_array::<u32>(ctx, "guide sampling keys", slots)?,
+            cell_lights: Buffer::filled_words(ctx, "guide cell lights", entries, MISS)?,
+            cell_weights: Buffer::zeroed_array::<f32>(ctx, "guide cell weights", entries)?,
+            cell_counts: Buffer::zeroed_array::<u32>(ctx, "guide cell sample counts", entries)?,
+            cdf_lights: Buffer::filled_words(ctx, "guide cdf lights", entries, MISS)?,
+            cdf_values: Buffer::zeroed_array::<f32>(ctx, "guide cdf values", entries)?,
+            counters: Buffer::zeroed_array::<u32>(ctx, "guide counters", GUIDE_COUNTERS)?,
+            cell_dropped: Buffer::zeroed_array::<f32>(ctx, "guide dropped weight", slots)?,
+            cdf_b: Buffer::filled_words(ctx, "guide cell b", slots, g.b.to_bits())?,
+            b_stats: Buffer::zeroed_array::<f32>(ctx, "guide b statistics", slots * b_stats)?,
+            cell_half: Buffer::zeroed_array::<u32>(ctx, "guide cell halves", slots)?,
+            b_prior: Buffer::zeroed_array::<f32>(ctx, "guide b prior", 2 * b_stats)?,
             refs: GpuGuideRefs::default(),
         };
         let a = |b: &Buffer| split_address(b.address());
@@ -275,7 +326,7 @@ impl GuideBuffers {
     }
 
     fn stats(&self, ctx: &Context) -> Result<GuideStats> {
-        let counters: Vec<u32> = self.counters.read(ctx, 4)?;
+        let counters: Vec<u32> = self.counters.read(ctx, GUIDE_COUNTERS as usize)?;
         let keys: Vec<u32> = self.keys.read(ctx, self.refs.table_size as usize)?;
         let cells = keys.iter().filter(|&&k| k != 0).count() as u64;
         let b: Vec<f32> = self.cdf_b.read(ctx, self.refs.table_size as usize)?;
@@ -294,7 +345,7 @@ impl GuideBuffers {
 impl PathTracer {
     pub fn new(ctx: &Context, shaders: &ShaderLibrary) -> Result<Self> {
         let push = std::mem::size_of::<PtPush>() as u32;
-        let make = |name: &str| Pipeline::new(ctx, name, shaders.get(name)?, 6, push);
+        let make = |name: &str| Pipeline::new(ctx, name, shaders.get(name)?, PtBuffers::COUNT, push);
         Ok(Self {
             ctx: ctx.clone(),
             camera: make("pt_camera")?,
@@ -313,11 +364,10 @@ impl PathTracer {
     pub fn build_guide(&self, guide: &GuideBuffers) -> Result<()> {
         let ctx = &self.ctx;
         let globals = GpuPtGlobals { guide: guide.refs, ..bytemuck::Zeroable::zeroed() };
-        let g_buf = Buffer::from_slice(ctx, "pt globals", &[globals])?;
-        let unused = Buffer::zeroed(ctx, "unbound", 16)?;
-        let bufs = [&g_buf, &unused, &unused, &unused, &unused, &unused];
-        let prior = self.guide_prior.bind(&bufs)?;
-        let build = self.guide_build.bind(&bufs)?;
+        // The guide passes read only the globals: one path's worth of the rest.
+        let buffers = PtBuffers::new(ctx, &globals, 1, 1)?;
+        let prior = self.guide_prior.bind(&buffers.table())?;
+        let build = self.guide_build.bind(&buffers.table())?;
         let push = PtPush { depth: 0, sample_index: 0, shadow_rays: 0, stratified_rays: 0 };
         ctx.submit(|rec| {
             if guide.refs.flags & GUIDE_LEARN_B != 0 {
@@ -369,28 +419,18 @@ impl PathTracer {
             _pad: [0; 2],
             guide: guide.as_ref().map_or_else(GpuGuideRefs::default, |b| b.refs),
         };
-        let n = paths as u64;
-        let g_buf = Buffer::from_slice(ctx, "pt globals", &[globals])?;
-        let path_buf = Buffer::zeroed(ctx, "paths", n * std::mem::size_of::<GpuPathState>() as u64)?;
-        let hit_buf = Buffer::zeroed(ctx, "hits", n * 16)?;
-        let shadow_bytes = n * settings.max_shadow_rays() as u64 * std::mem::size_of::<GpuShadowRay>() as u64;
-        let shadow_buf = Buffer::zeroed(ctx, "shadow rays", shadow_bytes)?;
-        let sum = Buffer::zeroed(ctx, "radiance sum", n * 16)?;
-        let sum2 = Buffer::zeroed(ctx, "radiance sum of squares", n * 16)?;
-        let bufs = [&g_buf, &path_buf, &hit_buf, &shadow_buf, &sum, &sum2];
-        let pipelines = [
-            &self.camera,
-            &self.extend,
-            &self.shade,
-            &self.shadow,
-            &self.accumulate,
-            &self.guide_build,
-            &self.guide_prior,
-        ];
-        let sets = pipelines.map(|p| p.bind(&bufs)).into_iter().collect::<Result<Vec<_>>>()?;
+        let buffers = PtBuffers::new(ctx, &globals, paths as u64, settings.max_shadow_rays() as u64)?;
+        let camera_pass = Bound::new("camera", &self.camera, &buffers)?;
+        let extend = Bound::new("extend", &self.extend, &buffers)?;
+        let shade = Bound::new("shade", &self.shade, &buffers)?;
+        let shadow = Bound::new("shadow", &self.shadow, &buffers)?;
+        let accumulate = Bound::new("accumulate", &self.accumulate, &buffers)?;
+        let guide_prior = Bound::new("guide prior", &self.guide_prior, &buffers)?;
+        let guide_build = Bound::new("guide build", &self.guide_build, &buffers)?;
         let groups = groups_for(paths, LOCAL);
         let build_groups = groups_for(g.table_size, LOCAL);
-        let mut profiler = if profile { Some(Profiler::new(ctx, 512)?) } else { None };
+        let profiler_capacity = SAMPLES_PER_SUBMIT as usize * passes_per_sample(settings);
+        let mut profiler = if profile { Some(Profiler::new(ctx, profiler_capacity)?) } else { None };
         let mut stats = PtStats::default();
         let start = std::time::Instant::now();
         let warmup = settings.warmup();
@@ -399,33 +439,33 @@ impl PathTracer {
             let batch = SAMPLES_PER_SUBMIT.min(settings.spp - done);
             let record = |rec: &mut Recorder| {
                 for sample in done..done + batch {
-                    let mut pass = |name: &str, set: usize, depth: u32, groups: [u32; 3]| {
-                        rec.begin_pass(name);
+                    let mut pass = |bound: &Bound, depth: u32, groups: [u32; 3]| {
+                        rec.begin_pass(bound.name);
                         let push = PtPush {
                             depth,
                             sample_index: sample,
                             shadow_rays: settings.shadow_rays_at(sample),
                             stratified_rays: settings.shadow_rays,
                         };
-                        rec.dispatch(pipelines[set], &sets[set], &push, groups);
+                        rec.dispatch(bound.pipeline, &bound.set, &push, groups);
                         rec.end_pass();
                     };
-                    pass("camera", 0, 0, groups);
+                    pass(&camera_pass, 0, groups);
                     for depth in 0..=settings.max_depth {
-                        pass("extend", 1, depth, groups);
-                        pass("shade", 2, depth, groups);
+                        pass(&extend, depth, groups);
+                        pass(&shade, depth, groups);
                         if depth < settings.max_depth {
-                            pass("shadow", 3, depth, groups);
+                            pass(&shadow, depth, groups);
                         }
                     }
                     if !(sample < warmup && g.discard_warmup) {
-                        pass("accumulate", 4, 0, groups);
+                        pass(&accumulate, 0, groups);
                     }
                     if guided && g.learn_b {
-                        pass("guide prior", 6, 0, [1, 1, 1]);
+                        pass(&guide_prior, 0, [1, 1, 1]);
                     }
                     if guided {
-                        pass("guide build", 5, 0, build_groups);
+                        pass(&guide_build, 0, build_groups);
                     }
                 }
             };
@@ -443,8 +483,8 @@ impl PathTracer {
         if let Some(gb) = &guide {
             stats.guide = Some(gb.stats(ctx)?);
         }
-        let s: Vec<[f32; 4]> = sum.read(ctx, paths as usize)?;
-        let s2: Vec<[f32; 4]> = sum2.read(ctx, paths as usize)?;
+        let s: Vec<[f32; 4]> = buffers.sum.read(ctx, paths as usize)?;
+        let s2: Vec<[f32; 4]> = buffers.sum2.read(ctx, paths as usize)?;
         Ok((PtImage::from_sums(settings.width, settings.height, &s, &s2), stats))
     }
 }

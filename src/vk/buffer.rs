@@ -78,6 +78,16 @@ impl Buffer {
         Ok(buffer)
     }
 
+    /// A device-local storage buffer of `count` zeroed elements of `T`.
+    pub fn zeroed_array<T: Pod>(ctx: &Context, name: &str, count: u64) -> Result<Self> {
+        Self::zeroed(ctx, name, count * std::mem::size_of::<T>() as u64)
+    }
+
+    /// A device-local storage buffer of `count` 32-bit words, each `word`.
+    pub fn filled_words(ctx: &Context, name: &str, count: u64, word: u32) -> Result<Self> {
+        Self::filled(ctx, name, count * 4, word)
+    }
+
     /// A device-local storage buffer of `size` bytes with every 32-bit word set to `word`.
     pub fn filled(ctx: &Context, name: &str, size: u64, word: u32) -> Result<Self> {
         let buffer = Self::create(ctx, name, size, STORAGE_USAGE, MemoryLocation::GpuOnly)?;
@@ -179,17 +189,9 @@ impl Buffer {
         Ok(())
     }
 
-    pub fn size(&self) -> u64 {
-        self.size
-    }
-
     /// The buffer's device address, for `GL_EXT_buffer_reference` (no 128 MiB binding limit).
     pub fn address(&self) -> u64 {
         self.address
-    }
-
-    pub fn name(&self) -> &str {
-        &self.name
     }
 }
 
