@@ -284,19 +284,7 @@ fn table(rows: &[Row], engine: &Engine, spec: &CompareSpec) -> String {
     }
     for r in rows.iter().filter(|r| r.guide.is_some()) {
         let g = r.guide.unwrap();
-        let _ = writeln!(
-            t,
-            "\n{} at {} spp: {} cells ({:.2}% of the table), {} give-ups, {} full-cell drops, \
-             {} lost float additions, mean b {:.3}",
-            r.sampler.name(),
-            r.spp,
-            g.cells,
-            100.0 * g.fill_ratio,
-            g.give_ups,
-            g.full_drops,
-            g.float_give_ups,
-            g.mean_b
-        );
+        let _ = writeln!(t, "\n{} at {} spp: {g}", r.sampler.name(), r.spp);
     }
     t
 }

@@ -394,16 +394,7 @@ fn engine(scene: &Scene, backend: Backend, gpu: &GpuArgs) -> Result<Engine> {
 
 fn print_guide_stats(stats: &PtStats) {
     if let Some(g) = stats.guide {
-        eprintln!(
-            "guide: {} cells ({:.2}% of the table), {} lookups gave up, {} visible samples found their cell full, \
-             {} float additions lost to contention, mean b over the cells {:.3}",
-            g.cells,
-            100.0 * g.fill_ratio,
-            g.give_ups,
-            g.full_drops,
-            g.float_give_ups,
-            g.mean_b
-        );
+        eprintln!("guide: {g}");
     }
 }
 

@@ -22,24 +22,20 @@ pub use uniform::UniformSampler;
 
 use crate::layout::{GpuLight, SAMPLER_HIERARCHY, SAMPLER_POWER, SAMPLER_UNIFORM};
 
-/// Which light sampler NEE uses (`--sampler`).
+/// Which light sampler NEE uses (`--sampler`; the command line explains each).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum SamplerKind {
-    /// Every light with probability 1/n.
+    /// 1/n for every light (`UniformSampler`).
     Uniform,
-    /// In proportion to emitted power (alias table).
+    /// By emitted power, through an alias table (`PowerSampler`).
     Power,
-    /// Light BVH with spatial and orientation bounds, traversed by importance (Conty & Kulla).
+    /// Down the light BVH by importance (`HierarchySampler`).
     Hierarchy,
-    /// The talk's method: a learned partial CDF per hashed world-space cell over the lights that
-    /// were seen unoccluded from it, mixed with uniform selection (probability b).
+    /// A guided cell's partial CDF mixed with `Uniform` (`guide::Mixture`).
     Cdf,
-    /// The partial CDF mixed with the light hierarchy (the talk's MIS of both); the default: it
-    /// measured no worse than `hierarchy` at equal spp on every built-in scene, far better where
-    /// lights are hidden.
+    /// A guided cell's partial CDF mixed with `Hierarchy`.
     CdfHierarchy,
-    /// The limit (CPU backend only, O(lights) per vertex): every light's contribution with shadow
-    /// rays to four points of it, sampled in proportion (1% hierarchy floor keeps it unbiased).
+    /// Every light's visible contribution at the vertex (`OracleSampler`); CPU only.
     Oracle,
 }
 

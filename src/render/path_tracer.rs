@@ -195,6 +195,22 @@ pub struct GuideStats {
 }
 
 /// The path tracer's passes, each compiled against the one binding table [`PtBuffers`].
+impl std::fmt::Display for GuideStats {
+    fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
+        write!(
+            f,
+            "{} cells ({:.2}% of the table), {} lookups gave up, {} visible samples found their cell full, \
+             {} float additions lost to contention, mean b over the cells {:.3}",
+            self.cells,
+            100.0 * self.fill_ratio,
+            self.give_ups,
+            self.full_drops,
+            self.float_give_ups,
+            self.mean_b
+        )
+    }
+}
+
 pub struct PathTracer {
     ctx: Context,
     camera: Pipeline,
