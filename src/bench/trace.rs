@@ -1,4 +1,5 @@
-//! `bench-trace`: rays per second of the GPU traversal and of its CPU twin, in one run.
+//! `bench-trace`: rays per second of the GPU traversal and of its CPU twin, and of Intel Embree
+//! when built with `--features embree`, over the same rays in one run.
 
 use std::fmt::Write as _;
 use std::time::Instant;
@@ -23,6 +24,50 @@ struct Row {
     gpu_ms: f64,
     cpu_ms: f64,
     hit_fraction: f64,
+    /// Embree's time and the share of rays whose hit (triangle, or whether any) equals the twin's.
+    embree: Option<(f64, f64)>,
+}
+
+/// The same rays through Embree, when this build has it.
+#[cfg(feature = "embree")]
+struct Baseline(super::embree::EmbreeScene);
+
+#[cfg(feature = "embree")]
+impl Baseline {
+    fn build(scene: &Scene) -> Result<Option<Self>> {
+        Ok(Some(Self(super::embree::EmbreeScene::build(&triangle_corners(scene))?)))
+    }
+
+    fn describe(&self) -> String {
+        format!("Embree 3 (not robust, {} threads) built in {:.0} ms", rayon::current_num_threads(), self.0.build_ms)
+    }
+
+    fn time(&self, rays: &[GpuRay], any: bool, repeat: u32, twin: &[GpuHit]) -> (f64, f64) {
+        let (ms, hits) = self.0.time(rays, any, repeat);
+        let same = hits
+            .iter()
+            .zip(twin)
+            .filter(|(e, c)| if any { (e.tri == MISS) == (c.tri == MISS) } else { e.tri == c.tri });
+        (ms, same.count() as f64 / rays.len().max(1) as f64)
+    }
+}
+
+#[cfg(not(feature = "embree"))]
+struct Baseline;
+
+#[cfg(not(feature = "embree"))]
+impl Baseline {
+    fn build(_scene: &Scene) -> Result<Option<Self>> {
+        Ok(None)
+    }
+
+    fn describe(&self) -> String {
+        String::new()
+    }
+
+    fn time(&self, _rays: &[GpuRay], _any: bool, _repeat: u32, _twin: &[GpuHit]) -> (f64, f64) {
+        (0.0, 0.0)
+    }
 }
 
 fn cpu_ms(bvh: &Bvh, rays: &[GpuRay], any: bool, repeat: u32) -> (f64, Vec<GpuHit>) {
@@ -42,6 +87,7 @@ pub fn bench_trace(gpu: &GpuOptions, scene: &Scene, camera: &Camera, width: u32,
     let build_ms = bvh.build_time.as_secs_f64() * 1e3;
     let (nodes, depth) = (bvh.nodes.len(), bvh.depth);
     let bvh_mib = (bvh.node_bytes() + bvh.triangle_bytes()) as f64 / 1048576.0;
+    let baseline = Baseline::build(scene)?;
     let tracer = GpuTracer::open(gpu)?;
     let gpu_scene = tracer.upload(scene, bvh)?;
 
@@ -58,7 +104,8 @@ pub fn bench_trace(gpu: &GpuOptions, scene: &Scene, camera: &Camera, width: u32,
             let gpu = tracer.time(&gpu_scene, rays, any, repeat)?;
             let (cpu, hits) = cpu_ms(bvh, rays, any, repeat);
             let hit_fraction = hits.iter().filter(|h| h.tri != MISS).count() as f64 / hits.len() as f64;
-            rows.push(Row { rays: label, query, count: rays.len(), gpu_ms: gpu, cpu_ms: cpu, hit_fraction });
+            let embree = baseline.as_ref().map(|b| b.time(rays, any, repeat, &hits));
+            rows.push(Row { rays: label, query, count: rays.len(), gpu_ms: gpu, cpu_ms: cpu, hit_fraction, embree });
         }
     }
 
@@ -70,12 +117,24 @@ pub fn bench_trace(gpu: &GpuOptions, scene: &Scene, camera: &Camera, width: u32,
          CPU twin on {} threads",
         rayon::current_num_threads()
     )?;
+    match &baseline {
+        Some(b) => writeln!(out, "baseline: {}", b.describe())?,
+        None => writeln!(
+            out,
+            "baseline: none in this build (cargo build --release --features embree; Debian: libembree-dev)"
+        )?,
+    }
     writeln!(out)?;
-    writeln!(out, "| rays | query | count | hit % | GPU Mrays/s | CPU Mrays/s | GPU ms | CPU ms |")?;
-    writeln!(out, "|---|---|---:|---:|---:|---:|---:|---:|")?;
+    let mut header = String::from("| rays | query | count | hit % | GPU Mrays/s | CPU Mrays/s | GPU ms | CPU ms |");
+    let mut rule = String::from("|---|---|---:|---:|---:|---:|---:|---:|");
+    if baseline.is_some() {
+        header.push_str(" Embree Mrays/s | GPU / Embree | CPU / Embree | same hit as CPU % |");
+        rule.push_str("---:|---:|---:|---:|");
+    }
+    writeln!(out, "{header}\n{rule}")?;
     for r in &rows {
         let rate = |ms: f64| r.count as f64 / (ms * 1e-3) / 1e6;
-        writeln!(
+        write!(
             out,
             "| {} | {} | {} | {:.1} | {:.2} | {:.2} | {:.1} | {:.1} |",
             r.rays,
@@ -87,10 +146,15 @@ pub fn bench_trace(gpu: &GpuOptions, scene: &Scene, camera: &Camera, width: u32,
             r.gpu_ms,
             r.cpu_ms
         )?;
+        if let Some((ms, same)) = r.embree {
+            write!(out, " {:.2} | {:.3} | {:.3} | {:.2} |", rate(ms), ms / r.gpu_ms, ms / r.cpu_ms, 100.0 * same)?;
+        }
+        writeln!(out)?;
     }
     writeln!(
         out,
-        "\nGPU time from timestamp queries (median of {repeat}); CPU time is wall clock (median of {repeat})."
+        "\nGPU time from timestamp queries (median of {repeat}); CPU and Embree time is wall clock (median of \
+         {repeat}); a ratio is rays/s over Embree's."
     )?;
     tracer.check_validation()?;
     Ok(out)
