@@ -16,7 +16,7 @@ use shadowguide::eval;
 use shadowguide::film;
 use shadowguide::guide::GuideSettings;
 use shadowguide::lights::SamplerKind;
-use shadowguide::render::{list_devices, Backend, Engine, GpuOptions, PtSettings, PtStats};
+use shadowguide::render::{list_devices, load_probe, Backend, Engine, GpuOptions, PtSettings, PtStats};
 use shadowguide::scene::{self, Scene};
 
 #[derive(Parser)]
@@ -57,6 +57,9 @@ enum Command {
     /// Rays per second of the BVH: primary and diffuse-bounce rays, closest and any hit, on the GPU
     /// and on the CPU twin (all cores), side by side.
     BenchTrace(BenchTraceArgs),
+    /// Loads per second on the device by access path (storage buffer, device address, one index for
+    /// all lanes, private array): what a traversal's memory layout should be chosen by.
+    BenchLoads(BenchLoadsArgs),
     /// Write one of the built-in generated scenes as glTF.
     Scene(SceneArgs),
     /// Render every sampler at every spp (and at equal time) against a reference: metrics,
@@ -282,6 +285,24 @@ enum Materials {
 }
 
 #[derive(Args)]
+struct BenchLoadsArgs {
+    /// Words of data the loads pick from (a power of two; 2^20 words = 4 MiB, beyond the caches).
+    #[arg(long, default_value_t = 1 << 20)]
+    words: u32,
+    /// Invocations per dispatch.
+    #[arg(long, default_value_t = 1 << 18)]
+    invocations: u32,
+    /// Dependent loads per invocation.
+    #[arg(long, default_value_t = 64)]
+    loads: u32,
+    /// Timed dispatches per access path (the median is reported).
+    #[arg(long, default_value_t = 3)]
+    repeat: u32,
+    #[command(flatten)]
+    gpu: GpuArgs,
+}
+
+#[derive(Args)]
 struct BenchTraceArgs {
     /// A .gltf or .glb file. Default: the embedded Cornell box.
     scene: Option<PathBuf>,
@@ -317,6 +338,7 @@ fn main() -> ExitCode {
         Command::Render(a) => render(a),
         Command::Devices => devices(),
         Command::BenchTrace(a) => bench_trace(a),
+        Command::BenchLoads(a) => bench_loads(a),
         Command::Scene(a) => write_scene(a),
         Command::Compare(a) => compare(a),
         Command::Bench(a) => bench_suite(a),
@@ -560,6 +582,29 @@ fn bench_trace(args: BenchTraceArgs) -> Result<()> {
     let camera = scene.camera(args.camera.as_deref())?;
     let report = bench::bench_trace(&args.gpu.options(), &scene, &camera, args.width, args.repeat.max(1))?;
     print!("{report}");
+    Ok(())
+}
+
+fn bench_loads(args: BenchLoadsArgs) -> Result<()> {
+    let (device, rates, _) =
+        load_probe::probe_loads(&args.gpu.options(), args.words, args.invocations, args.loads, args.repeat)?;
+    println!(
+        "device: {device}; {} invocations × {} dependent loads from {} words\n",
+        args.invocations, args.loads, args.words
+    );
+    println!("| access path | shader | ms | M loads/s | vs storage buffer |\n|---|---|---:|---:|---:|");
+    let base = rates[0].loads_per_second;
+    for r in &rates {
+        println!(
+            "| {} | {} | {:.1} | {:.1} | {:.2} |",
+            r.path,
+            r.shader,
+            r.ms,
+            r.loads_per_second / 1e6,
+            r.loads_per_second / base
+        );
+    }
+    println!("\nGPU time from timestamp queries, median of {}.", args.repeat.max(1));
     Ok(())
 }
 

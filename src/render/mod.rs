@@ -5,6 +5,7 @@ mod coplanar;
 mod cpu;
 mod engine;
 pub mod gpu_scene;
+pub mod load_probe;
 mod path_tracer;
 pub mod rays;
 mod tracer;

@@ -1,0 +1,69 @@
+// How fast lavapipe loads, per access path (`shadowguide bench-loads`; Rust twin of the checksum:
+// src/render/load_probe.rs). Every invocation makes `pc.loads` dependent loads (each index is the
+// last value read plus k, and the data are hashes, so the indices are random and nothing can be
+// hoisted or batched) and writes their sum. The plain build reads a storage buffer binding at a
+// per-lane index; the variants read through a buffer device address, at an index every lane
+// shares, from a private array indexed at run time or at indices known when compiling (which live
+// in registers), or do the index arithmetic alone (the floor under every other row).
+// variant address: VIA_ADDRESS
+// variant uniform_index: UNIFORM_INDEX
+// variant private_array: PRIVATE_ARRAY
+// variant registers: REGISTERS
+// variant arithmetic: ARITHMETIC_ONLY
+#version 460
+#extension GL_GOOGLE_include_directive : require
+#extension GL_EXT_buffer_reference : require
+#extension GL_EXT_buffer_reference_uvec2 : require
+
+#include "common.glsl"
+
+layout(local_size_x = 64) in;
+
+layout(std430, binding = 0) readonly buffer Data { uint data[]; };
+layout(std430, binding = 1) writeonly buffer Sums { uint sums[]; };
+
+layout(buffer_reference, std430, buffer_reference_align = 4) readonly buffer Words { uint w[]; };
+
+layout(push_constant) uniform Push {
+    uvec2 data_address;
+    uint mask;   // words in Data - 1 (a power of two)
+    uint loads;  // per invocation
+    uint count;  // invocations
+} pc;
+
+const uint PRIVATE_WORDS = 16u;
+
+uint next_index(uint value, uint k) {
+    return value + k;
+}
+
+void main() {
+    uint i = flat_invocation();
+    if (i >= pc.count) return;
+    uint value = i;
+    uint sum = 0u;
+#if defined(PRIVATE_ARRAY) || defined(REGISTERS)
+    uint words[PRIVATE_WORDS];
+    for (uint k = 0u; k < PRIVATE_WORDS; ++k) words[k] = data[(i + k) & pc.mask];
+#endif
+    for (uint k = 0u; k < pc.loads; ++k) {
+#if defined(PRIVATE_ARRAY)
+        value = words[next_index(value, k) & (PRIVATE_WORDS - 1u)];
+#elif defined(REGISTERS)
+        // The index is known when compiling (the loop over 16 is unrolled): no indexed access.
+        uint base = next_index(value, k);
+        for (uint j = 0u; j < PRIVATE_WORDS; ++j) value = (j == (base & (PRIVATE_WORDS - 1u))) ? words[j] : value;
+#elif defined(UNIFORM_INDEX)
+        // Every lane reads the same word: the index depends on k only.
+        value = data[(k * 0x9e3779b9u) & pc.mask] ^ value;
+#elif defined(ARITHMETIC_ONLY)
+        value = next_index(value, k) * 0x9e3779b9u;
+#elif defined(VIA_ADDRESS)
+        value = Words(pc.data_address).w[next_index(value, k) & pc.mask];
+#else
+        value = data[next_index(value, k) & pc.mask];
+#endif
+        sum += value;
+    }
+    sums[i] = sum;
+}

@@ -1,0 +1,110 @@
+//! Load throughput on the device per access path (`shadowguide bench-loads`, glsl/bench/
+//! load_probe.comp): a storage buffer at a per-lane index, the same through a buffer device
+//! address, at an index all lanes share, and a private array indexed at run time against one read
+//! at compile-time indices. What the traversal's data layout should be chosen by.
+
+use anyhow::Result;
+
+use super::engine::{ensure_validation_clean, GpuOptions};
+use crate::rng::pcg_hash;
+use crate::vk::{groups_for, Buffer, Profiler};
+
+/// The probe's access paths: (shader, what it reads).
+pub const LOAD_PATHS: [(&str, &str); 6] = [
+    ("load_probe", "storage buffer binding, per-lane index"),
+    ("load_probe.address", "buffer device address, per-lane index"),
+    ("load_probe.uniform_index", "storage buffer binding, one index for all lanes"),
+    ("load_probe.private_array", "private array uint[16], run-time index"),
+    ("load_probe.registers", "the same 16 words at compile-time indices (select chain)"),
+    ("load_probe.arithmetic", "no load: the index arithmetic alone"),
+];
+
+const LOCAL: u32 = 64;
+const PRIVATE_WORDS: u32 = 16;
+
+#[repr(C)]
+#[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+struct Push {
+    data_address: [u32; 2],
+    mask: u32,
+    loads: u32,
+    count: u32,
+}
+
+/// One access path's speed.
+#[derive(Clone, Debug)]
+pub struct LoadRate {
+    pub shader: &'static str,
+    pub path: &'static str,
+    /// GPU time of one dispatch (median), ms.
+    pub ms: f64,
+    pub loads_per_second: f64,
+}
+
+/// The data the probe reads: word i is a hash of i.
+pub fn probe_data(words: u32) -> Vec<u32> {
+    (0..words).map(pcg_hash).collect()
+}
+
+fn next_index(value: u32, k: u32) -> u32 {
+    value.wrapping_add(k)
+}
+
+/// What invocation `i` of `shader` writes: the Rust twin of the probe's loop.
+pub fn expected_sum(shader: &str, data: &[u32], i: u32, loads: u32) -> u32 {
+    let mask = data.len() as u32 - 1;
+    let words: Vec<u32> = (0..PRIVATE_WORDS).map(|k| data[((i + k) & mask) as usize]).collect();
+    let (mut value, mut sum) = (i, 0u32);
+    for k in 0..loads {
+        value = match shader {
+            "load_probe.private_array" | "load_probe.registers" => {
+                words[(next_index(value, k) & (PRIVATE_WORDS - 1)) as usize]
+            }
+            "load_probe.uniform_index" => data[(k.wrapping_mul(0x9e37_79b9) & mask) as usize] ^ value,
+            "load_probe.arithmetic" => next_index(value, k).wrapping_mul(0x9e37_79b9),
+            _ => data[(next_index(value, k) & mask) as usize],
+        };
+        sum = sum.wrapping_add(value);
+    }
+    sum
+}
+
+/// Runs every access path over `words` words (a power of two), `count` invocations of `loads`
+/// loads each, `repeat` timed dispatches after a warm-up; returns the rates and each path's sums.
+pub fn probe_loads(
+    gpu: &GpuOptions,
+    words: u32,
+    count: u32,
+    loads: u32,
+    repeat: u32,
+) -> Result<(String, Vec<LoadRate>, Vec<Vec<u32>>)> {
+    anyhow::ensure!(words.is_power_of_two() && words >= PRIVATE_WORDS, "the probe's data must be 2^n ≥ 16 words");
+    let (ctx, shaders) = gpu.open()?;
+    let data = Buffer::from_slice(&ctx, "load probe data", &probe_data(words))?;
+    let sums = Buffer::zeroed_array::<u32>(&ctx, "load probe sums", count as u64)?;
+    let push = Push { data_address: crate::layout::split_address(data.address()), mask: words - 1, loads, count };
+    let mut profiler = Profiler::new(&ctx, 1)?;
+    let (mut rates, mut all_sums) = (Vec::new(), Vec::new());
+    for (shader, path) in LOAD_PATHS {
+        let pipeline =
+            crate::vk::Pipeline::new(&ctx, shader, shaders.get(shader)?, 2, std::mem::size_of::<Push>() as u32)?;
+        let set = pipeline.bind(&[&data, &sums])?;
+        let dispatch = |rec: &mut crate::vk::Recorder| {
+            rec.begin_pass(shader);
+            rec.dispatch(&pipeline, &set, &push, groups_for(count, LOCAL));
+            rec.end_pass();
+        };
+        ctx.submit(dispatch)?;
+        let mut times = Vec::new();
+        for _ in 0..repeat.max(1) {
+            ctx.submit_profiled(&mut profiler, dispatch)?;
+            times.push(profiler.results()?.iter().map(|p| p.ms).sum::<f64>());
+        }
+        times.sort_by(f64::total_cmp);
+        let ms = times[times.len() / 2];
+        rates.push(LoadRate { shader, path, ms, loads_per_second: count as f64 * loads as f64 / (ms * 1e-3) });
+        all_sums.push(sums.read(&ctx, count as usize)?);
+    }
+    ensure_validation_clean(&ctx)?;
+    Ok((format!("{} ({})", ctx.info().name, ctx.info().type_name()), rates, all_sums))
+}
