@@ -7,6 +7,19 @@
 
 #define BVH_STACK_SIZE 64
 
+// A pass that defines BVH_BINDING binds the nodes there and the triangles at BVH_BINDING + 1:
+// lavapipe loads through a descriptor binding several times faster than through a buffer device
+// address (`shadowguide bench-loads`). Without it, the arrays are read through SceneRefs (any size).
+#ifdef BVH_BINDING
+layout(std430, binding = BVH_BINDING) readonly buffer BvhNodes { BvhNode bvh_nodes[]; };
+layout(std430, binding = BVH_BINDING + 1) readonly buffer BvhTriangles { BvhTriangle bvh_triangles[]; };
+#define BVH_NODE(i) bvh_nodes[i]
+#define BVH_TRIANGLE(i) bvh_triangles[i]
+#else
+#define BVH_NODE(i) NodeArray(scene.nodes).n[i]
+#define BVH_TRIANGLE(i) TriangleArray(scene.triangles).t[i]
+#endif
+
 // Zero direction components would make 1/d infinite and 0·inf a NaN in the slab test.
 float safe_rcp(float d) {
     return 1.0 / (abs(d) > 1e-20 ? d : (d < 0.0 ? -1e-20 : 1e-20));
@@ -49,20 +62,18 @@ bool hit_triangle(BvhTriangle tri, Ray ray, inout Hit hit) {
 
 // Closest hit in (tmin, tmax), or the first hit found when any_hit (shadow rays).
 Hit trace_ray(SceneRefs scene, Ray ray, bool any_hit) {
-    NodeArray nodes = NodeArray(scene.nodes);
-    TriangleArray tris = TriangleArray(scene.triangles);
     Hit hit = Hit(ray.tmax, MISS, 0.0, 0.0);
     vec3 inv = safe_inverse(ray.dir);
     uint stack[BVH_STACK_SIZE];
     uint top = 0u;
-    BvhNode root = nodes.n[0];
+    BvhNode root = BVH_NODE(0);
     if (hit_box(ray.origin, inv, root.bmin, root.bmax, ray.tmin, hit.t) == 1.0 / 0.0) return hit;
     uint index = 0u;
     while (true) {
-        BvhNode node = nodes.n[index];
+        BvhNode node = BVH_NODE(index);
         if (node.prim_count > 0u) {
             for (uint i = 0u; i < node.prim_count; ++i) {
-                if (hit_triangle(tris.t[node.first_index + i], ray, hit) && any_hit) return hit;
+                if (hit_triangle(BVH_TRIANGLE(node.first_index + i), ray, hit) && any_hit) return hit;
             }
             if (top == 0u) break;
             index = stack[--top];
@@ -70,8 +81,8 @@ Hit trace_ray(SceneRefs scene, Ray ray, bool any_hit) {
         }
         uint c0 = node.first_index;
         uint c1 = c0 + 1u;
-        BvhNode n0 = nodes.n[c0];
-        BvhNode n1 = nodes.n[c1];
+        BvhNode n0 = BVH_NODE(c0);
+        BvhNode n1 = BVH_NODE(c1);
         float t0 = hit_box(ray.origin, inv, n0.bmin, n0.bmax, ray.tmin, hit.t);
         float t1 = hit_box(ray.origin, inv, n1.bmin, n1.bmax, ray.tmin, hit.t);
         bool h0 = t0 != 1.0 / 0.0;

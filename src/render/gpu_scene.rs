@@ -166,6 +166,17 @@ impl GpuScene {
         })
     }
 
+    /// The BVH's node and triangle arrays, for passes that bind them (`BVH_BINDING`).
+    pub fn bvh_buffers(&self) -> [&Buffer; 2] {
+        [&self._buffers[0], &self._buffers[1]]
+    }
+
+    /// Whether both BVH arrays fit a storage-buffer binding of at most `max_range` bytes (else
+    /// the passes read them through their addresses).
+    pub fn bvh_bindable(&self, max_range: u32) -> bool {
+        self.bvh.node_bytes().max(self.bvh.triangle_bytes()) as u64 <= max_range as u64
+    }
+
     /// The device addresses a shader needs to run light sampler `kind`.
     pub fn sampler_refs(&self, kind: SamplerKind) -> GpuSamplerRefs {
         let [alias, nodes, trails] = self.sampler_arrays;

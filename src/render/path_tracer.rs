@@ -220,9 +220,15 @@ pub struct PathTracer {
     accumulate: Pipeline,
     guide_build: Pipeline,
     guide_prior: Pipeline,
+    /// The traversing passes built to read the BVH through its addresses, for BVHs too large to bind.
+    extend_via_address: Pipeline,
+    shadow_via_address: Pipeline,
+    /// Stands in for the BVH bindings where they are not read.
+    placeholder: Buffer,
 }
 
-/// What every path-tracer pass binds, in the binding order of `glsl/render/pt_common.glsl`.
+/// What every path-tracer pass binds, in the binding order of `glsl/render/pt_common.glsl`, but
+/// for the BVH's two arrays (the scene's, bindings 6 and 7).
 struct PtBuffers {
     globals: Buffer,
     paths: Buffer,
@@ -233,7 +239,7 @@ struct PtBuffers {
 }
 
 impl PtBuffers {
-    const COUNT: u32 = 6;
+    const COUNT: u32 = 8;
 
     /// For `paths` paths of up to `shadow_rays` shadow rays per vertex.
     fn new(ctx: &Context, globals: &GpuPtGlobals, paths: u64, shadow_rays: u64) -> Result<Self> {
@@ -247,8 +253,8 @@ impl PtBuffers {
         })
     }
 
-    fn table(&self) -> [&Buffer; Self::COUNT as usize] {
-        [&self.globals, &self.paths, &self.hits, &self.shadows, &self.sum, &self.sum2]
+    fn table<'a>(&'a self, bvh: [&'a Buffer; 2]) -> [&'a Buffer; Self::COUNT as usize] {
+        [&self.globals, &self.paths, &self.hits, &self.shadows, &self.sum, &self.sum2, bvh[0], bvh[1]]
     }
 }
 
@@ -260,8 +266,8 @@ struct Bound<'a> {
 }
 
 impl<'a> Bound<'a> {
-    fn new(name: &'static str, pipeline: &'a Pipeline, buffers: &PtBuffers) -> Result<Self> {
-        Ok(Self { name, pipeline, set: pipeline.bind(&buffers.table())? })
+    fn new(name: &'static str, pipeline: &'a Pipeline, table: &[&Buffer]) -> Result<Self> {
+        Ok(Self { name, pipeline, set: pipeline.bind(table)? })
     }
 }
 
@@ -362,13 +368,18 @@ impl PathTracer {
     pub fn new(ctx: &Context, shaders: &ShaderLibrary) -> Result<Self> {
         let push = std::mem::size_of::<PtPush>() as u32;
         let make = |name: &str| Pipeline::new(ctx, name, shaders.get(name)?, PtBuffers::COUNT, push);
+        // Learning adds floats: one atomic each where the device can.
+        let atomic = if ctx.info().float_atomic_add { "atomic_float_" } else { "" };
+        let shadow_via_address = format!("pt_shadow.{atomic}address");
         Ok(Self {
             ctx: ctx.clone(),
             camera: make("pt_camera")?,
             extend: make("pt_extend")?,
             shade: make("pt_shade")?,
-            // Learning adds floats: one atomic each where the device can.
-            shadow: make(if ctx.info().float_atomic_add { "pt_shadow.atomic_float" } else { "pt_shadow" })?,
+            shadow: make(if atomic.is_empty() { "pt_shadow" } else { "pt_shadow.atomic_float" })?,
+            extend_via_address: make("pt_extend.address")?,
+            shadow_via_address: make(&shadow_via_address)?,
+            placeholder: Buffer::zeroed(ctx, "unbound BVH", 16)?,
             accumulate: make("pt_accumulate")?,
             guide_build: make("guide_build")?,
             guide_prior: make("guide_prior")?,
@@ -382,8 +393,9 @@ impl PathTracer {
         let globals = GpuPtGlobals { guide: guide.refs, ..bytemuck::Zeroable::zeroed() };
         // The guide passes read only the globals: one path's worth of the rest.
         let buffers = PtBuffers::new(ctx, &globals, 1, 1)?;
-        let prior = self.guide_prior.bind(&buffers.table())?;
-        let build = self.guide_build.bind(&buffers.table())?;
+        let table = buffers.table([&self.placeholder, &self.placeholder]);
+        let prior = self.guide_prior.bind(&table)?;
+        let build = self.guide_build.bind(&table)?;
         let push = PtPush { depth: 0, sample_index: 0, shadow_rays: 0, stratified_rays: 0 };
         ctx.submit(|rec| {
             if guide.refs.flags & GUIDE_LEARN_B != 0 {
@@ -436,13 +448,20 @@ impl PathTracer {
             guide: guide.as_ref().map_or_else(GpuGuideRefs::default, |b| b.refs),
         };
         let buffers = PtBuffers::new(ctx, &globals, paths as u64, settings.max_shadow_rays() as u64)?;
-        let camera_pass = Bound::new("camera", &self.camera, &buffers)?;
-        let extend = Bound::new("extend", &self.extend, &buffers)?;
-        let shade = Bound::new("shade", &self.shade, &buffers)?;
-        let shadow = Bound::new("shadow", &self.shadow, &buffers)?;
-        let accumulate = Bound::new("accumulate", &self.accumulate, &buffers)?;
-        let guide_prior = Bound::new("guide prior", &self.guide_prior, &buffers)?;
-        let guide_build = Bound::new("guide build", &self.guide_build, &buffers)?;
+        let bindable = scene.bvh_bindable(ctx.info().max_storage_buffer_range);
+        let (extend_pipeline, shadow_pipeline, bvh) = if bindable {
+            (&self.extend, &self.shadow, scene.bvh_buffers())
+        } else {
+            (&self.extend_via_address, &self.shadow_via_address, [&self.placeholder, &self.placeholder])
+        };
+        let table = buffers.table(bvh);
+        let camera_pass = Bound::new("camera", &self.camera, &table)?;
+        let extend = Bound::new("extend", extend_pipeline, &table)?;
+        let shade = Bound::new("shade", &self.shade, &table)?;
+        let shadow = Bound::new("shadow", shadow_pipeline, &table)?;
+        let accumulate = Bound::new("accumulate", &self.accumulate, &table)?;
+        let guide_prior = Bound::new("guide prior", &self.guide_prior, &table)?;
+        let guide_build = Bound::new("guide build", &self.guide_build, &table)?;
         let groups = groups_for(paths, LOCAL);
         let build_groups = groups_for(g.table_size, LOCAL);
         let profiler_capacity = SAMPLES_PER_SUBMIT as usize * passes_per_sample(settings);

@@ -17,14 +17,23 @@ fn hits_bytes(count: usize) -> u64 {
 
 pub struct GpuTracer {
     ctx: Context,
-    pipeline: Pipeline,
+    /// The BVH bound at bindings 2 and 3; and read through its addresses, for BVHs too large to bind.
+    bound: Pipeline,
+    via_address: Pipeline,
+    /// Stands in for the BVH bindings of `via_address`.
+    placeholder: Buffer,
 }
 
 impl GpuTracer {
     pub fn new(ctx: &Context, shaders: &ShaderLibrary) -> Result<Self> {
         let push = std::mem::size_of::<TracePush>() as u32;
-        let pipeline = Pipeline::new(ctx, "trace", shaders.get("trace")?, 2, push)?;
-        Ok(Self { ctx: ctx.clone(), pipeline })
+        let make = |name: &str| Pipeline::new(ctx, name, shaders.get(name)?, 4, push);
+        Ok(Self {
+            ctx: ctx.clone(),
+            bound: make("trace")?,
+            via_address: make("trace.address")?,
+            placeholder: Buffer::zeroed(ctx, "unbound BVH", 16)?,
+        })
     }
 
     /// A tracer on the device `gpu` names.
@@ -83,11 +92,16 @@ impl GpuTracer {
         any_hit: bool,
         profiler: Option<&mut Profiler>,
     ) -> Result<()> {
-        let set = self.pipeline.bind(&[rays, hits])?;
+        let (pipeline, [nodes, triangles]) = if scene.bvh_bindable(self.ctx.info().max_storage_buffer_range) {
+            (&self.bound, scene.bvh_buffers())
+        } else {
+            (&self.via_address, [&self.placeholder, &self.placeholder])
+        };
+        let set = pipeline.bind(&[rays, hits, nodes, triangles])?;
         let push = TracePush { scene: scene.refs, ray_count: count, any_hit: any_hit as u32, _pad: [0; 2] };
         let record = |rec: &mut crate::vk::Recorder| {
             rec.begin_pass(if any_hit { "trace any-hit" } else { "trace closest" });
-            rec.dispatch(&self.pipeline, &set, &push, groups_for(count, LOCAL));
+            rec.dispatch(pipeline, &set, &push, groups_for(count, LOCAL));
             rec.end_pass();
         };
         match profiler {
