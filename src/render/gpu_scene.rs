@@ -108,8 +108,24 @@ pub struct GpuScene {
     pub light_count: u32,
     pub refs: GpuSceneRefs,
     sampler_arrays: [[u32; 2]; 3],
-    /// Kept alive for the addresses in `refs`.
-    _buffers: Vec<Buffer>,
+    /// Kept alive for the addresses in `refs`; the BVH's are also bound.
+    buffers: SceneBuffers,
+}
+
+/// The scene's arrays on the device, one buffer each.
+struct SceneBuffers {
+    nodes: Buffer,
+    triangles: Buffer,
+    vertices: Buffer,
+    indices: Buffer,
+    materials: Buffer,
+    lights: Buffer,
+    power_alias: Buffer,
+    hierarchy_nodes: Buffer,
+    hierarchy_trails: Buffer,
+    textures: Buffer,
+    texels: Buffer,
+    tri_lights: Buffer,
 }
 
 impl Deref for GpuScene {
@@ -131,44 +147,44 @@ impl GpuScene {
     pub fn upload_arrays(ctx: &Context, arrays: SceneArrays) -> Result<Self> {
         let a = &arrays;
         let ls = &a.light_set;
-        let buffers = vec![
-            Buffer::from_slice(ctx, "bvh nodes", &a.bvh.nodes)?,
-            Buffer::from_slice(ctx, "bvh triangles", &a.bvh.triangles)?,
-            Buffer::from_slice(ctx, "vertices", &a.vertices)?,
-            Buffer::from_slice(ctx, "triangle indices", &a.indices)?,
-            Buffer::from_slice(ctx, "materials", &a.materials)?,
-            Buffer::from_slice(ctx, "lights", &ls.lights)?,
-            Buffer::from_slice(ctx, "power alias table", &ls.power.table)?,
-            Buffer::from_slice(ctx, "light hierarchy nodes", &ls.hierarchy.nodes)?,
-            Buffer::from_slice(ctx, "light hierarchy trails", &ls.hierarchy.trails)?,
-            Buffer::from_slice(ctx, "textures", &a.textures)?,
-            Buffer::from_slice(ctx, "texels", &a.texels)?,
-            Buffer::from_slice(ctx, "triangle lights", &a.tri_lights)?,
-        ];
-        let at = |i: usize| split_address(buffers[i].address());
+        let b = SceneBuffers {
+            nodes: Buffer::from_slice(ctx, "bvh nodes", &a.bvh.nodes)?,
+            triangles: Buffer::from_slice(ctx, "bvh triangles", &a.bvh.triangles)?,
+            vertices: Buffer::from_slice(ctx, "vertices", &a.vertices)?,
+            indices: Buffer::from_slice(ctx, "triangle indices", &a.indices)?,
+            materials: Buffer::from_slice(ctx, "materials", &a.materials)?,
+            lights: Buffer::from_slice(ctx, "lights", &ls.lights)?,
+            power_alias: Buffer::from_slice(ctx, "power alias table", &ls.power.table)?,
+            hierarchy_nodes: Buffer::from_slice(ctx, "light hierarchy nodes", &ls.hierarchy.nodes)?,
+            hierarchy_trails: Buffer::from_slice(ctx, "light hierarchy trails", &ls.hierarchy.trails)?,
+            textures: Buffer::from_slice(ctx, "textures", &a.textures)?,
+            texels: Buffer::from_slice(ctx, "texels", &a.texels)?,
+            tri_lights: Buffer::from_slice(ctx, "triangle lights", &a.tri_lights)?,
+        };
+        let at = |buffer: &Buffer| split_address(buffer.address());
         let refs = GpuSceneRefs {
-            nodes: at(0),
-            triangles: at(1),
-            vertices: at(2),
-            indices: at(3),
-            materials: at(4),
-            lights: at(5),
-            textures: at(9),
-            texels: at(10),
-            tri_lights: at(11),
+            nodes: at(&b.nodes),
+            triangles: at(&b.triangles),
+            vertices: at(&b.vertices),
+            indices: at(&b.indices),
+            materials: at(&b.materials),
+            lights: at(&b.lights),
+            textures: at(&b.textures),
+            texels: at(&b.texels),
+            tri_lights: at(&b.tri_lights),
         };
         Ok(Self {
             light_count: arrays.light_count(),
-            sampler_arrays: [at(6), at(7), at(8)],
+            sampler_arrays: [at(&b.power_alias), at(&b.hierarchy_nodes), at(&b.hierarchy_trails)],
             arrays,
             refs,
-            _buffers: buffers,
+            buffers: b,
         })
     }
 
     /// The BVH's node and triangle arrays, for passes that bind them (`BVH_BINDING`).
     pub fn bvh_buffers(&self) -> [&Buffer; 2] {
-        [&self._buffers[0], &self._buffers[1]]
+        [&self.buffers.nodes, &self.buffers.triangles]
     }
 
     /// Whether both BVH arrays fit a storage-buffer binding of at most `max_range` bytes (else
