@@ -155,6 +155,28 @@ layout(buffer_reference, std430, buffer_reference_align = 16) readonly buffer Al
 layout(buffer_reference, std430, buffer_reference_align = 16) readonly buffer LightNodeArray { LightNode n[]; };
 layout(buffer_reference, std430, buffer_reference_align = 8) readonly buffer TrailArray { uvec2 t[]; };
 
+// The scene's surface and light arrays, read through bindings where a pass defines SCENE_BINDING
+// (loads through a binding are several times faster on lavapipe: `shadowguide bench-loads`) and
+// through the addresses in SceneRefs otherwise.
+#ifdef SCENE_BINDING
+layout(std430, binding = SCENE_BINDING) readonly buffer SceneVertices { Vertex scene_vertices[]; };
+layout(std430, binding = SCENE_BINDING + 1) readonly buffer SceneIndices { TriIndices scene_indices[]; };
+layout(std430, binding = SCENE_BINDING + 2) readonly buffer SceneMaterials { Material scene_materials[]; };
+layout(std430, binding = SCENE_BINDING + 3) readonly buffer SceneLights { Light scene_lights[]; };
+layout(std430, binding = SCENE_BINDING + 4) readonly buffer SceneTriLights { uint scene_tri_lights[]; };
+#define SCENE_VERTEX(SCENE_, INDEX_) scene_vertices[INDEX_]
+#define SCENE_INDICES(SCENE_, INDEX_) scene_indices[INDEX_]
+#define SCENE_MATERIAL(SCENE_, INDEX_) scene_materials[INDEX_]
+#define SCENE_LIGHT(SCENE_, INDEX_) scene_lights[INDEX_]
+#define SCENE_TRI_LIGHT(SCENE_, INDEX_) scene_tri_lights[INDEX_]
+#else
+#define SCENE_VERTEX(SCENE_, INDEX_) VertexArray((SCENE_).vertices).v[INDEX_]
+#define SCENE_INDICES(SCENE_, INDEX_) IndexArray((SCENE_).indices).i[INDEX_]
+#define SCENE_MATERIAL(SCENE_, INDEX_) MaterialArray((SCENE_).materials).m[INDEX_]
+#define SCENE_LIGHT(SCENE_, INDEX_) LightArray((SCENE_).lights).l[INDEX_]
+#define SCENE_TRI_LIGHT(SCENE_, INDEX_) UintArray((SCENE_).tri_lights).u[INDEX_]
+#endif
+
 // ---- Path tracer (the pt_*.comp passes) ----
 
 const uint PATH_ALIVE = 1u;

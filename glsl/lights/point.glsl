@@ -40,14 +40,13 @@ bool sample_light_point(SceneRefs scene, Light light, vec3 p, vec2 u, out LightP
         if (cos_l <= 0.0) return false;
         lp.pdf = dist2 / (cos_l * light.a.w);
         uint tri = floatBitsToUint(light.b.w);
-        TriIndices t = IndexArray(scene.indices).i[tri];
-        Material m = MaterialArray(scene.materials).m[t.material];
+        TriIndices t = SCENE_INDICES(scene, tri);
+        Material m = SCENE_MATERIAL(scene, t.material);
         vec2 uv = vec2(0.0);
         if (m.emissive_texture != MISS) {
-            VertexArray v = VertexArray(scene.vertices);
-            Vertex v0 = v.v[t.idx.x];
-            Vertex v1 = v.v[t.idx.y];
-            Vertex v2 = v.v[t.idx.z];
+            Vertex v0 = SCENE_VERTEX(scene, t.idx.x);
+            Vertex v1 = SCENE_VERTEX(scene, t.idx.y);
+            Vertex v2 = SCENE_VERTEX(scene, t.idx.z);
             uv = (1.0 - b.x - b.y) * vec2(v0.u, v0.v) + b.x * vec2(v1.u, v1.v) + b.y * vec2(v2.u, v2.v);
         }
         lp.li = emitted(scene, m, uv);

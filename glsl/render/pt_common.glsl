@@ -2,6 +2,14 @@
 #ifndef PT_COMMON_GLSL
 #define PT_COMMON_GLSL
 
+// The BVH's nodes and triangles at bindings 6 and 7 (see bvh/traverse.glsl) and the scene's surface
+// and light arrays at 8–12 (see layout.glsl), unless the pass is built to read them through their
+// addresses: the scenes with an array larger than the binding range.
+#ifndef SCENE_VIA_ADDRESS
+#define BVH_BINDING 6
+#define SCENE_BINDING 8
+#endif
+
 #include "common.glsl"
 #include "layout.glsl"
 
@@ -11,11 +19,6 @@ layout(std430, binding = 2) buffer Hits { Hit hits[]; };
 layout(std430, binding = 3) buffer Shadows { ShadowRay shadows[]; };
 layout(std430, binding = 4) buffer Accum { vec4 accum[]; };    // Σ L per pixel, w: samples
 layout(std430, binding = 5) buffer Accum2 { vec4 accum2[]; };  // Σ L² per pixel, w: shadow rays
-// The BVH's nodes and triangles at bindings 6 and 7 (see bvh/traverse.glsl), unless the pass is
-// built to read them through their addresses: the scenes whose arrays exceed the binding range.
-#ifndef BVH_VIA_ADDRESS
-#define BVH_BINDING 6
-#endif
 
 layout(push_constant) uniform Push {
     uint depth;

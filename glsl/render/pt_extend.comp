@@ -1,6 +1,6 @@
 // Path tracer, pass 2: the closest hit of every live path's ray.
 // Arrays too large to bind (more than maxStorageBufferRange) are read through their addresses:
-// variant address: BVH_VIA_ADDRESS
+// variant address: SCENE_VIA_ADDRESS
 #version 460
 #extension GL_GOOGLE_include_directive : require
 

@@ -1,6 +1,8 @@
 // Path tracer, pass 3: at every live path's hit — emission (MIS-weighted after a BSDF bounce),
 // next-event estimation with K light samples (written as shadow rays), BSDF sampling for the
 // continuation, Russian roulette. Rust twin: src/render/cpu.rs.
+// Arrays too large to bind (more than maxStorageBufferRange) are read through their addresses:
+// variant address: SCENE_VIA_ADDRESS
 #version 460
 #extension GL_GOOGLE_include_directive : require
 
@@ -37,16 +39,16 @@ void main() {
     }
     PathRng rng = PathRng(path.pixel, pc.sample_index, g.seed, path.rng, (g.flags & PT_INDEPENDENT_SAMPLES) != 0u);
     Surface s = surface_at(g.scene, hit);
-    Material m = MaterialArray(g.scene.materials).m[s.material];
+    Material m = SCENE_MATERIAL(g.scene, s.material);
     vec3 wo = -path.ray.dir;
 
     // Emission: in full from the camera, MIS-weighted against NEE after a BSDF bounce.
     if (m.emission != vec3(0.0) && emits_toward(m, s.geometric_normal, wo)) {
         vec3 le = emitted(g.scene, m, s.uv);
         float weight = 1.0;
-        uint light = UintArray(g.scene.tri_lights).u[hit.tri];
+        uint light = SCENE_TRI_LIGHT(g.scene, hit.tri);
         if (pc.depth > 0u && light != MISS) {
-            Light l = LightArray(g.scene.lights).l[light];
+            Light l = SCENE_LIGHT(g.scene, light);
             float cos_l = abs(dot(s.geometric_normal, wo));
             // The pmf NEE had at the previous vertex: same cell, same fallback; the distance from
             // the point NEE measures from (the ray started at an offset of it).
@@ -101,7 +103,7 @@ void main() {
         float q;
         LightChoice choice = guided_sample(g.guide, g.light_sampler, sample_cell, s.position, ng, u_light, fb, q);
         if (choice.light == MISS || choice.pmf <= 0.0) continue;
-        Light light = LightArray(g.scene.lights).l[choice.light];
+        Light light = SCENE_LIGHT(g.scene, choice.light);
         LightPoint lp;
         if (!sample_light_point(g.scene, light, s.position, u_point, lp)) continue;
         if (dot(ng, lp.wi) <= 0.0) continue;

@@ -3,8 +3,8 @@
 // Float atomics where the device has them (see atomic_add_float in guide.glsl):
 // variant atomic_float: ATOMIC_FLOAT
 // Arrays too large to bind (more than maxStorageBufferRange) are read through their addresses:
-// variant address: BVH_VIA_ADDRESS
-// variant atomic_float_address: ATOMIC_FLOAT BVH_VIA_ADDRESS
+// variant address: SCENE_VIA_ADDRESS
+// variant atomic_float_address: ATOMIC_FLOAT SCENE_VIA_ADDRESS
 #version 460
 #extension GL_GOOGLE_include_directive : require
 

@@ -13,11 +13,10 @@ struct Surface {
 };
 
 Surface surface_at(SceneRefs scene, Hit hit) {
-    VertexArray verts = VertexArray(scene.vertices);
-    TriIndices tri = IndexArray(scene.indices).i[hit.tri];
-    Vertex a = verts.v[tri.idx.x];
-    Vertex b = verts.v[tri.idx.y];
-    Vertex c = verts.v[tri.idx.z];
+    TriIndices tri = SCENE_INDICES(scene, hit.tri);
+    Vertex a = SCENE_VERTEX(scene, tri.idx.x);
+    Vertex b = SCENE_VERTEX(scene, tri.idx.y);
+    Vertex c = SCENE_VERTEX(scene, tri.idx.z);
     float w = 1.0 - hit.u - hit.v;
     Surface s;
     s.position = w * a.position + hit.u * b.position + hit.v * c.position;

@@ -193,6 +193,18 @@ impl GpuScene {
         self.bvh.node_bytes().max(self.bvh.triangle_bytes()) as u64 <= max_range as u64
     }
 
+    /// The surface and light arrays the path tracer binds (`SCENE_BINDING` in layout.glsl), in
+    /// binding order: vertices, triangle indices, materials, lights, triangle lights.
+    pub fn surface_buffers(&self) -> [&Buffer; 5] {
+        let b = &self.buffers;
+        [&b.vertices, &b.indices, &b.materials, &b.lights, &b.tri_lights]
+    }
+
+    /// Whether the BVH and every array of `surface_buffers` fit a binding of `max_range` bytes.
+    pub fn arrays_bindable(&self, max_range: u32) -> bool {
+        self.bvh_bindable(max_range) && self.surface_buffers().iter().all(|b| b.bytes() <= max_range as u64)
+    }
+
     /// The device addresses a shader needs to run light sampler `kind`.
     pub fn sampler_refs(&self, kind: SamplerKind) -> GpuSamplerRefs {
         let [alias, nodes, trails] = self.sampler_arrays;

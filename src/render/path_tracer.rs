@@ -220,15 +220,17 @@ pub struct PathTracer {
     accumulate: Pipeline,
     guide_build: Pipeline,
     guide_prior: Pipeline,
-    /// The traversing passes built to read the BVH through its addresses, for BVHs too large to bind.
+    /// The passes built to read the scene's arrays through their addresses, for arrays too large
+    /// to bind.
     extend_via_address: Pipeline,
+    shade_via_address: Pipeline,
     shadow_via_address: Pipeline,
     /// Stands in for the BVH bindings where they are not read.
     placeholder: Buffer,
 }
 
 /// What every path-tracer pass binds, in the binding order of `glsl/render/pt_common.glsl`, but
-/// for the BVH's two arrays (the scene's, bindings 6 and 7).
+/// for the scene's arrays (bindings 6–12: the BVH's two, then `GpuScene::surface_buffers`).
 struct PtBuffers {
     globals: Buffer,
     paths: Buffer,
@@ -239,7 +241,7 @@ struct PtBuffers {
 }
 
 impl PtBuffers {
-    const COUNT: u32 = 8;
+    const COUNT: u32 = 13;
 
     /// For `paths` paths of up to `shadow_rays` shadow rays per vertex.
     fn new(ctx: &Context, globals: &GpuPtGlobals, paths: u64, shadow_rays: u64) -> Result<Self> {
@@ -253,8 +255,9 @@ impl PtBuffers {
         })
     }
 
-    fn table<'a>(&'a self, bvh: [&'a Buffer; 2]) -> [&'a Buffer; Self::COUNT as usize] {
-        [&self.globals, &self.paths, &self.hits, &self.shadows, &self.sum, &self.sum2, bvh[0], bvh[1]]
+    fn table<'a>(&'a self, bvh: [&'a Buffer; 2], surface: [&'a Buffer; 5]) -> [&'a Buffer; Self::COUNT as usize] {
+        let [v, i, m, l, t] = surface;
+        [&self.globals, &self.paths, &self.hits, &self.shadows, &self.sum, &self.sum2, bvh[0], bvh[1], v, i, m, l, t]
     }
 }
 
@@ -378,6 +381,7 @@ impl PathTracer {
             shade: make("pt_shade")?,
             shadow: make(if atomic.is_empty() { "pt_shadow" } else { "pt_shadow.atomic_float" })?,
             extend_via_address: make("pt_extend.address")?,
+            shade_via_address: make("pt_shade.address")?,
             shadow_via_address: make(&shadow_via_address)?,
             placeholder: Buffer::zeroed(ctx, "unbound BVH", 16)?,
             accumulate: make("pt_accumulate")?,
@@ -393,7 +397,7 @@ impl PathTracer {
         let globals = GpuPtGlobals { guide: guide.refs, ..bytemuck::Zeroable::zeroed() };
         // The guide passes read only the globals: one path's worth of the rest.
         let buffers = PtBuffers::new(ctx, &globals, 1, 1)?;
-        let table = buffers.table([&self.placeholder, &self.placeholder]);
+        let table = buffers.table([&self.placeholder; 2], [&self.placeholder; 5]);
         let prior = self.guide_prior.bind(&table)?;
         let build = self.guide_build.bind(&table)?;
         let push = PtPush { depth: 0, sample_index: 0, shadow_rays: 0, stratified_rays: 0 };
@@ -448,17 +452,17 @@ impl PathTracer {
             guide: guide.as_ref().map_or_else(GpuGuideRefs::default, |b| b.refs),
         };
         let buffers = PtBuffers::new(ctx, &globals, paths as u64, settings.max_shadow_rays() as u64)?;
-        let bindable = scene.bvh_bindable(ctx.info().max_storage_buffer_range);
-        let (extend_pipeline, shadow_pipeline, bvh) = if bindable {
-            (&self.extend, &self.shadow, scene.bvh_buffers())
+        let table = if scene.arrays_bindable(ctx.info().max_storage_buffer_range) {
+            buffers.table(scene.bvh_buffers(), scene.surface_buffers())
         } else {
-            (&self.extend_via_address, &self.shadow_via_address, [&self.placeholder, &self.placeholder])
+            buffers.table([&self.placeholder; 2], [&self.placeholder; 5])
         };
-        let table = buffers.table(bvh);
+        let bound = scene.arrays_bindable(ctx.info().max_storage_buffer_range);
+        let pick = |bound_pipeline, via_address| if bound { bound_pipeline } else { via_address };
         let camera_pass = Bound::new("camera", &self.camera, &table)?;
-        let extend = Bound::new("extend", extend_pipeline, &table)?;
-        let shade = Bound::new("shade", &self.shade, &table)?;
-        let shadow = Bound::new("shadow", shadow_pipeline, &table)?;
+        let extend = Bound::new("extend", pick(&self.extend, &self.extend_via_address), &table)?;
+        let shade = Bound::new("shade", pick(&self.shade, &self.shade_via_address), &table)?;
+        let shadow = Bound::new("shadow", pick(&self.shadow, &self.shadow_via_address), &table)?;
         let accumulate = Bound::new("accumulate", &self.accumulate, &table)?;
         let guide_prior = Bound::new("guide prior", &self.guide_prior, &table)?;
         let guide_build = Bound::new("guide build", &self.guide_build, &table)?;

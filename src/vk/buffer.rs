@@ -189,6 +189,11 @@ impl Buffer {
         Ok(())
     }
 
+    /// Its size: what a descriptor binding of the whole buffer covers.
+    pub fn bytes(&self) -> u64 {
+        self.size
+    }
+
     /// The buffer's device address, for `GL_EXT_buffer_reference` (no 128 MiB binding limit).
     pub fn address(&self) -> u64 {
         self.address
