@@ -177,6 +177,21 @@ layout(std430, binding = SCENE_BINDING + 4) readonly buffer SceneTriLights { uin
 #define SCENE_TRI_LIGHT(SCENE_, INDEX_) UintArray((SCENE_).tri_lights).u[INDEX_]
 #endif
 
+// The light sampler's tables, likewise: bound where a pass defines SAMPLER_BINDING (then every
+// SamplerRefs it reads must be the one whose tables are bound), else through SamplerRefs.
+#ifdef SAMPLER_BINDING
+layout(std430, binding = SAMPLER_BINDING) readonly buffer SamplerAlias { AliasEntry sampler_alias[]; };
+layout(std430, binding = SAMPLER_BINDING + 1) readonly buffer SamplerNodes { LightNode sampler_nodes[]; };
+layout(std430, binding = SAMPLER_BINDING + 2) readonly buffer SamplerTrails { uvec2 sampler_trails[]; };
+#define SAMPLER_ALIAS(SAMPLER_, INDEX_) sampler_alias[INDEX_]
+#define SAMPLER_NODE(SAMPLER_, INDEX_) sampler_nodes[INDEX_]
+#define SAMPLER_TRAIL(SAMPLER_, INDEX_) sampler_trails[INDEX_]
+#else
+#define SAMPLER_ALIAS(SAMPLER_, INDEX_) AliasArray((SAMPLER_).alias).e[INDEX_]
+#define SAMPLER_NODE(SAMPLER_, INDEX_) LightNodeArray((SAMPLER_).nodes).n[INDEX_]
+#define SAMPLER_TRAIL(SAMPLER_, INDEX_) TrailArray((SAMPLER_).trails).t[INDEX_]
+#endif
+
 // ---- Path tracer (the pt_*.comp passes) ----
 
 const uint PATH_ALIVE = 1u;

@@ -57,23 +57,22 @@ struct LightChoice {
 
 // Probability of descending into the first child; an even split where the parent was important
 // but neither child is (see src/lights/hierarchy.rs).
-float first_child_probability(LightNodeArray nodes, uint c0, uint c1, vec3 p, vec3 n) {
-    float i0 = light_node_importance(nodes.n[c0], p, n);
-    float i1 = light_node_importance(nodes.n[c1], p, n);
+float first_child_probability(SamplerRefs s, uint c0, uint c1, vec3 p, vec3 n) {
+    float i0 = light_node_importance(SAMPLER_NODE(s, c0), p, n);
+    float i1 = light_node_importance(SAMPLER_NODE(s, c1), p, n);
     return i0 + i1 > 0.0 ? i0 / (i0 + i1) : 0.5;
 }
 
 LightChoice hierarchy_sample(SamplerRefs s, vec3 p, vec3 n, float u) {
-    LightNodeArray nodes = LightNodeArray(s.nodes);
-    if (light_node_importance(nodes.n[0], p, n) == 0.0) return LightChoice(MISS, 0.0);
+    if (light_node_importance(SAMPLER_NODE(s, 0u), p, n) == 0.0) return LightChoice(MISS, 0.0);
     uint index = 0u;
     float pmf = 1.0;
     for (uint depth = 0u; depth <= LIGHT_TREE_MAX_DEPTH; ++depth) {
-        LightNode node = nodes.n[index];
+        LightNode node = SAMPLER_NODE(s, index);
         if ((node.flags & LIGHT_NODE_LEAF) != 0u) return LightChoice(node.child_or_light, pmf);
         uint c0 = index + 1u;
         uint c1 = node.child_or_light;
-        float p0 = first_child_probability(nodes, c0, c1, p, n);
+        float p0 = first_child_probability(s, c0, c1, p, n);
         if (u < p0) {
             index = c0;
             u = min(u / p0, ONE_MINUS_EPSILON);
@@ -88,17 +87,16 @@ LightChoice hierarchy_sample(SamplerRefs s, vec3 p, vec3 n, float u) {
 }
 
 float hierarchy_pmf(SamplerRefs s, vec3 p, vec3 n, uint light) {
-    uvec2 trail = TrailArray(s.trails).t[light];
-    LightNodeArray nodes = LightNodeArray(s.nodes);
-    if (trail == NO_TRAIL || light_node_importance(nodes.n[0], p, n) == 0.0) return 0.0;
+    uvec2 trail = SAMPLER_TRAIL(s, light);
+    if (trail == NO_TRAIL || light_node_importance(SAMPLER_NODE(s, 0u), p, n) == 0.0) return 0.0;
     uint index = 0u;
     float pmf = 1.0;
     for (uint depth = 0u; depth <= LIGHT_TREE_MAX_DEPTH; ++depth) {
-        LightNode node = nodes.n[index];
+        LightNode node = SAMPLER_NODE(s, index);
         if ((node.flags & LIGHT_NODE_LEAF) != 0u) return pmf;
         uint c0 = index + 1u;
         uint c1 = node.child_or_light;
-        float p0 = first_child_probability(nodes, c0, c1, p, n);
+        float p0 = first_child_probability(s, c0, c1, p, n);
         bool second = ((depth < 32u ? (trail.x >> depth) : (trail.y >> (depth - 32u))) & 1u) == 1u;
         pmf *= second ? 1.0 - p0 : p0;
         index = second ? c1 : c0;
@@ -113,10 +111,9 @@ LightChoice light_sample(SamplerRefs s, vec3 p, vec3 n, float u) {
     float scaled = u * float(count);
     uint i = min(uint(scaled), count - 1u);
     if (s.kind == SAMPLER_POWER) {
-        AliasArray table = AliasArray(s.alias);
-        AliasEntry e = table.e[i];
+        AliasEntry e = SAMPLER_ALIAS(s, i);
         uint light = (scaled - float(i)) < e.prob ? i : e.alias;
-        return LightChoice(light, table.e[light].pmf);
+        return LightChoice(light, SAMPLER_ALIAS(s, light).pmf);
     }
     return LightChoice(i, 1.0 / float(count));
 }
@@ -124,7 +121,7 @@ LightChoice light_sample(SamplerRefs s, vec3 p, vec3 n, float u) {
 float light_pmf(SamplerRefs s, vec3 p, vec3 n, uint light) {
     if (light >= s.light_count) return 0.0;
     if (s.kind == SAMPLER_HIERARCHY) return hierarchy_pmf(s, p, n, light);
-    if (s.kind == SAMPLER_POWER) return AliasArray(s.alias).e[light].pmf;
+    if (s.kind == SAMPLER_POWER) return SAMPLER_ALIAS(s, light).pmf;
     return 1.0 / float(s.light_count);
 }
 

@@ -2,12 +2,13 @@
 #ifndef PT_COMMON_GLSL
 #define PT_COMMON_GLSL
 
-// The BVH's nodes and triangles at bindings 6 and 7 (see bvh/traverse.glsl) and the scene's surface
-// and light arrays at 8–12 (see layout.glsl), unless the pass is built to read them through their
-// addresses: the scenes with an array larger than the binding range.
+// The BVH's nodes and triangles at bindings 6 and 7 (see bvh/traverse.glsl), the scene's surface
+// and light arrays at 8–12 and the light sampler's tables at 13–15 (see layout.glsl), unless the
+// pass is built to read them through their addresses: scenes with an array beyond the binding range.
 #ifndef SCENE_VIA_ADDRESS
 #define BVH_BINDING 6
 #define SCENE_BINDING 8
+#define SAMPLER_BINDING 13
 #endif
 
 #include "common.glsl"

@@ -200,9 +200,20 @@ impl GpuScene {
         [&b.vertices, &b.indices, &b.materials, &b.lights, &b.tri_lights]
     }
 
-    /// Whether the BVH and every array of `surface_buffers` fit a binding of `max_range` bytes.
+    /// The light samplers' tables the path tracer binds (`SAMPLER_BINDING`): the power alias
+    /// table, the hierarchy's nodes and its trails.
+    pub fn sampler_buffers(&self) -> [&Buffer; 3] {
+        let b = &self.buffers;
+        [&b.power_alias, &b.hierarchy_nodes, &b.hierarchy_trails]
+    }
+
+    /// Whether the BVH and every array of `surface_buffers` and `sampler_buffers` fit a binding of
+    /// `max_range` bytes.
     pub fn arrays_bindable(&self, max_range: u32) -> bool {
-        self.bvh_bindable(max_range) && self.surface_buffers().iter().all(|b| b.bytes() <= max_range as u64)
+        let fits = |b: &&Buffer| b.bytes() <= max_range as u64;
+        self.bvh_bindable(max_range)
+            && self.surface_buffers().iter().all(fits)
+            && self.sampler_buffers().iter().all(fits)
     }
 
     /// The device addresses a shader needs to run light sampler `kind`.

@@ -230,7 +230,8 @@ pub struct PathTracer {
 }
 
 /// What every path-tracer pass binds, in the binding order of `glsl/render/pt_common.glsl`, but
-/// for the scene's arrays (bindings 6–12: the BVH's two, then `GpuScene::surface_buffers`).
+/// for the scene's arrays (bindings 6–15: the BVH's two, `GpuScene::surface_buffers`, then
+/// `GpuScene::sampler_buffers`).
 struct PtBuffers {
     globals: Buffer,
     paths: Buffer,
@@ -241,7 +242,7 @@ struct PtBuffers {
 }
 
 impl PtBuffers {
-    const COUNT: u32 = 13;
+    const COUNT: u32 = 16;
 
     /// For `paths` paths of up to `shadow_rays` shadow rays per vertex.
     fn new(ctx: &Context, globals: &GpuPtGlobals, paths: u64, shadow_rays: u64) -> Result<Self> {
@@ -255,9 +256,9 @@ impl PtBuffers {
         })
     }
 
-    fn table<'a>(&'a self, bvh: [&'a Buffer; 2], surface: [&'a Buffer; 5]) -> [&'a Buffer; Self::COUNT as usize] {
-        let [v, i, m, l, t] = surface;
-        [&self.globals, &self.paths, &self.hits, &self.shadows, &self.sum, &self.sum2, bvh[0], bvh[1], v, i, m, l, t]
+    fn table<'a>(&'a self, scene: [&'a Buffer; 10]) -> [&'a Buffer; Self::COUNT as usize] {
+        let own = [&self.globals, &self.paths, &self.hits, &self.shadows, &self.sum, &self.sum2];
+        std::array::from_fn(|i| if i < own.len() { own[i] } else { scene[i - own.len()] })
     }
 }
 
@@ -397,7 +398,7 @@ impl PathTracer {
         let globals = GpuPtGlobals { guide: guide.refs, ..bytemuck::Zeroable::zeroed() };
         // The guide passes read only the globals: one path's worth of the rest.
         let buffers = PtBuffers::new(ctx, &globals, 1, 1)?;
-        let table = buffers.table([&self.placeholder; 2], [&self.placeholder; 5]);
+        let table = buffers.table([&self.placeholder; 10]);
         let prior = self.guide_prior.bind(&table)?;
         let build = self.guide_build.bind(&table)?;
         let push = PtPush { depth: 0, sample_index: 0, shadow_rays: 0, stratified_rays: 0 };
@@ -453,9 +454,11 @@ impl PathTracer {
         };
         let buffers = PtBuffers::new(ctx, &globals, paths as u64, settings.max_shadow_rays() as u64)?;
         let table = if scene.arrays_bindable(ctx.info().max_storage_buffer_range) {
-            buffers.table(scene.bvh_buffers(), scene.surface_buffers())
+            let ([n, t], [v, i, m, l, tl], [a, hn, ht]) =
+                (scene.bvh_buffers(), scene.surface_buffers(), scene.sampler_buffers());
+            buffers.table([n, t, v, i, m, l, tl, a, hn, ht])
         } else {
-            buffers.table([&self.placeholder; 2], [&self.placeholder; 5])
+            buffers.table([&self.placeholder; 10])
         };
         let bound = scene.arrays_bindable(ctx.info().max_storage_buffer_range);
         let pick = |bound_pipeline, via_address| if bound { bound_pipeline } else { via_address };
