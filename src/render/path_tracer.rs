@@ -453,14 +453,14 @@ impl PathTracer {
             guide: guide.as_ref().map_or_else(GpuGuideRefs::default, |b| b.refs),
         };
         let buffers = PtBuffers::new(ctx, &globals, paths as u64, settings.max_shadow_rays() as u64)?;
-        let table = if scene.arrays_bindable(ctx.info().max_storage_buffer_range) {
+        let bound = scene.arrays_bindable(ctx.info().max_storage_buffer_range);
+        let table = if bound {
             let ([n, t], [v, i, m, l, tl], [a, hn, ht]) =
                 (scene.bvh_buffers(), scene.surface_buffers(), scene.sampler_buffers());
             buffers.table([n, t, v, i, m, l, tl, a, hn, ht])
         } else {
             buffers.table([&self.placeholder; 10])
         };
-        let bound = scene.arrays_bindable(ctx.info().max_storage_buffer_range);
         let pick = |bound_pipeline, via_address| if bound { bound_pipeline } else { via_address };
         let camera_pass = Bound::new("camera", &self.camera, &table)?;
         let extend = Bound::new("extend", pick(&self.extend, &self.extend_via_address), &table)?;
