@@ -592,15 +592,16 @@ fn bench_loads(args: BenchLoadsArgs) -> Result<()> {
         "device: {device}; {} invocations × {} dependent loads from {} words\n",
         args.invocations, args.loads, args.words
     );
-    println!("| access path | shader | ms | M loads/s | vs storage buffer |\n|---|---|---:|---:|---:|");
+    println!("| access path | shader | ms | M loads/s | GB/s | vs storage buffer |\n|---|---|---:|---:|---:|---:|");
     let base = rates[0].loads_per_second;
     for r in &rates {
         println!(
-            "| {} | {} | {:.1} | {:.1} | {:.2} |",
+            "| {} | {} | {:.1} | {:.1} | {:.2} | {:.2} |",
             r.path,
             r.shader,
             r.ms,
             r.loads_per_second / 1e6,
+            r.loads_per_second * load_probe::load_bytes(r.shader) as f64 / 1e9,
             r.loads_per_second / base
         );
     }

@@ -20,6 +20,12 @@ fn every_access_path_loads_what_its_twin_loads() {
         assert_eq!(got, &want, "{shader}: the probe's sums differ from its twin's");
     }
     // The paths differ: a probe whose variants all compiled to the same loop would sum alike.
-    assert_ne!(sums[0], sums[2], "the shared-index variant reads what the per-lane one does");
+    let sums_of = |name: &str| &sums[LOAD_PATHS.iter().position(|(s, _)| *s == name).unwrap()];
+    assert_ne!(
+        sums_of("load_probe"),
+        sums_of("load_probe.uniform_index"),
+        "the shared-index variant reads what the per-lane one does"
+    );
+    assert_ne!(sums_of("load_probe"), sums_of("load_probe.texel4"), "the 16-byte loads fold what one word holds");
     assert!(rates.iter().all(|r| r.loads_per_second > 0.0 && r.ms > 0.0));
 }

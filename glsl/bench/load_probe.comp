@@ -4,8 +4,12 @@
 // hoisted or batched) and writes their sum. The plain build reads a storage buffer binding at a
 // per-lane index; the variants read through a buffer device address, at an index every lane
 // shares, from a private array indexed at run time or at indices known when compiling (which live
-// in registers), or do the index arithmetic alone (the floor under every other row).
+// in registers), or do the index arithmetic alone (the floor under every other row). The 16-byte
+// rows read four words at once (a uvec4 of the storage buffer, or an RGBA32UI texel) and fold them.
 // variant address: VIA_ADDRESS
+// variant texel: TEXEL
+// variant storage4: STORAGE4
+// variant texel4: TEXEL4
 // variant uniform_index: UNIFORM_INDEX
 // variant private_array: PRIVATE_ARRAY
 // variant registers: REGISTERS
@@ -19,8 +23,15 @@
 
 layout(local_size_x = 64) in;
 
+#ifdef STORAGE4
+layout(std430, binding = 0) readonly buffer Data { uvec4 data4[]; };
+#else
 layout(std430, binding = 0) readonly buffer Data { uint data[]; };
+#endif
 layout(std430, binding = 1) writeonly buffer Sums { uint sums[]; };
+// The same words as texels: one per texel, and four.
+layout(binding = 2) uniform usamplerBuffer word_texels;
+layout(binding = 3) uniform usamplerBuffer quad_texels;
 
 layout(buffer_reference, std430, buffer_reference_align = 4) readonly buffer Words { uint w[]; };
 
@@ -37,6 +48,10 @@ uint next_index(uint value, uint k) {
     return value + k;
 }
 
+uint fold(uvec4 q) {
+    return q.x ^ q.y ^ q.z ^ q.w;
+}
+
 void main() {
     uint i = flat_invocation();
     if (i >= pc.count) return;
@@ -45,6 +60,9 @@ void main() {
 #if defined(PRIVATE_ARRAY) || defined(REGISTERS)
     uint words[PRIVATE_WORDS];
     for (uint k = 0u; k < PRIVATE_WORDS; ++k) words[k] = data[(i + k) & pc.mask];
+#endif
+#if defined(STORAGE4) || defined(TEXEL4)
+    uint quad_mask = pc.mask >> 2;
 #endif
     for (uint k = 0u; k < pc.loads; ++k) {
 #if defined(PRIVATE_ARRAY)
@@ -58,6 +76,12 @@ void main() {
         value = data[(k * 0x9e3779b9u) & pc.mask] ^ value;
 #elif defined(ARITHMETIC_ONLY)
         value = next_index(value, k) * 0x9e3779b9u;
+#elif defined(TEXEL)
+        value = texelFetch(word_texels, int(next_index(value, k) & pc.mask)).x;
+#elif defined(STORAGE4)
+        value = fold(data4[next_index(value, k) & quad_mask]);
+#elif defined(TEXEL4)
+        value = fold(texelFetch(quad_texels, int(next_index(value, k) & quad_mask)));
 #elif defined(VIA_ADDRESS)
         value = Words(pc.data_address).w[next_index(value, k) & pc.mask];
 #else

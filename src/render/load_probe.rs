@@ -1,18 +1,22 @@
 //! Load throughput on the device per access path (`shadowguide bench-loads`, glsl/bench/
 //! load_probe.comp): a storage buffer at a per-lane index, the same through a buffer device
 //! address, at an index all lanes share, and a private array indexed at run time against one read
-//! at compile-time indices. What the traversal's data layout should be chosen by.
+//! at compile-time indices, a uniform texel buffer, and 16-byte loads (a storage `uvec4`, an
+//! RGBA32UI texel). What the traversal's data layout should be chosen by.
 
 use anyhow::Result;
 
 use super::engine::{ensure_validation_clean, GpuOptions};
 use crate::rng::pcg_hash;
-use crate::vk::{groups_for, Buffer, Profiler};
+use crate::vk::{groups_for, Binding, Buffer, Pipeline, Profiler, Slot, TexelFormat, TexelView};
 
 /// The probe's access paths: (shader, what it reads).
-pub const LOAD_PATHS: [(&str, &str); 6] = [
+pub const LOAD_PATHS: [(&str, &str); 9] = [
     ("load_probe", "storage buffer binding, per-lane index"),
     ("load_probe.address", "buffer device address, per-lane index"),
+    ("load_probe.texel", "uniform texel buffer R32UI, texelFetch, per-lane index"),
+    ("load_probe.storage4", "storage buffer binding, uvec4 per-lane index (16 bytes)"),
+    ("load_probe.texel4", "uniform texel buffer RGBA32UI, texelFetch (16 bytes)"),
     ("load_probe.uniform_index", "storage buffer binding, one index for all lanes"),
     ("load_probe.private_array", "private array uint[16], run-time index"),
     ("load_probe.registers", "the same 16 words at compile-time indices (select chain)"),
@@ -29,6 +33,15 @@ struct Push {
     mask: u32,
     loads: u32,
     count: u32,
+}
+
+/// Bytes one load of `shader` reads.
+pub fn load_bytes(shader: &str) -> u32 {
+    if shader.ends_with('4') {
+        16
+    } else {
+        4
+    }
 }
 
 /// One access path's speed.
@@ -53,6 +66,10 @@ fn next_index(value: u32, k: u32) -> u32 {
 /// What invocation `i` of `shader` writes: the Rust twin of the probe's loop.
 pub fn expected_sum(shader: &str, data: &[u32], i: u32, loads: u32) -> u32 {
     let mask = data.len() as u32 - 1;
+    let quad = |q: u32| {
+        let base = (q & (mask >> 2)) as usize * 4;
+        data[base] ^ data[base + 1] ^ data[base + 2] ^ data[base + 3]
+    };
     let words: Vec<u32> = (0..PRIVATE_WORDS).map(|k| data[((i + k) & mask) as usize]).collect();
     let (mut value, mut sum) = (i, 0u32);
     for k in 0..loads {
@@ -62,6 +79,7 @@ pub fn expected_sum(shader: &str, data: &[u32], i: u32, loads: u32) -> u32 {
             }
             "load_probe.uniform_index" => data[(k.wrapping_mul(0x9e37_79b9) & mask) as usize] ^ value,
             "load_probe.arithmetic" => next_index(value, k).wrapping_mul(0x9e37_79b9),
+            "load_probe.storage4" | "load_probe.texel4" => quad(next_index(value, k)),
             _ => data[(next_index(value, k) & mask) as usize],
         };
         sum = sum.wrapping_add(value);
@@ -82,13 +100,21 @@ pub fn probe_loads(
     let (ctx, shaders) = gpu.open()?;
     let data = Buffer::from_slice(&ctx, "load probe data", &probe_data(words))?;
     let sums = Buffer::zeroed_array::<u32>(&ctx, "load probe sums", count as u64)?;
+    let word_texels = TexelView::new(&ctx, &data, TexelFormat::R32Uint, "load probe words")?;
+    let quad_texels = TexelView::new(&ctx, &data, TexelFormat::Rgba32Uint, "load probe quads")?;
+    let slots = [Slot::Storage, Slot::Storage, Slot::Texels, Slot::Texels];
     let push = Push { data_address: crate::layout::split_address(data.address()), mask: words - 1, loads, count };
     let mut profiler = Profiler::new(&ctx, 1)?;
     let (mut rates, mut all_sums) = (Vec::new(), Vec::new());
     for (shader, path) in LOAD_PATHS {
         let pipeline =
-            crate::vk::Pipeline::new(&ctx, shader, shaders.get(shader)?, 2, std::mem::size_of::<Push>() as u32)?;
-        let set = pipeline.bind(&[&data, &sums])?;
+            Pipeline::with_slots(&ctx, shader, shaders.get(shader)?, &slots, std::mem::size_of::<Push>() as u32)?;
+        let set = pipeline.bind_slots(&[
+            Binding::Buffer(&data),
+            Binding::Buffer(&sums),
+            Binding::Texels(&word_texels),
+            Binding::Texels(&quad_texels),
+        ])?;
         let dispatch = |rec: &mut crate::vk::Recorder| {
             rec.begin_pass(shader);
             rec.dispatch(&pipeline, &set, &push, groups_for(count, LOCAL));

@@ -38,6 +38,8 @@ pub struct DeviceInfo {
     pub api_version: u32,
     pub driver: String,
     pub max_storage_buffer_range: u32,
+    /// Elements a texel buffer view may cover (`maxTexelBufferElements`).
+    pub max_texel_buffer_elements: u32,
     pub max_workgroup_invocations: u32,
     pub max_workgroup_count: [u32; 3],
     pub subgroup_size: u32,
@@ -254,6 +256,7 @@ fn describe(instance: &ash::Instance, index: usize, pd: vk::PhysicalDevice) -> D
         api_version: props.api_version,
         driver: format!("{} {}", cstr(&driver.driver_name), cstr(&driver.driver_info)),
         max_storage_buffer_range: limits.max_storage_buffer_range,
+        max_texel_buffer_elements: limits.max_texel_buffer_elements,
         max_workgroup_invocations: limits.max_compute_work_group_invocations,
         max_workgroup_count: limits.max_compute_work_group_count,
         subgroup_size: subgroup.subgroup_size,
@@ -401,7 +404,10 @@ impl Context {
                 None,
             )
         }?;
-        let pool_sizes = [vk::DescriptorPoolSize { ty: vk::DescriptorType::STORAGE_BUFFER, descriptor_count: 4096 }];
+        let pool_sizes = [
+            vk::DescriptorPoolSize { ty: vk::DescriptorType::STORAGE_BUFFER, descriptor_count: 4096 },
+            vk::DescriptorPoolSize { ty: vk::DescriptorType::UNIFORM_TEXEL_BUFFER, descriptor_count: 1024 },
+        ];
         let descriptor_pool = unsafe {
             device.create_descriptor_pool(
                 &vk::DescriptorPoolCreateInfo::default()

@@ -7,6 +7,7 @@ mod context;
 mod pipeline;
 mod profiler;
 mod shaders;
+mod texels;
 /// `// variant NAME: MACRO…` lines in a shader: extra compilations with macros defined (also read
 /// by build.rs).
 mod variants;
@@ -14,6 +15,7 @@ mod variants;
 pub use buffer::Buffer;
 pub use commands::{groups_for, Recorder};
 pub use context::{list_devices, validation_layer_installed, Context, ContextOptions, DeviceInfo, ValidationLog};
-pub use pipeline::{DescriptorSet, Pipeline};
+pub use pipeline::{Binding, DescriptorSet, Pipeline, Slot};
 pub use profiler::Profiler;
 pub use shaders::{ShaderLibrary, PROBE_FOLDER};
+pub use texels::{TexelFormat, TexelView};

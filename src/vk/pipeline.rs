@@ -1,4 +1,5 @@
-//! Compute pipelines: one shader, N storage-buffer bindings in set 0, and push constants.
+//! Compute pipelines: one shader, N bindings in set 0 (storage buffers, or uniform texel buffers
+//! where a slot says so), and push constants.
 
 use std::ffi::CString;
 use std::sync::Arc;
@@ -8,13 +9,47 @@ use ash::vk;
 
 use super::buffer::Buffer;
 use super::context::{Context, Inner};
+use super::texels::TexelView;
+
+/// What a binding of set 0 holds.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Slot {
+    Storage,
+    /// A uniform texel buffer (`usamplerBuffer` + `texelFetch`).
+    Texels,
+}
+
+impl Slot {
+    fn descriptor_type(self) -> vk::DescriptorType {
+        match self {
+            Self::Storage => vk::DescriptorType::STORAGE_BUFFER,
+            Self::Texels => vk::DescriptorType::UNIFORM_TEXEL_BUFFER,
+        }
+    }
+}
+
+/// What is bound to one slot.
+#[derive(Clone, Copy)]
+pub enum Binding<'a> {
+    Buffer(&'a Buffer),
+    Texels(&'a TexelView),
+}
+
+impl Binding<'_> {
+    fn slot(&self) -> Slot {
+        match self {
+            Self::Buffer(_) => Slot::Storage,
+            Self::Texels(_) => Slot::Texels,
+        }
+    }
+}
 
 pub struct Pipeline {
     ctx: Arc<Inner>,
     pub(crate) raw: vk::Pipeline,
     pub(crate) layout: vk::PipelineLayout,
     set_layout: vk::DescriptorSetLayout,
-    bindings: u32,
+    slots: Vec<Slot>,
     pub(crate) push_size: u32,
     pub(crate) name: String,
 }
@@ -23,16 +58,23 @@ impl Pipeline {
     /// Creates a compute pipeline from SPIR-V with `bindings` storage buffers (bindings 0..N of
     /// set 0) and `push_size` bytes of push constants.
     pub fn new(ctx: &Context, name: &str, spirv: &[u32], bindings: u32, push_size: u32) -> Result<Self> {
+        Self::with_slots(ctx, name, spirv, &vec![Slot::Storage; bindings as usize], push_size)
+    }
+
+    /// Creates a compute pipeline whose binding i holds `slots[i]`.
+    pub fn with_slots(ctx: &Context, name: &str, spirv: &[u32], slots: &[Slot], push_size: u32) -> Result<Self> {
         let device = ctx.device();
         let limit = 128;
         anyhow::ensure!(push_size <= limit, "{name}: {push_size} bytes of push constants (at most {limit})");
         let module = unsafe { device.create_shader_module(&vk::ShaderModuleCreateInfo::default().code(spirv), None) }
             .with_context(|| format!("vkCreateShaderModule failed for {name}"))?;
-        let binding_list: Vec<_> = (0..bindings)
-            .map(|b| {
+        let binding_list: Vec<_> = slots
+            .iter()
+            .enumerate()
+            .map(|(b, slot)| {
                 vk::DescriptorSetLayoutBinding::default()
-                    .binding(b)
-                    .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
+                    .binding(b as u32)
+                    .descriptor_type(slot.descriptor_type())
                     .descriptor_count(1)
                     .stage_flags(vk::ShaderStageFlags::COMPUTE)
             })
@@ -60,19 +102,36 @@ impl Pipeline {
         unsafe { device.destroy_shader_module(module, None) };
         let raw = created.map_err(|(_, e)| e).with_context(|| format!("creating compute pipeline {name}"))?[0];
         ctx.name_object(raw, name);
-        Ok(Self { ctx: ctx.inner.clone(), raw, layout, set_layout, bindings, push_size, name: name.to_string() })
+        Ok(Self {
+            ctx: ctx.inner.clone(),
+            raw,
+            layout,
+            set_layout,
+            slots: slots.to_vec(),
+            push_size,
+            name: name.to_string(),
+        })
     }
 
-    /// A descriptor set with `buffers[i]` at binding i.
+    /// A descriptor set with `buffers[i]` at binding i (every slot a storage buffer).
     pub fn bind(&self, buffers: &[&Buffer]) -> Result<DescriptorSet> {
+        let bindings: Vec<Binding> = buffers.iter().map(|b| Binding::Buffer(b)).collect();
+        self.bind_slots(&bindings)
+    }
+
+    /// A descriptor set with `bindings[i]` at binding i; each must match its slot.
+    pub fn bind_slots(&self, bindings: &[Binding]) -> Result<DescriptorSet> {
         anyhow::ensure!(
-            buffers.len() as u32 == self.bindings,
-            "{} takes {} buffers, {} given",
+            bindings.len() == self.slots.len(),
+            "{} takes {} bindings, {} given",
             self.name,
-            self.bindings,
-            buffers.len()
+            self.slots.len(),
+            bindings.len()
         );
-        if self.bindings == 0 {
+        for (i, (b, slot)) in bindings.iter().zip(&self.slots).enumerate() {
+            anyhow::ensure!(b.slot() == *slot, "{}: binding {i} wants {slot:?}, {:?} given", self.name, b.slot());
+        }
+        if self.slots.is_empty() {
             return Ok(DescriptorSet { ctx: self.ctx.clone(), raw: vk::DescriptorSet::null() });
         }
         let device = &self.ctx.device;
@@ -84,19 +143,32 @@ impl Pipeline {
             )
         }
         .with_context(|| format!("allocating a descriptor set for {}", self.name))?[0];
-        let infos: Vec<[vk::DescriptorBufferInfo; 1]> = buffers
+        let buffer_infos: Vec<[vk::DescriptorBufferInfo; 1]> = bindings
             .iter()
-            .map(|b| [vk::DescriptorBufferInfo { buffer: b.raw, offset: 0, range: vk::WHOLE_SIZE }])
+            .map(|b| match b {
+                Binding::Buffer(b) => [vk::DescriptorBufferInfo { buffer: b.raw, offset: 0, range: vk::WHOLE_SIZE }],
+                Binding::Texels(_) => [vk::DescriptorBufferInfo::default()],
+            })
             .collect();
-        let writes: Vec<_> = infos
+        let views: Vec<[vk::BufferView; 1]> = bindings
+            .iter()
+            .map(|b| match b {
+                Binding::Texels(v) => [v.raw],
+                Binding::Buffer(_) => [vk::BufferView::null()],
+            })
+            .collect();
+        let writes: Vec<_> = bindings
             .iter()
             .enumerate()
-            .map(|(i, info)| {
-                vk::WriteDescriptorSet::default()
+            .map(|(i, b)| {
+                let write = vk::WriteDescriptorSet::default()
                     .dst_set(raw)
                     .dst_binding(i as u32)
-                    .descriptor_type(vk::DescriptorType::STORAGE_BUFFER)
-                    .buffer_info(info)
+                    .descriptor_type(b.slot().descriptor_type());
+                match b {
+                    Binding::Buffer(_) => write.buffer_info(&buffer_infos[i]),
+                    Binding::Texels(_) => write.texel_buffer_view(&views[i]),
+                }
             })
             .collect();
         unsafe { device.update_descriptor_sets(&writes, &[]) };
