@@ -1,5 +1,6 @@
 //! A scene whose triangle array exceeds lavapipe's 128 MiB per storage-buffer binding still traces
-//! and renders: the scene arrays are reached by buffer device address.
+//! and renders: the BVH through texel bindings (2 GiB of RGBA32UI texels) and through buffer
+//! device addresses, the other scene arrays by address.
 
 mod common;
 
@@ -42,18 +43,20 @@ fn three_million_triangles_past_the_binding_limit() {
             GpuRay { origin: (c + Vec3::Y).to_array(), tmin: 0.0, dir: [0.0, -1.0, 0.0], tmax: f32::INFINITY }
         })
         .collect();
-    let tracer = GpuTracer::new(&ctx, &shaders).unwrap();
-    let gpu = tracer.trace(&gpu_scene, &rays, false).unwrap();
     let cpu = bvh::trace_batch(&bvh.nodes, &bvh.triangles, &rays, false);
     let far_ids: std::collections::HashSet<u32> =
         bvh.triangles[first_far..].iter().map(|t| t.v0[3].to_bits()).collect();
-    let mut far_hits = 0;
-    for (g, c) in gpu.iter().zip(&cpu) {
-        assert_eq!(g.tri, c.tri);
-        assert!(g.tri != MISS);
-        far_hits += far_ids.contains(&g.tri) as usize;
+    for tracer in [GpuTracer::new(&ctx, &shaders).unwrap(), GpuTracer::new(&ctx, &shaders).unwrap().through_addresses()]
+    {
+        let gpu = tracer.trace(&gpu_scene, &rays, false).unwrap();
+        let mut far_hits = 0;
+        for (g, c) in gpu.iter().zip(&cpu) {
+            assert_eq!(g.tri, c.tri);
+            assert!(g.tri != MISS);
+            far_hits += far_ids.contains(&g.tri) as usize;
+        }
+        assert!(far_hits * 10 > rays.len() * 9, "only {far_hits} of {} hits beyond 128 MiB", rays.len());
     }
-    assert!(far_hits * 10 > rays.len() * 9, "only {far_hits} of {} hits beyond 128 MiB", rays.len());
 
     let above = Camera::look_at("above", Vec3::new(0.5, 1.2, 1.4), Vec3::new(0.5, 0.0, 0.5), 0.9);
     let settings = PtSettings {

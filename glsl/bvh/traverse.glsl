@@ -7,14 +7,29 @@
 
 #define BVH_STACK_SIZE 64
 
-// A pass that defines BVH_BINDING binds the nodes there and the triangles at BVH_BINDING + 1:
-// lavapipe loads through a descriptor binding several times faster than through a buffer device
-// address (`shadowguide bench-loads`). Without it, the arrays are read through SceneRefs (any size).
+// A pass that defines BVH_BINDING binds the nodes there and the triangles at BVH_BINDING + 1, as
+// uniform texel buffers of RGBA32UI: lavapipe fetches a 16-byte texel for the price of one word
+// from a storage buffer and 1.7x faster than a uvec4 storage load (`shadowguide bench-loads`).
+// A node is two texels (min, prim_count | max, first_index), a triangle three (v0 + id, e1, e2).
+// Without BVH_BINDING, the arrays are read through SceneRefs (any size, slower).
 #ifdef BVH_BINDING
-layout(std430, binding = BVH_BINDING) readonly buffer BvhNodes { BvhNode bvh_nodes[]; };
-layout(std430, binding = BVH_BINDING + 1) readonly buffer BvhTriangles { BvhTriangle bvh_triangles[]; };
-#define BVH_NODE(i) bvh_nodes[i]
-#define BVH_TRIANGLE(i) bvh_triangles[i]
+layout(binding = BVH_BINDING) uniform usamplerBuffer bvh_node_texels;
+layout(binding = BVH_BINDING + 1) uniform usamplerBuffer bvh_triangle_texels;
+
+BvhNode bvh_node(uint i) {
+    uvec4 lo = texelFetch(bvh_node_texels, int(2u * i));
+    uvec4 hi = texelFetch(bvh_node_texels, int(2u * i + 1u));
+    return BvhNode(uintBitsToFloat(lo.xyz), lo.w, uintBitsToFloat(hi.xyz), hi.w);
+}
+
+BvhTriangle bvh_triangle(uint i) {
+    int t = int(3u * i);
+    return BvhTriangle(uintBitsToFloat(texelFetch(bvh_triangle_texels, t)),
+                       uintBitsToFloat(texelFetch(bvh_triangle_texels, t + 1)),
+                       uintBitsToFloat(texelFetch(bvh_triangle_texels, t + 2)));
+}
+#define BVH_NODE(i) bvh_node(i)
+#define BVH_TRIANGLE(i) bvh_triangle(i)
 #else
 #define BVH_NODE(i) NodeArray(scene.nodes).n[i]
 #define BVH_TRIANGLE(i) TriangleArray(scene.triangles).t[i]

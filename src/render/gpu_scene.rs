@@ -10,7 +10,7 @@ use crate::bvh::Bvh;
 use crate::layout::*;
 use crate::lights::{gpu_lights, LightSet, SamplerKind};
 use crate::scene::Scene;
-use crate::vk::{Buffer, Context};
+use crate::vk::{Binding, Buffer, Context, TexelFormat, TexelView};
 
 /// Every array the renderers read, built once on the CPU.
 pub struct SceneArrays {
@@ -110,6 +110,9 @@ pub struct GpuScene {
     sampler_arrays: [[u32; 2]; 3],
     /// Kept alive for the addresses in `refs`; the BVH's are also bound.
     buffers: SceneBuffers,
+    /// The BVH's nodes and triangles as RGBA32UI texels, where the device's texel buffer limit
+    /// allows (`BVH_BINDING`).
+    bvh_texels: Option<[TexelView; 2]>,
 }
 
 /// The scene's arrays on the device, one buffer each.
@@ -173,7 +176,15 @@ impl GpuScene {
             texels: at(&b.texels),
             tri_lights: at(&b.tri_lights),
         };
+        let bvh_texels = match (
+            TexelView::new(ctx, &b.nodes, TexelFormat::Rgba32Uint, "bvh node texels"),
+            TexelView::new(ctx, &b.triangles, TexelFormat::Rgba32Uint, "bvh triangle texels"),
+        ) {
+            (Ok(n), Ok(t)) => Some([n, t]),
+            _ => None,
+        };
         Ok(Self {
+            bvh_texels,
             light_count: arrays.light_count(),
             sampler_arrays: [at(&b.power_alias), at(&b.hierarchy_nodes), at(&b.hierarchy_trails)],
             arrays,
@@ -182,15 +193,10 @@ impl GpuScene {
         })
     }
 
-    /// The BVH's node and triangle arrays, for passes that bind them (`BVH_BINDING`).
-    pub fn bvh_buffers(&self) -> [&Buffer; 2] {
-        [&self.buffers.nodes, &self.buffers.triangles]
-    }
-
-    /// Whether both BVH arrays fit a storage-buffer binding of at most `max_range` bytes (else
-    /// the passes read them through their addresses).
-    pub fn bvh_bindable(&self, max_range: u32) -> bool {
-        self.bvh.node_bytes().max(self.bvh.triangle_bytes()) as u64 <= max_range as u64
+    /// The BVH's node and triangle texels, for passes that bind them (`BVH_BINDING`); `None` when
+    /// they exceed the device's texel buffer limit (the passes then read them through addresses).
+    pub fn bvh_bindings(&self) -> Option<[Binding<'_>; 2]> {
+        self.bvh_texels.as_ref().map(|[n, t]| [Binding::Texels(n), Binding::Texels(t)])
     }
 
     /// The surface and light arrays the path tracer binds (`SCENE_BINDING` in layout.glsl), in
@@ -211,9 +217,7 @@ impl GpuScene {
     /// `max_range` bytes.
     pub fn arrays_bindable(&self, max_range: u32) -> bool {
         let fits = |b: &&Buffer| b.bytes() <= max_range as u64;
-        self.bvh_bindable(max_range)
-            && self.surface_buffers().iter().all(fits)
-            && self.sampler_buffers().iter().all(fits)
+        self.bvh_texels.is_some() && self.surface_buffers().iter().all(fits) && self.sampler_buffers().iter().all(fits)
     }
 
     /// The device addresses a shader needs to run light sampler `kind`.

@@ -6,13 +6,16 @@ use anyhow::{ensure, Result};
 
 use super::camera::camera_to_gpu;
 use super::gpu_scene::GpuScene;
+use super::tracer::Placeholder;
 use crate::film::Image;
 use crate::guide::{GridParams, GuideSettings};
 use crate::layout::*;
 use crate::lights::SamplerKind;
 use crate::scene::Camera;
 use crate::timing::PassTime;
-use crate::vk::{groups_for, Buffer, Context, DescriptorSet, Pipeline, Profiler, Recorder, ShaderLibrary};
+use crate::vk::{
+    groups_for, Binding, Buffer, Context, DescriptorSet, Pipeline, Profiler, Recorder, ShaderLibrary, Slot,
+};
 
 const LOCAL: u32 = 64;
 /// Samples per pixel per submission: keeps submissions short (watchdogs) and progress live.
@@ -225,13 +228,14 @@ pub struct PathTracer {
     extend_via_address: Pipeline,
     shade_via_address: Pipeline,
     shadow_via_address: Pipeline,
-    /// Stands in for the BVH bindings where they are not read.
+    /// Stand in for the scene's bindings where they are not read.
     placeholder: Buffer,
+    placeholder_texels: Placeholder,
 }
 
 /// What every path-tracer pass binds, in the binding order of `glsl/render/pt_common.glsl`, but
-/// for the scene's arrays (bindings 6–15: the BVH's two, `GpuScene::surface_buffers`, then
-/// `GpuScene::sampler_buffers`).
+/// for the scene's arrays (bindings 6–15: the BVH's two texel buffers, `GpuScene::surface_buffers`,
+/// then `GpuScene::sampler_buffers`).
 struct PtBuffers {
     globals: Buffer,
     paths: Buffer,
@@ -256,9 +260,18 @@ impl PtBuffers {
         })
     }
 
-    fn table<'a>(&'a self, scene: [&'a Buffer; 10]) -> [&'a Buffer; Self::COUNT as usize] {
+    /// Binding i's kind: the BVH's two (6 and 7) are texel buffers, the rest storage buffers.
+    fn slots() -> [Slot; Self::COUNT as usize] {
+        std::array::from_fn(|i| if i == 6 || i == 7 { Slot::Texels } else { Slot::Storage })
+    }
+
+    fn table<'a>(&'a self, bvh: [Binding<'a>; 2], scene: [&'a Buffer; 8]) -> [Binding<'a>; Self::COUNT as usize] {
         let own = [&self.globals, &self.paths, &self.hits, &self.shadows, &self.sum, &self.sum2];
-        std::array::from_fn(|i| if i < own.len() { own[i] } else { scene[i - own.len()] })
+        std::array::from_fn(|i| match i {
+            0..=5 => Binding::Buffer(own[i]),
+            6 | 7 => bvh[i - 6],
+            _ => Binding::Buffer(scene[i - 8]),
+        })
     }
 }
 
@@ -270,8 +283,8 @@ struct Bound<'a> {
 }
 
 impl<'a> Bound<'a> {
-    fn new(name: &'static str, pipeline: &'a Pipeline, table: &[&Buffer]) -> Result<Self> {
-        Ok(Self { name, pipeline, set: pipeline.bind(table)? })
+    fn new(name: &'static str, pipeline: &'a Pipeline, table: &[Binding]) -> Result<Self> {
+        Ok(Self { name, pipeline, set: pipeline.bind_slots(table)? })
     }
 }
 
@@ -371,7 +384,8 @@ impl GuideBuffers {
 impl PathTracer {
     pub fn new(ctx: &Context, shaders: &ShaderLibrary) -> Result<Self> {
         let push = std::mem::size_of::<PtPush>() as u32;
-        let make = |name: &str| Pipeline::new(ctx, name, shaders.get(name)?, PtBuffers::COUNT, push);
+        let slots = PtBuffers::slots();
+        let make = |name: &str| Pipeline::with_slots(ctx, name, shaders.get(name)?, &slots, push);
         // Learning adds floats: one atomic each where the device can.
         let atomic = if ctx.info().float_atomic_add { "atomic_float_" } else { "" };
         let shadow_via_address = format!("pt_shadow.{atomic}address");
@@ -384,7 +398,8 @@ impl PathTracer {
             extend_via_address: make("pt_extend.address")?,
             shade_via_address: make("pt_shade.address")?,
             shadow_via_address: make(&shadow_via_address)?,
-            placeholder: Buffer::zeroed(ctx, "unbound BVH", 16)?,
+            placeholder: Buffer::zeroed(ctx, "unbound scene array", 16)?,
+            placeholder_texels: Placeholder::new(ctx)?,
             accumulate: make("pt_accumulate")?,
             guide_build: make("guide_build")?,
             guide_prior: make("guide_prior")?,
@@ -398,9 +413,9 @@ impl PathTracer {
         let globals = GpuPtGlobals { guide: guide.refs, ..bytemuck::Zeroable::zeroed() };
         // The guide passes read only the globals: one path's worth of the rest.
         let buffers = PtBuffers::new(ctx, &globals, 1, 1)?;
-        let table = buffers.table([&self.placeholder; 10]);
-        let prior = self.guide_prior.bind(&table)?;
-        let build = self.guide_build.bind(&table)?;
+        let table = buffers.table([self.placeholder_texels.binding(); 2], [&self.placeholder; 8]);
+        let prior = self.guide_prior.bind_slots(&table)?;
+        let build = self.guide_build.bind_slots(&table)?;
         let push = PtPush { depth: 0, sample_index: 0, shadow_rays: 0, stratified_rays: 0 };
         ctx.submit(|rec| {
             if guide.refs.flags & GUIDE_LEARN_B != 0 {
@@ -454,12 +469,12 @@ impl PathTracer {
         };
         let buffers = PtBuffers::new(ctx, &globals, paths as u64, settings.max_shadow_rays() as u64)?;
         let bound = scene.arrays_bindable(ctx.info().max_storage_buffer_range);
-        let table = if bound {
-            let ([n, t], [v, i, m, l, tl], [a, hn, ht]) =
-                (scene.bvh_buffers(), scene.surface_buffers(), scene.sampler_buffers());
-            buffers.table([n, t, v, i, m, l, tl, a, hn, ht])
-        } else {
-            buffers.table([&self.placeholder; 10])
+        let table = match scene.bvh_bindings().filter(|_| bound) {
+            Some(bvh) => {
+                let ([v, i, m, l, tl], [a, hn, ht]) = (scene.surface_buffers(), scene.sampler_buffers());
+                buffers.table(bvh, [v, i, m, l, tl, a, hn, ht])
+            }
+            None => buffers.table([self.placeholder_texels.binding(); 2], [&self.placeholder; 8]),
         };
         let pick = |bound_pipeline, via_address| if bound { bound_pipeline } else { via_address };
         let camera_pass = Bound::new("camera", &self.camera, &table)?;

@@ -7,7 +7,9 @@ use super::gpu_scene::GpuScene;
 use crate::bvh::Bvh;
 use crate::layout::{GpuHit, GpuRay, TracePush};
 use crate::scene::Scene;
-use crate::vk::{groups_for, Buffer, Context, Pipeline, Profiler, ShaderLibrary};
+use crate::vk::{
+    groups_for, Binding, Buffer, Context, Pipeline, Profiler, ShaderLibrary, Slot, TexelFormat, TexelView,
+};
 
 const LOCAL: u32 = 64;
 
@@ -17,23 +19,37 @@ fn hits_bytes(count: usize) -> u64 {
 
 pub struct GpuTracer {
     ctx: Context,
-    /// The BVH bound at bindings 2 and 3; and read through its addresses, for BVHs too large to bind.
+    /// The BVH bound at bindings 2 and 3 (texels); and read through its addresses, for BVHs too
+    /// large to bind.
     bound: Pipeline,
     via_address: Pipeline,
     /// Stands in for the BVH bindings of `via_address`.
-    placeholder: Buffer,
+    placeholder: Placeholder,
+    /// Read the BVH through its addresses even where it could be bound (for the tests).
+    force_addresses: bool,
 }
+
+/// The rays, the hits, then the BVH's nodes and triangles.
+const TRACE_SLOTS: [Slot; 4] = [Slot::Storage, Slot::Storage, Slot::Texels, Slot::Texels];
 
 impl GpuTracer {
     pub fn new(ctx: &Context, shaders: &ShaderLibrary) -> Result<Self> {
         let push = std::mem::size_of::<TracePush>() as u32;
-        let make = |name: &str| Pipeline::new(ctx, name, shaders.get(name)?, 4, push);
+        let make = |name: &str| Pipeline::with_slots(ctx, name, shaders.get(name)?, &TRACE_SLOTS, push);
         Ok(Self {
             ctx: ctx.clone(),
             bound: make("trace")?,
             via_address: make("trace.address")?,
-            placeholder: Buffer::zeroed(ctx, "unbound BVH", 16)?,
+            placeholder: Placeholder::new(ctx)?,
+            force_addresses: false,
         })
+    }
+
+    /// This tracer, reading the BVH through buffer device addresses even where it fits a texel
+    /// binding: the path that scenes beyond the device's texel buffer limit take.
+    pub fn through_addresses(mut self) -> Self {
+        self.force_addresses = true;
+        self
     }
 
     /// A tracer on the device `gpu` names.
@@ -92,12 +108,11 @@ impl GpuTracer {
         any_hit: bool,
         profiler: Option<&mut Profiler>,
     ) -> Result<()> {
-        let (pipeline, [nodes, triangles]) = if scene.bvh_bindable(self.ctx.info().max_storage_buffer_range) {
-            (&self.bound, scene.bvh_buffers())
-        } else {
-            (&self.via_address, [&self.placeholder, &self.placeholder])
+        let (pipeline, [nodes, triangles]) = match scene.bvh_bindings() {
+            Some(bvh) if !self.force_addresses => (&self.bound, bvh),
+            _ => (&self.via_address, [self.placeholder.binding(); 2]),
         };
-        let set = pipeline.bind(&[rays, hits, nodes, triangles])?;
+        let set = pipeline.bind_slots(&[Binding::Buffer(rays), Binding::Buffer(hits), nodes, triangles])?;
         let push = TracePush { scene: scene.refs, ray_count: count, any_hit: any_hit as u32, _pad: [0; 2] };
         let record = |rec: &mut crate::vk::Recorder| {
             rec.begin_pass(if any_hit { "trace any-hit" } else { "trace closest" });
@@ -108,5 +123,23 @@ impl GpuTracer {
             Some(p) => self.ctx.submit_profiled(p, record),
             None => self.ctx.submit(record),
         }
+    }
+}
+
+/// A one-texel buffer and its view, bound where a pipeline's texel slot is not read.
+pub(crate) struct Placeholder {
+    _buffer: Buffer,
+    view: TexelView,
+}
+
+impl Placeholder {
+    pub(crate) fn new(ctx: &Context) -> Result<Self> {
+        let buffer = Buffer::zeroed(ctx, "unbound texels", 16)?;
+        let view = TexelView::new(ctx, &buffer, TexelFormat::Rgba32Uint, "unbound texels")?;
+        Ok(Self { _buffer: buffer, view })
+    }
+
+    pub(crate) fn binding(&self) -> Binding<'_> {
+        Binding::Texels(&self.view)
     }
 }
