@@ -75,45 +75,49 @@ bool hit_triangle(BvhTriangle tri, Ray ray, inout Hit hit) {
     return true;
 }
 
-// Closest hit in (tmin, tmax), or the first hit found when any_hit (shadow rays).
+// Closest hit in (tmin, tmax), or the first hit found when any_hit (shadow rays). A node is
+// carried as what its parent's box test loaded (prim_count, first_index), so no node is fetched
+// twice; the stack keeps each pending node's entry distance, so one behind the closest hit found
+// since it was pushed is dropped unvisited.
 Hit trace_ray(SceneRefs scene, Ray ray, bool any_hit) {
     Hit hit = Hit(ray.tmax, MISS, 0.0, 0.0);
     vec3 inv = safe_inverse(ray.dir);
-    uint stack[BVH_STACK_SIZE];
+    uvec2 stack[BVH_STACK_SIZE];
+    float stack_t[BVH_STACK_SIZE];
     uint top = 0u;
     BvhNode root = BVH_NODE(0);
     if (hit_box(ray.origin, inv, root.bmin, root.bmax, ray.tmin, hit.t) == 1.0 / 0.0) return hit;
-    uint index = 0u;
+    uvec2 node = uvec2(root.prim_count, root.first_index);
     while (true) {
-        BvhNode node = BVH_NODE(index);
-        if (node.prim_count > 0u) {
-            for (uint i = 0u; i < node.prim_count; ++i) {
-                if (hit_triangle(BVH_TRIANGLE(node.first_index + i), ray, hit) && any_hit) return hit;
+        if (node.x > 0u) {
+            for (uint i = 0u; i < node.x; ++i) {
+                if (hit_triangle(BVH_TRIANGLE(node.y + i), ray, hit) && any_hit) return hit;
             }
-            if (top == 0u) break;
-            index = stack[--top];
-            continue;
-        }
-        uint c0 = node.first_index;
-        uint c1 = c0 + 1u;
-        BvhNode n0 = BVH_NODE(c0);
-        BvhNode n1 = BVH_NODE(c1);
-        float t0 = hit_box(ray.origin, inv, n0.bmin, n0.bmax, ray.tmin, hit.t);
-        float t1 = hit_box(ray.origin, inv, n1.bmin, n1.bmax, ray.tmin, hit.t);
-        bool h0 = t0 != 1.0 / 0.0;
-        bool h1 = t1 != 1.0 / 0.0;
-        if (h0 && h1) {
-            bool first_near = t0 <= t1;
-            index = first_near ? c0 : c1;
-            stack[top++] = first_near ? c1 : c0;
-        } else if (h0) {
-            index = c0;
-        } else if (h1) {
-            index = c1;
         } else {
-            if (top == 0u) break;
-            index = stack[--top];
+            BvhNode n0 = BVH_NODE(node.y);
+            BvhNode n1 = BVH_NODE(node.y + 1u);
+            float t0 = hit_box(ray.origin, inv, n0.bmin, n0.bmax, ray.tmin, hit.t);
+            float t1 = hit_box(ray.origin, inv, n1.bmin, n1.bmax, ray.tmin, hit.t);
+            uvec2 r0 = uvec2(n0.prim_count, n0.first_index);
+            uvec2 r1 = uvec2(n1.prim_count, n1.first_index);
+            bool h0 = t0 != 1.0 / 0.0;
+            bool h1 = t1 != 1.0 / 0.0;
+            if (h0 && h1) {
+                bool first_near = t0 <= t1;
+                node = first_near ? r0 : r1;
+                stack[top] = first_near ? r1 : r0;
+                stack_t[top] = first_near ? t1 : t0;
+                ++top;
+                continue;
+            }
+            if (h0 || h1) {
+                node = h0 ? r0 : r1;
+                continue;
+            }
         }
+        while (top > 0u && stack_t[top - 1u] >= hit.t) --top;
+        if (top == 0u) break;
+        node = stack[--top];
     }
     return hit;
 }

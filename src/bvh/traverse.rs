@@ -62,7 +62,13 @@ fn hit_triangle(tri: &GpuTriangle, ray: &GpuRay, hit: &mut GpuHit) -> bool {
     true
 }
 
-/// Closest hit in (tmin, tmax), or the first hit found when `any_hit`.
+/// A node as its parent's box test loaded it: (prim_count, first_index).
+fn node_ref(n: &GpuBvhNode) -> (u32, u32) {
+    (n.prim_count, n.first_index)
+}
+
+/// Closest hit in (tmin, tmax), or the first hit found when `any_hit`; pending nodes behind the
+/// closest hit are dropped unvisited, as on the GPU.
 pub fn trace(nodes: &[GpuBvhNode], tris: &[GpuTriangle], ray: &GpuRay, any_hit: bool) -> GpuHit {
     let mut hit = GpuHit { t: ray.tmax, tri: MISS, u: 0.0, v: 0.0 };
     let org = v3(ray.origin);
@@ -71,46 +77,43 @@ pub fn trace(nodes: &[GpuBvhNode], tris: &[GpuTriangle], ray: &GpuRay, any_hit: 
     if hit_box(org, inv, &nodes[0], ray.tmin, hit.t) == f32::INFINITY {
         return hit;
     }
-    let mut stack = [0u32; super::STACK_SIZE];
+    let mut stack = [((0u32, 0u32), 0f32); super::STACK_SIZE];
     let mut top = 0usize;
-    let mut index = 0u32;
+    let mut node = node_ref(&nodes[0]);
     loop {
-        let node = &nodes[index as usize];
-        if node.prim_count > 0 {
-            let first = node.first_index as usize;
-            for tri in &tris[first..first + node.prim_count as usize] {
+        let (prim_count, first) = node;
+        if prim_count > 0 {
+            let first = first as usize;
+            for tri in &tris[first..first + prim_count as usize] {
                 if hit_triangle(tri, ray, &mut hit) && any_hit {
                     return hit;
                 }
             }
-            if top == 0 {
-                break;
-            }
-            top -= 1;
-            index = stack[top];
-            continue;
-        }
-        let c0 = node.first_index;
-        let c1 = c0 + 1;
-        let t0 = hit_box(org, inv, &nodes[c0 as usize], ray.tmin, hit.t);
-        let t1 = hit_box(org, inv, &nodes[c1 as usize], ray.tmin, hit.t);
-        let (h0, h1) = (t0 != f32::INFINITY, t1 != f32::INFINITY);
-        if h0 && h1 {
-            let first_near = t0 <= t1;
-            index = if first_near { c0 } else { c1 };
-            stack[top] = if first_near { c1 } else { c0 };
-            top += 1;
-        } else if h0 {
-            index = c0;
-        } else if h1 {
-            index = c1;
         } else {
-            if top == 0 {
-                break;
+            let (n0, n1) = (&nodes[first as usize], &nodes[first as usize + 1]);
+            let t0 = hit_box(org, inv, n0, ray.tmin, hit.t);
+            let t1 = hit_box(org, inv, n1, ray.tmin, hit.t);
+            let (h0, h1) = (t0 != f32::INFINITY, t1 != f32::INFINITY);
+            if h0 && h1 {
+                let (near, far) = if t0 <= t1 { ((n0, t0), (n1, t1)) } else { ((n1, t1), (n0, t0)) };
+                node = node_ref(near.0);
+                stack[top] = (node_ref(far.0), far.1);
+                top += 1;
+                continue;
             }
-            top -= 1;
-            index = stack[top];
+            if h0 || h1 {
+                node = node_ref(if h0 { n0 } else { n1 });
+                continue;
+            }
         }
+        while top > 0 && stack[top - 1].1 >= hit.t {
+            top -= 1;
+        }
+        if top == 0 {
+            break;
+        }
+        top -= 1;
+        node = stack[top].0;
     }
     hit
 }
