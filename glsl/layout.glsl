@@ -5,12 +5,25 @@
 #extension GL_EXT_buffer_reference : require
 #extension GL_EXT_buffer_reference_uvec2 : require
 
-struct BvhNode {
-    vec3 bmin;
-    uint prim_count;
-    vec3 bmax;
-    uint first_index;
+// A 4-wide BVH node (GpuWideNode in src/layout.rs), stored as four RGBA32UI texels.
+struct BvhWideNode {
+    vec3 origin;
+    uint exponents;     // biased exponent of each axis' step: x | y << 8 | z << 16
+    uint quantized[6];  // child i's lo x, hi x, lo y, hi y, lo z, hi z in steps, a byte at 8·i
+    uint children[4];   // WIDE_EMPTY, inner index << WIDE_COUNT_BITS, or first << .. | count
+    uint pad[2];
 };
+
+const uint WIDE_WIDTH = 4u;
+const uint WIDE_EMPTY = 0xffffffffu;
+const uint WIDE_COUNT_BITS = 4u;
+const uint WIDE_STACK_SIZE = 96u;
+
+BvhWideNode wide_node(uvec4 a, uvec4 b, uvec4 c, uvec4 d) {
+    uint quantized[6] = uint[6](b.x, b.y, b.z, b.w, c.x, c.y);
+    uint children[4] = uint[4](c.z, c.w, d.x, d.y);
+    return BvhWideNode(uintBitsToFloat(a.xyz), a.w, quantized, children, uint[2](d.z, d.w));
+}
 
 struct BvhTriangle {
     vec4 v0;  // w: original triangle id (bits)
@@ -143,7 +156,8 @@ struct Camera {
     vec4 forward;
 };
 
-layout(buffer_reference, std430, buffer_reference_align = 16) readonly buffer NodeArray { BvhNode n[]; };
+// The wide BVH's nodes as the texels the traversal fetches (wide_node() assembles them).
+layout(buffer_reference, std430, buffer_reference_align = 16) readonly buffer TexelArray { uvec4 t[]; };
 layout(buffer_reference, std430, buffer_reference_align = 16) readonly buffer TriangleArray { BvhTriangle t[]; };
 layout(buffer_reference, std430, buffer_reference_align = 16) readonly buffer VertexArray { Vertex v[]; };
 layout(buffer_reference, std430, buffer_reference_align = 16) readonly buffer IndexArray { TriIndices i[]; };

@@ -3,17 +3,33 @@
 
 use bytemuck::{Pod, Zeroable};
 
-/// A BVH node, std430: two vec4s. Inner nodes (`prim_count == 0`) have their children at
-/// `first_index` and `first_index + 1`; leaves hold triangles `first_index .. + prim_count` of the
-/// BVH-ordered triangle array.
+/// A node of the 4-wide BVH the traversals walk, 64 bytes (four RGBA32UI texels): its children's
+/// boxes quantised to bytes on a grid of power-of-two steps from `origin` (decoding is exact:
+/// `origin + q · 2^(e − 127)` with one rounding, so both twins decode the same box), and where each
+/// child is. Boxes are conservative: every decoded box contains its child's exact box.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
-pub struct GpuBvhNode {
-    pub min: [f32; 3],
-    pub prim_count: u32,
-    pub max: [f32; 3],
-    pub first_index: u32,
+pub struct GpuWideNode {
+    pub origin: [f32; 3],
+    /// Biased exponent e of each axis' step 2^(e − 127): x | y << 8 | z << 16.
+    pub exponents: u32,
+    /// Child i's box corners in steps, one byte each at bit 8·i: lo x, hi x, lo y, hi y, lo z, hi z.
+    pub quantized: [u32; 6],
+    /// Child i: `WIDE_EMPTY`, an inner node `index << WIDE_COUNT_BITS`, or a leaf
+    /// `first << WIDE_COUNT_BITS | count` of `count` triangles from `first`.
+    pub children: [u32; 4],
+    pub pad: [u32; 2],
 }
+
+/// Children per wide node.
+pub const WIDE_WIDTH: u32 = 4;
+/// A child slot that holds nothing.
+pub const WIDE_EMPTY: u32 = u32::MAX;
+/// Low bits of a child reference that count a leaf's triangles (0: an inner node).
+pub const WIDE_COUNT_BITS: u32 = 4;
+/// Pending children the traversal stack holds (`WIDE_STACK_SIZE` in layout.glsl); the builder
+/// checks that its tree never needs more.
+pub const WIDE_STACK_SIZE: u32 = 96;
 
 /// A triangle in BVH order, prepared for Möller–Trumbore: vertex 0 and the two edges from it.
 /// `v0[3]` holds the original triangle id (as bits) so a hit reports it without an indirection.

@@ -400,10 +400,10 @@ fn engine(scene: &Scene, backend: Backend, gpu: &GpuArgs) -> Result<Engine> {
     let engine = Engine::open(scene, backend, &gpu.options())?;
     let arrays = engine.arrays();
     eprintln!(
-        "{} triangles, {} lights, BVH {} nodes (depth {}) built in {:.0} ms; on {}",
+        "{} triangles, {} lights, BVH {} 4-wide nodes (binary depth {}) built in {:.0} ms; on {}",
         scene.triangles.len(),
         arrays.light_count(),
-        arrays.bvh.nodes.len(),
+        arrays.bvh.wide.len(),
         arrays.bvh.depth,
         arrays.bvh.build_time.as_secs_f64() * 1e3,
         engine.device_name()

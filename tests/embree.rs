@@ -5,7 +5,7 @@
 mod common;
 
 use shadowguide::bench::embree::EmbreeScene;
-use shadowguide::bvh::{trace_batch, Bvh};
+use shadowguide::bvh::Bvh;
 use shadowguide::layout::MISS;
 use shadowguide::render::gpu_scene::triangle_corners;
 use shadowguide::render::rays::random_rays;
@@ -16,7 +16,7 @@ fn embree_and_the_twin_find_the_same_hits() {
     let corners = triangle_corners(&scene);
     let (embree, bvh) = (EmbreeScene::build(&corners).unwrap(), Bvh::build(&corners).unwrap());
     let rays = random_rays(&scene, 50_000, 9);
-    let (ours, theirs) = (trace_batch(&bvh.nodes, &bvh.triangles, &rays, false), embree.trace(&rays, false));
+    let (ours, theirs) = (bvh.trace_batch(&rays, false), embree.trace(&rays, false));
     let hits = ours.iter().filter(|h| h.tri != MISS).count();
     assert!(hits > rays.len() / 4, "too few hits ({hits}) for the test to mean anything");
     let mut differ = 0;
@@ -28,7 +28,7 @@ fn embree_and_the_twin_find_the_same_hits() {
         }
     }
     assert!(differ * 1000 <= rays.len(), "{differ} of {} closest hits differ", rays.len());
-    let (ours, theirs) = (trace_batch(&bvh.nodes, &bvh.triangles, &rays, true), embree.trace(&rays, true));
+    let (ours, theirs) = (bvh.trace_batch(&rays, true), embree.trace(&rays, true));
     let occluded_differ = ours.iter().zip(&theirs).filter(|(o, e)| (o.tri == MISS) != (e.tri == MISS)).count();
     assert!(occluded_differ * 1000 <= rays.len(), "{occluded_differ} shadow rays differ");
 }

@@ -136,7 +136,7 @@ fn occluded_lights(arrays: &SceneArrays, p: Vec3, n: Vec3) -> Vec<bool> {
                 dir: d.normalize().to_array(),
                 tmax: d.length() * 0.999,
             };
-            bvh::trace(&arrays.bvh.nodes, &arrays.bvh.triangles, &ray, true).tri != MISS
+            arrays.bvh.trace(&ray, true).tri != MISS
         })
         .collect()
 }
@@ -157,7 +157,7 @@ fn learning_moves_pmf_mass_off_occluded_lights() {
     let points: Vec<(Vec3, Vec3, Vec<bool>)> = rays
         .iter()
         .filter_map(|r| {
-            let h = bvh::trace(&arrays.bvh.nodes, &arrays.bvh.triangles, r, false);
+            let h = arrays.bvh.trace(r, false);
             (h.tri != MISS).then(|| {
                 let [a, b, c] = scene.triangle_positions(h.tri as usize);
                 let mut n = (b - a).cross(c - a).normalize();

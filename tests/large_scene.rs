@@ -5,7 +5,6 @@
 mod common;
 
 use glam::Vec3;
-use shadowguide::bvh;
 use shadowguide::layout::{GpuRay, GpuTriangle, MISS};
 use shadowguide::lights::SamplerKind;
 use shadowguide::render::{GpuScene, GpuTracer, PathTracer, PixelFilter, PtSettings};
@@ -43,7 +42,7 @@ fn three_million_triangles_past_the_binding_limit() {
             GpuRay { origin: (c + Vec3::Y).to_array(), tmin: 0.0, dir: [0.0, -1.0, 0.0], tmax: f32::INFINITY }
         })
         .collect();
-    let cpu = bvh::trace_batch(&bvh.nodes, &bvh.triangles, &rays, false);
+    let cpu = bvh.trace_batch(&rays, false);
     let far_ids: std::collections::HashSet<u32> =
         bvh.triangles[first_far..].iter().map(|t| t.v0[3].to_bits()).collect();
     for tracer in [GpuTracer::new(&ctx, &shaders).unwrap(), GpuTracer::new(&ctx, &shaders).unwrap().through_addresses()]

@@ -61,6 +61,10 @@ const CONSTANTS: &[(&str, u32)] = &[
     ("FILTER_TENT", FILTER_TENT),
     ("PT_LAMBERT_ONLY", PT_LAMBERT_ONLY),
     ("PT_INDEPENDENT_SAMPLES", PT_INDEPENDENT_SAMPLES),
+    ("WIDE_WIDTH", WIDE_WIDTH),
+    ("WIDE_EMPTY", WIDE_EMPTY),
+    ("WIDE_COUNT_BITS", WIDE_COUNT_BITS),
+    ("WIDE_STACK_SIZE", WIDE_STACK_SIZE),
 ];
 const FLOAT_CONSTANTS: [&str; 4] = ["NO_TRAIL", "GUIDE_B_CANDIDATES", "GUIDE_B_MIN_SAMPLES", "GUIDE_B_PRIOR_SAMPLES"];
 
@@ -125,7 +129,7 @@ fn rust_and_glsl_layouts_agree() {
     let shaders = ShaderLibrary::embedded().unwrap();
     let mut e = Expect { ctx: &ctx, words: Vec::new(), buffers: Vec::new() };
     // Order = the probe's reading order.
-    let nodes = e.array::<GpuBvhNode>(1);
+    let nodes = e.array::<GpuWideNode>(1);
     let triangles = e.array::<GpuTriangle>(2);
     let vertices = e.array::<GpuVertex>(3);
     let indices = e.array::<GpuTriIndices>(4);

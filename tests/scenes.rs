@@ -6,7 +6,7 @@ use std::path::PathBuf;
 
 use glam::Vec3;
 use serde_json::Value;
-use shadowguide::bvh::{trace, Bvh};
+use shadowguide::bvh::Bvh;
 use shadowguide::layout::{GpuHit, GpuRay, MISS};
 use shadowguide::render::gpu_scene::triangle_corners;
 use shadowguide::render::SceneArrays;
@@ -51,7 +51,7 @@ fn emission(scene: &Scene, t: u32) -> Vec3 {
 /// Closest hit from `origin` along `dir` (normalized here).
 fn closest_hit(bvh: &Bvh, origin: Vec3, dir: Vec3) -> GpuHit {
     let ray = GpuRay { origin: origin.to_array(), tmin: 0.0, dir: dir.normalize().to_array(), tmax: f32::INFINITY };
-    trace(&bvh.nodes, &bvh.triangles, &ray, false)
+    bvh.trace(&ray, false)
 }
 
 /// Whether anything blocks the segment from `from` to `to`; the segment stops short by 1e-3 of
@@ -60,7 +60,7 @@ fn occluded(bvh: &Bvh, from: Vec3, to: Vec3) -> bool {
     let d = to - from;
     let length = d.length();
     let ray = GpuRay { origin: from.to_array(), tmin: 0.0, dir: (d / length).to_array(), tmax: length * (1.0 - 1e-3) };
-    trace(&bvh.nodes, &bvh.triangles, &ray, true).tri != MISS
+    bvh.trace(&ray, true).tri != MISS
 }
 
 // ---------------------------------------------------------------------------------------

@@ -70,7 +70,7 @@ fn check_scene(name: &str, scene: &Scene, rays: usize) {
     let rays = random_rays(scene, rays, 11);
     for any_hit in [false, true] {
         let gpu = tracer.trace(&gpu_scene, &rays, any_hit).unwrap();
-        let cpu = bvh::trace_batch(&gpu_scene.bvh.nodes, &gpu_scene.bvh.triangles, &rays, any_hit);
+        let cpu = gpu_scene.bvh.trace_batch(&rays, any_hit);
         let hits = cpu.iter().filter(|h| h.tri != MISS).count();
         assert!(
             hits > rays.len() / 20 && hits < rays.len(),
@@ -108,15 +108,10 @@ fn cpu_twin_matches_brute_force() {
     let bvh = Bvh::build(&triangle_corners(&scene)).unwrap();
     let rays = random_rays(&scene, 20_000, 3);
     for r in &rays {
-        let hit = bvh::trace(&bvh.nodes, &bvh.triangles, r, false);
+        let hit = bvh.trace(r, false);
         let mut best = GpuHit { t: r.tmax, tri: MISS, u: 0.0, v: 0.0 };
         for t in &bvh.triangles {
-            let single =
-                [shadowguide::layout::GpuBvhNode { min: [-1e30; 3], prim_count: 1, max: [1e30; 3], first_index: 0 }];
-            let h = bvh::trace(&single, std::slice::from_ref(t), &GpuRay { tmax: best.t, ..*r }, false);
-            if h.tri != MISS {
-                best = h;
-            }
+            bvh::hit_triangle(t, r, &mut best);
         }
         assert!(hit.tri == best.tri || close(hit.t, best.t), "{r:?}: bvh {hit:?} brute {best:?}");
     }

@@ -5,35 +5,26 @@
 
 #include "layout.glsl"
 
-#define BVH_STACK_SIZE 64
-
-// A pass that defines BVH_BINDING binds the nodes there and the triangles at BVH_BINDING + 1, as
-// uniform texel buffers of RGBA32UI: lavapipe fetches a 16-byte texel for the price of one word
+// A pass that defines BVH_BINDING binds the wide nodes there and the triangles at BVH_BINDING + 1,
+// as uniform texel buffers of RGBA32UI: lavapipe fetches a 16-byte texel for the price of one word
 // from a storage buffer and 1.7x faster than a uvec4 storage load (`shadowguide bench-loads`).
-// A node is two texels (min, prim_count | max, first_index), a triangle three (v0 + id, e1, e2).
-// Without BVH_BINDING, the arrays are read through SceneRefs (any size, slower).
+// A node is four texels (wide_node() in layout.glsl), a triangle three (v0 + id, e1, e2).
+// Without BVH_BINDING, the same texels are read through SceneRefs (any size, slower).
 #ifdef BVH_BINDING
 layout(binding = BVH_BINDING) uniform usamplerBuffer bvh_node_texels;
 layout(binding = BVH_BINDING + 1) uniform usamplerBuffer bvh_triangle_texels;
-
-BvhNode bvh_node(uint i) {
-    uvec4 lo = texelFetch(bvh_node_texels, int(2u * i));
-    uvec4 hi = texelFetch(bvh_node_texels, int(2u * i + 1u));
-    return BvhNode(uintBitsToFloat(lo.xyz), lo.w, uintBitsToFloat(hi.xyz), hi.w);
-}
-
-BvhTriangle bvh_triangle(uint i) {
-    int t = int(3u * i);
-    return BvhTriangle(uintBitsToFloat(texelFetch(bvh_triangle_texels, t)),
-                       uintBitsToFloat(texelFetch(bvh_triangle_texels, t + 1)),
-                       uintBitsToFloat(texelFetch(bvh_triangle_texels, t + 2)));
-}
-#define BVH_NODE(i) bvh_node(i)
-#define BVH_TRIANGLE(i) bvh_triangle(i)
+#define BVH_NODE_TEXEL(k) texelFetch(bvh_node_texels, int(k))
+#define BVH_TRIANGLE_TEXEL(k) texelFetch(bvh_triangle_texels, int(k))
 #else
-#define BVH_NODE(i) NodeArray(scene.nodes).n[i]
-#define BVH_TRIANGLE(i) TriangleArray(scene.triangles).t[i]
+#define BVH_NODE_TEXEL(k) TexelArray(scene.nodes).t[k]
+#define BVH_TRIANGLE_TEXEL(k) TexelArray(scene.triangles).t[k]
 #endif
+
+#define BVH_NODE(i) wide_node(BVH_NODE_TEXEL(4u * (i)), BVH_NODE_TEXEL(4u * (i) + 1u), \
+                              BVH_NODE_TEXEL(4u * (i) + 2u), BVH_NODE_TEXEL(4u * (i) + 3u))
+#define BVH_TRIANGLE(i) BvhTriangle(uintBitsToFloat(BVH_TRIANGLE_TEXEL(3u * (i))), \
+                                    uintBitsToFloat(BVH_TRIANGLE_TEXEL(3u * (i) + 1u)), \
+                                    uintBitsToFloat(BVH_TRIANGLE_TEXEL(3u * (i) + 2u)))
 
 // Zero direction components would make 1/d infinite and 0·inf a NaN in the slab test.
 float safe_rcp(float d) {
@@ -75,49 +66,62 @@ bool hit_triangle(BvhTriangle tri, Ray ray, inout Hit hit) {
     return true;
 }
 
-// Closest hit in (tmin, tmax), or the first hit found when any_hit (shadow rays). A node is
-// carried as what its parent's box test loaded (prim_count, first_index), so no node is fetched
-// twice; the stack keeps each pending node's entry distance, so one behind the closest hit found
-// since it was pushed is dropped unvisited.
+// Child i's box: corners q steps of 2^(e - 127) from the origin. q * step is exact (q < 256), so
+// the sum rounds once, fused or not, as in the Rust twin (src/bvh/wide.rs).
+void wide_child_box(BvhWideNode n, uint i, out vec3 bmin, out vec3 bmax) {
+    vec3 step = uintBitsToFloat(uvec3(n.exponents & 255u, (n.exponents >> 8) & 255u, (n.exponents >> 16) & 255u) << 23);
+    uint shift = 8u * i;
+    vec3 lo = vec3(uvec3(n.quantized[0], n.quantized[2], n.quantized[4]) >> shift & 255u);
+    vec3 hi = vec3(uvec3(n.quantized[1], n.quantized[3], n.quantized[5]) >> shift & 255u);
+    bmin = n.origin + lo * step;
+    bmax = n.origin + hi * step;
+}
+
+// One compare-exchange of the nearest-first sorting network over (t, r).
+#define BVH_SORT_PAIR(a, b) \
+    if (t.b < t.a) { float tt = t.a; t.a = t.b; t.b = tt; uint rr = r.a; r.a = r.b; r.b = rr; }
+
+// Closest hit in (tmin, tmax), or the first hit found when any_hit (shadow rays). Children are
+// visited nearest first; the stack keeps each pending child's entry distance, so one behind the
+// closest hit found since it was pushed is dropped unvisited.
 Hit trace_ray(SceneRefs scene, Ray ray, bool any_hit) {
     Hit hit = Hit(ray.tmax, MISS, 0.0, 0.0);
     vec3 inv = safe_inverse(ray.dir);
-    uvec2 stack[BVH_STACK_SIZE];
-    float stack_t[BVH_STACK_SIZE];
+    uint stack[WIDE_STACK_SIZE];
+    float stack_t[WIDE_STACK_SIZE];
     uint top = 0u;
-    BvhNode root = BVH_NODE(0);
-    if (hit_box(ray.origin, inv, root.bmin, root.bmax, ray.tmin, hit.t) == 1.0 / 0.0) return hit;
-    uvec2 node = uvec2(root.prim_count, root.first_index);
+    uint child = 0u;  // the root: inner node 0
+    const uint count_mask = (1u << WIDE_COUNT_BITS) - 1u;
     while (true) {
-        if (node.x > 0u) {
-            for (uint i = 0u; i < node.x; ++i) {
-                if (hit_triangle(BVH_TRIANGLE(node.y + i), ray, hit) && any_hit) return hit;
+        uint index = child >> WIDE_COUNT_BITS;
+        uint count = child & count_mask;
+        if (count > 0u) {
+            for (uint i = 0u; i < count; ++i) {
+                if (hit_triangle(BVH_TRIANGLE(index + i), ray, hit) && any_hit) return hit;
             }
         } else {
-            BvhNode n0 = BVH_NODE(node.y);
-            BvhNode n1 = BVH_NODE(node.y + 1u);
-            float t0 = hit_box(ray.origin, inv, n0.bmin, n0.bmax, ray.tmin, hit.t);
-            float t1 = hit_box(ray.origin, inv, n1.bmin, n1.bmax, ray.tmin, hit.t);
-            uvec2 r0 = uvec2(n0.prim_count, n0.first_index);
-            uvec2 r1 = uvec2(n1.prim_count, n1.first_index);
-            bool h0 = t0 != 1.0 / 0.0;
-            bool h1 = t1 != 1.0 / 0.0;
-            if (h0 && h1) {
-                bool first_near = t0 <= t1;
-                node = first_near ? r0 : r1;
-                stack[top] = first_near ? r1 : r0;
-                stack_t[top] = first_near ? t1 : t0;
-                ++top;
-                continue;
+            BvhWideNode node = BVH_NODE(index);
+            vec4 t;
+            uvec4 r = uvec4(node.children[0], node.children[1], node.children[2], node.children[3]);
+            for (uint i = 0u; i < 4u; ++i) {
+                vec3 bmin, bmax;
+                wide_child_box(node, i, bmin, bmax);
+                float entry = hit_box(ray.origin, inv, bmin, bmax, ray.tmin, hit.t);
+                t[i] = r[i] == WIDE_EMPTY ? 1.0 / 0.0 : entry;
             }
-            if (h0 || h1) {
-                node = h0 ? r0 : r1;
+            BVH_SORT_PAIR(x, y) BVH_SORT_PAIR(z, w) BVH_SORT_PAIR(x, z) BVH_SORT_PAIR(y, w) BVH_SORT_PAIR(y, z)
+            if (t.x != 1.0 / 0.0) {
+                child = r.x;
+                if (t.w != 1.0 / 0.0) { stack[top] = r.w; stack_t[top] = t.w; ++top; }
+                if (t.z != 1.0 / 0.0) { stack[top] = r.z; stack_t[top] = t.z; ++top; }
+                if (t.y != 1.0 / 0.0) { stack[top] = r.y; stack_t[top] = t.y; ++top; }
                 continue;
             }
         }
         while (top > 0u && stack_t[top - 1u] >= hit.t) --top;
         if (top == 0u) break;
-        node = stack[--top];
+        --top;
+        child = stack[top];
     }
     return hit;
 }

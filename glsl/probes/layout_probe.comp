@@ -79,6 +79,10 @@ void put_constants() {
     put(FILTER_TENT);
     put(PT_LAMBERT_ONLY);
     put(PT_INDEPENDENT_SAMPLES);
+    put(WIDE_WIDTH);
+    put(WIDE_EMPTY);
+    put(WIDE_COUNT_BITS);
+    put(WIDE_STACK_SIZE);
     put2(NO_TRAIL);
     for (uint i = 0u; i < GUIDE_B_CANDIDATE_COUNT; ++i) putf(GUIDE_B_CANDIDATES[i]);
     putf(GUIDE_B_MIN_SAMPLES);
@@ -86,8 +90,12 @@ void put_constants() {
 }
 
 void main() {
-    BvhNode node = NodeArray(pc.scene.nodes).n[1];
-    put3(node.bmin); put(node.prim_count); put3(node.bmax); put(node.first_index);
+    TexelArray node_texels = TexelArray(pc.scene.nodes);
+    BvhWideNode node = wide_node(node_texels.t[4], node_texels.t[5], node_texels.t[6], node_texels.t[7]);
+    put3(node.origin); put(node.exponents);
+    for (uint k = 0u; k < 6u; ++k) put(node.quantized[k]);
+    for (uint k = 0u; k < 4u; ++k) put(node.children[k]);
+    put(node.pad[0]); put(node.pad[1]);
     BvhTriangle t = TriangleArray(pc.scene.triangles).t[1];
     put4(t.v0); put4(t.e1); put4(t.e2);
     Vertex v = VertexArray(pc.scene.vertices).v[1];

@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use anyhow::Result;
 
-use crate::bvh::{self, Bvh};
+use crate::bvh::Bvh;
 use crate::layout::{GpuHit, GpuRay, MISS};
 use crate::render::rays::{bounce_rays, primary_rays};
 use crate::render::{gpu_scene::triangle_corners, GpuOptions, GpuTracer};
@@ -75,7 +75,7 @@ fn cpu_ms(bvh: &Bvh, rays: &[GpuRay], any: bool, repeat: u32) -> (f64, Vec<GpuHi
     let mut hits = Vec::new();
     for _ in 0..repeat {
         let start = Instant::now();
-        hits = bvh::trace_batch(&bvh.nodes, &bvh.triangles, rays, any);
+        hits = bvh.trace_batch(rays, any);
         times.push(start.elapsed().as_secs_f64() * 1e3);
     }
     (median(times), hits)
@@ -85,7 +85,7 @@ fn cpu_ms(bvh: &Bvh, rays: &[GpuRay], any: bool, repeat: u32) -> (f64, Vec<GpuHi
 pub fn bench_trace(gpu: &GpuOptions, scene: &Scene, camera: &Camera, width: u32, repeat: u32) -> Result<String> {
     let bvh = Bvh::build(&triangle_corners(scene))?;
     let build_ms = bvh.build_time.as_secs_f64() * 1e3;
-    let (nodes, depth) = (bvh.nodes.len(), bvh.depth);
+    let (nodes, depth) = (bvh.wide.len(), bvh.depth);
     let bvh_mib = (bvh.node_bytes() + bvh.triangle_bytes()) as f64 / 1048576.0;
     let baseline = Baseline::build(scene)?;
     let tracer = GpuTracer::open(gpu)?;
@@ -113,7 +113,7 @@ pub fn bench_trace(gpu: &GpuOptions, scene: &Scene, camera: &Camera, width: u32,
     writeln!(out, "scene: {} triangles; device: {}", scene.triangles.len(), tracer.device_name())?;
     writeln!(
         out,
-        "BVH: built in {build_ms:.0} ms, {nodes} nodes, depth {depth}, {bvh_mib:.1} MiB (nodes + triangles); \
+        "BVH: built in {build_ms:.0} ms, {nodes} 4-wide nodes (binary depth {depth}), {bvh_mib:.1} MiB (nodes + triangles); \
          CPU twin on {} threads",
         rayon::current_num_threads()
     )?;

@@ -1,9 +1,12 @@
 //! The BVH: built on the CPU with `obvhs` (PLOC + reinsertion + leaf collapse; ~0.5 s for 1M
-//! triangles here, and its 32-byte `small_bvh2_node` is exactly our std430 node), flattened into
-//! the arrays the GPU traverses, and traversed by a Rust twin over the very same arrays.
+//! triangles here), collapsed into the 4-wide quantised tree the GPU traverses (`wide`), and
+//! traversed by a Rust twin over the very same arrays.
 
+mod binary;
+mod intersect;
 mod overlap;
 mod traverse;
+mod wide;
 
 use std::time::{Duration, Instant};
 
@@ -13,20 +16,29 @@ use obvhs::bvh2::builder::build_bvh2_from_tris;
 use obvhs::triangle::Triangle as ObvhsTriangle;
 use obvhs::BvhBuildParams;
 
-use crate::layout::{GpuBvhNode, GpuTriangle};
+use crate::layout::{GpuHit, GpuRay, GpuTriangle, GpuWideNode};
 
+pub use binary::{trace_binary, BinaryNode};
+pub use intersect::{hit_box, hit_triangle, safe_inverse};
 pub use traverse::{trace, trace_batch};
+pub use wide::collapse;
 
-/// The GLSL traversal stack holds this many nodes (`BVH_STACK_SIZE` in glsl/bvh/traverse.glsl).
-pub const STACK_SIZE: usize = 64;
+/// The deepest binary tree accepted (its reference walk and the wide tree's stack bound follow).
+pub const MAX_DEPTH: usize = 64;
 
-/// A BVH in its GPU layout.
+/// A BVH: the binary tree, and the wide tree the GPU and the CPU twin trace.
 pub struct Bvh {
-    pub nodes: Vec<GpuBvhNode>,
+    /// The binary tree (CPU only: geometric queries, the reference traversal, the collapse).
+    pub nodes: Vec<BinaryNode>,
+    /// The 4-wide tree, root first: what `trace` and the GPU walk.
+    pub wide: Vec<GpuWideNode>,
     /// Triangles in leaf order, each carrying its original id.
     pub triangles: Vec<GpuTriangle>,
     pub build_time: Duration,
+    /// Of the binary tree.
     pub depth: usize,
+    /// Pending children the wide traversal may hold at once.
+    pub stack_need: usize,
 }
 
 impl Bvh {
@@ -45,10 +57,10 @@ impl Bvh {
             .collect();
         let mut core = Duration::ZERO;
         let bvh2 = build_bvh2_from_tris(&tris, BvhBuildParams::medium_build(), &mut core);
-        let nodes: Vec<GpuBvhNode> = bvh2
+        let nodes: Vec<BinaryNode> = bvh2
             .nodes
             .iter()
-            .map(|n| GpuBvhNode {
+            .map(|n| BinaryNode {
                 min: n.min.to_array(),
                 prim_count: n.prim_count,
                 max: n.max.to_array(),
@@ -69,14 +81,26 @@ impl Bvh {
             })
             .collect();
         let depth = tree_depth(&nodes);
-        if depth > STACK_SIZE {
-            bail!("BVH depth {depth} exceeds the traversal stack ({STACK_SIZE})");
+        if depth > MAX_DEPTH {
+            bail!("BVH depth {depth} exceeds the deepest the traversal takes ({MAX_DEPTH})");
         }
-        Ok(Self { nodes, triangles, build_time: start.elapsed(), depth })
+        let (wide, stack_need) = collapse(&nodes)?;
+        Ok(Self { nodes, wide, triangles, build_time: start.elapsed(), depth, stack_need })
     }
 
+    /// Closest hit of `ray` in (tmin, tmax), or the first hit found when `any_hit`.
+    pub fn trace(&self, ray: &GpuRay, any_hit: bool) -> GpuHit {
+        trace(&self.wide, &self.triangles, ray, any_hit)
+    }
+
+    /// Traces every ray on all cores.
+    pub fn trace_batch(&self, rays: &[GpuRay], any_hit: bool) -> Vec<GpuHit> {
+        trace_batch(&self.wide, &self.triangles, rays, any_hit)
+    }
+
+    /// Bytes of the wide nodes (what the GPU reads).
     pub fn node_bytes(&self) -> usize {
-        std::mem::size_of_val(self.nodes.as_slice())
+        std::mem::size_of_val(self.wide.as_slice())
     }
 
     pub fn triangle_bytes(&self) -> usize {
@@ -85,7 +109,7 @@ impl Bvh {
 }
 
 /// Longest root-to-leaf path in nodes (a lone root leaf has depth 1).
-fn tree_depth(nodes: &[GpuBvhNode]) -> usize {
+fn tree_depth(nodes: &[BinaryNode]) -> usize {
     let mut deepest = 0;
     let mut stack = vec![(0usize, 1usize)];
     while let Some((i, d)) = stack.pop() {

@@ -13,7 +13,6 @@ use super::camera::camera_to_gpu;
 use super::gpu_scene::SceneArrays;
 use super::path_tracer::{GuideStats, PixelFilter, PtImage, PtSettings, PtStats};
 use crate::bsdf::{basis, Bsdf};
-use crate::bvh;
 use crate::guide::{pixel_half, GridVertex, HashGrid, Mixture};
 use crate::layout::*;
 use crate::lights::{
@@ -181,7 +180,7 @@ impl Tracer<'_> {
         let ray =
             GpuRay { origin: origin.to_array(), tmin: 0.0, dir: (to / reach).to_array(), tmax: reach * (1.0 - 1e-4) };
         self.shadow_rays.fetch_add(1, Ordering::Relaxed);
-        bvh::trace(&self.a.bvh.nodes, &self.a.bvh.triangles, &ray, true).tri != MISS
+        self.a.bvh.trace(&ray, true).tri != MISS
     }
 
     /// One camera path: its radiance estimate.
@@ -206,7 +205,7 @@ impl Tracer<'_> {
         let (mut prev_p, mut prev_n, mut prev_pdf) = (Vec3::ZERO, Vec3::ZERO, 0.0f32);
         let mut prev_sampler: Option<VertexSampler> = None;
         for depth in 0..=s.max_depth {
-            let hit = bvh::trace(&self.a.bvh.nodes, &self.a.bvh.triangles, &ray, false);
+            let hit = self.a.bvh.trace(&ray, false);
             if hit.tri == MISS {
                 break;
             }

@@ -151,7 +151,7 @@ impl GpuScene {
         let a = &arrays;
         let ls = &a.light_set;
         let b = SceneBuffers {
-            nodes: Buffer::from_slice(ctx, "bvh nodes", &a.bvh.nodes)?,
+            nodes: Buffer::from_slice(ctx, "bvh nodes", &a.bvh.wide)?,
             triangles: Buffer::from_slice(ctx, "bvh triangles", &a.bvh.triangles)?,
             vertices: Buffer::from_slice(ctx, "vertices", &a.vertices)?,
             indices: Buffer::from_slice(ctx, "triangle indices", &a.indices)?,
