@@ -11,7 +11,7 @@ use shadowguide::vk::validation_layer_installed;
 fn every_access_path_loads_what_its_twin_loads() {
     drop(common::gpu()); // fails in CI without the validation layer
     let options = GpuOptions { validate: validation_layer_installed(), ..Default::default() };
-    let (words, count, loads) = (1 << 12, 1000, 24);
+    let (words, count, loads) = (1 << 14, 1000, 24);
     let (_, rates, sums) = probe_loads(&options, words, count, loads, 1).unwrap();
     let data = probe_data(words);
     assert_eq!(rates.len(), LOAD_PATHS.len());

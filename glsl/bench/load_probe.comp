@@ -5,11 +5,15 @@
 // per-lane index; the variants read through a buffer device address, at an index every lane
 // shares, from a private array indexed at run time or at indices known when compiling (which live
 // in registers), or do the index arithmetic alone (the floor under every other row). The 16-byte
-// rows read four words at once (a uvec4 of the storage buffer, or an RGBA32UI texel) and fold them.
+// rows read four words at once (a uvec4 of the storage buffer, or an RGBA32UI texel) and fold them,
+// as do the rows that read the first 64 KiB as a uniform buffer or the first 16 KiB copied into
+// workgroup shared memory (the copy is part of the timed dispatch).
 // variant address: VIA_ADDRESS
 // variant texel: TEXEL
 // variant storage4: STORAGE4
 // variant texel4: TEXEL4
+// variant uniform: UNIFORM_BUFFER
+// variant shared: SHARED_MEMORY
 // variant uniform_index: UNIFORM_INDEX
 // variant private_array: PRIVATE_ARRAY
 // variant registers: REGISTERS
@@ -32,6 +36,10 @@ layout(std430, binding = 1) writeonly buffer Sums { uint sums[]; };
 // The same words as texels: one per texel, and four.
 layout(binding = 2) uniform usamplerBuffer word_texels;
 layout(binding = 3) uniform usamplerBuffer quad_texels;
+const uint UNIFORM_QUADS = 4096u;  // 64 KiB, lavapipe's maxUniformBufferRange
+layout(std140, binding = 4) uniform Quads { uvec4 uniform_quads[UNIFORM_QUADS]; };
+const uint SHARED_QUADS = 1024u;   // 16 KiB
+shared uvec4 shared_quads[SHARED_QUADS];
 
 layout(buffer_reference, std430, buffer_reference_align = 4) readonly buffer Words { uint w[]; };
 
@@ -54,6 +62,13 @@ uint fold(uvec4 q) {
 
 void main() {
     uint i = flat_invocation();
+#ifdef SHARED_MEMORY
+    // Every invocation helps fill the cache before any returns (the barrier needs them all).
+    for (uint k = gl_LocalInvocationIndex; k < SHARED_QUADS; k += gl_WorkGroupSize.x) {
+        shared_quads[k] = uvec4(data[4u * k], data[4u * k + 1u], data[4u * k + 2u], data[4u * k + 3u]);
+    }
+    barrier();
+#endif
     if (i >= pc.count) return;
     uint value = i;
     uint sum = 0u;
@@ -82,6 +97,10 @@ void main() {
         value = fold(data4[next_index(value, k) & quad_mask]);
 #elif defined(TEXEL4)
         value = fold(texelFetch(quad_texels, int(next_index(value, k) & quad_mask)));
+#elif defined(UNIFORM_BUFFER)
+        value = fold(uniform_quads[next_index(value, k) & (UNIFORM_QUADS - 1u)]);
+#elif defined(SHARED_MEMORY)
+        value = fold(shared_quads[next_index(value, k) & (SHARED_QUADS - 1u)]);
 #elif defined(VIA_ADDRESS)
         value = Words(pc.data_address).w[next_index(value, k) & pc.mask];
 #else

@@ -83,7 +83,8 @@ void wide_child_box(BvhWideNode n, uint i, out vec3 bmin, out vec3 bmax) {
 
 // Closest hit in (tmin, tmax), or the first hit found when any_hit (shadow rays). Children are
 // visited nearest first; the stack keeps each pending child's entry distance, so one behind the
-// closest hit found since it was pushed is dropped unvisited.
+// closest hit found since it was pushed is dropped unvisited. Each lane visits what the Rust twin
+// visits, in the same order.
 Hit trace_ray(SceneRefs scene, Ray ray, bool any_hit) {
     Hit hit = Hit(ray.tmax, MISS, 0.0, 0.0);
     vec3 inv = safe_inverse(ray.dir);
@@ -92,15 +93,13 @@ Hit trace_ray(SceneRefs scene, Ray ray, bool any_hit) {
     uint top = 0u;
     uint child = 0u;  // the root: inner node 0
     const uint count_mask = (1u << WIDE_COUNT_BITS) - 1u;
-    while (true) {
-        uint index = child >> WIDE_COUNT_BITS;
-        uint count = child & count_mask;
-        if (count > 0u) {
-            for (uint i = 0u; i < count; ++i) {
-                if (hit_triangle(BVH_TRIANGLE(index + i), ray, hit) && any_hit) return hit;
-            }
-        } else {
-            BvhWideNode node = BVH_NODE(index);
+    const uint DONE = 0xfffffffeu;  // no leaf holds 14 triangles, so no child is DONE
+    while (child != DONE) {
+        // Inner nodes until this lane holds a leaf or has nothing left. Looping over inner nodes
+        // apart from leaves (Aila and Laine's while-while) keeps lanes that reach leaves at
+        // different times from running both halves each iteration: lavapipe runs 8 lanes as one.
+        while ((child & count_mask) == 0u) {
+            BvhWideNode node = BVH_NODE(child >> WIDE_COUNT_BITS);
             vec4 t;
             uvec4 r = uvec4(node.children[0], node.children[1], node.children[2], node.children[3]);
             for (uint i = 0u; i < 4u; ++i) {
@@ -115,8 +114,18 @@ Hit trace_ray(SceneRefs scene, Ray ray, bool any_hit) {
                 if (t.w != 1.0 / 0.0) { stack[top] = r.w; stack_t[top] = t.w; ++top; }
                 if (t.z != 1.0 / 0.0) { stack[top] = r.z; stack_t[top] = t.z; ++top; }
                 if (t.y != 1.0 / 0.0) { stack[top] = r.y; stack_t[top] = t.y; ++top; }
-                continue;
+            } else {
+                while (top > 0u && stack_t[top - 1u] >= hit.t) --top;
+                if (top == 0u) { child = DONE; break; }
+                --top;
+                child = stack[top];
             }
+        }
+        if (child == DONE) break;
+        uint index = child >> WIDE_COUNT_BITS;
+        uint count = child & count_mask;
+        for (uint i = 0u; i < count; ++i) {
+            if (hit_triangle(BVH_TRIANGLE(index + i), ray, hit) && any_hit) return hit;
         }
         while (top > 0u && stack_t[top - 1u] >= hit.t) --top;
         if (top == 0u) break;

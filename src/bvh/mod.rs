@@ -56,7 +56,10 @@ impl Bvh {
             .map(|c| ObvhsTriangle { v0: Vec3A::from(c[0]), v1: Vec3A::from(c[1]), v2: Vec3A::from(c[2]) })
             .collect();
         let mut core = Duration::ZERO;
-        let bvh2 = build_bvh2_from_tris(&tris, BvhBuildParams::medium_build(), &mut core);
+        // Leaves of at most 3 triangles: lanes that share a SIMD register wait for the longest leaf
+        // among them (measured: 8 → 3 is 1.1–1.3× the rays/s on lavapipe and on the CPU twin).
+        let params = BvhBuildParams { max_prims_per_leaf: 3, ..BvhBuildParams::medium_build() };
+        let bvh2 = build_bvh2_from_tris(&tris, params, &mut core);
         let nodes: Vec<BinaryNode> = bvh2
             .nodes
             .iter()

@@ -2,10 +2,11 @@
 //! sorting network and stack discipline, so that hits agree with the GPU's triangle for triangle
 //! except at near-ties.
 
-use glam::Vec3;
+use glam::{Vec3, Vec4};
 use rayon::prelude::*;
 
-use super::intersect::{hit_box, hit_triangle, safe_inverse};
+use super::intersect::{hit_triangle, safe_inverse};
+use super::wide::step;
 use crate::layout::{GpuHit, GpuRay, GpuTriangle, GpuWideNode, MISS, WIDE_COUNT_BITS, WIDE_EMPTY, WIDE_STACK_SIZE};
 
 const COUNT_MASK: u32 = (1 << WIDE_COUNT_BITS) - 1;
@@ -18,6 +19,33 @@ fn sort_nearest_first(t: &mut [f32; 4], r: &mut [u32; 4]) {
             r.swap(a, b);
         }
     }
+}
+
+/// The four bytes of `word` as floats, byte i in lane i.
+fn byte_lanes(word: u32) -> Vec4 {
+    Vec4::new((word & 255) as f32, (word >> 8 & 255) as f32, (word >> 16 & 255) as f32, (word >> 24) as f32)
+}
+
+/// The slab test of all four children at once (one SIMD lane each): the scalar `hit_box` of each
+/// decoded child box, operation for operation (IEEE lanes round as scalars do; min and max are
+/// exact), so the entries are bit-identical to the GLSL's. Empty slots give +inf.
+fn child_entries(node: &GpuWideNode, org: Vec3, inv: Vec3, tmin: f32, tmax: f32) -> [f32; 4] {
+    let q = &node.quantized;
+    let slab = |axis: usize, lo_word: u32, hi_word: u32| {
+        let s = Vec4::splat(step((node.exponents >> (8 * axis)) & 255));
+        let origin = Vec4::splat(node.origin[axis]);
+        let (o, i) = (Vec4::splat(org[axis]), Vec4::splat(inv[axis]));
+        let t0 = (origin + byte_lanes(lo_word) * s - o) * i;
+        let t1 = (origin + byte_lanes(hi_word) * s - o) * i;
+        (t0.min(t1), t0.max(t1))
+    };
+    let (lx, hx) = slab(0, q[0], q[1]);
+    let (ly, hy) = slab(1, q[2], q[3]);
+    let (lz, hz) = slab(2, q[4], q[5]);
+    let tnear = lx.max(ly).max(lz.max(Vec4::splat(tmin)));
+    let tfar = hx.min(hy).min(hz.min(Vec4::splat(tmax)));
+    let entries = Vec4::select(tnear.cmple(tfar), tnear, Vec4::INFINITY).to_array();
+    std::array::from_fn(|i| if node.children[i] == WIDE_EMPTY { f32::INFINITY } else { entries[i] })
 }
 
 /// Closest hit in (tmin, tmax), or the first hit found when `any_hit`. Children are visited
@@ -39,13 +67,8 @@ pub fn trace(nodes: &[GpuWideNode], tris: &[GpuTriangle], ray: &GpuRay, any_hit:
             }
         } else {
             let node = &nodes[index];
-            let mut t = [f32::INFINITY; 4];
+            let mut t = child_entries(node, org, inv, ray.tmin, hit.t);
             let mut r = node.children;
-            for (i, ti) in t.iter_mut().enumerate() {
-                let (lo, hi) = node.child_box(i);
-                let entry = hit_box(org, inv, lo, hi, ray.tmin, hit.t);
-                *ti = if r[i] == WIDE_EMPTY { f32::INFINITY } else { entry };
-            }
             sort_nearest_first(&mut t, &mut r);
             if t[0] != f32::INFINITY {
                 child = r[0];

@@ -11,12 +11,14 @@ use crate::rng::pcg_hash;
 use crate::vk::{groups_for, Binding, Buffer, Pipeline, Profiler, Slot, TexelFormat, TexelView};
 
 /// The probe's access paths: (shader, what it reads).
-pub const LOAD_PATHS: [(&str, &str); 9] = [
+pub const LOAD_PATHS: [(&str, &str); 11] = [
     ("load_probe", "storage buffer binding, per-lane index"),
     ("load_probe.address", "buffer device address, per-lane index"),
     ("load_probe.texel", "uniform texel buffer R32UI, texelFetch, per-lane index"),
     ("load_probe.storage4", "storage buffer binding, uvec4 per-lane index (16 bytes)"),
     ("load_probe.texel4", "uniform texel buffer RGBA32UI, texelFetch (16 bytes)"),
+    ("load_probe.uniform", "uniform buffer, uvec4 per-lane index into 64 KiB (16 bytes)"),
+    ("load_probe.shared", "workgroup shared memory, uvec4 per-lane index into 16 KiB, filled per group (16 bytes)"),
     ("load_probe.uniform_index", "storage buffer binding, one index for all lanes"),
     ("load_probe.private_array", "private array uint[16], run-time index"),
     ("load_probe.registers", "the same 16 words at compile-time indices (select chain)"),
@@ -25,6 +27,9 @@ pub const LOAD_PATHS: [(&str, &str); 9] = [
 
 const LOCAL: u32 = 64;
 const PRIVATE_WORDS: u32 = 16;
+/// Quads the uniform-buffer and shared-memory rows index (`UNIFORM_QUADS`, `SHARED_QUADS`).
+const UNIFORM_QUADS: u32 = 4096;
+const SHARED_QUADS: u32 = 1024;
 
 #[repr(C)]
 #[derive(Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
@@ -37,7 +42,7 @@ struct Push {
 
 /// Bytes one load of `shader` reads.
 pub fn load_bytes(shader: &str) -> u32 {
-    if shader.ends_with('4') {
+    if shader.ends_with('4') || shader.ends_with("uniform") || shader.ends_with("shared") {
         16
     } else {
         4
@@ -80,6 +85,8 @@ pub fn expected_sum(shader: &str, data: &[u32], i: u32, loads: u32) -> u32 {
             "load_probe.uniform_index" => data[(k.wrapping_mul(0x9e37_79b9) & mask) as usize] ^ value,
             "load_probe.arithmetic" => next_index(value, k).wrapping_mul(0x9e37_79b9),
             "load_probe.storage4" | "load_probe.texel4" => quad(next_index(value, k)),
+            "load_probe.uniform" => quad(next_index(value, k) & (UNIFORM_QUADS - 1)),
+            "load_probe.shared" => quad(next_index(value, k) & (SHARED_QUADS - 1)),
             _ => data[(next_index(value, k) & mask) as usize],
         };
         sum = sum.wrapping_add(value);
@@ -96,13 +103,14 @@ pub fn probe_loads(
     loads: u32,
     repeat: u32,
 ) -> Result<(String, Vec<LoadRate>, Vec<Vec<u32>>)> {
-    anyhow::ensure!(words.is_power_of_two() && words >= PRIVATE_WORDS, "the probe's data must be 2^n ≥ 16 words");
+    let least = 4 * UNIFORM_QUADS;
+    anyhow::ensure!(words.is_power_of_two() && words >= least, "the probe's data must be 2^n ≥ {least} words");
     let (ctx, shaders) = gpu.open()?;
     let data = Buffer::from_slice(&ctx, "load probe data", &probe_data(words))?;
     let sums = Buffer::zeroed_array::<u32>(&ctx, "load probe sums", count as u64)?;
     let word_texels = TexelView::new(&ctx, &data, TexelFormat::R32Uint, "load probe words")?;
     let quad_texels = TexelView::new(&ctx, &data, TexelFormat::Rgba32Uint, "load probe quads")?;
-    let slots = [Slot::Storage, Slot::Storage, Slot::Texels, Slot::Texels];
+    let slots = [Slot::Storage, Slot::Storage, Slot::Texels, Slot::Texels, Slot::Uniform];
     let push = Push { data_address: crate::layout::split_address(data.address()), mask: words - 1, loads, count };
     let mut profiler = Profiler::new(&ctx, 1)?;
     let (mut rates, mut all_sums) = (Vec::new(), Vec::new());
@@ -114,6 +122,7 @@ pub fn probe_loads(
             Binding::Buffer(&sums),
             Binding::Texels(&word_texels),
             Binding::Texels(&quad_texels),
+            Binding::Uniform(&data),
         ])?;
         let dispatch = |rec: &mut crate::vk::Recorder| {
             rec.begin_pass(shader);

@@ -40,6 +40,7 @@ pub struct DeviceInfo {
     pub max_storage_buffer_range: u32,
     /// Elements a texel buffer view may cover (`maxTexelBufferElements`).
     pub max_texel_buffer_elements: u32,
+    pub max_uniform_buffer_range: u32,
     pub max_workgroup_invocations: u32,
     pub max_workgroup_count: [u32; 3],
     pub subgroup_size: u32,
@@ -257,6 +258,7 @@ fn describe(instance: &ash::Instance, index: usize, pd: vk::PhysicalDevice) -> D
         driver: format!("{} {}", cstr(&driver.driver_name), cstr(&driver.driver_info)),
         max_storage_buffer_range: limits.max_storage_buffer_range,
         max_texel_buffer_elements: limits.max_texel_buffer_elements,
+        max_uniform_buffer_range: limits.max_uniform_buffer_range,
         max_workgroup_invocations: limits.max_compute_work_group_invocations,
         max_workgroup_count: limits.max_compute_work_group_count,
         subgroup_size: subgroup.subgroup_size,
@@ -407,6 +409,7 @@ impl Context {
         let pool_sizes = [
             vk::DescriptorPoolSize { ty: vk::DescriptorType::STORAGE_BUFFER, descriptor_count: 4096 },
             vk::DescriptorPoolSize { ty: vk::DescriptorType::UNIFORM_TEXEL_BUFFER, descriptor_count: 1024 },
+            vk::DescriptorPoolSize { ty: vk::DescriptorType::UNIFORM_BUFFER, descriptor_count: 256 },
         ];
         let descriptor_pool = unsafe {
             device.create_descriptor_pool(

@@ -17,6 +17,8 @@ pub enum Slot {
     Storage,
     /// A uniform texel buffer (`usamplerBuffer` + `texelFetch`).
     Texels,
+    /// A uniform buffer (at most the device's `maxUniformBufferRange` of it is bound).
+    Uniform,
 }
 
 impl Slot {
@@ -24,6 +26,7 @@ impl Slot {
         match self {
             Self::Storage => vk::DescriptorType::STORAGE_BUFFER,
             Self::Texels => vk::DescriptorType::UNIFORM_TEXEL_BUFFER,
+            Self::Uniform => vk::DescriptorType::UNIFORM_BUFFER,
         }
     }
 }
@@ -33,6 +36,8 @@ impl Slot {
 pub enum Binding<'a> {
     Buffer(&'a Buffer),
     Texels(&'a TexelView),
+    /// The buffer's first `maxUniformBufferRange` bytes as a uniform buffer.
+    Uniform(&'a Buffer),
 }
 
 impl Binding<'_> {
@@ -40,6 +45,7 @@ impl Binding<'_> {
         match self {
             Self::Buffer(_) => Slot::Storage,
             Self::Texels(_) => Slot::Texels,
+            Self::Uniform(_) => Slot::Uniform,
         }
     }
 }
@@ -147,6 +153,10 @@ impl Pipeline {
             .iter()
             .map(|b| match b {
                 Binding::Buffer(b) => [vk::DescriptorBufferInfo { buffer: b.raw, offset: 0, range: vk::WHOLE_SIZE }],
+                Binding::Uniform(b) => {
+                    let range = b.bytes().min(self.ctx.info.max_uniform_buffer_range as u64);
+                    [vk::DescriptorBufferInfo { buffer: b.raw, offset: 0, range }]
+                }
                 Binding::Texels(_) => [vk::DescriptorBufferInfo::default()],
             })
             .collect();
@@ -154,7 +164,7 @@ impl Pipeline {
             .iter()
             .map(|b| match b {
                 Binding::Texels(v) => [v.raw],
-                Binding::Buffer(_) => [vk::BufferView::null()],
+                Binding::Buffer(_) | Binding::Uniform(_) => [vk::BufferView::null()],
             })
             .collect();
         let writes: Vec<_> = bindings
@@ -166,7 +176,7 @@ impl Pipeline {
                     .dst_binding(i as u32)
                     .descriptor_type(b.slot().descriptor_type());
                 match b {
-                    Binding::Buffer(_) => write.buffer_info(&buffer_infos[i]),
+                    Binding::Buffer(_) | Binding::Uniform(_) => write.buffer_info(&buffer_infos[i]),
                     Binding::Texels(_) => write.texel_buffer_view(&views[i]),
                 }
             })
