@@ -4,7 +4,6 @@
 mod common;
 
 use glam::Vec3;
-use shadowguide::bvh;
 use shadowguide::guide::{build_cell, CellCdf, GridVertex, GuideSettings, Mixture};
 use shadowguide::layout::{GpuRay, LIGHT_TRIANGLE, MISS};
 use shadowguide::lights::{LightSampler, SamplerKind, ShadingPoint};
