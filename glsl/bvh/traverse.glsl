@@ -35,17 +35,6 @@ vec3 safe_inverse(vec3 d) {
     return vec3(safe_rcp(d.x), safe_rcp(d.y), safe_rcp(d.z));
 }
 
-// Entry distance of the slab test, or +inf when the box is missed within (tmin, tmax).
-float hit_box(vec3 org, vec3 inv, vec3 bmin, vec3 bmax, float tmin, float tmax) {
-    vec3 t0 = (bmin - org) * inv;
-    vec3 t1 = (bmax - org) * inv;
-    vec3 lo = min(t0, t1);
-    vec3 hi = max(t0, t1);
-    float tnear = max(max(lo.x, lo.y), max(lo.z, tmin));
-    float tfar = min(min(hi.x, hi.y), min(hi.z, tmax));
-    return tnear <= tfar ? tnear : 1.0 / 0.0;
-}
-
 // Möller–Trumbore; updates hit when closer than hit.t.
 bool hit_triangle(BvhTriangle tri, Ray ray, inout Hit hit) {
     vec3 e1 = tri.e1.xyz;
@@ -66,15 +55,31 @@ bool hit_triangle(BvhTriangle tri, Ray ray, inout Hit hit) {
     return true;
 }
 
-// Child i's box: corners q steps of 2^(e - 127) from the origin. q * step is exact (q < 256), so
-// the sum rounds once, fused or not, as in the Rust twin (src/bvh/wide.rs).
-void wide_child_box(BvhWideNode n, uint i, out vec3 bmin, out vec3 bmax) {
-    vec3 step = uintBitsToFloat(uvec3(n.exponents & 255u, (n.exponents >> 8) & 255u, (n.exponents >> 16) & 255u) << 23);
-    uint shift = 8u * i;
-    vec3 lo = vec3(uvec3(n.quantized[0], n.quantized[2], n.quantized[4]) >> shift & 255u);
-    vec3 hi = vec3(uvec3(n.quantized[1], n.quantized[3], n.quantized[5]) >> shift & 255u);
-    bmin = n.origin + lo * step;
-    bmax = n.origin + hi * step;
+// Entry distances of a node's four children (+inf: missed or empty). A corner q steps of
+// 2^(e - 127) from the origin is at distance q * (step / d) + (origin - o) / d along the ray
+// (Ylitie et al. 2017), one fused multiply-add per slab side; the ray's octant says which corner of
+// each axis is the near one, so no min/max sorts the two. The Rust twin (src/bvh/traverse.rs)
+// rounds the same terms unfused: entries may differ in the last bit, which only a ray grazing a box
+// can notice (the tests count those among the near-ties).
+vec4 wide_child_entries(BvhWideNode n, Ray ray, vec3 inv, float tmax) {
+    uvec3 e = uvec3(n.exponents & 255u, (n.exponents >> 8) & 255u, (n.exponents >> 16) & 255u);
+    vec3 scale = uintBitsToFloat(e << 23) * inv;
+    vec3 offset = (n.origin - ray.origin) * inv;
+    bvec3 negative = lessThan(inv, vec3(0.0));
+    uvec3 lo = uvec3(n.quantized[0], n.quantized[2], n.quantized[4]);
+    uvec3 hi = uvec3(n.quantized[1], n.quantized[3], n.quantized[5]);
+    uvec3 near_words = mix(lo, hi, negative);
+    uvec3 far_words = mix(hi, lo, negative);
+    vec4 entries;
+    for (uint i = 0u; i < 4u; ++i) {
+        uint shift = 8u * i;
+        vec3 t_near = vec3(near_words >> shift & 255u) * scale + offset;
+        vec3 t_far = vec3(far_words >> shift & 255u) * scale + offset;
+        float tnear = max(max(t_near.x, t_near.y), max(t_near.z, ray.tmin));
+        float tfar = min(min(t_far.x, t_far.y), min(t_far.z, tmax));
+        entries[i] = tnear <= tfar && n.children[i] != WIDE_EMPTY ? tnear : 1.0 / 0.0;
+    }
+    return entries;
 }
 
 // One compare-exchange of the nearest-first sorting network over (t, r).
@@ -100,14 +105,8 @@ Hit trace_ray(SceneRefs scene, Ray ray, bool any_hit) {
         // different times from running both halves each iteration: lavapipe runs 8 lanes as one.
         while ((child & count_mask) == 0u) {
             BvhWideNode node = BVH_NODE(child >> WIDE_COUNT_BITS);
-            vec4 t;
+            vec4 t = wide_child_entries(node, ray, inv, hit.t);
             uvec4 r = uvec4(node.children[0], node.children[1], node.children[2], node.children[3]);
-            for (uint i = 0u; i < 4u; ++i) {
-                vec3 bmin, bmax;
-                wide_child_box(node, i, bmin, bmax);
-                float entry = hit_box(ray.origin, inv, bmin, bmax, ray.tmin, hit.t);
-                t[i] = r[i] == WIDE_EMPTY ? 1.0 / 0.0 : entry;
-            }
             BVH_SORT_PAIR(x, y) BVH_SORT_PAIR(z, w) BVH_SORT_PAIR(x, z) BVH_SORT_PAIR(y, w) BVH_SORT_PAIR(y, z)
             if (t.x != 1.0 / 0.0) {
                 child = r.x;

@@ -1,5 +1,6 @@
-//! The two intersection tests every traversal uses, written once: the ray–box slab test and
-//! Möller–Trumbore (glsl/bvh/traverse.glsl has their GLSL twins, operation for operation).
+//! Intersection tests written once for every CPU traversal: the ray–box slab test of the binary
+//! reference walk, and Möller–Trumbore (its GLSL twin, operation for operation, is in
+//! glsl/bvh/traverse.glsl; the wide nodes' box test is in `traverse`).
 
 use glam::Vec3;
 

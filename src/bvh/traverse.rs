@@ -26,24 +26,24 @@ fn byte_lanes(word: u32) -> Vec4 {
     Vec4::new((word & 255) as f32, (word >> 8 & 255) as f32, (word >> 16 & 255) as f32, (word >> 24) as f32)
 }
 
-/// The slab test of all four children at once (one SIMD lane each): the scalar `hit_box` of each
-/// decoded child box, operation for operation (IEEE lanes round as scalars do; min and max are
-/// exact), so the entries are bit-identical to the GLSL's. Empty slots give +inf.
+/// Entry distances of the node's four children at once (one SIMD lane each; +inf: missed or
+/// empty): a corner q steps from the origin is at q · (step / d) + (origin − o) / d, the near
+/// corner of each axis chosen by the ray's octant, as in glsl/bvh/traverse.glsl. The GLSL may fuse
+/// each multiply-add; here they round twice, so an entry may differ in its last bit.
 fn child_entries(node: &GpuWideNode, org: Vec3, inv: Vec3, tmin: f32, tmax: f32) -> [f32; 4] {
     let q = &node.quantized;
-    let slab = |axis: usize, lo_word: u32, hi_word: u32| {
-        let s = Vec4::splat(step((node.exponents >> (8 * axis)) & 255));
-        let origin = Vec4::splat(node.origin[axis]);
-        let (o, i) = (Vec4::splat(org[axis]), Vec4::splat(inv[axis]));
-        let t0 = (origin + byte_lanes(lo_word) * s - o) * i;
-        let t1 = (origin + byte_lanes(hi_word) * s - o) * i;
-        (t0.min(t1), t0.max(t1))
+    let slab = |axis: usize| {
+        let scale = Vec4::splat(step((node.exponents >> (8 * axis)) & 255) * inv[axis]);
+        let offset = Vec4::splat((node.origin[axis] - org[axis]) * inv[axis]);
+        let (lo, hi) = (q[2 * axis], q[2 * axis + 1]);
+        let (near, far) = if inv[axis] < 0.0 { (hi, lo) } else { (lo, hi) };
+        (byte_lanes(near) * scale + offset, byte_lanes(far) * scale + offset)
     };
-    let (lx, hx) = slab(0, q[0], q[1]);
-    let (ly, hy) = slab(1, q[2], q[3]);
-    let (lz, hz) = slab(2, q[4], q[5]);
-    let tnear = lx.max(ly).max(lz.max(Vec4::splat(tmin)));
-    let tfar = hx.min(hy).min(hz.min(Vec4::splat(tmax)));
+    let (nx, fx) = slab(0);
+    let (ny, fy) = slab(1);
+    let (nz, fz) = slab(2);
+    let tnear = nx.max(ny).max(nz.max(Vec4::splat(tmin)));
+    let tfar = fx.min(fy).min(fz.min(Vec4::splat(tmax)));
     let entries = Vec4::select(tnear.cmple(tfar), tnear, Vec4::INFINITY).to_array();
     std::array::from_fn(|i| if node.children[i] == WIDE_EMPTY { f32::INFINITY } else { entries[i] })
 }
