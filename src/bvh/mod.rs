@@ -15,6 +15,7 @@ use glam::Vec3A;
 use obvhs::bvh2::builder::build_bvh2_from_tris;
 use obvhs::triangle::Triangle as ObvhsTriangle;
 use obvhs::BvhBuildParams;
+use rayon::prelude::*;
 
 use crate::layout::{GpuHit, GpuRay, GpuTriangle, GpuWideNode};
 
@@ -72,7 +73,7 @@ impl Bvh {
             .collect();
         let triangles: Vec<GpuTriangle> = bvh2
             .primitive_indices
-            .iter()
+            .par_iter()
             .map(|&id| {
                 let [a, b, c] = corners[id as usize];
                 let (e1, e2) = (b - a, c - a);

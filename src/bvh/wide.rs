@@ -5,6 +5,7 @@
 
 use anyhow::{bail, Result};
 use glam::Vec3;
+use rayon::prelude::*;
 
 use super::binary::BinaryNode;
 use crate::layout::{GpuWideNode, WIDE_COUNT_BITS, WIDE_EMPTY, WIDE_STACK_SIZE, WIDE_WIDTH};
@@ -64,47 +65,58 @@ fn quantize(origin: f32, e: u32, v_lo: f32, v_hi: f32) -> (u32, u32) {
 
 /// The wide tree over `binary` (same triangle order), and the deepest stack its traversal needs.
 pub fn collapse(binary: &[BinaryNode]) -> Result<(Vec<GpuWideNode>, usize)> {
-    let mut wide = Vec::with_capacity(binary.len() / 2 + 1);
-    let need = build(binary, 0, &mut wide)?;
+    let mut topology = Vec::with_capacity(binary.len() / 2 + 1);
+    let need = build(binary, 0, &mut topology)?;
     if need > WIDE_STACK_SIZE as usize {
         bail!("the BVH's traversal needs a stack of {need} nodes, more than the {WIDE_STACK_SIZE} it has");
     }
+    // The boxes of each node depend on its own children only: quantised on all cores.
+    let wide =
+        topology.par_iter().map(|(kids, len, children)| quantized_node(binary, &kids[..*len], *children)).collect();
     Ok((wide, need))
 }
 
+/// A wide node before its boxes: which binary nodes are its children, how many, and their references.
+type Topology = ([usize; WIDTH], usize, [u32; 4]);
+
 /// The binary nodes that become one wide node's children: `root`'s two children, the inner child
 /// of largest surface area replaced by its own two until there are four (a leaf root: itself).
-fn adopted_children(binary: &[BinaryNode], root: usize) -> Vec<usize> {
+fn adopted_children(binary: &[BinaryNode], root: usize) -> ([usize; WIDTH], usize) {
     let r = &binary[root];
+    let mut kids = [root; WIDTH];
     if r.is_leaf() {
-        return vec![root];
+        return (kids, 1);
     }
-    let mut kids = vec![r.first_index as usize, r.first_index as usize + 1];
-    while kids.len() < WIDTH {
-        let inner = kids
+    (kids[0], kids[1]) = (r.first_index as usize, r.first_index as usize + 1);
+    let mut len = 2;
+    while len < WIDTH {
+        let inner = kids[..len]
             .iter()
             .enumerate()
             .filter(|(_, &k)| !binary[k].is_leaf())
             .max_by(|(_, &a), (_, &b)| binary[a].surface_area().total_cmp(&binary[b].surface_area()));
         let Some((slot, &k)) = inner else { break };
+        // Its first child takes its slot, its second goes last: the order does not matter (the
+        // traversal sorts children by distance).
         let first = binary[k].first_index as usize;
-        kids.splice(slot..=slot, [first, first + 1]);
+        (kids[slot], kids[len]) = (first, first + 1);
+        len += 1;
     }
-    kids
+    (kids, len)
 }
 
 /// Appends the wide node for binary subtree `root` (its descendants after it); returns the stack
 /// depth its traversal needs: every child but the nearest waits on the stack while that is walked.
-fn build(binary: &[BinaryNode], root: usize, wide: &mut Vec<GpuWideNode>) -> Result<usize> {
-    let kids = adopted_children(binary, root);
+fn build(binary: &[BinaryNode], root: usize, wide: &mut Vec<Topology>) -> Result<usize> {
+    let (kids, len) = adopted_children(binary, root);
     let me = wide.len();
     if me as u32 > MAX_INDEX {
         bail!("{me} wide BVH nodes are more than a child reference can index");
     }
-    wide.push(GpuWideNode { children: [WIDE_EMPTY; 4], ..Default::default() });
+    wide.push((kids, len, [WIDE_EMPTY; 4]));
     let mut children = [WIDE_EMPTY; 4];
     let mut deepest = 0;
-    for (slot, &k) in kids.iter().enumerate() {
+    for (slot, &k) in kids[..len].iter().enumerate() {
         let n = &binary[k];
         children[slot] = if n.is_leaf() {
             if n.prim_count > MAX_LEAF || n.first_index > MAX_INDEX {
@@ -117,8 +129,8 @@ fn build(binary: &[BinaryNode], root: usize, wide: &mut Vec<GpuWideNode>) -> Res
             index << WIDE_COUNT_BITS
         };
     }
-    wide[me] = quantized_node(binary, &kids, children);
-    Ok(kids.len() - 1 + deepest)
+    wide[me].2 = children;
+    Ok(len - 1 + deepest)
 }
 
 fn quantized_node(binary: &[BinaryNode], kids: &[usize], children: [u32; 4]) -> GpuWideNode {
