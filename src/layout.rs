@@ -4,9 +4,9 @@
 use bytemuck::{Pod, Zeroable};
 
 /// A node of the 4-wide BVH the traversals walk, 64 bytes (four RGBA32UI texels): its children's
-/// boxes quantised to bytes on a grid of power-of-two steps from `origin` (decoding is exact:
-/// `origin + q · 2^(e − 127)` with one rounding, so both twins decode the same box), and where each
-/// child is. Boxes are conservative: every decoded box contains its child's exact box.
+/// boxes quantised to bytes on a grid of power-of-two steps from `origin`, and where each child is.
+/// Boxes are conservative: every decoded box (`origin + q · 2^(e − 127)`, `child_box`) contains its
+/// child's exact box; the traversals reach its corners as distances along the ray directly.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct GpuWideNode {

@@ -1,6 +1,6 @@
-//! The CPU twin of glsl/bvh/traverse.glsl: the same wide nodes, the same decoded boxes, the same
-//! sorting network and stack discipline, so that hits agree with the GPU's triangle for triangle
-//! except at near-ties.
+//! The CPU twin of glsl/bvh/traverse.glsl: the same wide nodes, the same box-entry formula, the
+//! same sorting network and stack discipline, so that hits agree with the GPU's triangle for
+//! triangle except at near-ties.
 
 use glam::{Vec3, Vec4};
 use rayon::prelude::*;

@@ -39,7 +39,6 @@ impl TexelFormat {
 pub struct TexelView {
     ctx: Arc<Inner>,
     pub(crate) raw: vk::BufferView,
-    texels: u64,
 }
 
 impl TexelView {
@@ -60,11 +59,7 @@ impl TexelView {
         let raw = unsafe { ctx.device().create_buffer_view(&info, None) }
             .with_context(|| format!("vkCreateBufferView failed for {name}"))?;
         ctx.name_object(raw, name);
-        Ok(Self { ctx: ctx.inner.clone(), raw, texels })
-    }
-
-    pub fn texels(&self) -> u64 {
-        self.texels
+        Ok(Self { ctx: ctx.inner.clone(), raw })
     }
 }
 
