@@ -169,20 +169,49 @@ layout(buffer_reference, std430, buffer_reference_align = 16) readonly buffer Al
 layout(buffer_reference, std430, buffer_reference_align = 16) readonly buffer LightNodeArray { LightNode n[]; };
 layout(buffer_reference, std430, buffer_reference_align = 8) readonly buffer TrailArray { uvec2 t[]; };
 
-// The scene's surface and light arrays, read through bindings where a pass defines SCENE_BINDING
-// (loads through a binding are several times faster on lavapipe: `shadowguide bench-loads`) and
-// through the addresses in SceneRefs otherwise.
+// The structs above from the RGBA32UI texels that hold them, 16 bytes each in std430 order: for
+// passes that read the arrays as texel buffers. tests/layout.rs checks each against Rust's layout.
+Vertex vertex_from(uvec4 a, uvec4 b) {
+    return Vertex(uintBitsToFloat(a.xyz), uintBitsToFloat(a.w), uintBitsToFloat(b.xyz), uintBitsToFloat(b.w));
+}
+
+TriIndices tri_indices_from(uvec4 a) { return TriIndices(a.xyz, a.w); }
+
+Material material_from(uvec4 a, uvec4 b, uvec4 c) {
+    return Material(uintBitsToFloat(a), uintBitsToFloat(b.xyz), b.w, uintBitsToFloat(c.x), uintBitsToFloat(c.y), c.z, c.w);
+}
+
+Light light_from(uvec4 a, uvec4 b, uvec4 c, uvec4 d) {
+    return Light(uintBitsToFloat(a), uintBitsToFloat(b), uintBitsToFloat(c), uintBitsToFloat(d.xyz), d.w);
+}
+
+AliasEntry alias_entry_from(uvec4 a) { return AliasEntry(uintBitsToFloat(a.x), a.y, uintBitsToFloat(a.z), a.w); }
+
+LightNode light_node_from(uvec4 a, uvec4 b, uvec4 c, uvec4 d) {
+    return LightNode(uintBitsToFloat(a.xyz), uintBitsToFloat(a.w), uintBitsToFloat(b.xyz), uintBitsToFloat(b.w),
+                     uintBitsToFloat(c.xyz), uintBitsToFloat(c.w), d.x, d.y, d.zw);
+}
+
+// The scene's surface and light arrays, read as texel buffers where a pass defines SCENE_BINDING
+// (a 16-byte texel costs lavapipe what one word of a storage buffer does: `shadowguide bench-loads`)
+// and through the addresses in SceneRefs otherwise.
 #ifdef SCENE_BINDING
-layout(std430, binding = SCENE_BINDING) readonly buffer SceneVertices { Vertex scene_vertices[]; };
-layout(std430, binding = SCENE_BINDING + 1) readonly buffer SceneIndices { TriIndices scene_indices[]; };
-layout(std430, binding = SCENE_BINDING + 2) readonly buffer SceneMaterials { Material scene_materials[]; };
-layout(std430, binding = SCENE_BINDING + 3) readonly buffer SceneLights { Light scene_lights[]; };
-layout(std430, binding = SCENE_BINDING + 4) readonly buffer SceneTriLights { uint scene_tri_lights[]; };
-#define SCENE_VERTEX(SCENE_, INDEX_) scene_vertices[INDEX_]
-#define SCENE_INDICES(SCENE_, INDEX_) scene_indices[INDEX_]
-#define SCENE_MATERIAL(SCENE_, INDEX_) scene_materials[INDEX_]
-#define SCENE_LIGHT(SCENE_, INDEX_) scene_lights[INDEX_]
-#define SCENE_TRI_LIGHT(SCENE_, INDEX_) scene_tri_lights[INDEX_]
+layout(binding = SCENE_BINDING) uniform usamplerBuffer scene_vertex_texels;      // 2 per vertex
+layout(binding = SCENE_BINDING + 1) uniform usamplerBuffer scene_index_texels;   // 1 per triangle
+layout(binding = SCENE_BINDING + 2) uniform usamplerBuffer scene_material_texels;  // 3 per material
+layout(binding = SCENE_BINDING + 3) uniform usamplerBuffer scene_light_texels;   // 4 per light
+layout(binding = SCENE_BINDING + 4) uniform usamplerBuffer scene_tri_light_texels;  // R32UI
+#define TEXEL_(T_, I_) texelFetch(T_, int(I_))
+#define SCENE_VERTEX(SCENE_, INDEX_) \
+    vertex_from(TEXEL_(scene_vertex_texels, 2u * (INDEX_)), TEXEL_(scene_vertex_texels, 2u * (INDEX_) + 1u))
+#define SCENE_INDICES(SCENE_, INDEX_) tri_indices_from(TEXEL_(scene_index_texels, INDEX_))
+#define SCENE_MATERIAL(SCENE_, INDEX_) \
+    material_from(TEXEL_(scene_material_texels, 3u * (INDEX_)), TEXEL_(scene_material_texels, 3u * (INDEX_) + 1u), \
+                  TEXEL_(scene_material_texels, 3u * (INDEX_) + 2u))
+#define SCENE_LIGHT(SCENE_, INDEX_) \
+    light_from(TEXEL_(scene_light_texels, 4u * (INDEX_)), TEXEL_(scene_light_texels, 4u * (INDEX_) + 1u), \
+               TEXEL_(scene_light_texels, 4u * (INDEX_) + 2u), TEXEL_(scene_light_texels, 4u * (INDEX_) + 3u))
+#define SCENE_TRI_LIGHT(SCENE_, INDEX_) TEXEL_(scene_tri_light_texels, INDEX_).x
 #else
 #define SCENE_VERTEX(SCENE_, INDEX_) VertexArray((SCENE_).vertices).v[INDEX_]
 #define SCENE_INDICES(SCENE_, INDEX_) IndexArray((SCENE_).indices).i[INDEX_]
@@ -191,15 +220,17 @@ layout(std430, binding = SCENE_BINDING + 4) readonly buffer SceneTriLights { uin
 #define SCENE_TRI_LIGHT(SCENE_, INDEX_) UintArray((SCENE_).tri_lights).u[INDEX_]
 #endif
 
-// The light sampler's tables, likewise: bound where a pass defines SAMPLER_BINDING (then every
+// The light sampler's tables, likewise: texels where a pass defines SAMPLER_BINDING (then every
 // SamplerRefs it reads must be the one whose tables are bound), else through SamplerRefs.
 #ifdef SAMPLER_BINDING
-layout(std430, binding = SAMPLER_BINDING) readonly buffer SamplerAlias { AliasEntry sampler_alias[]; };
-layout(std430, binding = SAMPLER_BINDING + 1) readonly buffer SamplerNodes { LightNode sampler_nodes[]; };
-layout(std430, binding = SAMPLER_BINDING + 2) readonly buffer SamplerTrails { uvec2 sampler_trails[]; };
-#define SAMPLER_ALIAS(SAMPLER_, INDEX_) sampler_alias[INDEX_]
-#define SAMPLER_NODE(SAMPLER_, INDEX_) sampler_nodes[INDEX_]
-#define SAMPLER_TRAIL(SAMPLER_, INDEX_) sampler_trails[INDEX_]
+layout(binding = SAMPLER_BINDING) uniform usamplerBuffer sampler_alias_texels;      // 1 per entry
+layout(binding = SAMPLER_BINDING + 1) uniform usamplerBuffer sampler_node_texels;   // 4 per node
+layout(binding = SAMPLER_BINDING + 2) uniform usamplerBuffer sampler_trail_texels;  // RG32UI
+#define SAMPLER_ALIAS(SAMPLER_, INDEX_) alias_entry_from(texelFetch(sampler_alias_texels, int(INDEX_)))
+#define SAMPLER_NODE(SAMPLER_, INDEX_) \
+    light_node_from(texelFetch(sampler_node_texels, int(4u * (INDEX_))), texelFetch(sampler_node_texels, int(4u * (INDEX_) + 1u)), \
+                    texelFetch(sampler_node_texels, int(4u * (INDEX_) + 2u)), texelFetch(sampler_node_texels, int(4u * (INDEX_) + 3u)))
+#define SAMPLER_TRAIL(SAMPLER_, INDEX_) texelFetch(sampler_trail_texels, int(INDEX_)).xy
 #else
 #define SAMPLER_ALIAS(SAMPLER_, INDEX_) AliasArray((SAMPLER_).alias).e[INDEX_]
 #define SAMPLER_NODE(SAMPLER_, INDEX_) LightNodeArray((SAMPLER_).nodes).n[INDEX_]
@@ -238,6 +269,24 @@ struct ShadowRay {
     uint _pad1;
     uint _pad2;
 };
+
+// The path tracer's own arrays from their texels (as vertex_from): a path state is seven, a hit
+// one, a shadow ray five.
+Ray ray_from(uvec4 a, uvec4 b) {
+    return Ray(uintBitsToFloat(a.xyz), uintBitsToFloat(a.w), uintBitsToFloat(b.xyz), uintBitsToFloat(b.w));
+}
+
+Hit hit_from(uvec4 a) { return Hit(uintBitsToFloat(a.x), a.y, uintBitsToFloat(a.z), uintBitsToFloat(a.w)); }
+
+PathState path_state_from(uvec4 a, uvec4 b, uvec4 c, uvec4 d, uvec4 e, uvec4 f, uvec4 g) {
+    return PathState(ray_from(a, b), uintBitsToFloat(c.xyz), c.w, uintBitsToFloat(d.xyz), uintBitsToFloat(d.w),
+                     uintBitsToFloat(e.xyz), e.w, uintBitsToFloat(f.xyz), f.w, g.x, g.y, g.zw);
+}
+
+ShadowRay shadow_ray_from(uvec4 a, uvec4 b, uvec4 c, uvec4 d, uvec4 e) {
+    return ShadowRay(ray_from(a, b), uintBitsToFloat(c.xyz), c.w, d.x, uintBitsToFloat(d.y), uintBitsToFloat(d.z),
+                     uintBitsToFloat(d.w), uintBitsToFloat(e.x), e.y, e.z, e.w);
+}
 
 const uint GUIDE_ENABLED = 1u;
 const uint GUIDE_JITTER = 2u;

@@ -1,6 +1,7 @@
 //! A scene whose triangle array exceeds lavapipe's 128 MiB per storage-buffer binding still traces
 //! and renders: the BVH through texel bindings (2 GiB of RGBA32UI texels) and through buffer
-//! device addresses, the other scene arrays by address.
+//! device addresses; the path tracer reads every array as texels (tests/path_tracer.rs shows its
+//! address variants render the same bits).
 
 mod common;
 

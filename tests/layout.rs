@@ -114,8 +114,15 @@ struct Expect<'a> {
 
 impl Expect<'_> {
     fn array<T: Pod>(&mut self, tag: u32) -> [u32; 2] {
+        self.array_read::<T>(tag, 1)
+    }
+
+    /// An array the probe reads `reads` times (as a struct, then decoded from texels).
+    fn array_read<T: Pod>(&mut self, tag: u32, reads: usize) -> [u32; 2] {
         let data: Vec<T> = pair(tag);
-        self.words.extend(words_of(&data[1]));
+        for _ in 0..reads {
+            self.words.extend(words_of(&data[1]));
+        }
         let b = Buffer::from_slice(self.ctx, "probe input", &data).unwrap();
         let a = split_address(b.address());
         self.buffers.push(b);
@@ -131,20 +138,20 @@ fn rust_and_glsl_layouts_agree() {
     // Order = the probe's reading order.
     let nodes = e.array::<GpuWideNode>(1);
     let triangles = e.array::<GpuTriangle>(2);
-    let vertices = e.array::<GpuVertex>(3);
-    let indices = e.array::<GpuTriIndices>(4);
-    let materials = e.array::<GpuMaterial>(5);
-    let lights = e.array::<GpuLight>(6);
+    let vertices = e.array_read::<GpuVertex>(3, 2);
+    let indices = e.array_read::<GpuTriIndices>(4, 2);
+    let materials = e.array_read::<GpuMaterial>(5, 2);
+    let lights = e.array_read::<GpuLight>(6, 2);
     let textures = e.array::<GpuTexture>(7);
-    let alias = e.array::<GpuAliasEntry>(8);
-    let light_nodes = e.array::<GpuLightNode>(9);
+    let alias = e.array_read::<GpuAliasEntry>(8, 2);
+    let light_nodes = e.array_read::<GpuLightNode>(9, 2);
     let trails = e.array::<[u32; 2]>(10);
     let bound_first = e.buffers.len();
     e.array::<GpuRay>(11);
-    e.array::<GpuHit>(12);
+    e.array_read::<GpuHit>(12, 2);
     e.array::<GpuCamera>(13);
-    e.array::<GpuPathState>(14);
-    e.array::<GpuShadowRay>(15);
+    e.array_read::<GpuPathState>(14, 2);
+    e.array_read::<GpuShadowRay>(15, 2);
     e.array::<GpuPtGlobals>(16);
     e.array::<GpuLightQuery>(17);
     let scene = GpuSceneRefs {

@@ -302,3 +302,32 @@ fn gpu_and_cpu_agree_pixel_by_pixel_on_the_textured_scene() {
     let s = PtSettings { lambert_only: false, ..settings(64, 48, 16, 3) };
     assert_same_seed_images_agree("textured", &scene, &camera, &s);
 }
+
+/// The passes that read the scene and the path state as texels and their address variants (for
+/// arrays past the texel limit) decode the same bits: identical images, on the textured scene
+/// with every material kind and on many lights through the hierarchy, one sample deep and three.
+#[test]
+fn texel_and_address_passes_render_the_same_bits() {
+    use shadowguide::scene;
+    let ctx = common::gpu();
+    let shaders = ShaderLibrary::embedded().unwrap();
+    let textured = scene::load_gltf_slice(scene::builtin::generate("textured").unwrap().as_bytes(), None).unwrap();
+    let textured_camera = textured.camera(None).unwrap();
+    let (room, room_camera) = many_light_room();
+    for (what, scene, camera) in [("textured", &textured, &textured_camera), ("many lights", &room, &room_camera)] {
+        let gpu = GpuScene::upload(&ctx, scene).unwrap();
+        for (sampler, depth) in [(SamplerKind::Hierarchy, 3), (SamplerKind::Power, 1)] {
+            let s = PtSettings { sampler, lambert_only: false, ..settings(32, 24, 2, depth) };
+            let texels = PathTracer::new(&ctx, &shaders).unwrap().render(&gpu, camera, &s, false, |_, _| {});
+            let addresses =
+                PathTracer::new(&ctx, &shaders).unwrap().through_addresses().render(&gpu, camera, &s, false, |_, _| {});
+            let (texels, addresses) = (texels.unwrap().0, addresses.unwrap().0);
+            assert!(common::image_mean(&texels).0 > 0.0, "{what}: black image");
+            assert!(
+                texels.mean == addresses.mean && texels.variance_of_mean == addresses.variance_of_mean,
+                "{what}, {sampler:?}, depth {depth}: texel and address passes render different images"
+            );
+        }
+    }
+    common::assert_validation_clean(&ctx);
+}

@@ -15,6 +15,10 @@ layout(std430, binding = 3) readonly buffer Cameras { Camera cameras[]; };
 layout(std430, binding = 4) readonly buffer Paths { PathState paths[]; };
 layout(std430, binding = 5) readonly buffer Shadows { ShadowRay shadows[]; };
 layout(std430, binding = 6) readonly buffer Globals { PtGlobals globals[]; };
+// The same hits, path states and shadow rays as 16-byte words, for the texel decoders.
+layout(std430, binding = 2) readonly buffer HitWords { uvec4 t[]; } hit_words;
+layout(std430, binding = 4) readonly buffer PathWords { uvec4 t[]; } path_words;
+layout(std430, binding = 5) readonly buffer ShadowWords { uvec4 t[]; } shadow_words;
 layout(std430, binding = 7) readonly buffer Queries { vec4 queries[]; };  // GpuLightQuery: p,u / n,pad
 
 layout(push_constant) uniform Push {
@@ -38,6 +42,28 @@ void put_scene(SceneRefs s) {
     put2(s.lights); put2(s.textures); put2(s.texels); put2(s.tri_lights);
 }
 void put_sampler(SamplerRefs s) { put2(s.alias); put2(s.nodes); put2(s.trails); put(s.kind); put(s.light_count); }
+void put_vertex(Vertex v) { put3(v.position); putf(v.u); put3(v.normal); putf(v.v); }
+void put_indices(TriIndices i) { put(i.idx.x); put(i.idx.y); put(i.idx.z); put(i.material); }
+void put_material(Material m) {
+    put4(m.base_color); put3(m.emission); put(m.flags);
+    putf(m.metallic); putf(m.roughness); put(m.base_color_texture); put(m.emissive_texture);
+}
+void put_light(Light l) { put4(l.a); put4(l.b); put4(l.c); put3(l.emission); put(l.kind); }
+void put_alias(AliasEntry e) { putf(e.prob); put(e.alias); putf(e.pmf); put(e._pad); }
+void put_light_node(LightNode n) {
+    put3(n.bmin); putf(n.phi); put3(n.bmax); putf(n.cos_theta_o); put3(n.w); putf(n.cos_theta_e);
+    put(n.child_or_light); put(n.flags); put2(n._pad);
+}
+void put_hit(Hit h) { putf(h.t); put(h.tri); putf(h.u); putf(h.v); }
+void put_path(PathState p) {
+    put_ray(p.ray); put3(p.throughput); put(p.pixel); put3(p.prev_p); putf(p.prev_bsdf_pdf);
+    put3(p.prev_n); put(p.flags); put3(p.radiance); put(p.rng);
+    put(p.prev_cell); put(p._pad0); put2(p._pad1);
+}
+void put_shadow(ShadowRay r) {
+    put_ray(r.ray); put3(r.contribution); put(r.light); put(r.cell); putf(r.learn_weight); putf(r.pmf);
+    putf(r.fb_share); putf(r.q_share); put(r._pad0); put(r._pad1); put(r._pad2);
+}
 
 // In the order of CONSTANTS in tests/layout.rs.
 void put_constants() {
@@ -98,34 +124,39 @@ void main() {
     put(node.pad[0]); put(node.pad[1]);
     BvhTriangle t = TriangleArray(pc.scene.triangles).t[1];
     put4(t.v0); put4(t.e1); put4(t.e2);
-    Vertex v = VertexArray(pc.scene.vertices).v[1];
-    put3(v.position); putf(v.u); put3(v.normal); putf(v.v);
-    TriIndices i = IndexArray(pc.scene.indices).i[1];
-    put(i.idx.x); put(i.idx.y); put(i.idx.z); put(i.material);
-    Material m = MaterialArray(pc.scene.materials).m[1];
-    put4(m.base_color); put3(m.emission); put(m.flags);
-    putf(m.metallic); putf(m.roughness); put(m.base_color_texture); put(m.emissive_texture);
-    Light l = LightArray(pc.scene.lights).l[1];
-    put4(l.a); put4(l.b); put4(l.c); put3(l.emission); put(l.kind);
+    // The arrays the path tracer also reads as texels: element 1 as a struct, then decoded from
+    // its texels (layout.glsl's *_from).
+    put_vertex(VertexArray(pc.scene.vertices).v[1]);
+    TexelArray vt = TexelArray(pc.scene.vertices);
+    put_vertex(vertex_from(vt.t[2], vt.t[3]));
+    put_indices(IndexArray(pc.scene.indices).i[1]);
+    put_indices(tri_indices_from(TexelArray(pc.scene.indices).t[1]));
+    put_material(MaterialArray(pc.scene.materials).m[1]);
+    TexelArray mt = TexelArray(pc.scene.materials);
+    put_material(material_from(mt.t[3], mt.t[4], mt.t[5]));
+    put_light(LightArray(pc.scene.lights).l[1]);
+    TexelArray lt = TexelArray(pc.scene.lights);
+    put_light(light_from(lt.t[4], lt.t[5], lt.t[6], lt.t[7]));
     Texture tx = TextureArray(pc.scene.textures).t[1];
     put(tx.offset); put(tx.width); put(tx.height); put(tx.flags);
-    AliasEntry e = AliasArray(pc.light_sampler.alias).e[1];
-    putf(e.prob); put(e.alias); putf(e.pmf); put(e._pad);
-    LightNode ln = LightNodeArray(pc.light_sampler.nodes).n[1];
-    put3(ln.bmin); putf(ln.phi); put3(ln.bmax); putf(ln.cos_theta_o); put3(ln.w); putf(ln.cos_theta_e);
-    put(ln.child_or_light); put(ln.flags); put2(ln._pad);
+    put_alias(AliasArray(pc.light_sampler.alias).e[1]);
+    put_alias(alias_entry_from(TexelArray(pc.light_sampler.alias).t[1]));
+    put_light_node(LightNodeArray(pc.light_sampler.nodes).n[1]);
+    TexelArray nt = TexelArray(pc.light_sampler.nodes);
+    put_light_node(light_node_from(nt.t[4], nt.t[5], nt.t[6], nt.t[7]));
     put2(TrailArray(pc.light_sampler.trails).t[1]);
     put_ray(rays[1]);
-    Hit h = hits[1];
-    putf(h.t); put(h.tri); putf(h.u); putf(h.v);
+    put_hit(hits[1]);
+    put_hit(hit_from(hit_words.t[1]));
     put_camera(cameras[1]);
-    PathState p = paths[1];
-    put_ray(p.ray); put3(p.throughput); put(p.pixel); put3(p.prev_p); putf(p.prev_bsdf_pdf);
-    put3(p.prev_n); put(p.flags); put3(p.radiance); put(p.rng);
-    put(p.prev_cell); put(p._pad0); put2(p._pad1);
-    ShadowRay sr = shadows[1];
-    put_ray(sr.ray); put3(sr.contribution); put(sr.light); put(sr.cell); putf(sr.learn_weight); putf(sr.pmf); putf(sr.fb_share); putf(sr.q_share);
-    put(sr._pad0); put(sr._pad1); put(sr._pad2);
+    put_path(paths[1]);
+    uvec4 pw[7];
+    for (uint k = 0u; k < 7u; ++k) pw[k] = path_words.t[7u + k];
+    put_path(path_state_from(pw[0], pw[1], pw[2], pw[3], pw[4], pw[5], pw[6]));
+    put_shadow(shadows[1]);
+    uvec4 sw[5];
+    for (uint k = 0u; k < 5u; ++k) sw[k] = shadow_words.t[5u + k];
+    put_shadow(shadow_ray_from(sw[0], sw[1], sw[2], sw[3], sw[4]));
     PtGlobals g = globals[1];
     put_camera(g.camera); put_scene(g.scene); put_sampler(g.light_sampler);
     put(g.width); put(g.height); put(g.max_depth); put(g.shadow_rays);

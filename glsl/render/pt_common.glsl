@@ -3,12 +3,16 @@
 #define PT_COMMON_GLSL
 
 // The BVH's nodes and triangles at bindings 6 and 7 (see bvh/traverse.glsl), the scene's surface
-// and light arrays at 8–12 and the light sampler's tables at 13–15 (see layout.glsl), unless the
-// pass is built to read them through their addresses: scenes with an array beyond the binding range.
+// and light arrays at 8–12 and the light sampler's tables at 13–15 (see layout.glsl), and the path
+// states, hits and shadow rays that earlier passes wrote (bindings 1–3) again at 16–18, all as
+// texel buffers (bench-loads: a 16-byte texel costs what one storage word does) — unless the pass
+// is built to read them through their addresses and bindings 1–3: an array beyond the device's
+// texel buffer limit.
 #ifndef SCENE_VIA_ADDRESS
 #define BVH_BINDING 6
 #define SCENE_BINDING 8
 #define SAMPLER_BINDING 13
+#define PT_TEXELS 16
 #endif
 
 #include "common.glsl"
@@ -20,6 +24,24 @@ layout(std430, binding = 2) buffer Hits { Hit hits[]; };
 layout(std430, binding = 3) buffer Shadows { ShadowRay shadows[]; };
 layout(std430, binding = 4) buffer Accum { vec4 accum[]; };    // Σ L per pixel, w: samples
 layout(std430, binding = 5) buffer Accum2 { vec4 accum2[]; };  // Σ L² per pixel, w: shadow rays
+
+// What a pass reads of the arrays earlier passes wrote; it writes through bindings 1–3.
+#ifdef PT_TEXELS
+layout(binding = PT_TEXELS) uniform usamplerBuffer path_texels;        // 7 per path
+layout(binding = PT_TEXELS + 1) uniform usamplerBuffer hit_texels;     // 1 per hit
+layout(binding = PT_TEXELS + 2) uniform usamplerBuffer shadow_texels;  // 5 per shadow ray
+uvec4 path_texel(uint i, uint k) { return texelFetch(path_texels, int(7u * i + k)); }
+uvec4 shadow_texel(uint i, uint k) { return texelFetch(shadow_texels, int(5u * i + k)); }
+#define PATH_IN(I_) path_state_from(path_texel(I_, 0u), path_texel(I_, 1u), path_texel(I_, 2u), path_texel(I_, 3u), \
+                                    path_texel(I_, 4u), path_texel(I_, 5u), path_texel(I_, 6u))
+#define HIT_IN(I_) hit_from(texelFetch(hit_texels, int(I_)))
+#define SHADOW_IN(I_) shadow_ray_from(shadow_texel(I_, 0u), shadow_texel(I_, 1u), shadow_texel(I_, 2u), \
+                                      shadow_texel(I_, 3u), shadow_texel(I_, 4u))
+#else
+#define PATH_IN(I_) paths[I_]
+#define HIT_IN(I_) hits[I_]
+#define SHADOW_IN(I_) shadows[I_]
+#endif
 
 layout(push_constant) uniform Push {
     uint depth;

@@ -1,5 +1,5 @@
 // Path tracer, pass 2: the closest hit of every live path's ray.
-// Arrays too large to bind (more than maxStorageBufferRange) are read through their addresses:
+// Arrays beyond the device's texel buffer limit are read through addresses and storage bindings:
 // variant address: SCENE_VIA_ADDRESS
 #version 460
 #extension GL_GOOGLE_include_directive : require
@@ -9,6 +9,8 @@
 
 void main() {
     uint i = flat_invocation();
-    if (i >= g.path_count || (paths[i].flags & PATH_ALIVE) == 0u) return;
-    hits[i] = trace_ray(g.scene, paths[i].ray, false);
+    if (i >= g.path_count) return;
+    PathState path = PATH_IN(i);
+    if ((path.flags & PATH_ALIVE) == 0u) return;
+    hits[i] = trace_ray(g.scene, path.ray, false);
 }

@@ -1,7 +1,7 @@
 // Path tracer, pass 3: at every live path's hit — emission (MIS-weighted after a BSDF bounce),
 // next-event estimation with K light samples (written as shadow rays), BSDF sampling for the
 // continuation, Russian roulette. Rust twin: src/render/cpu.rs.
-// Arrays too large to bind (more than maxStorageBufferRange) are read through their addresses:
+// Arrays beyond the device's texel buffer limit are read through addresses and storage bindings:
 // variant address: SCENE_VIA_ADDRESS
 #version 460
 #extension GL_GOOGLE_include_directive : require
@@ -30,9 +30,9 @@ void main() {
     uint k_count = pc.shadow_rays;
     uint first_shadow = i * g.shadow_rays;
     for (uint k = 0u; k < k_count; ++k) shadows[first_shadow + k].contribution = vec3(0.0);
-    PathState path = paths[i];
+    PathState path = PATH_IN(i);
     if ((path.flags & PATH_ALIVE) == 0u) return;
-    Hit hit = hits[i];
+    Hit hit = HIT_IN(i);
     if (hit.tri == MISS) {  // no environment light: the path ends
         paths[i].flags = 0u;
         return;

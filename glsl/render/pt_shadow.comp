@@ -2,7 +2,7 @@
 // contribution. One invocation per path, so the K rays of a path never race on its radiance.
 // Float atomics where the device has them (see atomic_add_float in guide.glsl):
 // variant atomic_float: ATOMIC_FLOAT
-// Arrays too large to bind (more than maxStorageBufferRange) are read through their addresses:
+// Arrays beyond the device's texel buffer limit are read through addresses and storage bindings:
 // variant address: SCENE_VIA_ADDRESS
 // variant atomic_float_address: ATOMIC_FLOAT SCENE_VIA_ADDRESS
 #version 460
@@ -18,7 +18,7 @@ void main() {
     vec3 add = vec3(0.0);
     uint traced = 0u;
     for (uint k = 0u; k < pc.shadow_rays; ++k) {
-        ShadowRay s = shadows[i * g.shadow_rays + k];
+        ShadowRay s = SHADOW_IN(i * g.shadow_rays + k);
         if (s.contribution == vec3(0.0)) continue;
         traced += 1u;
         bool visible = trace_ray(g.scene, s.ray, true).tri == MISS;
@@ -32,5 +32,5 @@ void main() {
     }
     if (add != vec3(0.0)) paths[i].radiance += add;
     // One path per pixel per sample: no other invocation touches this pixel's counter now.
-    if (traced > 0u) accum2[paths[i].pixel].w += float(traced);
+    if (traced > 0u) accum2[PATH_IN(i).pixel].w += float(traced);
 }

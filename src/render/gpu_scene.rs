@@ -109,11 +109,15 @@ pub struct GpuScene {
     pub refs: GpuSceneRefs,
     sampler_arrays: [[u32; 2]; 3],
     /// Kept alive for the addresses in `refs`; the BVH's are also bound.
-    buffers: SceneBuffers,
-    /// The BVH's nodes and triangles as RGBA32UI texels, where the device's texel buffer limit
-    /// allows (`BVH_BINDING`).
-    bvh_texels: Option<[TexelView; 2]>,
+    _buffers: SceneBuffers,
+    /// Every array the path tracer reads, as texels, where the device's texel buffer limit allows
+    /// (`BVH_BINDING`, `SCENE_BINDING`, `SAMPLER_BINDING`); in `TEXEL_ARRAYS` order.
+    texels: Option<[TexelView; TEXEL_ARRAYS]>,
 }
+
+/// How many arrays the passes bind as texels: the BVH's two, the five surface and light arrays,
+/// the light samplers' three.
+pub const TEXEL_ARRAYS: usize = 10;
 
 /// The scene's arrays on the device, one buffer each.
 struct SceneBuffers {
@@ -176,48 +180,29 @@ impl GpuScene {
             texels: at(&b.texels),
             tri_lights: at(&b.tri_lights),
         };
-        let bvh_texels = match (
-            TexelView::new(ctx, &b.nodes, TexelFormat::Rgba32Uint, "bvh node texels"),
-            TexelView::new(ctx, &b.triangles, TexelFormat::Rgba32Uint, "bvh triangle texels"),
-        ) {
-            (Ok(n), Ok(t)) => Some([n, t]),
-            _ => None,
-        };
+        let texels = texel_views(ctx, &b);
         Ok(Self {
-            bvh_texels,
+            texels,
             light_count: arrays.light_count(),
             sampler_arrays: [at(&b.power_alias), at(&b.hierarchy_nodes), at(&b.hierarchy_trails)],
             arrays,
             refs,
-            buffers: b,
+            _buffers: b,
         })
     }
 
     /// The BVH's node and triangle texels, for passes that bind them (`BVH_BINDING`); `None` when
-    /// they exceed the device's texel buffer limit (the passes then read them through addresses).
+    /// an array exceeds the device's texel buffer limit (the passes then read through addresses).
     pub fn bvh_bindings(&self) -> Option<[Binding<'_>; 2]> {
-        self.bvh_texels.as_ref().map(|[n, t]| [Binding::Texels(n), Binding::Texels(t)])
+        self.texels.as_ref().map(|t| [Binding::Texels(&t[0]), Binding::Texels(&t[1])])
     }
 
-    /// The surface and light arrays the path tracer binds (`SCENE_BINDING` in layout.glsl), in
-    /// binding order: vertices, triangle indices, materials, lights, triangle lights.
-    pub fn surface_buffers(&self) -> [&Buffer; 5] {
-        let b = &self.buffers;
-        [&b.vertices, &b.indices, &b.materials, &b.lights, &b.tri_lights]
-    }
-
-    /// The light samplers' tables the path tracer binds (`SAMPLER_BINDING`): the power alias
-    /// table, the hierarchy's nodes and its trails.
-    pub fn sampler_buffers(&self) -> [&Buffer; 3] {
-        let b = &self.buffers;
-        [&b.power_alias, &b.hierarchy_nodes, &b.hierarchy_trails]
-    }
-
-    /// Whether the BVH and every array of `surface_buffers` and `sampler_buffers` fit a binding of
-    /// `max_range` bytes.
-    pub fn arrays_bindable(&self, max_range: u32) -> bool {
-        let fits = |b: &&Buffer| b.bytes() <= max_range as u64;
-        self.bvh_texels.is_some() && self.surface_buffers().iter().all(fits) && self.sampler_buffers().iter().all(fits)
+    /// Every array the path tracer binds, as texels, in binding order: the BVH's nodes and
+    /// triangles (`BVH_BINDING`), vertices, triangle indices, materials, lights, triangle lights
+    /// (`SCENE_BINDING`), the power alias table, the hierarchy's nodes and trails
+    /// (`SAMPLER_BINDING`). `None` as `bvh_bindings`.
+    pub fn texel_bindings(&self) -> Option<[Binding<'_>; TEXEL_ARRAYS]> {
+        self.texels.as_ref().map(|t| std::array::from_fn(|i| Binding::Texels(&t[i])))
     }
 
     /// The device addresses a shader needs to run light sampler `kind`.
@@ -225,6 +210,30 @@ impl GpuScene {
         let [alias, nodes, trails] = self.sampler_arrays;
         GpuSamplerRefs { alias, nodes, trails, kind: kind.gpu_id(), light_count: self.light_count }
     }
+}
+
+/// Texel views of the arrays in `TEXEL_ARRAYS` order, or `None` if one exceeds the device's
+/// texel buffer limit. Each struct is whole texels of its format (tests/layout.rs decodes them).
+fn texel_views(ctx: &Context, b: &SceneBuffers) -> Option<[TexelView; TEXEL_ARRAYS]> {
+    use TexelFormat::{R32Uint, Rg32Uint, Rgba32Uint};
+    let arrays: [(&Buffer, TexelFormat, &str); TEXEL_ARRAYS] = [
+        (&b.nodes, Rgba32Uint, "bvh node texels"),
+        (&b.triangles, Rgba32Uint, "bvh triangle texels"),
+        (&b.vertices, Rgba32Uint, "vertex texels"),
+        (&b.indices, Rgba32Uint, "triangle index texels"),
+        (&b.materials, Rgba32Uint, "material texels"),
+        (&b.lights, Rgba32Uint, "light texels"),
+        (&b.tri_lights, R32Uint, "triangle light texels"),
+        (&b.power_alias, Rgba32Uint, "power alias texels"),
+        (&b.hierarchy_nodes, Rgba32Uint, "light hierarchy node texels"),
+        (&b.hierarchy_trails, Rg32Uint, "light hierarchy trail texels"),
+    ];
+    let views: Vec<TexelView> = arrays
+        .iter()
+        .map(|&(buffer, format, name)| TexelView::new(ctx, buffer, format, name))
+        .collect::<Result<_>>()
+        .ok()?;
+    views.try_into().ok()
 }
 
 fn gpu_material(m: &crate::scene::Material) -> GpuMaterial {

@@ -5,7 +5,7 @@
 use anyhow::{ensure, Result};
 
 use super::camera::camera_to_gpu;
-use super::gpu_scene::GpuScene;
+use super::gpu_scene::{GpuScene, TEXEL_ARRAYS};
 use super::tracer::Placeholder;
 use crate::film::Image;
 use crate::guide::{GridParams, GuideSettings};
@@ -15,6 +15,7 @@ use crate::scene::Camera;
 use crate::timing::PassTime;
 use crate::vk::{
     groups_for, Binding, Buffer, Context, DescriptorSet, Pipeline, Profiler, Recorder, ShaderLibrary, Slot,
+    TexelFormat, TexelView,
 };
 
 const LOCAL: u32 = 64;
@@ -228,14 +229,14 @@ pub struct PathTracer {
     extend_via_address: Pipeline,
     shade_via_address: Pipeline,
     shadow_via_address: Pipeline,
-    /// Stand in for the scene's bindings where they are not read.
-    placeholder: Buffer,
+    /// Stands in for the scene's bindings where they are not read.
     placeholder_texels: Placeholder,
+    /// Run the address variants even where the arrays fit texel bindings (for the tests).
+    force_addresses: bool,
 }
 
 /// What every path-tracer pass binds, in the binding order of `glsl/render/pt_common.glsl`, but
-/// for the scene's arrays (bindings 6–15: the BVH's two texel buffers, `GpuScene::surface_buffers`,
-/// then `GpuScene::sampler_buffers`).
+/// for the scene's arrays (bindings 6–15, texels: `GpuScene::texel_bindings`).
 struct PtBuffers {
     globals: Buffer,
     paths: Buffer,
@@ -243,35 +244,65 @@ struct PtBuffers {
     shadows: Buffer,
     sum: Buffer,
     sum2: Buffer,
+    /// `paths`, `hits` and `shadows` as texels (bindings 16–18), which the passes read them as;
+    /// `None` where one exceeds the device's texel buffer limit.
+    texels: Option<[TexelView; Self::TEXELS]>,
 }
 
 impl PtBuffers {
-    const COUNT: u32 = 16;
+    const OWN: usize = 6;
+    const TEXELS: usize = 3;
+    const COUNT: u32 = (Self::OWN + TEXEL_ARRAYS + Self::TEXELS) as u32;
 
     /// For `paths` paths of up to `shadow_rays` shadow rays per vertex.
     fn new(ctx: &Context, globals: &GpuPtGlobals, paths: u64, shadow_rays: u64) -> Result<Self> {
+        let paths_buffer = Buffer::zeroed_array::<GpuPathState>(ctx, "paths", paths)?;
+        let hits = Buffer::zeroed_array::<GpuHit>(ctx, "hits", paths)?;
+        let shadows = Buffer::zeroed_array::<GpuShadowRay>(ctx, "shadow rays", paths * shadow_rays)?;
+        let view = |b: &Buffer, name| TexelView::new(ctx, b, TexelFormat::Rgba32Uint, name).ok();
+        let texels =
+            match (view(&paths_buffer, "path texels"), view(&hits, "hit texels"), view(&shadows, "shadow texels")) {
+                (Some(p), Some(h), Some(s)) => Some([p, h, s]),
+                _ => None,
+            };
         Ok(Self {
             globals: Buffer::from_slice(ctx, "pt globals", std::slice::from_ref(globals))?,
-            paths: Buffer::zeroed_array::<GpuPathState>(ctx, "paths", paths)?,
-            hits: Buffer::zeroed_array::<GpuHit>(ctx, "hits", paths)?,
-            shadows: Buffer::zeroed_array::<GpuShadowRay>(ctx, "shadow rays", paths * shadow_rays)?,
+            paths: paths_buffer,
+            hits,
+            shadows,
             sum: Buffer::zeroed_array::<[f32; 4]>(ctx, "radiance sum", paths)?,
             sum2: Buffer::zeroed_array::<[f32; 4]>(ctx, "radiance sum of squares", paths)?,
+            texels,
         })
     }
 
-    /// Binding i's kind: the BVH's two (6 and 7) are texel buffers, the rest storage buffers.
+    /// Binding i's kind: the passes' own storage buffers, then texel buffers.
     fn slots() -> [Slot; Self::COUNT as usize] {
-        std::array::from_fn(|i| if i == 6 || i == 7 { Slot::Texels } else { Slot::Storage })
+        std::array::from_fn(|i| if i < Self::OWN { Slot::Storage } else { Slot::Texels })
     }
 
-    fn table<'a>(&'a self, bvh: [Binding<'a>; 2], scene: [&'a Buffer; 8]) -> [Binding<'a>; Self::COUNT as usize] {
+    /// The binding table over the scene's texels, or over `placeholder` where the passes read
+    /// through addresses (`scene` `None`, or this render's own arrays past the texel limit).
+    fn table<'a>(
+        &'a self,
+        scene: Option<[Binding<'a>; TEXEL_ARRAYS]>,
+        placeholder: Binding<'a>,
+    ) -> [Binding<'a>; Self::COUNT as usize] {
         let own = [&self.globals, &self.paths, &self.hits, &self.shadows, &self.sum, &self.sum2];
+        let (scene, texels) = match (scene, &self.texels) {
+            (Some(scene), Some(t)) => (scene, [Binding::Texels(&t[0]), Binding::Texels(&t[1]), Binding::Texels(&t[2])]),
+            _ => ([placeholder; TEXEL_ARRAYS], [placeholder; Self::TEXELS]),
+        };
         std::array::from_fn(|i| match i {
-            0..=5 => Binding::Buffer(own[i]),
-            6 | 7 => bvh[i - 6],
-            _ => Binding::Buffer(scene[i - 8]),
+            i if i < Self::OWN => Binding::Buffer(own[i]),
+            i if i < Self::OWN + TEXEL_ARRAYS => scene[i - Self::OWN],
+            i => texels[i - Self::OWN - TEXEL_ARRAYS],
         })
+    }
+
+    /// Whether `table` bound texels: the passes that read them can run, not the address variants.
+    fn bound(&self, scene: &GpuScene) -> bool {
+        self.texels.is_some() && scene.texel_bindings().is_some()
     }
 }
 
@@ -398,12 +429,20 @@ impl PathTracer {
             extend_via_address: make("pt_extend.address")?,
             shade_via_address: make("pt_shade.address")?,
             shadow_via_address: make(&shadow_via_address)?,
-            placeholder: Buffer::zeroed(ctx, "unbound scene array", 16)?,
             placeholder_texels: Placeholder::new(ctx)?,
+            force_addresses: false,
             accumulate: make("pt_accumulate")?,
             guide_build: make("guide_build")?,
             guide_prior: make("guide_prior")?,
         })
+    }
+
+    /// This path tracer, reading every array through device addresses and storage bindings even
+    /// where texel bindings would hold them: the passes that scenes beyond the device's texel
+    /// buffer limit run.
+    pub fn through_addresses(mut self) -> Self {
+        self.force_addresses = true;
+        self
     }
 
     /// The passes between two iterations of a guided render, on their own: each half's b prior
@@ -413,7 +452,7 @@ impl PathTracer {
         let globals = GpuPtGlobals { guide: guide.refs, ..bytemuck::Zeroable::zeroed() };
         // The guide passes read only the globals: one path's worth of the rest.
         let buffers = PtBuffers::new(ctx, &globals, 1, 1)?;
-        let table = buffers.table([self.placeholder_texels.binding(); 2], [&self.placeholder; 8]);
+        let table = buffers.table(None, self.placeholder_texels.binding());
         let prior = self.guide_prior.bind_slots(&table)?;
         let build = self.guide_build.bind_slots(&table)?;
         let push = PtPush { depth: 0, sample_index: 0, shadow_rays: 0, stratified_rays: 0 };
@@ -468,14 +507,9 @@ impl PathTracer {
             guide: guide.as_ref().map_or_else(GpuGuideRefs::default, |b| b.refs),
         };
         let buffers = PtBuffers::new(ctx, &globals, paths as u64, settings.max_shadow_rays() as u64)?;
-        let bound = scene.arrays_bindable(ctx.info().max_storage_buffer_range);
-        let table = match scene.bvh_bindings().filter(|_| bound) {
-            Some(bvh) => {
-                let ([v, i, m, l, tl], [a, hn, ht]) = (scene.surface_buffers(), scene.sampler_buffers());
-                buffers.table(bvh, [v, i, m, l, tl, a, hn, ht])
-            }
-            None => buffers.table([self.placeholder_texels.binding(); 2], [&self.placeholder; 8]),
-        };
+        let bound = buffers.bound(scene) && !self.force_addresses;
+        let texels = scene.texel_bindings().filter(|_| bound);
+        let table = buffers.table(texels, self.placeholder_texels.binding());
         let pick = |bound_pipeline, via_address| if bound { bound_pipeline } else { via_address };
         let camera_pass = Bound::new("camera", &self.camera, &table)?;
         let extend = Bound::new("extend", pick(&self.extend, &self.extend_via_address), &table)?;

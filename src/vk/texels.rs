@@ -1,6 +1,7 @@
 //! Uniform texel buffer views: a buffer read with `texelFetch` on a `(u)samplerBuffer`. lavapipe
 //! fetches texels with gathers rather than the per-lane, bounds-checked loop it emits for storage
-//! buffer loads (`shadowguide bench-loads`), so the traversal reads its arrays this way.
+//! buffer loads (`shadowguide bench-loads`), so the traversal and the path tracer read the scene's
+//! arrays this way.
 
 use std::sync::Arc;
 
@@ -15,6 +16,8 @@ use super::context::{Context, Inner};
 pub enum TexelFormat {
     /// One `uint` (`usamplerBuffer`, `.x`).
     R32Uint,
+    /// Two `uint`s (`usamplerBuffer`, `.xy`).
+    Rg32Uint,
     /// Four `uint`s (`usamplerBuffer`, `.xyzw`); floats are read with `uintBitsToFloat`.
     Rgba32Uint,
 }
@@ -23,6 +26,7 @@ impl TexelFormat {
     fn vk(self) -> vk::Format {
         match self {
             Self::R32Uint => vk::Format::R32_UINT,
+            Self::Rg32Uint => vk::Format::R32G32_UINT,
             Self::Rgba32Uint => vk::Format::R32G32B32A32_UINT,
         }
     }
@@ -30,6 +34,7 @@ impl TexelFormat {
     pub fn bytes(self) -> u64 {
         match self {
             Self::R32Uint => 4,
+            Self::Rg32Uint => 8,
             Self::Rgba32Uint => 16,
         }
     }
