@@ -91,15 +91,11 @@ float guided_pmf(GuideRefs gr, SamplerRefs fallback, uint cell, vec3 p, vec3 n, 
 LightChoice guided_sample(GuideRefs gr, SamplerRefs fallback, uint cell, vec3 p, vec3 n, float u, out float fb,
                           out float q) {
     q = 0.0;
-    if (cell == MISS) {
-        LightChoice c = light_sample(fallback, p, n, u);
-        fb = c.pmf;
-        return c;
-    }
-    fb = 0.0;
-    uint light;
-    float b = guide_cell_b(gr, cell);
-    if (u < 1.0 - b) {
+    bool learned = cell != MISS;
+    float b = learned ? guide_cell_b(gr, cell) : 1.0;
+    bool from_cdf = learned && u < 1.0 - b;
+    uint light = MISS;
+    if (from_cdf) {
         // Binary search of the cumulative Q over the used entries.
         u = min(u / (1.0 - b), ONE_MINUS_EPSILON);
         GuideUints lights = GuideUints(gr.cdf_lights);
@@ -116,13 +112,16 @@ LightChoice guided_sample(GuideRefs gr, SamplerRefs fallback, uint cell, vec3 p,
             if (u < cum.f[base + mid]) hi = mid; else lo = mid + 1u;
         }
         light = lights.u[base + lo];
-        fb = light_pmf(fallback, p, n, light);
-    } else {
-        // The fallback's sample carries its pmf: no second traversal of the hierarchy.
-        LightChoice c = light_sample(fallback, p, n, min((u - (1.0 - b)) / b, ONE_MINUS_EPSILON));
-        if (c.light == MISS) return c;
+    } else if (learned) {
+        u = min((u - (1.0 - b)) / b, ONE_MINUS_EPSILON);
+    }
+    // The fallback's pmf of the cell's light, or its own sample, which carries its pmf: one
+    // hierarchy walk either way.
+    LightChoice c = light_sample_or_pmf(fallback, p, n, u, from_cdf, light);
+    fb = c.pmf;
+    if (!from_cdf) {
+        if (!learned || c.light == MISS) return c;
         light = c.light;
-        fb = c.pmf;
     }
     q = guide_q(gr, cell, light);
     return LightChoice(light, (1.0 - b) * q + b * fb);

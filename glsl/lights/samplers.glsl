@@ -63,7 +63,10 @@ float first_child_probability(SamplerRefs s, uint c0, uint c1, vec3 p, vec3 n) {
     return i0 + i1 > 0.0 ? i0 / (i0 + i1) : 0.5;
 }
 
-LightChoice hierarchy_sample(SamplerRefs s, vec3 p, vec3 n, float u) {
+// One root-to-leaf walk: toward the leaf of `trail` where `follow` (the pmf of its light), else
+// down the children u picks (a sample). One loop for both, so that an 8-lane vector of lavapipe in
+// which some lanes sample and some evaluate a pmf walks the tree once, not twice.
+LightChoice hierarchy_walk(SamplerRefs s, vec3 p, vec3 n, float u, bool follow, uvec2 trail) {
     if (light_node_importance(SAMPLER_NODE(s, 0u), p, n) == 0.0) return LightChoice(MISS, 0.0);
     uint index = 0u;
     float pmf = 1.0;
@@ -73,35 +76,27 @@ LightChoice hierarchy_sample(SamplerRefs s, vec3 p, vec3 n, float u) {
         uint c0 = index + 1u;
         uint c1 = node.child_or_light;
         float p0 = first_child_probability(s, c0, c1, p, n);
-        if (u < p0) {
-            index = c0;
-            u = min(u / p0, ONE_MINUS_EPSILON);
-            pmf *= p0;
-        } else {
+        bool second = follow ? ((depth < 32u ? (trail.x >> depth) : (trail.y >> (depth - 32u))) & 1u) == 1u : !(u < p0);
+        if (second) {
             index = c1;
             u = min((u - p0) / (1.0 - p0), ONE_MINUS_EPSILON);
             pmf *= 1.0 - p0;
+        } else {
+            index = c0;
+            u = min(u / p0, ONE_MINUS_EPSILON);
+            pmf *= p0;
         }
     }
     return LightChoice(MISS, 0.0);
 }
 
+LightChoice hierarchy_sample(SamplerRefs s, vec3 p, vec3 n, float u) {
+    return hierarchy_walk(s, p, n, u, false, NO_TRAIL);
+}
+
 float hierarchy_pmf(SamplerRefs s, vec3 p, vec3 n, uint light) {
     uvec2 trail = SAMPLER_TRAIL(s, light);
-    if (trail == NO_TRAIL || light_node_importance(SAMPLER_NODE(s, 0u), p, n) == 0.0) return 0.0;
-    uint index = 0u;
-    float pmf = 1.0;
-    for (uint depth = 0u; depth <= LIGHT_TREE_MAX_DEPTH; ++depth) {
-        LightNode node = SAMPLER_NODE(s, index);
-        if ((node.flags & LIGHT_NODE_LEAF) != 0u) return pmf;
-        uint c0 = index + 1u;
-        uint c1 = node.child_or_light;
-        float p0 = first_child_probability(s, c0, c1, p, n);
-        bool second = ((depth < 32u ? (trail.x >> depth) : (trail.y >> (depth - 32u))) & 1u) == 1u;
-        pmf *= second ? 1.0 - p0 : p0;
-        index = second ? c1 : c0;
-    }
-    return 0.0;
+    return trail == NO_TRAIL ? 0.0 : hierarchy_walk(s, p, n, 0.0, true, trail).pmf;
 }
 
 LightChoice light_sample(SamplerRefs s, vec3 p, vec3 n, float u) {
@@ -123,6 +118,19 @@ float light_pmf(SamplerRefs s, vec3 p, vec3 n, uint light) {
     if (s.kind == SAMPLER_HIERARCHY) return hierarchy_pmf(s, p, n, light);
     if (s.kind == SAMPLER_POWER) return SAMPLER_ALIAS(s, light).pmf;
     return 1.0 / float(s.light_count);
+}
+
+// light_pmf of `light` where `evaluate`, else light_sample with u: what a mixture needs of its
+// fallback, in one call so that the hierarchy is walked once for lanes of either kind.
+LightChoice light_sample_or_pmf(SamplerRefs s, vec3 p, vec3 n, float u, bool evaluate, uint light) {
+    if (s.light_count == 0u) return LightChoice(evaluate ? light : MISS, 0.0);
+    if (s.kind != SAMPLER_HIERARCHY) {
+        return evaluate ? LightChoice(light, light_pmf(s, p, n, light)) : light_sample(s, p, n, u);
+    }
+    uvec2 trail = evaluate && light < s.light_count ? SAMPLER_TRAIL(s, light) : NO_TRAIL;
+    if (evaluate && trail == NO_TRAIL) return LightChoice(light, 0.0);
+    LightChoice c = hierarchy_walk(s, p, n, u, evaluate, trail);
+    return evaluate ? LightChoice(light, c.pmf) : c;
 }
 
 #endif
