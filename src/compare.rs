@@ -101,19 +101,33 @@ fn gpu_ms(stats: &PtStats) -> Option<f64> {
     (!stats.passes.is_empty()).then(|| stats.passes.iter().map(|p| p.ms).sum())
 }
 
-/// The backend that renders one spp of this scene faster (references take many).
-pub fn fastest_backend(engine: &Engine, camera: &Camera, base: &PtSettings) -> Result<Backend> {
-    if engine.backend() == Backend::Cpu {
-        return Ok(Backend::Cpu);
+/// Which backend renders `base` faster here, and why, in one line for the user: a hardware GPU
+/// without asking; the CPU twin where no device was opened or the sampler runs only there; else
+/// the faster over one sample of at most 256×256 pixels of this scene on each, after an untimed
+/// 16×16 sample on the device (llvmpipe compiles its shaders at the first dispatch, once).
+pub fn auto_backend(engine: &Engine, camera: &Camera, base: &PtSettings) -> Result<(Backend, String)> {
+    let Engine::Gpu { ctx, .. } = engine else {
+        return Ok((Backend::Cpu, "no Vulkan device is open: the CPU twin renders".to_string()));
+    };
+    let device = ctx.info().name.clone();
+    if !ctx.info().is_cpu() {
+        return Ok((Backend::Gpu, format!("{device} is a {}", ctx.info().type_name())));
     }
-    let probe = PtSettings { spp: 1, sampler: SamplerKind::Hierarchy, ..*base };
-    let mut seconds = Vec::new();
+    if base.sampler == SamplerKind::Oracle {
+        return Ok((Backend::Cpu, "the oracle sampler runs on the CPU twin only".to_string()));
+    }
+    let probe = PtSettings { spp: 1, width: base.width.min(256), height: base.height.min(256), ..*base };
+    engine.render_on(Backend::Gpu, camera, &PtSettings { width: 16, height: 16, ..probe }, false, |_, _| {})?;
+    let paths = probe.width as f64 * probe.height as f64;
+    let mut rates = Vec::new();
     for backend in [Backend::Gpu, Backend::Cpu] {
         let start = Instant::now();
         engine.render_on(backend, camera, &probe, false, |_, _| {})?;
-        seconds.push(start.elapsed().as_secs_f64());
+        rates.push(paths / start.elapsed().as_secs_f64() / 1e6);
     }
-    Ok(if seconds[0] <= seconds[1] { Backend::Gpu } else { Backend::Cpu })
+    let (gpu, cpu) = (rates[0], rates[1]);
+    let backend = if gpu >= cpu { Backend::Gpu } else { Backend::Cpu };
+    Ok((backend, format!("one sample of this scene ran at {cpu:.2} M paths/s on the CPU twin, {gpu:.2} on {device}")))
 }
 
 fn reference(
@@ -147,7 +161,7 @@ fn reference(
                     return Ok((film::read_exr(&exr)?, None));
                 }
             }
-            let backend = fastest_backend(engine, camera, &spec.base)?;
+            let (backend, _) = auto_backend(engine, camera, &PtSettings { sampler: *sampler, ..spec.base })?;
             log(&format!("reference: {} at {spp} spp on the {backend:?} backend (the faster here)", sampler.name()));
             let settings = PtSettings { spp: *spp, sampler: *sampler, seed: spec.base.seed ^ 0x5eed, ..spec.base };
             let (img, _) = engine.render_on(backend, camera, &settings, false, |d, t| render("reference", d, t))?;

@@ -67,6 +67,10 @@ enum Command {
     Compare(CompareArgs),
     /// The fixed suite (maze and street × samplers × 16 and 64 spp): one markdown table.
     Bench(BenchArgs),
+    /// Paths per second of whole renders on every built-in scene, the GPU beside the CPU twin,
+    /// with GPU milliseconds per pass; with --sweeps, the cost per path from 64k to 4M paths per
+    /// iteration and from 10 to 100k lights.
+    BenchThroughput(BenchThroughputArgs),
 }
 
 /// How every path-traced image is made (shared by render, compare and bench).
@@ -96,8 +100,9 @@ struct FilmArgs {
     camera: Option<String>,
     #[command(flatten)]
     guide: GuideArgs,
-    /// Where to render: the Vulkan path tracer, or its CPU twin (the reference renderer).
-    #[arg(long, value_enum, default_value_t = BackendArg::Gpu)]
+    /// Where to render: the Vulkan path tracer, its CPU twin (the reference renderer), or `auto`:
+    /// a hardware GPU, else whichever of the CPU device (lavapipe) and the twin is faster here.
+    #[arg(long, value_enum, default_value_t = BackendArg::Auto)]
     backend: BackendArg,
     #[command(flatten)]
     gpu: GpuArgs,
@@ -189,9 +194,38 @@ struct BenchArgs {
     /// Reference samples per pixel.
     #[arg(long, default_value_t = 1024)]
     reference_spp: u32,
-    /// Where to render; by default whichever backend is faster here.
+    /// Where to render; `auto`: a hardware GPU, else whichever backend is faster here.
+    #[arg(long, value_enum, default_value_t = BackendArg::Auto)]
+    backend: BackendArg,
+    #[command(flatten)]
+    gpu: GpuArgs,
+}
+
+#[derive(Args)]
+struct BenchThroughputArgs {
+    /// Image size of the scene table (and of the lights sweep).
+    #[arg(long, default_value_t = 256)]
+    width: u32,
+    #[arg(long, default_value_t = 256)]
+    height: u32,
+    /// Samples per pixel of each render (the sweeps of paths render one).
+    #[arg(long, default_value_t = 4)]
+    spp: u32,
+    /// Longest path, as `render`'s (the lights sweep is direct light: 1).
+    #[arg(long, default_value_t = 5)]
+    max_depth: u32,
+    #[arg(long, value_enum, default_value_t = SamplerArg::CdfHierarchy)]
+    sampler: SamplerArg,
+    /// Renders per measurement; the median wall time is reported.
+    #[arg(long, default_value_t = 1)]
+    repeat: u32,
+    /// Only this backend (default, or `auto`: both, side by side).
     #[arg(long, value_enum)]
     backend: Option<BackendArg>,
+    /// Also the scaling sweeps: Cornell at 256² to 2048² (64k to 4M paths per iteration, about a
+    /// GiB of path state at the top) and a grid of 10 to 100k lights over a floor.
+    #[arg(long)]
+    sweeps: bool,
     #[command(flatten)]
     gpu: GpuArgs,
 }
@@ -342,6 +376,7 @@ fn main() -> ExitCode {
         Command::Scene(a) => write_scene(a),
         Command::Compare(a) => compare(a),
         Command::Bench(a) => bench_suite(a),
+        Command::BenchThroughput(a) => bench_throughput(a),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -395,6 +430,39 @@ fn progress_bar(total: u64, what: &str, unit: &str) -> ProgressBar {
     bar
 }
 
+/// The engine for `--backend` and the backend to render `settings` on: `auto` opens the device
+/// (the CPU twin where none opens) and asks `compare::auto_backend`, with one line saying which and
+/// why. `needs_gpu` (GPU timings asked for): `auto` means the device.
+fn engine_for(
+    arg: BackendArg,
+    scene: &Scene,
+    camera: &scene::Camera,
+    settings: &PtSettings,
+    gpu: &GpuArgs,
+    needs_gpu: bool,
+) -> Result<(Engine, Backend)> {
+    if let Some(backend) = arg.fixed() {
+        return Ok((engine(scene, backend, gpu)?, backend));
+    }
+    if needs_gpu {
+        return Ok((engine(scene, Backend::Gpu, gpu)?, Backend::Gpu));
+    }
+    let engine = match engine(scene, Backend::Gpu, gpu) {
+        Ok(e) => e,
+        Err(e) => {
+            eprintln!("backend auto: no Vulkan device ({}); the CPU twin renders", describe(&e));
+            return Ok((Engine::open(scene, Backend::Cpu, &gpu.options())?, Backend::Cpu));
+        }
+    };
+    let (backend, why) = compare::auto_backend(&engine, camera, settings)?;
+    let name = match backend {
+        Backend::Gpu => "the Vulkan device",
+        Backend::Cpu => "the CPU twin",
+    };
+    eprintln!("backend auto: {name} renders: {why} (--backend gpu|cpu chooses)");
+    Ok((engine, backend))
+}
+
 /// The scene's arrays on the requested backend.
 fn engine(scene: &Scene, backend: Backend, gpu: &GpuArgs) -> Result<Engine> {
     let engine = Engine::open(scene, backend, &gpu.options())?;
@@ -425,10 +493,11 @@ fn render(args: RenderArgs) -> Result<()> {
     let camera = scene.camera(args.film.camera.as_deref())?;
     let settings = args.film.settings(args.sampler.into(), args.spp);
     settings.check()?;
-    let engine = engine(&scene, args.film.backend.into(), &args.film.gpu)?;
-    anyhow::ensure!(!args.profile || engine.backend() == Backend::Gpu, "--profile times GPU passes: use --backend gpu");
+    let (engine, backend) = engine_for(args.film.backend, &scene, &camera, &settings, &args.film.gpu, args.profile)?;
+    anyhow::ensure!(!args.profile || backend == Backend::Gpu, "--profile times GPU passes: use --backend gpu");
     let bar = progress_bar(args.spp as u64, "render", "spp");
-    let (result, stats) = engine.render(&camera, &settings, args.profile, |done, _| bar.set_position(done as u64))?;
+    let (result, stats) =
+        engine.render_on(backend, &camera, &settings, args.profile, |done, _| bar.set_position(done as u64))?;
     bar.finish_and_clear();
     let seconds = stats.seconds;
     print_guide_stats(&stats);
@@ -464,7 +533,7 @@ fn compare(args: CompareArgs) -> Result<()> {
     let camera = scene.camera(args.film.camera.as_deref())?;
     let base = args.film.settings(SamplerKind::Hierarchy, 1);
     base.check()?;
-    let engine = engine(&scene, args.film.backend.into(), &args.film.gpu)?;
+    let (engine, backend) = engine_for(args.film.backend, &scene, &camera, &base, &args.film.gpu, args.profile)?;
     let spec = CompareSpec {
         scene_id: compare::scene_id(args.scene.as_deref()),
         samplers: args.samplers.into_iter().map(SamplerKind::from).collect(),
@@ -476,7 +545,7 @@ fn compare(args: CompareArgs) -> Result<()> {
         },
         out: args.out,
         profile: args.profile,
-        backend: engine.backend(),
+        backend,
         base,
     };
     let result = run_compare(&engine, &camera, &spec, "")?;
@@ -518,17 +587,8 @@ fn bench_suite(args: BenchArgs) -> Result<()> {
         let text = scene::builtin::generate(name).context("built-in scene")?;
         let scene = scene::load_gltf_slice(text.as_bytes(), None)?;
         let camera = scene.camera(None)?;
-        let backend = args.backend.map_or(Backend::Gpu, Backend::from);
-        let mut engine = engine(&scene, backend, &args.gpu)?;
         let base = suite::base_settings(args.width, args.height);
-        let run_on = match args.backend {
-            Some(b) => b.into(),
-            None => compare::fastest_backend(&engine, &camera, &base)?,
-        };
-        if run_on == Backend::Cpu && engine.backend() == Backend::Gpu {
-            eprintln!("the CPU twin is faster here: the suite runs on it");
-            engine = Engine::open(&scene, Backend::Cpu, &args.gpu.options())?;
-        }
+        let (engine, run_on) = engine_for(args.backend, &scene, &camera, &base, &args.gpu, false)?;
         let spec = CompareSpec {
             scene_id: format!("{name} (built-in)"),
             samplers: entry.samplers.to_vec(),
@@ -544,6 +604,87 @@ fn bench_suite(args: BenchArgs) -> Result<()> {
         lines.push_str(&format!("### {name}\n\n{}\n", result.table));
     }
     println!("{lines}");
+    Ok(())
+}
+
+fn bench_throughput(args: BenchThroughputArgs) -> Result<()> {
+    use bench::throughput::{self, SceneRow};
+    let backends: Vec<Backend> = match args.backend.and_then(BackendArg::fixed) {
+        Some(b) => vec![b],
+        None => vec![Backend::Gpu, Backend::Cpu],
+    };
+    let open_on = if backends.contains(&Backend::Gpu) { Backend::Gpu } else { Backend::Cpu };
+    let settings = |width: u32, height: u32, spp: u32, max_depth: u32| PtSettings {
+        width,
+        height,
+        spp,
+        max_depth,
+        sampler: args.sampler.into(),
+        ..suite::base_settings(width, height)
+    };
+    let runs = |engine: &Engine, camera: &scene::Camera, s: &PtSettings, what: &str| -> Result<Vec<_>> {
+        backends
+            .iter()
+            .map(|&b| {
+                eprintln!("{what} on {b:?}…");
+                throughput::measure(engine, camera, s, b, args.repeat)
+            })
+            .collect()
+    };
+    let base = settings(args.width, args.height, args.spp, args.max_depth);
+    base.check()?;
+    let mut rows = Vec::new();
+    for &name in scene::builtin::NAMES {
+        let text = scene::builtin::generate(name).context("built-in scene")?;
+        let scene = scene::load_gltf_slice(text.as_bytes(), None)?;
+        let camera = scene.camera(None)?;
+        let scene_engine = engine(&scene, open_on, &args.gpu)?;
+        let lights = scene_engine.arrays().light_count();
+        for run in runs(&scene_engine, &camera, &base, name)? {
+            rows.push(SceneRow { scene: name.to_string(), triangles: scene.triangles.len(), lights, run });
+        }
+    }
+    println!(
+        "{}×{}, {} spp, max depth {}, sampler {}; GPU columns: ms per sample (all pixels) by pass\n\n{}",
+        args.width,
+        args.height,
+        args.spp,
+        args.max_depth,
+        base.sampler.name(),
+        throughput::scene_table(&rows)
+    );
+    if !args.sweeps {
+        return Ok(());
+    }
+    let cornell = scene::default_scene()?;
+    let camera = cornell.camera(None)?;
+    let cornell_engine = engine(&cornell, open_on, &args.gpu)?;
+    let mut sweep = Vec::new();
+    for size in throughput::PATH_SIZES {
+        let s = settings(size, size, 1, args.max_depth);
+        sweep.push((size as u64 * size as u64, runs(&cornell_engine, &camera, &s, &format!("Cornell {size}²"))?));
+    }
+    drop(cornell_engine);
+    println!(
+        "Paths per iteration (Cornell, 1 spp, max depth {}):\n\n{}",
+        args.max_depth,
+        throughput::sweep_table("paths", &sweep)
+    );
+    let mut sweep = Vec::new();
+    for lights in throughput::LIGHT_COUNTS {
+        let grid = throughput::light_grid(lights);
+        let camera = grid.camera(None)?;
+        let grid_engine = engine(&grid, open_on, &args.gpu)?;
+        let s = settings(args.width, args.height, args.spp, 1);
+        sweep.push((lights as u64, runs(&grid_engine, &camera, &s, &format!("{lights} lights"))?));
+    }
+    println!(
+        "Lights (a grid of equal emitters over a floor, {}×{}, {} spp, direct light):\n\n{}",
+        args.width,
+        args.height,
+        args.spp,
+        throughput::sweep_table("lights", &sweep)
+    );
     Ok(())
 }
 

@@ -64,17 +64,22 @@ impl From<PixelFilterArg> for PixelFilter {
 /// Where a render runs (`--backend`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
 pub enum BackendArg {
-    /// The wavefront path tracer on the Vulkan device.
+    /// A hardware GPU if the device is one; on a CPU device (lavapipe), whichever of it and the
+    /// CPU twin renders one sample of this scene faster (a line says which and why).
+    Auto,
+    /// The wavefront path tracer on the Vulkan device, whatever it is.
     Gpu,
     /// Its twin on all CPU cores (the reference renderer).
     Cpu,
 }
 
-impl From<BackendArg> for Backend {
-    fn from(b: BackendArg) -> Self {
-        match b {
-            BackendArg::Gpu => Backend::Gpu,
-            BackendArg::Cpu => Backend::Cpu,
+impl BackendArg {
+    /// The backend asked for, `None` for `auto`.
+    pub fn fixed(self) -> Option<Backend> {
+        match self {
+            Self::Auto => None,
+            Self::Gpu => Some(Backend::Gpu),
+            Self::Cpu => Some(Backend::Cpu),
         }
     }
 }

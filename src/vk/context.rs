@@ -66,6 +66,11 @@ impl DeviceInfo {
         }
     }
 
+    /// Whether this is a CPU implementation (lavapipe, SwiftShader): the CPU twin may be faster.
+    pub fn is_cpu(&self) -> bool {
+        self.device_type == vk::PhysicalDeviceType::CPU
+    }
+
     pub fn api_string(&self) -> String {
         format!(
             "{}.{}.{}",

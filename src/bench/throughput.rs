@@ -1,0 +1,188 @@
+//! `bench-throughput`: paths per second of the whole renderer, lavapipe (or any Vulkan device)
+//! beside the CPU twin, with the GPU's time per pass, on every built-in scene; and how the cost
+//! per path moves with the paths per iteration and with the number of lights. What makes a
+//! throughput regression visible: the numbers to compare before and after a change.
+
+use std::fmt::Write as _;
+
+use anyhow::Result;
+use glam::{Vec2, Vec3};
+
+use crate::eval::pass_summary;
+use crate::render::{Backend, Engine, PtSettings, PtStats};
+use crate::scene::{Camera, Material, Scene, Triangle, Vertex};
+
+/// One timed render.
+pub struct Throughput {
+    pub backend: Backend,
+    pub seconds: f64,
+    pub paths: f64,
+    pub shadow_rays: f64,
+    /// GPU milliseconds per sample (one iteration over every pixel) by pass; empty on the CPU.
+    pub pass_ms: Vec<(String, f64)>,
+}
+
+impl Throughput {
+    pub fn paths_per_second(&self) -> f64 {
+        self.paths / self.seconds
+    }
+
+    pub fn ns_per_path(&self) -> f64 {
+        1e9 * self.seconds / self.paths
+    }
+
+    fn pass(&self, names: &[&str]) -> Option<f64> {
+        let ms: Vec<f64> =
+            self.pass_ms.iter().filter(|(n, _)| names.contains(&n.as_str())).map(|(_, ms)| *ms).collect();
+        (!ms.is_empty()).then(|| ms.iter().sum())
+    }
+}
+
+/// Renders `settings` on `backend` (the GPU profiled, which adds a timestamp per pass and nothing
+/// else) and times it: the median of `repeat` renders by wall time. An untimed one-sample render
+/// first: llvmpipe compiles a shader for the bound state at its first dispatch (about a second
+/// for the shade pass), a start-up cost that is not throughput.
+pub fn measure(
+    engine: &Engine,
+    camera: &Camera,
+    settings: &PtSettings,
+    backend: Backend,
+    repeat: u32,
+) -> Result<Throughput> {
+    engine.render_on(backend, camera, &PtSettings { spp: 1, ..*settings }, false, |_, _| {})?;
+    let mut runs = Vec::new();
+    for _ in 0..repeat.max(1) {
+        let (image, stats) = engine.render_on(backend, camera, settings, backend == Backend::Gpu, |_, _| {})?;
+        runs.push((stats.seconds, image.shadow_rays, stats));
+    }
+    runs.sort_by(|a, b| a.0.total_cmp(&b.0));
+    let (seconds, shadow_rays, stats) = runs.swap_remove(runs.len() / 2);
+    Ok(Throughput {
+        backend,
+        seconds,
+        paths: settings.width as f64 * settings.height as f64 * settings.spp as f64,
+        shadow_rays,
+        pass_ms: per_sample_ms(&stats, settings.spp),
+    })
+}
+
+fn per_sample_ms(stats: &PtStats, spp: u32) -> Vec<(String, f64)> {
+    pass_summary(&stats.passes).into_iter().map(|s| (s.name, s.total_ms / spp as f64)).collect()
+}
+
+/// One row of the scene table.
+pub struct SceneRow {
+    pub scene: String,
+    pub triangles: usize,
+    pub lights: u32,
+    pub run: Throughput,
+}
+
+fn backend_name(b: Backend) -> &'static str {
+    match b {
+        Backend::Gpu => "gpu",
+        Backend::Cpu => "cpu twin",
+    }
+}
+
+fn ms_cell(v: Option<f64>) -> String {
+    v.map_or_else(|| "–".to_string(), |ms| format!("{ms:.1}"))
+}
+
+/// Markdown: per scene and backend, paths/s, shadow rays/s, wall time, GPU ms per sample by pass.
+pub fn scene_table(rows: &[SceneRow]) -> String {
+    let mut out = String::from(
+        "| scene | triangles | lights | backend | M paths/s | M shadow rays/s | s | camera | extend | shade | shadow | \
+         guide passes | GPU ms/spp |\n|---|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+    );
+    for r in rows {
+        let t = &r.run;
+        let total: f64 = t.pass_ms.iter().map(|(_, ms)| ms).sum();
+        let _ = writeln!(
+            out,
+            "| {} | {} | {} | {} | {:.3} | {:.3} | {:.2} | {} | {} | {} | {} | {} | {} |",
+            r.scene,
+            r.triangles,
+            r.lights,
+            backend_name(t.backend),
+            t.paths_per_second() / 1e6,
+            t.shadow_rays / t.seconds / 1e6,
+            t.seconds,
+            ms_cell(t.pass(&["camera"])),
+            ms_cell(t.pass(&["extend"])),
+            ms_cell(t.pass(&["shade"])),
+            ms_cell(t.pass(&["shadow"])),
+            ms_cell(t.pass(&["guide prior", "guide build"])),
+            ms_cell((!t.pass_ms.is_empty()).then_some(total)),
+        );
+    }
+    out
+}
+
+/// Markdown of a sweep: the swept quantity, then per backend ns per path and that relative to the
+/// sweep's first row (1.00 = the cost per path did not move).
+pub fn sweep_table(what: &str, rows: &[(u64, Vec<Throughput>)]) -> String {
+    let backends: Vec<Backend> = rows.first().map(|(_, r)| r.iter().map(|t| t.backend).collect()).unwrap_or_default();
+    let mut out = format!("| {what} |");
+    let mut rule = String::from("|---:|");
+    for b in &backends {
+        let name = backend_name(*b);
+        let _ = write!(out, " {name} M paths/s | {name} ns/path | {name} × first |");
+        rule.push_str("---:|---:|---:|");
+    }
+    out.push('\n');
+    out.push_str(&rule);
+    out.push('\n');
+    for (x, runs) in rows {
+        let _ = write!(out, "| {x} |");
+        for (k, t) in runs.iter().enumerate() {
+            let first = rows[0].1[k].ns_per_path();
+            let _ = write!(
+                out,
+                " {:.3} | {:.0} | {:.2} |",
+                t.paths_per_second() / 1e6,
+                t.ns_per_path(),
+                t.ns_per_path() / first
+            );
+        }
+        out.push('\n');
+    }
+    out
+}
+
+/// `lights` equal emitters, small downward-facing triangles on a grid under a ceiling at y = 2,
+/// over a grey floor at y = 0, total power fixed, no occluders: the cost of NEE as the light
+/// count grows, with visibility and the image's brightness left alone. A camera looks down at it.
+pub fn light_grid(lights: u32) -> Scene {
+    let mut scene = Scene::default();
+    let floor = Material { name: "floor".into(), base_color: [0.5, 0.5, 0.5, 1.0], ..Material::default() };
+    let side = (lights as f32).sqrt().ceil().max(1.0) as u32;
+    let cell = 4.0 / side as f32;
+    let size = 0.5 * cell;
+    let emission = Vec3::splat(4.0 / (lights as f32 * 0.5 * size * size));
+    let emitter =
+        Material { name: "emitter".into(), base_color: [0.0, 0.0, 0.0, 1.0], emission, ..Material::default() };
+    scene.materials = vec![floor, emitter];
+    let mut push = |p: [Vec3; 3], material: u32| {
+        let n = (p[1] - p[0]).cross(p[2] - p[0]).normalize_or(Vec3::Y);
+        let base = scene.vertices.len() as u32;
+        scene.vertices.extend(p.iter().map(|&position| Vertex { position, normal: n, uv: Vec2::ZERO }));
+        scene.triangles.push(Triangle { indices: [base, base + 1, base + 2], material });
+    };
+    let v = Vec3::new;
+    push([v(-3.0, 0.0, -3.0), v(-3.0, 0.0, 3.0), v(3.0, 0.0, 3.0)], 0);
+    push([v(-3.0, 0.0, -3.0), v(3.0, 0.0, 3.0), v(3.0, 0.0, -3.0)], 0);
+    for i in 0..lights {
+        let c = v(-2.0 + cell * ((i % side) as f32 + 0.5), 2.0, -2.0 + cell * ((i / side) as f32 + 0.5));
+        // Clockwise seen from below: the front face looks down.
+        push([c, c + v(size, 0.0, 0.0), c + v(0.0, 0.0, size)], 1);
+    }
+    scene.cameras.push(Camera::look_at("above", v(0.0, 4.5, 5.0), v(0.0, 0.0, 0.0), 0.9));
+    scene
+}
+
+/// The light counts of the lights sweep.
+pub const LIGHT_COUNTS: [u32; 5] = [10, 100, 1_000, 10_000, 100_000];
+
+/// Image sizes of the paths sweep (paths per iteration: 64k to 4M).
+pub const PATH_SIZES: [u32; 4] = [256, 512, 1024, 2048];

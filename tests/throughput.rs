@@ -1,0 +1,55 @@
+//! The scenes `bench-throughput` sweeps must compare like with like: the lights sweep changes the
+//! number of emitters and nothing else that a path's cost or the image depends on.
+
+mod common;
+
+use shadowguide::bench::throughput::{light_grid, sweep_table, Throughput};
+use shadowguide::render::{render_cpu, Backend, PixelFilter, PtSettings, SceneArrays};
+use shadowguide::scene::Scene;
+
+fn floor_brightness(scene: &Scene) -> (f64, f64) {
+    let s = PtSettings {
+        width: 24,
+        height: 24,
+        spp: 64,
+        max_depth: 1,
+        pixel_filter: PixelFilter::Box,
+        ..shadowguide::bench::suite::base_settings(24, 24)
+    };
+    let arrays = SceneArrays::build(scene).unwrap();
+    let camera = scene.camera(None).unwrap();
+    common::image_mean(&render_cpu(&arrays, &camera, &s, |_, _| {}).unwrap().0)
+}
+
+#[test]
+fn the_light_grid_has_the_lights_asked_for_and_the_same_brightness_at_every_count() {
+    for n in [10, 100, 1000] {
+        let scene = light_grid(n);
+        assert_eq!(scene.emissive_triangles().len(), n as usize);
+        assert_eq!(SceneArrays::build(&scene).unwrap().light_count(), n);
+    }
+    // The total power is fixed and the emitters cover the same area: the floor's irradiance
+    // barely moves from 10 lights to 1000 (a few percent from where the grid's cells fall).
+    let (few, few_err) = floor_brightness(&light_grid(10));
+    let (many, many_err) = floor_brightness(&light_grid(1000));
+    eprintln!("image mean: 10 lights {few:.4} ± {few_err:.4}, 1000 lights {many:.4} ± {many_err:.4}");
+    assert!(few > 0.05, "the floor is dark: {few}");
+    assert!((few / many - 1.0).abs() < 0.1, "10 lights give {few:.4}, 1000 give {many:.4}");
+}
+
+#[test]
+fn a_sweep_reports_each_cost_per_path_relative_to_the_first_row() {
+    let run = |seconds: f64, paths: f64| Throughput {
+        backend: Backend::Cpu,
+        seconds,
+        paths,
+        shadow_rays: paths,
+        pass_ms: Vec::new(),
+    };
+    // 100 ns per path, then 150: the second row reads 1.50 × the first.
+    let table = sweep_table("paths", &[(1000, vec![run(1e-4, 1000.0)]), (4000, vec![run(6e-4, 4000.0)])]);
+    let rows: Vec<&str> = table.lines().skip(2).collect();
+    assert_eq!(rows.len(), 2);
+    assert!(rows[0].ends_with("| 100 | 1.00 |"), "{}", rows[0]);
+    assert!(rows[1].ends_with("| 150 | 1.50 |"), "{}", rows[1]);
+}
