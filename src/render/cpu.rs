@@ -68,7 +68,6 @@ struct Tracer<'a> {
     /// The hash grid of partial CDFs, for the guided samplers.
     grid: Option<&'a HashGrid>,
     settings: &'a PtSettings,
-    shadow_rays: AtomicU64,
 }
 
 /// The light sampler NEE uses at one vertex, chosen once: the oracle's pmf there, a guided cell's
@@ -100,16 +99,20 @@ impl Tracer<'_> {
         wo_local: Vec3,
         local: &dyn Fn(Vec3) -> Vec3,
         ng: Vec3,
+        rays: &mut u64,
     ) -> OracleSampler {
         let lights = &self.a.light_set.lights;
-        let contribution_at = |l: &GpuLight, u: Vec2| -> f32 {
+        let mut contribution_at = |l: &GpuLight, u: Vec2| -> f32 {
             let Some(lp) = self.sample_light_point(l, ctx.p, u) else { return 0.0 };
             if ng.dot(lp.wi) <= 0.0 {
                 return 0.0;
             }
             let wi = local(lp.wi);
             let c = crate::bsdf::luminance(bsdf.eval(wo_local, wi) * lp.li) * wi.z / lp.pdf;
-            if c <= 0.0 || !c.is_finite() || self.occluded(offset_origin(ctx.p, ng, lp.wi), ctx.p + lp.wi * lp.dist) {
+            if c <= 0.0
+                || !c.is_finite()
+                || self.occluded(offset_origin(ctx.p, ng, lp.wi), ctx.p + lp.wi * lp.dist, rays)
+            {
                 return 0.0;
             }
             c
@@ -174,17 +177,19 @@ impl Tracer<'_> {
         self.emitted(m, uv)
     }
 
-    fn occluded(&self, origin: Vec3, target: Vec3) -> bool {
+    /// Whether a shadow ray from `origin` to `target` is blocked; counts it in `rays` (a count per
+    /// thread: one shared atomic counter cost the twin 6% in cache-line traffic between cores).
+    fn occluded(&self, origin: Vec3, target: Vec3, rays: &mut u64) -> bool {
         let to = target - origin;
         let reach = to.length();
         let ray =
             GpuRay { origin: origin.to_array(), tmin: 0.0, dir: (to / reach).to_array(), tmax: reach * (1.0 - 1e-4) };
-        self.shadow_rays.fetch_add(1, Ordering::Relaxed);
+        *rays += 1;
         self.a.bvh.trace(&ray, true).tri != MISS
     }
 
-    /// One camera path: its radiance estimate.
-    fn path(&self, camera: &GpuCamera, pixel: u32, sample: u32) -> Vec3 {
+    /// One camera path: its radiance estimate; adds its shadow rays to `rays`.
+    fn path(&self, camera: &GpuCamera, pixel: u32, sample: u32, rays: &mut u64) -> Vec3 {
         let s = self.settings;
         let k_count = s.shadow_rays_at(sample);
         let mut rng = PathRng::new(pixel, sample, s.seed).independent(s.independent_samples());
@@ -252,7 +257,7 @@ impl Tracer<'_> {
             let half = pixel_half(pixel, s.width);
             let cell = self.grid.map(|g| g.lookup(&vertex, [rng.pixel_f32(0), rng.pixel_f32(1)], half));
             let nee = if s.sampler == SamplerKind::Oracle {
-                VertexSampler::Oracle(self.oracle(&ctx, &bsdf, wo_local, &local, ng))
+                VertexSampler::Oracle(self.oracle(&ctx, &bsdf, wo_local, &local, ng, rays))
             } else if let Some(g) = self.grid {
                 VertexSampler::Guided(g.mixture(cell.and_then(|c| c.sample), self.sampler))
             } else {
@@ -294,7 +299,7 @@ impl Tracer<'_> {
                 };
                 let contribution = beta * f * wi_local.z * lp.li * weight / (pdf_light * k_count as f32);
                 let origin = offset_origin(surf.position, ng, lp.wi);
-                let visible = !self.occluded(origin, surf.position + lp.wi * lp.dist);
+                let visible = !self.occluded(origin, surf.position + lp.wi * lp.dist, rays);
                 // cos · L / p(x), the light's contribution given that it was drawn: what the cell's
                 // entry averages (0 when occluded).
                 let learn = wi_local.z * crate::bsdf::luminance(lp.li) / lp.pdf;
@@ -385,24 +390,20 @@ pub fn render_cpu_with_grid(
     let shadow_rays = AtomicU64::new(0);
     let warmup = settings.warmup();
     for sample in 0..settings.spp {
-        let tracer = Tracer {
-            a: arrays,
-            sampler: arrays.light_set.sampler(settings.sampler),
-            grid: grid.as_deref(),
-            settings,
-            shadow_rays: AtomicU64::new(0),
-        };
+        let tracer =
+            Tracer { a: arrays, sampler: arrays.light_set.sampler(settings.sampler), grid: grid.as_deref(), settings };
         let keep = !(sample < warmup && settings.guide.discard_warmup);
         sum.par_chunks_mut(w as usize).zip(sum2.par_chunks_mut(w as usize)).enumerate().for_each(|(y, (row, row2))| {
+            let mut rays = 0;
             for x in 0..w as usize {
-                let l = tracer.path(&cam, y as u32 * w + x as u32, sample);
+                let l = tracer.path(&cam, y as u32 * w + x as u32, sample, &mut rays);
                 if keep {
                     row[x] = [row[x][0] + l.x, row[x][1] + l.y, row[x][2] + l.z, row[x][3] + 1.0];
                     row2[x] = [row2[x][0] + l.x * l.x, row2[x][1] + l.y * l.y, row2[x][2] + l.z * l.z, 0.0];
                 }
             }
+            shadow_rays.fetch_add(rays, Ordering::Relaxed);
         });
-        shadow_rays.fetch_add(tracer.shadow_rays.load(Ordering::Relaxed), Ordering::Relaxed);
         if let Some(g) = grid.as_mut() {
             g.build();
         }
