@@ -145,6 +145,8 @@ fn descriptors_slots_and_keys_match_bit_for_bit() {
             let packed = d.level as u32 | d.normal << 8 | d.direction << 16 | d.layer << 24 | d.half << 28;
             let cpu = [d.cell[0] as u32, d.cell[1] as u32, d.cell[2] as u32, packed];
             let cpu_hashes = [guide::hash(&d), guide::hash2(&d)];
+            let (by_half, key_by_half) = guide::hashes_by_half(&d)[d.half as usize];
+            assert_eq!([by_half, key_by_half], cpu_hashes, "hashes_by_half must be hash and hash2 of each half");
             if outs[i] != cpu || hashes[i] != cpu_hashes {
                 if mismatches < 5 {
                     eprintln!("query {i} {q:?}: GPU {:?} {:?} CPU {cpu:?} {cpu_hashes:?}", outs[i], hashes[i]);

@@ -34,14 +34,17 @@ uint guide_lookup(GuideRefs gr, vec3 camera, vec3 p, vec3 n, vec3 wo, uint layer
                   out uint sample_cell) {
     GridDescriptor d = grid_descriptor(guide_grid(gr, camera), p, n, wo, layer, u);
     bool split = (gr.flags & GUIDE_SPLIT) != 0u;
-    d.half_id = split ? half_id : 0u;
-    uint key = grid_hash2(d);
-    uint slot = grid_insert(gr.keys, gr.table_size, grid_hash(d), key, gr.max_probe);
+    uint own = split ? half_id : 0u;
+    uint slot_prefix = grid_hash_prefix(GRID_SLOT_SEED, d);
+    uint key_prefix = grid_hash_prefix(GRID_KEY_SEED, d);
+    uint key = grid_finish_key(key_prefix, own);
+    uint slot = grid_insert(gr.keys, gr.table_size, grid_finish_hash(slot_prefix, own), key, gr.max_probe);
     if (slot == MISS) atomicAdd(GuideUints(gr.counters).u[GUIDE_GIVE_UPS], 1u);
     else if (split) GuideUints(gr.cell_half).u[slot] = half_id;  // every writer writes the same
     if (split) {
-        d.half_id = 1u - half_id;
-        sample_cell = grid_find(gr.cdf_keys, gr.table_size, grid_hash(d), grid_hash2(d), gr.max_probe);
+        uint other = 1u - half_id;
+        sample_cell = grid_find(gr.cdf_keys, gr.table_size, grid_finish_hash(slot_prefix, other),
+                                grid_finish_key(key_prefix, other), gr.max_probe);
     } else {
         sample_cell = (slot != MISS && GuideUints(gr.cdf_keys).u[slot] == key) ? slot : MISS;
     }

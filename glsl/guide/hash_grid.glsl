@@ -80,7 +80,8 @@ GridDescriptor grid_descriptor(GridParams g, vec3 p, vec3 n, vec3 wo, uint layer
     return d;
 }
 
-uint grid_hash_words(uint seed, GridDescriptor d) {
+// Every word but the last, the half: a lookup hashes the rest once for its own half and the other.
+uint grid_hash_prefix(uint seed, GridDescriptor d) {
     uint h = seed;
     h = pcg_hash(h ^ uint(d.cell.x));
     h = pcg_hash(h ^ uint(d.cell.y));
@@ -89,13 +90,19 @@ uint grid_hash_words(uint seed, GridDescriptor d) {
     h = pcg_hash(h ^ d.normal);
     h = pcg_hash(h ^ d.direction);
     h = pcg_hash(h ^ d.layer);
-    h = pcg_hash(h ^ d.half_id);
     return h;
 }
 
-uint grid_hash(GridDescriptor d) { return grid_hash_words(0x9e3779b9u, d); }
+const uint GRID_SLOT_SEED = 0x9e3779b9u;
+const uint GRID_KEY_SEED = 0x85ebca6bu;
 
-uint grid_hash2(GridDescriptor d) { return max(grid_hash_words(0x85ebca6bu, d), 1u); }
+uint grid_finish_hash(uint prefix, uint half_id) { return pcg_hash(prefix ^ half_id); }
+
+uint grid_finish_key(uint prefix, uint half_id) { return max(pcg_hash(prefix ^ half_id), 1u); }
+
+uint grid_hash(GridDescriptor d) { return grid_finish_hash(grid_hash_prefix(GRID_SLOT_SEED, d), d.half_id); }
+
+uint grid_hash2(GridDescriptor d) { return grid_finish_key(grid_hash_prefix(GRID_KEY_SEED, d), d.half_id); }
 
 layout(buffer_reference, std430, buffer_reference_align = 4) buffer KeyArray { uint k[]; };
 

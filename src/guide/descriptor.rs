@@ -152,13 +152,24 @@ pub fn descriptor(params: &GridParams, v: &GridVertex, u: [f32; 2]) -> Descripto
 }
 
 fn hash_words(seed: u32, d: &Descriptor) -> u32 {
+    pcg_hash(hash_prefix(seed, d) ^ d.half)
+}
+
+/// The hash of every word but the last, the half (which a lookup hashes twice: its own, the other).
+fn hash_prefix(seed: u32, d: &Descriptor) -> u32 {
     let mut h = seed;
-    let words =
-        [d.cell[0] as u32, d.cell[1] as u32, d.cell[2] as u32, d.level as u32, d.normal, d.direction, d.layer, d.half];
+    let words = [d.cell[0] as u32, d.cell[1] as u32, d.cell[2] as u32, d.level as u32, d.normal, d.direction, d.layer];
     for w in words {
         h = pcg_hash(h ^ w);
     }
     h
+}
+
+/// `hash` and `hash2` of `d` in half 0 and in half 1 (`d.half` ignored), the shared words hashed
+/// once: what a split lookup needs of its own half and of the other.
+pub fn hashes_by_half(d: &Descriptor) -> [(u32, u32); 2] {
+    let (slot, key) = (hash_prefix(0x9e37_79b9, d), hash_prefix(0x85eb_ca6b, d));
+    [0, 1].map(|half| (pcg_hash(slot ^ half), pcg_hash(key ^ half).max(1)))
 }
 
 /// The slot hash (before `% table_size`).

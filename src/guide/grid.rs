@@ -5,7 +5,7 @@
 use std::sync::atomic::{AtomicU32, AtomicU64, Ordering};
 
 use super::cdf::{b_moment, best_b, build_cell, entry_mean, CellCdf, Mixture, B_CANDIDATES, B_PRIOR_SAMPLES, B_STATS};
-use super::descriptor::{descriptor, hash, hash2, Descriptor, GridParams, GridVertex};
+use super::descriptor::{descriptor, hashes_by_half, GridParams, GridVertex};
 use super::settings::GuideSettings;
 use super::table;
 use crate::layout::MISS;
@@ -87,22 +87,23 @@ impl HashGrid {
     /// `half`, jittered by `u`, and the cell it samples from if the snapshot has learned it.
     pub fn lookup(&self, v: &GridVertex, u: [f32; 2], half: u32) -> CellRef {
         let d = descriptor(&self.params, v, u);
-        let learn_d = Descriptor { half: if self.split { half } else { 0 }, ..d };
-        let key = hash2(&learn_d);
-        let learn = table::insert(&self.keys, hash(&learn_d), key, self.max_probe);
+        let own = if self.split { half } else { 0 };
+        let hashes = hashes_by_half(&d);
+        let (slot_hash, key) = hashes[own as usize];
+        let learn = table::insert(&self.keys, slot_hash, key, self.max_probe);
         match learn {
             None => {
                 self.give_ups.fetch_add(1, Ordering::Relaxed);
             }
             // Written once: stores on every lookup would bounce the line between cores.
-            Some(s) if self.cell_half[s as usize].load(Ordering::Relaxed) != learn_d.half => {
-                self.cell_half[s as usize].store(learn_d.half, Ordering::Relaxed)
+            Some(s) if self.cell_half[s as usize].load(Ordering::Relaxed) != own => {
+                self.cell_half[s as usize].store(own, Ordering::Relaxed)
             }
             Some(_) => {}
         }
         let sample = if self.split {
-            let other = Descriptor { half: 1 - half, ..d };
-            table::find(&self.cdf_keys, hash(&other), hash2(&other), self.max_probe)
+            let (other_hash, other_key) = hashes[1 - own as usize];
+            table::find(&self.cdf_keys, other_hash, other_key, self.max_probe)
         } else {
             learn.filter(|&s| self.cdf_keys[s as usize] == key)
         };

@@ -9,6 +9,8 @@ mod settings;
 pub mod table;
 
 pub use cdf::{build_cell, CellCdf, Mixture};
-pub use descriptor::{cell_size, descriptor, hash, hash2, level_of_detail, Descriptor, GridParams, GridVertex};
+pub use descriptor::{
+    cell_size, descriptor, hash, hash2, hashes_by_half, level_of_detail, Descriptor, GridParams, GridVertex,
+};
 pub use grid::{pixel_half, CellRef, HashGrid};
 pub use settings::GuideSettings;
