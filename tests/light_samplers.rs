@@ -217,3 +217,48 @@ fn sampling_frequencies_match_the_pmf() {
     }
     common::assert_validation_clean(&ctx);
 }
+
+/// The twin weighs a node's two children in one SIMD evaluation; each lane must be the scalar
+/// importance's bits, on clusters of every kind: two-sided, narrow and wide cones, zero power,
+/// flat and point-like boxes, shading points inside the bounds and far away, with and without a
+/// normal.
+#[test]
+fn importance_of_two_clusters_at_once_is_the_scalar_bit_for_bit() {
+    use shadowguide::lights::{importance_pair, LightBounds};
+    let mut rng = Rng::seed(41, 7, 3);
+    let mut r = move || rng.next_f32();
+    let bounds = |r: &mut dyn FnMut() -> f32| {
+        let min = Vec3::new(r(), r(), r()) * 10.0 - 5.0;
+        let extent = Vec3::new(r(), r(), r()) * if r() < 0.2 { 0.0 } else { 3.0 };
+        LightBounds {
+            min,
+            max: min + extent,
+            phi: if r() < 0.1 { 0.0 } else { 10f32.powf(4.0 * r() - 2.0) },
+            w: (Vec3::new(r(), r(), r()) - 0.5).normalize_or(Vec3::Y),
+            cos_theta_o: 2.0 * r() - 1.0,
+            cos_theta_e: if r() < 0.5 { 0.0 } else { r() },
+            two_sided: r() < 0.3,
+        }
+    };
+    let (mut compared, mut nonzero) = (0, 0);
+    for i in 0..200_000 {
+        let (a, b) = (bounds(&mut r), bounds(&mut r));
+        let p = if i % 7 == 0 { a.min + (a.max - a.min) * 0.5 } else { Vec3::new(r(), r(), r()) * 16.0 - 8.0 };
+        let n = if i % 5 == 0 { Vec3::ZERO } else { (Vec3::new(r(), r(), r()) - 0.5).normalize_or(Vec3::Z) };
+        let pair = importance_pair([&a, &b], p, n);
+        for (lane, c) in [(0, &a), (1, &b)] {
+            let scalar = c.importance(p, n);
+            assert_eq!(
+                pair[lane].to_bits(),
+                scalar.to_bits(),
+                "lane {lane} of {a:?} / {b:?} at {p} n {n}: {pair:?} vs {scalar}"
+            );
+            nonzero += (scalar > 0.0) as u32;
+            compared += 1;
+        }
+    }
+    assert!(
+        nonzero > compared / 4 && nonzero < compared,
+        "{nonzero} of {compared} non-zero: too few cases of one kind"
+    );
+}

@@ -2,7 +2,7 @@
 //! shading point (Conty & Kulla 2018, in the form of pbrt-v4's `LightBounds::Importance`).
 //! `glsl/lights/samplers.glsl` has the same function; keep them in step.
 
-use glam::Vec3;
+use glam::{BVec4A, Vec3, Vec4};
 
 use crate::layout::{GpuLight, LIGHT_POINT, LIGHT_SPOT, LIGHT_TRIANGLE, LIGHT_TWO_SIDED};
 
@@ -226,4 +226,56 @@ pub fn importance(
         importance *= cos_sub_clamped(sin_theta_i, cos_theta_i, sin_theta_b, cos_theta_b);
     }
     importance.max(0.0)
+}
+
+/// `importance` of two clusters at once, one per SIMD lane: the scalar function's operations in
+/// its order, its branches as selects, so that each lane is bit for bit what `importance` returns
+/// for its cluster (tests/light_samplers.rs checks it) at about the cost of one. The hierarchy's
+/// walk weighs two children at every level; this is most of its time.
+pub fn importance_pair(c: [&LightBounds; 2], p: Vec3, n: Vec3) -> [f32; 2] {
+    let lanes = |f: fn(&LightBounds) -> f32| Vec4::new(f(c[0]), f(c[1]), 0.0, 0.0);
+    let select = |mask: BVec4A, a: Vec4, b: Vec4| Vec4::select(mask, a, b);
+    let (zero, one, half) = (Vec4::ZERO, Vec4::ONE, Vec4::splat(0.5));
+    let safe_sqrt = |x: Vec4| x.max(zero).sqrt();
+    let cos_sub_clamped = |sin_a: Vec4, cos_a: Vec4, sin_b: Vec4, cos_b: Vec4| {
+        select(cos_a.cmpgt(cos_b), one, cos_a * cos_b + sin_a * sin_b)
+    };
+    let sin_sub_clamped = |sin_a: Vec4, cos_a: Vec4, sin_b: Vec4, cos_b: Vec4| {
+        select(cos_a.cmpgt(cos_b), zero, sin_a * cos_b - cos_a * sin_b)
+    };
+    let phi = lanes(|b| b.phi);
+    let (cos_theta_o, cos_theta_e) = (lanes(|b| b.cos_theta_o), lanes(|b| b.cos_theta_e));
+    let two_sided = lanes(|b| if b.two_sided { 1.0 } else { 0.0 }).cmpgt(zero);
+    let (min_x, min_y, min_z) = (lanes(|b| b.min.x), lanes(|b| b.min.y), lanes(|b| b.min.z));
+    let (max_x, max_y, max_z) = (lanes(|b| b.max.x), lanes(|b| b.max.y), lanes(|b| b.max.z));
+    let (pc_x, pc_y, pc_z) = ((min_x + max_x) * half, (min_y + max_y) * half, (min_z + max_z) * half);
+    let (e_x, e_y, e_z) = (max_x - min_x, max_y - min_y, max_z - min_z);
+    let radius = (e_x * e_x + e_y * e_y + e_z * e_z).sqrt() * half;
+    let (d_x, d_y, d_z) = (Vec4::splat(p.x) - pc_x, Vec4::splat(p.y) - pc_y, Vec4::splat(p.z) - pc_z);
+    let dist2 = d_x * d_x + d_y * d_y + d_z * d_z;
+    let d2 = dist2.max(radius);
+    // normalize_or_zero: 1/length where finite and positive, else the zero vector.
+    let rcp = one / dist2.sqrt();
+    let normal = rcp.cmpgt(zero) & rcp.cmplt(Vec4::splat(f32::INFINITY));
+    let (wi_x, wi_y, wi_z) =
+        (select(normal, d_x * rcp, zero), select(normal, d_y * rcp, zero), select(normal, d_z * rcp, zero));
+    let (w_x, w_y, w_z) = (lanes(|b| b.w.x), lanes(|b| b.w.y), lanes(|b| b.w.z));
+    let cos_w = w_x * wi_x + w_y * wi_y + w_z * wi_z;
+    let cos_theta_w = select(two_sided, cos_w.abs(), cos_w);
+    let sin_theta_w = safe_sqrt(one - cos_theta_w * cos_theta_w);
+    let cos_theta_b = select(dist2.cmplt(radius * radius), Vec4::splat(-1.0), safe_sqrt(one - radius * radius / dist2));
+    let sin_theta_b = safe_sqrt(one - cos_theta_b * cos_theta_b);
+    let sin_theta_o = safe_sqrt(one - cos_theta_o * cos_theta_o);
+    let cos_theta_x = cos_sub_clamped(sin_theta_w, cos_theta_w, sin_theta_o, cos_theta_o);
+    let sin_theta_x = sin_sub_clamped(sin_theta_w, cos_theta_w, sin_theta_o, cos_theta_o);
+    let cos_theta_p = cos_sub_clamped(sin_theta_x, cos_theta_x, sin_theta_b, cos_theta_b);
+    let mut importance = phi * cos_theta_p / d2;
+    if n != Vec3::ZERO {
+        let cos_theta_i = (wi_x * n.x + wi_y * n.y + wi_z * n.z).abs();
+        let sin_theta_i = safe_sqrt(one - cos_theta_i * cos_theta_i);
+        importance *= cos_sub_clamped(sin_theta_i, cos_theta_i, sin_theta_b, cos_theta_b);
+    }
+    let none = phi.cmple(zero) | cos_theta_p.cmple(cos_theta_e);
+    let out = select(none, zero, importance.max(zero));
+    [out.x, out.y]
 }

@@ -5,7 +5,7 @@
 
 use glam::Vec3;
 
-use super::bounds::LightBounds;
+use super::bounds::{importance_pair, LightBounds};
 use super::sampler::{LightSampler, ShadingPoint, ONE_MINUS_EPSILON};
 use crate::layout::{GpuLightNode, LIGHT_NODE_LEAF, LIGHT_NODE_TWO_SIDED, LIGHT_TREE_MAX_DEPTH, NO_TRAIL};
 
@@ -216,7 +216,7 @@ impl HierarchySampler {
     /// neither child is (the bounds of a parent are looser), both halves are equally useless:
     /// splitting evenly keeps the pmf summing to one without favouring either.
     fn first_child_probability(&self, c0: usize, c1: usize, ctx: &ShadingPoint) -> f32 {
-        let (i0, i1) = (self.importance(c0, ctx), self.importance(c1, ctx));
+        let [i0, i1] = importance_pair([&node_bounds(&self.nodes[c0]), &node_bounds(&self.nodes[c1])], ctx.p, ctx.n);
         if i0 + i1 > 0.0 {
             i0 / (i0 + i1)
         } else {
