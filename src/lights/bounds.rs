@@ -233,7 +233,13 @@ pub fn importance(
 /// for its cluster (tests/light_samplers.rs checks it) at about the cost of one. The hierarchy's
 /// walk weighs two children at every level; this is most of its time.
 pub fn importance_pair(c: [&LightBounds; 2], p: Vec3, n: Vec3) -> [f32; 2] {
-    let lanes = |f: fn(&LightBounds) -> f32| Vec4::new(f(c[0]), f(c[1]), 0.0, 0.0);
+    let [a, b, _, _] = importance4([c[0], c[1], c[1], c[1]], p, n);
+    [a, b]
+}
+
+/// `importance_pair` for four clusters (a parent and its two children, say).
+pub fn importance4(c: [&LightBounds; 4], p: Vec3, n: Vec3) -> [f32; 4] {
+    let lanes = |f: fn(&LightBounds) -> f32| Vec4::new(f(c[0]), f(c[1]), f(c[2]), f(c[3]));
     let select = |mask: BVec4A, a: Vec4, b: Vec4| Vec4::select(mask, a, b);
     let (zero, one, half) = (Vec4::ZERO, Vec4::ONE, Vec4::splat(0.5));
     let safe_sqrt = |x: Vec4| x.max(zero).sqrt();
@@ -276,6 +282,5 @@ pub fn importance_pair(c: [&LightBounds; 2], p: Vec3, n: Vec3) -> [f32; 2] {
         importance *= cos_sub_clamped(sin_theta_i, cos_theta_i, sin_theta_b, cos_theta_b);
     }
     let none = phi.cmple(zero) | cos_theta_p.cmple(cos_theta_e);
-    let out = select(none, zero, importance.max(zero));
-    [out.x, out.y]
+    select(none, zero, importance.max(zero)).to_array()
 }

@@ -5,7 +5,7 @@
 
 use glam::Vec3;
 
-use super::bounds::{importance_pair, LightBounds};
+use super::bounds::{importance4, importance_pair, LightBounds};
 use super::sampler::{LightSampler, ShadingPoint, ONE_MINUS_EPSILON};
 use crate::layout::{GpuLightNode, LIGHT_NODE_LEAF, LIGHT_NODE_TWO_SIDED, LIGHT_TREE_MAX_DEPTH, NO_TRAIL};
 
@@ -208,26 +208,55 @@ impl HierarchySampler {
         (0..self.count).filter_map(|l| self.depth_of(l)).max().unwrap_or(0)
     }
 
-    fn importance(&self, node: usize, ctx: &ShadingPoint) -> f32 {
-        node_bounds(&self.nodes[node]).importance(ctx.p, ctx.n)
+    /// The root's importance and, where the root is inner, its first child's probability: the
+    /// three nodes in one SIMD evaluation (the walk's first step, and its check that any light
+    /// can contribute).
+    fn root(&self, ctx: &ShadingPoint) -> (f32, f32) {
+        let root = &self.nodes[0];
+        if root.flags & LIGHT_NODE_LEAF != 0 {
+            let b = node_bounds(root);
+            return (importance4([&b; 4], ctx.p, ctx.n)[0], 1.0);
+        }
+        let (b, b0, b1) =
+            (node_bounds(root), node_bounds(&self.nodes[1]), node_bounds(&self.nodes[root.child_or_light as usize]));
+        let [i, i0, i1, _] = importance4([&b, &b0, &b1, &b1], ctx.p, ctx.n);
+        (i, split_probability(i0, i1))
     }
 
-    /// The probability of descending into the first child. Where the parent was important but
-    /// neither child is (the bounds of a parent are looser), both halves are equally useless:
-    /// splitting evenly keeps the pmf summing to one without favouring either.
+    /// The probability of descending into the first child (see `split_probability`).
     fn first_child_probability(&self, c0: usize, c1: usize, ctx: &ShadingPoint) -> f32 {
         let [i0, i1] = importance_pair([&node_bounds(&self.nodes[c0]), &node_bounds(&self.nodes[c1])], ctx.p, ctx.n);
-        if i0 + i1 > 0.0 {
-            i0 / (i0 + i1)
+        split_probability(i0, i1)
+    }
+
+    /// The probability of `node`'s first child, the root's known from `root`.
+    fn child_probability(&self, node: usize, c1: usize, root_p0: f32, ctx: &ShadingPoint) -> f32 {
+        if node == 0 {
+            root_p0
         } else {
-            0.5
+            self.first_child_probability(node + 1, c1, ctx)
         }
+    }
+}
+
+/// A child's share of its parent from the two children's importances. Where the parent was
+/// important but neither child is (the bounds of a parent are looser), both halves are equally
+/// useless: splitting evenly keeps the pmf summing to one without favouring either.
+fn split_probability(i0: f32, i1: f32) -> f32 {
+    if i0 + i1 > 0.0 {
+        i0 / (i0 + i1)
+    } else {
+        0.5
     }
 }
 
 impl LightSampler for HierarchySampler {
     fn sample(&self, ctx: &ShadingPoint, mut u: f32) -> Option<(u32, f32)> {
-        if self.nodes.is_empty() || self.importance(0, ctx) == 0.0 {
+        if self.nodes.is_empty() {
+            return None;
+        }
+        let (root_importance, root_p0) = self.root(ctx);
+        if root_importance == 0.0 {
             return None;
         }
         let mut node = 0usize;
@@ -238,7 +267,7 @@ impl LightSampler for HierarchySampler {
                 return Some((n.child_or_light, pmf));
             }
             let (c0, c1) = (node + 1, n.child_or_light as usize);
-            let p0 = self.first_child_probability(c0, c1, ctx);
+            let p0 = self.child_probability(node, c1, root_p0, ctx);
             if u < p0 {
                 node = c0;
                 u = (u / p0).min(ONE_MINUS_EPSILON);
@@ -256,7 +285,11 @@ impl LightSampler for HierarchySampler {
         let Some(&t) = self.trails.get(light as usize) else {
             return 0.0;
         };
-        if t == NO_TRAIL || self.importance(0, ctx) == 0.0 {
+        if t == NO_TRAIL {
+            return 0.0;
+        }
+        let (root_importance, root_p0) = self.root(ctx);
+        if root_importance == 0.0 {
             return 0.0;
         }
         let mut trail = t[0] as u64 | (t[1] as u64) << 32;
@@ -268,7 +301,7 @@ impl LightSampler for HierarchySampler {
                 return pmf;
             }
             let (c0, c1) = (node + 1, n.child_or_light as usize);
-            let p0 = self.first_child_probability(c0, c1, ctx);
+            let p0 = self.child_probability(node, c1, root_p0, ctx);
             let second = trail & 1 == 1;
             pmf *= if second { 1.0 - p0 } else { p0 };
             node = if second { c1 } else { c0 };
