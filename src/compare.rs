@@ -103,8 +103,9 @@ fn gpu_ms(stats: &PtStats) -> Option<f64> {
 
 /// Which backend renders `base` faster here, and why, in one line for the user: a hardware GPU
 /// without asking; the CPU twin where no device was opened or the sampler runs only there; else
-/// the faster over one sample of at most 256×256 pixels of this scene on each, after an untimed
-/// 16×16 sample on the device (llvmpipe compiles its shaders at the first dispatch, once).
+/// the faster over one sample of at most 256×256 pixels of this scene on each (the better of two
+/// runs), after an untimed 16×16 sample on the device (llvmpipe compiles its shaders at the first
+/// dispatch, once).
 pub fn auto_backend(engine: &Engine, camera: &Camera, base: &PtSettings) -> Result<(Backend, String)> {
     let Engine::Gpu { ctx, .. } = engine else {
         return Ok((Backend::Cpu, "no Vulkan device is open: the CPU twin renders".to_string()));
@@ -119,13 +120,18 @@ pub fn auto_backend(engine: &Engine, camera: &Camera, base: &PtSettings) -> Resu
     let probe = PtSettings { spp: 1, width: base.width.min(256), height: base.height.min(256), ..*base };
     engine.render_on(Backend::Gpu, camera, &PtSettings { width: 16, height: 16, ..probe }, false, |_, _| {})?;
     let paths = probe.width as f64 * probe.height as f64;
-    let mut rates = Vec::new();
-    for backend in [Backend::Gpu, Backend::Cpu] {
-        let start = Instant::now();
-        engine.render_on(backend, camera, &probe, false, |_, _| {})?;
-        rates.push(paths / start.elapsed().as_secs_f64() / 1e6);
-    }
-    let (gpu, cpu) = (rates[0], rates[1]);
+    // The faster of two runs each: llvmpipe may still compile a variant on the first (it keys
+    // them on more state than the warm-up's), and a shared machine stalls now and then.
+    let rate = |backend| -> Result<f64> {
+        let mut best = 0.0f64;
+        for _ in 0..2 {
+            let start = Instant::now();
+            engine.render_on(backend, camera, &probe, false, |_, _| {})?;
+            best = best.max(paths / start.elapsed().as_secs_f64() / 1e6);
+        }
+        Ok(best)
+    };
+    let (gpu, cpu) = (rate(Backend::Gpu)?, rate(Backend::Cpu)?);
     let backend = if gpu >= cpu { Backend::Gpu } else { Backend::Cpu };
     Ok((backend, format!("one sample of this scene ran at {cpu:.2} M paths/s on the CPU twin, {gpu:.2} on {device}")))
 }
