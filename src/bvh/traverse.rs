@@ -21,7 +21,22 @@ fn sort_nearest_first(t: &mut [f32; 4], r: &mut [u32; 4]) {
     }
 }
 
-/// The four bytes of `word` as floats, byte i in lane i.
+/// The four bytes of `word` as floats, byte i in lane i: widened in SSE2 registers (part of every
+/// x86-64), where four scalar conversions and inserts cost the traversal more than its box test.
+#[cfg(target_arch = "x86_64")]
+fn byte_lanes(word: u32) -> Vec4 {
+    use std::arch::x86_64::{
+        _mm_cvtepi32_ps, _mm_cvtsi32_si128, _mm_setzero_si128, _mm_unpacklo_epi16, _mm_unpacklo_epi8,
+    };
+    // SAFETY: SSE2 is in x86-64's baseline; these touch registers only.
+    unsafe {
+        let zero = _mm_setzero_si128();
+        let bytes = _mm_cvtsi32_si128(word as i32);
+        Vec4::from(_mm_cvtepi32_ps(_mm_unpacklo_epi16(_mm_unpacklo_epi8(bytes, zero), zero)))
+    }
+}
+
+#[cfg(not(target_arch = "x86_64"))]
 fn byte_lanes(word: u32) -> Vec4 {
     Vec4::new((word & 255) as f32, (word >> 8 & 255) as f32, (word >> 16 & 255) as f32, (word >> 24) as f32)
 }
