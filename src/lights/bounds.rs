@@ -228,20 +228,51 @@ pub fn importance(
     importance.max(0.0)
 }
 
+/// What `importance` derives from a cluster's bounds before it looks at the shading point, derived
+/// once with the same operations (so the same bits): the centre, the radius of the bounding sphere,
+/// the sine of the normal cone's angle. The twin's hierarchy keeps one per node.
+#[derive(Clone, Copy, Debug)]
+pub struct Cluster {
+    pub center: Vec3,
+    pub radius: f32,
+    pub w: Vec3,
+    pub phi: f32,
+    pub cos_theta_o: f32,
+    pub sin_theta_o: f32,
+    pub cos_theta_e: f32,
+    pub two_sided: bool,
+}
+
+impl From<&LightBounds> for Cluster {
+    fn from(b: &LightBounds) -> Self {
+        Cluster {
+            center: (b.min + b.max) * 0.5,
+            radius: (b.max - b.min).length() * 0.5,
+            w: b.w,
+            phi: b.phi,
+            cos_theta_o: b.cos_theta_o,
+            sin_theta_o: safe_sqrt(1.0 - b.cos_theta_o * b.cos_theta_o),
+            cos_theta_e: b.cos_theta_e,
+            two_sided: b.two_sided,
+        }
+    }
+}
+
 /// `importance` of two clusters at once, one per SIMD lane: the scalar function's operations in
 /// its order, its branches as selects, so that each lane is bit for bit what `importance` returns
 /// for its cluster (tests/light_samplers.rs checks it) at about the cost of one. The hierarchy's
 /// walk weighs two children at every level; this is most of its time.
 pub fn importance_pair(c: [&LightBounds; 2], p: Vec3, n: Vec3) -> [f32; 2] {
-    let [a, b, _, _] = importance4([c[0], c[1], c[1], c[1]], p, n);
-    [a, b]
+    let (a, b) = (Cluster::from(c[0]), Cluster::from(c[1]));
+    let [i0, i1, _, _] = importance4([&a, &b, &b, &b], p, n);
+    [i0, i1]
 }
 
 /// `importance_pair` for four clusters (a parent and its two children, say).
-pub fn importance4(c: [&LightBounds; 4], p: Vec3, n: Vec3) -> [f32; 4] {
-    let lanes = |f: fn(&LightBounds) -> f32| Vec4::new(f(c[0]), f(c[1]), f(c[2]), f(c[3]));
+pub fn importance4(c: [&Cluster; 4], p: Vec3, n: Vec3) -> [f32; 4] {
+    let lanes = |f: fn(&Cluster) -> f32| Vec4::new(f(c[0]), f(c[1]), f(c[2]), f(c[3]));
     let select = |mask: BVec4A, a: Vec4, b: Vec4| Vec4::select(mask, a, b);
-    let (zero, one, half) = (Vec4::ZERO, Vec4::ONE, Vec4::splat(0.5));
+    let (zero, one) = (Vec4::ZERO, Vec4::ONE);
     let safe_sqrt = |x: Vec4| x.max(zero).sqrt();
     let cos_sub_clamped = |sin_a: Vec4, cos_a: Vec4, sin_b: Vec4, cos_b: Vec4| {
         select(cos_a.cmpgt(cos_b), one, cos_a * cos_b + sin_a * sin_b)
@@ -250,14 +281,15 @@ pub fn importance4(c: [&LightBounds; 4], p: Vec3, n: Vec3) -> [f32; 4] {
         select(cos_a.cmpgt(cos_b), zero, sin_a * cos_b - cos_a * sin_b)
     };
     let phi = lanes(|b| b.phi);
-    let (cos_theta_o, cos_theta_e) = (lanes(|b| b.cos_theta_o), lanes(|b| b.cos_theta_e));
+    let (cos_theta_o, sin_theta_o, cos_theta_e) =
+        (lanes(|b| b.cos_theta_o), lanes(|b| b.sin_theta_o), lanes(|b| b.cos_theta_e));
     let two_sided = lanes(|b| if b.two_sided { 1.0 } else { 0.0 }).cmpgt(zero);
-    let (min_x, min_y, min_z) = (lanes(|b| b.min.x), lanes(|b| b.min.y), lanes(|b| b.min.z));
-    let (max_x, max_y, max_z) = (lanes(|b| b.max.x), lanes(|b| b.max.y), lanes(|b| b.max.z));
-    let (pc_x, pc_y, pc_z) = ((min_x + max_x) * half, (min_y + max_y) * half, (min_z + max_z) * half);
-    let (e_x, e_y, e_z) = (max_x - min_x, max_y - min_y, max_z - min_z);
-    let radius = (e_x * e_x + e_y * e_y + e_z * e_z).sqrt() * half;
-    let (d_x, d_y, d_z) = (Vec4::splat(p.x) - pc_x, Vec4::splat(p.y) - pc_y, Vec4::splat(p.z) - pc_z);
+    let radius = lanes(|b| b.radius);
+    let (d_x, d_y, d_z) = (
+        Vec4::splat(p.x) - lanes(|b| b.center.x),
+        Vec4::splat(p.y) - lanes(|b| b.center.y),
+        Vec4::splat(p.z) - lanes(|b| b.center.z),
+    );
     let dist2 = d_x * d_x + d_y * d_y + d_z * d_z;
     let d2 = dist2.max(radius);
     // normalize_or_zero: 1/length where finite and positive, else the zero vector.
@@ -271,7 +303,6 @@ pub fn importance4(c: [&LightBounds; 4], p: Vec3, n: Vec3) -> [f32; 4] {
     let sin_theta_w = safe_sqrt(one - cos_theta_w * cos_theta_w);
     let cos_theta_b = select(dist2.cmplt(radius * radius), Vec4::splat(-1.0), safe_sqrt(one - radius * radius / dist2));
     let sin_theta_b = safe_sqrt(one - cos_theta_b * cos_theta_b);
-    let sin_theta_o = safe_sqrt(one - cos_theta_o * cos_theta_o);
     let cos_theta_x = cos_sub_clamped(sin_theta_w, cos_theta_w, sin_theta_o, cos_theta_o);
     let sin_theta_x = sin_sub_clamped(sin_theta_w, cos_theta_w, sin_theta_o, cos_theta_o);
     let cos_theta_p = cos_sub_clamped(sin_theta_x, cos_theta_x, sin_theta_b, cos_theta_b);

@@ -5,7 +5,7 @@
 
 use glam::Vec3;
 
-use super::bounds::{importance4, importance_pair, LightBounds};
+use super::bounds::{importance4, Cluster, LightBounds};
 use super::sampler::{LightSampler, ShadingPoint, ONE_MINUS_EPSILON};
 use crate::layout::{GpuLightNode, LIGHT_NODE_LEAF, LIGHT_NODE_TWO_SIDED, LIGHT_TREE_MAX_DEPTH, NO_TRAIL};
 
@@ -24,6 +24,8 @@ pub struct HierarchySampler {
     /// that are not in the tree (no power).
     pub trails: Vec<[u32; 2]>,
     count: u32,
+    /// Per node, what its importance derives from its bounds alone (the twin's walk reads these).
+    clusters: Vec<Cluster>,
 }
 
 fn node_bounds(n: &GpuLightNode) -> LightBounds {
@@ -96,10 +98,16 @@ impl HierarchySampler {
             .filter(|(_, b)| b.phi > 0.0 && b.phi.is_finite())
             .map(|(i, b)| (i as u32, *b))
             .collect();
-        let mut s = Self { nodes: Vec::new(), trails: vec![NO_TRAIL; bounds.len()], count: bounds.len() as u32 };
+        let mut s = Self {
+            nodes: Vec::new(),
+            trails: vec![NO_TRAIL; bounds.len()],
+            count: bounds.len() as u32,
+            clusters: Vec::new(),
+        };
         if !lights.is_empty() {
             s.build(&mut lights, 0, 0);
         }
+        s.clusters = s.nodes.iter().map(|n| Cluster::from(&node_bounds(n))).collect();
         s
     }
 
@@ -212,20 +220,19 @@ impl HierarchySampler {
     /// three nodes in one SIMD evaluation (the walk's first step, and its check that any light
     /// can contribute).
     fn root(&self, ctx: &ShadingPoint) -> (f32, f32) {
-        let root = &self.nodes[0];
-        if root.flags & LIGHT_NODE_LEAF != 0 {
-            let b = node_bounds(root);
-            return (importance4([&b; 4], ctx.p, ctx.n)[0], 1.0);
+        let c = &self.clusters;
+        if self.nodes[0].flags & LIGHT_NODE_LEAF != 0 {
+            return (importance4([&c[0]; 4], ctx.p, ctx.n)[0], 1.0);
         }
-        let (b, b0, b1) =
-            (node_bounds(root), node_bounds(&self.nodes[1]), node_bounds(&self.nodes[root.child_or_light as usize]));
-        let [i, i0, i1, _] = importance4([&b, &b0, &b1, &b1], ctx.p, ctx.n);
+        let c1 = &c[self.nodes[0].child_or_light as usize];
+        let [i, i0, i1, _] = importance4([&c[0], &c[1], c1, c1], ctx.p, ctx.n);
         (i, split_probability(i0, i1))
     }
 
     /// The probability of descending into the first child (see `split_probability`).
     fn first_child_probability(&self, c0: usize, c1: usize, ctx: &ShadingPoint) -> f32 {
-        let [i0, i1] = importance_pair([&node_bounds(&self.nodes[c0]), &node_bounds(&self.nodes[c1])], ctx.p, ctx.n);
+        let c = &self.clusters;
+        let [i0, i1, _, _] = importance4([&c[c0], &c[c1], &c[c1], &c[c1]], ctx.p, ctx.n);
         split_probability(i0, i1)
     }
 
