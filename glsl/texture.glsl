@@ -30,6 +30,11 @@ vec4 texel(SceneRefs scene, Texture t, int x, int y) {
 }
 
 vec4 sample_texture(SceneRefs scene, uint index, vec2 uv) {
+#ifdef SCENE_UNTEXTURED
+    // The pass variant for scenes with no texture at all: every material's index is MISS and this
+    // is never called (the path tracer checks the scene before it picks the variant).
+    return vec4(1.0);
+#endif
     Texture t = TextureArray(scene.textures).t[index];
     vec2 p = uv * vec2(t.width, t.height);
     if ((t.flags & TEXTURE_NEAREST) != 0u) {

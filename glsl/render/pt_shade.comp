@@ -3,6 +3,10 @@
 // continuation, Russian roulette. Rust twin: src/render/cpu.rs.
 // Arrays beyond the device's texel buffer limit are read through addresses and storage bindings:
 // variant address: SCENE_VIA_ADDRESS
+// Scenes without textures: lavapipe runs both sides of every branch (masked, never skipped), so
+// the texture code is compiled out rather than branched around (shade −44% on the Cornell box):
+// variant untextured: SCENE_UNTEXTURED
+// variant untextured_address: SCENE_UNTEXTURED SCENE_VIA_ADDRESS
 #version 460
 #extension GL_GOOGLE_include_directive : require
 

@@ -228,6 +228,9 @@ pub struct PathTracer {
     /// to bind.
     extend_via_address: Pipeline,
     shade_via_address: Pipeline,
+    /// The shade pass compiled without texture code, for scenes without textures.
+    shade_untextured: Pipeline,
+    shade_untextured_via_address: Pipeline,
     shadow_via_address: Pipeline,
     /// Stands in for the scene's bindings where they are not read.
     placeholder_texels: Placeholder,
@@ -428,6 +431,8 @@ impl PathTracer {
             shadow: make(if atomic.is_empty() { "pt_shadow" } else { "pt_shadow.atomic_float" })?,
             extend_via_address: make("pt_extend.address")?,
             shade_via_address: make("pt_shade.address")?,
+            shade_untextured: make("pt_shade.untextured")?,
+            shade_untextured_via_address: make("pt_shade.untextured_address")?,
             shadow_via_address: make(&shadow_via_address)?,
             placeholder_texels: Placeholder::new(ctx)?,
             force_addresses: false,
@@ -513,7 +518,12 @@ impl PathTracer {
         let pick = |bound_pipeline, via_address| if bound { bound_pipeline } else { via_address };
         let camera_pass = Bound::new("camera", &self.camera, &table)?;
         let extend = Bound::new("extend", pick(&self.extend, &self.extend_via_address), &table)?;
-        let shade = Bound::new("shade", pick(&self.shade, &self.shade_via_address), &table)?;
+        let shade = if scene.textures.is_empty() {
+            pick(&self.shade_untextured, &self.shade_untextured_via_address)
+        } else {
+            pick(&self.shade, &self.shade_via_address)
+        };
+        let shade = Bound::new("shade", shade, &table)?;
         let shadow = Bound::new("shadow", pick(&self.shadow, &self.shadow_via_address), &table)?;
         let accumulate = Bound::new("accumulate", &self.accumulate, &table)?;
         let guide_prior = Bound::new("guide prior", &self.guide_prior, &table)?;
