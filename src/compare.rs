@@ -101,21 +101,31 @@ fn gpu_ms(stats: &PtStats) -> Option<f64> {
     (!stats.passes.is_empty()).then(|| stats.passes.iter().map(|p| p.ms).sum())
 }
 
-/// Which backend renders `base` faster here, and why, in one line for the user: a hardware GPU
-/// without asking; the CPU twin where no device was opened or the sampler runs only there; else
-/// the faster over one sample of at most 256×256 pixels of this scene on each (the better of two
-/// runs), after an untimed 16×16 sample on the device (llvmpipe compiles its shaders at the first
-/// dispatch, once).
-pub fn auto_backend(engine: &Engine, camera: &Camera, base: &PtSettings) -> Result<(Backend, String)> {
+/// What `auto_backend` chose and why.
+#[derive(Clone, Debug)]
+pub struct BackendChoice {
+    pub backend: Backend,
+    /// M paths/s of the probe on (lavapipe, the CPU twin), where it was measured.
+    pub rates: Option<(f64, f64)>,
+    /// One line for the user.
+    pub reason: String,
+}
+
+/// Which backend renders `base` faster here: a hardware GPU without asking; the CPU twin where no
+/// device was opened or the sampler runs only there; else the faster over one sample of at most
+/// 256×256 pixels of this scene on each (the better of two runs), after an untimed 16×16 sample on
+/// the device (llvmpipe compiles its shaders at the first dispatch, once).
+pub fn auto_backend(engine: &Engine, camera: &Camera, base: &PtSettings) -> Result<BackendChoice> {
+    let fixed = |backend, reason: String| Ok(BackendChoice { backend, rates: None, reason });
     let Engine::Gpu { ctx, .. } = engine else {
-        return Ok((Backend::Cpu, "no Vulkan device is open: the CPU twin renders".to_string()));
+        return fixed(Backend::Cpu, "no Vulkan device is open: the CPU twin renders".to_string());
     };
     let device = ctx.info().name.clone();
     if !ctx.info().is_cpu() {
-        return Ok((Backend::Gpu, format!("{device} is a {}", ctx.info().type_name())));
+        return fixed(Backend::Gpu, format!("{device} is a {}", ctx.info().type_name()));
     }
     if base.sampler == SamplerKind::Oracle {
-        return Ok((Backend::Cpu, "the oracle sampler runs on the CPU twin only".to_string()));
+        return fixed(Backend::Cpu, "the oracle sampler runs on the CPU twin only".to_string());
     }
     let probe = PtSettings { spp: 1, width: base.width.min(256), height: base.height.min(256), ..*base };
     engine.render_on(Backend::Gpu, camera, &PtSettings { width: 16, height: 16, ..probe }, false, |_, _| {})?;
@@ -132,8 +142,11 @@ pub fn auto_backend(engine: &Engine, camera: &Camera, base: &PtSettings) -> Resu
         Ok(best)
     };
     let (gpu, cpu) = (rate(Backend::Gpu)?, rate(Backend::Cpu)?);
-    let backend = if gpu >= cpu { Backend::Gpu } else { Backend::Cpu };
-    Ok((backend, format!("one sample of this scene ran at {cpu:.2} M paths/s on the CPU twin, {gpu:.2} on {device}")))
+    Ok(BackendChoice {
+        backend: if gpu >= cpu { Backend::Gpu } else { Backend::Cpu },
+        rates: Some((gpu, cpu)),
+        reason: format!("one sample of this scene ran at {cpu:.2} M paths/s on the CPU twin, {gpu:.2} on {device}"),
+    })
 }
 
 fn reference(
@@ -167,7 +180,7 @@ fn reference(
                     return Ok((film::read_exr(&exr)?, None));
                 }
             }
-            let (backend, _) = auto_backend(engine, camera, &PtSettings { sampler: *sampler, ..spec.base })?;
+            let backend = auto_backend(engine, camera, &PtSettings { sampler: *sampler, ..spec.base })?.backend;
             log(&format!("reference: {} at {spp} spp on the {backend:?} backend (the faster here)", sampler.name()));
             let settings = PtSettings { spp: *spp, sampler: *sampler, seed: spec.base.seed ^ 0x5eed, ..spec.base };
             let (img, _) = engine.render_on(backend, camera, &settings, false, |d, t| render("reference", d, t))?;

@@ -454,7 +454,8 @@ fn engine_for(
             return Ok((Engine::open(scene, Backend::Cpu, &gpu.options())?, Backend::Cpu));
         }
     };
-    let (backend, why) = compare::auto_backend(&engine, camera, settings)?;
+    let choice = compare::auto_backend(&engine, camera, settings)?;
+    let (backend, why) = (choice.backend, choice.reason);
     let name = match backend {
         Backend::Gpu => "the Vulkan device",
         Backend::Cpu => "the CPU twin",
