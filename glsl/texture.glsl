@@ -4,6 +4,7 @@
 #define TEXTURES_GLSL
 
 #include "layout.glsl"
+#include "render/features.glsl"
 
 float srgb_to_linear(float c) {
     return c <= 0.04045 ? c / 12.92 : pow((c + 0.055) / 1.055, 2.4);
@@ -30,11 +31,8 @@ vec4 texel(SceneRefs scene, Texture t, int x, int y) {
 }
 
 vec4 sample_texture(SceneRefs scene, uint index, vec2 uv) {
-#ifdef SCENE_UNTEXTURED
-    // The pass variant for scenes with no texture at all: every material's index is MISS and this
-    // is never called (the path tracer checks the scene before it picks the variant).
-    return vec4(1.0);
-#endif
+    // Without textures in the scene every index is MISS and this is never called: compiled out.
+    if (!FEATURE_TEXTURES) return vec4(1.0);
     Texture t = TextureArray(scene.textures).t[index];
     vec2 p = uv * vec2(t.width, t.height);
     if ((t.flags & TEXTURE_NEAREST) != 0u) {

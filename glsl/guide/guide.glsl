@@ -10,6 +10,7 @@
 #include "layout.glsl"
 #include "guide/hash_grid.glsl"
 #include "lights/samplers.glsl"
+#include "render/features.glsl"
 
 layout(buffer_reference, std430, buffer_reference_align = 4) buffer GuideUints { uint u[]; };
 layout(buffer_reference, std430, buffer_reference_align = 4) readonly buffer GuideFloats { float f[]; };
@@ -78,7 +79,7 @@ float guided_pmf_parts(GuideRefs gr, SamplerRefs fallback, uint cell, vec3 p, ve
                        out float q) {
     fb = light_pmf(fallback, p, n, light);
     q = 0.0;
-    if (cell == MISS) return fb;
+    if (!FEATURE_GUIDE || cell == MISS) return fb;
     float b = guide_cell_b(gr, cell);
     q = guide_q(gr, cell, light);
     return (1.0 - b) * q + b * fb;
@@ -94,7 +95,7 @@ float guided_pmf(GuideRefs gr, SamplerRefs fallback, uint cell, vec3 p, vec3 n, 
 LightChoice guided_sample(GuideRefs gr, SamplerRefs fallback, uint cell, vec3 p, vec3 n, float u, out float fb,
                           out float q) {
     q = 0.0;
-    bool learned = cell != MISS;
+    bool learned = FEATURE_GUIDE && cell != MISS;
     float b = learned ? guide_cell_b(gr, cell) : 1.0;
     bool from_cdf = learned && u < 1.0 - b;
     uint light = MISS;

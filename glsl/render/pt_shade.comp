@@ -3,10 +3,8 @@
 // continuation, Russian roulette. Rust twin: src/render/cpu.rs.
 // Arrays beyond the device's texel buffer limit are read through addresses and storage bindings:
 // variant address: SCENE_VIA_ADDRESS
-// Scenes without textures: lavapipe runs both sides of every branch (masked, never skipped), so
-// the texture code is compiled out rather than branched around (shade −44% on the Cornell box):
-// variant untextured: SCENE_UNTEXTURED
-// variant untextured_address: SCENE_UNTEXTURED SCENE_VIA_ADDRESS
+// Textures, the glTF material model and the guide are compiled out where a render does not use
+// them (render/features.glsl).
 #version 460
 #extension GL_GOOGLE_include_directive : require
 
@@ -78,7 +76,7 @@ void main() {
     }
     vec3 base = m.base_color.rgb;
     if (m.base_color_texture != MISS) base *= sample_texture(g.scene, m.base_color_texture, s.uv).rgb;
-    bool lambert_only = (g.flags & PT_LAMBERT_ONLY) != 0u;
+    bool lambert_only = (g.flags & PT_LAMBERT_ONLY) != 0u || !FEATURE_GLTF_MATERIALS;
     Bsdf bsdf = make_bsdf(base, lambert_only ? 0.0 : m.metallic, m.roughness, lambert_only);
     vec3 tx;
     vec3 ty;
@@ -88,7 +86,7 @@ void main() {
     // The vertex's cell: learning claims it; sampling uses it if the snapshot has learned it.
     uint learn_cell = MISS;
     uint sample_cell = MISS;
-    if (guide_enabled(g.guide)) {
+    if (FEATURE_GUIDE && guide_enabled(g.guide)) {
         vec2 u_jitter = vec2(path_rng_pixel(rng, 0u), path_rng_pixel(rng, 1u));
         learn_cell = guide_lookup(g.guide, g.camera.origin.xyz, s.position, ng, wo, bsdf_layer(bsdf),
                                   pixel_half(path.pixel, g.width), u_jitter, sample_cell);

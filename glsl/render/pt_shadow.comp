@@ -24,7 +24,7 @@ void main() {
         bool visible = trace_ray(g.scene, s.ray, true).tri == MISS;
         float learn = (visible && s.learn_weight > 0.0 && !isinf(s.learn_weight)) ? s.learn_weight : 0.0;
         if (visible) add += s.contribution;
-        if (s.cell == MISS) continue;
+        if (!FEATURE_GUIDE || s.cell == MISS) continue;
         // Occluded samples count too: an entry keeps its light's mean contribution, visibility in.
         guide_learn(g.guide, s.cell, s.light, learn);
         // Φ = cos · L / (p(x) · P(light)) for the b statistics.

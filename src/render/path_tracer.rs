@@ -2,10 +2,13 @@
 //! (closest hit), `pt_shade` (emission + MIS, NEE into shadow rays, BSDF sampling, roulette),
 //! `pt_shadow` (any hit), and finally `pt_accumulate` (Σ L, Σ L² per pixel).
 
+use std::collections::HashMap;
+use std::sync::{Arc, Mutex};
+
 use anyhow::{ensure, Result};
 
 use super::camera::camera_to_gpu;
-use super::gpu_scene::{GpuScene, TEXEL_ARRAYS};
+use super::gpu_scene::{GpuScene, SceneArrays, TEXEL_ARRAYS};
 use super::tracer::Placeholder;
 use crate::film::Image;
 use crate::guide::{GridParams, GuideSettings};
@@ -219,23 +222,47 @@ pub struct PathTracer {
     ctx: Context,
     camera: Pipeline,
     extend: Pipeline,
-    shade: Pipeline,
-    shadow: Pipeline,
     accumulate: Pipeline,
     guide_build: Pipeline,
     guide_prior: Pipeline,
-    /// The passes built to read the scene's arrays through their addresses, for arrays too large
+    /// The pass built to read the scene's arrays through their addresses, for arrays too large
     /// to bind.
     extend_via_address: Pipeline,
-    shade_via_address: Pipeline,
-    /// The shade pass compiled without texture code, for scenes without textures.
-    shade_untextured: Pipeline,
-    shade_untextured_via_address: Pipeline,
-    shadow_via_address: Pipeline,
+    /// The shade and shadow passes' SPIR-V; their pipelines are specialised per `Features`.
+    shade_code: [Vec<u32>; 2],
+    shadow_code: [Vec<u32>; 2],
+    /// Shade and shadow pipelines made so far, by features and access path (texels: true).
+    specialized: Mutex<HashMap<(Features, bool), Arc<[Pipeline; 2]>>>,
     /// Stands in for the scene's bindings where they are not read.
     placeholder_texels: Placeholder,
     /// Run the address variants even where the arrays fit texel bindings (for the tests).
     force_addresses: bool,
+}
+
+/// What a render uses, set as the shade and shadow passes' specialisation constants
+/// (glsl/render/features.glsl): lavapipe executes both sides of every branch, so what a render
+/// does not use is compiled out instead of branched around (the texture code alone was 44% of
+/// shade on the Cornell box).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+struct Features {
+    textures: bool,
+    gltf_materials: bool,
+    guide: bool,
+}
+
+impl Features {
+    fn of(scene: &SceneArrays, settings: &PtSettings) -> Self {
+        Features {
+            textures: !scene.textures.is_empty(),
+            gltf_materials: !settings.lambert_only,
+            guide: settings.sampler.is_guided(),
+        }
+    }
+
+    /// The constants in `constant_id` order.
+    fn constants(self) -> [u32; 3] {
+        [self.textures as u32, self.gltf_materials as u32, self.guide as u32]
+    }
 }
 
 /// What every path-tracer pass binds, in the binding order of `glsl/render/pt_common.glsl`, but
@@ -422,24 +449,39 @@ impl PathTracer {
         let make = |name: &str| Pipeline::with_slots(ctx, name, shaders.get(name)?, &slots, push);
         // Learning adds floats: one atomic each where the device can.
         let atomic = if ctx.info().float_atomic_add { "atomic_float_" } else { "" };
-        let shadow_via_address = format!("pt_shadow.{atomic}address");
+        let shadow = if atomic.is_empty() { "pt_shadow".to_string() } else { "pt_shadow.atomic_float".to_string() };
+        let code = |name: &str| shaders.get(name).map(|c| c.to_vec());
         Ok(Self {
             ctx: ctx.clone(),
             camera: make("pt_camera")?,
             extend: make("pt_extend")?,
-            shade: make("pt_shade")?,
-            shadow: make(if atomic.is_empty() { "pt_shadow" } else { "pt_shadow.atomic_float" })?,
             extend_via_address: make("pt_extend.address")?,
-            shade_via_address: make("pt_shade.address")?,
-            shade_untextured: make("pt_shade.untextured")?,
-            shade_untextured_via_address: make("pt_shade.untextured_address")?,
-            shadow_via_address: make(&shadow_via_address)?,
+            shade_code: [code("pt_shade.address")?, code("pt_shade")?],
+            shadow_code: [code(&format!("pt_shadow.{atomic}address"))?, code(&shadow)?],
+            specialized: Mutex::new(HashMap::new()),
             placeholder_texels: Placeholder::new(ctx)?,
             force_addresses: false,
             accumulate: make("pt_accumulate")?,
             guide_build: make("guide_build")?,
             guide_prior: make("guide_prior")?,
         })
+    }
+
+    /// The shade and shadow pipelines for `features`, reading texels (`bound`) or addresses: made
+    /// at their first use and kept (lavapipe compiles a pipeline at its first dispatch).
+    fn specialized_passes(&self, features: Features, bound: bool) -> Result<Arc<[Pipeline; 2]>> {
+        let mut made = self.specialized.lock().unwrap();
+        if let Some(p) = made.get(&(features, bound)) {
+            return Ok(p.clone());
+        }
+        let (push, slots, constants) = (std::mem::size_of::<PtPush>() as u32, PtBuffers::slots(), features.constants());
+        let make = |name, code: &[u32]| Pipeline::specialized(&self.ctx, name, code, &slots, push, &constants);
+        let passes = Arc::new([
+            make("pt_shade", &self.shade_code[bound as usize])?,
+            make("pt_shadow", &self.shadow_code[bound as usize])?,
+        ]);
+        made.insert((features, bound), passes.clone());
+        Ok(passes)
     }
 
     /// This path tracer, reading every array through device addresses and storage bindings even
@@ -518,13 +560,9 @@ impl PathTracer {
         let pick = |bound_pipeline, via_address| if bound { bound_pipeline } else { via_address };
         let camera_pass = Bound::new("camera", &self.camera, &table)?;
         let extend = Bound::new("extend", pick(&self.extend, &self.extend_via_address), &table)?;
-        let shade = if scene.textures.is_empty() {
-            pick(&self.shade_untextured, &self.shade_untextured_via_address)
-        } else {
-            pick(&self.shade, &self.shade_via_address)
-        };
-        let shade = Bound::new("shade", shade, &table)?;
-        let shadow = Bound::new("shadow", pick(&self.shadow, &self.shadow_via_address), &table)?;
+        let specialized = self.specialized_passes(Features::of(scene, settings), bound)?;
+        let shade = Bound::new("shade", &specialized[0], &table)?;
+        let shadow = Bound::new("shadow", &specialized[1], &table)?;
         let accumulate = Bound::new("accumulate", &self.accumulate, &table)?;
         let guide_prior = Bound::new("guide prior", &self.guide_prior, &table)?;
         let guide_build = Bound::new("guide build", &self.guide_build, &table)?;

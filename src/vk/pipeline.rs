@@ -69,6 +69,19 @@ impl Pipeline {
 
     /// Creates a compute pipeline whose binding i holds `slots[i]`.
     pub fn with_slots(ctx: &Context, name: &str, spirv: &[u32], slots: &[Slot], push_size: u32) -> Result<Self> {
+        Self::specialized(ctx, name, spirv, slots, push_size, &[])
+    }
+
+    /// As `with_slots`, with the shader's specialisation constants 0..N set to `constants` (32-bit
+    /// values; a `bool` constant reads 0 or 1): the driver folds them like literals.
+    pub fn specialized(
+        ctx: &Context,
+        name: &str,
+        spirv: &[u32],
+        slots: &[Slot],
+        push_size: u32,
+        constants: &[u32],
+    ) -> Result<Self> {
         let device = ctx.device();
         let limit = 128;
         anyhow::ensure!(push_size <= limit, "{name}: {push_size} bytes of push constants (at most {limit})");
@@ -99,10 +112,18 @@ impl Pipeline {
         }
         let layout = unsafe { device.create_pipeline_layout(&layout_info, None) }?;
         let entry = CString::new("main").unwrap();
-        let stage = vk::PipelineShaderStageCreateInfo::default()
+        let entries: Vec<vk::SpecializationMapEntry> = (0..constants.len() as u32)
+            .map(|id| vk::SpecializationMapEntry { constant_id: id, offset: 4 * id, size: 4 })
+            .collect();
+        let data: &[u8] = bytemuck::cast_slice(constants);
+        let specialization = vk::SpecializationInfo::default().map_entries(&entries).data(data);
+        let mut stage = vk::PipelineShaderStageCreateInfo::default()
             .stage(vk::ShaderStageFlags::COMPUTE)
             .module(module)
             .name(&entry);
+        if !constants.is_empty() {
+            stage = stage.specialization_info(&specialization);
+        }
         let info = [vk::ComputePipelineCreateInfo::default().stage(stage).layout(layout)];
         let created = unsafe { device.create_compute_pipelines(vk::PipelineCache::null(), &info, None) };
         unsafe { device.destroy_shader_module(module, None) };
