@@ -232,12 +232,15 @@ pub struct PathTracer {
     shade_code: [Vec<u32>; 2],
     shadow_code: [Vec<u32>; 2],
     /// Shade and shadow pipelines made so far, by features and access path (texels: true).
-    specialized: Mutex<HashMap<(Features, bool), Arc<[Pipeline; 2]>>>,
+    specialized: Mutex<HashMap<(Features, bool), ShadeShadow>>,
     /// Stands in for the scene's bindings where they are not read.
     placeholder_texels: Placeholder,
     /// Run the address variants even where the arrays fit texel bindings (for the tests).
     force_addresses: bool,
 }
+
+/// A render's shade and shadow pipelines.
+type ShadeShadow = Arc<[Pipeline; 2]>;
 
 /// What a render uses, set as the shade and shadow passes' specialisation constants
 /// (glsl/render/features.glsl): lavapipe executes both sides of every branch, so what a render
@@ -469,7 +472,7 @@ impl PathTracer {
 
     /// The shade and shadow pipelines for `features`, reading texels (`bound`) or addresses: made
     /// at their first use and kept (lavapipe compiles a pipeline at its first dispatch).
-    fn specialized_passes(&self, features: Features, bound: bool) -> Result<Arc<[Pipeline; 2]>> {
+    fn specialized_passes(&self, features: Features, bound: bool) -> Result<ShadeShadow> {
         let mut made = self.specialized.lock().unwrap();
         if let Some(p) = made.get(&(features, bound)) {
             return Ok(p.clone());
