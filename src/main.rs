@@ -214,8 +214,10 @@ struct BenchThroughputArgs {
     /// Longest path, as `render`'s (the lights sweep is direct light: 1).
     #[arg(long, default_value_t = 5)]
     max_depth: u32,
-    #[arg(long, value_enum, default_value_t = SamplerArg::CdfHierarchy)]
-    sampler: SamplerArg,
+    /// Samplers of the scene table, comma-separated; each row's time is also given relative to
+    /// the first's (the default pair shows what the guide costs). The sweeps use the last.
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "hierarchy,cdf-hierarchy")]
+    samplers: Vec<SamplerArg>,
     /// Renders per measurement; the median wall time is reported.
     #[arg(long, default_value_t = 1)]
     repeat: u32,
@@ -615,12 +617,14 @@ fn bench_throughput(args: BenchThroughputArgs) -> Result<()> {
         None => vec![Backend::Gpu, Backend::Cpu],
     };
     let open_on = if backends.contains(&Backend::Gpu) { Backend::Gpu } else { Backend::Cpu };
+    let samplers: Vec<SamplerKind> = args.samplers.iter().map(|&s| s.into()).collect();
+    let sweep_sampler = *samplers.last().context("--samplers names none")?;
     let settings = |width: u32, height: u32, spp: u32, max_depth: u32| PtSettings {
         width,
         height,
         spp,
         max_depth,
-        sampler: args.sampler.into(),
+        sampler: sweep_sampler,
         ..suite::base_settings(width, height)
     };
     let runs = |engine: &Engine, camera: &scene::Camera, s: &PtSettings, what: &str| -> Result<Vec<_>> {
@@ -641,17 +645,20 @@ fn bench_throughput(args: BenchThroughputArgs) -> Result<()> {
         let camera = scene.camera(None)?;
         let scene_engine = engine(&scene, open_on, &args.gpu)?;
         let lights = scene_engine.arrays().light_count();
-        for run in runs(&scene_engine, &camera, &base, name)? {
-            rows.push(SceneRow { scene: name.to_string(), triangles: scene.triangles.len(), lights, run });
+        for &sampler in &samplers {
+            let s = PtSettings { sampler, ..base };
+            for run in runs(&scene_engine, &camera, &s, &format!("{name}, {}", sampler.name()))? {
+                rows.push(SceneRow { scene: name.to_string(), triangles: scene.triangles.len(), lights, sampler, run });
+            }
         }
     }
     println!(
-        "{}×{}, {} spp, max depth {}, sampler {}; GPU columns: ms per sample (all pixels) by pass\n\n{}",
+        "{}×{}, {} spp, max depth {}; GPU columns: ms per sample (all pixels) by pass; × first: the \
+         render's time over the first sampler's on the same scene and backend\n\n{}",
         args.width,
         args.height,
         args.spp,
         args.max_depth,
-        base.sampler.name(),
         throughput::scene_table(&rows)
     );
     if !args.sweeps {
@@ -667,8 +674,9 @@ fn bench_throughput(args: BenchThroughputArgs) -> Result<()> {
     }
     drop(cornell_engine);
     println!(
-        "Paths per iteration (Cornell, 1 spp, max depth {}):\n\n{}",
+        "Paths per iteration (Cornell, 1 spp, max depth {}, {}):\n\n{}",
         args.max_depth,
+        sweep_sampler.name(),
         throughput::sweep_table("paths", &sweep)
     );
     let mut sweep = Vec::new();
@@ -680,10 +688,11 @@ fn bench_throughput(args: BenchThroughputArgs) -> Result<()> {
         sweep.push((lights as u64, runs(&grid_engine, &camera, &s, &format!("{lights} lights"))?));
     }
     println!(
-        "Lights (a grid of equal emitters over a floor, {}×{}, {} spp, direct light):\n\n{}",
+        "Lights (a grid of equal emitters over a floor, {}×{}, {} spp, direct light, {}):\n\n{}",
         args.width,
         args.height,
         args.spp,
+        sweep_sampler.name(),
         throughput::sweep_table("lights", &sweep)
     );
     Ok(())

@@ -53,3 +53,26 @@ fn a_sweep_reports_each_cost_per_path_relative_to_the_first_row() {
     assert!(rows[0].ends_with("| 100 | 1.00 |"), "{}", rows[0]);
     assert!(rows[1].ends_with("| 150 | 1.50 |"), "{}", rows[1]);
 }
+
+#[test]
+fn the_scene_table_gives_each_time_over_the_first_samplers_on_its_scene_and_backend() {
+    use shadowguide::bench::throughput::{scene_table, SceneRow};
+    use shadowguide::lights::SamplerKind;
+    let row = |scene: &str, sampler, backend, seconds| SceneRow {
+        scene: scene.to_string(),
+        triangles: 2,
+        lights: 1,
+        sampler,
+        run: Throughput { backend, seconds, paths: 1e6, shadow_rays: 1e6, pass_ms: Vec::new() },
+    };
+    let rows = [
+        row("a", SamplerKind::Hierarchy, Backend::Cpu, 1.0),
+        row("a", SamplerKind::Hierarchy, Backend::Gpu, 2.0),
+        row("a", SamplerKind::CdfHierarchy, Backend::Cpu, 1.6),
+        row("a", SamplerKind::CdfHierarchy, Backend::Gpu, 2.5),
+        row("b", SamplerKind::CdfHierarchy, Backend::Cpu, 3.0),
+    ];
+    let ratios: Vec<String> =
+        scene_table(&rows).lines().skip(2).map(|l| l.split('|').map(str::trim).nth(9).unwrap().to_string()).collect();
+    assert_eq!(ratios, ["1.00", "1.00", "1.60", "1.25", "1.00"]);
+}

@@ -9,6 +9,7 @@ use anyhow::Result;
 use glam::{Vec2, Vec3};
 
 use crate::eval::pass_summary;
+use crate::lights::SamplerKind;
 use crate::render::{Backend, Engine, PtSettings, PtStats};
 use crate::scene::{Camera, Material, Scene, Triangle, Vertex};
 
@@ -75,6 +76,7 @@ pub struct SceneRow {
     pub scene: String,
     pub triangles: usize,
     pub lights: u32,
+    pub sampler: SamplerKind,
     pub run: Throughput,
 }
 
@@ -89,25 +91,30 @@ fn ms_cell(v: Option<f64>) -> String {
     v.map_or_else(|| "–".to_string(), |ms| format!("{ms:.1}"))
 }
 
-/// Markdown: per scene and backend, paths/s, shadow rays/s, wall time, GPU ms per sample by pass.
+/// Markdown: per scene, sampler and backend, paths/s, shadow rays/s, wall time and that over the
+/// first row's of the same scene and backend, GPU ms per sample by pass.
 pub fn scene_table(rows: &[SceneRow]) -> String {
     let mut out = String::from(
-        "| scene | triangles | lights | backend | M paths/s | M shadow rays/s | s | camera | extend | shade | shadow | \
-         guide passes | GPU ms/spp |\n|---|---:|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
+        "| scene | triangles | lights | sampler | backend | M paths/s | M shadow rays/s | s | × first | camera | extend | \
+         shade | shadow | guide passes | GPU ms/spp |\n|---|---:|---:|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|\n",
     );
     for r in rows {
         let t = &r.run;
         let total: f64 = t.pass_ms.iter().map(|(_, ms)| ms).sum();
+        let first =
+            rows.iter().find(|f| f.scene == r.scene && f.run.backend == t.backend).map_or(t.seconds, |f| f.run.seconds);
         let _ = writeln!(
             out,
-            "| {} | {} | {} | {} | {:.3} | {:.3} | {:.2} | {} | {} | {} | {} | {} | {} |",
+            "| {} | {} | {} | {} | {} | {:.3} | {:.3} | {:.2} | {:.2} | {} | {} | {} | {} | {} | {} |",
             r.scene,
             r.triangles,
             r.lights,
+            r.sampler.name(),
             backend_name(t.backend),
             t.paths_per_second() / 1e6,
             t.shadow_rays / t.seconds / 1e6,
             t.seconds,
+            t.seconds / first,
             ms_cell(t.pass(&["camera"])),
             ms_cell(t.pass(&["extend"])),
             ms_cell(t.pass(&["shade"])),
