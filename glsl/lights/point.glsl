@@ -5,6 +5,7 @@
 
 #include "layout.glsl"
 #include "texture.glsl"
+#include "render/features.glsl"
 
 // What an emitting material sends out at texture coordinates `uv`.
 vec3 emitted(SceneRefs scene, Material m, vec2 uv) {
@@ -53,6 +54,7 @@ bool sample_light_point(SceneRefs scene, Light light, vec3 p, vec2 u, out LightP
         lp.delta = false;
         return true;
     }
+    if (!FEATURE_PUNCTUAL) return false;  // every light is a triangle: the rest is compiled out
     vec3 d = light.a.xyz - p;
     float dist2 = dot(d, d);
     if (dist2 <= 0.0) return false;

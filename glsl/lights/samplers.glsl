@@ -4,6 +4,7 @@
 #define LIGHT_SAMPLERS_GLSL
 
 #include "layout.glsl"
+#include "render/features.glsl"
 
 const float ONE_MINUS_EPSILON = 0.99999994;
 
@@ -48,6 +49,12 @@ float light_node_importance(LightNode node, vec3 p, vec3 n) {
         importance *= cos_sub_clamped(sin_theta_i, cos_theta_i, sin_theta_b, cos_theta_b);
     }
     return max(importance, 0.0);
+}
+
+// The sampler's kind: fixed by the pipeline where it specialises FEATURE_SAMPLER (the other kinds'
+// code folds away), else read from the refs.
+uint sampler_kind(SamplerRefs s) {
+    return FEATURE_SAMPLER == 0xffffffffu ? s.kind : FEATURE_SAMPLER;
 }
 
 struct LightChoice {
@@ -102,10 +109,10 @@ float hierarchy_pmf(SamplerRefs s, vec3 p, vec3 n, uint light) {
 LightChoice light_sample(SamplerRefs s, vec3 p, vec3 n, float u) {
     uint count = s.light_count;
     if (count == 0u) return LightChoice(MISS, 0.0);
-    if (s.kind == SAMPLER_HIERARCHY) return hierarchy_sample(s, p, n, u);
+    if (sampler_kind(s) == SAMPLER_HIERARCHY) return hierarchy_sample(s, p, n, u);
     float scaled = u * float(count);
     uint i = min(uint(scaled), count - 1u);
-    if (s.kind == SAMPLER_POWER) {
+    if (sampler_kind(s) == SAMPLER_POWER) {
         AliasEntry e = SAMPLER_ALIAS(s, i);
         uint light = (scaled - float(i)) < e.prob ? i : e.alias;
         return LightChoice(light, SAMPLER_ALIAS(s, light).pmf);
@@ -115,8 +122,8 @@ LightChoice light_sample(SamplerRefs s, vec3 p, vec3 n, float u) {
 
 float light_pmf(SamplerRefs s, vec3 p, vec3 n, uint light) {
     if (light >= s.light_count) return 0.0;
-    if (s.kind == SAMPLER_HIERARCHY) return hierarchy_pmf(s, p, n, light);
-    if (s.kind == SAMPLER_POWER) return SAMPLER_ALIAS(s, light).pmf;
+    if (sampler_kind(s) == SAMPLER_HIERARCHY) return hierarchy_pmf(s, p, n, light);
+    if (sampler_kind(s) == SAMPLER_POWER) return SAMPLER_ALIAS(s, light).pmf;
     return 1.0 / float(s.light_count);
 }
 
@@ -124,7 +131,7 @@ float light_pmf(SamplerRefs s, vec3 p, vec3 n, uint light) {
 // fallback, in one call so that the hierarchy is walked once for lanes of either kind.
 LightChoice light_sample_or_pmf(SamplerRefs s, vec3 p, vec3 n, float u, bool evaluate, uint light) {
     if (s.light_count == 0u) return LightChoice(evaluate ? light : MISS, 0.0);
-    if (s.kind != SAMPLER_HIERARCHY) {
+    if (sampler_kind(s) != SAMPLER_HIERARCHY) {
         return evaluate ? LightChoice(light, light_pmf(s, p, n, light)) : light_sample(s, p, n, u);
     }
     uvec2 trail = evaluate && light < s.light_count ? SAMPLER_TRAIL(s, light) : NO_TRAIL;

@@ -8,5 +8,7 @@
 layout(constant_id = 0) const bool FEATURE_TEXTURES = true;        // the scene has textures
 layout(constant_id = 1) const bool FEATURE_GLTF_MATERIALS = true;  // false: --materials lambert
 layout(constant_id = 2) const bool FEATURE_GUIDE = true;           // a guided sampler
+layout(constant_id = 3) const bool FEATURE_PUNCTUAL = true;        // point or spot lights
+layout(constant_id = 4) const uint FEATURE_SAMPLER = 0xffffffffu;  // the light sampler's kind; all: any
 
 #endif

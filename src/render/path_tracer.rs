@@ -251,6 +251,9 @@ struct Features {
     textures: bool,
     gltf_materials: bool,
     guide: bool,
+    punctual: bool,
+    /// The light sampler's kind as the shaders read it (`SAMPLER_*`).
+    sampler: u32,
 }
 
 impl Features {
@@ -259,12 +262,14 @@ impl Features {
             textures: !scene.textures.is_empty(),
             gltf_materials: !settings.lambert_only,
             guide: settings.sampler.is_guided(),
+            punctual: scene.light_set.lights.iter().any(|l| l.kind & 0xff != LIGHT_TRIANGLE),
+            sampler: settings.sampler.gpu_id(),
         }
     }
 
     /// The constants in `constant_id` order.
-    fn constants(self) -> [u32; 3] {
-        [self.textures as u32, self.gltf_materials as u32, self.guide as u32]
+    fn constants(self) -> [u32; 5] {
+        [self.textures as u32, self.gltf_materials as u32, self.guide as u32, self.punctual as u32, self.sampler]
     }
 }
 
