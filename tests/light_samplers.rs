@@ -218,13 +218,13 @@ fn sampling_frequencies_match_the_pmf() {
     common::assert_validation_clean(&ctx);
 }
 
-/// The twin weighs a node's two children in one SIMD evaluation; each lane must be the scalar
+/// The twin weighs a node's children in one SIMD evaluation; each lane must be the scalar
 /// importance's bits, on clusters of every kind: two-sided, narrow and wide cones, zero power,
 /// flat and point-like boxes, shading points inside the bounds and far away, with and without a
 /// normal.
 #[test]
-fn importance_of_two_clusters_at_once_is_the_scalar_bit_for_bit() {
-    use shadowguide::lights::{importance_pair, LightBounds};
+fn importance_of_four_clusters_at_once_is_the_scalar_bit_for_bit() {
+    use shadowguide::lights::{importance4, Cluster, LightBounds};
     let mut rng = Rng::seed(41, 7, 3);
     let mut r = move || rng.next_f32();
     let bounds = |r: &mut dyn FnMut() -> f32| {
@@ -242,16 +242,18 @@ fn importance_of_two_clusters_at_once_is_the_scalar_bit_for_bit() {
     };
     let (mut compared, mut nonzero) = (0, 0);
     for i in 0..200_000 {
-        let (a, b) = (bounds(&mut r), bounds(&mut r));
-        let p = if i % 7 == 0 { a.min + (a.max - a.min) * 0.5 } else { Vec3::new(r(), r(), r()) * 16.0 - 8.0 };
+        let b: [LightBounds; 4] = std::array::from_fn(|_| bounds(&mut r));
+        let p = if i % 7 == 0 { b[0].min + (b[0].max - b[0].min) * 0.5 } else { Vec3::new(r(), r(), r()) * 16.0 - 8.0 };
         let n = if i % 5 == 0 { Vec3::ZERO } else { (Vec3::new(r(), r(), r()) - 0.5).normalize_or(Vec3::Z) };
-        let pair = importance_pair([&a, &b], p, n);
-        for (lane, c) in [(0, &a), (1, &b)] {
-            let scalar = c.importance(p, n);
+        let c = b.each_ref().map(Cluster::from);
+        let lanes = importance4(c.each_ref(), p, n);
+        for lane in 0..4 {
+            let scalar = b[lane].importance(p, n);
             assert_eq!(
-                pair[lane].to_bits(),
+                lanes[lane].to_bits(),
                 scalar.to_bits(),
-                "lane {lane} of {a:?} / {b:?} at {p} n {n}: {pair:?} vs {scalar}"
+                "lane {lane} of {:?} at {p} n {n}: {lanes:?} vs {scalar}",
+                b[lane]
             );
             nonzero += (scalar > 0.0) as u32;
             compared += 1;

@@ -157,8 +157,8 @@ pub fn sweep_table(what: &str, rows: &[(u64, Vec<Throughput>)]) -> String {
     out
 }
 
-/// `lights` equal emitters, small downward-facing triangles on a grid under a ceiling at y = 2,
-/// over a grey floor at y = 0, total power fixed, no occluders: the cost of NEE as the light
+/// `lights` equal emitters, small downward-facing triangles on a grid at y = 2 over a grey floor
+/// at y = 0, total power fixed, no occluders: the cost of NEE as the light
 /// count grows, with visibility and the image's brightness left alone. A camera looks down at it.
 pub fn light_grid(lights: u32) -> Scene {
     let mut scene = Scene::default();

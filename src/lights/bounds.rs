@@ -258,17 +258,10 @@ impl From<&LightBounds> for Cluster {
     }
 }
 
-/// `importance` of two clusters at once, one per SIMD lane: the scalar function's operations in
+/// `importance` of four clusters at once, one per SIMD lane: the scalar function's operations in
 /// its order, its branches as selects, so that each lane is bit for bit what `importance` returns
 /// for its cluster (tests/light_samplers.rs checks it) at about the cost of one. The hierarchy's
-/// walk weighs two children at every level; this is most of its time.
-pub fn importance_pair(c: [&LightBounds; 2], p: Vec3, n: Vec3) -> [f32; 2] {
-    let (a, b) = (Cluster::from(c[0]), Cluster::from(c[1]));
-    let [i0, i1, _, _] = importance4([&a, &b, &b, &b], p, n);
-    [i0, i1]
-}
-
-/// `importance_pair` for four clusters (a parent and its two children, say).
+/// walk weighs a node's two children (at the root, the root too) in one call: most of its time.
 pub fn importance4(c: [&Cluster; 4], p: Vec3, n: Vec3) -> [f32; 4] {
     let lanes = |f: fn(&Cluster) -> f32| Vec4::new(f(c[0]), f(c[1]), f(c[2]), f(c[3]));
     let select = |mask: BVec4A, a: Vec4, b: Vec4| Vec4::select(mask, a, b);

@@ -11,7 +11,7 @@ mod power;
 mod sampler;
 mod uniform;
 
-pub use bounds::{importance, importance4, importance_pair, light_power, Cluster, DirectionCone, LightBounds};
+pub use bounds::{importance, importance4, light_power, Cluster, DirectionCone, LightBounds};
 pub use hierarchy::HierarchySampler;
 pub use list::gpu_lights;
 pub use oracle::{OracleSampler, ORACLE_FLOOR, ORACLE_POINTS};
