@@ -167,6 +167,23 @@ fn descriptors_slots_and_keys_match_bit_for_bit() {
 }
 
 #[test]
+fn descriptors_differing_only_in_level_or_parts_hash_apart() {
+    // The level, the buckets and the layer share one hashed word: a packing that let two of them
+    // overlap would give equal slot and key to different cells.
+    let mut seen = HashSet::new();
+    for level in 0..=guide::descriptor::MAX_LEVEL {
+        for normal in 0..=guide::descriptor::NO_BUCKET {
+            for direction in 0..=guide::descriptor::NO_BUCKET {
+                for layer in 0..2 {
+                    let d = Descriptor { cell: [3, -7, 11], level, normal, direction, layer, half: 0 };
+                    assert!(seen.insert((guide::hash(&d), guide::hash2(&d))), "{d:?} hashes as another descriptor");
+                }
+            }
+        }
+    }
+}
+
+#[test]
 fn descriptor_parts_separate_cells_only_when_asked_for() {
     let base = GridParams::new(Vec3::ZERO, 0.01, 0.8, 720, 8.0);
     let a = GridVertex { p: Vec3::new(0.3, -0.2, 4.0), n: Vec3::Z, wo: Vec3::new(0.8, 0.0, 0.6), layer: 0 };
@@ -584,7 +601,7 @@ fn a_guided_iteration_on_the_gpu_equals_the_cpu_twin_kernel_by_kernel() {
         // The built CDF: the same q for every light.
         let cpu_q: BTreeMap<u32, f32> = {
             let c = grid.cell(cs);
-            (0..c.len()).map(|j| (c.lights[j], c.q(c.lights[j]))).collect()
+            c.lights().iter().map(|&l| (l, c.q(l))).collect()
         };
         let gpu_q: BTreeMap<u32, f32> = (0..k)
             .take_while(|&j| g_cdf_lights[gs * k + j] != MISS)
@@ -669,9 +686,8 @@ fn a_guided_iteration_on_the_gpu_equals_the_cpu_twin_kernel_by_kernel() {
     let (outs, hashes, _) = probe.run(&queries, push(mode::GUIDED));
     for (i, q) in queries.iter().enumerate() {
         let cell = (q.layer_half != MISS).then_some(q.layer_half as usize);
-        let snapshot = cell.map(|c| shadowguide::guide::CellCdf {
-            lights: &g_cdf_lights[c * k..(c + 1) * k],
-            cumulative: &g_cdf_values[c * k..(c + 1) * k],
+        let snapshot = cell.map(|c| {
+            shadowguide::guide::CellCdf::new(&g_cdf_lights[c * k..(c + 1) * k], &g_cdf_values[c * k..(c + 1) * k])
         });
         let mixture = guide::Mixture { cell: snapshot, fallback, b: cell.map_or(settings.b, |c| g_b[c]) };
         let ctx_point = ShadingPoint { p: Vec3::from_array(q.p), n: Vec3::from_array(q.n) };

@@ -66,7 +66,7 @@ fn the_mixture_pmf_sums_to_one_keeps_its_floor_and_matches_its_samples() {
             let lights: Vec<u32> = lights.iter().map(|&l| if l != MISS && seen.insert(l) { l } else { MISS }).collect();
             assert!(build_cell(&lights, &weights, &mut cl, &mut cq));
             let b = 0.1 + 0.8 * rng.next_f32();
-            let mixture = Mixture { cell: Some(CellCdf { lights: &cl, cumulative: &cq }), fallback, b };
+            let mixture = Mixture { cell: Some(CellCdf::new(&cl, &cq)), fallback, b };
             let p = Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) * 12.0 - 1.0;
             let nrm = (Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) - 0.5).normalize();
             let ctx = ShadingPoint { p, n: nrm };
@@ -546,4 +546,63 @@ fn direction_and_layer_parts_split_cells_alike_on_gpu_and_cpu() {
     // Bounce directions from everywhere: the direction part splits most cells several ways.
     assert!(parted.1 as f64 > 1.5 * plain.1 as f64, "{parted:?} vs {plain:?}");
     common::assert_validation_clean(&ctx);
+}
+
+#[test]
+fn learning_through_a_batch_equals_learning_sample_by_sample() {
+    use shadowguide::guide::{GridParams, HashGrid, LearnBatch};
+    let params = GridParams::new(Vec3::ZERO, 0.1, 0.8, 100, 16.0);
+    let new_grid = || {
+        let mut grid = HashGrid::new(&common::plain_grid_settings(1024, 64, 0.1, 8), params);
+        grid.learn_b = true;
+        grid
+    };
+    let (direct, batched) = (new_grid(), new_grid());
+    // 300 cells × up to 48 lights: more (cell, light) pairs than a batch holds, so it flushes
+    // itself on the way; each pair's first sample visible (a batch also counts occluded samples
+    // that come before the first visible one, which sample-by-sample learning drops).
+    let slots: Vec<u32> = (0..300)
+        .map(|i| {
+            let v = GridVertex::new(Vec3::new(i as f32 * 0.37, 2.0, 3.0), Vec3::Y);
+            let (a, b) = (direct.lookup(&v, [0.5, 0.5], 0), batched.lookup(&v, [0.5, 0.5], 0));
+            assert_eq!(a, b, "the same lookups claim the same slots");
+            a.learn.unwrap()
+        })
+        .collect();
+    let mut rng = Rng::seed(5, 6, 7);
+    let mut seen = std::collections::HashSet::new();
+    let mut batch = LearnBatch::default();
+    for _ in 0..60_000 {
+        let slot = slots[(rng.next_f32() * slots.len() as f32) as usize];
+        let light = (rng.next_f32() * 48.0) as u32;
+        let visible = seen.insert((slot, light)) || rng.next_f32() < 0.6;
+        let weight = if visible { 0.1 + 4.0 * rng.next_f32() } else { 0.0 };
+        let (phi, fb, q) = (weight, rng.next_f32() + 0.1, rng.next_f32());
+        direct.learn(slot, light, weight);
+        direct.learn_b_stats(slot, phi, fb, q);
+        batch.learn(&batched, slot, light, weight);
+        batch.learn_b_stats(&batched, slot, phi, fb, q);
+    }
+    batch.flush(&batched);
+    assert!(batch.is_empty());
+    let (mut direct, mut batched) = (direct, batched);
+    for &slot in &slots {
+        let sorted = |g: &HashGrid| {
+            let mut e = g.entries(slot);
+            e.sort_by_key(|&(light, _, _)| light);
+            e
+        };
+        let (a, b) = (sorted(&direct), sorted(&batched));
+        assert_eq!(a.len(), b.len(), "cell {slot}: the same lights");
+        for ((la, wa, ca), (lb, wb, cb)) in a.into_iter().zip(b) {
+            assert_eq!((la, ca), (lb, cb), "cell {slot}: light and sample count");
+            assert!((wa - wb).abs() <= 1e-5 * wa.abs().max(1.0), "cell {slot}, light {la}: weight {wa} vs {wb}");
+        }
+    }
+    direct.build();
+    batched.build();
+    for &slot in &slots {
+        let b = |g: &HashGrid| g.mixture(Some(slot), grid_fallback()).b;
+        assert_eq!(b(&direct), b(&batched), "cell {slot}: the b its statistics choose");
+    }
 }

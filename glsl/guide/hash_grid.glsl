@@ -86,10 +86,8 @@ uint grid_hash_prefix(uint seed, GridDescriptor d) {
     h = pcg_hash(h ^ uint(d.cell.x));
     h = pcg_hash(h ^ uint(d.cell.y));
     h = pcg_hash(h ^ uint(d.cell.z));
-    h = pcg_hash(h ^ uint(d.level));
-    h = pcg_hash(h ^ d.normal);
-    h = pcg_hash(h ^ d.direction);
-    h = pcg_hash(h ^ d.layer);
+    // The level and the optional parts share a word, each in its own bits (packed_parts).
+    h = pcg_hash(h ^ (uint(d.level) | d.normal << 8 | d.direction << 12 | d.layer << 16));
     return h;
 }
 

@@ -8,28 +8,45 @@
 use crate::layout::MISS;
 use crate::lights::{LightChoice, LightSampler, ShadingPoint, ONE_MINUS_EPSILON};
 
-/// A built cell: light ids (MISS = unused) and the cumulative Q_j, non-decreasing, last = 1.
+/// A built cell's used entries: light ids and the cumulative Q_j, non-decreasing, last = 1.
 #[derive(Clone, Copy, Debug)]
 pub struct CellCdf<'a> {
-    pub lights: &'a [u32],
-    pub cumulative: &'a [f32],
+    lights: &'a [u32],
+    cumulative: &'a [f32],
+}
+
+impl<'a> CellCdf<'a> {
+    /// A cell as `build_cell` writes it: the used entries first, then MISS (those are cut off).
+    pub fn new(lights: &'a [u32], cumulative: &'a [f32]) -> Self {
+        let len = lights.iter().take_while(|&&l| l != MISS).count();
+        Self::packed(lights, cumulative, len)
+    }
+
+    /// The first `len` entries of a built cell (a caller that knows the count skips the scan).
+    pub fn packed(lights: &'a [u32], cumulative: &'a [f32], len: usize) -> Self {
+        Self { lights: &lights[..len], cumulative: &cumulative[..len] }
+    }
 }
 
 impl CellCdf<'_> {
     /// No entries: the cell has learned nothing (sampling is the fallback alone).
     pub fn is_empty(&self) -> bool {
-        self.lights.first().is_none_or(|&l| l == MISS)
+        self.lights.is_empty()
     }
 
-    /// Number of used entries (they are packed at the front).
+    /// The lights of the used entries, in entry order.
+    pub fn lights(&self) -> &[u32] {
+        self.lights
+    }
+
+    /// Number of used entries.
     pub fn len(&self) -> usize {
-        self.lights.iter().take_while(|&&l| l != MISS).count()
+        self.lights.len()
     }
 
     /// q of `light` in this cell, 0 when absent: summed over all its entries, as sampling picks it.
     pub fn q(&self, light: u32) -> f32 {
-        let n = self.len();
-        (0..n)
+        (0..self.len())
             .filter(|&j| self.lights[j] == light)
             .map(|j| self.cumulative[j] - if j == 0 { 0.0 } else { self.cumulative[j - 1] })
             .sum()

@@ -124,8 +124,13 @@ pub fn direction_bucket(n: Vec3) -> u32 {
     }
 }
 
+/// ⌊v⌋ clamped to ±10^9 (NaN: 0), as an integer. Rounded by hand: `f32::floor` is a libm call
+/// without SSE4.1; truncation corrected by one below zero gives the same integer, since every
+/// float of magnitude 2^23 or more is one already.
 fn quantize(v: f32) -> i32 {
-    v.floor().clamp(-1.0e9, 1.0e9) as i32
+    let v = v.clamp(-1.0e9, 1.0e9);
+    let t = v as i32;
+    t - ((t as f32) > v) as i32
 }
 
 /// The descriptor of vertex `v` (of half 0); `u` jitters it (ignored without jitter).
@@ -158,11 +163,16 @@ fn hash_words(seed: u32, d: &Descriptor) -> u32 {
 /// The hash of every word but the last, the half (which a lookup hashes twice: its own, the other).
 fn hash_prefix(seed: u32, d: &Descriptor) -> u32 {
     let mut h = seed;
-    let words = [d.cell[0] as u32, d.cell[1] as u32, d.cell[2] as u32, d.level as u32, d.normal, d.direction, d.layer];
-    for w in words {
+    for w in [d.cell[0] as u32, d.cell[1] as u32, d.cell[2] as u32, packed_parts(d)] {
         h = pcg_hash(h ^ w);
     }
     h
+}
+
+/// The level and the optional parts in one word, each in its own bits (level 0..=MAX_LEVEL, the
+/// buckets 0..=6, the layer 0 or 1): one hash round instead of four, and no two descriptors share it.
+fn packed_parts(d: &Descriptor) -> u32 {
+    d.level as u32 | d.normal << 8 | d.direction << 12 | d.layer << 16
 }
 
 /// `hash` and `hash2` of `d` in half 0 and in half 1 (`d.half` ignored), the shared words hashed

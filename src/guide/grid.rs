@@ -30,13 +30,15 @@ pub struct HashGrid {
     pub split: bool,
     /// Each cell picks its b among `B_CANDIDATES` by the second moments its samples estimate.
     pub learn_b: bool,
-    keys: Vec<AtomicU32>,
+    /// Per slot, what a lookup claims and checks together (one cache line, not two).
+    learning: Vec<LearnSlot>,
     cell_lights: Vec<AtomicU32>,
     /// f32 bits, added to by compare-and-swap as on the GPU.
     cell_weights: Vec<AtomicU32>,
     /// Per entry: the samples that drew its light from the cell, visible or not.
     cell_counts: Vec<AtomicU32>,
-    cdf_keys: Vec<u32>,
+    /// Per slot, the snapshot a lookup samples from.
+    snapshot: Vec<SnapshotSlot>,
     cdf_lights: Vec<u32>,
     cdf_values: Vec<f32>,
     /// Per cell: weight of visible samples that found the cell full (f32 bits).
@@ -45,10 +47,24 @@ pub struct HashGrid {
     cdf_b: Vec<f32>,
     /// Per cell, `B_STATS` f32 sums (see `learn_b_stats`).
     b_stats: Vec<AtomicU32>,
-    /// Per cell: the half of the pixels that learns it (0 when not split).
-    cell_half: Vec<AtomicU32>,
     give_ups: AtomicU64,
     full_drops: AtomicU64,
+}
+
+/// A slot of the learning table: its verification key (0 = free) and the half of the pixels that
+/// learns it (0 when not split).
+#[derive(Default)]
+struct LearnSlot {
+    key: AtomicU32,
+    half: AtomicU32,
+}
+
+/// A slot of the sampling snapshot: the key it had at the last build, and its CDF's entries (none:
+/// the vertex samples the fallback alone).
+#[derive(Clone, Copy, Default)]
+struct SnapshotSlot {
+    key: u32,
+    len: u32,
 }
 
 fn atomics(n: usize, value: u32) -> Vec<AtomicU32> {
@@ -67,17 +83,16 @@ impl HashGrid {
             max_probe,
             split,
             learn_b,
-            keys: atomics(slots, 0),
+            learning: (0..slots).map(|_| LearnSlot::default()).collect(),
             cell_lights: atomics(entries, MISS),
             cell_weights: atomics(entries, 0),
             cell_counts: atomics(entries, 0),
-            cdf_keys: vec![0; slots],
+            snapshot: vec![SnapshotSlot::default(); slots],
             cdf_lights: vec![MISS; entries],
             cdf_values: vec![0.0; entries],
             cell_dropped: atomics(slots, 0),
             cdf_b: vec![b; slots],
             b_stats: atomics(slots * B_STATS, 0),
-            cell_half: atomics(slots, 0),
             give_ups: AtomicU64::new(0),
             full_drops: AtomicU64::new(0),
         }
@@ -90,24 +105,25 @@ impl HashGrid {
         let own = if self.split { half } else { 0 };
         let hashes = hashes_by_half(&d);
         let (slot_hash, key) = hashes[own as usize];
-        let learn = table::insert(&self.keys, slot_hash, key, self.max_probe);
+        let len = self.learning.len() as u32;
+        let learn = table::insert_by(len, |s| &self.learning[s].key, slot_hash, key, self.max_probe);
         match learn {
             None => {
                 self.give_ups.fetch_add(1, Ordering::Relaxed);
             }
             // Written once: stores on every lookup would bounce the line between cores.
-            Some(s) if self.cell_half[s as usize].load(Ordering::Relaxed) != own => {
-                self.cell_half[s as usize].store(own, Ordering::Relaxed)
+            Some(s) if self.learning[s as usize].half.load(Ordering::Relaxed) != own => {
+                self.learning[s as usize].half.store(own, Ordering::Relaxed)
             }
             Some(_) => {}
         }
         let sample = if self.split {
             let (other_hash, other_key) = hashes[1 - own as usize];
-            table::find(&self.cdf_keys, other_hash, other_key, self.max_probe)
+            table::find_by(len, |s| self.snapshot[s].key, other_hash, other_key, self.max_probe)
         } else {
-            learn.filter(|&s| self.cdf_keys[s as usize] == key)
+            learn.filter(|&s| self.snapshot[s as usize].key == key)
         };
-        CellRef { learn, sample: sample.filter(|&s| self.cdf_lights[s as usize * self.k] != MISS) }
+        CellRef { learn, sample: sample.filter(|&s| self.snapshot[s as usize].len > 0) }
     }
 
     /// The learning entries of a cell in use, as (light, summed weight, sample count).
@@ -125,13 +141,13 @@ impl HashGrid {
 
     /// The verification key of the learning table's slot `slot` (0: free).
     pub fn key(&self, slot: u32) -> u32 {
-        self.keys[slot as usize].load(Ordering::Relaxed)
+        self.learning[slot as usize].key.load(Ordering::Relaxed)
     }
 
     /// The built (sampling) CDF of a cell.
     pub fn cell(&self, slot: u32) -> CellCdf<'_> {
         let r = slot as usize * self.k..(slot as usize + 1) * self.k;
-        CellCdf { lights: &self.cdf_lights[r.clone()], cumulative: &self.cdf_values[r] }
+        CellCdf::packed(&self.cdf_lights[r.clone()], &self.cdf_values[r], self.snapshot[slot as usize].len as usize)
     }
 
     /// The light-selection pmf at a vertex whose sampling cell is `sample`.
@@ -145,9 +161,16 @@ impl HashGrid {
     /// entry is free. Entries stay packed (inserts take the first free one, `build` fills an
     /// evicted entry with the last), so the first free entry ends the search.
     pub fn learn(&self, slot: u32, light: u32, weight: f32) {
+        self.learn_summed(slot, light, weight, 1, (weight > 0.0) as u32);
+    }
+
+    /// `samples` samples of `light` from cell `slot` at once (see `LearnBatch`), `visible` of
+    /// them visible, with summed `weight`: as that many calls of [`HashGrid::learn`], but a light
+    /// not in the cell is brought in with all of its samples when any was visible.
+    pub fn learn_summed(&self, slot: u32, light: u32, weight: f32, samples: u32, visible: u32) {
         let base = slot as usize * self.k;
         let add = |j: usize| {
-            self.cell_counts[base + j].fetch_add(1, Ordering::Relaxed);
+            self.cell_counts[base + j].fetch_add(samples, Ordering::Relaxed);
             if weight > 0.0 {
                 add_f32(&self.cell_weights[base + j], weight);
             }
@@ -178,7 +201,7 @@ impl HashGrid {
         if weight.is_nan() || weight <= 0.0 {
             return;
         }
-        self.full_drops.fetch_add(1, Ordering::Relaxed);
+        self.full_drops.fetch_add(visible as u64, Ordering::Relaxed);
         add_f32(&self.cell_dropped[slot as usize], weight);
     }
 
@@ -186,13 +209,23 @@ impl HashGrid {
     /// weight (0 when occluded), `fb` and `q` the sampled light's fallback pmf and q divided by
     /// the pmf it was drawn with.
     pub fn learn_b_stats(&self, slot: u32, phi: f32, fb: f32, q: f32) {
-        let stats = &self.b_stats[slot as usize * B_STATS..(slot as usize + 1) * B_STATS];
+        let mut sums = [0.0; B_STATS];
         if phi > 0.0 {
-            for (sum, &b) in stats.iter().zip(&B_CANDIDATES) {
-                add_f32(sum, b_moment(phi, fb, q, b));
+            for (sum, &b) in sums.iter_mut().zip(&B_CANDIDATES) {
+                *sum = b_moment(phi, fb, q, b);
             }
         }
-        add_f32(&stats[B_CANDIDATES.len()], 1.0);
+        sums[B_CANDIDATES.len()] = 1.0;
+        self.add_b_stats(slot, &sums);
+    }
+
+    /// Adds summed b statistics (as `learn_b_stats` adds one sample's) to cell `slot`.
+    pub fn add_b_stats(&self, slot: u32, sums: &[f32; B_STATS]) {
+        let stats = &self.b_stats[slot as usize * B_STATS..(slot as usize + 1) * B_STATS];
+        // Adding 0 changes nothing and would cost a locked instruction.
+        for (sum, &v) in stats.iter().zip(sums).filter(|(_, &v)| v != 0.0) {
+            add_f32(sum, v);
+        }
     }
 
     /// Between iterations (as `guide_build.comp`): snapshot keys, normalize and prefix-sum every
@@ -208,8 +241,8 @@ impl HashGrid {
         // Each half's statistics over all its cells: the prior of a cell with few samples.
         let mut prior = [[0f32; B_STATS]; 2];
         // (Only when learning b: guide_prior.comp runs only then.)
-        for s in (0..self.keys.len()).filter(|_| self.learn_b) {
-            let half = self.cell_half[s].load(Ordering::Relaxed) as usize;
+        for s in (0..self.learning.len()).filter(|_| self.learn_b) {
+            let half = self.learning[s].half.load(Ordering::Relaxed) as usize;
             for (p, v) in prior[half].iter_mut().zip(stats_of(s)) {
                 *p += v;
             }
@@ -221,10 +254,10 @@ impl HashGrid {
                 p.iter_mut().for_each(|v| *v *= scale);
             }
         }
-        for s in 0..self.keys.len() {
-            self.cdf_keys[s] = self.keys[s].load(Ordering::Relaxed);
+        for s in 0..self.learning.len() {
+            self.snapshot[s].key = self.learning[s].key.load(Ordering::Relaxed);
             // An unclaimed slot has never had entries: its built CDF is still the empty one.
-            if self.cdf_keys[s] == 0 {
+            if self.snapshot[s].key == 0 {
                 continue;
             }
             let r = s * k..(s + 1) * k;
@@ -237,11 +270,12 @@ impl HashGrid {
                 .map(|(&w, c)| entry_mean(w, c.load(Ordering::Relaxed)))
                 .collect();
             build_cell(&lights, &means, &mut self.cdf_lights[r.clone()], &mut self.cdf_values[r.clone()]);
+            self.snapshot[s].len = self.cdf_lights[r.clone()].iter().take_while(|&&l| l != MISS).count() as u32;
             // The share of the visible weight the entries hold sets how much the cell trusts them.
             let total: f32 = lights.iter().zip(&weights).filter(|(&l, &w)| l != MISS && w > 0.0).map(|(_, &w)| w).sum();
             let dropped = f32::from_bits(self.cell_dropped[s].load(Ordering::Relaxed)).max(0.0);
             let held = if total > 0.0 { total / (total + dropped) } else { 0.0 };
-            let half = self.cell_half[s].load(Ordering::Relaxed) as usize;
+            let half = self.learning[s].half.load(Ordering::Relaxed) as usize;
             let stats: Vec<f32> = stats_of(s).iter().zip(&prior[half]).map(|(c, p)| c + p).collect();
             self.cdf_b[s] = match best_b(&stats, self.b).filter(|_| self.learn_b) {
                 Some(b) => b,
@@ -273,10 +307,10 @@ impl HashGrid {
     /// The fallback probability averaged over the cells in use.
     pub fn mean_b(&self) -> f64 {
         let (sum, n) = self
-            .keys
+            .learning
             .iter()
             .zip(&self.cdf_b)
-            .filter(|(k, _)| k.load(Ordering::Relaxed) != 0)
+            .filter(|(slot, _)| slot.key.load(Ordering::Relaxed) != 0)
             .fold((0.0, 0u64), |(s, n), (_, &b)| (s + b as f64, n + 1));
         if n > 0 {
             sum / n as f64
@@ -287,11 +321,11 @@ impl HashGrid {
 
     /// Cells in use.
     pub fn cells(&self) -> u64 {
-        self.keys.iter().filter(|k| k.load(Ordering::Relaxed) != 0).count() as u64
+        self.learning.iter().filter(|slot| slot.key.load(Ordering::Relaxed) != 0).count() as u64
     }
 
     pub fn table_size(&self) -> usize {
-        self.keys.len()
+        self.learning.len()
     }
 }
 

@@ -2,12 +2,14 @@
 //! rays into a lock-free hash grid of world-space cells, sampled in a mixture with a fallback.
 //! Plain Rust here (the CPU twins); the GLSL is `glsl/guide/hash_grid.glsl` and `guide.glsl`.
 
+mod batch;
 pub mod cdf;
 pub mod descriptor;
 pub mod grid;
 mod settings;
 pub mod table;
 
+pub use batch::LearnBatch;
 pub use cdf::{build_cell, CellCdf, Mixture};
 pub use descriptor::{
     cell_size, descriptor, hash, hash2, hashes_by_half, level_of_detail, Descriptor, GridParams, GridVertex,

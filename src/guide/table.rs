@@ -9,18 +9,24 @@ pub type Slot = Option<u32>;
 
 /// Probes for `key` from `hash % len`, claiming an empty slot: the slot holding `key` afterwards.
 pub fn insert(keys: &[AtomicU32], hash: u32, key: u32, max_probe: u32) -> Slot {
-    let len = keys.len() as u32;
+    insert_by(keys.len() as u32, |s| &keys[s], hash, key, max_probe)
+}
+
+/// As [`insert`], the keys of a table `len` slots long where `key_at` says (they may sit in
+/// structs with what a lookup reads beside them).
+pub fn insert_by<'a>(len: u32, key_at: impl Fn(usize) -> &'a AtomicU32, hash: u32, key: u32, max_probe: u32) -> Slot {
     let start = hash % len;
     for i in 0..max_probe.min(len) {
         let s = (start + i) % len;
         // Read first (as grid_insert): most lookups find their cell claimed, and a read takes no
         // cache line away from the other cores.
-        match keys[s as usize].load(Ordering::Acquire) {
+        let slot_key = key_at(s as usize);
+        match slot_key.load(Ordering::Acquire) {
             k if k == key => return Some(s),
             0 => {}
             _ => continue,
         }
-        match keys[s as usize].compare_exchange(0, key, Ordering::AcqRel, Ordering::Acquire) {
+        match slot_key.compare_exchange(0, key, Ordering::AcqRel, Ordering::Acquire) {
             Ok(_) => return Some(s),
             Err(existing) if existing == key => return Some(s),
             Err(_) => continue,
@@ -31,11 +37,15 @@ pub fn insert(keys: &[AtomicU32], hash: u32, key: u32, max_probe: u32) -> Slot {
 
 /// Probes for `key` without inserting (a read-only snapshot of keys).
 pub fn find(keys: &[u32], hash: u32, key: u32, max_probe: u32) -> Slot {
-    let len = keys.len() as u32;
+    find_by(keys.len() as u32, |s| keys[s], hash, key, max_probe)
+}
+
+/// As [`find`], the keys where `key_at` says (see [`insert_by`]).
+pub fn find_by(len: u32, key_at: impl Fn(usize) -> u32, hash: u32, key: u32, max_probe: u32) -> Slot {
     let start = hash % len;
     for i in 0..max_probe.min(len) {
         let s = (start + i) % len;
-        match keys[s as usize] {
+        match key_at(s as usize) {
             k if k == key => return Some(s),
             0 => return None,
             _ => continue,

@@ -3,6 +3,7 @@
 //! Used for references and to check the GPU statistically.
 
 use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::Mutex;
 use std::time::Instant;
 
 use anyhow::Result;
@@ -13,7 +14,7 @@ use super::camera::camera_to_gpu;
 use super::gpu_scene::SceneArrays;
 use super::path_tracer::{GuideStats, PixelFilter, PtImage, PtSettings, PtStats};
 use crate::bsdf::{basis, Bsdf};
-use crate::guide::{pixel_half, GridVertex, HashGrid, Mixture};
+use crate::guide::{pixel_half, GridVertex, HashGrid, LearnBatch, Mixture};
 use crate::layout::*;
 use crate::lights::{
     sample_light_point, LightChoice, LightPoint, LightSampler, OracleSampler, SamplerKind, ShadingPoint, ORACLE_POINTS,
@@ -189,7 +190,8 @@ impl Tracer<'_> {
     }
 
     /// One camera path: its radiance estimate; adds its shadow rays to `rays`.
-    fn path(&self, camera: &GpuCamera, pixel: u32, sample: u32, rays: &mut u64) -> Vec3 {
+    /// `learned` holds this worker's learning until the caller flushes it into the grid.
+    fn path(&self, camera: &GpuCamera, pixel: u32, sample: u32, rays: &mut u64, learned: &mut LearnBatch) -> Vec3 {
         let s = self.settings;
         let k_count = s.shadow_rays_at(sample);
         let mut rng = PathRng::new(pixel, sample, s.seed).independent(s.independent_samples());
@@ -308,10 +310,10 @@ impl Tracer<'_> {
                     radiance += contribution;
                 }
                 if let (Some(g), Some(slot)) = (self.grid, cell.and_then(|c| c.learn)) {
-                    g.learn(slot, light, learn);
+                    learned.learn(g, slot, light, learn);
                     // Φ = cos · L / (p(x) · P(light)) for the b statistics.
                     if let Some((fb, q)) = parts.filter(|_| g.learn_b) {
-                        g.learn_b_stats(slot, learn / pmf, fb / pmf, q / pmf);
+                        learned.learn_b_stats(g, slot, learn / pmf, fb / pmf, q / pmf);
                     }
                 }
             }
@@ -389,14 +391,19 @@ pub fn render_cpu_with_grid(
     let mut sum2 = vec![[0f32; 4]; (w * h) as usize];
     let shadow_rays = AtomicU64::new(0);
     let warmup = settings.warmup();
+    // Each worker's learning, summed over its rows and added to the grid after the iteration.
+    let batches: Vec<Mutex<LearnBatch>> = (0..rayon::current_num_threads()).map(|_| Mutex::default()).collect();
     for sample in 0..settings.spp {
         let tracer =
             Tracer { a: arrays, sampler: arrays.light_set.sampler(settings.sampler), grid: grid.as_deref(), settings };
         let keep = !(sample < warmup && settings.guide.discard_warmup);
-        sum.par_chunks_mut(w as usize).zip(sum2.par_chunks_mut(w as usize)).enumerate().for_each(|(y, (row, row2))| {
+        let rows = sum.par_chunks_mut(w as usize).zip(sum2.par_chunks_mut(w as usize)).enumerate();
+        rows.for_each(|(y, (row, row2))| {
+            // A worker runs one row at a time, so its batch's lock is never contended.
+            let mut learned = batches[rayon::current_thread_index().unwrap_or(0) % batches.len()].lock().unwrap();
             let mut rays = 0;
             for x in 0..w as usize {
-                let l = tracer.path(&cam, y as u32 * w + x as u32, sample, &mut rays);
+                let l = tracer.path(&cam, y as u32 * w + x as u32, sample, &mut rays, &mut learned);
                 if keep {
                     row[x] = [row[x][0] + l.x, row[x][1] + l.y, row[x][2] + l.z, row[x][3] + 1.0];
                     row2[x] = [row2[x][0] + l.x * l.x, row2[x][1] + l.y * l.y, row2[x][2] + l.z * l.z, 0.0];
@@ -404,6 +411,9 @@ pub fn render_cpu_with_grid(
             }
             shadow_rays.fetch_add(rays, Ordering::Relaxed);
         });
+        if let Some(g) = tracer.grid {
+            batches.par_iter().for_each(|b| b.lock().unwrap().flush(g));
+        }
         if let Some(g) = grid.as_mut() {
             g.build();
         }
