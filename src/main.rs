@@ -228,6 +228,11 @@ struct BenchThroughputArgs {
     /// GiB of path state at the top) and a grid of 10 to 100k lights over a floor.
     #[arg(long)]
     sweeps: bool,
+    /// Also render each built-in scene with Blender Cycles (CPU, light tree, as many threads as
+    /// the twin) through this Python, one that has Blender's `bpy` module (`pip install
+    /// bpy==5.0.1` for Python 3.11), and give every row's paths/s over Cycles'.
+    #[arg(long, value_name = "PYTHON")]
+    cycles: Option<PathBuf>,
     #[command(flatten)]
     gpu: GpuArgs,
 }
@@ -610,6 +615,20 @@ fn bench_suite(args: BenchArgs) -> Result<()> {
     Ok(())
 }
 
+/// The median over `repeat` Cycles renders of built-in scene `name` (glTF `text`) with `s`.
+fn cycles_seconds(python: &Path, name: &str, text: &str, s: &PtSettings, repeat: u32) -> Result<f64> {
+    let file = std::env::temp_dir().join(format!("shadowguide-cycles-{}-{name}.gltf", std::process::id()));
+    std::fs::write(&file, text).with_context(|| format!("writing {}", file.display()))?;
+    let threads = rayon::current_num_threads();
+    let runs: Result<Vec<f64>> = (0..repeat.max(1))
+        .map(|_| bench::cycles::render_seconds(python, &file, s.width, s.height, s.spp, s.max_depth, threads))
+        .collect();
+    let _ = std::fs::remove_file(&file);
+    let mut runs = runs?;
+    runs.sort_by(f64::total_cmp);
+    Ok(runs[runs.len() / 2])
+}
+
 fn bench_throughput(args: BenchThroughputArgs) -> Result<()> {
     use bench::throughput::{self, SceneRow};
     let backends: Vec<Backend> = match args.backend.and_then(BackendArg::fixed) {
@@ -639,8 +658,14 @@ fn bench_throughput(args: BenchThroughputArgs) -> Result<()> {
     let base = settings(args.width, args.height, args.spp, args.max_depth);
     base.check()?;
     let mut rows = Vec::new();
+    let mut cycles_rates = Vec::new();
     for &name in scene::builtin::NAMES {
         let text = scene::builtin::generate(name).context("built-in scene")?;
+        if let Some(python) = &args.cycles {
+            eprintln!("{name} on Cycles…");
+            let seconds = cycles_seconds(python, name, &text, &base, args.repeat)?;
+            cycles_rates.push((name.to_string(), base.width as f64 * base.height as f64 * base.spp as f64 / seconds));
+        }
         let scene = scene::load_gltf_slice(text.as_bytes(), None)?;
         let camera = scene.camera(None)?;
         let scene_engine = engine(&scene, open_on, &args.gpu)?;
@@ -661,6 +686,14 @@ fn bench_throughput(args: BenchThroughputArgs) -> Result<()> {
         args.max_depth,
         throughput::scene_table(&rows)
     );
+    if !cycles_rates.is_empty() {
+        println!(
+            "The same renders beside Blender Cycles' (CPU, {} threads, its light tree; its time includes its \
+             scene set-up, as the rows' do not: theirs is the render loop after start-up):\n\n{}",
+            rayon::current_num_threads(),
+            throughput::cycles_table(&rows, &cycles_rates)
+        );
+    }
     if !args.sweeps {
         return Ok(());
     }

@@ -76,3 +76,36 @@ fn the_scene_table_gives_each_time_over_the_first_samplers_on_its_scene_and_back
         scene_table(&rows).lines().skip(2).map(|l| l.split('|').map(str::trim).nth(9).unwrap().to_string()).collect();
     assert_eq!(ratios, ["1.00", "1.00", "1.60", "1.25", "1.00"]);
 }
+
+#[test]
+fn the_cycles_table_gives_each_rate_over_cycles_on_its_scene() {
+    use shadowguide::bench::throughput::{cycles_table, SceneRow};
+    use shadowguide::lights::SamplerKind;
+    let row = |scene: &str, backend, seconds| SceneRow {
+        scene: scene.to_string(),
+        triangles: 2,
+        lights: 1,
+        sampler: SamplerKind::Hierarchy,
+        run: Throughput { backend, seconds, paths: 1e6, shadow_rays: 1e6, pass_ms: Vec::new() },
+    };
+    let rows = [
+        row("a", Backend::Cpu, 1.0),
+        row("a", Backend::Gpu, 4.0),
+        row("b", Backend::Cpu, 2.0),
+        row("c", Backend::Cpu, 1.0),
+    ];
+    // Cycles at 0.5 M paths/s on a, 2 on b; c has no Cycles figure and no row.
+    let table = cycles_table(&rows, &[("a".to_string(), 0.5e6), ("b".to_string(), 2e6)]);
+    let ratios: Vec<String> =
+        table.lines().skip(2).map(|l| l.split('|').map(str::trim).nth(6).unwrap().to_string()).collect();
+    assert_eq!(ratios, ["2.00", "0.50", "0.25"]);
+}
+
+#[test]
+fn a_python_that_cannot_run_cycles_is_a_clear_error() {
+    let gltf = std::env::temp_dir().join("shadowguide-no-cycles.gltf");
+    let err =
+        shadowguide::bench::cycles::render_seconds(std::path::Path::new("/nonexistent/python3"), &gltf, 8, 8, 1, 1, 1)
+            .expect_err("there is no such Python");
+    assert!(format!("{err:#}").contains("--cycles: could not run /nonexistent/python3"), "{err:#}");
+}

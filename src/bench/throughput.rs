@@ -126,6 +126,28 @@ pub fn scene_table(rows: &[SceneRow]) -> String {
     out
 }
 
+/// Markdown: every row's paths/s beside Cycles' on its scene (`cycles`: scene, paths/s).
+pub fn cycles_table(rows: &[SceneRow], cycles: &[(String, f64)]) -> String {
+    let mut out = String::from(
+        "| scene | Cycles M paths/s | sampler | backend | M paths/s | × Cycles |\n|---|---:|---|---|---:|---:|\n",
+    );
+    for r in rows {
+        let Some((_, rate)) = cycles.iter().find(|(scene, _)| *scene == r.scene) else { continue };
+        let ours = r.run.paths_per_second();
+        let _ = writeln!(
+            out,
+            "| {} | {:.3} | {} | {} | {:.3} | {:.2} |",
+            r.scene,
+            rate / 1e6,
+            r.sampler.name(),
+            backend_name(r.run.backend),
+            ours / 1e6,
+            ours / rate
+        );
+    }
+    out
+}
+
 /// Markdown of a sweep: the swept quantity, then per backend ns per path and that relative to the
 /// sweep's first row (1.00 = the cost per path did not move).
 pub fn sweep_table(what: &str, rows: &[(u64, Vec<Throughput>)]) -> String {
