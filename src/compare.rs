@@ -242,8 +242,13 @@ pub fn compare(engine: &Engine, camera: &Camera, spec: &CompareSpec, progress: P
         i += 1;
         let settings = PtSettings { sampler, spp, ..spec.base };
         let stem = file_stem(sampler, spp, equal_time);
-        let (img, stats) =
-            engine.render_on(spec.backend, camera, &settings, spec.profile, |d, t| render(&stem, d, t))?;
+        // When each iteration ended, for the equal-time estimate below.
+        let start = Instant::now();
+        let mut ended = Vec::new();
+        let (img, stats) = engine.render_on(spec.backend, camera, &settings, spec.profile, |d, t| {
+            ended.push((d, start.elapsed().as_secs_f64()));
+            render(&stem, d, t)
+        })?;
         let image = img.image();
         film::check_finite(&image)?;
         let exr = spec.out.join(format!("{stem}.exr"));
@@ -269,9 +274,7 @@ pub fn compare(engine: &Engine, camera: &Camera, spec: &CompareSpec, progress: P
         }
         // After a sampler's last spp: its equal-time run, at the spp its measured speed affords.
         if let Some(budget) = spec.equal_time.filter(|_| !equal_time && Some(&spp) == spec.spps.last()) {
-            let per_spp = row.wall_s / spp as f64;
-            let afford = ((budget / per_spp).floor() as u32).max(1);
-            runs.insert(i, (sampler, afford, true));
+            runs.insert(i, (sampler, affordable_spp(budget, row.wall_s, spp, settings.warmup(), &ended), true));
         }
         rows.push(row);
     }
@@ -280,6 +283,26 @@ pub fn compare(engine: &Engine, camera: &Camera, spec: &CompareSpec, progress: P
     write_json(engine, spec, &rows, reference_backend)?;
     write_figures(spec, &rows, &reference)?;
     Ok(Comparison { rows, reference, reference_backend, table: table + &profiles })
+}
+
+/// The spp a render of `spp` samples that took `seconds` affords in `budget` seconds. Its first
+/// `warmup` iterations cost more (a guided sampler's warm-up traces several shadow rays per
+/// vertex): where the progress marks `ended` (samples done, seconds since the start) say when the
+/// warm-up ended, the warm-up is paid once and the rest at the later iterations' rate; otherwise
+/// every sample at the mean rate.
+pub fn affordable_spp(budget: f64, seconds: f64, spp: u32, warmup: u32, ended: &[(u32, f64)]) -> u32 {
+    let mean = || (budget * spp as f64 / seconds).floor() as u32;
+    let warm_end = ended.iter().find(|&&(done, _)| done >= warmup && warmup > 0);
+    let afford = match (warm_end, ended.last()) {
+        (Some(&(w, t_w)), Some(&(n, t_n))) if n > w && t_n > t_w => {
+            let rate = (t_n - t_w) / (n - w) as f64;
+            // The warm-up's own cost, out of the render's time (the marks include start-up).
+            let first = (seconds - rate * (spp - w) as f64).max(0.0);
+            w + ((budget - first).max(0.0) / rate).floor() as u32
+        }
+        _ => mean(),
+    };
+    afford.max(1)
 }
 
 fn table(rows: &[Row], engine: &Engine, spec: &CompareSpec) -> String {

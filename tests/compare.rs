@@ -144,3 +144,20 @@ fn profiled_compare_writes_one_trace_event_per_pass_per_iteration() {
     common::assert_validation_clean(&ctx);
     let _ = std::fs::remove_dir_all(&out);
 }
+
+#[test]
+fn equal_time_pays_a_warm_up_once_and_the_rest_at_the_later_rate() {
+    use shadowguide::compare::affordable_spp;
+    // 16 spp in 2.5 s: a first iteration of 1 s, then 0.1 s each (marks after every iteration,
+    // start-up of 0.05 s included in them but not in the render's time).
+    let ended: Vec<(u32, f64)> = (1..=16).map(|n| (n, 0.05 + 1.0 + 0.1 * (n - 1) as f64)).collect();
+    assert_eq!(affordable_spp(5.05, 2.5, 16, 1, &ended), 41, "1 s of warm-up, then 40 at 0.1 s");
+    // Without a warm-up every sample costs the mean: 5.05 s at 2.5 s / 16.
+    assert_eq!(affordable_spp(5.05, 2.5, 16, 0, &ended), 32);
+    // Marks only every second sample (the GPU submits two at a time): the same estimate.
+    let pairs: Vec<(u32, f64)> = ended.iter().copied().filter(|(n, _)| n % 2 == 0).collect();
+    assert_eq!(affordable_spp(5.05, 2.5, 16, 1, &pairs), 41);
+    // No later iteration to measure the rate by: the mean; never less than one sample.
+    assert_eq!(affordable_spp(5.05, 2.5, 16, 16, &ended), 32);
+    assert_eq!(affordable_spp(0.01, 2.5, 16, 1, &ended), 1);
+}

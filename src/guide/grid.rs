@@ -232,16 +232,15 @@ impl HashGrid {
     /// cell, and free the weakest entry of each full cell.
     pub fn build(&mut self) {
         let k = self.k;
-        let stats_of = |s: usize| -> Vec<f32> {
-            self.b_stats[s * B_STATS..(s + 1) * B_STATS]
-                .iter()
-                .map(|a| f32::from_bits(a.load(Ordering::Relaxed)))
-                .collect()
+        let stats_of = |s: usize| -> [f32; B_STATS] {
+            std::array::from_fn(|j| f32::from_bits(self.b_stats[s * B_STATS + j].load(Ordering::Relaxed)))
         };
         // Each half's statistics over all its cells: the prior of a cell with few samples.
         let mut prior = [[0f32; B_STATS]; 2];
-        // (Only when learning b: guide_prior.comp runs only then.)
-        for s in (0..self.learning.len()).filter(|_| self.learn_b) {
+        // (Only when learning b: guide_prior.comp runs only then. A slot never claimed has learned
+        // nothing: skipping it adds no zeros.)
+        let claimed = |s: &usize| self.learning[*s].key.load(Ordering::Relaxed) != 0;
+        for s in (0..self.learning.len()).filter(|_| self.learn_b).filter(claimed) {
             let half = self.learning[s].half.load(Ordering::Relaxed) as usize;
             for (p, v) in prior[half].iter_mut().zip(stats_of(s)) {
                 *p += v;
