@@ -601,7 +601,7 @@ fn a_guided_iteration_on_the_gpu_equals_the_cpu_twin_kernel_by_kernel() {
         // The built CDF: the same q for every light.
         let cpu_q: BTreeMap<u32, f32> = {
             let c = grid.cell(cs);
-            c.lights().iter().map(|&l| (l, c.q(l))).collect()
+            c.lights().map(|l| (l, c.q(l))).collect()
         };
         let gpu_q: BTreeMap<u32, f32> = (0..k)
             .take_while(|&j| g_cdf_lights[gs * k + j] != MISS)

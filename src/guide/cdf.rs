@@ -5,66 +5,89 @@
 //!
 //! Twin of the GLSL in `glsl/guide/guide.glsl`.
 
+use std::borrow::Cow;
+
 use crate::layout::MISS;
 use crate::lights::{LightChoice, LightSampler, ShadingPoint, ONE_MINUS_EPSILON};
 
-/// A built cell's used entries: light ids and the cumulative Q_j, non-decreasing, last = 1.
-#[derive(Clone, Copy, Debug)]
+/// One entry of a built cell: its light beside the cumulative Q_j up to it (a sample reads both:
+/// apart, they were two cache misses into two arrays of 16 MiB).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CdfEntry {
+    pub light: u32,
+    pub cumulative: f32,
+}
+
+impl Default for CdfEntry {
+    fn default() -> Self {
+        Self { light: MISS, cumulative: 0.0 }
+    }
+}
+
+/// A built cell's used entries, Q non-decreasing, the last 1.
+#[derive(Clone, Debug)]
 pub struct CellCdf<'a> {
-    lights: &'a [u32],
-    cumulative: &'a [f32],
+    entries: Cow<'a, [CdfEntry]>,
+}
+
+impl CellCdf<'static> {
+    /// A cell as `build_cell` writes it: the used entries first, then MISS (those are cut off).
+    pub fn new(lights: &[u32], cumulative: &[f32]) -> Self {
+        let entries = lights
+            .iter()
+            .zip(cumulative)
+            .take_while(|(&l, _)| l != MISS)
+            .map(|(&light, &cumulative)| CdfEntry { light, cumulative })
+            .collect();
+        Self { entries: Cow::Owned(entries) }
+    }
 }
 
 impl<'a> CellCdf<'a> {
-    /// A cell as `build_cell` writes it: the used entries first, then MISS (those are cut off).
-    pub fn new(lights: &'a [u32], cumulative: &'a [f32]) -> Self {
-        let len = lights.iter().take_while(|&&l| l != MISS).count();
-        Self::packed(lights, cumulative, len)
-    }
-
-    /// The first `len` entries of a built cell (a caller that knows the count skips the scan).
-    pub fn packed(lights: &'a [u32], cumulative: &'a [f32], len: usize) -> Self {
-        Self { lights: &lights[..len], cumulative: &cumulative[..len] }
+    /// The used entries of a built cell, as the grid keeps them.
+    pub fn packed(entries: &'a [CdfEntry]) -> Self {
+        Self { entries: Cow::Borrowed(entries) }
     }
 }
 
 impl CellCdf<'_> {
     /// No entries: the cell has learned nothing (sampling is the fallback alone).
     pub fn is_empty(&self) -> bool {
-        self.lights.is_empty()
+        self.entries.is_empty()
     }
 
     /// The lights of the used entries, in entry order.
-    pub fn lights(&self) -> &[u32] {
-        self.lights
+    pub fn lights(&self) -> impl Iterator<Item = u32> + '_ {
+        self.entries.iter().map(|e| e.light)
     }
 
     /// Number of used entries.
     pub fn len(&self) -> usize {
-        self.lights.len()
+        self.entries.len()
     }
 
     /// q of `light` in this cell, 0 when absent: summed over all its entries, as sampling picks it.
     pub fn q(&self, light: u32) -> f32 {
-        (0..self.len())
-            .filter(|&j| self.lights[j] == light)
-            .map(|j| self.cumulative[j] - if j == 0 { 0.0 } else { self.cumulative[j - 1] })
+        let e = &self.entries;
+        (0..e.len())
+            .filter(|&j| e[j].light == light)
+            .map(|j| e[j].cumulative - if j == 0 { 0.0 } else { e[j - 1].cumulative })
             .sum()
     }
 
     /// The entry whose interval [Q_{j-1}, Q_j) holds u (binary search).
     pub fn pick(&self, u: f32) -> u32 {
-        let n = self.len();
-        let (mut lo, mut hi) = (0usize, n - 1);
+        let e = &self.entries;
+        let (mut lo, mut hi) = (0usize, e.len() - 1);
         while lo < hi {
             let mid = (lo + hi) / 2;
-            if u < self.cumulative[mid] {
+            if u < e[mid].cumulative {
                 hi = mid;
             } else {
                 lo = mid + 1;
             }
         }
-        self.lights[lo]
+        e[lo].light
     }
 }
 

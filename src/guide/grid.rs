@@ -4,7 +4,9 @@
 
 use std::sync::atomic::{AtomicU32, AtomicU64, Ordering};
 
-use super::cdf::{b_moment, best_b, build_cell, entry_mean, CellCdf, Mixture, B_CANDIDATES, B_PRIOR_SAMPLES, B_STATS};
+use super::cdf::{
+    b_moment, best_b, build_cell, entry_mean, CdfEntry, CellCdf, Mixture, B_CANDIDATES, B_PRIOR_SAMPLES, B_STATS,
+};
 use super::descriptor::{descriptor, hashes_by_half, GridParams, GridVertex};
 use super::settings::GuideSettings;
 use super::table;
@@ -39,12 +41,10 @@ pub struct HashGrid {
     cell_counts: Vec<AtomicU32>,
     /// Per slot, the snapshot a lookup samples from.
     snapshot: Vec<SnapshotSlot>,
-    cdf_lights: Vec<u32>,
-    cdf_values: Vec<f32>,
+    /// Per slot, `k` built entries (the used ones first).
+    cdf: Vec<CdfEntry>,
     /// Per cell: weight of visible samples that found the cell full (f32 bits).
     cell_dropped: Vec<AtomicU32>,
-    /// Per cell: its fallback probability, max(b, share of the visible weight it does not hold).
-    cdf_b: Vec<f32>,
     /// Per cell, `B_STATS` f32 sums (see `learn_b_stats`).
     b_stats: Vec<AtomicU32>,
     give_ups: AtomicU64,
@@ -59,12 +59,14 @@ struct LearnSlot {
     half: AtomicU32,
 }
 
-/// A slot of the sampling snapshot: the key it had at the last build, and its CDF's entries (none:
-/// the vertex samples the fallback alone).
-#[derive(Clone, Copy, Default)]
+/// A slot of the sampling snapshot: the key it had at the last build, its CDF's entries (none:
+/// the vertex samples the fallback alone) and its fallback probability b, max(b, share of the
+/// visible weight it does not hold) or the learned one.
+#[derive(Clone, Copy)]
 struct SnapshotSlot {
     key: u32,
     len: u32,
+    b: f32,
 }
 
 fn atomics(n: usize, value: u32) -> Vec<AtomicU32> {
@@ -87,11 +89,9 @@ impl HashGrid {
             cell_lights: atomics(entries, MISS),
             cell_weights: atomics(entries, 0),
             cell_counts: atomics(entries, 0),
-            snapshot: vec![SnapshotSlot::default(); slots],
-            cdf_lights: vec![MISS; entries],
-            cdf_values: vec![0.0; entries],
+            snapshot: vec![SnapshotSlot { key: 0, len: 0, b }; slots],
+            cdf: vec![CdfEntry::default(); entries],
             cell_dropped: atomics(slots, 0),
-            cdf_b: vec![b; slots],
             b_stats: atomics(slots * B_STATS, 0),
             give_ups: AtomicU64::new(0),
             full_drops: AtomicU64::new(0),
@@ -146,13 +146,13 @@ impl HashGrid {
 
     /// The built (sampling) CDF of a cell.
     pub fn cell(&self, slot: u32) -> CellCdf<'_> {
-        let r = slot as usize * self.k..(slot as usize + 1) * self.k;
-        CellCdf::packed(&self.cdf_lights[r.clone()], &self.cdf_values[r], self.snapshot[slot as usize].len as usize)
+        let start = slot as usize * self.k;
+        CellCdf::packed(&self.cdf[start..start + self.snapshot[slot as usize].len as usize])
     }
 
     /// The light-selection pmf at a vertex whose sampling cell is `sample`.
     pub fn mixture<'a>(&'a self, sample: Option<u32>, fallback: &'a dyn LightSampler) -> Mixture<'a> {
-        let b = sample.map_or(self.b, |s| self.cdf_b[s as usize]);
+        let b = sample.map_or(self.b, |s| self.snapshot[s as usize].b);
         Mixture { cell: sample.map(|s| self.cell(s)), fallback, b }
     }
 
@@ -268,15 +268,19 @@ impl HashGrid {
                 .zip(&self.cell_counts[r.clone()])
                 .map(|(&w, c)| entry_mean(w, c.load(Ordering::Relaxed)))
                 .collect();
-            build_cell(&lights, &means, &mut self.cdf_lights[r.clone()], &mut self.cdf_values[r.clone()]);
-            self.snapshot[s].len = self.cdf_lights[r.clone()].iter().take_while(|&&l| l != MISS).count() as u32;
+            let (mut built_lights, mut built_q) = (vec![MISS; k], vec![0.0; k]);
+            build_cell(&lights, &means, &mut built_lights, &mut built_q);
+            for (e, (&light, &cumulative)) in self.cdf[r.clone()].iter_mut().zip(built_lights.iter().zip(&built_q)) {
+                *e = CdfEntry { light, cumulative };
+            }
+            self.snapshot[s].len = built_lights.iter().take_while(|&&l| l != MISS).count() as u32;
             // The share of the visible weight the entries hold sets how much the cell trusts them.
             let total: f32 = lights.iter().zip(&weights).filter(|(&l, &w)| l != MISS && w > 0.0).map(|(_, &w)| w).sum();
             let dropped = f32::from_bits(self.cell_dropped[s].load(Ordering::Relaxed)).max(0.0);
             let held = if total > 0.0 { total / (total + dropped) } else { 0.0 };
             let half = self.learning[s].half.load(Ordering::Relaxed) as usize;
             let stats: Vec<f32> = stats_of(s).iter().zip(&prior[half]).map(|(c, p)| c + p).collect();
-            self.cdf_b[s] = match best_b(&stats, self.b).filter(|_| self.learn_b) {
+            self.snapshot[s].b = match best_b(&stats, self.b).filter(|_| self.learn_b) {
                 Some(b) => b,
                 None => self.b.max(1.0 - held),
             };
@@ -308,9 +312,9 @@ impl HashGrid {
         let (sum, n) = self
             .learning
             .iter()
-            .zip(&self.cdf_b)
+            .zip(&self.snapshot)
             .filter(|(slot, _)| slot.key.load(Ordering::Relaxed) != 0)
-            .fold((0.0, 0u64), |(s, n), (_, &b)| (s + b as f64, n + 1));
+            .fold((0.0, 0u64), |(s, n), (_, snap)| (s + snap.b as f64, n + 1));
         if n > 0 {
             sum / n as f64
         } else {
