@@ -393,24 +393,27 @@ fn learn_on_cpu(cells: u32, k: u32, batches: &[&[Query]]) -> LearnedCells {
 fn gpu_learning_counts_and_sums_like_the_cpu_twin() {
     use shadowguide::layout::{GUIDE_FLOAT_GIVE_UPS, GUIDE_FULL_DROPS};
     let ctx = common::gpu();
-    let (cells, k) = (8u32, 32u32);
+    let cells = 8u32;
     let (first, second) = learning_batches(cells);
     let batches: [&[Query]; 2] = [&first, &second];
-    let cpu = learn_on_cpu(cells, k, &batches);
     let mut variants = vec!["guide_probe"];
     if ctx.info().float_atomic_add {
         variants.push("guide_probe.atomic_float");
     }
-    for variant in variants {
-        let (gpu, counters) = learn_on_gpu(&ctx, variant, cells, k, &batches);
-        for cell in 0..cells as usize {
-            assert_eq!(cpu[cell].len(), 20, "cell {cell}: only seen lights take entries");
-            assert_eq!(gpu[cell], cpu[cell], "{variant}, cell {cell}");
-            let samples: u32 = cpu[cell].iter().map(|e| e.2).sum();
-            assert!(samples > 500, "cell {cell}: the occluded samples of its lights are counted too");
+    // k = 32 searches a cell four entries per load (guide_next_quad_with), k = 30 one by one.
+    for k in [32u32, 30] {
+        let cpu = learn_on_cpu(cells, k, &batches);
+        for &variant in &variants {
+            let (gpu, counters) = learn_on_gpu(&ctx, variant, cells, k, &batches);
+            for cell in 0..cells as usize {
+                assert_eq!(cpu[cell].len(), 20, "cell {cell}: only seen lights take entries");
+                assert_eq!(gpu[cell], cpu[cell], "{variant}, k {k}, cell {cell}");
+                let samples: u32 = cpu[cell].iter().map(|e| e.2).sum();
+                assert!(samples > 500, "cell {cell}: the occluded samples of its lights are counted too");
+            }
+            assert_eq!(counters[GUIDE_FULL_DROPS], 0, "{variant}");
+            assert_eq!(counters[GUIDE_FLOAT_GIVE_UPS], 0, "{variant}: float additions were lost");
         }
-        assert_eq!(counters[GUIDE_FULL_DROPS], 0, "{variant}");
-        assert_eq!(counters[GUIDE_FLOAT_GIVE_UPS], 0, "{variant}: float additions were lost");
     }
     common::assert_validation_clean(&ctx);
 }

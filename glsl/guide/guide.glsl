@@ -14,6 +14,24 @@
 
 layout(buffer_reference, std430, buffer_reference_align = 4) buffer GuideUints { uint u[]; };
 layout(buffer_reference, std430, buffer_reference_align = 4) readonly buffer GuideFloats { float f[]; };
+layout(buffer_reference, std430, buffer_reference_align = 16) buffer GuideQuads { uvec4 q[]; };
+
+// Where a search of a cell's k entries (from `base`) for `light` or a free entry (MISS) may go on
+// from entry `start` (a multiple of four): the first group of four from there that holds either,
+// read four entries per load (a quarter of the loads of a crowded cell's scan, where learning
+// spent most of its time under lavapipe; guide_q's scan, tried the same way, did not gain). `start` itself where k is not a multiple of four or the
+// array is not 16-byte aligned: the search then reads every entry. Skipping the groups read here
+// is what an entry-by-entry search would do with what they held.
+uint guide_next_quad_with(uvec2 entries, uint base, uint k, uint light, uint start) {
+    if ((k & 3u) != 0u || (entries.x & 15u) != 0u) return start;
+    GuideQuads quads = GuideQuads(entries);
+    uint j = start;
+    for (; j < k; j += 4u) {
+        uvec4 seen = quads.q[(base + j) >> 2];
+        if (any(equal(seen, uvec4(light))) || any(equal(seen, uvec4(MISS)))) break;
+    }
+    return j;
+}
 
 bool guide_enabled(GuideRefs gr) { return (gr.flags & GUIDE_ENABLED) != 0u; }
 
@@ -105,9 +123,13 @@ LightChoice guided_sample(GuideRefs gr, SamplerRefs fallback, uint cell, vec3 p,
         GuideUints lights = GuideUints(gr.cdf_lights);
         GuideFloats cum = GuideFloats(gr.cdf_values);
         uint base = cell * gr.k;
-        uint n_used = gr.k;
-        for (uint j = 1u; j < gr.k; ++j) {
-            if (lights.u[base + j] == MISS) { n_used = j; break; }
+        // The used entries are a prefix (learning fills the first free entry, guide_build keeps
+        // them packed): its length by binary search for the first MISS, not a scan of all k.
+        uint n_used = 1u;
+        uint end = gr.k;
+        while (n_used < end) {
+            uint mid = (n_used + end) / 2u;
+            if (lights.u[base + mid] == MISS) end = mid; else n_used = mid + 1u;
         }
         uint lo = 0u;
         uint hi = n_used - 1u;
@@ -172,7 +194,8 @@ void guide_learn(GuideRefs gr, uint cell, uint light, float weight) {
     GuideUints lights = GuideUints(gr.cell_lights);
     GuideUints counts = GuideUints(gr.cell_counts);
     uint base = cell * gr.k;
-    for (uint j = 0u; j < gr.k; ++j) {
+    uint j = guide_next_quad_with(gr.cell_lights, base, gr.k, light, 0u);
+    for (; j < gr.k; ++j) {
         uint seen = lights.u[base + j];
         if (seen == light) {
             atomicAdd(counts.u[base + j], 1u);
