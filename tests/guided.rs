@@ -459,16 +459,19 @@ fn warm_up_samples_are_kept_or_discarded_as_asked() {
     common::assert_validation_clean(&ctx);
 }
 
+/// A grid of `table_size` cells of `k` entries (b 0.1, unsplit) that learns each cell's b.
+fn b_learning_grid(table_size: u32, k: u32) -> shadowguide::guide::HashGrid {
+    let params = shadowguide::guide::GridParams::new(Vec3::ZERO, 0.1, 0.8, 100, 16.0);
+    let mut grid = shadowguide::guide::HashGrid::new(&common::plain_grid_settings(table_size, k, 0.1, 8), params);
+    grid.learn_b = true;
+    grid
+}
+
 #[test]
 fn a_cell_learns_a_large_b_where_its_cdf_misses_and_a_small_one_where_it_fits() {
     use shadowguide::guide::cdf::{best_b, B_CANDIDATES, B_MIN_SAMPLES, B_STATS};
-    use shadowguide::guide::{GridParams, HashGrid};
-    let params = GridParams::new(Vec3::ZERO, 0.1, 0.8, 100, 16.0);
-    let new_grid = || {
-        let mut grid = HashGrid::new(&common::plain_grid_settings(64, 4, 0.1, 8), params);
-        grid.learn_b = true;
-        grid
-    };
+    use shadowguide::guide::HashGrid;
+    let new_grid = || b_learning_grid(64, 4);
     let cell = |grid: &HashGrid, x: f32| {
         let slot = grid.lookup(&GridVertex::new(Vec3::new(x, 2.0, 3.0), Vec3::Y), [0.5, 0.5], 0).learn.unwrap();
         // A learned CDF, so that the b the cell gets shows through the mixture.
@@ -550,14 +553,8 @@ fn direction_and_layer_parts_split_cells_alike_on_gpu_and_cpu() {
 
 #[test]
 fn learning_through_a_batch_equals_learning_sample_by_sample() {
-    use shadowguide::guide::{GridParams, HashGrid, LearnBatch};
-    let params = GridParams::new(Vec3::ZERO, 0.1, 0.8, 100, 16.0);
-    let new_grid = || {
-        let mut grid = HashGrid::new(&common::plain_grid_settings(1024, 64, 0.1, 8), params);
-        grid.learn_b = true;
-        grid
-    };
-    let (direct, batched) = (new_grid(), new_grid());
+    use shadowguide::guide::{HashGrid, LearnBatch};
+    let (direct, batched) = (b_learning_grid(1024, 64), b_learning_grid(1024, 64));
     // 300 cells × up to 48 lights: more (cell, light) pairs than a batch holds, so it flushes
     // itself on the way; each pair's first sample visible (a batch also counts occluded samples
     // that come before the first visible one, which sample-by-sample learning drops).
