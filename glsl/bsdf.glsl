@@ -82,6 +82,29 @@ vec3 bsdf_eval(Bsdf b, vec3 wo, vec3 wi) {
     return mix(dielectric, metal, b.metallic);
 }
 
+// bsdf_eval and bsdf_pdf at once, the half vector, D and Λ(wo) shared (a path needs both at every
+// light sample and every BSDF sample); the same operations as the two. Twin: Bsdf::eval_pdf.
+vec3 bsdf_eval_pdf(Bsdf b, vec3 wo, vec3 wi, out float pdf) {
+    pdf = 0.0;
+    if (wo.z <= 0.0 || wi.z <= 0.0) return vec3(0.0);
+    float diffuse = wi.z / PI;
+    pdf = diffuse;
+    if (b.lambert) return b.base_color / PI;
+    vec3 h = normalize(wo + wi);
+    float voh = dot(wo, h);
+    float d = ggx_d(h, b.alpha);
+    float lambda_o = smith_lambda(wo, b.alpha);
+    float g2 = 1.0 / (1.0 + lambda_o + smith_lambda(wi, b.alpha));
+    float dg = d * g2 / (4.0 * wo.z * wi.z);
+    vec3 f_dielectric = schlick(vec3(0.04), voh);
+    vec3 f_metal = schlick(b.base_color, voh);
+    vec3 dielectric = dielectric_diffuse(wo.z, wi.z) * b.base_color / PI + f_dielectric * dg;
+    float spec = d * (1.0 / (1.0 + lambda_o)) / (4.0 * wo.z);
+    float ps = specular_probability(b);
+    pdf = ps * spec + (1.0 - ps) * diffuse;
+    return mix(dielectric, f_metal * dg, b.metallic);
+}
+
 float bsdf_pdf(Bsdf b, vec3 wo, vec3 wi) {
     if (wo.z <= 0.0 || wi.z <= 0.0) return 0.0;
     float diffuse = wi.z / PI;

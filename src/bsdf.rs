@@ -54,6 +54,31 @@ impl Bsdf {
         dielectric.lerp(metal, self.metallic)
     }
 
+    /// `eval` and `pdf` at once, the half vector, D and Λ(wo) shared (a path needs both at every
+    /// light sample and every BSDF sample): the same operations, so the same bits, as the two.
+    pub fn eval_pdf(&self, wo: Vec3, wi: Vec3) -> (Vec3, f32) {
+        if wo.z <= 0.0 || wi.z <= 0.0 {
+            return (Vec3::ZERO, 0.0);
+        }
+        let diffuse = wi.z / PI;
+        if self.lambert {
+            return (self.base_color / PI, diffuse);
+        }
+        let h = (wo + wi).normalize();
+        let voh = wo.dot(h);
+        let d = ggx_d(h, self.alpha);
+        let lambda_o = smith_lambda(wo, self.alpha);
+        let g2 = 1.0 / (1.0 + lambda_o + smith_lambda(wi, self.alpha));
+        let dg = d * g2 / (4.0 * wo.z * wi.z);
+        let f_dielectric = schlick(Vec3::splat(0.04), voh);
+        let f_metal = schlick(self.base_color, voh);
+        let dielectric = dielectric_diffuse(wo.z, wi.z) * self.base_color / PI + f_dielectric * dg;
+        let f = dielectric.lerp(f_metal * dg, self.metallic);
+        let spec = d * (1.0 / (1.0 + lambda_o)) / (4.0 * wo.z);
+        let ps = self.specular_probability();
+        (f, ps * spec + (1.0 - ps) * diffuse)
+    }
+
     pub fn pdf(&self, wo: Vec3, wi: Vec3) -> f32 {
         if wo.z <= 0.0 || wi.z <= 0.0 {
             return 0.0;

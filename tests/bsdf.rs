@@ -359,3 +359,27 @@ fn sampling_follows_the_pdf_which_integrates_to_the_drawn_share_and_albedo_is_at
     }
     common::assert_validation_clean(&ctx);
 }
+
+#[test]
+fn eval_pdf_gives_the_bits_of_eval_and_pdf() {
+    let mut rng = Rng::seed(4, 5, 6);
+    for c in configs(Vec3::new(0.8, 0.5, 0.2)).into_iter().chain([Config {
+        base_color: Vec3::new(0.3, 0.9, 0.6),
+        metallic: 0.4,
+        roughness: 0.0025,
+        lambert: false,
+    }]) {
+        let b = c.bsdf();
+        for _ in 0..20_000 {
+            let (wo, mut wi) = (random_upper(&mut rng), random_upper(&mut rng));
+            // Below the surface too: both must give zeros there.
+            if rng.next_f32() < 0.1 {
+                wi.z = -wi.z;
+            }
+            let (f, pdf) = b.eval_pdf(wo, wi);
+            let (f_alone, pdf_alone) = (b.eval(wo, wi), b.pdf(wo, wi));
+            assert_eq!(f.to_array().map(f32::to_bits), f_alone.to_array().map(f32::to_bits), "{c:?} {wo} {wi}");
+            assert_eq!(pdf.to_bits(), pdf_alone.to_bits(), "{c:?} {wo} {wi}");
+        }
+    }
+}

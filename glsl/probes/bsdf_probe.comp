@@ -45,8 +45,8 @@ void main() {
     r.sampled = ok ? wi : vec3(0.0);
     r.sampled_pdf = ok ? bsdf_pdf(b, q.wo, wi) : 0.0;
     r.sampled_f = ok ? bsdf_eval(b, q.wo, wi) : vec3(0.0);
-    r.f = bsdf_eval(b, q.wo, q.wi);
-    r.pdf = bsdf_pdf(b, q.wo, q.wi);
+    // The fused form the path tracer uses; the swapped pair below goes through the separate ones.
+    r.f = bsdf_eval_pdf(b, q.wo, q.wi, r.pdf);
     r.f_swapped = bsdf_eval(b, q.wi, q.wo);
     r.pdf_swapped = bsdf_pdf(b, q.wi, q.wo);
     results[i] = r;

@@ -110,11 +110,11 @@ void main() {
         if (!sample_light_point(g.scene, light, s.position, u_point, lp)) continue;
         if (dot(ng, lp.wi) <= 0.0) continue;
         vec3 wi_local = vec3(dot(lp.wi, tx), dot(lp.wi, ty), dot(lp.wi, ns));
-        vec3 f = bsdf_eval(bsdf, wo_local, wi_local);
+        float bsdf_pdf_wi;
+        vec3 f = bsdf_eval_pdf(bsdf, wo_local, wi_local, bsdf_pdf_wi);
         if (f == vec3(0.0) || lp.li == vec3(0.0)) continue;
         float pdf_light = choice.pmf * lp.pdf;
-        float weight = lp.delta ? 1.0
-                     : power_heuristic(float(k_count) * pdf_light, bsdf_pdf(bsdf, wo_local, wi_local));
+        float weight = lp.delta ? 1.0 : power_heuristic(float(k_count) * pdf_light, bsdf_pdf_wi);
         vec3 contribution = path.throughput * f * wi_local.z * lp.li * weight / (pdf_light * float(k_count));
         vec3 origin = offset_origin(s.position, ng, lp.wi);
         vec3 target = s.position + lp.wi * lp.dist;
@@ -140,8 +140,8 @@ void main() {
     vec3 wi_local;
     bool alive = bsdf_sample(bsdf, wo_local, u_bsdf, wi_local);
     vec3 wi = wi_local.x * tx + wi_local.y * ty + wi_local.z * ns;
-    float pdf = alive ? bsdf_pdf(bsdf, wo_local, wi_local) : 0.0;
-    vec3 f = alive ? bsdf_eval(bsdf, wo_local, wi_local) : vec3(0.0);
+    float pdf = 0.0;
+    vec3 f = alive ? bsdf_eval_pdf(bsdf, wo_local, wi_local, pdf) : vec3(0.0);
     alive = alive && pdf > 0.0 && dot(ng, wi) > 0.0 && f != vec3(0.0);
     if (alive) {
         path.throughput *= f * wi_local.z / pdf;

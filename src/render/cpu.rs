@@ -289,16 +289,12 @@ impl Tracer<'_> {
                     continue;
                 }
                 let wi_local = local(lp.wi);
-                let f = bsdf.eval(wo_local, wi_local);
+                let (f, bsdf_pdf) = bsdf.eval_pdf(wo_local, wi_local);
                 if f == Vec3::ZERO || lp.li == Vec3::ZERO {
                     continue;
                 }
                 let pdf_light = pmf * lp.pdf;
-                let weight = if lp.delta {
-                    1.0
-                } else {
-                    power_heuristic(k_count as f32 * pdf_light, bsdf.pdf(wo_local, wi_local))
-                };
+                let weight = if lp.delta { 1.0 } else { power_heuristic(k_count as f32 * pdf_light, bsdf_pdf) };
                 let contribution = beta * f * wi_local.z * lp.li * weight / (pdf_light * k_count as f32);
                 let origin = offset_origin(surf.position, ng, lp.wi);
                 let visible = !self.occluded(origin, surf.position + lp.wi * lp.dist, rays);
@@ -323,8 +319,7 @@ impl Tracer<'_> {
                 break;
             };
             let wi = wi_local.x * tx + wi_local.y * ty + wi_local.z * ns;
-            let pdf = bsdf.pdf(wo_local, wi_local);
-            let f = bsdf.eval(wo_local, wi_local);
+            let (f, pdf) = bsdf.eval_pdf(wo_local, wi_local);
             if pdf <= 0.0 || ng.dot(wi) <= 0.0 || f == Vec3::ZERO {
                 break;
             }
