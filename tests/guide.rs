@@ -400,7 +400,7 @@ fn gpu_learning_counts_and_sums_like_the_cpu_twin() {
     if ctx.info().float_atomic_add {
         variants.push("guide_probe.atomic_float");
     }
-    // k = 32 searches a cell four entries per load (guide_next_quad_with), k = 30 one by one.
+    // k = 32 searches a cell four entries per load (guide_first_quad_with), k = 30 one by one.
     for k in [32u32, 30] {
         let cpu = learn_on_cpu(cells, k, &batches);
         for &variant in &variants {

@@ -16,16 +16,16 @@ layout(buffer_reference, std430, buffer_reference_align = 4) buffer GuideUints {
 layout(buffer_reference, std430, buffer_reference_align = 4) readonly buffer GuideFloats { float f[]; };
 layout(buffer_reference, std430, buffer_reference_align = 16) buffer GuideQuads { uvec4 q[]; };
 
-// Where a search of a cell's k entries (from `base`) for `light` or a free entry (MISS) may go on
-// from entry `start` (a multiple of four): the first group of four from there that holds either,
-// read four entries per load (a quarter of the loads of a crowded cell's scan, where learning
-// spent most of its time under lavapipe; guide_q's scan, tried the same way, did not gain). `start` itself where k is not a multiple of four or the
-// array is not 16-byte aligned: the search then reads every entry. Skipping the groups read here
-// is what an entry-by-entry search would do with what they held.
-uint guide_next_quad_with(uvec2 entries, uint base, uint k, uint light, uint start) {
-    if ((k & 3u) != 0u || (entries.x & 15u) != 0u) return start;
+// Where a search of a cell's k entries (from `base`) for `light` or a free entry (MISS) may start:
+// the first group of four that holds either, read four entries per load (a quarter of the loads of
+// a crowded cell's scan, where learning spent most of its time under lavapipe; guide_q's scan,
+// tried the same way, did not gain). 0 where k is not a multiple of four or the array is not
+// 16-byte aligned: the search then reads every entry. Skipping the groups read here is what an
+// entry-by-entry search would do with what they held.
+uint guide_first_quad_with(uvec2 entries, uint base, uint k, uint light) {
+    if ((k & 3u) != 0u || (entries.x & 15u) != 0u) return 0u;
     GuideQuads quads = GuideQuads(entries);
-    uint j = start;
+    uint j = 0u;
     for (; j < k; j += 4u) {
         uvec4 seen = quads.q[(base + j) >> 2];
         if (any(equal(seen, uvec4(light))) || any(equal(seen, uvec4(MISS)))) break;
@@ -123,8 +123,8 @@ LightChoice guided_sample(GuideRefs gr, SamplerRefs fallback, uint cell, vec3 p,
         GuideUints lights = GuideUints(gr.cdf_lights);
         GuideFloats cum = GuideFloats(gr.cdf_values);
         uint base = cell * gr.k;
-        // The used entries are a prefix (learning fills the first free entry, guide_build keeps
-        // them packed): its length by binary search for the first MISS, not a scan of all k.
+        // guide_build writes the used entries first: their count by binary search for the first
+        // MISS, not a scan of all k.
         uint n_used = 1u;
         uint end = gr.k;
         while (n_used < end) {
@@ -194,7 +194,7 @@ void guide_learn(GuideRefs gr, uint cell, uint light, float weight) {
     GuideUints lights = GuideUints(gr.cell_lights);
     GuideUints counts = GuideUints(gr.cell_counts);
     uint base = cell * gr.k;
-    uint j = guide_next_quad_with(gr.cell_lights, base, gr.k, light, 0u);
+    uint j = guide_first_quad_with(gr.cell_lights, base, gr.k, light);
     for (; j < gr.k; ++j) {
         uint seen = lights.u[base + j];
         if (seen == light) {
