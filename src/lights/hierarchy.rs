@@ -24,8 +24,21 @@ pub struct HierarchySampler {
     /// that are not in the tree (no power).
     pub trails: Vec<[u32; 2]>,
     count: u32,
-    /// Per node, what its importance derives from its bounds alone (the twin's walk reads these).
-    clusters: Vec<Cluster>,
+    /// Per node, what the twin's walk reads of it (see `WalkNode`).
+    walk: Vec<WalkNode>,
+}
+
+/// A node as the twin's walk reads it: what its importance derives from its bounds alone, and
+/// where it leads. One cache line each: a step weighs both children, and the child it takes
+/// then tells the next step where to go without another line (the GPU layout's node, read
+/// apart from the bounds, was a third miss per level with many lights).
+#[derive(Clone, Copy, Debug)]
+#[repr(align(64))]
+struct WalkNode {
+    cluster: Cluster,
+    /// The second child (inner; the first is the next node) or the light (leaf).
+    child_or_light: u32,
+    leaf: bool,
 }
 
 fn node_bounds(n: &GpuLightNode) -> LightBounds {
@@ -102,12 +115,20 @@ impl HierarchySampler {
             nodes: Vec::new(),
             trails: vec![NO_TRAIL; bounds.len()],
             count: bounds.len() as u32,
-            clusters: Vec::new(),
+            walk: Vec::new(),
         };
         if !lights.is_empty() {
             s.build(&mut lights, 0, 0);
         }
-        s.clusters = s.nodes.iter().map(|n| Cluster::from(&node_bounds(n))).collect();
+        s.walk = s
+            .nodes
+            .iter()
+            .map(|n| WalkNode {
+                cluster: Cluster::from(&node_bounds(n)),
+                child_or_light: n.child_or_light,
+                leaf: n.flags & LIGHT_NODE_LEAF != 0,
+            })
+            .collect();
         s
     }
 
@@ -220,19 +241,19 @@ impl HierarchySampler {
     /// three nodes in one SIMD evaluation (the walk's first step, and its check that any light
     /// can contribute).
     fn root(&self, ctx: &ShadingPoint) -> (f32, f32) {
-        let c = &self.clusters;
-        if self.nodes[0].flags & LIGHT_NODE_LEAF != 0 {
-            return (importance4([&c[0]; 4], ctx.p, ctx.n)[0], 1.0);
+        let w = &self.walk;
+        if w[0].leaf {
+            return (importance4([&w[0].cluster; 4], ctx.p, ctx.n)[0], 1.0);
         }
-        let c1 = &c[self.nodes[0].child_or_light as usize];
-        let [i, i0, i1, _] = importance4([&c[0], &c[1], c1, c1], ctx.p, ctx.n);
+        let c1 = &w[w[0].child_or_light as usize].cluster;
+        let [i, i0, i1, _] = importance4([&w[0].cluster, &w[1].cluster, c1, c1], ctx.p, ctx.n);
         (i, split_probability(i0, i1))
     }
 
     /// The probability of descending into the first child (see `split_probability`).
     fn first_child_probability(&self, c0: usize, c1: usize, ctx: &ShadingPoint) -> f32 {
-        let c = &self.clusters;
-        let [i0, i1, _, _] = importance4([&c[c0], &c[c1], &c[c1], &c[c1]], ctx.p, ctx.n);
+        let (a, b) = (&self.walk[c0].cluster, &self.walk[c1].cluster);
+        let [i0, i1, _, _] = importance4([a, b, b, b], ctx.p, ctx.n);
         split_probability(i0, i1)
     }
 
@@ -259,7 +280,7 @@ fn split_probability(i0: f32, i1: f32) -> f32 {
 
 impl LightSampler for HierarchySampler {
     fn sample(&self, ctx: &ShadingPoint, mut u: f32) -> Option<(u32, f32)> {
-        if self.nodes.is_empty() {
+        if self.walk.is_empty() {
             return None;
         }
         let (root_importance, root_p0) = self.root(ctx);
@@ -269,8 +290,8 @@ impl LightSampler for HierarchySampler {
         let mut node = 0usize;
         let mut pmf = 1.0f32;
         for _depth in 0..=MAX_DEPTH {
-            let n = &self.nodes[node];
-            if n.flags & LIGHT_NODE_LEAF != 0 {
+            let n = &self.walk[node];
+            if n.leaf {
                 return Some((n.child_or_light, pmf));
             }
             let (c0, c1) = (node + 1, n.child_or_light as usize);
@@ -303,8 +324,8 @@ impl LightSampler for HierarchySampler {
         let mut node = 0usize;
         let mut pmf = 1.0f32;
         for _depth in 0..=MAX_DEPTH {
-            let n = &self.nodes[node];
-            if n.flags & LIGHT_NODE_LEAF != 0 {
+            let n = &self.walk[node];
+            if n.leaf {
                 return pmf;
             }
             let (c0, c1) = (node + 1, n.child_or_light as usize);
