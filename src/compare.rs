@@ -289,9 +289,11 @@ pub fn compare(engine: &Engine, camera: &Camera, spec: &CompareSpec, progress: P
 /// `warmup` iterations cost more (a guided sampler's warm-up traces several shadow rays per
 /// vertex): where the progress marks `ended` (samples done, seconds since the start) say when the
 /// warm-up ended, the warm-up is paid once and the rest at the later iterations' rate; otherwise
-/// every sample at the mean rate.
+/// every sample at the mean rate; a render too short to time, its own spp.
 pub fn affordable_spp(budget: f64, seconds: f64, spp: u32, warmup: u32, ended: &[(u32, f64)]) -> u32 {
-    let mean = || (budget * spp as f64 / seconds).floor() as u32;
+    // A render too short to time gives no rate to extrapolate from: keep its spp (budget / 0
+    // would ask for u32::MAX samples).
+    let mean = || if seconds > 0.0 { (budget * spp as f64 / seconds).floor() as u32 } else { spp };
     let warm_end = ended.iter().find(|&&(done, _)| done >= warmup && warmup > 0);
     let afford = match (warm_end, ended.last()) {
         (Some(&(w, t_w)), Some(&(n, t_n))) if n > w && t_n > t_w => {

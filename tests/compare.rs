@@ -160,4 +160,6 @@ fn equal_time_pays_a_warm_up_once_and_the_rest_at_the_later_rate() {
     // No later iteration to measure the rate by: the mean; never less than one sample.
     assert_eq!(affordable_spp(5.05, 2.5, 16, 16, &ended), 32);
     assert_eq!(affordable_spp(0.01, 2.5, 16, 1, &ended), 1);
+    // A render the clock did not see: no rate to extrapolate, its own spp (not u32::MAX).
+    assert_eq!(affordable_spp(5.0, 0.0, 16, 0, &[(16, 0.0)]), 16);
 }
