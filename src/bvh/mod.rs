@@ -1,4 +1,4 @@
-//! The BVH: built on the CPU with `obvhs` (PLOC + reinsertion + leaf collapse; ~0.5 s for 1M
+//! The BVH: built on the CPU with `obvhs` (PLOC + reinsertion + leaf collapse; ~0.8 s for 1M
 //! triangles here), collapsed into the 4-wide quantised tree the GPU traverses (`wide`), and
 //! traversed by a Rust twin over the very same arrays.
 
@@ -26,6 +26,24 @@ pub use wide::collapse;
 
 /// The deepest binary tree accepted (its reference walk and the wide tree's stack bound follow).
 pub const MAX_DEPTH: usize = 64;
+
+/// Nodes that obvhs's reinsertion pass may move, summed over its batches: each costs 5–10 µs here,
+/// so this bounds what reinsertion adds to a build at about a third of a second.
+const REINSERTION_BUDGET: f64 = 40_000.0;
+
+/// obvhs's medium PLOC build, with as much reinsertion as the budget affords: every node of a scene
+/// up to 40k triangles (the maze's diffuse-bounce rays 1.5× faster on the CPU twin and 1.8× on
+/// lavapipe than at medium's 5%, the street's 1.3× and 1.3×), falling to medium's 5% at 800k
+/// triangles, so that a 1M-triangle build stays under a second. Pre-splitting (obvhs's slow
+/// presets) did not pay here.
+fn build_params(triangles: usize) -> BvhBuildParams {
+    let medium = BvhBuildParams::medium_build();
+    let ratio = (REINSERTION_BUDGET / triangles as f64).clamp(medium.reinsertion_batch_ratio as f64, 1.0);
+    // Leaves of at most 3 triangles: lanes that share a SIMD register wait for the longest leaf
+    // among them (measured: 8 → 3 is 1.1–1.3× the rays/s on lavapipe and on the CPU twin; 2 and 4
+    // did not beat 3 with full reinsertion).
+    BvhBuildParams { max_prims_per_leaf: 3, reinsertion_batch_ratio: ratio as f32, ..medium }
+}
 
 /// A BVH: the binary tree, and the wide tree the GPU and the CPU twin trace.
 pub struct Bvh {
@@ -57,10 +75,7 @@ impl Bvh {
             .map(|c| ObvhsTriangle { v0: Vec3A::from(c[0]), v1: Vec3A::from(c[1]), v2: Vec3A::from(c[2]) })
             .collect();
         let mut core = Duration::ZERO;
-        // Leaves of at most 3 triangles: lanes that share a SIMD register wait for the longest leaf
-        // among them (measured: 8 → 3 is 1.1–1.3× the rays/s on lavapipe and on the CPU twin).
-        let params = BvhBuildParams { max_prims_per_leaf: 3, ..BvhBuildParams::medium_build() };
-        let bvh2 = build_bvh2_from_tris(&tris, params, &mut core);
+        let bvh2 = build_bvh2_from_tris(&tris, build_params(tris.len()), &mut core);
         let nodes: Vec<BinaryNode> = bvh2
             .nodes
             .iter()
@@ -125,4 +140,18 @@ fn tree_depth(nodes: &[BinaryNode]) -> usize {
         }
     }
     deepest
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reinsertion_covers_small_scenes_and_stays_within_budget_on_large_ones() {
+        let medium = BvhBuildParams::medium_build().reinsertion_batch_ratio;
+        assert_eq!(build_params(6_000).reinsertion_batch_ratio, 1.0);
+        assert_eq!(build_params(3_000_000).reinsertion_batch_ratio, medium);
+        let mid = build_params(200_000).reinsertion_batch_ratio;
+        assert!((mid * 200_000.0 - REINSERTION_BUDGET as f32).abs() < 1.0, "{mid}");
+    }
 }
