@@ -36,17 +36,42 @@ const uint KRONECKER_ALPHA[64] = uint[64](
 // (Cornell 256², 83 → 45 ms per dispatch).
 uint kronecker_alpha[64] = KRONECKER_ALPHA;
 
-// `independent`: every number an independent hash instead. A sampler that adapts to earlier
-// samples of the same pixel needs that: a Kronecker point is a function of the earlier points, so
-// the pmf learned from them would not be independent of it, and the estimate would be biased.
-// (The guided samplers use it with --guide-no-split; split, a pixel samples only from cells the
-// other half of the pixels learned.)
+// Sobol' direction numbers of dimensions 1-3, 32 per dimension (bit b of the index flips word
+// 32·(d − 1) + b of dimension d; dimension 0 is the bit reversal): src/rng.rs's
+// sobol_directions(), from Joe and Kuo's polynomials. The rng test checks every word through the
+// numbers drawn.
+const uint SOBOL_DIRECTIONS[96] = uint[96](
+    0x80000000u, 0xc0000000u, 0xa0000000u, 0xf0000000u, 0x88000000u, 0xcc000000u, 0xaa000000u, 0xff000000u,
+    0x80800000u, 0xc0c00000u, 0xa0a00000u, 0xf0f00000u, 0x88880000u, 0xcccc0000u, 0xaaaa0000u, 0xffff0000u,
+    0x80008000u, 0xc000c000u, 0xa000a000u, 0xf000f000u, 0x88008800u, 0xcc00cc00u, 0xaa00aa00u, 0xff00ff00u,
+    0x80808080u, 0xc0c0c0c0u, 0xa0a0a0a0u, 0xf0f0f0f0u, 0x88888888u, 0xccccccccu, 0xaaaaaaaau, 0xffffffffu,
+    0x80000000u, 0xc0000000u, 0x60000000u, 0x90000000u, 0xe8000000u, 0x5c000000u, 0x8e000000u, 0xc5000000u,
+    0x68800000u, 0x9cc00000u, 0xee600000u, 0x55900000u, 0x80680000u, 0xc09c0000u, 0x60ee0000u, 0x90550000u,
+    0xe8808000u, 0x5cc0c000u, 0x8e606000u, 0xc5909000u, 0x6868e800u, 0x9c9c5c00u, 0xeeee8e00u, 0x5555c500u,
+    0x8000e880u, 0xc0005cc0u, 0x60008e60u, 0x9000c590u, 0xe8006868u, 0x5c009c9cu, 0x8e00eeeeu, 0xc5005555u,
+    0x80000000u, 0xc0000000u, 0x20000000u, 0x50000000u, 0xf8000000u, 0x74000000u, 0xa2000000u, 0x93000000u,
+    0xd8800000u, 0x25400000u, 0x59e00000u, 0xe6d00000u, 0x78080000u, 0xb40c0000u, 0x82020000u, 0xc3050000u,
+    0x208f8000u, 0x51474000u, 0xfbea2000u, 0x75d93000u, 0xa0858800u, 0x914e5400u, 0xdbe79e00u, 0x25db6d00u,
+    0x58800080u, 0xe54000c0u, 0x79e00020u, 0xb6d00050u, 0x800800f8u, 0xc00c0074u, 0x200200a2u, 0x50050093u);
+// A private copy, for the reason given at kronecker_alpha.
+uint sobol_directions[96] = SOBOL_DIRECTIONS;
+
+// How the paths draw their numbers (SamplePattern in src/rng.rs).
+const uint RNG_KRONECKER = 0u;
+const uint RNG_SOBOL = 1u;
+// Every number an independent hash: a sampler that adapts to earlier samples of the same pixel
+// needs that: a low-discrepancy point is a function of the earlier points, so the pmf learned from
+// them would not be independent of it, and the estimate would be biased. (The guided samplers use
+// it with --guide-no-split; split, a pixel samples only from cells the other half of the pixels
+// learned.)
+const uint RNG_INDEPENDENT = 2u;
+
 struct PathRng {
     uint pixel;
     uint sample_index;
     uint seed;
     uint dim;
-    bool independent;
+    uint pattern;
 };
 
 // An independent hash that takes no dimension, for numbers that need no stratification (the
@@ -64,12 +89,81 @@ float path_rng_pixel(PathRng r, uint k) {
     return float(h >> 8) * (1.0 / 16777216.0);
 }
 
+float rng_unit(uint u) {
+    return float(u >> 8) * (1.0 / 16777216.0);
+}
+
+// Dimension d (0-3) of Sobol' point `index`: every bit's word, without a branch per bit (lanes
+// would wait for the one with the most bits set).
+uint sobol(uint index, uint d) {
+    if (d == 0u) return bitfieldReverse(index);
+    uint x = 0u;
+    uint base = 32u * (d - 1u);
+    for (uint b = 0u; b < 32u; ++b) x ^= sobol_directions[base + b] & (0u - ((index >> b) & 1u));
+    return x;
+}
+
+// Laine and Karras' hash with Burley's constants; on reversed bits, Owen scrambling.
+uint nested_uniform_scramble(uint x, uint seed) {
+    x = bitfieldReverse(x) + seed;
+    x ^= x * 0x6c50b47cu;
+    x ^= x * 0xb82f1e52u;
+    x ^= x * 0xc7afe638u;
+    x ^= x * 0x8d22f6e6u;
+    return bitfieldReverse(x);
+}
+
+// The next Sobol' domain: its seed and the sample's scrambled index (PathRng::sobol_domain).
+uint path_rng_domain(inout PathRng r, out uint index) {
+    uint seed = pcg_hash(r.pixel ^ pcg_hash(r.dim++ ^ pcg_hash(r.seed ^ 0x50b01000u)));
+    index = nested_uniform_scramble(r.sample_index, seed);
+    return seed;
+}
+
+float sobol_unit(uint index, uint d, uint seed) {
+    return rng_unit(nested_uniform_scramble(sobol(index, d), pcg_hash(seed ^ (d + 1u))));
+}
+
+// A one-dimensional domain (Kronecker: the next dimension).
 float path_rng_next(inout PathRng r) {
+    if (r.pattern == RNG_SOBOL) {
+        uint index;
+        uint seed = path_rng_domain(r, index);
+        return sobol_unit(index, 0u, seed);
+    }
     uint d = r.dim++;
     uint shift = pcg_hash(r.pixel ^ pcg_hash(d ^ pcg_hash(r.seed)));
     uint index = r.sample_index ^ pcg_hash(shift ^ 0x68e31da4u);
-    uint u = (d < 64u && !r.independent) ? shift + index * kronecker_alpha[d] : pcg_hash(shift ^ pcg_hash(r.sample_index));
-    return float(u >> 8) * (1.0 / 16777216.0);
+    uint u = (d < 64u && r.pattern == RNG_KRONECKER) ? shift + index * kronecker_alpha[d]
+                                                     : pcg_hash(shift ^ pcg_hash(r.sample_index));
+    return rng_unit(u);
+}
+
+vec2 path_rng_2d(inout PathRng r) {
+    if (r.pattern == RNG_SOBOL) {
+        uint index;
+        uint seed = path_rng_domain(r, index);
+        return vec2(sobol_unit(index, 0u, seed), sobol_unit(index, 1u, seed));
+    }
+    float x = path_rng_next(r);
+    return vec2(x, path_rng_next(r));
+}
+
+vec3 path_rng_3d(inout PathRng r) {
+    if (r.pattern == RNG_SOBOL) {
+        uint index;
+        uint seed = path_rng_domain(r, index);
+        return vec3(sobol_unit(index, 0u, seed), sobol_unit(index, 1u, seed), sobol_unit(index, 2u, seed));
+    }
+    float x = path_rng_next(r);
+    float y = path_rng_next(r);
+    return vec3(x, y, path_rng_next(r));
+}
+
+// A light sample's numbers: .x picks the light, .yz the point on it (PathRng::next_light_sample).
+vec3 path_rng_light_sample(inout PathRng r) {
+    if (r.pattern == RNG_SOBOL) return path_rng_3d(r).zxy;
+    return path_rng_3d(r);
 }
 
 #endif

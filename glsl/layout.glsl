@@ -341,6 +341,7 @@ const uint FILTER_TENT = 2u;
 
 const uint PT_LAMBERT_ONLY = 1u;
 const uint PT_INDEPENDENT_SAMPLES = 2u;  // see PathRng in common.glsl
+const uint PT_SOBOL = 4u;                // Owen-scrambled Sobol' (RNG_SOBOL)
 
 // The camera leads: its vec4s need 16-byte alignment, which the uvec2 refs after it do not.
 struct PtGlobals {

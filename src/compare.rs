@@ -88,7 +88,8 @@ pub struct Comparison {
 fn settings_json(s: &PtSettings) -> Value {
     json!({
         "width": s.width, "height": s.height, "max_depth": s.max_depth, "shadow_rays": s.shadow_rays,
-        "pixel_filter": format!("{:?}", s.pixel_filter), "lambert_only": s.lambert_only,
+        "pixel_filter": format!("{:?}", s.pixel_filter), "pattern": format!("{:?}", s.pattern),
+        "lambert_only": s.lambert_only,
     })
 }
 

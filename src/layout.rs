@@ -324,6 +324,8 @@ pub const FILTER_TENT: u32 = 2;
 pub const PT_LAMBERT_ONLY: u32 = 1;
 /// Independent numbers instead of the low-discrepancy sequence (guided samplers; see `PathRng`).
 pub const PT_INDEPENDENT_SAMPLES: u32 = 2;
+/// The paths draw Owen-scrambled Sobol' points (`SamplePattern::Sobol`; see PathRng).
+pub const PT_SOBOL: u32 = 4;
 
 /// What every path-tracer pass reads (binding 0).
 #[repr(C)]

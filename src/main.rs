@@ -9,7 +9,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 mod cli;
 
-use cli::{BackendArg, PixelFilterArg, SamplerArg};
+use cli::{BackendArg, PatternArg, PixelFilterArg, SamplerArg};
 use shadowguide::bench::{self, suite};
 use shadowguide::compare::{self, CompareSpec, ReferenceSpec};
 use shadowguide::eval;
@@ -91,6 +91,10 @@ struct FilmArgs {
     /// Where camera rays go within their pixel.
     #[arg(long, value_enum, default_value_t = PixelFilterArg::Box)]
     pixel_filter: PixelFilterArg,
+    /// How the paths draw their random numbers (the guided samplers with --guide-no-split draw
+    /// independent ones).
+    #[arg(long, value_enum, default_value_t = PatternArg::Sobol)]
+    sampler_pattern: PatternArg,
     /// `lambert`: every material becomes Lambert with its (textured) base colour as albedo,
     /// emission kept — for comparisons with renderers on equal terms.
     #[arg(long, value_enum, default_value_t = Materials::Gltf)]
@@ -119,6 +123,7 @@ impl FilmArgs {
             shadow_rays: self.shadow_rays,
             sampler,
             pixel_filter: self.pixel_filter.into(),
+            pattern: self.sampler_pattern.into(),
             lambert_only: self.materials == Materials::Lambert,
             guide: self.guide.settings(),
         }

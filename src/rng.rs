@@ -41,30 +41,135 @@ const KRONECKER_ALPHA: [u32; 64] = [
     0xa29bf2de,
 ];
 
-/// The samples of a path: dimension d of sample n at a pixel is the Kronecker point m·α_d (mod 1)
-/// at m = n XOR h, Cranley–Patterson-rotated by s, with h and s hashes of (pixel, d, seed): the
-/// first 2^k samples of every dimension stay a Kronecker segment (low-discrepancy), in an order
-/// shuffled per dimension so that dimensions with nearby α do not correlate. Independent across
-/// pixels; past 64 dimensions, independent hashes. Twin: `path_rng_next` in common.glsl.
+/// How a path's numbers are drawn (`--sampler-pattern`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum SamplePattern {
+    /// Owen-scrambled Sobol' (Burley 2020) in padded domains: each call of `next_2d` / `next_3d`
+    /// is one domain, its sample order and its dimensions scrambled apart from every other's.
+    #[default]
+    Sobol,
+    /// Per-dimension Kronecker points in a shuffled order (stratified at powers of two only).
+    Kronecker,
+    /// Every number an independent hash.
+    Independent,
+}
+
+impl SamplePattern {
+    /// The pattern's flag bits for the GPU (`PT_SOBOL`, `PT_INDEPENDENT_SAMPLES`).
+    pub fn gpu_flags(self) -> u32 {
+        match self {
+            SamplePattern::Sobol => crate::layout::PT_SOBOL,
+            SamplePattern::Kronecker => 0,
+            SamplePattern::Independent => crate::layout::PT_INDEPENDENT_SAMPLES,
+        }
+    }
+}
+
+/// Sobol' direction numbers of dimensions 1–3 (dimension 0 is the bit reversal), from Joe and Kuo's
+/// primitive polynomials and initial numbers (new-joe-kuo-6.21201, d = 2, 3, 4): `(s, a, m)`.
+const SOBOL_POLYNOMIALS: [(usize, u32, [u32; 3]); 3] = [(1, 0, [1, 0, 0]), (2, 1, [1, 3, 0]), (3, 1, [1, 3, 1])];
+
+/// Bit `b` of a Sobol' index flips these bits of dimension 1 + i: Bratley and Fox's recurrence
+/// over m_k, v_k = m_k · 2^(32 − k). `SOBOL_DIRECTIONS` in common.glsl holds the same words.
+pub const fn sobol_directions() -> [[u32; 32]; 3] {
+    let mut v = [[0u32; 32]; 3];
+    let mut d = 0;
+    while d < 3 {
+        let (s, a, m0) = SOBOL_POLYNOMIALS[d];
+        let mut m = [0u32; 33]; // m[k], k = 1..=32
+        let mut k = 1;
+        while k <= 32 {
+            m[k] = if k <= s {
+                m0[k - 1]
+            } else {
+                let mut x = m[k - s] ^ (m[k - s] << s);
+                let mut j = 1;
+                while j < s {
+                    if (a >> (s - 1 - j)) & 1 == 1 {
+                        x ^= m[k - j] << j;
+                    }
+                    j += 1;
+                }
+                x
+            };
+            v[d][k - 1] = m[k] << (32 - k);
+            k += 1;
+        }
+        d += 1;
+    }
+    v
+}
+
+const SOBOL_DIRECTIONS: [[u32; 32]; 3] = sobol_directions();
+
+/// Dimension `dim` (0–3) of Sobol' point `index`, in 32-bit fixed point.
+pub fn sobol(index: u32, dim: usize) -> u32 {
+    if dim == 0 {
+        return index.reverse_bits();
+    }
+    let mut x = 0;
+    let mut rest = index;
+    while rest != 0 {
+        let b = rest.trailing_zeros();
+        x ^= SOBOL_DIRECTIONS[dim - 1][b as usize];
+        rest &= rest - 1;
+    }
+    x
+}
+
+/// Laine and Karras' hash with Burley's constants: bit i of the result depends only on bits ≤ i of
+/// `x`, so on reversed bits it is a nested uniform (Owen) scramble.
+fn laine_karras(mut x: u32, seed: u32) -> u32 {
+    x = x.wrapping_add(seed);
+    x ^= x.wrapping_mul(0x6c50_b47c);
+    x ^= x.wrapping_mul(0xb82f_1e52);
+    x ^= x.wrapping_mul(0xc7af_e638);
+    x ^= x.wrapping_mul(0x8d22_f6e6);
+    x
+}
+
+/// Owen scrambling of a 32-bit fraction: each bit flipped by a hash of the bits above it.
+pub fn nested_uniform_scramble(x: u32, seed: u32) -> u32 {
+    laine_karras(x.reverse_bits(), seed).reverse_bits()
+}
+
+/// The samples of a path. Kronecker: dimension d of sample n at a pixel is the Kronecker point
+/// m·α_d (mod 1) at m = n XOR h, Cranley–Patterson-rotated by s, with h and s hashes of
+/// (pixel, d, seed): the first 2^k samples of every dimension stay a Kronecker segment
+/// (low-discrepancy), in an order shuffled per dimension so that dimensions with nearby α do not
+/// correlate; past 64 dimensions, independent hashes. Sobol': each domain (the pixel position, a
+/// light sample, a BSDF sample, the roulette) takes the first dimensions of an Owen-scrambled
+/// Sobol' point whose index is the sample's, Owen-scrambled per (pixel, domain, seed) (Burley
+/// 2020): the first 2^k samples of a 2-D domain are a (0, k, 2)-net and every sample count keeps
+/// the sequence's prefix property. Independent across pixels. Twin: `path_rng_*` in common.glsl.
 #[derive(Clone, Debug)]
 pub struct PathRng {
     pixel: u32,
     sample: u32,
     seed: u32,
     dim: u32,
-    independent: bool,
+    pattern: SamplePattern,
 }
 
 impl PathRng {
     pub fn new(pixel: u32, sample: u32, seed: u32) -> Self {
-        Self { pixel, sample, seed, dim: 0, independent: false }
+        Self { pixel, sample, seed, dim: 0, pattern: SamplePattern::default() }
     }
 
-    /// Every number an independent hash: what a sampler that learns from the same pixel's earlier
-    /// samples needs (a Kronecker point is a function of the earlier points; the learned pmf would
-    /// depend on it). The guided samplers use it only with `--guide-no-split`.
+    pub fn pattern(self, pattern: SamplePattern) -> Self {
+        Self { pattern, ..self }
+    }
+
+    /// Every number an independent hash when `independent`: what a sampler that learns from the
+    /// same pixel's earlier samples needs (a low-discrepancy point is a function of the earlier
+    /// points; the learned pmf would depend on it). The guided samplers use it only with
+    /// `--guide-no-split`.
     pub fn independent(self, independent: bool) -> Self {
-        Self { independent, ..self }
+        if independent {
+            self.pattern(SamplePattern::Independent)
+        } else {
+            self
+        }
     }
 
     /// Uniform in [0, 1) with 24 bits, an independent hash that takes no dimension: for numbers
@@ -87,17 +192,61 @@ impl PathRng {
         (h >> 8) as f32 * (1.0 / 16_777_216.0)
     }
 
-    /// Uniform in [0, 1) with 24 bits: the next dimension.
+    /// Uniform in [0, 1) with 24 bits: a one-dimensional domain (Kronecker: the next dimension).
     pub fn next_f32(&mut self) -> f32 {
+        if self.pattern == SamplePattern::Sobol {
+            return self.sobol_domain::<1>()[0];
+        }
         let d = self.dim;
         self.dim += 1;
         let shift = pcg_hash(self.pixel ^ pcg_hash(d ^ pcg_hash(self.seed)));
         let index = self.sample ^ pcg_hash(shift ^ 0x68e3_1da4);
-        let u = if d < 64 && !self.independent {
+        let u = if d < 64 && self.pattern == SamplePattern::Kronecker {
             shift.wrapping_add(index.wrapping_mul(KRONECKER_ALPHA[d as usize]))
         } else {
             pcg_hash(shift ^ pcg_hash(self.sample))
         };
-        (u >> 8) as f32 * (1.0 / 16_777_216.0)
+        to_unit(u)
     }
+
+    /// A two-dimensional domain (Kronecker: the next two dimensions).
+    pub fn next_2d(&mut self) -> [f32; 2] {
+        if self.pattern == SamplePattern::Sobol {
+            return self.sobol_domain::<2>();
+        }
+        [self.next_f32(), self.next_f32()]
+    }
+
+    /// A three-dimensional domain (Kronecker: the next three dimensions).
+    pub fn next_3d(&mut self) -> [f32; 3] {
+        if self.pattern == SamplePattern::Sobol {
+            return self.sobol_domain::<3>();
+        }
+        [self.next_f32(), self.next_f32(), self.next_f32()]
+    }
+
+    /// A light sample's domain: the number that picks the light and the point on it. Sobol': the
+    /// point takes dimensions 0 and 1 (a (0, k, 2)-net at every 2^k samples), the light dimension 2
+    /// (stratified in itself). Kronecker: the next three dimensions, light first.
+    pub fn next_light_sample(&mut self) -> (f32, [f32; 2]) {
+        if self.pattern == SamplePattern::Sobol {
+            let [x, y, light] = self.sobol_domain::<3>();
+            return (light, [x, y]);
+        }
+        (self.next_f32(), [self.next_f32(), self.next_f32()])
+    }
+
+    /// The next domain's N dimensions of the pixel's Owen-scrambled, shuffled Sobol' sequence.
+    fn sobol_domain<const N: usize>(&mut self) -> [f32; N] {
+        let domain = self.dim;
+        self.dim += 1;
+        let seed = pcg_hash(self.pixel ^ pcg_hash(domain ^ pcg_hash(self.seed ^ 0x50b0_1000)));
+        let index = nested_uniform_scramble(self.sample, seed);
+        std::array::from_fn(|d| to_unit(nested_uniform_scramble(sobol(index, d), pcg_hash(seed ^ (d as u32 + 1)))))
+    }
+}
+
+/// The top 24 bits of a 32-bit fraction as a float in [0, 1), exactly.
+fn to_unit(u: u32) -> f32 {
+    (u >> 8) as f32 * (1.0 / 16_777_216.0)
 }

@@ -19,6 +19,7 @@ fn base() -> PtSettings {
         shadow_rays: 1,
         sampler: SamplerKind::Hierarchy,
         pixel_filter: PixelFilter::Box,
+        pattern: Default::default(),
         lambert_only: false,
         guide: Default::default(),
     }

@@ -31,6 +31,7 @@ fn settings(sampler: SamplerKind, max_depth: u32) -> PtSettings {
         shadow_rays: 1,
         sampler,
         pixel_filter: PixelFilter::Box,
+        pattern: Default::default(),
         lambert_only: true,
         guide: Default::default(),
     }

@@ -25,6 +25,7 @@ fn settings(width: u32, height: u32, spp: u32, sampler: SamplerKind) -> PtSettin
         shadow_rays: 1,
         sampler,
         pixel_filter: PixelFilter::Center,
+        pattern: Default::default(),
         lambert_only: false,
         guide: Default::default(),
     }

@@ -32,6 +32,7 @@ fn settings(sampler: SamplerKind) -> PtSettings {
         shadow_rays: 1,
         sampler,
         pixel_filter: PixelFilter::Tent,
+        pattern: Default::default(),
         lambert_only: false,
         guide: Default::default(),
     }

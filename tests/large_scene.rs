@@ -68,6 +68,7 @@ fn three_million_triangles_past_the_binding_limit() {
         shadow_rays: 1,
         sampler: SamplerKind::Power,
         pixel_filter: PixelFilter::Box,
+        pattern: Default::default(),
         lambert_only: true,
         guide: Default::default(),
     };

@@ -19,6 +19,7 @@ fn settings(width: u32, height: u32, spp: u32, max_depth: u32) -> PtSettings {
         shadow_rays: 1,
         sampler: SamplerKind::Hierarchy,
         pixel_filter: PixelFilter::Box,
+        pattern: Default::default(),
         lambert_only: true,
         guide: Default::default(),
     }

@@ -1,14 +1,16 @@
 //! The paths' random numbers: the GLSL stream (rng_probe.comp) and its Rust twin (src/rng.rs) draw
-//! the same numbers bit for bit, for every dimension (the 64 Kronecker ones and the hashed ones past
-//! them), the side and per-pixel numbers, with and without independent sampling.
+//! the same numbers bit for bit, for every kind of domain and pattern (Sobol', Kronecker with its
+//! 64 constant dimensions and the hashed ones past them, independent), the side and per-pixel
+//! numbers; and the Sobol' pattern stratifies as a (0, k, 2)-net should.
 
 mod common;
 
-use shadowguide::rng::{pcg_hash, PathRng};
+use shadowguide::rng::{pcg_hash, sobol, PathRng, SamplePattern};
 use shadowguide::vk::{groups_for, Buffer};
 
-const DIMS: usize = 72;
-const WORDS: usize = DIMS + 2 * (DIMS / 8);
+const ROUNDS: u32 = 8;
+const WORDS: usize = 11 * ROUNDS as usize;
+const PATTERNS: [SamplePattern; 3] = [SamplePattern::Kronecker, SamplePattern::Sobol, SamplePattern::Independent];
 
 #[repr(C)]
 #[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
@@ -16,19 +18,22 @@ struct RngQuery {
     pixel: u32,
     sample_index: u32,
     seed: u32,
-    independent: u32,
+    pattern: u32,
 }
 
 /// What rng_probe.comp writes for `q`, drawn by the Rust twin.
 fn cpu_stream(q: &RngQuery) -> Vec<u32> {
-    let mut rng = PathRng::new(q.pixel, q.sample_index, q.seed).independent(q.independent != 0);
+    let mut rng = PathRng::new(q.pixel, q.sample_index, q.seed).pattern(PATTERNS[q.pattern as usize]);
     let mut out = Vec::with_capacity(WORDS);
-    for d in 0..DIMS as u32 {
-        if d % 8 == 0 {
-            out.push(rng.side_f32(d / 8).to_bits());
-            out.push(rng.pixel_f32(d / 8).to_bits());
-        }
+    for k in 0..ROUNDS {
+        out.push(rng.side_f32(k).to_bits());
+        out.push(rng.pixel_f32(k).to_bits());
         out.push(rng.next_f32().to_bits());
+        out.extend(rng.next_2d().map(f32::to_bits));
+        out.extend(rng.next_3d().map(f32::to_bits));
+        let (light, point) = rng.next_light_sample();
+        out.push(light.to_bits());
+        out.extend(point.map(f32::to_bits));
     }
     out
 }
@@ -43,7 +48,7 @@ fn glsl_and_rust_paths_draw_the_same_numbers() {
             pixel: if i % 3 == 0 { i } else { pcg_hash(i) % (1 << 25) },
             sample_index: if i % 5 == 0 { i % 7 } else { pcg_hash(i ^ 0xabc) % 100_000 },
             seed: pcg_hash(i / 1000) % 16,
-            independent: i % 2,
+            pattern: i % 3,
         })
         .collect();
     let q = Buffer::from_slice(&ctx, "rng queries", &queries).unwrap();
@@ -68,4 +73,48 @@ fn glsl_and_rust_paths_draw_the_same_numbers() {
     }
     assert_eq!(differing, 0, "{differing} of {} streams differ between GLSL and Rust", queries.len());
     common::assert_validation_clean(&ctx);
+}
+
+/// The first 2^k Sobol' samples of a pixel's 2-D domain put exactly one point in every elementary
+/// interval of area 2^-k (every split of k bits between x and y): what Owen scrambling and the
+/// index shuffle must keep. A pattern that is merely uniform fails at the first k.
+#[test]
+fn sobol_domains_are_nets_for_every_power_of_two() {
+    for pixel in [0u32, 1, 77, 123_456] {
+        for k in 1..=8u32 {
+            let n = 1u32 << k;
+            let points: Vec<[f32; 2]> = (0..n)
+                .map(|sample| {
+                    let mut rng = PathRng::new(pixel, sample, 3).pattern(SamplePattern::Sobol);
+                    rng.next_2d(); // a later domain, scrambled apart from the first
+                    rng.next_2d()
+                })
+                .collect();
+            for x_bits in 0..=k {
+                let mut seen = std::collections::HashSet::new();
+                for p in &points {
+                    let cell = ((p[0] * (1 << x_bits) as f32) as u32, (p[1] * (1 << (k - x_bits)) as f32) as u32);
+                    assert!(
+                        seen.insert(cell),
+                        "pixel {pixel}, {n} samples: two points in cell {cell:?} ({x_bits} x bits)"
+                    );
+                }
+            }
+        }
+    }
+}
+
+/// Sobol' dimension 1 starts 0, 1/2, 3/4, 1/4, 5/8, 1/8, 3/8, 7/8 (Bratley and Fox, no Gray code);
+/// dimension 0 is the van der Corput sequence; dimensions 1–3 in Gray-code order are Joe and Kuo's.
+#[test]
+fn sobol_points_are_the_published_sequence() {
+    let first: Vec<f64> = (0..8).map(|i| sobol(i, 1) as f64 / 4_294_967_296.0).collect();
+    assert_eq!(first, [0.0, 0.5, 0.75, 0.25, 0.625, 0.125, 0.375, 0.875]);
+    let vdc: Vec<f64> = (0..4).map(|i| sobol(i, 0) as f64 / 4_294_967_296.0).collect();
+    assert_eq!(vdc, [0.0, 0.5, 0.25, 0.75]);
+    // Joe and Kuo's first eight points in Gray-code order, dimensions 2–4 of their table.
+    let gray = |d: usize| -> Vec<f64> { (0..8u32).map(|i| sobol(i ^ (i >> 1), d) as f64 / 4_294_967_296.0).collect() };
+    assert_eq!(gray(1), [0.0, 0.5, 0.25, 0.75, 0.375, 0.875, 0.125, 0.625]);
+    assert_eq!(gray(2), [0.0, 0.5, 0.25, 0.75, 0.625, 0.125, 0.875, 0.375]);
+    assert_eq!(gray(3), [0.0, 0.5, 0.25, 0.75, 0.875, 0.375, 0.625, 0.125]);
 }

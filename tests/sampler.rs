@@ -1,7 +1,9 @@
 //! The paths' sample stream is low-discrepancy along a pixel's samples, dimension by dimension,
-//! and independent across pixels and dimensions.
+//! and independent across pixels and dimensions, in both low-discrepancy patterns.
 
-use shadowguide::rng::{PathRng, Rng};
+use shadowguide::rng::{PathRng, Rng, SamplePattern};
+
+const PATTERNS: [SamplePattern; 2] = [SamplePattern::Sobol, SamplePattern::Kronecker];
 
 /// Largest deviation of a 16-bin histogram of `values` from its expected count.
 fn worst_bin_error(values: &[f32]) -> f64 {
@@ -13,10 +15,10 @@ fn worst_bin_error(values: &[f32]) -> f64 {
     bins.iter().map(|&b| (b as f64 - e).abs()).fold(0.0, f64::max)
 }
 
-fn dimension(pixel: u32, dim: usize, samples: u32) -> Vec<f32> {
+fn dimension(pattern: SamplePattern, pixel: u32, dim: usize, samples: u32) -> Vec<f32> {
     (0..samples)
         .map(|n| {
-            let mut r = PathRng::new(pixel, n, 9);
+            let mut r = PathRng::new(pixel, n, 9).pattern(pattern);
             (0..dim).for_each(|_| {
                 r.next_f32();
             });
@@ -31,15 +33,17 @@ fn every_dimension_is_stratified_along_samples() {
     // bin by ~7 on average; the scrambled Kronecker segments stay within a few.
     let mut rng = Rng::seed(1, 2, 3);
     let (mut ld, mut random) = (0.0, 0.0);
-    for pixel in [0, 7, 12345] {
-        for dim in 0..64 {
-            let err = worst_bin_error(&dimension(pixel, dim, 256));
-            assert!(err <= 6.0, "pixel {pixel}, dimension {dim}: a bin is {err} off");
-            ld += err;
-            random += worst_bin_error(&(0..256).map(|_| rng.next_f32()).collect::<Vec<_>>());
+    for pattern in PATTERNS {
+        for pixel in [0, 7, 12345] {
+            for dim in 0..64 {
+                let err = worst_bin_error(&dimension(pattern, pixel, dim, 256));
+                assert!(err <= 6.0, "{pattern:?}, pixel {pixel}, dimension {dim}: a bin is {err} off");
+                ld += err;
+                random += worst_bin_error(&(0..256).map(|_| rng.next_f32()).collect::<Vec<_>>());
+            }
         }
     }
-    let (ld, random) = (ld / 192.0, random / 192.0);
+    let (ld, random) = (ld / 384.0, random / 384.0);
     // The independent mode (guided samplers) is not stratified.
     let indep: f64 = (0..64)
         .map(|dim| {
@@ -71,19 +75,21 @@ fn pixels_and_dimensions_are_decorrelated() {
         let cov: f64 = a.iter().zip(b).map(|(&x, &y)| (x as f64 - ma) * (y as f64 - mb)).sum::<f64>() / n;
         cov / (1.0 / 12.0)
     };
-    let across: (Vec<f32>, Vec<f32>) =
-        (0..4096u32).map(|p| (PathRng::new(p, 3, 1).next_f32(), PathRng::new(p + 1, 3, 1).next_f32())).unzip();
-    assert!(corr(&across.0, &across.1).abs() < 0.05);
-    // Neighbouring dimensions at one pixel, over its samples.
-    let mut worst = 0f64;
-    for dim in 0..70 {
-        let a = dimension(5, dim, 1024);
-        let b = dimension(5, dim + 1, 1024);
-        let r = corr(&a, &b);
-        worst = worst.max(r.abs());
-        // Rank-1 lattices keep a little structure between some pairs (worst seen: |r| = 0.11
-        // over 1,024 samples, where independent numbers give about 0.03).
-        assert!(r.abs() < 0.15, "dimensions {dim} and {} correlate (r = {r:.3})", dim + 1);
+    for pattern in PATTERNS {
+        let draw = |p: u32| PathRng::new(p, 3, 1).pattern(pattern).next_f32();
+        let across: (Vec<f32>, Vec<f32>) = (0..4096u32).map(|p| (draw(p), draw(p + 1))).unzip();
+        assert!(corr(&across.0, &across.1).abs() < 0.05, "{pattern:?}");
+        // Neighbouring dimensions (Sobol': one-dimensional domains) at one pixel, over its samples.
+        let mut worst = 0f64;
+        for dim in 0..70 {
+            let a = dimension(pattern, 5, dim, 1024);
+            let b = dimension(pattern, 5, dim + 1, 1024);
+            let r = corr(&a, &b);
+            worst = worst.max(r.abs());
+            // Rank-1 lattices keep a little structure between some pairs (worst seen: |r| = 0.11
+            // over 1,024 samples, where independent numbers give about 0.03).
+            assert!(r.abs() < 0.15, "{pattern:?}: dimensions {dim} and {} correlate (r = {r:.3})", dim + 1);
+        }
+        eprintln!("{pattern:?}: largest correlation between neighbouring dimensions: {worst:.3}");
     }
-    eprintln!("largest correlation between neighbouring dimensions: {worst:.3}");
 }

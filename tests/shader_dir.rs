@@ -55,6 +55,7 @@ fn render_with(ctx: &Context, shaders: &ShaderLibrary) -> PtImage {
         shadow_rays: 1,
         sampler: SamplerKind::Hierarchy,
         pixel_filter: PixelFilter::Box,
+        pattern: Default::default(),
         lambert_only: false,
         guide: Default::default(),
     };

@@ -14,6 +14,7 @@ fn floor_brightness(scene: &Scene) -> (f64, f64) {
         spp: 64,
         max_depth: 1,
         pixel_filter: PixelFilter::Box,
+        pattern: Default::default(),
         ..shadowguide::bench::suite::base_settings(24, 24)
     };
     let arrays = SceneArrays::build(scene).unwrap();

@@ -105,6 +105,7 @@ void put_constants() {
     put(FILTER_TENT);
     put(PT_LAMBERT_ONLY);
     put(PT_INDEPENDENT_SAMPLES);
+    put(PT_SOBOL);
     put(WIDE_WIDTH);
     put(WIDE_EMPTY);
     put(WIDE_COUNT_BITS);

@@ -1,19 +1,20 @@
 // For the test against src/rng.rs: the numbers a path draws, per query (pixel, sample, seed,
-// independent?): RNG_DIMS dimensions of path_rng_next, and before every eighth one the side and
-// per-pixel numbers at that dimension (path_rng_side, path_rng_pixel), as float bits.
+// pattern): RNG_ROUNDS rounds of the side and per-pixel numbers at the round's dimension
+// (path_rng_side, path_rng_pixel), then one domain of each kind (path_rng_next, _2d, _3d,
+// _light_sample), as float bits. Eight rounds draw 72 Kronecker dimensions, past the 64 constants.
 #version 460
 #extension GL_GOOGLE_include_directive : require
 
 #include "common.glsl"
 
-const uint RNG_DIMS = 72u;                       // past the 64 Kronecker dimensions
-const uint RNG_WORDS = RNG_DIMS + 2u * (RNG_DIMS / 8u);
+const uint RNG_ROUNDS = 8u;
+const uint RNG_WORDS = 11u * RNG_ROUNDS;
 
 struct RngQuery {
     uint pixel;
     uint sample_index;
     uint seed;
-    uint independent;
+    uint pattern;
 };
 
 layout(std430, binding = 0) readonly buffer Queries { RngQuery queries[]; };
@@ -25,13 +26,22 @@ void main() {
     uint i = flat_invocation();
     if (i >= pc.count) return;
     RngQuery q = queries[i];
-    PathRng rng = PathRng(q.pixel, q.sample_index, q.seed, 0u, q.independent != 0u);
+    PathRng rng = PathRng(q.pixel, q.sample_index, q.seed, 0u, q.pattern);
     uint w = i * RNG_WORDS;
-    for (uint d = 0u; d < RNG_DIMS; ++d) {
-        if (d % 8u == 0u) {
-            outs[w++] = floatBitsToUint(path_rng_side(rng, d / 8u));
-            outs[w++] = floatBitsToUint(path_rng_pixel(rng, d / 8u));
-        }
+    for (uint k = 0u; k < RNG_ROUNDS; ++k) {
+        outs[w++] = floatBitsToUint(path_rng_side(rng, k));
+        outs[w++] = floatBitsToUint(path_rng_pixel(rng, k));
         outs[w++] = floatBitsToUint(path_rng_next(rng));
+        vec2 a = path_rng_2d(rng);
+        outs[w++] = floatBitsToUint(a.x);
+        outs[w++] = floatBitsToUint(a.y);
+        vec3 b = path_rng_3d(rng);
+        outs[w++] = floatBitsToUint(b.x);
+        outs[w++] = floatBitsToUint(b.y);
+        outs[w++] = floatBitsToUint(b.z);
+        vec3 c = path_rng_light_sample(rng);
+        outs[w++] = floatBitsToUint(c.x);
+        outs[w++] = floatBitsToUint(c.y);
+        outs[w++] = floatBitsToUint(c.z);
     }
 }

@@ -11,8 +11,8 @@ float tent(float u) {
 void main() {
     uint i = flat_invocation();
     if (i >= g.path_count) return;
-    PathRng rng = PathRng(i, pc.sample_index, g.seed, 0u, (g.flags & PT_INDEPENDENT_SAMPLES) != 0u);
-    vec2 u = vec2(path_rng_next(rng), path_rng_next(rng));
+    PathRng rng = PathRng(i, pc.sample_index, g.seed, 0u, path_rng_pattern(g.flags));
+    vec2 u = path_rng_2d(rng);
     vec2 offset = g.pixel_filter == FILTER_CENTER ? vec2(0.5)
                 : g.pixel_filter == FILTER_TENT ? vec2(0.5) + vec2(tent(u.x), tent(u.y))
                 : u;

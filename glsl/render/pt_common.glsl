@@ -18,6 +18,13 @@
 #include "common.glsl"
 #include "layout.glsl"
 
+// The pattern the render's flags ask for (PT_INDEPENDENT_SAMPLES wins: see RNG_INDEPENDENT).
+uint path_rng_pattern(uint flags) {
+    return (flags & PT_INDEPENDENT_SAMPLES) != 0u ? RNG_INDEPENDENT
+         : (flags & PT_SOBOL) != 0u              ? RNG_SOBOL
+                                                 : RNG_KRONECKER;
+}
+
 layout(std430, binding = 0) readonly buffer Globals { PtGlobals g; };
 layout(std430, binding = 1) buffer Paths { PathState paths[]; };
 layout(std430, binding = 2) buffer Hits { Hit hits[]; };

@@ -39,7 +39,7 @@ void main() {
         paths[i].flags = 0u;
         return;
     }
-    PathRng rng = PathRng(path.pixel, pc.sample_index, g.seed, path.rng, (g.flags & PT_INDEPENDENT_SAMPLES) != 0u);
+    PathRng rng = PathRng(path.pixel, pc.sample_index, g.seed, path.rng, path_rng_pattern(g.flags));
     Surface s = surface_at(g.scene, hit);
     Material m = SCENE_MATERIAL(g.scene, s.material);
     vec3 wo = -path.ray.dir;
@@ -98,9 +98,10 @@ void main() {
     for (uint k = 0u; k < k_count; ++k) {
         bool stratified = k < pc.stratified_rays;
         uint side = 2u + 3u * k;
-        float u_light = stratified ? path_rng_next(rng) : path_rng_side(rng, side);
-        vec2 u_point = stratified ? vec2(path_rng_next(rng), path_rng_next(rng))
-                                  : vec2(path_rng_side(rng, side + 1u), path_rng_side(rng, side + 2u));
+        vec3 u_sample = stratified ? path_rng_light_sample(rng)
+                                   : vec3(path_rng_side(rng, side), path_rng_side(rng, side + 1u), path_rng_side(rng, side + 2u));
+        float u_light = u_sample.x;
+        vec2 u_point = u_sample.yz;
         float fb;
         float q;
         LightChoice choice = guided_sample(g.guide, g.light_sampler, sample_cell, s.position, ng, u_light, fb, q);
@@ -136,7 +137,7 @@ void main() {
     }
 
     // Continue by BSDF sampling.
-    vec3 u_bsdf = vec3(path_rng_next(rng), path_rng_next(rng), path_rng_next(rng));
+    vec3 u_bsdf = path_rng_3d(rng);
     vec3 wi_local;
     bool alive = bsdf_sample(bsdf, wo_local, u_bsdf, wi_local);
     vec3 wi = wi_local.x * tx + wi_local.y * ty + wi_local.z * ns;

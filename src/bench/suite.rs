@@ -36,6 +36,7 @@ pub fn base_settings(width: u32, height: u32) -> PtSettings {
         shadow_rays: 1,
         sampler: SamplerKind::Hierarchy,
         pixel_filter: PixelFilter::Box,
+        pattern: Default::default(),
         lambert_only: false,
         guide: GuideSettings::default(),
     }

@@ -5,6 +5,7 @@ use clap::ValueEnum;
 
 use shadowguide::lights::SamplerKind;
 use shadowguide::render::{Backend, PixelFilter};
+use shadowguide::rng::SamplePattern;
 
 /// Which light sampler NEE uses (`--sampler`).
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -57,6 +58,28 @@ impl From<PixelFilterArg> for PixelFilter {
             PixelFilterArg::Box => PixelFilter::Box,
             PixelFilterArg::Center => PixelFilter::Center,
             PixelFilterArg::Tent => PixelFilter::Tent,
+        }
+    }
+}
+
+/// How the paths draw their numbers (`--sampler-pattern`).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum PatternArg {
+    /// Owen-scrambled Sobol' (Burley 2020) in padded domains (pixel, light sample, BSDF sample,
+    /// roulette): the first 2^k samples of each 2-D domain a (0, k, 2)-net.
+    Sobol,
+    /// A shuffled Kronecker sequence per dimension (stratified at powers of two only).
+    Kronecker,
+    /// Every number an independent hash.
+    Independent,
+}
+
+impl From<PatternArg> for SamplePattern {
+    fn from(p: PatternArg) -> Self {
+        match p {
+            PatternArg::Sobol => SamplePattern::Sobol,
+            PatternArg::Kronecker => SamplePattern::Kronecker,
+            PatternArg::Independent => SamplePattern::Independent,
         }
     }
 }

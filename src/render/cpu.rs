@@ -194,8 +194,8 @@ impl Tracer<'_> {
     fn path(&self, camera: &GpuCamera, pixel: u32, sample: u32, rays: &mut u64, learned: &mut LearnBatch) -> Vec3 {
         let s = self.settings;
         let k_count = s.shadow_rays_at(sample);
-        let mut rng = PathRng::new(pixel, sample, s.seed).independent(s.independent_samples());
-        let u = Vec2::new(rng.next_f32(), rng.next_f32());
+        let mut rng = PathRng::new(pixel, sample, s.seed).pattern(s.sample_pattern());
+        let u = Vec2::from_array(rng.next_2d());
         let offset = match s.pixel_filter {
             PixelFilter::Center => Vec2::splat(0.5),
             PixelFilter::Tent => Vec2::splat(0.5) + Vec2::new(tent(u.x), tent(u.y)),
@@ -270,7 +270,8 @@ impl Tracer<'_> {
                 // every iteration.
                 let side = 2 + 3 * k;
                 let (u_light, u_point) = if k < s.shadow_rays {
-                    (rng.next_f32(), Vec2::new(rng.next_f32(), rng.next_f32()))
+                    let (u_light, u_point) = rng.next_light_sample();
+                    (u_light, Vec2::from_array(u_point))
                 } else {
                     (rng.side_f32(side), Vec2::new(rng.side_f32(side + 1), rng.side_f32(side + 2)))
                 };
@@ -314,7 +315,7 @@ impl Tracer<'_> {
                 }
             }
 
-            let u_bsdf = [rng.next_f32(), rng.next_f32(), rng.next_f32()];
+            let u_bsdf = rng.next_3d();
             let Some(wi_local) = bsdf.sample(wo_local, u_bsdf) else {
                 break;
             };

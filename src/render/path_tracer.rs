@@ -14,6 +14,7 @@ use crate::film::Image;
 use crate::guide::{GridParams, GuideSettings};
 use crate::layout::*;
 use crate::lights::SamplerKind;
+use crate::rng::SamplePattern;
 use crate::scene::Camera;
 use crate::timing::PassTime;
 use crate::vk::{
@@ -59,6 +60,9 @@ pub struct PtSettings {
     pub shadow_rays: u32,
     pub sampler: SamplerKind,
     pub pixel_filter: PixelFilter,
+    /// How the paths draw their numbers (the guided samplers without split halves draw
+    /// independent ones whatever this says: `sample_pattern`).
+    pub pattern: SamplePattern,
     /// Every material as Lambert with its base colour (`--materials lambert`).
     pub lambert_only: bool,
     pub guide: GuideSettings,
@@ -92,6 +96,16 @@ impl PtSettings {
     /// the pixels are split, and a path samples only what other pixels' paths taught.
     pub fn independent_samples(&self) -> bool {
         self.sampler.is_guided() && !self.guide.split
+    }
+
+    /// The pattern the paths draw: the one asked for, or independent numbers where
+    /// `independent_samples` says so.
+    pub fn sample_pattern(&self) -> SamplePattern {
+        if self.independent_samples() {
+            SamplePattern::Independent
+        } else {
+            self.pattern
+        }
     }
 
     /// Warm-up iterations of this render (0 for the classic samplers).
@@ -555,8 +569,7 @@ impl PathTracer {
             shadow_rays: settings.max_shadow_rays(),
             seed: settings.seed,
             pixel_filter: settings.pixel_filter.gpu_id(),
-            flags: if settings.lambert_only { PT_LAMBERT_ONLY } else { 0 }
-                | if settings.independent_samples() { PT_INDEPENDENT_SAMPLES } else { 0 },
+            flags: if settings.lambert_only { PT_LAMBERT_ONLY } else { 0 } | settings.sample_pattern().gpu_flags(),
             path_count: paths,
             _pad: [0; 2],
             guide: guide.as_ref().map_or_else(GpuGuideRefs::default, |b| b.refs),
