@@ -103,13 +103,14 @@ uint sobol(uint index, uint d) {
     return x;
 }
 
-// Laine and Karras' hash with Burley's constants; on reversed bits, Owen scrambling.
+// Vegdahl's improved Laine-Karras hash on reversed bits: Owen scrambling (src/rng.rs: owen_hash).
 uint nested_uniform_scramble(uint x, uint seed) {
-    x = bitfieldReverse(x) + seed;
-    x ^= x * 0x6c50b47cu;
-    x ^= x * 0xb82f1e52u;
-    x ^= x * 0xc7afe638u;
-    x ^= x * 0x8d22f6e6u;
+    x = bitfieldReverse(x);
+    x ^= x * 0x3d20adeau;
+    x += seed;
+    x *= (seed >> 16) | 1u;
+    x ^= x * 0x05526c56u;
+    x ^= x * 0x53a22864u;
     return bitfieldReverse(x);
 }
 

@@ -117,20 +117,23 @@ pub fn sobol(index: u32, dim: usize) -> u32 {
     x
 }
 
-/// Laine and Karras' hash with Burley's constants: bit i of the result depends only on bits ≤ i of
-/// `x`, so on reversed bits it is a nested uniform (Owen) scramble.
-fn laine_karras(mut x: u32, seed: u32) -> u32 {
+/// Vegdahl's improved Laine–Karras hash ("Building a better LK hash", 2021): bit i of the result
+/// depends only on bits ≤ i of `x`, so on reversed bits it is a nested uniform (Owen) scramble.
+/// Burley's original constants left visible correlation: on a white-noise step function they
+/// drew 11% more error than independent numbers at 16 spp (Vegdahl's and an exact per-bit Owen
+/// scramble: 0.4% less; tests/sampler.rs's NEE-like integrand measures the same).
+fn owen_hash(mut x: u32, seed: u32) -> u32 {
+    x ^= x.wrapping_mul(0x3d20_adea);
     x = x.wrapping_add(seed);
-    x ^= x.wrapping_mul(0x6c50_b47c);
-    x ^= x.wrapping_mul(0xb82f_1e52);
-    x ^= x.wrapping_mul(0xc7af_e638);
-    x ^= x.wrapping_mul(0x8d22_f6e6);
+    x = x.wrapping_mul((seed >> 16) | 1);
+    x ^= x.wrapping_mul(0x0552_6c56);
+    x ^= x.wrapping_mul(0x53a2_2864);
     x
 }
 
 /// Owen scrambling of a 32-bit fraction: each bit flipped by a hash of the bits above it.
 pub fn nested_uniform_scramble(x: u32, seed: u32) -> u32 {
-    laine_karras(x.reverse_bits(), seed).reverse_bits()
+    owen_hash(x.reverse_bits(), seed).reverse_bits()
 }
 
 /// The samples of a path. Kronecker: dimension d of sample n at a pixel is the Kronecker point

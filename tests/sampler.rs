@@ -93,3 +93,49 @@ fn pixels_and_dimensions_are_decorrelated() {
         eprintln!("{pattern:?}: largest correlation between neighbouring dimensions: {worst:.3}");
     }
 }
+
+/// Relative squared error, over 4,096 pixels, of a light-sample estimate that looks like next-event
+/// estimation among many lights: a light drawn uniformly from 1,000 of which a seventh are
+/// visible, times a point on it inside a quarter disc (both discontinuous).
+fn nee_like_error(pattern: SamplePattern, spp: u32) -> f64 {
+    let visible = |light: u32| shadowguide::rng::pcg_hash(light).is_multiple_of(7);
+    let lights = 1000u32;
+    let fraction = (0..lights).filter(|&l| visible(l)).count() as f64 / lights as f64;
+    let truth = fraction * std::f64::consts::FRAC_PI_4;
+    let pixels = 4096u32;
+    let sum: f64 = (0..pixels)
+        .map(|pixel| {
+            let estimate = (0..spp)
+                .map(|n| {
+                    let mut r = PathRng::new(pixel, n, 4).pattern(pattern);
+                    r.next_2d(); // the pixel position, as a camera path draws it first
+                    let (u_light, [x, y]) = r.next_light_sample();
+                    let light = ((u_light * lights as f32) as u32).min(lights - 1);
+                    (visible(light) && x * x + y * y < 1.0) as u32 as f64
+                })
+                .sum::<f64>()
+                / spp as f64;
+            (estimate - truth).powi(2)
+        })
+        .sum();
+    sum / pixels as f64 / (truth * truth)
+}
+
+/// Error falls with every added sample count, not only at powers of two (issue 14): Sobol' at
+/// 16, 20, ..., 40 spp, each below the last. The Kronecker pattern is printed beside it.
+#[test]
+fn sobol_error_falls_with_every_sample_count() {
+    let counts = [16, 20, 24, 28, 32, 36, 40];
+    let sobol: Vec<f64> = counts.iter().map(|&n| nee_like_error(SamplePattern::Sobol, n)).collect();
+    let kronecker: Vec<f64> = counts.iter().map(|&n| nee_like_error(SamplePattern::Kronecker, n)).collect();
+    let independent: Vec<f64> = counts.iter().map(|&n| nee_like_error(SamplePattern::Independent, n)).collect();
+    eprintln!("spp {counts:?}\nSobol' {sobol:.3?}\nKronecker {kronecker:.3?}\nindependent {independent:.3?}");
+    for (i, pair) in sobol.windows(2).enumerate() {
+        assert!(pair[1] < pair[0], "Sobol' error rose from {} to {} spp: {sobol:?}", counts[i], counts[i + 1]);
+    }
+    // The light number meets white noise (which lights are visible), where stratification cannot
+    // help, but a poor scramble hurts: Burley's hash constants were 10% above independent numbers.
+    for (k, (s, u)) in sobol.iter().zip(&independent).enumerate() {
+        assert!(*s < 1.02 * u, "Sobol' worse than independent numbers at {} spp: {s} vs {u}", counts[k]);
+    }
+}
