@@ -6,6 +6,7 @@
 #include "layout.glsl"
 #include "texture.glsl"
 #include "render/features.glsl"
+#include "lights/spherical.glsl"
 
 // What an emitting material sends out at texture coordinates `uv`.
 vec3 emitted(SceneRefs scene, Material m, vec2 uv) {
@@ -24,12 +25,31 @@ struct LightPoint {
     bool delta;
 };
 
+// The solid-angle pdf with which sample_light_point picks the point of triangle `light` that lies
+// dist2 away from p at cosine cos_l to the light's normal (MIS of a BSDF ray that hits it).
+float triangle_point_pdf(Light light, vec3 p, float dist2, float cos_l) {
+    vec3 v0 = light.a.xyz;
+    SphericalTriangle st;
+    if (spherical_triangle(v0, v0 + light.b.xyz, v0 + light.c.xyz, p, st)) return 1.0 / st.area;
+    return dist2 / (cos_l * light.a.w);
+}
+
+// On a triangle, uniform in the solid angle it subtends where that pays (spherical_triangle), else
+// uniform by area.
 bool sample_light_point(SceneRefs scene, Light light, vec3 p, vec2 u, out LightPoint lp) {
     uint kind = light.kind & 0xffu;
     if (kind == LIGHT_TRIANGLE) {
-        float su = sqrt(u.x);
-        vec2 b = vec2(su * (1.0 - u.y), su * u.y);
-        vec3 x = light.a.xyz + b.x * light.b.xyz + b.y * light.c.xyz;
+        vec3 v0 = light.a.xyz;
+        SphericalTriangle st;
+        bool spherical = spherical_triangle(v0, v0 + light.b.xyz, v0 + light.c.xyz, p, st);
+        vec2 b;
+        if (spherical) {
+            if (!barycentrics_along(v0, light.b.xyz, light.c.xyz, p, spherical_triangle_sample(st, u), b)) return false;
+        } else {
+            float su = sqrt(u.x);
+            b = vec2(su * (1.0 - u.y), su * u.y);
+        }
+        vec3 x = v0 + b.x * light.b.xyz + b.y * light.c.xyz;
         vec3 d = x - p;
         float dist2 = dot(d, d);
         if (dist2 <= 0.0) return false;
@@ -39,7 +59,7 @@ bool sample_light_point(SceneRefs scene, Light light, vec3 p, vec2 u, out LightP
         float cos_l = dot(nl, -lp.wi);
         if ((light.kind & LIGHT_TWO_SIDED) != 0u) cos_l = abs(cos_l);
         if (cos_l <= 0.0) return false;
-        lp.pdf = dist2 / (cos_l * light.a.w);
+        lp.pdf = spherical ? 1.0 / st.area : dist2 / (cos_l * light.a.w);
         uint tri = floatBitsToUint(light.b.w);
         TriIndices t = SCENE_INDICES(scene, tri);
         Material m = SCENE_MATERIAL(scene, t.material);

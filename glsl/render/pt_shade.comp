@@ -56,7 +56,7 @@ void main() {
             // the point NEE measures from (the ray started at an offset of it).
             vec3 from_prev = s.position - path.prev_p;
             float pdf_light = guided_pmf(g.guide, g.light_sampler, path.prev_cell, path.prev_p, path.prev_n, light)
-                            * dot(from_prev, from_prev) / (cos_l * l.a.w);
+                            * triangle_point_pdf(l, path.prev_p, dot(from_prev, from_prev), cos_l);
             weight = power_heuristic(path.prev_bsdf_pdf, float(k_count) * pdf_light);
         }
         path.radiance += path.throughput * le * weight;

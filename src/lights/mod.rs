@@ -9,13 +9,14 @@ mod oracle;
 mod point;
 mod power;
 mod sampler;
+pub mod spherical;
 mod uniform;
 
 pub use bounds::{importance, importance4, light_power, Cluster, DirectionCone, LightBounds};
 pub use hierarchy::HierarchySampler;
 pub use list::gpu_lights;
 pub use oracle::{OracleSampler, ORACLE_FLOOR, ORACLE_POINTS};
-pub use point::{sample_light_point, LightPoint};
+pub use point::{sample_light_point, triangle_corners, triangle_point_pdf, LightPoint};
 pub use power::PowerSampler;
 pub use sampler::{LightChoice, LightSampler, ShadingPoint, ONE_MINUS_EPSILON};
 pub use uniform::UniformSampler;

@@ -3,6 +3,7 @@
 
 use glam::{Vec2, Vec3};
 
+use super::spherical::{barycentrics_along, spherical_triangle};
 use crate::layout::{GpuLight, LIGHT_SPOT, LIGHT_TRIANGLE, LIGHT_TWO_SIDED};
 
 /// A point on a light seen from a shading point: direction, distance, incident radiance (or
@@ -19,7 +20,24 @@ fn v4(a: [f32; 4]) -> Vec3 {
     Vec3::new(a[0], a[1], a[2])
 }
 
-/// The point `u` picks on `light` (uniform by area on a triangle), seen from `p`; None when it
+/// A triangle light's corners.
+pub fn triangle_corners(light: &GpuLight) -> [Vec3; 3] {
+    let v0 = v4(light.a);
+    [v0, v0 + v4(light.b), v0 + v4(light.c)]
+}
+
+/// The solid-angle pdf with which `sample_light_point` picks the point of triangle `light` that
+/// lies `dist2` away from `p` at cosine `cos_l` to the light's normal: what MIS needs when a BSDF
+/// ray hits the light.
+pub fn triangle_point_pdf(light: &GpuLight, p: Vec3, dist2: f32, cos_l: f32) -> f32 {
+    match spherical_triangle(triangle_corners(light), p) {
+        Some(t) => 1.0 / t.area,
+        None => dist2 / (cos_l * light.a[3]),
+    }
+}
+
+/// The point `u` picks on `light`, seen from `p` — on a triangle uniform in the solid angle it
+/// subtends where that is well conditioned (`spherical_triangle`), else uniform by area; None when it
 /// cannot light `p` (behind a one-sided emitter, or at `p` itself). A triangle's radiance comes
 /// from `emission(triangle, barycentric)`: the scene's materials and textures know it.
 pub fn sample_light_point(
@@ -30,9 +48,16 @@ pub fn sample_light_point(
 ) -> Option<LightPoint> {
     let kind = light.kind & 0xff;
     if kind == LIGHT_TRIANGLE {
-        let su = u.x.sqrt();
-        let b = Vec2::new(su * (1.0 - u.y), su * u.y);
-        let x = v4(light.a) + b.x * v4(light.b) + b.y * v4(light.c);
+        let (v0, e1, e2) = (v4(light.a), v4(light.b), v4(light.c));
+        let spherical = spherical_triangle(triangle_corners(light), p);
+        let b = match &spherical {
+            Some(t) => barycentrics_along(v0, e1, e2, p, t.sample(u))?,
+            None => {
+                let su = u.x.sqrt();
+                Vec2::new(su * (1.0 - u.y), su * u.y)
+            }
+        };
+        let x = v0 + b.x * e1 + b.y * e2;
         let d = x - p;
         let dist2 = d.length_squared();
         if dist2 <= 0.0 {
@@ -40,7 +65,7 @@ pub fn sample_light_point(
         }
         let dist = dist2.sqrt();
         let wi = d / dist;
-        let nl = v4(light.b).cross(v4(light.c)).normalize();
+        let nl = e1.cross(e2).normalize();
         let mut cos_l = nl.dot(-wi);
         if light.kind & LIGHT_TWO_SIDED != 0 {
             cos_l = cos_l.abs();
@@ -49,7 +74,11 @@ pub fn sample_light_point(
             return None;
         }
         let li = emission(light.b[3].to_bits(), b);
-        return Some(LightPoint { wi, dist, li, pdf: dist2 / (cos_l * light.a[3]), delta: false });
+        let pdf = match spherical {
+            Some(t) => 1.0 / t.area,
+            None => dist2 / (cos_l * light.a[3]),
+        };
+        return Some(LightPoint { wi, dist, li, pdf, delta: false });
     }
     let d = v4(light.a) - p;
     let dist2 = d.length_squared();

@@ -17,7 +17,8 @@ use crate::bsdf::{basis, Bsdf};
 use crate::guide::{pixel_half, GridVertex, HashGrid, LearnBatch, Mixture};
 use crate::layout::*;
 use crate::lights::{
-    sample_light_point, LightChoice, LightPoint, LightSampler, OracleSampler, SamplerKind, ShadingPoint, ORACLE_POINTS,
+    sample_light_point, triangle_point_pdf, LightChoice, LightPoint, LightSampler, OracleSampler, SamplerKind,
+    ShadingPoint, ORACLE_POINTS,
 };
 use crate::rng::PathRng;
 use crate::scene::Camera;
@@ -231,7 +232,7 @@ impl Tracer<'_> {
                     // The pmf NEE had at the previous vertex: same cell, same fallback.
                     let pmf = prev_sampler.as_ref().map_or(0.0, |p| p.get().pmf(&ctx, light));
                     // The distance from the point NEE measures from (the ray started at an offset).
-                    let pdf_light = pmf * surf.position.distance_squared(prev_p) / (cos_l * l.a[3]);
+                    let pdf_light = pmf * triangle_point_pdf(l, prev_p, surf.position.distance_squared(prev_p), cos_l);
                     weight = power_heuristic(prev_pdf, k_count as f32 * pdf_light);
                 }
                 radiance += beta * le * weight;
