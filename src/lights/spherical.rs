@@ -300,3 +300,71 @@ fn sampled_points_are_stable_under_an_ulp_of_the_shading_point() {
     assert!(sampled > 10_000, "only {sampled} points sampled by solid angle");
     assert!(worst < 1e-4, "a point moved {worst:.2e} of its distance for an ulp of the shading point");
 }
+
+/// Pearson's χ² of sampled points over a 12 × 12 barycentric grid of the triangle (144 cells, each
+/// expected in proportion to the solid angle it subtends, from Van Oosterom and Strackee in f64):
+/// the directions are uniform in solid angle. Area sampling's points fail the same test.
+#[cfg(test)]
+#[test]
+fn sampled_directions_pass_chi_square_against_the_cells_solid_angles() {
+    use glam::DVec3;
+    let p = Vec3::ZERO;
+    let corners = [Vec3::new(-1.0, -0.5, 0.6), Vec3::new(1.2, -0.7, 0.9), Vec3::new(0.1, 1.3, 0.5)];
+    let (v0, e1, e2) = (corners[0], corners[1] - corners[0], corners[2] - corners[0]);
+    let n = 12usize;
+    let solid_angle = |a: DVec3, b: DVec3, c: DVec3| {
+        let (a, b, c) = (a.normalize(), b.normalize(), c.normalize());
+        2.0 * a.dot(b.cross(c)).abs().atan2(1.0 + a.dot(b) + b.dot(c) + c.dot(a))
+    };
+    let at = |i: usize, j: usize| (v0 + (i as f32 / n as f32) * e1 + (j as f32 / n as f32) * e2).as_dvec3();
+    // Cell (i, j, upper): barycentric square (i, j) split along its anti-diagonal.
+    let cell_of = |b: Vec2| {
+        let (x, y) = (b.x * n as f32, b.y * n as f32);
+        let (i, j) = ((x as usize).min(n - 1), (y as usize).min(n - 1));
+        let upper = x - i as f32 + y - j as f32 > 1.0;
+        (i * n + j) * 2 + upper as usize
+    };
+    let mut expected = vec![0.0f64; 2 * n * n];
+    for i in 0..n {
+        for j in 0..n - i {
+            expected[(i * n + j) * 2] = solid_angle(at(i, j), at(i + 1, j), at(i, j + 1));
+            if i + j + 1 < n {
+                expected[(i * n + j) * 2 + 1] = solid_angle(at(i + 1, j), at(i + 1, j + 1), at(i, j + 1));
+            }
+        }
+    }
+    let total: f64 = expected.iter().sum();
+    let t = spherical_triangle(corners, p).unwrap();
+    assert!((total - t.area as f64).abs() < 1e-4 * total, "cells {total} vs triangle {}", t.area);
+    let chi_square = |points: &dyn Fn(&mut crate::rng::Rng) -> Vec2| {
+        let mut rng = crate::rng::Rng::seed(7, 8, 9);
+        let count = 400_000;
+        let mut observed = vec![0u32; 2 * n * n];
+        for _ in 0..count {
+            observed[cell_of(points(&mut rng))] += 1;
+        }
+        let (mut chi2, mut cells) = (0.0, 0);
+        for (o, e) in observed.iter().zip(&expected) {
+            if *e > 0.0 {
+                let e = e / total * count as f64;
+                chi2 += (*o as f64 - e).powi(2) / e;
+                cells += 1;
+            }
+        }
+        (chi2, cells - 1)
+    };
+    let (chi2, dof) = chi_square(&|rng| {
+        let w = t.sample(Vec2::new(rng.next_f32(), rng.next_f32()));
+        barycentrics_along(v0, e1, e2, p, w).unwrap()
+    });
+    // Mean dof, standard deviation √(2 dof): 5σ above the mean is p ≈ 3·10^-6.
+    let bound = dof as f64 + 5.0 * (2.0 * dof as f64).sqrt();
+    eprintln!("χ² {chi2:.1} over {dof} degrees of freedom (bound {bound:.1})");
+    assert!(chi2 < bound, "solid-angle samples: χ² {chi2:.1} over {dof} degrees of freedom");
+    let (area_chi2, _) = chi_square(&|rng| {
+        let su = rng.next_f32().sqrt();
+        let v = rng.next_f32();
+        Vec2::new(su * (1.0 - v), su * v)
+    });
+    assert!(area_chi2 > 10.0 * bound, "area sampling passes as solid-angle sampling: χ² {area_chi2:.1}");
+}
