@@ -342,6 +342,7 @@ const uint FILTER_TENT = 2u;
 const uint PT_LAMBERT_ONLY = 1u;
 const uint PT_INDEPENDENT_SAMPLES = 2u;  // see PathRng in common.glsl
 const uint PT_SOBOL = 4u;                // Owen-scrambled Sobol' (RNG_SOBOL)
+const uint PT_SOLID_ANGLE = 8u;          // large-looking triangle lights by solid angle
 
 // The camera leads: its vec4s need 16-byte alignment, which the uvec2 refs after it do not.
 struct PtGlobals {

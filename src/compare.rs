@@ -89,6 +89,7 @@ fn settings_json(s: &PtSettings) -> Value {
     json!({
         "width": s.width, "height": s.height, "max_depth": s.max_depth, "shadow_rays": s.shadow_rays,
         "pixel_filter": format!("{:?}", s.pixel_filter), "pattern": format!("{:?}", s.pattern),
+        "solid_angle_lights": s.solid_angle_lights,
         "lambert_only": s.lambert_only,
     })
 }

@@ -326,6 +326,8 @@ pub const PT_LAMBERT_ONLY: u32 = 1;
 pub const PT_INDEPENDENT_SAMPLES: u32 = 2;
 /// The paths draw Owen-scrambled Sobol' points (`SamplePattern::Sobol`; see PathRng).
 pub const PT_SOBOL: u32 = 4;
+/// Triangle lights that look large are sampled by solid angle (`--solid-angle-lights`).
+pub const PT_SOLID_ANGLE: u32 = 8;
 
 /// What every path-tracer pass reads (binding 0).
 #[repr(C)]

@@ -95,6 +95,12 @@ struct FilmArgs {
     /// independent ones).
     #[arg(long, value_enum, default_value_t = PatternArg::Sobol)]
     sampler_pattern: PatternArg,
+    /// Sample triangle lights that look large from the shading point uniformly in the solid angle
+    /// they subtend (Arvo's spherical triangles) instead of by area: 4–11% less error at equal
+    /// samples on the built-in area-lit scenes, but 12–21% more time on the CPU twin (about 3% on
+    /// the GPU), so off by default.
+    #[arg(long)]
+    solid_angle_lights: bool,
     /// `lambert`: every material becomes Lambert with its (textured) base colour as albedo,
     /// emission kept — for comparisons with renderers on equal terms.
     #[arg(long, value_enum, default_value_t = Materials::Gltf)]
@@ -124,6 +130,7 @@ impl FilmArgs {
             sampler,
             pixel_filter: self.pixel_filter.into(),
             pattern: self.sampler_pattern.into(),
+            solid_angle_lights: self.solid_angle_lights,
             lambert_only: self.materials == Materials::Lambert,
             guide: self.guide.settings(),
         }

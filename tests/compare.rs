@@ -20,6 +20,7 @@ fn base() -> PtSettings {
         sampler: SamplerKind::Hierarchy,
         pixel_filter: PixelFilter::Box,
         pattern: Default::default(),
+        solid_angle_lights: false,
         lambert_only: false,
         guide: Default::default(),
     }

@@ -32,6 +32,7 @@ fn settings(sampler: SamplerKind, max_depth: u32) -> PtSettings {
         sampler,
         pixel_filter: PixelFilter::Box,
         pattern: Default::default(),
+        solid_angle_lights: false,
         lambert_only: true,
         guide: Default::default(),
     }

@@ -26,6 +26,7 @@ fn settings(width: u32, height: u32, spp: u32, sampler: SamplerKind) -> PtSettin
         sampler,
         pixel_filter: PixelFilter::Center,
         pattern: Default::default(),
+        solid_angle_lights: false,
         lambert_only: false,
         guide: Default::default(),
     }

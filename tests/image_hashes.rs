@@ -33,6 +33,7 @@ fn settings(sampler: SamplerKind) -> PtSettings {
         sampler,
         pixel_filter: PixelFilter::Tent,
         pattern: Default::default(),
+        solid_angle_lights: false,
         lambert_only: false,
         guide: Default::default(),
     }

@@ -69,6 +69,7 @@ fn three_million_triangles_past_the_binding_limit() {
         sampler: SamplerKind::Power,
         pixel_filter: PixelFilter::Box,
         pattern: Default::default(),
+        solid_angle_lights: false,
         lambert_only: true,
         guide: Default::default(),
     };

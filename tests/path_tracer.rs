@@ -20,6 +20,7 @@ fn settings(width: u32, height: u32, spp: u32, max_depth: u32) -> PtSettings {
         sampler: SamplerKind::Hierarchy,
         pixel_filter: PixelFilter::Box,
         pattern: Default::default(),
+        solid_angle_lights: false,
         lambert_only: true,
         guide: Default::default(),
     }
@@ -302,6 +303,33 @@ fn gpu_and_cpu_agree_pixel_by_pixel_on_the_textured_scene() {
     let camera = scene.camera(None).unwrap();
     let s = PtSettings { lambert_only: false, ..settings(64, 48, 16, 3) };
     assert_same_seed_images_agree("textured", &scene, &camera, &s);
+    let s = PtSettings { solid_angle_lights: true, ..s };
+    assert_same_seed_images_agree("textured, solid-angle lights", &scene, &camera, &s);
+}
+
+/// Sampling large-looking triangle lights by solid angle converges to the image that area sampling
+/// converges to, on both backends (the Cornell box, whose quad light is large near the ceiling;
+/// depth 3, so that BSDF rays that hit the light carry its MIS weight).
+#[test]
+fn solid_angle_and_area_sampling_converge_to_the_same_image() {
+    use shadowguide::scene;
+    let scene = scene::load_gltf_slice(scene::builtin::generate("cornell").unwrap().as_bytes(), None).unwrap();
+    let camera = scene.camera(None).unwrap();
+    let ctx = common::gpu();
+    let area = PtSettings { pixel_filter: PixelFilter::Center, ..settings(32, 32, 512, 3) };
+    let solid = PtSettings { solid_angle_lights: true, seed: 17, ..area };
+    for (backend, a, b) in [
+        ("CPU", cpu_render(&scene, &camera, &area), cpu_render(&scene, &camera, &solid)),
+        ("GPU", gpu_render(&ctx, &scene, &camera, &area), gpu_render(&ctx, &scene, &camera, &solid)),
+    ] {
+        let (ma, mb) = (common::image_mean(&a), common::image_mean(&b));
+        assert!(ma.0 > 0.01, "{backend}: the image is black");
+        common::assert_same_mean(&format!("{backend}: area vs solid angle"), ma, mb);
+        let (z2, worst) = common::block_z_scores(&a, &b);
+        eprintln!("{backend}: area vs solid angle over 8×8 blocks: mean z² {z2:.3}, largest |z| {worst:.2}");
+        assert!(z2 < 2.0 && worst < 5.0, "{backend}: area and solid-angle sampling converge to different images");
+    }
+    common::assert_validation_clean(&ctx);
 }
 
 /// The passes that read the scene and the path state as texels and their address variants (for

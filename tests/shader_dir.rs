@@ -56,6 +56,7 @@ fn render_with(ctx: &Context, shaders: &ShaderLibrary) -> PtImage {
         sampler: SamplerKind::Hierarchy,
         pixel_filter: PixelFilter::Box,
         pattern: Default::default(),
+        solid_angle_lights: false,
         lambert_only: false,
         guide: Default::default(),
     };

@@ -15,6 +15,7 @@ fn floor_brightness(scene: &Scene) -> (f64, f64) {
         max_depth: 1,
         pixel_filter: PixelFilter::Box,
         pattern: Default::default(),
+        solid_angle_lights: false,
         ..shadowguide::bench::suite::base_settings(24, 24)
     };
     let arrays = SceneArrays::build(scene).unwrap();

@@ -27,21 +27,21 @@ struct LightPoint {
 
 // The solid-angle pdf with which sample_light_point picks the point of triangle `light` that lies
 // dist2 away from p at cosine cos_l to the light's normal (MIS of a BSDF ray that hits it).
-float triangle_point_pdf(Light light, vec3 p, float dist2, float cos_l) {
+float triangle_point_pdf(Light light, vec3 p, float dist2, float cos_l, bool solid_angle) {
     vec3 v0 = light.a.xyz;
     SphericalTriangle st;
-    if (spherical_triangle(v0, v0 + light.b.xyz, v0 + light.c.xyz, p, st)) return 1.0 / st.area;
+    if (solid_angle && spherical_triangle(v0, v0 + light.b.xyz, v0 + light.c.xyz, p, st)) return 1.0 / st.area;
     return dist2 / (cos_l * light.a.w);
 }
 
-// On a triangle, uniform in the solid angle it subtends where that pays (spherical_triangle), else
-// uniform by area.
-bool sample_light_point(SceneRefs scene, Light light, vec3 p, vec2 u, out LightPoint lp) {
+// On a triangle, uniform in the solid angle it subtends where that pays (spherical_triangle) when
+// solid_angle, else uniform by area.
+bool sample_light_point(SceneRefs scene, Light light, vec3 p, vec2 u, bool solid_angle, out LightPoint lp) {
     uint kind = light.kind & 0xffu;
     if (kind == LIGHT_TRIANGLE) {
         vec3 v0 = light.a.xyz;
         SphericalTriangle st;
-        bool spherical = spherical_triangle(v0, v0 + light.b.xyz, v0 + light.c.xyz, p, st);
+        bool spherical = solid_angle && spherical_triangle(v0, v0 + light.b.xyz, v0 + light.c.xyz, p, st);
         vec2 b;
         if (spherical) {
             if (!barycentrics_along(v0, light.b.xyz, light.c.xyz, p, spherical_triangle_sample(st, u), b)) return false;

@@ -106,6 +106,7 @@ void put_constants() {
     put(PT_LAMBERT_ONLY);
     put(PT_INDEPENDENT_SAMPLES);
     put(PT_SOBOL);
+    put(PT_SOLID_ANGLE);
     put(WIDE_WIDTH);
     put(WIDE_EMPTY);
     put(WIDE_COUNT_BITS);

@@ -56,7 +56,8 @@ void main() {
             // the point NEE measures from (the ray started at an offset of it).
             vec3 from_prev = s.position - path.prev_p;
             float pdf_light = guided_pmf(g.guide, g.light_sampler, path.prev_cell, path.prev_p, path.prev_n, light)
-                            * triangle_point_pdf(l, path.prev_p, dot(from_prev, from_prev), cos_l);
+                            * triangle_point_pdf(l, path.prev_p, dot(from_prev, from_prev), cos_l,
+                                                 (g.flags & PT_SOLID_ANGLE) != 0u);
             weight = power_heuristic(path.prev_bsdf_pdf, float(k_count) * pdf_light);
         }
         path.radiance += path.throughput * le * weight;
@@ -108,7 +109,7 @@ void main() {
         if (choice.light == MISS || choice.pmf <= 0.0) continue;
         Light light = SCENE_LIGHT(g.scene, choice.light);
         LightPoint lp;
-        if (!sample_light_point(g.scene, light, s.position, u_point, lp)) continue;
+        if (!sample_light_point(g.scene, light, s.position, u_point, (g.flags & PT_SOLID_ANGLE) != 0u, lp)) continue;
         if (dot(ng, lp.wi) <= 0.0) continue;
         vec3 wi_local = vec3(dot(lp.wi, tx), dot(lp.wi, ty), dot(lp.wi, ns));
         float bsdf_pdf_wi;

@@ -37,6 +37,7 @@ pub fn base_settings(width: u32, height: u32) -> PtSettings {
         sampler: SamplerKind::Hierarchy,
         pixel_filter: PixelFilter::Box,
         pattern: Default::default(),
+        solid_angle_lights: false,
         lambert_only: false,
         guide: GuideSettings::default(),
     }

@@ -29,27 +29,29 @@ pub fn triangle_corners(light: &GpuLight) -> [Vec3; 3] {
 /// The solid-angle pdf with which `sample_light_point` picks the point of triangle `light` that
 /// lies `dist2` away from `p` at cosine `cos_l` to the light's normal: what MIS needs when a BSDF
 /// ray hits the light.
-pub fn triangle_point_pdf(light: &GpuLight, p: Vec3, dist2: f32, cos_l: f32) -> f32 {
-    match spherical_triangle(triangle_corners(light), p) {
+pub fn triangle_point_pdf(light: &GpuLight, p: Vec3, dist2: f32, cos_l: f32, solid_angle: bool) -> f32 {
+    match solid_angle.then(|| spherical_triangle(triangle_corners(light), p)).flatten() {
         Some(t) => 1.0 / t.area,
         None => dist2 / (cos_l * light.a[3]),
     }
 }
 
 /// The point `u` picks on `light`, seen from `p` — on a triangle uniform in the solid angle it
-/// subtends where that is well conditioned (`spherical_triangle`), else uniform by area; None when it
+/// subtends where that is well conditioned (`spherical_triangle`) if `solid_angle`, else uniform
+/// by area; None when it
 /// cannot light `p` (behind a one-sided emitter, or at `p` itself). A triangle's radiance comes
 /// from `emission(triangle, barycentric)`: the scene's materials and textures know it.
 pub fn sample_light_point(
     light: &GpuLight,
     p: Vec3,
     u: Vec2,
+    solid_angle: bool,
     emission: impl FnOnce(u32, Vec2) -> Vec3,
 ) -> Option<LightPoint> {
     let kind = light.kind & 0xff;
     if kind == LIGHT_TRIANGLE {
         let (v0, e1, e2) = (v4(light.a), v4(light.b), v4(light.c));
-        let spherical = spherical_triangle(triangle_corners(light), p);
+        let spherical = solid_angle.then(|| spherical_triangle(triangle_corners(light), p)).flatten();
         let b = match &spherical {
             Some(t) => barycentrics_along(v0, e1, e2, p, t.sample(u))?,
             None => {

@@ -162,7 +162,7 @@ impl Tracer<'_> {
     }
 
     fn sample_light_point(&self, light: &GpuLight, p: Vec3, u: Vec2) -> Option<LightPoint> {
-        sample_light_point(light, p, u, |triangle, b| self.emitted_at(triangle, b))
+        sample_light_point(light, p, u, self.settings.solid_angle_lights, |triangle, b| self.emitted_at(triangle, b))
     }
 
     /// What emitting triangle `triangle` sends out at barycentric `b` (its texture included).
@@ -232,7 +232,14 @@ impl Tracer<'_> {
                     // The pmf NEE had at the previous vertex: same cell, same fallback.
                     let pmf = prev_sampler.as_ref().map_or(0.0, |p| p.get().pmf(&ctx, light));
                     // The distance from the point NEE measures from (the ray started at an offset).
-                    let pdf_light = pmf * triangle_point_pdf(l, prev_p, surf.position.distance_squared(prev_p), cos_l);
+                    let pdf_light = pmf
+                        * triangle_point_pdf(
+                            l,
+                            prev_p,
+                            surf.position.distance_squared(prev_p),
+                            cos_l,
+                            s.solid_angle_lights,
+                        );
                     weight = power_heuristic(prev_pdf, k_count as f32 * pdf_light);
                 }
                 radiance += beta * le * weight;

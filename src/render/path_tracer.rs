@@ -63,6 +63,9 @@ pub struct PtSettings {
     /// How the paths draw their numbers (the guided samplers without split halves draw
     /// independent ones whatever this says: `sample_pattern`).
     pub pattern: SamplePattern,
+    /// Triangle lights that look large from the shading point sampled by solid angle instead of
+    /// by area (`src/lights/spherical.rs`).
+    pub solid_angle_lights: bool,
     /// Every material as Lambert with its base colour (`--materials lambert`).
     pub lambert_only: bool,
     pub guide: GuideSettings,
@@ -569,7 +572,9 @@ impl PathTracer {
             shadow_rays: settings.max_shadow_rays(),
             seed: settings.seed,
             pixel_filter: settings.pixel_filter.gpu_id(),
-            flags: if settings.lambert_only { PT_LAMBERT_ONLY } else { 0 } | settings.sample_pattern().gpu_flags(),
+            flags: if settings.lambert_only { PT_LAMBERT_ONLY } else { 0 }
+                | settings.sample_pattern().gpu_flags()
+                | if settings.solid_angle_lights { PT_SOLID_ANGLE } else { 0 },
             path_count: paths,
             _pad: [0; 2],
             guide: guide.as_ref().map_or_else(GpuGuideRefs::default, |b| b.refs),
