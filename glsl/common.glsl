@@ -74,23 +74,24 @@ struct PathRng {
     uint pattern;
 };
 
+// The top 24 bits of a 32-bit fraction as a float in [0, 1), exactly (src/rng.rs: to_unit).
+float rng_unit(uint u) {
+    return float(u >> 8) * (1.0 / 16777216.0);
+}
+
 // An independent hash that takes no dimension, for numbers that need no stratification (the
 // warm-up's extra shadow rays): every sampler then gives the same dimensions to pixel, light,
 // point and BSDF. Twin: PathRng::side_f32.
 float path_rng_side(PathRng r, uint k) {
     uint h = pcg_hash(r.pixel ^ pcg_hash(r.dim ^ pcg_hash(r.seed ^ pcg_hash(r.sample_index ^ (0x51de0000u + k)))));
-    return float(h >> 8) * (1.0 / 16777216.0);
+    return rng_unit(h);
 }
 
 // As path_rng_side, but the same in every sample of the pixel: the guide's jitter, so that a
 // pixel keeps its cell and its light numbers stay stratified. Twin: PathRng::pixel_f32.
 float path_rng_pixel(PathRng r, uint k) {
     uint h = pcg_hash(r.pixel ^ pcg_hash(r.dim ^ pcg_hash(r.seed ^ (0x5e110000u + k))));
-    return float(h >> 8) * (1.0 / 16777216.0);
-}
-
-float rng_unit(uint u) {
-    return float(u >> 8) * (1.0 / 16777216.0);
+    return rng_unit(h);
 }
 
 // Dimension d (0-3) of Sobol' point `index`: every bit's word, without a branch per bit (lanes

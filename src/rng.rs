@@ -25,7 +25,7 @@ impl Rng {
         let s = self.state;
         let word = ((s >> ((s >> 28) + 4)) ^ s).wrapping_mul(277_803_737);
         let word = (word >> 22) ^ word;
-        (word >> 8) as f32 * (1.0 / 16_777_216.0)
+        to_unit(word)
     }
 }
 
@@ -182,7 +182,7 @@ impl PathRng {
     pub fn side_f32(&self, k: u32) -> f32 {
         let h =
             pcg_hash(self.pixel ^ pcg_hash(self.dim ^ pcg_hash(self.seed ^ pcg_hash(self.sample ^ (0x51de_0000 + k)))));
-        (h >> 8) as f32 * (1.0 / 16_777_216.0)
+        to_unit(h)
     }
 
     /// As [`PathRng::side_f32`], but the same in every sample of the pixel (it takes the vertex's
@@ -192,7 +192,7 @@ impl PathRng {
     /// neighbouring pixels still dither the cell boundaries. Twin: `path_rng_pixel`.
     pub fn pixel_f32(&self, k: u32) -> f32 {
         let h = pcg_hash(self.pixel ^ pcg_hash(self.dim ^ pcg_hash(self.seed ^ (0x5e11_0000 + k))));
-        (h >> 8) as f32 * (1.0 / 16_777_216.0)
+        to_unit(h)
     }
 
     /// Uniform in [0, 1) with 24 bits: a one-dimensional domain (Kronecker: the next dimension).

@@ -236,135 +236,131 @@ mod tests {
             }
         }
     }
-}
 
-/// The twins' own sin / cos agree with the standard library's to 2·10^-7 and atan2 to 5·10^-7
-/// (relative, past 1) over their domains.
-#[cfg(test)]
-#[test]
-fn portable_trigonometry_matches_the_standard_library() {
-    for i in 0..=20_000 {
-        let theta = i as f32 / 20_000.0 * (std::f32::consts::TAU - 1e-3);
-        let (s, c) = sin_cos(theta);
-        assert!((s - theta.sin()).abs() < 2e-7 && (c - theta.cos()).abs() < 2e-7, "{theta}: {s} {c}");
-        for x in [-3.0f32, -1.0, -0.01, 0.0, 0.02, 0.7, 1.0, 5.0] {
-            let y = i as f32 / 20_000.0 * 4.0;
-            let (ours, std) = (atan2_upper(y, x), y.atan2(x));
-            assert!((ours - std).abs() < 5e-7 * std.abs().max(1.0), "atan2({y}, {x}): {ours} vs {std}");
+    /// The twins' own sin / cos agree with the standard library's to 2·10^-7 and atan2 to 5·10^-7
+    /// (relative, past 1) over their domains.
+    #[test]
+    fn portable_trigonometry_matches_the_standard_library() {
+        for i in 0..=20_000 {
+            let theta = i as f32 / 20_000.0 * (std::f32::consts::TAU - 1e-3);
+            let (s, c) = sin_cos(theta);
+            assert!((s - theta.sin()).abs() < 2e-7 && (c - theta.cos()).abs() < 2e-7, "{theta}: {s} {c}");
+            for x in [-3.0f32, -1.0, -0.01, 0.0, 0.02, 0.7, 1.0, 5.0] {
+                let y = i as f32 / 20_000.0 * 4.0;
+                let (ours, std) = (atan2_upper(y, x), y.atan2(x));
+                assert!((ours - std).abs() < 5e-7 * std.abs().max(1.0), "atan2({y}, {x}): {ours} vs {std}");
+            }
         }
     }
-}
 
-/// A triangle that looks small from the point is left to area sampling, and one seen edge-on has
-/// no solid angle to sample.
-#[cfg(test)]
-#[test]
-fn small_and_edge_on_triangles_are_sampled_by_area() {
-    let far = [Vec3::new(3.0, 2.0, 5.0), Vec3::new(3.4, 2.1, 5.2), Vec3::new(3.1, 2.5, 4.9)];
-    assert!(spherical_triangle(far, Vec3::ZERO).is_none());
-    let edge_on = [Vec3::new(-1.0, 0.0, 0.0), Vec3::new(1.0, 0.0, 0.0), Vec3::new(0.0, 1.0, 0.0)];
-    assert!(spherical_triangle(edge_on, Vec3::new(0.0, 0.2, 0.0)).is_none());
-    assert!(spherical_triangle(edge_on, Vec3::new(0.0, 0.2, 0.3)).is_some());
-}
+    /// A triangle that looks small from the point is left to area sampling, and one seen edge-on has
+    /// no solid angle to sample.
+    #[test]
+    fn small_and_edge_on_triangles_are_sampled_by_area() {
+        let far = [Vec3::new(3.0, 2.0, 5.0), Vec3::new(3.4, 2.1, 5.2), Vec3::new(3.1, 2.5, 4.9)];
+        assert!(spherical_triangle(far, Vec3::ZERO).is_none());
+        let edge_on = [Vec3::new(-1.0, 0.0, 0.0), Vec3::new(1.0, 0.0, 0.0), Vec3::new(0.0, 1.0, 0.0)];
+        assert!(spherical_triangle(edge_on, Vec3::new(0.0, 0.2, 0.0)).is_none());
+        assert!(spherical_triangle(edge_on, Vec3::new(0.0, 0.2, 0.3)).is_some());
+    }
 
-/// The sampled point barely moves when the shading point moves by an ulp (the GPU and CPU twins
-/// differ by about that much): 20k points under a 2 × 1 quad light, as the textured scene's.
-/// Carried by cos b', thin sub-triangles (u.x below ~0.02) moved their point by up to 1.6·10^-3
-/// of its distance, in 0.6% of the samples.
-#[cfg(test)]
-#[test]
-fn sampled_points_are_stable_under_an_ulp_of_the_shading_point() {
-    let v = Vec3::new;
-    let quad = [
-        [v(-1.0, 3.0, -1.0), v(1.0, 3.0, -1.0), v(1.0, 3.0, 0.0)],
-        [v(-1.0, 3.0, -1.0), v(1.0, 3.0, 0.0), v(-1.0, 3.0, 0.0)],
-    ];
-    let mut rng = crate::rng::Rng::seed(1, 2, 3);
-    let (mut sampled, mut worst) = (0, 0f32);
-    for _ in 0..20_000 {
-        let p = v(rng.next_f32() * 6.0 - 3.0, rng.next_f32() * 1.5, rng.next_f32() * 3.0 - 2.0);
-        let u = Vec2::new(rng.next_f32(), rng.next_f32());
-        let point = |t: &[Vec3; 3], p: Vec3| {
-            let st = spherical_triangle(*t, p)?;
-            let (v0, e1, e2) = (t[0], t[1] - t[0], t[2] - t[0]);
-            let b = barycentrics_along(v0, e1, e2, p, st.sample(u))?;
-            Some(v0 + b.x * e1 + b.y * e2)
+    /// The sampled point barely moves when the shading point moves by an ulp (the GPU and CPU twins
+    /// differ by about that much): 20k points under a 2 × 1 quad light, as the textured scene's.
+    /// Carried by cos b', thin sub-triangles (u.x below ~0.02) moved their point by up to 1.6·10^-3
+    /// of its distance, in 0.6% of the samples.
+    #[test]
+    fn sampled_points_are_stable_under_an_ulp_of_the_shading_point() {
+        let v = Vec3::new;
+        let quad = [
+            [v(-1.0, 3.0, -1.0), v(1.0, 3.0, -1.0), v(1.0, 3.0, 0.0)],
+            [v(-1.0, 3.0, -1.0), v(1.0, 3.0, 0.0), v(-1.0, 3.0, 0.0)],
+        ];
+        let mut rng = crate::rng::Rng::seed(1, 2, 3);
+        let (mut sampled, mut worst) = (0, 0f32);
+        for _ in 0..20_000 {
+            let p = v(rng.next_f32() * 6.0 - 3.0, rng.next_f32() * 1.5, rng.next_f32() * 3.0 - 2.0);
+            let u = Vec2::new(rng.next_f32(), rng.next_f32());
+            let point = |t: &[Vec3; 3], p: Vec3| {
+                let st = spherical_triangle(*t, p)?;
+                let (v0, e1, e2) = (t[0], t[1] - t[0], t[2] - t[0]);
+                let b = barycentrics_along(v0, e1, e2, p, st.sample(u))?;
+                Some(v0 + b.x * e1 + b.y * e2)
+            };
+            for t in &quad {
+                if let (Some(x), Some(y)) = (point(t, p), point(t, p * (1.0 + 1.2e-7))) {
+                    sampled += 1;
+                    worst = worst.max((x - y).length() / (x - p).length());
+                }
+            }
+        }
+        assert!(sampled > 10_000, "only {sampled} points sampled by solid angle");
+        assert!(worst < 1e-4, "a point moved {worst:.2e} of its distance for an ulp of the shading point");
+    }
+
+    /// Pearson's χ² of sampled points over a 12 × 12 barycentric grid of the triangle (144 cells, each
+    /// expected in proportion to the solid angle it subtends, from Van Oosterom and Strackee in f64):
+    /// the directions are uniform in solid angle. Area sampling's points fail the same test.
+    #[test]
+    fn sampled_directions_pass_chi_square_against_the_cells_solid_angles() {
+        use glam::DVec3;
+        let p = Vec3::ZERO;
+        let corners = [Vec3::new(-1.0, -0.5, 0.6), Vec3::new(1.2, -0.7, 0.9), Vec3::new(0.1, 1.3, 0.5)];
+        let (v0, e1, e2) = (corners[0], corners[1] - corners[0], corners[2] - corners[0]);
+        let n = 12usize;
+        let solid_angle = |a: DVec3, b: DVec3, c: DVec3| {
+            let (a, b, c) = (a.normalize(), b.normalize(), c.normalize());
+            2.0 * a.dot(b.cross(c)).abs().atan2(1.0 + a.dot(b) + b.dot(c) + c.dot(a))
         };
-        for t in &quad {
-            if let (Some(x), Some(y)) = (point(t, p), point(t, p * (1.0 + 1.2e-7))) {
-                sampled += 1;
-                worst = worst.max((x - y).length() / (x - p).length());
+        let at = |i: usize, j: usize| (v0 + (i as f32 / n as f32) * e1 + (j as f32 / n as f32) * e2).as_dvec3();
+        // Cell (i, j, upper): barycentric square (i, j) split along its anti-diagonal.
+        let cell_of = |b: Vec2| {
+            let (x, y) = (b.x * n as f32, b.y * n as f32);
+            let (i, j) = ((x as usize).min(n - 1), (y as usize).min(n - 1));
+            let upper = x - i as f32 + y - j as f32 > 1.0;
+            (i * n + j) * 2 + upper as usize
+        };
+        let mut expected = vec![0.0f64; 2 * n * n];
+        for i in 0..n {
+            for j in 0..n - i {
+                expected[(i * n + j) * 2] = solid_angle(at(i, j), at(i + 1, j), at(i, j + 1));
+                if i + j + 1 < n {
+                    expected[(i * n + j) * 2 + 1] = solid_angle(at(i + 1, j), at(i + 1, j + 1), at(i, j + 1));
+                }
             }
         }
+        let total: f64 = expected.iter().sum();
+        let t = spherical_triangle(corners, p).unwrap();
+        assert!((total - t.area as f64).abs() < 1e-4 * total, "cells {total} vs triangle {}", t.area);
+        let chi_square = |points: &dyn Fn(&mut crate::rng::Rng) -> Vec2| {
+            let mut rng = crate::rng::Rng::seed(7, 8, 9);
+            let count = 400_000;
+            let mut observed = vec![0u32; 2 * n * n];
+            for _ in 0..count {
+                observed[cell_of(points(&mut rng))] += 1;
+            }
+            let (mut chi2, mut cells) = (0.0, 0);
+            for (o, e) in observed.iter().zip(&expected) {
+                if *e > 0.0 {
+                    let e = e / total * count as f64;
+                    chi2 += (*o as f64 - e).powi(2) / e;
+                    cells += 1;
+                }
+            }
+            (chi2, cells - 1)
+        };
+        let (chi2, dof) = chi_square(&|rng| {
+            let w = t.sample(Vec2::new(rng.next_f32(), rng.next_f32()));
+            barycentrics_along(v0, e1, e2, p, w).unwrap()
+        });
+        // Mean dof, standard deviation √(2 dof): 5σ above the mean is p ≈ 3·10^-6.
+        let bound = dof as f64 + 5.0 * (2.0 * dof as f64).sqrt();
+        eprintln!("χ² {chi2:.1} over {dof} degrees of freedom (bound {bound:.1})");
+        assert!(chi2 < bound, "solid-angle samples: χ² {chi2:.1} over {dof} degrees of freedom");
+        let (area_chi2, _) = chi_square(&|rng| {
+            let su = rng.next_f32().sqrt();
+            let v = rng.next_f32();
+            Vec2::new(su * (1.0 - v), su * v)
+        });
+        assert!(area_chi2 > 10.0 * bound, "area sampling passes as solid-angle sampling: χ² {area_chi2:.1}");
     }
-    assert!(sampled > 10_000, "only {sampled} points sampled by solid angle");
-    assert!(worst < 1e-4, "a point moved {worst:.2e} of its distance for an ulp of the shading point");
-}
-
-/// Pearson's χ² of sampled points over a 12 × 12 barycentric grid of the triangle (144 cells, each
-/// expected in proportion to the solid angle it subtends, from Van Oosterom and Strackee in f64):
-/// the directions are uniform in solid angle. Area sampling's points fail the same test.
-#[cfg(test)]
-#[test]
-fn sampled_directions_pass_chi_square_against_the_cells_solid_angles() {
-    use glam::DVec3;
-    let p = Vec3::ZERO;
-    let corners = [Vec3::new(-1.0, -0.5, 0.6), Vec3::new(1.2, -0.7, 0.9), Vec3::new(0.1, 1.3, 0.5)];
-    let (v0, e1, e2) = (corners[0], corners[1] - corners[0], corners[2] - corners[0]);
-    let n = 12usize;
-    let solid_angle = |a: DVec3, b: DVec3, c: DVec3| {
-        let (a, b, c) = (a.normalize(), b.normalize(), c.normalize());
-        2.0 * a.dot(b.cross(c)).abs().atan2(1.0 + a.dot(b) + b.dot(c) + c.dot(a))
-    };
-    let at = |i: usize, j: usize| (v0 + (i as f32 / n as f32) * e1 + (j as f32 / n as f32) * e2).as_dvec3();
-    // Cell (i, j, upper): barycentric square (i, j) split along its anti-diagonal.
-    let cell_of = |b: Vec2| {
-        let (x, y) = (b.x * n as f32, b.y * n as f32);
-        let (i, j) = ((x as usize).min(n - 1), (y as usize).min(n - 1));
-        let upper = x - i as f32 + y - j as f32 > 1.0;
-        (i * n + j) * 2 + upper as usize
-    };
-    let mut expected = vec![0.0f64; 2 * n * n];
-    for i in 0..n {
-        for j in 0..n - i {
-            expected[(i * n + j) * 2] = solid_angle(at(i, j), at(i + 1, j), at(i, j + 1));
-            if i + j + 1 < n {
-                expected[(i * n + j) * 2 + 1] = solid_angle(at(i + 1, j), at(i + 1, j + 1), at(i, j + 1));
-            }
-        }
-    }
-    let total: f64 = expected.iter().sum();
-    let t = spherical_triangle(corners, p).unwrap();
-    assert!((total - t.area as f64).abs() < 1e-4 * total, "cells {total} vs triangle {}", t.area);
-    let chi_square = |points: &dyn Fn(&mut crate::rng::Rng) -> Vec2| {
-        let mut rng = crate::rng::Rng::seed(7, 8, 9);
-        let count = 400_000;
-        let mut observed = vec![0u32; 2 * n * n];
-        for _ in 0..count {
-            observed[cell_of(points(&mut rng))] += 1;
-        }
-        let (mut chi2, mut cells) = (0.0, 0);
-        for (o, e) in observed.iter().zip(&expected) {
-            if *e > 0.0 {
-                let e = e / total * count as f64;
-                chi2 += (*o as f64 - e).powi(2) / e;
-                cells += 1;
-            }
-        }
-        (chi2, cells - 1)
-    };
-    let (chi2, dof) = chi_square(&|rng| {
-        let w = t.sample(Vec2::new(rng.next_f32(), rng.next_f32()));
-        barycentrics_along(v0, e1, e2, p, w).unwrap()
-    });
-    // Mean dof, standard deviation √(2 dof): 5σ above the mean is p ≈ 3·10^-6.
-    let bound = dof as f64 + 5.0 * (2.0 * dof as f64).sqrt();
-    eprintln!("χ² {chi2:.1} over {dof} degrees of freedom (bound {bound:.1})");
-    assert!(chi2 < bound, "solid-angle samples: χ² {chi2:.1} over {dof} degrees of freedom");
-    let (area_chi2, _) = chi_square(&|rng| {
-        let su = rng.next_f32().sqrt();
-        let v = rng.next_f32();
-        Vec2::new(su * (1.0 - v), su * v)
-    });
-    assert!(area_chi2 > 10.0 * bound, "area sampling passes as solid-angle sampling: χ² {area_chi2:.1}");
 }
