@@ -326,14 +326,22 @@ fn table(rows: &[Row], engine: &Engine, spec: &CompareSpec) -> String {
             format!("the CPU twin, {} threads", rayon::current_num_threads())
         }
     );
-    let _ = writeln!(t, "| sampler | spp | relMSE | MAPE | wall s | GPU ms | Mpaths/s | M shadow rays/s |");
-    let _ = writeln!(t, "|---|---:|---:|---:|---:|---:|---:|---:|");
+    let with_oracle = rows.iter().any(|r| r.sampler == SamplerKind::Oracle);
+    let (oracle_head, oracle_rule) = if with_oracle { (" × oracle |", "---:|") } else { ("", "") };
+    let _ =
+        writeln!(t, "| sampler | spp | relMSE |{oracle_head} MAPE | wall s | GPU ms | Mpaths/s | M shadow rays/s |");
+    let _ = writeln!(t, "|---|---:|---:|{oracle_rule}---:|---:|---:|---:|---:|");
     for r in rows {
         let spp = if r.equal_time { format!("{} (equal time)", r.spp) } else { r.spp.to_string() };
         let gpu = r.gpu_ms.map_or("–".to_string(), |m| format!("{m:.1}"));
+        let oracle = match over_oracle(r, rows) {
+            Some(x) => format!(" {x:.2} |"),
+            None if with_oracle => " – |".to_string(),
+            None => String::new(),
+        };
         let _ = writeln!(
             t,
-            "| {} | {spp} | {:.4e} | {:.4} | {:.2} | {gpu} | {:.3} | {:.3} |",
+            "| {} | {spp} | {:.4e} |{oracle} {:.4} | {:.2} | {gpu} | {:.3} | {:.3} |",
             r.sampler.name(),
             r.metrics.rel_mse,
             r.metrics.mape,
@@ -347,6 +355,15 @@ fn table(rows: &[Row], engine: &Engine, spec: &CompareSpec) -> String {
         let _ = writeln!(t, "\n{} at {} spp: {g}", r.sampler.name(), r.spp);
     }
     t
+}
+
+/// The row's relMSE over the oracle's at the same spp (equal-spp rows) or the oracle's own
+/// equal-time row (equal-time rows): how far a sampler is from the best light selection.
+pub fn over_oracle(row: &Row, rows: &[Row]) -> Option<f64> {
+    let oracle = rows.iter().find(|o| {
+        o.sampler == SamplerKind::Oracle && o.equal_time == row.equal_time && (row.equal_time || o.spp == row.spp)
+    })?;
+    (oracle.metrics.rel_mse > 0.0).then(|| row.metrics.rel_mse / oracle.metrics.rel_mse)
 }
 
 fn write_json(engine: &Engine, spec: &CompareSpec, rows: &[Row], reference_backend: Option<Backend>) -> Result<()> {
@@ -363,7 +380,11 @@ fn write_json(engine: &Engine, spec: &CompareSpec, rows: &[Row], reference_backe
         "backend": format!("{:?}", spec.backend),
         "settings": settings_json(&spec.base),
         "reference": reference,
-        "rows": rows.iter().map(Row::to_json).collect::<Vec<_>>(),
+        "rows": rows.iter().map(|r| {
+            let mut row = r.to_json();
+            row["over_oracle"] = json!(over_oracle(r, rows));
+            row
+        }).collect::<Vec<_>>(),
     });
     let path = spec.out.join("metrics.json");
     std::fs::write(&path, serde_json::to_string_pretty(&doc)?).with_context(|| format!("writing {}", path.display()))

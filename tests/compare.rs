@@ -165,3 +165,37 @@ fn equal_time_pays_a_warm_up_once_and_the_rest_at_the_later_rate() {
     // A render the clock did not see: no rate to extrapolate, its own spp (not u32::MAX).
     assert_eq!(affordable_spp(5.0, 0.0, 16, 0, &[(16, 0.0)]), 16);
 }
+
+#[test]
+fn a_rows_oracle_ratio_is_against_the_oracle_at_its_own_spp_or_its_equal_time_row() {
+    use shadowguide::compare::{over_oracle, Row};
+    use shadowguide::eval::Metrics;
+    let row = |sampler, spp, equal_time, rel_mse| Row {
+        sampler,
+        spp,
+        equal_time,
+        metrics: Metrics { rel_mse, mape: 0.0, mse: 0.0 },
+        wall_s: 1.0,
+        gpu_ms: None,
+        paths_per_s: 0.0,
+        shadow_rays_per_s: 0.0,
+        guide: None,
+        exr: "x.exr".into(),
+    };
+    let rows = vec![
+        row(SamplerKind::Oracle, 16, false, 0.01),
+        row(SamplerKind::Oracle, 64, false, 0.002),
+        row(SamplerKind::Oracle, 1, true, 0.5),
+        row(SamplerKind::CdfHierarchy, 16, false, 0.03),
+        row(SamplerKind::CdfHierarchy, 64, false, 0.004),
+        row(SamplerKind::CdfHierarchy, 40, true, 0.025),
+        row(SamplerKind::Hierarchy, 32, false, 0.1),
+    ];
+    let ratio = |i: usize| over_oracle(&rows[i], &rows);
+    assert!((ratio(3).unwrap() - 3.0).abs() < 1e-12);
+    assert!((ratio(4).unwrap() - 2.0).abs() < 1e-12);
+    assert!((ratio(5).unwrap() - 0.05).abs() < 1e-12, "equal time: against the oracle's equal-time row");
+    assert_eq!(ratio(6), None, "no oracle render at 32 spp");
+    assert!((ratio(0).unwrap() - 1.0).abs() < 1e-12);
+    assert_eq!(over_oracle(&rows[3], &rows[3..]), None, "no oracle row at all");
+}
