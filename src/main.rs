@@ -273,9 +273,11 @@ struct GuideArgs {
     /// twice its width (measured: 20% more error on the maze, nothing gained elsewhere)
     #[arg(long)]
     guide_jitter: bool,
-    /// Make the quantized normal part of a cell's descriptor.
+    /// Leave the normal's bucket (dominant axis and sign) out of a cell's descriptor: the two
+    /// sides of a wall, the floor and the wall beside it then share cells (measured: 1.23× more
+    /// error on the punctual scene and 1.30× on the street, the rest within 2%).
     #[arg(long)]
-    guide_normal: bool,
+    guide_no_normal: bool,
     /// Make the incident direction (dominant axis and sign) part of a cell's descriptor: glossy
     /// surfaces see different lights from different sides.
     #[arg(long)]
@@ -305,6 +307,11 @@ struct GuideArgs {
     /// scene's number of lights): more for the first CDFs to learn from.
     #[arg(long, default_value_t = GuideSettings::default().warmup_shadow_rays)]
     guide_warmup_shadow_rays: u32,
+    /// Make each cell's q proportional to each light's mean contribution instead of the root of
+    /// its mean squared contribution (the default: the variance-optimal selection for one sample;
+    /// measured 1.08× less error on the maze, 1.02× at 8 paths of length 4, the rest within 1%).
+    #[arg(long)]
+    guide_q_mean: bool,
 }
 
 impl GuideArgs {
@@ -315,7 +322,7 @@ impl GuideArgs {
             max_probe: self.guide_probe,
             b: self.guide_b,
             jitter: self.guide_jitter,
-            normal: self.guide_normal,
+            normal: !self.guide_no_normal,
             direction: self.guide_direction,
             layer: self.guide_layer,
             split: !self.guide_no_split,
@@ -324,6 +331,7 @@ impl GuideArgs {
             warmup: self.guide_warmup,
             discard_warmup: self.guide_discard_warmup,
             warmup_shadow_rays: self.guide_warmup_shadow_rays,
+            q_rms: !self.guide_q_mean,
             ..GuideSettings::default()
         }
     }

@@ -456,6 +456,16 @@ fn lost_float_additions_are_counted() {
 /// exact, so entries, counts and q compare exactly or to 1e-6.
 #[test]
 fn a_guided_iteration_on_the_gpu_equals_the_cpu_twin_kernel_by_kernel() {
+    guided_iteration_kernels_agree(false);
+}
+
+/// As above with q following the entries' root mean squared contribution (`--guide-q-rms`).
+#[test]
+fn a_guided_iteration_with_rms_q_on_the_gpu_equals_the_cpu_twin_kernel_by_kernel() {
+    guided_iteration_kernels_agree(true);
+}
+
+fn guided_iteration_kernels_agree(q_rms: bool) {
     use shadowguide::guide::GuideSettings;
     use shadowguide::layout::{split_address, GUIDE_FULL_DROPS, MISS};
     use shadowguide::lights::{LightSampler, SamplerKind, ShadingPoint};
@@ -475,6 +485,7 @@ fn a_guided_iteration_on_the_gpu_equals_the_cpu_twin_kernel_by_kernel() {
         split: true,
         learn_b: true,
         pixels_per_cell: 4.0,
+        q_rms,
         ..GuideSettings::default()
     };
     let camera = shadowguide::scene::Camera::look_at("c", Vec3::new(5.0, 6.0, 25.0), Vec3::splat(5.0), 0.8);
@@ -493,11 +504,17 @@ fn a_guided_iteration_on_the_gpu_equals_the_cpu_twin_kernel_by_kernel() {
     let mut rng = Rng::seed(21, 22, 23);
     let centres: Vec<Vec3> =
         (0..150).map(|_| Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) * 10.0).collect();
+    let mut normals = Rng::seed(24, 25, 26);
+    let normals: Vec<Vec3> = (0..centres.len())
+        .map(|_| (Vec3::new(normals.next_f32(), normals.next_f32(), normals.next_f32()) - 0.5).normalize_or(Vec3::Y))
+        .collect();
     let vertices: Vec<Query> = (0..6000)
         .map(|i| {
             let p =
                 centres[i % centres.len()] + (Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) - 0.5) * 0.05;
-            let n = (Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) - 0.5).normalize_or(Vec3::Y);
+            // One surface per centre: the normal is part of the descriptor, and the cells are to
+            // be shared by many vertices.
+            let n = normals[i % centres.len()];
             let half = (rng.next_f32() < 0.5) as u32;
             Query {
                 p: p.to_array(),

@@ -377,6 +377,37 @@ fn a_cell_follows_each_lights_mean_contribution_occluded_samples_included() {
 }
 
 #[test]
+fn with_rms_q_a_cell_follows_each_lights_root_mean_squared_contribution() {
+    use shadowguide::guide::{GridParams, GuideSettings, HashGrid, LearnBatch};
+    let params = GridParams::new(Vec3::ZERO, 0.1, 0.8, 100, 16.0);
+    let settings = GuideSettings { q_rms: true, ..common::plain_grid_settings(64, 4, 0.25, 8) };
+    let mut grid = HashGrid::new(&settings, params);
+    let (p, n) = (Vec3::new(1.0, 2.0, 3.0), Vec3::Y);
+    let slot = grid.lookup(&GridVertex::new(p, n), [0.5, 0.5], 0).learn.unwrap();
+    // Equal means, 1: light 1 always seen at 1, light 2 seen at 2 half the time, light 3 seen at 4
+    // a quarter of the time; their root mean squares are 1, √2 and 2. Half of light 3's samples
+    // go through a worker's batch, which must square them too.
+    let mut batch = LearnBatch::default();
+    for i in 0..8 {
+        grid.learn(slot, 1, 1.0);
+        grid.learn(slot, 2, if i % 2 == 0 { 2.0 } else { 0.0 });
+        if i < 4 {
+            grid.learn(slot, 3, if i == 0 { 4.0 } else { 0.0 });
+        } else {
+            batch.learn(&grid, slot, 3, if i == 4 { 4.0 } else { 0.0 });
+        }
+    }
+    batch.flush(&grid);
+    grid.build();
+    let cell = grid.cell(slot);
+    let total = 1.0 + 2f32.sqrt() + 2.0;
+    for (light, rms) in [(1, 1.0), (2, 2f32.sqrt()), (3, 2.0)] {
+        let q = cell.q(light);
+        assert!((q - rms / total).abs() < 1e-6, "light {light}: q {q}, want {}", rms / total);
+    }
+}
+
+#[test]
 fn eviction_keeps_a_full_cells_entries_packed_and_unique() {
     use shadowguide::guide::{GridParams, HashGrid};
     let params = GridParams::new(Vec3::ZERO, 0.1, 0.8, 100, 16.0);

@@ -2,8 +2,8 @@
 // reached it, mixed with the fallback sampler (uniform or hierarchy) with probability b:
 //   p_i = (1 - b) q_i + b p_fb(i) for i in the cell, b p_fb(i) otherwise.
 // Learning (slide 7): every shadow ray counts a sample of its light in the cell and, when
-// unoccluded, adds cos · L / p(x); q_i follows each entry's mean. Twin of src/guide/cdf.rs,
-// src/guide/grid.rs and src/render/cpu.rs.
+// unoccluded, adds cos · L / p(x), or its square with GUIDE_Q_RMS; q_i follows each entry's
+// mean, or its root. Twin of src/guide/cdf.rs, src/guide/grid.rs and src/render/cpu.rs.
 #ifndef GUIDE_GLSL
 #define GUIDE_GLSL
 
@@ -180,17 +180,26 @@ void atomic_add_float(GuideRefs gr, uvec2 address, uint index, float value) {
 }
 #endif
 
-// An entry's mean contribution: what its q is proportional to (twin: guide::cdf::entry_mean).
+// An entry's mean weight: what its q follows, through guide_entry_value (twin: guide::cdf::entry_mean).
 float guide_entry_mean(float weight, uint count) {
     return count > 0u && weight > 0.0 ? weight / float(count) : 0.0;
 }
 
+// What an entry's q is proportional to: its mean contribution, or with GUIDE_Q_RMS (whose entries
+// sum squared contributions) the root of their mean (twin: guide::cdf::entry_value).
+float guide_entry_value(GuideRefs gr, float weight, uint count) {
+    float m = guide_entry_mean(weight, count);
+    return (gr.flags & GUIDE_Q_RMS) != 0u ? sqrt(m) : m;
+}
+
 // One sample of `light` from `cell`: counts it in the light's entry and adds `weight` (its
 // contribution given the light, 0 when occluded), inserting the light if it was seen and a slot is
-// free; the entry's mean, weight / count, is what the cell's q follows. Entries stay packed
+// free (with GUIDE_Q_RMS the entry sums the weight's square); guide_entry_value of its sum and
+// count is what the cell's q follows. Entries stay packed
 // (inserts take the first free one, guide_build fills an evicted entry with the last), so the first
 // free entry ends the search. Twin: HashGrid::learn.
 void guide_learn(GuideRefs gr, uint cell, uint light, float weight) {
+    if ((gr.flags & GUIDE_Q_RMS) != 0u) weight *= weight;
     GuideUints lights = GuideUints(gr.cell_lights);
     GuideUints counts = GuideUints(gr.cell_counts);
     uint base = cell * gr.k;

@@ -24,7 +24,7 @@ void main() {
     cdf_keys.u[s] = keys.u[s];
     // An unclaimed slot has never had entries: its built CDF is still the empty one it started as.
     if (keys.u[s] == 0u) return;
-    float total = 0.0;       // Σ of the entries' means: q_j = mean_j / total
+    float total = 0.0;       // Σ of the entries' values: q_j = value_j / total
     float seen = 0.0;        // Σ of their weights: against the dropped weight
     float weakest_mean = 0.0;
     uint used = 0u;
@@ -34,7 +34,7 @@ void main() {
         out_cum.f[base + j] = 0.0;
         if (lights.u[base + j] == MISS) continue;
         float w = weights.f[base + j];
-        float m = guide_entry_mean(w, counts.u[base + j]);
+        float m = guide_entry_value(gr, w, counts.u[base + j]);
         used += 1u;
         if (w > 0.0) seen += w;
         if (m > 0.0) total += m;
@@ -48,7 +48,7 @@ void main() {
         uint n = 0u;
         for (uint j = 0u; j < gr.k; ++j) {
             uint l = lights.u[base + j];
-            float m = guide_entry_mean(weights.f[base + j], counts.u[base + j]);
+            float m = guide_entry_value(gr, weights.f[base + j], counts.u[base + j]);
             if (l == MISS || !(m > 0.0)) continue;
             acc += m / total;
             out_lights.u[base + n] = l;

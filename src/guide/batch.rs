@@ -57,7 +57,7 @@ fn probe_start(hash: u32) -> (usize, usize) {
 impl LearnBatch {
     /// As [`HashGrid::learn`]: one sample of `light` from cell `slot`, `weight` 0 when occluded.
     pub fn learn(&mut self, grid: &HashGrid, slot: u32, light: u32, weight: f32) {
-        let weight = if weight > 0.0 { weight } else { 0.0 };
+        let weight = if weight > 0.0 { grid.learned_weight(weight) } else { 0.0 };
         let (mut i, mask) = probe_start(pcg_hash(slot ^ pcg_hash(light)));
         loop {
             match self.entry_index[i] {

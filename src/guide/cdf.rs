@@ -91,7 +91,7 @@ impl CellCdf<'_> {
     }
 }
 
-/// An entry's mean contribution, weight / count: what its q is proportional to. The mean rather
+/// An entry's mean weight, weight / count: what its q follows (through `entry_value`). The mean rather
 /// than the sum Σ c / (p(x)·P(light)): a sum's rare terms with a small P(light) make it noisy
 /// (measured on the maze: 5% more error at 16 spp). Twin: `guide_entry_mean`.
 pub fn entry_mean(weight: f32, count: u32) -> f32 {
@@ -99,6 +99,19 @@ pub fn entry_mean(weight: f32, count: u32) -> f32 {
         weight / count as f32
     } else {
         0.0
+    }
+}
+
+/// What an entry's q is proportional to: its mean contribution, or with `rms` (whose entries sum
+/// squared contributions, `--guide-q-rms`) the root of their mean — the selection probabilities
+/// that minimise a one-sample estimator's variance are proportional to each light's root second
+/// moment (Rath et al. 2020 make the same argument for directions). Twin: `guide_entry_value`.
+pub fn entry_value(weight: f32, count: u32, rms: bool) -> f32 {
+    let m = entry_mean(weight, count);
+    if rms {
+        m.sqrt()
+    } else {
+        m
     }
 }
 

@@ -5,7 +5,7 @@
 use std::sync::atomic::{AtomicU32, AtomicU64, Ordering};
 
 use super::cdf::{
-    b_moment, best_b, build_cell, entry_mean, CdfEntry, CellCdf, Mixture, B_CANDIDATES, B_PRIOR_SAMPLES, B_STATS,
+    b_moment, best_b, build_cell, entry_value, CdfEntry, CellCdf, Mixture, B_CANDIDATES, B_PRIOR_SAMPLES, B_STATS,
 };
 use super::descriptor::{descriptor, hashes_by_half, GridParams, GridVertex};
 use super::settings::GuideSettings;
@@ -32,6 +32,8 @@ pub struct HashGrid {
     pub split: bool,
     /// Each cell picks its b among `B_CANDIDATES` by the second moments its samples estimate.
     pub learn_b: bool,
+    /// Entries sum squared contributions and q follows their root mean (`--guide-q-rms`).
+    pub q_rms: bool,
     /// Per slot, what a lookup claims and checks together (one cache line, not two).
     learning: Vec<LearnSlot>,
     cell_lights: Vec<AtomicU32>,
@@ -76,7 +78,7 @@ fn atomics(n: usize, value: u32) -> Vec<AtomicU32> {
 impl HashGrid {
     /// An empty table sized and behaving as `settings` say, over the grid geometry `params`.
     pub fn new(settings: &GuideSettings, params: GridParams) -> Self {
-        let GuideSettings { table_size, k, b, max_probe, split, learn_b, .. } = *settings;
+        let GuideSettings { table_size, k, b, max_probe, split, learn_b, q_rms, .. } = *settings;
         let (slots, entries) = (table_size as usize, table_size as usize * k as usize);
         Self {
             params,
@@ -85,6 +87,7 @@ impl HashGrid {
             max_probe,
             split,
             learn_b,
+            q_rms,
             learning: (0..slots).map(|_| LearnSlot::default()).collect(),
             cell_lights: atomics(entries, MISS),
             cell_weights: atomics(entries, 0),
@@ -161,7 +164,18 @@ impl HashGrid {
     /// entry is free. Entries stay packed (inserts take the first free one, `build` fills an
     /// evicted entry with the last), so the first free entry ends the search.
     pub fn learn(&self, slot: u32, light: u32, weight: f32) {
+        let weight = self.learned_weight(weight);
         self.learn_summed(slot, light, weight, 1, (weight > 0.0) as u32);
+    }
+
+    /// What an entry sums of a sample's contribution `weight`: itself, or its square when q
+    /// follows the root second moment.
+    pub fn learned_weight(&self, weight: f32) -> f32 {
+        if self.q_rms {
+            weight * weight
+        } else {
+            weight
+        }
     }
 
     /// `samples` samples of `light` from cell `slot` at once (see `LearnBatch`), `visible` of
@@ -266,7 +280,7 @@ impl HashGrid {
             let means: Vec<f32> = weights
                 .iter()
                 .zip(&self.cell_counts[r.clone()])
-                .map(|(&w, c)| entry_mean(w, c.load(Ordering::Relaxed)))
+                .map(|(&w, c)| entry_value(w, c.load(Ordering::Relaxed), self.q_rms))
                 .collect();
             let (mut built_lights, mut built_q) = (vec![MISS; k], vec![0.0; k]);
             build_cell(&lights, &means, &mut built_lights, &mut built_q);

@@ -7,7 +7,8 @@ use glam::Vec3;
 
 use super::descriptor::GridParams;
 use crate::layout::{
-    GUIDE_DIRECTION, GUIDE_ENABLED, GUIDE_JITTER, GUIDE_LAYER, GUIDE_LEARN, GUIDE_LEARN_B, GUIDE_NORMAL, GUIDE_SPLIT,
+    GUIDE_DIRECTION, GUIDE_ENABLED, GUIDE_JITTER, GUIDE_LAYER, GUIDE_LEARN, GUIDE_LEARN_B, GUIDE_NORMAL, GUIDE_Q_RMS,
+    GUIDE_SPLIT,
 };
 
 /// The hash grid of partial CDFs (`--sampler cdf`, `cdf-hierarchy`).
@@ -47,6 +48,8 @@ pub struct GuideSettings {
     /// Shadow rays per vertex in the warm-up iterations (at least `--shadow-rays`, at most the
     /// scene's lights: see `PtSettings::for_scene`): more data for the first CDFs.
     pub warmup_shadow_rays: u32,
+    /// q proportional to each entry's root mean squared contribution instead of its mean.
+    pub q_rms: bool,
 }
 
 impl Default for GuideSettings {
@@ -62,7 +65,9 @@ impl Default for GuideSettings {
             // Off: it cost the maze 20% and gained nothing elsewhere (it moves the pmf, never the
             // estimate, so there are no cell artefacts to hide).
             jitter: false,
-            normal: false,
+            // On: the two sides of a wall see different lights (16 spp, seeds 0–3: punctual
+            // 5.78e-2 → 4.70e-2, street 0.160 → 0.123, maze8 −2%, the rest within 1%).
+            normal: true,
             direction: false,
             layer: false,
             split: true,
@@ -72,6 +77,9 @@ impl Default for GuideSettings {
             warmup: None,
             discard_warmup: false,
             warmup_shadow_rays: 16,
+            // 16 spp, seeds 0–3, mean → rms: maze direct 6.05e-3 → 5.61e-3, 8 paths of length 4
+            // 9.46e-2 → 9.24e-2, punctual and street −1%, textured and Cornell equal.
+            q_rms: true,
         }
     }
 }
@@ -120,5 +128,6 @@ impl GuideSettings {
             | if self.layer { GUIDE_LAYER } else { 0 }
             | if self.split { GUIDE_SPLIT } else { 0 }
             | if self.learn_b { GUIDE_LEARN_B } else { 0 }
+            | if self.q_rms { GUIDE_Q_RMS } else { 0 }
     }
 }

@@ -242,6 +242,7 @@ pub fn block_z_scores(a: &shadowguide::render::PtImage, b: &shadowguide::render:
 
 /// A table of `table_size` cells of `k` entries, fallback `b`, probing bound `max_probe`, one set
 /// of cells (no split halves) and a fixed b: the plain grid the kernel tests build by hand.
+/// A grid without the split halves, learned b or root-mean-square q: q follows each light's mean.
 pub fn plain_grid_settings(table_size: u32, k: u32, b: f32, max_probe: u32) -> shadowguide::guide::GuideSettings {
     shadowguide::guide::GuideSettings {
         table_size,
@@ -250,6 +251,7 @@ pub fn plain_grid_settings(table_size: u32, k: u32, b: f32, max_probe: u32) -> s
         max_probe,
         split: false,
         learn_b: false,
+        q_rms: false,
         ..Default::default()
     }
 }
