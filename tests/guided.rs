@@ -408,6 +408,26 @@ fn with_rms_q_a_cell_follows_each_lights_root_mean_squared_contribution() {
 }
 
 #[test]
+fn a_built_cell_lists_its_lights_in_ascending_order_for_q_by_binary_search() {
+    use shadowguide::guide::{GridParams, HashGrid};
+    let params = GridParams::new(Vec3::ZERO, 0.1, 0.8, 100, 16.0);
+    let mut grid = HashGrid::new(&common::plain_grid_settings(64, 8, 0.25, 8), params);
+    let slot = grid.lookup(&GridVertex::new(Vec3::ONE, Vec3::Y), [0.5, 0.5], 0).learn.unwrap();
+    // Learned in this order, one only ever occluded (it takes no entry).
+    for (light, weight) in [(90, 4.0), (30, 1.0), (70, 0.0), (10, 2.0), (50, 1.0)] {
+        grid.learn(slot, light, weight);
+    }
+    grid.build();
+    let cell = grid.cell(slot);
+    assert_eq!(cell.lights().collect::<Vec<_>>(), vec![10, 30, 50, 90]);
+    for (light, q) in [(10, 0.25), (30, 0.125), (50, 0.125), (90, 0.5), (70, 0.0), (0, 0.0), (60, 0.0), (99, 0.0)] {
+        assert!((cell.q(light) - q).abs() < 1e-6, "light {light}: q {} instead of {q}", cell.q(light));
+    }
+    // Sampling still splits [0, 1) by q, now in light order.
+    assert_eq!([0.1, 0.3, 0.4, 0.6].map(|u| cell.pick(u)), [10, 30, 50, 90]);
+}
+
+#[test]
 fn eviction_keeps_a_full_cells_entries_packed_and_unique() {
     use shadowguide::guide::{GridParams, HashGrid};
     let params = GridParams::new(Vec3::ZERO, 0.1, 0.8, 100, 16.0);
@@ -419,15 +439,17 @@ fn eviction_keeps_a_full_cells_entries_packed_and_unique() {
     }
     grid.build();
     let lights = |g: &HashGrid| g.entries(slot).iter().map(|e| e.0).collect::<Vec<_>>();
-    assert_eq!(lights(&grid), vec![1, 4, 3], "the last entry fills the evicted one");
+    assert_eq!(lights(&grid), vec![1, 3, 4], "the entries after the evicted one move down");
     // Light 4 sits before the free entry now: learning finds it instead of adding it twice, and
     // an occluded sample of an absent light neither enters nor counts as dropped.
     grid.learn(slot, 4, 2.0);
     grid.learn(slot, 9, 0.0);
     assert_eq!(grid.entries(slot).iter().find(|e| e.0 == 4).map(|e| e.2), Some(2));
-    assert_eq!((lights(&grid), grid.full_drops()), (vec![1, 4, 3], 0));
-    grid.learn(slot, 5, 1.0);
-    assert_eq!(lights(&grid), vec![1, 4, 3, 5]);
+    assert_eq!((lights(&grid), grid.full_drops()), (vec![1, 3, 4], 0));
+    grid.learn(slot, 2, 1.0);
+    assert_eq!(lights(&grid), vec![1, 3, 4, 2], "a new light is appended");
+    grid.build();
+    assert_eq!(lights(&grid), vec![1, 3, 4], "sorted, then the weakest (light 2 again) evicted");
 }
 
 #[test]

@@ -33,6 +33,20 @@ uint guide_first_quad_with(uvec2 entries, uint base, uint k, uint light) {
     return j;
 }
 
+// The entry of `light` among a cell's k entries (from `base`) by binary search, MISS if the
+// search does not land on it: guide_build leaves the entries in ascending light order (free ones,
+// MISS, last), and only lights learned since are out of order behind them. Landing on the light is
+// proof of its entry (each light has one); not landing proves nothing, and the caller scans.
+uint guide_sorted_find(GuideUints lights, uint base, uint k, uint light) {
+    uint lo = 0u;
+    uint hi = k;
+    while (lo < hi) {
+        uint mid = (lo + hi) / 2u;
+        if (lights.u[base + mid] < light) lo = mid + 1u; else hi = mid;
+    }
+    return lo < k && lights.u[base + lo] == light ? lo : MISS;
+}
+
 bool guide_enabled(GuideRefs gr) { return (gr.flags & GUIDE_ENABLED) != 0u; }
 
 GridParams guide_grid(GuideRefs gr, vec3 camera) {
@@ -71,19 +85,16 @@ uint guide_lookup(GuideRefs gr, vec3 camera, vec3 p, vec3 n, vec3 wo, uint layer
     return slot;
 }
 
-// q of `light` in a built cell, 0 when absent. Summed over every entry of the light: what
-// sampling picks it with, even if an entry were ever duplicated.
+// q of `light` in a built cell, 0 when absent: guide_build writes its lights in ascending order
+// (each once), the free entries (MISS, the largest uint) after them, so the light's entry is a
+// binary search away. Twin: CellCdf::q.
 float guide_q(GuideRefs gr, uint cell, uint light) {
-    GuideUints lights = GuideUints(gr.cdf_lights);
+    if (light == MISS) return 0.0;
     GuideFloats cum = GuideFloats(gr.cdf_values);
     uint base = cell * gr.k;
-    float q = 0.0;
-    for (uint j = 0u; j < gr.k; ++j) {
-        uint l = lights.u[base + j];
-        if (l == MISS) break;
-        if (l == light) q += cum.f[base + j] - (j == 0u ? 0.0 : cum.f[base + j - 1u]);
-    }
-    return q;
+    uint j = guide_sorted_find(GuideUints(gr.cdf_lights), base, gr.k, light);
+    if (j == MISS) return 0.0;
+    return cum.f[base + j] - (j == 0u ? 0.0 : cum.f[base + j - 1u]);
 }
 
 // The cell's own fallback probability: b, or more where its k entries hold only part of the
@@ -203,6 +214,13 @@ void guide_learn(GuideRefs gr, uint cell, uint light, float weight) {
     GuideUints lights = GuideUints(gr.cell_lights);
     GuideUints counts = GuideUints(gr.cell_counts);
     uint base = cell * gr.k;
+    // Most samples are of lights the last build sorted in: a binary search finds them.
+    uint sorted = guide_sorted_find(lights, base, gr.k, light);
+    if (sorted != MISS) {
+        atomicAdd(counts.u[base + sorted], 1u);
+        if (weight > 0.0) atomic_add_float(gr, gr.cell_weights, base + sorted, weight);
+        return;
+    }
     uint j = guide_first_quad_with(gr.cell_lights, base, gr.k, light);
     for (; j < gr.k; ++j) {
         uint seen = lights.u[base + j];

@@ -9,6 +9,30 @@
 
 layout(buffer_reference, std430, buffer_reference_align = 4) buffer GuideFloatsRW { float f[]; };
 
+// Puts the cell's used entries (packed at `base`) in ascending light order: by insertion, which
+// costs a pass when the previous build sorted them and only the lights learned since (appended
+// behind them) move. Twin: HashGrid::sort_entries.
+void sort_entries(GuideUints lights, GuideFloatsRW weights, GuideUints counts, uint base, uint k) {
+    uint used = 0u;
+    while (used < k && lights.u[base + used] != MISS) used += 1u;
+    for (uint j = 1u; j < used; ++j) {
+        uint l = lights.u[base + j];
+        if (lights.u[base + j - 1u] < l) continue;
+        float w = weights.f[base + j];
+        uint c = counts.u[base + j];
+        uint i = j;
+        while (i > 0u && lights.u[base + i - 1u] > l) {
+            lights.u[base + i] = lights.u[base + i - 1u];
+            weights.f[base + i] = weights.f[base + i - 1u];
+            counts.u[base + i] = counts.u[base + i - 1u];
+            i -= 1u;
+        }
+        lights.u[base + i] = l;
+        weights.f[base + i] = w;
+        counts.u[base + i] = c;
+    }
+}
+
 void main() {
     uint s = flat_invocation();
     GuideRefs gr = g.guide;
@@ -24,6 +48,7 @@ void main() {
     cdf_keys.u[s] = keys.u[s];
     // An unclaimed slot has never had entries: its built CDF is still the empty one it started as.
     if (keys.u[s] == 0u) return;
+    sort_entries(lights, weights, counts, base, gr.k);
     float total = 0.0;       // Σ of the entries' values: q_j = value_j / total
     float seen = 0.0;        // Σ of their weights: against the dropped weight
     float weakest_mean = 0.0;
@@ -44,6 +69,7 @@ void main() {
         }
     }
     if (total > 0.0 && !isinf(total)) {
+        // In entry order, which sort_entries made the lights' (guide_q's binary search).
         float acc = 0.0;
         uint n = 0u;
         for (uint j = 0u; j < gr.k; ++j) {
@@ -86,13 +112,15 @@ void main() {
         if (best != MISS && !isinf(best_moment)) b = GUIDE_B_CANDIDATES[best];
     }
     GuideFloatsRW(gr.cdf_b).f[s] = b;
-    // Evict the weakest entry of a full cell by moving the last one into it: the entries stay
-    // packed, so learning's search ends at the first free entry.
+    // Evict the weakest entry of a full cell by moving the ones after it down: the entries stay
+    // packed (learning's search ends at the first free entry) and in light order.
     if (used == gr.k) {
         uint last = base + gr.k - 1u;
-        lights.u[base + weakest] = lights.u[last];
-        weights.f[base + weakest] = weights.f[last];
-        counts.u[base + weakest] = counts.u[last];
+        for (uint j = base + weakest; j < last; ++j) {
+            lights.u[j] = lights.u[j + 1u];
+            weights.f[j] = weights.f[j + 1u];
+            counts.u[j] = counts.u[j + 1u];
+        }
         lights.u[last] = MISS;
         weights.f[last] = 0.0;
         counts.u[last] = 0u;

@@ -24,7 +24,9 @@ impl Default for CdfEntry {
     }
 }
 
-/// A built cell's used entries, Q non-decreasing, the last 1.
+/// A built cell's used entries in ascending light order, Q non-decreasing, the last 1: a light's
+/// q is a binary search away, not a scan of the cell (a crowded cell's scan was a fifth of
+/// lavapipe's guided shade pass).
 #[derive(Clone, Debug)]
 pub struct CellCdf<'a> {
     entries: Cow<'a, [CdfEntry]>,
@@ -33,12 +35,13 @@ pub struct CellCdf<'a> {
 impl CellCdf<'static> {
     /// A cell as `build_cell` writes it: the used entries first, then MISS (those are cut off).
     pub fn new(lights: &[u32], cumulative: &[f32]) -> Self {
-        let entries = lights
+        let entries: Vec<CdfEntry> = lights
             .iter()
             .zip(cumulative)
             .take_while(|(&l, _)| l != MISS)
             .map(|(&light, &cumulative)| CdfEntry { light, cumulative })
             .collect();
+        assert!(entries.windows(2).all(|w| w[0].light < w[1].light), "a built cell's lights ascend");
         Self { entries: Cow::Owned(entries) }
     }
 }
@@ -66,13 +69,13 @@ impl CellCdf<'_> {
         self.entries.len()
     }
 
-    /// q of `light` in this cell, 0 when absent: summed over all its entries, as sampling picks it.
+    /// q of `light` in this cell, 0 when absent (a binary search: the lights ascend, each once).
     pub fn q(&self, light: u32) -> f32 {
         let e = &self.entries;
-        (0..e.len())
-            .filter(|&j| e[j].light == light)
-            .map(|j| e[j].cumulative - if j == 0 { 0.0 } else { e[j - 1].cumulative })
-            .sum()
+        match e.binary_search_by_key(&light, |x| x.light) {
+            Ok(j) => e[j].cumulative - if j == 0 { 0.0 } else { e[j - 1].cumulative },
+            Err(_) => 0.0,
+        }
     }
 
     /// The entry whose interval [Q_{j-1}, Q_j) holds u (binary search).
@@ -115,8 +118,9 @@ pub fn entry_value(weight: f32, count: u32, rms: bool) -> f32 {
     }
 }
 
-/// Builds cell `lights`/`weights` into (lights, cumulative) with q_i = w_i / Σw: used entries
-/// first, in slot order. Returns false when the cell has no weight.
+/// Builds cell `lights`/`weights` into (lights, cumulative) with q_i = w_i / Σw (Σ in entry
+/// order): used entries first, in ascending light order (learning inserts each light once), Q
+/// summed in that order. Returns false when the cell has no weight.
 pub fn build_cell(lights: &[u32], weights: &[f32], out_lights: &mut [u32], out_cumulative: &mut [f32]) -> bool {
     let total: f32 = lights.iter().zip(weights).filter(|(&l, _)| l != MISS).map(|(_, &w)| w.max(0.0)).sum();
     out_lights.fill(MISS);
@@ -125,16 +129,26 @@ pub fn build_cell(lights: &[u32], weights: &[f32], out_lights: &mut [u32], out_c
     if total.is_nan() || total <= 0.0 || !total.is_finite() {
         return false;
     }
-    let mut acc = 0.0f32;
+    // q by insertion into light order, as guide_build.comp does it, then the running sum.
     let mut n = 0;
     for (&l, &w) in lights.iter().zip(weights) {
         if l == MISS || w.is_nan() || w <= 0.0 {
             continue;
         }
-        acc += w / total;
-        out_lights[n] = l;
-        out_cumulative[n] = acc;
+        let mut i = n;
+        while i > 0 && out_lights[i - 1] > l {
+            out_lights[i] = out_lights[i - 1];
+            out_cumulative[i] = out_cumulative[i - 1];
+            i -= 1;
+        }
+        out_lights[i] = l;
+        out_cumulative[i] = w / total;
         n += 1;
+    }
+    let mut acc = 0.0f32;
+    for c in &mut out_cumulative[..n] {
+        acc += *c;
+        *c = acc;
     }
     out_cumulative[n - 1] = 1.0;
     true

@@ -274,6 +274,7 @@ impl HashGrid {
                 continue;
             }
             let r = s * k..(s + 1) * k;
+            self.sort_entries(s);
             let lights: Vec<u32> = self.cell_lights[r.clone()].iter().map(|a| a.load(Ordering::Relaxed)).collect();
             let weights: Vec<f32> =
                 self.cell_weights[r.clone()].iter().map(|a| f32::from_bits(a.load(Ordering::Relaxed))).collect();
@@ -299,17 +300,46 @@ impl HashGrid {
                 None => self.b.max(1.0 - held),
             };
             if lights.iter().all(|&l| l != MISS) {
-                // Evict the first of the smallest means (as guide_build) by moving the last entry
-                // into it: the entries stay packed.
+                // Evict the first of the smallest means (as guide_build) by moving the entries
+                // after it down by one: the entries stay packed and in light order.
                 let weakest = (0..k).fold(0, |w, j| if means[j] < means[w] { j } else { w });
-                let (to, from) = (s * k + weakest, s * k + k - 1);
-                for array in [&self.cell_lights, &self.cell_weights, &self.cell_counts] {
-                    array[to].store(array[from].load(Ordering::Relaxed), Ordering::Relaxed);
+                for j in s * k + weakest..s * k + k - 1 {
+                    for array in [&self.cell_lights, &self.cell_weights, &self.cell_counts] {
+                        array[j].store(array[j + 1].load(Ordering::Relaxed), Ordering::Relaxed);
+                    }
                 }
-                self.cell_lights[from].store(MISS, Ordering::Relaxed);
-                self.cell_weights[from].store(0, Ordering::Relaxed);
-                self.cell_counts[from].store(0, Ordering::Relaxed);
+                let last = s * k + k - 1;
+                self.cell_lights[last].store(MISS, Ordering::Relaxed);
+                self.cell_weights[last].store(0, Ordering::Relaxed);
+                self.cell_counts[last].store(0, Ordering::Relaxed);
             }
+        }
+    }
+
+    /// Puts cell `s`'s used entries in ascending light order, as guide_build does: by insertion,
+    /// which costs a pass when the previous build sorted them and only the lights learned since
+    /// (appended behind them) have to move. The built CDF then lists its lights in order.
+    fn sort_entries(&self, s: usize) {
+        let r = s * self.k..(s + 1) * self.k;
+        let (lights, weights, counts) =
+            (&self.cell_lights[r.clone()], &self.cell_weights[r.clone()], &self.cell_counts[r]);
+        let used = lights.iter().take_while(|l| l.load(Ordering::Relaxed) != MISS).count();
+        for j in 1..used {
+            let l = lights[j].load(Ordering::Relaxed);
+            if lights[j - 1].load(Ordering::Relaxed) < l {
+                continue;
+            }
+            let (w, c) = (weights[j].load(Ordering::Relaxed), counts[j].load(Ordering::Relaxed));
+            let mut i = j;
+            while i > 0 && lights[i - 1].load(Ordering::Relaxed) > l {
+                for array in [lights, weights, counts] {
+                    array[i].store(array[i - 1].load(Ordering::Relaxed), Ordering::Relaxed);
+                }
+                i -= 1;
+            }
+            lights[i].store(l, Ordering::Relaxed);
+            weights[i].store(w, Ordering::Relaxed);
+            counts[i].store(c, Ordering::Relaxed);
         }
     }
 

@@ -58,8 +58,10 @@ impl Default for GuideSettings {
             // Holds the 10^3–10^4 cells a 320×200 … 1080p view uses; the build pass visits every
             // slot each iteration, so a bigger table costs time on every scene.
             table_size: 1 << 16,
-            // The street's cells see more than 32 lights; 64 costs 16 MiB per entry buffer.
-            k: 64,
+            // The street's cells see more than 64 lights (16 spp, seeds 0–1: 0.116 at 64, 0.074 at
+            // 128, 0.068 at 256; every other scene equal); 128 costs 32 MiB per entry buffer, and
+            // a crowded cell's q is a binary search (its built lights ascend).
+            k: 128,
             max_probe: 16,
             b: 0.2,
             // Off: it cost the maze 20% and gained nothing elsewhere (it moves the pmf, never the
