@@ -297,6 +297,7 @@ const uint GUIDE_LAYER = 32u;      // BSDF layer id in the descriptor
 const uint GUIDE_SPLIT = 64u;      // checkerboard halves learn for each other
 const uint GUIDE_LEARN_B = 128u;   // each cell chooses its b among GUIDE_B_CANDIDATES
 const uint GUIDE_Q_RMS = 256u;     // q ∝ √(mean squared contribution), not the mean
+const uint GUIDE_BSDF = 512u;      // cells learn f · cos · L / p(x), the BSDF included
 const uint GUIDE_B_CANDIDATE_COUNT = 8u;
 const float GUIDE_B_CANDIDATES[8] = float[8](0.05, 0.1, 0.2, 0.3, 0.5, 0.7, 0.85, 1.0);
 const uint GUIDE_B_STATS = GUIDE_B_CANDIDATE_COUNT + 1u;  // a second-moment sum per candidate, a count

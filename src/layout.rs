@@ -279,6 +279,7 @@ pub const GUIDE_LAYER: u32 = 32;
 pub const GUIDE_SPLIT: u32 = 64;
 pub const GUIDE_LEARN_B: u32 = 128;
 pub const GUIDE_Q_RMS: u32 = 256;
+pub const GUIDE_BSDF: u32 = 512;
 pub const GUIDE_GIVE_UPS: usize = 0;
 pub const GUIDE_FULL_DROPS: usize = 1;
 /// Float additions the compare-and-swap loop gave up on (devices without float atomics).

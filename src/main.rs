@@ -312,6 +312,12 @@ struct GuideArgs {
     /// measured 1.08× less error on the maze, 1.02× at 8 paths of length 4, the rest within 1%).
     #[arg(long)]
     guide_q_mean: bool,
+    /// Let the cells learn each light's contribution without the BSDF, cos · L / p(x), instead of
+    /// through it, f · cos · L / p(x) (the default: on glossy surfaces the lights in the
+    /// reflection lobe; measured 1.40× less error on the glossy hall, 1.17× on the street, the
+    /// rest within 0.5%). --guide-direction adds where the BSDF looks from to the descriptor.
+    #[arg(long)]
+    guide_no_bsdf: bool,
 }
 
 impl GuideArgs {
@@ -332,6 +338,7 @@ impl GuideArgs {
             discard_warmup: self.guide_discard_warmup,
             warmup_shadow_rays: self.guide_warmup_shadow_rays,
             q_rms: !self.guide_q_mean,
+            bsdf: !self.guide_no_bsdf,
             ..GuideSettings::default()
         }
     }

@@ -31,6 +31,7 @@ mod mode {
     pub const LEARN_B: u32 = 4;
     pub const LOOKUP: u32 = 5;
     pub const GUIDED: u32 = 6;
+    pub const LEARN_WEIGHT: u32 = 7;
 }
 
 #[repr(C)]
@@ -445,6 +446,36 @@ fn lost_float_additions_are_counted() {
     assert!(give_ups > 0.0, "no contention: the test cannot see a give-up");
     assert!(give_ups <= lacking && lacking <= 2.0 * give_ups, "{lacking} weight lost for {give_ups} give-ups");
     common::assert_validation_clean(&ctx);
+}
+
+/// What a light sample teaches its cell, `guide_learn_weight` against `guide::learn_weight`, with
+/// the BSDF (`GUIDE_BSDF`) and without: the same to rounding, and through the BSDF exactly
+/// when asked (f scales it by its luminance-weighted colour).
+#[test]
+fn the_learning_weight_is_the_cpu_twins_with_and_without_the_bsdf() {
+    use shadowguide::layout::GUIDE_BSDF;
+    let ctx = common::gpu();
+    let probe = Probe::new(&ctx);
+    let mut rng = Rng::seed(31, 32, 33);
+    let mut r = || rng.next_f32();
+    let samples: Vec<(Vec3, Vec3, f32, f32)> = (0..4096)
+        .map(|_| (Vec3::new(r(), r(), r()) * 4.0, Vec3::new(r(), r(), r()) * 50.0, r(), 0.01 + r() * 3.0))
+        .collect();
+    let queries: Vec<Query> = samples
+        .iter()
+        .map(|&(f, li, cos, pdf)| Query { p: f.to_array(), n: li.to_array(), u0: cos, u1: pdf, ..Default::default() })
+        .collect();
+    for bsdf in [false, true] {
+        let flags = if bsdf { GUIDE_BSDF } else { 0 };
+        let (outs, _, _) = probe.run(&queries, ProbePush { mode: mode::LEARN_WEIGHT, flags, ..Default::default() });
+        for (o, &(f, li, cos, pdf)) in outs.iter().zip(&samples) {
+            let (gpu, cpu) = (f32::from_bits(o[0]), guide::learn_weight(f, li, cos, pdf, bsdf));
+            assert!((gpu - cpu).abs() <= 1e-6 * cpu.abs(), "bsdf {bsdf}: GPU {gpu} vs CPU {cpu}");
+            let without = guide::learn_weight(f, li, cos, pdf, false);
+            let through_f = cos * shadowguide::bsdf::luminance(f * li) / pdf;
+            assert_eq!(cpu, if bsdf { through_f } else { without });
+        }
+    }
 }
 
 /// One guided iteration on the GPU against the CPU twin, kernel by kernel: the split lookup

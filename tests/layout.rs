@@ -52,6 +52,7 @@ const CONSTANTS: &[(&str, u32)] = &[
     ("GUIDE_SPLIT", GUIDE_SPLIT),
     ("GUIDE_LEARN_B", GUIDE_LEARN_B),
     ("GUIDE_Q_RMS", GUIDE_Q_RMS),
+    ("GUIDE_BSDF", GUIDE_BSDF),
     ("GUIDE_B_CANDIDATE_COUNT", shadowguide::guide::cdf::B_CANDIDATES.len() as u32),
     ("GUIDE_B_STATS", shadowguide::guide::cdf::B_STATS as u32),
     ("GUIDE_GIVE_UPS", GUIDE_GIVE_UPS as u32),

@@ -7,6 +7,8 @@
 #ifndef GUIDE_GLSL
 #define GUIDE_GLSL
 
+#include "bsdf.glsl"
+
 #include "layout.glsl"
 #include "guide/hash_grid.glsl"
 #include "lights/samplers.glsl"
@@ -190,6 +192,14 @@ void atomic_add_float(GuideRefs gr, uvec2 address, uint index, float value) {
     atomicAdd(GuideUints(gr.counters).u[GUIDE_FLOAT_GIVE_UPS], 1u);
 }
 #endif
+
+// What a light sample teaches its cell if its shadow ray gets through: cos · L / p(x), the light's
+// contribution given that it was drawn, or with GUIDE_BSDF f · cos · L / p(x) (on a glossy surface
+// the lights in its reflection lobe). Twin: guide::learn_weight.
+float guide_learn_weight(uint flags, vec3 f, vec3 li, float cos_i, float pdf) {
+    vec3 seen = (flags & GUIDE_BSDF) != 0u ? f * li : li;
+    return cos_i * luminance(seen) / pdf;
+}
 
 // An entry's mean weight: what its q follows, through guide_entry_value (twin: guide::cdf::entry_mean).
 float guide_entry_mean(float weight, uint count) {

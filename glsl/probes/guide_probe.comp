@@ -31,7 +31,7 @@ layout(push_constant) uniform Push {
     vec3 camera;
     float scale;
     float lod_factor2;
-    uint flags;  // GUIDE_JITTER, GUIDE_NORMAL, GUIDE_DIRECTION, GUIDE_LAYER
+    uint flags;  // GUIDE_JITTER, GUIDE_NORMAL, GUIDE_DIRECTION, GUIDE_LAYER; GUIDE_BSDF
     uint count;
     uint mode;
     uvec2 keys;  // MODE_INSERT: the table; the others: a GuideProbeRefs
@@ -52,6 +52,7 @@ const uint MODE_LEARN = 3u;       // concurrent light samples learned into cells
 const uint MODE_LEARN_B = 4u;     // samples into the cells' b statistics
 const uint MODE_LOOKUP = 5u;      // the split lookup of each vertex
 const uint MODE_GUIDED = 6u;      // guided light samples and pmfs
+const uint MODE_LEARN_WEIGHT = 7u; // what a light sample teaches its cell
 
 void main() {
     uint i = flat_invocation();
@@ -67,6 +68,11 @@ void main() {
         // One sample into a cell's b statistics: p = (cell bits, Φ, fallback share), u0 = q share.
         GuideRefs gr = GuideProbeRefs(pc.keys).guide;
         guide_learn_b(gr, floatBitsToUint(q.p.x), q.p.y, q.p.z, q.u0);
+        return;
+    }
+    if (pc.mode == MODE_LEARN_WEIGHT) {
+        // f = p, L = n, cos = u0, pdf = u1, under pc.flags.
+        outs[i] = uvec4(floatBitsToUint(guide_learn_weight(pc.flags, q.p, q.n, q.u0, q.u1)), 0u, 0u, 0u);
         return;
     }
     if (pc.mode == MODE_LOOKUP) {

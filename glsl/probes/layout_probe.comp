@@ -96,6 +96,7 @@ void put_constants() {
     put(GUIDE_SPLIT);
     put(GUIDE_LEARN_B);
     put(GUIDE_Q_RMS);
+    put(GUIDE_BSDF);
     put(GUIDE_B_CANDIDATE_COUNT);
     put(GUIDE_B_STATS);
     put(GUIDE_GIVE_UPS);

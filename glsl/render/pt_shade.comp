@@ -122,9 +122,9 @@ void main() {
         vec3 target = s.position + lp.wi * lp.dist;
         vec3 to_target = target - origin;
         float reach = length(to_target);
-        // What the cell learns if the ray gets through: cos · L / p(x), the light's contribution
-        // given that it was drawn (its cell entry keeps the mean over the samples that drew it).
-        float learn = wi_local.z * luminance(lp.li) / lp.pdf;
+        // What the cell learns if the ray gets through (its entry keeps the mean over the samples
+        // that drew the light).
+        float learn = guide_learn_weight(g.guide.flags, f, lp.li, wi_local.z, lp.pdf);
         // For the cell's b statistics: the light's fallback pmf and q, as shares of its pmf.
         float fb_share = -1.0;
         float q_share = 0.0;

@@ -94,6 +94,14 @@ impl CellCdf<'_> {
     }
 }
 
+/// What a light sample teaches its cell if its shadow ray gets through: cos · L / p(x), the
+/// light's contribution given that it was drawn (`pdf` the point's solid-angle pdf), or with
+/// `bsdf` (`--guide-bsdf`, the default) f · cos · L / p(x). Twin: `guide_learn_weight`.
+pub fn learn_weight(f: glam::Vec3, li: glam::Vec3, cos: f32, pdf: f32, bsdf: bool) -> f32 {
+    let seen = if bsdf { f * li } else { li };
+    cos * crate::bsdf::luminance(seen) / pdf
+}
+
 /// An entry's mean weight, weight / count: what its q follows (through `entry_value`). The mean rather
 /// than the sum Σ c / (p(x)·P(light)): a sum's rare terms with a small P(light) make it noisy
 /// (measured on the maze: 5% more error at 16 spp). Twin: `guide_entry_mean`.

@@ -10,7 +10,7 @@ mod settings;
 pub mod table;
 
 pub use batch::LearnBatch;
-pub use cdf::{build_cell, CellCdf, Mixture};
+pub use cdf::{build_cell, learn_weight, CellCdf, Mixture};
 pub use descriptor::{
     cell_size, descriptor, hash, hash2, hashes_by_half, level_of_detail, Descriptor, GridParams, GridVertex,
 };

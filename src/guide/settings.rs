@@ -7,8 +7,8 @@ use glam::Vec3;
 
 use super::descriptor::GridParams;
 use crate::layout::{
-    GUIDE_DIRECTION, GUIDE_ENABLED, GUIDE_JITTER, GUIDE_LAYER, GUIDE_LEARN, GUIDE_LEARN_B, GUIDE_NORMAL, GUIDE_Q_RMS,
-    GUIDE_SPLIT,
+    GUIDE_BSDF, GUIDE_DIRECTION, GUIDE_ENABLED, GUIDE_JITTER, GUIDE_LAYER, GUIDE_LEARN, GUIDE_LEARN_B, GUIDE_NORMAL,
+    GUIDE_Q_RMS, GUIDE_SPLIT,
 };
 
 /// The hash grid of partial CDFs (`--sampler cdf`, `cdf-hierarchy`).
@@ -50,6 +50,8 @@ pub struct GuideSettings {
     pub warmup_shadow_rays: u32,
     /// q proportional to each entry's root mean squared contribution instead of its mean.
     pub q_rms: bool,
+    /// Cells learn f · cos · L / p(x) (the BSDF included) instead of cos · L / p(x).
+    pub bsdf: bool,
 }
 
 impl Default for GuideSettings {
@@ -82,6 +84,9 @@ impl Default for GuideSettings {
             // 16 spp, seeds 0–3, mean → rms: maze direct 6.05e-3 → 5.61e-3, 8 paths of length 4
             // 9.46e-2 → 9.24e-2, punctual and street −1%, textured and Cornell equal.
             q_rms: true,
+            // 16 spp, seeds 0–1: street direct 7.42e-2 → 6.33e-2, the glossy hall direct
+            // (160×100) 0.750 → 0.535 (hierarchy 0.611), every other scene within 0.5%.
+            bsdf: true,
         }
     }
 }
@@ -131,5 +136,6 @@ impl GuideSettings {
             | if self.split { GUIDE_SPLIT } else { 0 }
             | if self.learn_b { GUIDE_LEARN_B } else { 0 }
             | if self.q_rms { GUIDE_Q_RMS } else { 0 }
+            | if self.bsdf { GUIDE_BSDF } else { 0 }
     }
 }

@@ -307,9 +307,8 @@ impl Tracer<'_> {
                 let contribution = beta * f * wi_local.z * lp.li * weight / (pdf_light * k_count as f32);
                 let origin = offset_origin(surf.position, ng, lp.wi);
                 let visible = !self.occluded(origin, surf.position + lp.wi * lp.dist, rays);
-                // cos · L / p(x), the light's contribution given that it was drawn: what the cell's
-                // entry averages (0 when occluded).
-                let learn = wi_local.z * crate::bsdf::luminance(lp.li) / lp.pdf;
+                // What the cell's entry averages (0 when occluded).
+                let learn = crate::guide::learn_weight(f, lp.li, wi_local.z, lp.pdf, s.guide.bsdf);
                 let learn = if visible && learn > 0.0 && learn.is_finite() { learn } else { 0.0 };
                 if visible {
                     radiance += contribution;

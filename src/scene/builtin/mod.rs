@@ -5,6 +5,7 @@
 //! `preserve_order` feature); scenes draw their randomness from `parts::Choices`.
 
 mod cornell;
+mod glossy;
 mod maze;
 mod parts;
 mod punctual;
@@ -15,7 +16,7 @@ mod textured;
 pub use maze::{MAZE_ROOMS, MAZE_ROOM_SIZE};
 
 /// Names accepted by [`generate`] whose output is committed under `scenes/`.
-pub const NAMES: &[&str] = &["cornell", "maze", "street", "punctual", "textured"];
+pub const NAMES: &[&str] = &["cornell", "maze", "street", "punctual", "textured", "glossy"];
 
 /// Names accepted by [`generate`] whose output is too large to commit: benchmarks generate them
 /// on demand (`shadowguide scene terrain --out /tmp/terrain.gltf`).
@@ -29,6 +30,7 @@ pub fn generate(name: &str) -> Option<String> {
         "street" => Some(street::street().finish()),
         "punctual" => Some(punctual::punctual().finish()),
         "textured" => Some(textured::textured().finish()),
+        "glossy" => Some(glossy::glossy().finish()),
         "terrain" => Some(terrain::terrain(708).finish()),
         _ => None,
     }
