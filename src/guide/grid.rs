@@ -129,7 +129,8 @@ impl HashGrid {
         CellRef { learn, sample: sample.filter(|&s| self.snapshot[s as usize].len > 0) }
     }
 
-    /// The learning entries of a cell in use, as (light, summed weight, sample count).
+    /// The learning entries of a cell in use, as (light, summed weight, sample count): in ascending
+    /// light order after a build; the weights squared when q follows the root mean square.
     pub fn entries(&self, slot: u32) -> Vec<(u32, f32, u32)> {
         let base = slot as usize * self.k;
         (base..base + self.k)
