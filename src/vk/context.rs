@@ -389,8 +389,11 @@ impl Context {
         if info.float_atomic_add {
             device_info = device_info.push_next(&mut atomic_float);
         }
-        let device = unsafe { instance.create_device(physical, &device_info, None) }
-            .with_context(|| format!("vkCreateDevice failed on {}", info.name))?;
+        let device = {
+            let _creating = super::DRIVER_INIT_LOCK.lock().unwrap_or_else(|e| e.into_inner());
+            unsafe { instance.create_device(physical, &device_info, None) }
+        }
+        .with_context(|| format!("vkCreateDevice failed on {}", info.name))?;
         let queue = unsafe { device.get_device_queue(queue_family, 0) };
 
         let allocator = Allocator::new(&AllocatorCreateDesc {

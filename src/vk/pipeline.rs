@@ -125,7 +125,10 @@ impl Pipeline {
             stage = stage.specialization_info(&specialization);
         }
         let info = [vk::ComputePipelineCreateInfo::default().stage(stage).layout(layout)];
-        let created = unsafe { device.create_compute_pipelines(vk::PipelineCache::null(), &info, None) };
+        let created = {
+            let _compiling = super::DRIVER_INIT_LOCK.lock().unwrap_or_else(|e| e.into_inner());
+            unsafe { device.create_compute_pipelines(vk::PipelineCache::null(), &info, None) }
+        };
         unsafe { device.destroy_shader_module(module, None) };
         let raw = created.map_err(|(_, e)| e).with_context(|| format!("creating compute pipeline {name}"))?[0];
         ctx.name_object(raw, name);
