@@ -12,12 +12,12 @@ mod texels;
 /// by build.rs).
 mod variants;
 
-/// Held while a device is created and while a pipeline is compiled: Mesa's lavapipe (22.3 with
-/// LLVM 15 here) corrupts the heap now and then when two devices of one process initialise LLVM
-/// or compile at once (llvm/llvm-project#105547, Mesa issue 11797: a race in LLVM's pass
-/// registry). Tests create a device per test on parallel threads, and one run in ten of a test
-/// binary aborted ("malloc(): unaligned fastbin chunk detected", or a C++ exception through Rust).
-/// A renderer holds one device, so the lock costs it nothing.
+/// Held while a device is created and while a pipeline is compiled: LLVM's pass registry races
+/// when two lavapipe devices of one process initialise LLVM or compile at once
+/// (llvm/llvm-project#105547, Mesa issue 11797). A renderer holds one device, so it costs
+/// nothing; the tests, which create a device per test on parallel threads, also run one GPU test
+/// at a time (tests/common: with this lock alone a heap corruption inside lavapipe still aborted
+/// one run in twelve of tests/path_tracer.rs).
 pub(crate) static DRIVER_INIT_LOCK: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
 pub use buffer::Buffer;

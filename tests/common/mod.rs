@@ -9,9 +9,32 @@ use shadowguide::rng::Rng;
 use shadowguide::scene::{Material, Scene, Triangle, Vertex};
 use shadowguide::vk::{validation_layer_installed, Context, ContextOptions, Pipeline, ShaderLibrary};
 
+/// One GPU test of a test binary at a time: with two lavapipe devices working at once on parallel
+/// test threads, about one run in ten of tests/path_tracer.rs aborted on a corrupted heap
+/// (`malloc(): unaligned fastbin chunk detected` inside lavapipe). The calling test's thread holds
+/// the lock until it ends (libtest gives each test its own thread; a thread that already holds it
+/// keeps it), so CPU-only tests still run beside a GPU one.
+static GPU_TESTS: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+thread_local! {
+    static GPU_TEST_GUARD: std::cell::RefCell<Option<std::sync::MutexGuard<'static, ()>>> =
+        const { std::cell::RefCell::new(None) };
+}
+
+fn hold_the_gpu() {
+    GPU_TEST_GUARD.with(|guard| {
+        let mut guard = guard.borrow_mut();
+        if guard.is_none() {
+            // A test that failed while holding it poisons it; the next one may still run.
+            *guard = Some(GPU_TESTS.lock().unwrap_or_else(|e| e.into_inner()));
+        }
+    });
+}
+
 /// A context on the default device, validating when VK_LAYER_KHRONOS_validation is installed.
 /// In CI (`CI=true`) the layer must be installed: `.ci/run` installs it.
 pub fn gpu() -> Context {
+    hold_the_gpu();
     let installed = validation_layer_installed();
     if std::env::var("CI").is_ok_and(|v| v == "true") {
         assert!(installed, "CI must run the Vulkan tests under VK_LAYER_KHRONOS_validation");
