@@ -20,8 +20,8 @@ layout(buffer_reference, std430, buffer_reference_align = 16) buffer GuideQuads 
 
 // Where a search of a cell's k entries (from `base`) for `light` or a free entry (MISS) may start:
 // the first group of four that holds either, read four entries per load (a quarter of the loads of
-// a crowded cell's scan, where learning spent most of its time under lavapipe; guide_q's scan,
-// tried the same way, did not gain). 0 where k is not a multiple of four or the array is not
+// a crowded cell's scan, where learning spent most of its time under lavapipe; guide_learn tries
+// guide_sorted_find first and scans only when that misses). 0 where k is not a multiple of four or the array is not
 // 16-byte aligned: the search then reads every entry. Skipping the groups read here is what an
 // entry-by-entry search would do with what they held.
 uint guide_first_quad_with(uvec2 entries, uint base, uint k, uint light) {
