@@ -240,6 +240,7 @@ layout(binding = SAMPLER_BINDING + 2) uniform usamplerBuffer sampler_trail_texel
 // ---- Path tracer (the pt_*.comp passes) ----
 
 const uint PATH_ALIVE = 1u;
+const uint PATH_FILTERED = 2u;  // past its path-space-filter vertex (stored or not)
 
 struct PathState {
     Ray ray;
@@ -346,6 +347,37 @@ const uint PT_INDEPENDENT_SAMPLES = 2u;  // see PathRng in common.glsl
 const uint PT_SOBOL = 4u;                // Owen-scrambled Sobol' (RNG_SOBOL)
 const uint PT_SOLID_ANGLE = 8u;          // large-looking triangle lights by solid angle
 
+// Path space filtering (src/psf): what a path leaves at its filter vertex, and the filter's arrays.
+const uint PSF_ENABLED = 1u;
+const uint PSF_JITTER = 2u;
+const uint PSF_NORMAL = 4u;
+const uint PSF_DIRECTION = 8u;
+const uint PSF_GIVE_UPS = 0u;        // filter vertices whose cell found no slot (left unfiltered)
+const uint PSF_FLOAT_GIVE_UPS = 1u;  // float additions lost to contention (no float atomics)
+const uint PSF_JITTER_SIDE = 512u;   // path_rng_side numbers of the jitter: past the warm-up's
+const float PSF_MIN_ALBEDO = 0.02;   // the least albedo per channel a filter vertex divides by
+
+struct PsfVertex {
+    vec3 pre;     // the path's radiance before the vertex reflects (its emission included)
+    uint hash;    // slot hash of the vertex's cell
+    vec3 weight;  // throughput × albedo: the pixel gets pre + weight · the cell's mean
+    uint key;     // verification key; 0: no filter vertex (the path's radiance is kept)
+};
+
+struct PsfRefs {
+    uvec2 vertices;  // per path: PsfVertex
+    uvec2 keys;      // per slot: verification key (0 = free)
+    uvec2 sums;      // per slot: vec4(Σ irradiance, vertices)
+    uvec2 counters;  // PSF_GIVE_UPS, PSF_FLOAT_GIVE_UPS
+    uint table_size;
+    uint max_probe;
+    uint flags;      // PSF_*; 0: no filter
+    float scale;
+    float lod_factor2;
+    float min_alpha;  // GGX alpha at and above which a vertex is diffuse enough to filter at
+    uvec2 _pad;
+};
+
 // The camera leads: its vec4s need 16-byte alignment, which the uvec2 refs after it do not.
 struct PtGlobals {
     Camera camera;
@@ -361,6 +393,7 @@ struct PtGlobals {
     uint path_count;
     uvec2 _pad;
     GuideRefs guide;  // ends on a 16-byte boundary: std430 would round the struct up, Rust would not
+    PsfRefs psf;      // likewise
 };
 
 #endif

@@ -36,7 +36,8 @@ pub struct CompareSpec {
     pub profile: bool,
     /// Where the compared renders run (the reference picks the faster backend itself).
     pub backend: Backend,
-    /// Film, depth, filter, materials, guide: everything but sampler and spp.
+    /// Film, depth, filter, materials, guide: everything but sampler and spp. With a path space
+    /// filter, every sampler is rendered both without and with it; the reference never is.
     pub base: PtSettings,
 }
 
@@ -46,6 +47,8 @@ pub struct Row {
     pub sampler: SamplerKind,
     pub spp: u32,
     pub equal_time: bool,
+    /// Rendered with the path space filter.
+    pub filtered: bool,
     pub metrics: Metrics,
     pub wall_s: f64,
     /// Sum of the profiled passes; None when not profiled or on the CPU.
@@ -62,7 +65,9 @@ impl Row {
             "sampler": self.sampler.name(),
             "spp": self.spp,
             "equal_time": self.equal_time,
+            "path_space_filter": self.filtered,
             "rel_mse": self.metrics.rel_mse,
+            "flux_bias": self.metrics.flux_bias,
             "mape": self.metrics.mape,
             "mse": self.metrics.mse,
             "wall_s": self.wall_s,
@@ -182,9 +187,11 @@ fn reference(
                     return Ok((film::read_exr(&exr)?, None));
                 }
             }
-            let backend = auto_backend(engine, camera, &PtSettings { sampler: *sampler, ..spec.base })?.backend;
+            let backend =
+                auto_backend(engine, camera, &PtSettings { sampler: *sampler, psf: None, ..spec.base })?.backend;
             log(&format!("reference: {} at {spp} spp on the {backend:?} backend (the faster here)", sampler.name()));
-            let settings = PtSettings { spp: *spp, sampler: *sampler, seed: spec.base.seed ^ 0x5eed, ..spec.base };
+            let settings =
+                PtSettings { spp: *spp, sampler: *sampler, seed: spec.base.seed ^ 0x5eed, psf: None, ..spec.base };
             let (img, _) = engine.render_on(backend, camera, &settings, false, |d, t| render("reference", d, t))?;
             let img = img.image();
             film::check_finite(&img)?;
@@ -195,11 +202,17 @@ fn reference(
     }
 }
 
-fn file_stem(sampler: SamplerKind, spp: u32, equal_time: bool) -> String {
+/// A row's name: the sampler's, with " + psf" when filtered.
+pub fn label(sampler: SamplerKind, filtered: bool) -> String {
+    format!("{}{}", sampler.name(), if filtered { " + psf" } else { "" })
+}
+
+fn file_stem(sampler: SamplerKind, spp: u32, equal_time: bool, filtered: bool) -> String {
+    let psf = if filtered { "-psf" } else { "" };
     if equal_time {
-        format!("{}-equal-time", sampler.name())
+        format!("{}{psf}-equal-time", sampler.name())
     } else {
-        format!("{}-{spp}spp", sampler.name())
+        format!("{}{psf}-{spp}spp", sampler.name())
     }
 }
 
@@ -236,14 +249,20 @@ pub fn compare(engine: &Engine, camera: &Camera, spec: &CompareSpec, progress: P
     let (reference, reference_backend) = reference(engine, camera, spec, log, render)?;
     let mut rows = Vec::new();
     let mut profiles = String::new();
-    let mut runs: Vec<(SamplerKind, u32, bool)> =
-        spec.samplers.iter().flat_map(|&s| spec.spps.iter().map(move |&n| (s, n, false))).collect();
+    // Each sampler unfiltered, then filtered where a path space filter is asked for.
+    let variants: &[bool] = if spec.base.psf.is_some() { &[false, true] } else { &[false] };
+    let mut runs: Vec<(SamplerKind, u32, bool, bool)> = spec
+        .samplers
+        .iter()
+        .flat_map(|&s| variants.iter().flat_map(move |&f| spec.spps.iter().map(move |&n| (s, n, false, f))))
+        .collect();
     let mut i = 0;
     while i < runs.len() {
-        let (sampler, spp, equal_time) = runs[i];
+        let (sampler, spp, equal_time, filtered) = runs[i];
         i += 1;
-        let settings = PtSettings { sampler, spp, ..spec.base };
-        let stem = file_stem(sampler, spp, equal_time);
+        let psf = if filtered { spec.base.psf } else { None };
+        let settings = PtSettings { sampler, spp, psf, ..spec.base };
+        let stem = file_stem(sampler, spp, equal_time, filtered);
         // When each iteration ended, for the equal-time estimate below.
         let start = Instant::now();
         let mut ended = Vec::new();
@@ -261,6 +280,7 @@ pub fn compare(engine: &Engine, camera: &Camera, spec: &CompareSpec, progress: P
             sampler,
             spp,
             equal_time,
+            filtered,
             metrics,
             wall_s: stats.seconds,
             gpu_ms: gpu_ms(&stats),
@@ -269,14 +289,23 @@ pub fn compare(engine: &Engine, camera: &Camera, spec: &CompareSpec, progress: P
             guide: stats.guide,
             exr,
         };
-        log(&format!("{stem}: relMSE {:.4e} in {:.2} s", row.metrics.rel_mse, row.wall_s));
+        log(&format!(
+            "{stem}: relMSE {:.4e}, flux {:+.2}%, in {:.2} s",
+            row.metrics.rel_mse,
+            100.0 * row.metrics.flux_bias,
+            row.wall_s
+        ));
+        if let Some(p) = stats.psf {
+            log(&format!("{stem}: path space filter: {p}"));
+        }
         if spec.profile && !stats.passes.is_empty() {
             eval::write_chrome_trace(&spec.out.join(format!("{stem}-trace.json")), &stats.passes)?;
             writeln!(profiles, "\n{stem} — GPU time per pass:\n\n{}", eval::pass_table(&stats.passes))?;
         }
         // After a sampler's last spp: its equal-time run, at the spp its measured speed affords.
         if let Some(budget) = spec.equal_time.filter(|_| !equal_time && Some(&spp) == spec.spps.last()) {
-            runs.insert(i, (sampler, affordable_spp(budget, row.wall_s, spp, settings.warmup(), &ended), true));
+            let afford = affordable_spp(budget, row.wall_s, spp, settings.warmup(), &ended);
+            runs.insert(i, (sampler, afford, true, filtered));
         }
         rows.push(row);
     }
@@ -328,9 +357,11 @@ fn table(rows: &[Row], engine: &Engine, spec: &CompareSpec) -> String {
     );
     let with_oracle = rows.iter().any(|r| r.sampler == SamplerKind::Oracle);
     let (oracle_head, oracle_rule) = if with_oracle { (" × oracle |", "---:|") } else { ("", "") };
-    let _ =
-        writeln!(t, "| sampler | spp | relMSE |{oracle_head} MAPE | wall s | GPU ms | Mpaths/s | M shadow rays/s |");
-    let _ = writeln!(t, "|---|---:|---:|{oracle_rule}---:|---:|---:|---:|---:|");
+    let _ = writeln!(
+        t,
+        "| sampler | spp | relMSE |{oracle_head} MAPE | flux | wall s | GPU ms | Mpaths/s | M shadow rays/s |"
+    );
+    let _ = writeln!(t, "|---|---:|---:|{oracle_rule}---:|---:|---:|---:|---:|---:|");
     for r in rows {
         let spp = if r.equal_time { format!("{} (equal time)", r.spp) } else { r.spp.to_string() };
         let gpu = r.gpu_ms.map_or("–".to_string(), |m| format!("{m:.1}"));
@@ -341,10 +372,11 @@ fn table(rows: &[Row], engine: &Engine, spec: &CompareSpec) -> String {
         };
         let _ = writeln!(
             t,
-            "| {} | {spp} | {:.4e} |{oracle} {:.4} | {:.2} | {gpu} | {:.3} | {:.3} |",
-            r.sampler.name(),
+            "| {} | {spp} | {:.4e} |{oracle} {:.4} | {:+.2}% | {:.2} | {gpu} | {:.3} | {:.3} |",
+            label(r.sampler, r.filtered),
             r.metrics.rel_mse,
             r.metrics.mape,
+            100.0 * r.metrics.flux_bias,
             r.wall_s,
             r.paths_per_s / 1e6,
             r.shadow_rays_per_s / 1e6
@@ -352,7 +384,7 @@ fn table(rows: &[Row], engine: &Engine, spec: &CompareSpec) -> String {
     }
     for r in rows.iter().filter(|r| r.guide.is_some()) {
         let g = r.guide.unwrap();
-        let _ = writeln!(t, "\n{} at {} spp: {g}", r.sampler.name(), r.spp);
+        let _ = writeln!(t, "\n{} at {} spp: {g}", label(r.sampler, r.filtered), r.spp);
     }
     t
 }
@@ -361,7 +393,10 @@ fn table(rows: &[Row], engine: &Engine, spec: &CompareSpec) -> String {
 /// equal-time row (equal-time rows): how far a sampler is from the best light selection.
 pub fn over_oracle(row: &Row, rows: &[Row]) -> Option<f64> {
     let oracle = rows.iter().find(|o| {
-        o.sampler == SamplerKind::Oracle && o.equal_time == row.equal_time && (row.equal_time || o.spp == row.spp)
+        o.sampler == SamplerKind::Oracle
+            && o.filtered == row.filtered
+            && o.equal_time == row.equal_time
+            && (row.equal_time || o.spp == row.spp)
     })?;
     (oracle.metrics.rel_mse > 0.0).then(|| row.metrics.rel_mse / oracle.metrics.rel_mse)
 }
@@ -379,6 +414,10 @@ fn write_json(engine: &Engine, spec: &CompareSpec, rows: &[Row], reference_backe
         "device": if spec.backend == Backend::Gpu { engine.device_name() } else { format!("CPU twin, {} threads", rayon::current_num_threads()) },
         "backend": format!("{:?}", spec.backend),
         "settings": settings_json(&spec.base),
+        "path_space_filter": spec.base.psf.map(|p| json!({
+            "cell_pixels": p.cell_pixels, "normal": p.normal, "direction": p.direction, "jitter": p.jitter,
+            "min_roughness": p.min_roughness,
+        })),
         "reference": reference,
         "rows": rows.iter().map(|r| {
             let mut row = r.to_json();
@@ -396,7 +435,7 @@ fn write_figures(spec: &CompareSpec, rows: &[Row], reference: &Image) -> Result<
     let images: Vec<(String, Image)> = rows
         .iter()
         .filter(|r| r.spp == top && !r.equal_time)
-        .map(|r| Ok((format!("{} {top} spp", r.sampler.name()), film::read_exr(&r.exr)?)))
+        .map(|r| Ok((format!("{} {top} spp", label(r.sampler, r.filtered)), film::read_exr(&r.exr)?)))
         .collect::<Result<_>>()?;
     let mut columns: Vec<(&str, &Image)> = images.iter().map(|(l, i)| (l.as_str(), i)).collect();
     columns.push(("reference", reference));
@@ -405,14 +444,16 @@ fn write_figures(spec: &CompareSpec, rows: &[Row], reference: &Image) -> Result<
         .save(spec.out.join("side-by-side.png"))
         .context("writing side-by-side.png")?;
     // Convergence: error against spp and time, per sampler (log-log needs positive errors).
+    let variants: &[bool] = if spec.base.psf.is_some() { &[false, true] } else { &[false] };
     let series: Vec<Series> = spec
         .samplers
         .iter()
-        .map(|&s| Series {
-            label: s.name().to_string(),
+        .flat_map(|&s| variants.iter().map(move |&f| (s, f)))
+        .map(|(s, f)| Series {
+            label: label(s, f),
             points: rows
                 .iter()
-                .filter(|r| r.sampler == s && !r.equal_time && r.metrics.rel_mse > 0.0)
+                .filter(|r| r.sampler == s && r.filtered == f && !r.equal_time && r.metrics.rel_mse > 0.0)
                 .map(|r| (r.spp, r.wall_s, r.metrics.rel_mse))
                 .collect(),
         })

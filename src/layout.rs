@@ -231,6 +231,8 @@ pub fn split_address(address: u64) -> [u32; 2] {
 }
 
 pub const PATH_ALIVE: u32 = 1;
+/// The path has passed its path-space-filter vertex (stored or not): later vertices do not store.
+pub const PATH_FILTERED: u32 = 2;
 
 /// One path of the wavefront path tracer (`PathState` in layout.glsl).
 #[repr(C)]
@@ -320,6 +322,63 @@ pub struct GpuGuideRefs {
     pub _pad: [u32; 3],
 }
 
+/// Path space filtering (`PsfRefs` in layout.glsl): on, jittered descriptors, the normal's bucket
+/// and the incident direction's bucket in the descriptor.
+pub const PSF_ENABLED: u32 = 1;
+pub const PSF_JITTER: u32 = 2;
+pub const PSF_NORMAL: u32 = 4;
+pub const PSF_DIRECTION: u32 = 8;
+/// Filter vertices whose cell found no slot within the probing bound (left unfiltered).
+pub const PSF_GIVE_UPS: usize = 0;
+/// Float additions the compare-and-swap loop gave up on (devices without float atomics).
+pub const PSF_FLOAT_GIVE_UPS: usize = 1;
+/// The side numbers (`PathRng::side_f32`) that jitter a filter vertex's descriptor: past the
+/// warm-up's (2 + 3k for k < 64), and new in every sample.
+pub const PSF_JITTER_SIDE: u32 = 512;
+/// Words in the filter's counter buffer, padded to 16 bytes.
+pub const PSF_COUNTERS: u64 = 4;
+/// The albedo a filter vertex divides by is at least this per channel: a black texel would
+/// otherwise blow its specular light up into its cell's neighbours.
+pub const PSF_MIN_ALBEDO: f32 = 0.02;
+
+/// What a path leaves at its path-space-filter vertex (`PsfVertex` in layout.glsl): its radiance
+/// before the vertex reflects, the weight its cell's mean is multiplied by, and its cell's hashes.
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuPsfVertex {
+    /// The path's radiance so far: the emission it met up to and including the vertex.
+    pub pre: [f32; 3],
+    /// Slot hash of the vertex's cell (before `% table_size`).
+    pub hash: u32,
+    /// Throughput to the vertex × its albedo: the pixel gets `pre + weight · cell mean`.
+    pub weight: [f32; 3],
+    /// Verification key of the cell; 0: the path has no filter vertex (its radiance is kept).
+    pub key: u32,
+}
+
+/// The path space filter's arrays by device address and its grid (`PsfRefs` in layout.glsl).
+#[repr(C)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
+pub struct GpuPsfRefs {
+    /// Per path: its `GpuPsfVertex`.
+    pub vertices: [u32; 2],
+    /// Per slot: verification key (0 = free).
+    pub keys: [u32; 2],
+    /// Per slot: Σ irradiance (rgb, f32) and the number of vertices (f32).
+    pub sums: [u32; 2],
+    /// `PSF_GIVE_UPS`, `PSF_FLOAT_GIVE_UPS`.
+    pub counters: [u32; 2],
+    pub table_size: u32,
+    pub max_probe: u32,
+    /// `PSF_*` bits; 0: no filter.
+    pub flags: u32,
+    pub scale: f32,
+    pub lod_factor2: f32,
+    /// GGX alpha at and above which a vertex is diffuse enough to filter at.
+    pub min_alpha: f32,
+    pub _pad: [u32; 2],
+}
+
 pub const FILTER_BOX: u32 = 0;
 pub const FILTER_CENTER: u32 = 1;
 pub const FILTER_TENT: u32 = 2;
@@ -350,6 +409,7 @@ pub struct GpuPtGlobals {
     pub path_count: u32,
     pub _pad: [u32; 2],
     pub guide: GpuGuideRefs,
+    pub psf: GpuPsfRefs,
 }
 
 // std430 rounds PtGlobals (it holds vec4s) up to 16 bytes; Rust must not need that rounding.

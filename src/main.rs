@@ -16,6 +16,7 @@ use shadowguide::eval;
 use shadowguide::film;
 use shadowguide::guide::GuideSettings;
 use shadowguide::lights::SamplerKind;
+use shadowguide::psf::PsfSettings;
 use shadowguide::render::{list_devices, load_probe, Backend, Engine, GpuOptions, PtSettings, PtStats};
 use shadowguide::scene::{self, Scene};
 
@@ -110,6 +111,8 @@ struct FilmArgs {
     camera: Option<String>,
     #[command(flatten)]
     guide: GuideArgs,
+    #[command(flatten)]
+    psf: PsfArgs,
     /// Where to render: the Vulkan path tracer, its CPU twin (the reference renderer), or `auto`:
     /// a hardware GPU, else whichever of the CPU device (lavapipe) and the twin is faster here.
     #[arg(long, value_enum, default_value_t = BackendArg::Auto)]
@@ -133,6 +136,7 @@ impl FilmArgs {
             solid_angle_lights: self.solid_angle_lights,
             lambert_only: self.materials == Materials::Lambert,
             guide: self.guide.settings(),
+            psf: self.psf.settings(),
         }
     }
 }
@@ -344,6 +348,52 @@ impl GuideArgs {
     }
 }
 
+/// Path space filtering: off unless asked for (it trades noise for bias).
+#[derive(Args, Clone)]
+#[command(next_help_heading = "Path space filtering (--path-space-filter)")]
+struct PsfArgs {
+    /// Filter in path space (Binder, Fricke and Keller 2019; the talk's "partial CDF with path
+    /// space filtering"): at each path's first vertex that is diffuse enough, the light it gathers
+    /// beyond it, over its albedo, is averaged in a jittered world-space cell of a few pixels, and
+    /// the pixel receives the cell's mean times its own albedo. Far less noise after the first
+    /// bounce; biased (light leaks across a cell), so off by default. `compare` renders every
+    /// sampler with and without it, against an unfiltered reference.
+    #[arg(long)]
+    path_space_filter: bool,
+    /// Cells are this many pixels across where the camera sees them (between half of it and all
+    /// of it: levels of detail are powers of two). Smaller: less bias, more noise.
+    #[arg(long, default_value_t = PsfSettings::default().cell_pixels, value_name = "PIXELS")]
+    psf_cell_pixels: f32,
+    /// Leave the normal's bucket (dominant axis and sign) out of a cell's descriptor: the two
+    /// walls of a corner then share their light.
+    #[arg(long)]
+    psf_no_normal: bool,
+    /// Make the incident direction's bucket part of a cell's descriptor.
+    #[arg(long)]
+    psf_direction: bool,
+    /// Quantize positions as they are instead of jittered by up to a cell in the tangent plane
+    /// (anew every sample): cell boundaries then show as blocks.
+    #[arg(long)]
+    psf_no_jitter: bool,
+    /// A vertex is diffuse enough to filter at from this glTF roughness on (0..1); a path filters
+    /// at its first such vertex, or not at all.
+    #[arg(long, default_value_t = PsfSettings::default().min_roughness, value_name = "ROUGHNESS")]
+    psf_min_roughness: f32,
+}
+
+impl PsfArgs {
+    fn settings(&self) -> Option<PsfSettings> {
+        self.path_space_filter.then(|| PsfSettings {
+            cell_pixels: self.psf_cell_pixels,
+            normal: !self.psf_no_normal,
+            direction: self.psf_direction,
+            jitter: !self.psf_no_jitter,
+            min_roughness: self.psf_min_roughness,
+            ..PsfSettings::default()
+        })
+    }
+}
+
 #[derive(Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
 enum Materials {
     /// glTF metallic-roughness (GGX specular, Lambert diffuse).
@@ -520,6 +570,9 @@ fn engine(scene: &Scene, backend: Backend, gpu: &GpuArgs) -> Result<Engine> {
 fn print_guide_stats(stats: &PtStats) {
     if let Some(g) = stats.guide {
         eprintln!("guide: {g}");
+    }
+    if let Some(p) = stats.psf {
+        eprintln!("path space filter: {p}");
     }
 }
 

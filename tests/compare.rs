@@ -23,6 +23,7 @@ fn base() -> PtSettings {
         solid_angle_lights: false,
         lambert_only: false,
         guide: Default::default(),
+        psf: None,
     }
 }
 
@@ -174,7 +175,8 @@ fn a_rows_oracle_ratio_is_against_the_oracle_at_its_own_spp_or_its_equal_time_ro
         sampler,
         spp,
         equal_time,
-        metrics: Metrics { rel_mse, mape: 0.0, mse: 0.0 },
+        filtered: false,
+        metrics: Metrics { rel_mse, mape: 0.0, mse: 0.0, flux_bias: 0.0 },
         wall_s: 1.0,
         gpu_ms: None,
         paths_per_s: 0.0,

@@ -50,13 +50,15 @@ fn metrics_match_hand_computed_values_on_2x2() {
 fn metrics_of_an_image_against_itself_are_zero_and_grow_with_the_error() {
     let reference = image(16, 8, |x, y| [x as f32 * 0.1, y as f32 * 0.3, 0.05 * (x * y) as f32]);
     let m = Metrics::of(&reference.rgb, &reference.rgb).unwrap();
-    assert_eq!(m, Metrics { rel_mse: 0.0, mape: 0.0, mse: 0.0 });
+    assert_eq!(m, Metrics { rel_mse: 0.0, mape: 0.0, mse: 0.0, flux_bias: 0.0 });
     let scaled = |s: f32| -> Vec<[f32; 3]> { reference.rgb.iter().map(|p| p.map(|c| c * s)).collect() };
     let a = Metrics::of(&scaled(1.05), &reference.rgb).unwrap();
     let b = Metrics::of(&scaled(1.1), &reference.rgb).unwrap();
     assert!(a.rel_mse > 0.0 && b.rel_mse > a.rel_mse, "{a:?} {b:?}");
     assert!(a.mape > 0.0 && b.mape > a.mape, "{a:?} {b:?}");
     assert!(a.mse > 0.0 && b.mse > a.mse, "{a:?} {b:?}");
+    // A uniform scale is all flux bias: 5% and 10% more light.
+    assert!(close(a.flux_bias, 0.05, 1e-5) && close(b.flux_bias, 0.1, 1e-5), "{a:?} {b:?}");
 }
 
 #[test]

@@ -35,6 +35,7 @@ fn settings(sampler: SamplerKind, max_depth: u32) -> PtSettings {
         solid_angle_lights: false,
         lambert_only: true,
         guide: Default::default(),
+        psf: None,
     }
 }
 

@@ -29,6 +29,7 @@ fn settings(width: u32, height: u32, spp: u32, sampler: SamplerKind) -> PtSettin
         solid_angle_lights: false,
         lambert_only: false,
         guide: Default::default(),
+        psf: None,
     }
 }
 

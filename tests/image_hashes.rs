@@ -36,6 +36,7 @@ fn settings(sampler: SamplerKind) -> PtSettings {
         solid_angle_lights: false,
         lambert_only: false,
         guide: Default::default(),
+        psf: None,
     }
 }
 

@@ -72,6 +72,7 @@ fn three_million_triangles_past_the_binding_limit() {
         solid_angle_lights: false,
         lambert_only: true,
         guide: Default::default(),
+        psf: None,
     };
     let tracer = PathTracer::new(&ctx, &shaders).unwrap();
     let image = tracer.render(&gpu_scene, &above, &settings, false, |_, _| {}).unwrap().0;

@@ -43,6 +43,7 @@ const CONSTANTS: &[(&str, u32)] = &[
     ("SAMPLER_POWER", SAMPLER_POWER),
     ("SAMPLER_HIERARCHY", SAMPLER_HIERARCHY),
     ("PATH_ALIVE", PATH_ALIVE),
+    ("PATH_FILTERED", PATH_FILTERED),
     ("GUIDE_ENABLED", GUIDE_ENABLED),
     ("GUIDE_JITTER", GUIDE_JITTER),
     ("GUIDE_NORMAL", GUIDE_NORMAL),
@@ -69,8 +70,16 @@ const CONSTANTS: &[(&str, u32)] = &[
     ("WIDE_EMPTY", WIDE_EMPTY),
     ("WIDE_COUNT_BITS", WIDE_COUNT_BITS),
     ("WIDE_STACK_SIZE", WIDE_STACK_SIZE),
+    ("PSF_ENABLED", PSF_ENABLED),
+    ("PSF_JITTER", PSF_JITTER),
+    ("PSF_NORMAL", PSF_NORMAL),
+    ("PSF_DIRECTION", PSF_DIRECTION),
+    ("PSF_GIVE_UPS", PSF_GIVE_UPS as u32),
+    ("PSF_FLOAT_GIVE_UPS", PSF_FLOAT_GIVE_UPS as u32),
+    ("PSF_JITTER_SIDE", PSF_JITTER_SIDE),
 ];
-const FLOAT_CONSTANTS: [&str; 4] = ["NO_TRAIL", "GUIDE_B_CANDIDATES", "GUIDE_B_MIN_SAMPLES", "GUIDE_B_PRIOR_SAMPLES"];
+const FLOAT_CONSTANTS: [&str; 5] =
+    ["NO_TRAIL", "GUIDE_B_CANDIDATES", "GUIDE_B_MIN_SAMPLES", "GUIDE_B_PRIOR_SAMPLES", "PSF_MIN_ALBEDO"];
 
 /// The words `put_constants` writes, from the Rust declarations.
 fn constant_words() -> Vec<u32> {
@@ -78,7 +87,7 @@ fn constant_words() -> Vec<u32> {
     let mut words: Vec<u32> = CONSTANTS.iter().map(|&(_, v)| v).collect();
     words.extend(NO_TRAIL);
     words.extend(B_CANDIDATES.iter().map(|b| b.to_bits()));
-    words.extend([B_MIN_SAMPLES.to_bits(), B_PRIOR_SAMPLES.to_bits()]);
+    words.extend([B_MIN_SAMPLES.to_bits(), B_PRIOR_SAMPLES.to_bits(), PSF_MIN_ALBEDO.to_bits()]);
     words
 }
 
@@ -158,6 +167,7 @@ fn rust_and_glsl_layouts_agree() {
     e.array_read::<GpuShadowRay>(15, 2);
     e.array::<GpuPtGlobals>(16);
     e.array::<GpuLightQuery>(17);
+    e.array::<GpuPsfVertex>(18);
     let scene = GpuSceneRefs {
         nodes,
         triangles,
@@ -183,7 +193,7 @@ fn rust_and_glsl_layouts_agree() {
         &ctx,
         "layout_probe",
         shaders.get("layout_probe").unwrap(),
-        8,
+        9,
         std::mem::size_of::<ProbePush>() as u32,
     )
     .unwrap();

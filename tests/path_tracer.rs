@@ -23,6 +23,7 @@ fn settings(width: u32, height: u32, spp: u32, max_depth: u32) -> PtSettings {
         solid_angle_lights: false,
         lambert_only: true,
         guide: Default::default(),
+        psf: None,
     }
 }
 

@@ -59,6 +59,7 @@ fn render_with(ctx: &Context, shaders: &ShaderLibrary) -> PtImage {
         solid_angle_lights: false,
         lambert_only: false,
         guide: Default::default(),
+        psf: None,
     };
     let tracer = PathTracer::new(ctx, shaders).unwrap();
     tracer.render(&gpu, &camera, &settings, false, |_, _| {}).unwrap().0

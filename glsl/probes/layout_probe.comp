@@ -20,6 +20,7 @@ layout(std430, binding = 2) readonly buffer HitWords { uvec4 t[]; } hit_words;
 layout(std430, binding = 4) readonly buffer PathWords { uvec4 t[]; } path_words;
 layout(std430, binding = 5) readonly buffer ShadowWords { uvec4 t[]; } shadow_words;
 layout(std430, binding = 7) readonly buffer Queries { vec4 queries[]; };  // GpuLightQuery: p,u / n,pad
+layout(std430, binding = 8) readonly buffer PsfVertices { PsfVertex psf_vertices[]; };
 
 layout(push_constant) uniform Push {
     SceneRefs scene;
@@ -87,6 +88,7 @@ void put_constants() {
     put(SAMPLER_POWER);
     put(SAMPLER_HIERARCHY);
     put(PATH_ALIVE);
+    put(PATH_FILTERED);
     put(GUIDE_ENABLED);
     put(GUIDE_JITTER);
     put(GUIDE_NORMAL);
@@ -113,10 +115,18 @@ void put_constants() {
     put(WIDE_EMPTY);
     put(WIDE_COUNT_BITS);
     put(WIDE_STACK_SIZE);
+    put(PSF_ENABLED);
+    put(PSF_JITTER);
+    put(PSF_NORMAL);
+    put(PSF_DIRECTION);
+    put(PSF_GIVE_UPS);
+    put(PSF_FLOAT_GIVE_UPS);
+    put(PSF_JITTER_SIDE);
     put2(NO_TRAIL);
     for (uint i = 0u; i < GUIDE_B_CANDIDATE_COUNT; ++i) putf(GUIDE_B_CANDIDATES[i]);
     putf(GUIDE_B_MIN_SAMPLES);
     putf(GUIDE_B_PRIOR_SAMPLES);
+    putf(PSF_MIN_ALBEDO);
 }
 
 void main() {
@@ -169,7 +179,12 @@ void main() {
     put2(gr.keys); put2(gr.cdf_keys); put2(gr.cell_lights); put2(gr.cell_weights); put2(gr.cdf_lights);
     put2(gr.cdf_values); put2(gr.counters); put2(gr.cell_dropped); put2(gr.cdf_b); put2(gr.b_stats); put2(gr.cell_half); put2(gr.b_prior); put2(gr.cell_counts); put(gr.table_size); put(gr.k); put(gr.max_probe); put(gr.flags);
     putf(gr.scale); putf(gr.lod_factor2); putf(gr.b); put(gr._pad0); put(gr._pad1); put(gr._pad2);
+    PsfRefs pr = g.psf;
+    put2(pr.vertices); put2(pr.keys); put2(pr.sums); put2(pr.counters); put(pr.table_size); put(pr.max_probe);
+    put(pr.flags); putf(pr.scale); putf(pr.lod_factor2); putf(pr.min_alpha); put2(pr._pad);
     put4(queries[2]); put4(queries[3]);
+    PsfVertex pv = psf_vertices[1];
+    put3(pv.pre); put(pv.hash); put3(pv.weight); put(pv.key);
     put_scene(pc.scene); put_sampler(pc.light_sampler);
     put(pc.a); put(pc.b); put(pc.c.x); put(pc.c.y);
     put_constants();

@@ -40,5 +40,6 @@ pub fn base_settings(width: u32, height: u32) -> PtSettings {
         solid_angle_lights: false,
         lambert_only: false,
         guide: GuideSettings::default(),
+        psf: None,
     }
 }

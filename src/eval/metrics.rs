@@ -1,5 +1,6 @@
 //! Image error metrics against a reference: relMSE, MAPE and MSE, averaged over pixels and the
-//! three RGB channels, in f64.
+//! three RGB channels, in f64, and the flux bias (what a biased estimator such as the path space
+//! filter gains or loses in all).
 //!
 //! The `1e-2` in the denominators keeps black reference pixels from dominating (the convention of
 //! the many-light literature). Every function fails on a size mismatch, on empty images and on a
@@ -25,17 +26,30 @@ pub fn mse(img: &[[f32; 3]], reference: &[[f32; 3]]) -> Result<f64> {
     mean_of(img, reference, |x, r| (x - r) * (x - r))
 }
 
-/// All three metrics of one image against its reference.
+/// The image's total over the reference's, minus one (0 when the reference is black).
+pub fn flux_bias(img: &[[f32; 3]], reference: &[[f32; 3]]) -> Result<f64> {
+    let total = mean_of(img, reference, |x, _| x)?;
+    let reference_total = mean_of(img, reference, |_, r| r)?;
+    Ok(if reference_total > 0.0 { total / reference_total - 1.0 } else { 0.0 })
+}
+
+/// Every metric of one image against its reference.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Metrics {
     pub rel_mse: f64,
     pub mape: f64,
     pub mse: f64,
+    pub flux_bias: f64,
 }
 
 impl Metrics {
     pub fn of(img: &[[f32; 3]], reference: &[[f32; 3]]) -> Result<Self> {
-        Ok(Self { rel_mse: rel_mse(img, reference)?, mape: mape(img, reference)?, mse: mse(img, reference)? })
+        Ok(Self {
+            rel_mse: rel_mse(img, reference)?,
+            mape: mape(img, reference)?,
+            mse: mse(img, reference)?,
+            flux_bias: flux_bias(img, reference)?,
+        })
     }
 }
 

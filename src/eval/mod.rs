@@ -12,7 +12,7 @@ pub mod profile;
 pub mod trace;
 
 pub use figure::{auto_crops, side_by_side, CropRect, FigureLayout, CROP_COLOURS};
-pub use metrics::{mape, mse, rel_mse, Metrics};
+pub use metrics::{flux_bias, mape, mse, rel_mse, Metrics};
 pub use plot::{convergence_image, convergence_plot, Series, PLOT_SIZE};
 pub use profile::{pass_summary, pass_table, PassSummary};
 pub use trace::{chrome_trace, write_chrome_trace};

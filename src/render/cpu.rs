@@ -14,12 +14,13 @@ use super::camera::camera_to_gpu;
 use super::gpu_scene::SceneArrays;
 use super::path_tracer::{GuideStats, PixelFilter, PtImage, PtSettings, PtStats};
 use crate::bsdf::{basis, Bsdf};
-use crate::guide::{pixel_half, GridVertex, HashGrid, LearnBatch, Mixture};
+use crate::guide::{pixel_half, GridParams, GridVertex, HashGrid, LearnBatch, Mixture};
 use crate::layout::*;
 use crate::lights::{
     sample_light_point, triangle_point_pdf, LightChoice, LightPoint, LightSampler, OracleSampler, SamplerKind,
     ShadingPoint, ORACLE_POINTS,
 };
+use crate::psf::{self, PsfSettings, PsfTable};
 use crate::rng::PathRng;
 use crate::scene::Camera;
 use crate::texture;
@@ -69,6 +70,8 @@ struct Tracer<'a> {
     sampler: &'a dyn LightSampler,
     /// The hash grid of partial CDFs, for the guided samplers.
     grid: Option<&'a HashGrid>,
+    /// The path space filter's cells, when filtering.
+    psf: Option<&'a GridParams>,
     settings: &'a PtSettings,
 }
 
@@ -190,9 +193,17 @@ impl Tracer<'_> {
         self.a.bvh.trace(&ray, true).tri != MISS
     }
 
-    /// One camera path: its radiance estimate; adds its shadow rays to `rays`.
+    /// One camera path: its radiance estimate and, when filtering, the record of its filter
+    /// vertex (key 0: none); adds its shadow rays to `rays`.
     /// `learned` holds this worker's learning until the caller flushes it into the grid.
-    fn path(&self, camera: &GpuCamera, pixel: u32, sample: u32, rays: &mut u64, learned: &mut LearnBatch) -> Vec3 {
+    fn path(
+        &self,
+        camera: &GpuCamera,
+        pixel: u32,
+        sample: u32,
+        rays: &mut u64,
+        learned: &mut LearnBatch,
+    ) -> (Vec3, GpuPsfVertex) {
         let s = self.settings;
         let k_count = s.shadow_rays_at(sample);
         let mut rng = PathRng::new(pixel, sample, s.seed).pattern(s.sample_pattern());
@@ -212,6 +223,8 @@ impl Tracer<'_> {
         let mut radiance = Vec3::ZERO;
         let (mut prev_p, mut prev_n, mut prev_pdf) = (Vec3::ZERO, Vec3::ZERO, 0.0f32);
         let mut prev_sampler: Option<VertexSampler> = None;
+        let mut filter_vertex = GpuPsfVertex::default();
+        let mut filtered = false;
         for depth in 0..=s.max_depth {
             let hit = self.a.bvh.trace(&ray, false);
             if hit.tri == MISS {
@@ -266,6 +279,14 @@ impl Tracer<'_> {
             let vertex = GridVertex { p: surf.position, n: ng, wo, layer: bsdf.layer() };
             let half = pixel_half(pixel, s.width);
             let cell = self.grid.map(|g| g.lookup(&vertex, [rng.pixel_f32(0), rng.pixel_f32(1)], half));
+            // The first vertex diffuse enough is the path's filter vertex (as psf_store).
+            let filters_here = |p: &PsfSettings| !filtered && psf::filters_at(&bsdf, p.min_alpha());
+            if let (Some(params), true) = (self.psf, s.psf.as_ref().is_some_and(filters_here)) {
+                filtered = true;
+                let u = [rng.side_f32(PSF_JITTER_SIDE), rng.side_f32(PSF_JITTER_SIDE + 1)];
+                let v = GridVertex { layer: 0, ..vertex };
+                filter_vertex = psf::vertex(params, &v, u, radiance, beta, psf::albedo(&bsdf));
+            }
             let nee = if s.sampler == SamplerKind::Oracle {
                 VertexSampler::Oracle(self.oracle(&ctx, &bsdf, wo_local, &local, ng, rays))
             } else if let Some(g) = self.grid {
@@ -351,7 +372,7 @@ impl Tracer<'_> {
             prev_pdf = pdf;
             prev_sampler = Some(nee);
         }
-        radiance
+        (radiance, filter_vertex)
     }
 }
 
@@ -396,24 +417,42 @@ pub fn render_cpu_with_grid(
     let warmup = settings.warmup();
     // Each worker's learning, summed over its rows and added to the grid after the iteration.
     let batches: Vec<Mutex<LearnBatch>> = (0..rayon::current_num_threads()).map(|_| Mutex::default()).collect();
+    // This iteration's paths: radiance and filter vertex per pixel.
+    let mut frame = vec![Vec3::ZERO; (w * h) as usize];
+    let mut vertices = vec![GpuPsfVertex::default(); (w * h) as usize];
+    let psf_grid = settings.psf.map(|p| p.grid_params(camera.position(), camera.yfov, h, arrays.diagonal()));
+    let mut psf_table = settings.psf.map(|p| PsfTable::new(p.table_size(w * h), p.max_probe));
     for sample in 0..settings.spp {
-        let tracer =
-            Tracer { a: arrays, sampler: arrays.light_set.sampler(settings.sampler), grid: grid.as_deref(), settings };
+        let tracer = Tracer {
+            a: arrays,
+            sampler: arrays.light_set.sampler(settings.sampler),
+            grid: grid.as_deref(),
+            psf: psf_grid.as_ref(),
+            settings,
+        };
         let keep = !(sample < warmup && settings.guide.discard_warmup);
-        let rows = sum.par_chunks_mut(w as usize).zip(sum2.par_chunks_mut(w as usize)).enumerate();
-        rows.for_each(|(y, (row, row2))| {
+        let rows = frame.par_chunks_mut(w as usize).zip(vertices.par_chunks_mut(w as usize));
+        rows.enumerate().for_each(|(y, (row, row_vertices))| {
             // A worker runs one row at a time, so its batch's lock is never contended.
             let mut learned = batches[rayon::current_thread_index().unwrap_or(0) % batches.len()].lock().unwrap();
             let mut rays = 0;
             for x in 0..w as usize {
-                let l = tracer.path(&cam, y as u32 * w + x as u32, sample, &mut rays, &mut learned);
-                if keep {
-                    row[x] = [row[x][0] + l.x, row[x][1] + l.y, row[x][2] + l.z, row[x][3] + 1.0];
-                    row2[x] = [row2[x][0] + l.x * l.x, row2[x][1] + l.y * l.y, row2[x][2] + l.z * l.z, 0.0];
-                }
+                let (l, v) = tracer.path(&cam, y as u32 * w + x as u32, sample, &mut rays, &mut learned);
+                (row[x], row_vertices[x]) = (l, v);
             }
             shadow_rays.fetch_add(rays, Ordering::Relaxed);
         });
+        if let Some(table) = psf_table.as_mut() {
+            table.gather(&vertices, &frame);
+            let table = &*table;
+            frame.par_iter_mut().zip(vertices.par_iter()).for_each(|(l, v)| *l = table.resolve(v, *l));
+        }
+        if keep {
+            sum.par_iter_mut().zip(sum2.par_iter_mut()).zip(frame.par_iter()).for_each(|((s, s2), l)| {
+                *s = [s[0] + l.x, s[1] + l.y, s[2] + l.z, s[3] + 1.0];
+                *s2 = [s2[0] + l.x * l.x, s2[1] + l.y * l.y, s2[2] + l.z * l.z, 0.0];
+            });
+        }
         if let Some(g) = tracer.grid {
             batches.par_iter().for_each(|b| b.lock().unwrap().flush(g));
         }
@@ -432,5 +471,6 @@ pub fn render_cpu_with_grid(
         cells: g.cells(),
         mean_b: g.mean_b(),
     });
-    Ok((image, PtStats { seconds: start.elapsed().as_secs_f64(), passes: Vec::new(), guide }))
+    let psf = psf_table.map(|t| t.stats(frame.len()));
+    Ok((image, PtStats { seconds: start.elapsed().as_secs_f64(), passes: Vec::new(), guide, psf }))
 }

@@ -14,6 +14,7 @@ use crate::film::Image;
 use crate::guide::{GridParams, GuideSettings};
 use crate::layout::*;
 use crate::lights::SamplerKind;
+use crate::psf::{PsfSettings, PsfStats};
 use crate::rng::SamplePattern;
 use crate::scene::Camera;
 use crate::timing::PassTime;
@@ -69,6 +70,8 @@ pub struct PtSettings {
     /// Every material as Lambert with its base colour (`--materials lambert`).
     pub lambert_only: bool,
     pub guide: GuideSettings,
+    /// Path space filtering (`--path-space-filter`); None: off (it is biased).
+    pub psf: Option<PsfSettings>,
 }
 
 impl PtSettings {
@@ -84,6 +87,9 @@ impl PtSettings {
         ensure!(self.max_depth >= 1 && self.max_depth <= 64, "--max-depth must be in 1..=64");
         ensure!(self.shadow_rays >= 1 && self.shadow_rays <= 64, "--shadow-rays must be in 1..=64");
         self.guide.check()?;
+        if let Some(psf) = &self.psf {
+            psf.check()?;
+        }
         let g = &self.guide;
         ensure!(
             !self.sampler.is_guided() || !g.discard_warmup || self.warmup() < self.spp,
@@ -198,6 +204,8 @@ pub struct PtStats {
     pub passes: Vec<PassTime>,
     /// Guided samplers only.
     pub guide: Option<GuideStats>,
+    /// Path-space-filtered renders only.
+    pub psf: Option<PsfStats>,
 }
 
 /// How the hash grid fared.
@@ -552,6 +560,7 @@ impl PathTracer {
             settings.sampler != SamplerKind::Oracle,
             "--sampler oracle traces a shadow ray to every light at every vertex: it runs on --backend cpu only"
         );
+        ensure!(settings.psf.is_none(), "--path-space-filter runs on --backend cpu only so far");
         let ctx = &self.ctx;
         let paths = settings.width * settings.height;
         let guided = settings.sampler.is_guided();
@@ -578,6 +587,7 @@ impl PathTracer {
             path_count: paths,
             _pad: [0; 2],
             guide: guide.as_ref().map_or_else(GpuGuideRefs::default, |b| b.refs),
+            psf: GpuPsfRefs::default(),
         };
         let buffers = PtBuffers::new(ctx, &globals, paths as u64, settings.max_shadow_rays() as u64)?;
         let bound = buffers.bound(scene) && !self.force_addresses;
