@@ -7,8 +7,9 @@ mod common;
 use shadowguide::eval::Metrics;
 use shadowguide::lights::SamplerKind;
 use shadowguide::psf::PsfSettings;
-use shadowguide::render::{render_cpu, PixelFilter, PtImage, PtSettings, PtStats, SceneArrays};
+use shadowguide::render::{render_cpu, GpuScene, PathTracer, PixelFilter, PtImage, PtSettings, PtStats, SceneArrays};
 use shadowguide::scene::{self, builtin, Camera, Scene};
+use shadowguide::vk::ShaderLibrary;
 
 fn builtin_scene(name: &str) -> (Scene, Camera) {
     let scene = scene::load_gltf_slice(builtin::generate(name).unwrap().as_bytes(), None).unwrap();
@@ -100,4 +101,57 @@ fn textures_finer_than_the_cells_stay_sharp() {
     let (p, f) = (metrics(&plain, &reference), metrics(&filtered, &reference));
     eprintln!("textured scene, 32 spp: relMSE {:.4e} unfiltered, {:.4e} filtered", p.rel_mse, f.rel_mse);
     assert!(f.rel_mse < 0.8 * p.rel_mse, "filtered relMSE {:.4e}, unfiltered {:.4e}", f.rel_mse, p.rel_mse);
+}
+
+/// Share of pixels that differ beyond float precision, and the block z-scores.
+fn agreement(a: &PtImage, b: &PtImage) -> (f64, f64, f64) {
+    let diverged = a
+        .mean
+        .iter()
+        .zip(&b.mean)
+        .filter(|(x, y)| {
+            let scale = x.iter().chain(y.iter()).fold(1e-3f32, |m, &v| m.max(v.abs()));
+            (0..3).any(|c| (x[c] - y[c]).abs() > 1e-4 * scale)
+        })
+        .count();
+    let (z2, worst) = common::block_z_scores(a, b);
+    (diverged as f64 / a.mean.len() as f64, z2, worst)
+}
+
+/// GPU and CPU draw the same numbers, so their filter vertices, cells and means are the same but
+/// for the order of the float additions (atomics on the GPU, path order on the CPU): with the
+/// hierarchy, pixel by pixel to float precision. A guided sampler learns through float atomics
+/// too, so its pmfs differ in the last bits and its paths with them: there the filtered images
+/// agree within their error bars, and the filter vertices still to the path.
+#[test]
+fn the_gpu_filters_as_its_cpu_twin_pixel_by_pixel() {
+    let ctx = common::gpu();
+    let shaders = ShaderLibrary::embedded().unwrap();
+    let tracer = PathTracer::new(&ctx, &shaders).unwrap();
+    for name in ["cornell", "textured"] {
+        let (scene, camera) = builtin_scene(name);
+        let arrays = SceneArrays::build(&scene).unwrap();
+        let gpu_scene = GpuScene::upload(&ctx, &scene).unwrap();
+        for sampler in [SamplerKind::Hierarchy, SamplerKind::CdfHierarchy] {
+            let s = PtSettings { sampler, ..settings(64, 48, 4, 4, Some(PsfSettings::default())) };
+            let (gpu, gpu_stats) = tracer.render(&gpu_scene, &camera, &s, false, |_, _| {}).unwrap();
+            let (twin, twin_stats) = cpu(&arrays, &camera, &s);
+            let (g, t) = (gpu_stats.psf.unwrap(), twin_stats.psf.unwrap());
+            let (share, z2, worst) = agreement(&gpu, &twin);
+            eprintln!(
+                "{name}, {}: {:.2}% of the pixels differ; blocks: mean z² {z2:.3}, largest |z| {worst:.2}; GPU {g}; twin {t}",
+                sampler.name(),
+                100.0 * share
+            );
+            assert_eq!(g.cells, t.cells, "{name}: GPU and CPU claimed different cells");
+            assert_eq!(g.filtered_share, t.filtered_share, "{name}: GPU and CPU filtered different paths");
+            assert_eq!((g.give_ups, g.float_give_ups), (0, 0), "{name}: {g}");
+            assert!(common::image_mean(&twin).0 > 0.01, "{name}: the image is black");
+            if sampler == SamplerKind::Hierarchy {
+                assert!(share < 0.01, "{name}: {:.2}% of the pixels differ between GPU and CPU", 100.0 * share);
+            }
+            assert!(z2 < 2.0 && worst < 5.0, "{name}: GPU and CPU images differ beyond their error bars");
+        }
+    }
+    common::assert_validation_clean(&ctx);
 }

@@ -7,8 +7,8 @@
 #ifndef GUIDE_GLSL
 #define GUIDE_GLSL
 
+#include "atomic_float.glsl"
 #include "bsdf.glsl"
-
 #include "layout.glsl"
 #include "guide/hash_grid.glsl"
 #include "lights/samplers.glsl"
@@ -166,32 +166,11 @@ LightChoice guided_sample(GuideRefs gr, SamplerRefs fallback, uint cell, vec3 p,
     return LightChoice(light, (1.0 - b) * q + b * fb);
 }
 
-// Adds `value` to the float at `index` of the array at `address`: one atomic where the device
-// has float atomics (the `atomic_float` variants of the learning shaders, chosen when the device
-// reports shaderBufferFloat32AtomicAdd), else a compare-and-swap loop that gives up after
-// ATOMIC_FLOAT_ATTEMPTS tries under contention and counts it (GUIDE_FLOAT_GIVE_UPS): a lost
-// weight is reported, never silent. Twin: guide::grid::add_f32 (which never gives up).
-#ifdef ATOMIC_FLOAT
-#extension GL_EXT_shader_atomic_float : require
-layout(buffer_reference, std430, buffer_reference_align = 4) buffer GuideAtomicFloats { float f[]; };
-void atomic_add_float(GuideRefs gr, uvec2 address, uint index, float value) {
-    atomicAdd(GuideAtomicFloats(address).f[index], value);
+// Adds `value` to a float of the guide's (atomic_float.glsl), counting an addition lost to
+// contention in GUIDE_FLOAT_GIVE_UPS.
+void guide_add_float(GuideRefs gr, uvec2 address, uint index, float value) {
+    if (!atomic_add_float(address, index, value)) atomicAdd(GuideUints(gr.counters).u[GUIDE_FLOAT_GIVE_UPS], 1u);
 }
-#else
-#ifndef ATOMIC_FLOAT_ATTEMPTS
-#define ATOMIC_FLOAT_ATTEMPTS 64u
-#endif
-void atomic_add_float(GuideRefs gr, uvec2 address, uint index, float value) {
-    GuideUints words = GuideUints(address);
-    uint old = words.u[index];
-    for (uint attempt = 0u; attempt < ATOMIC_FLOAT_ATTEMPTS; ++attempt) {
-        uint expected = old;
-        old = atomicCompSwap(words.u[index], expected, floatBitsToUint(uintBitsToFloat(expected) + value));
-        if (old == expected) return;
-    }
-    atomicAdd(GuideUints(gr.counters).u[GUIDE_FLOAT_GIVE_UPS], 1u);
-}
-#endif
 
 // What a light sample teaches its cell if its shadow ray gets through: cos · L / p(x), the light's
 // contribution given that it was drawn, or with GUIDE_BSDF f · cos · L / p(x) (on a glossy surface
@@ -228,7 +207,7 @@ void guide_learn(GuideRefs gr, uint cell, uint light, float weight) {
     uint sorted = guide_sorted_find(lights, base, gr.k, light);
     if (sorted != MISS) {
         atomicAdd(counts.u[base + sorted], 1u);
-        if (weight > 0.0) atomic_add_float(gr, gr.cell_weights, base + sorted, weight);
+        if (weight > 0.0) guide_add_float(gr, gr.cell_weights, base + sorted, weight);
         return;
     }
     uint j = guide_first_quad_with(gr.cell_lights, base, gr.k, light);
@@ -236,7 +215,7 @@ void guide_learn(GuideRefs gr, uint cell, uint light, float weight) {
         uint seen = lights.u[base + j];
         if (seen == light) {
             atomicAdd(counts.u[base + j], 1u);
-            if (weight > 0.0) atomic_add_float(gr, gr.cell_weights, base + j, weight);
+            if (weight > 0.0) guide_add_float(gr, gr.cell_weights, base + j, weight);
             return;
         }
         if (seen != MISS) continue;
@@ -245,14 +224,14 @@ void guide_learn(GuideRefs gr, uint cell, uint light, float weight) {
         uint prev = atomicCompSwap(lights.u[base + j], MISS, light);
         if (prev == MISS || prev == light) {
             atomicAdd(counts.u[base + j], 1u);
-            atomic_add_float(gr, gr.cell_weights, base + j, weight);
+            guide_add_float(gr, gr.cell_weights, base + j, weight);
             return;
         }
     }
     // A full cell: what it cannot hold of the visible weight it saw raises its b.
     if (!(weight > 0.0)) return;
     atomicAdd(GuideUints(gr.counters).u[GUIDE_FULL_DROPS], 1u);
-    atomic_add_float(gr, gr.cell_dropped, cell, weight);
+    guide_add_float(gr, gr.cell_dropped, cell, weight);
 }
 
 // One light sample of `cell` into its b statistics: for each candidate b', Φ² / (b'·fb + (1−b')·q)
@@ -264,10 +243,10 @@ void guide_learn_b(GuideRefs gr, uint cell, float phi, float fb_share, float q_s
         for (uint j = 0u; j < GUIDE_B_CANDIDATE_COUNT; ++j) {
             float b = GUIDE_B_CANDIDATES[j];
             float share = b * fb_share + (1.0 - b) * q_share;
-            atomic_add_float(gr, gr.b_stats, base + j, share > 0.0 ? phi * phi / share : uintBitsToFloat(0x7f800000u));
+            guide_add_float(gr, gr.b_stats, base + j, share > 0.0 ? phi * phi / share : uintBitsToFloat(0x7f800000u));
         }
     }
-    atomic_add_float(gr, gr.b_stats, base + GUIDE_B_CANDIDATE_COUNT, 1.0);
+    guide_add_float(gr, gr.b_stats, base + GUIDE_B_CANDIDATE_COUNT, 1.0);
 }
 
 #endif

@@ -10,5 +10,6 @@ layout(constant_id = 1) const bool FEATURE_GLTF_MATERIALS = true;  // false: --m
 layout(constant_id = 2) const bool FEATURE_GUIDE = true;           // a guided sampler
 layout(constant_id = 3) const bool FEATURE_PUNCTUAL = true;        // point or spot lights
 layout(constant_id = 4) const uint FEATURE_SAMPLER = 0xffffffffu;  // the light sampler's kind; all: any
+layout(constant_id = 5) const bool FEATURE_PSF = true;             // --path-space-filter
 
 #endif

@@ -1,14 +1,16 @@
 // Path tracer, pass 5: adds every path's sample to its pixel's sums (Σ L and Σ L², for the mean
-// and its error bar).
+// and its error bar); with the path space filter, the sample as its cell resolves it (psf.glsl).
 #version 460
 #extension GL_GOOGLE_include_directive : require
 
 #include "render/pt_common.glsl"
+#include "render/psf.glsl"
 
 void main() {
     uint i = flat_invocation();
     if (i >= g.path_count) return;
     vec3 l = paths[i].radiance;
+    if (psf_enabled(g.psf)) l = psf_resolve(g.psf, PsfVertices(g.psf.vertices).v[i], l);
     uint pixel = paths[i].pixel;
     accum[pixel] += vec4(l, 1.0);
     accum2[pixel] += vec4(l * l, 0.0);

@@ -3,8 +3,8 @@
 // continuation, Russian roulette. Rust twin: src/render/cpu.rs.
 // Arrays beyond the device's texel buffer limit are read through addresses and storage bindings:
 // variant address: SCENE_VIA_ADDRESS
-// Textures, the glTF material model and the guide are compiled out where a render does not use
-// them (render/features.glsl).
+// Textures, the glTF material model, the guide and the path space filter are compiled out where a
+// render does not use them (render/features.glsl).
 #version 460
 #extension GL_GOOGLE_include_directive : require
 
@@ -15,6 +15,7 @@
 #include "lights/samplers.glsl"
 #include "lights/point.glsl"
 #include "guide/guide.glsl"
+#include "render/psf.glsl"
 
 float power_heuristic(float a, float b) {
     float a2 = a * a;
@@ -94,6 +95,14 @@ void main() {
         if ((g.guide.flags & GUIDE_LEARN) == 0u) learn_cell = MISS;
     }
 
+    // The first vertex diffuse enough is the path's filter vertex (render/psf.glsl).
+    if (FEATURE_PSF && psf_enabled(g.psf) && (path.flags & PATH_FILTERED) == 0u && psf_filters_at(bsdf, g.psf.min_alpha)) {
+        path.flags |= PATH_FILTERED;
+        vec2 u = vec2(path_rng_side(rng, PSF_JITTER_SIDE), path_rng_side(rng, PSF_JITTER_SIDE + 1u));
+        PsfVertices(g.psf.vertices).v[i] = psf_vertex(psf_grid(g.psf, g.camera.origin.xyz), s.position, ng, wo, u,
+                                                      path.radiance, path.throughput, psf_albedo(bsdf));
+    }
+
     // Next-event estimation: K lights from the sampler, one shadow ray each.
     // The warm-up's extra rays draw side numbers, so every iteration keeps the same dimensions.
     for (uint k = 0u; k < k_count; ++k) {
@@ -155,7 +164,7 @@ void main() {
             else path.throughput /= 1.0 - q;
         }
     }
-    path.flags = alive ? PATH_ALIVE : 0u;
+    path.flags = (alive ? PATH_ALIVE : 0u) | (path.flags & PATH_FILTERED);
     path.ray = Ray(offset_origin(s.position, ng, wi), 0.0, wi, 1.0 / 0.0);
     path.prev_p = s.position;
     path.prev_n = ng;

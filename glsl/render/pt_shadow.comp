@@ -1,6 +1,6 @@
 // Path tracer, pass 4: the shadow rays of every path (any hit); unoccluded ones add their
 // contribution. One invocation per path, so the K rays of a path never race on its radiance.
-// Float atomics where the device has them (see atomic_add_float in guide.glsl):
+// Float atomics where the device has them (see atomic_float.glsl):
 // variant atomic_float: ATOMIC_FLOAT
 // Arrays beyond the device's texel buffer limit are read through addresses and storage bindings:
 // variant address: SCENE_VIA_ADDRESS

@@ -383,7 +383,7 @@ pub fn pixel_half(index: u32, width: u32) -> u32 {
     (index % width + index / width) & 1
 }
 
-/// Adds to an f32 kept as bits, by compare-and-swap as the GPU does (`atomic_add_float`).
+/// Adds to an f32 kept as bits, by compare-and-swap as the GPU does (`atomic_add_float` in atomic_float.glsl).
 fn add_f32(a: &AtomicU32, v: f32) {
     let _ = a.fetch_update(Ordering::AcqRel, Ordering::Acquire, |bits| Some((f32::from_bits(bits) + v).to_bits()));
 }

@@ -248,6 +248,7 @@ pub struct PathTracer {
     camera: Pipeline,
     extend: Pipeline,
     accumulate: Pipeline,
+    psf_gather: Pipeline,
     guide_build: Pipeline,
     guide_prior: Pipeline,
     /// The pass built to read the scene's arrays through their addresses, for arrays too large
@@ -279,6 +280,7 @@ struct Features {
     punctual: bool,
     /// The light sampler's kind as the shaders read it (`SAMPLER_*`).
     sampler: u32,
+    psf: bool,
 }
 
 impl Features {
@@ -289,12 +291,20 @@ impl Features {
             guide: settings.sampler.is_guided(),
             punctual: scene.light_set.lights.iter().any(|l| l.kind & 0xff != LIGHT_TRIANGLE),
             sampler: settings.sampler.gpu_id(),
+            psf: settings.psf.is_some(),
         }
     }
 
     /// The constants in `constant_id` order.
-    fn constants(self) -> [u32; 5] {
-        [self.textures as u32, self.gltf_materials as u32, self.guide as u32, self.punctual as u32, self.sampler]
+    fn constants(self) -> [u32; 6] {
+        [
+            self.textures as u32,
+            self.gltf_materials as u32,
+            self.guide as u32,
+            self.punctual as u32,
+            self.sampler,
+            self.psf as u32,
+        ]
     }
 }
 
@@ -383,10 +393,59 @@ impl<'a> Bound<'a> {
 }
 
 /// Passes of one sample of `settings`: camera, extend and shade per vertex, shadow below the
-/// last vertex, accumulate, and the guide's two. What the profiler must have room for.
+/// last vertex, accumulate, the guide's two and the path space filter's two. What the profiler
+/// must have room for.
 fn passes_per_sample(settings: &PtSettings) -> usize {
     let depth = settings.max_depth as usize;
-    1 + 2 * (depth + 1) + depth + 1 + 2
+    1 + 2 * (depth + 1) + depth + 1 + 2 + 2
+}
+
+/// The path space filter's device buffers for one render (the GPU side of `psf::PsfTable`): the
+/// paths' filter vertices, and the cells' keys and sums, emptied before every sample.
+struct PsfBuffers {
+    vertices: Buffer,
+    keys: Buffer,
+    sums: Buffer,
+    /// `PSF_GIVE_UPS`, `PSF_FLOAT_GIVE_UPS`.
+    counters: Buffer,
+    refs: GpuPsfRefs,
+}
+
+impl PsfBuffers {
+    fn new(ctx: &Context, p: &PsfSettings, grid: &GridParams, paths: u32) -> Result<Self> {
+        let slots = p.table_size(paths);
+        let vertices = Buffer::zeroed_array::<GpuPsfVertex>(ctx, "psf vertices", paths as u64)?;
+        let keys = Buffer::zeroed_array::<u32>(ctx, "psf keys", slots as u64)?;
+        let sums = Buffer::zeroed_array::<[f32; 4]>(ctx, "psf sums", slots as u64)?;
+        let counters = Buffer::zeroed_array::<u32>(ctx, "psf counters", PSF_COUNTERS)?;
+        let a = |b: &Buffer| split_address(b.address());
+        let refs = GpuPsfRefs {
+            vertices: a(&vertices),
+            keys: a(&keys),
+            sums: a(&sums),
+            counters: a(&counters),
+            table_size: slots,
+            max_probe: p.max_probe,
+            flags: p.gpu_flags(),
+            scale: grid.scale,
+            lod_factor2: grid.lod_factor2,
+            min_alpha: p.min_alpha(),
+            _pad: [0; 2],
+        };
+        Ok(Self { vertices, keys, sums, counters, refs })
+    }
+
+    fn stats(&self, ctx: &Context, paths: u32) -> Result<PsfStats> {
+        let counters: Vec<u32> = self.counters.read(ctx, PSF_COUNTERS as usize)?;
+        let keys: Vec<u32> = self.keys.read(ctx, self.refs.table_size as usize)?;
+        let vertices: Vec<GpuPsfVertex> = self.vertices.read(ctx, paths as usize)?;
+        Ok(PsfStats {
+            cells: keys.iter().filter(|&&k| k != 0).count() as u64,
+            filtered_share: vertices.iter().filter(|v| v.key != 0).count() as f64 / paths.max(1) as f64,
+            give_ups: counters[PSF_GIVE_UPS] as u64,
+            float_give_ups: counters[PSF_FLOAT_GIVE_UPS] as u64,
+        })
+    }
 }
 
 /// The hash grid's device buffers for one render (the GPU side of `guide::HashGrid`): learning
@@ -483,6 +542,7 @@ impl PathTracer {
         // Learning adds floats: one atomic each where the device can.
         let atomic = if ctx.info().float_atomic_add { "atomic_float_" } else { "" };
         let shadow = if atomic.is_empty() { "pt_shadow".to_string() } else { "pt_shadow.atomic_float".to_string() };
+        let gather = if atomic.is_empty() { "psf_gather" } else { "psf_gather.atomic_float" };
         let code = |name: &str| shaders.get(name).map(|c| c.to_vec());
         Ok(Self {
             ctx: ctx.clone(),
@@ -495,6 +555,7 @@ impl PathTracer {
             placeholder_texels: Placeholder::new(ctx)?,
             force_addresses: false,
             accumulate: make("pt_accumulate")?,
+            psf_gather: make(gather)?,
             guide_build: make("guide_build")?,
             guide_prior: make("guide_prior")?,
         })
@@ -560,7 +621,6 @@ impl PathTracer {
             settings.sampler != SamplerKind::Oracle,
             "--sampler oracle traces a shadow ray to every light at every vertex: it runs on --backend cpu only"
         );
-        ensure!(settings.psf.is_none(), "--path-space-filter runs on --backend cpu only so far");
         let ctx = &self.ctx;
         let paths = settings.width * settings.height;
         let guided = settings.sampler.is_guided();
@@ -570,6 +630,13 @@ impl PathTracer {
             Some(GuideBuffers::new(ctx, g, &grid, g.gpu_flags())?)
         } else {
             None
+        };
+        let psf = match &settings.psf {
+            Some(p) => {
+                let grid = p.grid_params(camera.position(), camera.yfov, settings.height, scene.diagonal());
+                Some(PsfBuffers::new(ctx, p, &grid, paths)?)
+            }
+            None => None,
         };
         let globals = GpuPtGlobals {
             scene: scene.refs,
@@ -587,7 +654,7 @@ impl PathTracer {
             path_count: paths,
             _pad: [0; 2],
             guide: guide.as_ref().map_or_else(GpuGuideRefs::default, |b| b.refs),
-            psf: GpuPsfRefs::default(),
+            psf: psf.as_ref().map_or_else(GpuPsfRefs::default, |b| b.refs),
         };
         let buffers = PtBuffers::new(ctx, &globals, paths as u64, settings.max_shadow_rays() as u64)?;
         let bound = buffers.bound(scene) && !self.force_addresses;
@@ -600,6 +667,7 @@ impl PathTracer {
         let shade = Bound::new("shade", &specialized[0], &table)?;
         let shadow = Bound::new("shadow", &specialized[1], &table)?;
         let accumulate = Bound::new("accumulate", &self.accumulate, &table)?;
+        let psf_gather = Bound::new("psf gather", &self.psf_gather, &table)?;
         let guide_prior = Bound::new("guide prior", &self.guide_prior, &table)?;
         let guide_build = Bound::new("guide build", &self.guide_build, &table)?;
         let groups = groups_for(paths, LOCAL);
@@ -614,6 +682,14 @@ impl PathTracer {
             let batch = SAMPLES_PER_SUBMIT.min(settings.spp - done);
             let record = |rec: &mut Recorder| {
                 for sample in done..done + batch {
+                    if let Some(p) = &psf {
+                        // Every sample's cells from scratch (the filter averages within a sample).
+                        rec.begin_pass("psf clear");
+                        rec.fill_zero(&p.vertices);
+                        rec.fill_zero(&p.keys);
+                        rec.fill_zero(&p.sums);
+                        rec.end_pass();
+                    }
                     let mut pass = |bound: &Bound, depth: u32, groups: [u32; 3]| {
                         rec.begin_pass(bound.name);
                         let push = PtPush {
@@ -634,6 +710,9 @@ impl PathTracer {
                         }
                     }
                     if !(sample < warmup && g.discard_warmup) {
+                        if psf.is_some() {
+                            pass(&psf_gather, 0, groups);
+                        }
                         pass(&accumulate, 0, groups);
                     }
                     if guided && g.learn_b {
@@ -657,6 +736,9 @@ impl PathTracer {
         stats.seconds = start.elapsed().as_secs_f64();
         if let Some(gb) = &guide {
             stats.guide = Some(gb.stats(ctx)?);
+        }
+        if let Some(p) = &psf {
+            stats.psf = Some(p.stats(ctx, paths)?);
         }
         let s: Vec<[f32; 4]> = buffers.sum.read(ctx, paths as usize)?;
         let s2: Vec<[f32; 4]> = buffers.sum2.read(ctx, paths as usize)?;
