@@ -5,12 +5,13 @@
 
 #include "render/pt_common.glsl"
 #include "render/psf.glsl"
+#include "render/features.glsl"
 
 void main() {
     uint i = flat_invocation();
     if (i >= g.path_count) return;
     vec3 l = paths[i].radiance;
-    if (psf_enabled(g.psf)) l = psf_resolve(g.psf, PsfVertices(g.psf.vertices).v[i], l);
+    if (FEATURE_PSF && psf_enabled(g.psf)) l = psf_resolve(g.psf, PsfVertices(g.psf.vertices).v[i], l);
     uint pixel = paths[i].pixel;
     accum[pixel] += vec4(l, 1.0);
     accum2[pixel] += vec4(l * l, 0.0);

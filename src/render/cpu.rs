@@ -20,7 +20,7 @@ use crate::lights::{
     sample_light_point, triangle_point_pdf, LightChoice, LightPoint, LightSampler, OracleSampler, SamplerKind,
     ShadingPoint, ORACLE_POINTS,
 };
-use crate::psf::{self, PsfSettings, PsfTable};
+use crate::psf::{self, PsfTable};
 use crate::rng::PathRng;
 use crate::scene::Camera;
 use crate::texture;
@@ -279,13 +279,14 @@ impl Tracer<'_> {
             let vertex = GridVertex { p: surf.position, n: ng, wo, layer: bsdf.layer() };
             let half = pixel_half(pixel, s.width);
             let cell = self.grid.map(|g| g.lookup(&vertex, [rng.pixel_f32(0), rng.pixel_f32(1)], half));
-            // The first vertex diffuse enough is the path's filter vertex (as psf_store).
-            let filters_here = |p: &PsfSettings| !filtered && psf::filters_at(&bsdf, p.min_alpha());
-            if let (Some(params), true) = (self.psf, s.psf.as_ref().is_some_and(filters_here)) {
-                filtered = true;
-                let u = [rng.side_f32(PSF_JITTER_SIDE), rng.side_f32(PSF_JITTER_SIDE + 1)];
-                let v = GridVertex { layer: 0, ..vertex };
-                filter_vertex = psf::vertex(params, &v, u, radiance, beta, psf::albedo(&bsdf));
+            // The first vertex diffuse enough is the path's filter vertex (as in pt_shade).
+            if let (Some(params), Some(p)) = (self.psf, &s.psf) {
+                if !filtered && psf::filters_at(&bsdf, p.min_alpha()) {
+                    filtered = true;
+                    let u = [rng.side_f32(PSF_JITTER_SIDE), rng.side_f32(PSF_JITTER_SIDE + 1)];
+                    let v = GridVertex { layer: 0, ..vertex };
+                    filter_vertex = psf::vertex(params, &v, u, radiance, beta, psf::albedo(&bsdf));
+                }
             }
             let nee = if s.sampler == SamplerKind::Oracle {
                 VertexSampler::Oracle(self.oracle(&ctx, &bsdf, wo_local, &local, ng, rays))

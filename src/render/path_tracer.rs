@@ -247,7 +247,6 @@ pub struct PathTracer {
     ctx: Context,
     camera: Pipeline,
     extend: Pipeline,
-    accumulate: Pipeline,
     psf_gather: Pipeline,
     guide_build: Pipeline,
     guide_prior: Pipeline,
@@ -257,16 +256,18 @@ pub struct PathTracer {
     /// The shade and shadow passes' SPIR-V; their pipelines are specialised per `Features`.
     shade_code: [Vec<u32>; 2],
     shadow_code: [Vec<u32>; 2],
-    /// Shade and shadow pipelines made so far, by features and access path (texels: true).
-    specialized: Mutex<HashMap<(Features, bool), ShadeShadow>>,
+    /// `pt_accumulate`'s, specialised per `Features` too (the filter's resolve compiled out).
+    accumulate_code: Vec<u32>,
+    /// Shade, shadow and accumulate pipelines made so far, by features and access path (texels: true).
+    specialized: Mutex<HashMap<(Features, bool), Specialized>>,
     /// Stands in for the scene's bindings where they are not read.
     placeholder_texels: Placeholder,
     /// Run the address variants even where the arrays fit texel bindings (for the tests).
     force_addresses: bool,
 }
 
-/// A render's shade and shadow pipelines.
-type ShadeShadow = Arc<[Pipeline; 2]>;
+/// A render's shade, shadow and accumulate pipelines.
+type Specialized = Arc<[Pipeline; 3]>;
 
 /// What a render uses, set as the shade and shadow passes' specialisation constants
 /// (glsl/render/features.glsl): lavapipe executes both sides of every branch, so what a render
@@ -554,16 +555,16 @@ impl PathTracer {
             specialized: Mutex::new(HashMap::new()),
             placeholder_texels: Placeholder::new(ctx)?,
             force_addresses: false,
-            accumulate: make("pt_accumulate")?,
+            accumulate_code: code("pt_accumulate")?,
             psf_gather: make(gather)?,
             guide_build: make("guide_build")?,
             guide_prior: make("guide_prior")?,
         })
     }
 
-    /// The shade and shadow pipelines for `features`, reading texels (`bound`) or addresses: made
-    /// at their first use and kept (lavapipe compiles a pipeline at its first dispatch).
-    fn specialized_passes(&self, features: Features, bound: bool) -> Result<ShadeShadow> {
+    /// The shade, shadow and accumulate pipelines for `features`, reading texels (`bound`) or
+    /// addresses: made at their first use and kept (lavapipe compiles a pipeline at its first dispatch).
+    fn specialized_passes(&self, features: Features, bound: bool) -> Result<Specialized> {
         let mut made = self.specialized.lock().unwrap();
         if let Some(p) = made.get(&(features, bound)) {
             return Ok(p.clone());
@@ -573,6 +574,7 @@ impl PathTracer {
         let passes = Arc::new([
             make("pt_shade", &self.shade_code[bound as usize])?,
             make("pt_shadow", &self.shadow_code[bound as usize])?,
+            make("pt_accumulate", &self.accumulate_code)?,
         ]);
         made.insert((features, bound), passes.clone());
         Ok(passes)
@@ -666,7 +668,7 @@ impl PathTracer {
         let specialized = self.specialized_passes(Features::of(scene, settings), bound)?;
         let shade = Bound::new("shade", &specialized[0], &table)?;
         let shadow = Bound::new("shadow", &specialized[1], &table)?;
-        let accumulate = Bound::new("accumulate", &self.accumulate, &table)?;
+        let accumulate = Bound::new("accumulate", &specialized[2], &table)?;
         let psf_gather = Bound::new("psf gather", &self.psf_gather, &table)?;
         let guide_prior = Bound::new("guide prior", &self.guide_prior, &table)?;
         let guide_build = Bound::new("guide build", &self.guide_build, &table)?;
