@@ -109,6 +109,52 @@ fn compare_writes_every_file_and_one_row_per_sampler_and_spp() {
     let _ = std::fs::remove_dir_all(&out);
 }
 
+/// With a path space filter, every sampler is rendered both ways against one unfiltered reference:
+/// a filtered row and file beside each plain one, with its flux, and less noise.
+#[test]
+fn compare_with_the_path_space_filter_adds_a_filtered_row_per_render() {
+    let scene = scene::default_scene().unwrap();
+    let camera = scene.camera(None).unwrap();
+    let engine = Engine::cpu(SceneArrays::build(&scene).unwrap());
+    let out = out_dir("psf");
+    let base = PtSettings { width: 48, height: 48, max_depth: 4, psf: Some(Default::default()), ..base() };
+    let spec = CompareSpec {
+        scene_id: "cornell".into(),
+        samplers: vec![SamplerKind::Hierarchy],
+        spps: vec![4],
+        equal_time: None,
+        reference: ReferenceSpec::Render { spp: 64, sampler: SamplerKind::Hierarchy },
+        out: out.clone(),
+        profile: false,
+        backend: Backend::Cpu,
+        base,
+    };
+    let result = compare(&engine, &camera, &spec, Progress { log: &mut |_| {}, render: &mut |_, _, _| {} }).unwrap();
+    assert!(out.join("hierarchy-4spp.exr").is_file() && out.join("hierarchy-psf-4spp.exr").is_file());
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("metrics.json")).unwrap()).unwrap();
+    let rows = json["rows"].as_array().unwrap();
+    assert_eq!(rows.len(), 2, "{rows:?}");
+    let row = |filtered: bool| rows.iter().find(|r| r["path_space_filter"] == filtered).unwrap();
+    let (plain, filtered) = (row(false), row(true));
+    assert!(filtered["rel_mse"].as_f64().unwrap() < plain["rel_mse"].as_f64().unwrap(), "{rows:?}");
+    assert!(filtered["flux_bias"].as_f64().unwrap().abs() < 0.05, "{rows:?}");
+    assert!(json["path_space_filter"]["cell_pixels"].as_f64().is_some());
+    assert!(result.table.contains("| hierarchy + psf | 4 |"), "{}", result.table);
+    // The reference is the unfiltered one: the same cache key as without the filter.
+    let unfiltered = CompareSpec { base: PtSettings { psf: None, ..spec.base }, ..spec.clone() };
+    let mut log = Vec::new();
+    compare(
+        &engine,
+        &camera,
+        &unfiltered,
+        Progress { log: &mut |l| log.push(l.to_string()), render: &mut |_, _, _| {} },
+    )
+    .unwrap();
+    assert!(log.iter().any(|l| l.contains("cached")), "{log:?}");
+    let _ = std::fs::remove_dir_all(&out);
+}
+
 #[test]
 fn profiled_compare_writes_one_trace_event_per_pass_per_iteration() {
     let scene = scene::default_scene().unwrap();

@@ -155,3 +155,17 @@ fn the_gpu_filters_as_its_cpu_twin_pixel_by_pixel() {
     }
     common::assert_validation_clean(&ctx);
 }
+
+/// Settings that cannot filter are refused before any work, naming the option.
+#[test]
+fn bad_filter_settings_are_refused_by_name() {
+    for (bad, option) in [
+        (PsfSettings { cell_pixels: 0.0, ..PsfSettings::default() }, "--psf-cell-pixels"),
+        (PsfSettings { cell_pixels: f32::NAN, ..PsfSettings::default() }, "--psf-cell-pixels"),
+        (PsfSettings { min_roughness: 1.5, ..PsfSettings::default() }, "--psf-min-roughness"),
+    ] {
+        let err = settings(8, 8, 1, 2, Some(bad)).check().expect_err("refused").to_string();
+        assert!(err.contains(option), "{err}");
+    }
+    assert!(settings(8, 8, 1, 2, Some(PsfSettings::default())).check().is_ok());
+}
