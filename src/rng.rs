@@ -102,19 +102,54 @@ pub const fn sobol_directions() -> [[u32; 32]; 3] {
 
 const SOBOL_DIRECTIONS: [[u32; 32]; 3] = sobol_directions();
 
-/// Dimension `dim` (0–3) of Sobol' point `index`, in 32-bit fixed point.
+/// The XOR of the direction numbers that each value of each byte of an index flips, per
+/// dimension 1 + i: a point is four lookups instead of one XOR per set bit (a scrambled index
+/// has sixteen on average; the bit loop was a fifth of the CPU twin's time).
+const fn sobol_byte_tables() -> [[[u32; 256]; 4]; 3] {
+    let mut t = [[[0u32; 256]; 4]; 3];
+    let mut d = 0;
+    while d < 3 {
+        let mut byte = 0;
+        while byte < 4 {
+            let mut value = 0;
+            while value < 256 {
+                let mut x = 0;
+                let mut bit = 0;
+                while bit < 8 {
+                    if (value >> bit) & 1 == 1 {
+                        x ^= SOBOL_DIRECTIONS[d][8 * byte + bit];
+                    }
+                    bit += 1;
+                }
+                t[d][byte][value] = x;
+                value += 1;
+            }
+            byte += 1;
+        }
+        d += 1;
+    }
+    t
+}
+
+static SOBOL_BYTES: [[[u32; 256]; 4]; 3] = sobol_byte_tables();
+
+/// Dimension `dim` (0–3) of Sobol' point `index`, in 32-bit fixed point: the XOR of the direction
+/// numbers of the index's set bits (`sobol` in common.glsl, bit by bit), a byte at a time.
 pub fn sobol(index: u32, dim: usize) -> u32 {
     if dim == 0 {
         return index.reverse_bits();
     }
-    let mut x = 0;
-    let mut rest = index;
-    while rest != 0 {
-        let b = rest.trailing_zeros();
-        x ^= SOBOL_DIRECTIONS[dim - 1][b as usize];
-        rest &= rest - 1;
+    let t = &SOBOL_BYTES[dim - 1];
+    let [b0, b1, b2, b3] = index.to_le_bytes();
+    t[0][b0 as usize] ^ t[1][b1 as usize] ^ t[2][b2 as usize] ^ t[3][b3 as usize]
+}
+
+/// [`sobol`] bit by bit, as the GPU computes it: what the byte tables must agree with.
+pub fn sobol_by_bits(index: u32, dim: usize) -> u32 {
+    if dim == 0 {
+        return index.reverse_bits();
     }
-    x
+    (0..32).filter(|b| (index >> b) & 1 == 1).fold(0, |x, b| x ^ SOBOL_DIRECTIONS[dim - 1][b])
 }
 
 /// Vegdahl's improved Laine–Karras hash ("Building a better LK hash", 2021): bit i of the result

@@ -5,7 +5,7 @@
 
 mod common;
 
-use shadowguide::rng::{pcg_hash, sobol, PathRng, SamplePattern};
+use shadowguide::rng::{pcg_hash, sobol, sobol_by_bits, PathRng, SamplePattern};
 use shadowguide::vk::{groups_for, Buffer};
 
 const ROUNDS: u32 = 8;
@@ -117,4 +117,20 @@ fn sobol_points_are_the_published_sequence() {
     assert_eq!(gray(1), [0.0, 0.5, 0.25, 0.75, 0.375, 0.875, 0.125, 0.625]);
     assert_eq!(gray(2), [0.0, 0.5, 0.25, 0.75, 0.625, 0.125, 0.875, 0.375]);
     assert_eq!(gray(3), [0.0, 0.5, 0.25, 0.75, 0.875, 0.375, 0.625, 0.125]);
+}
+
+/// The twin's byte tables give the bits the GPU's loop over the index's bits gives, at indices
+/// with every bit pattern a scrambled index may have.
+#[test]
+fn sobol_by_byte_tables_is_sobol_by_bits() {
+    let mut rng = shadowguide::rng::Rng::seed(1, 2, 3);
+    let indices = (0..32).map(|b| 1u32 << b).chain([0, u32::MAX]).chain((0..4096).map(|_| {
+        let (a, b) = (rng.next_f32(), rng.next_f32());
+        ((a * 65536.0) as u32) << 16 | (b * 65536.0) as u32
+    }));
+    for index in indices {
+        for d in 0..4 {
+            assert_eq!(sobol(index, d), sobol_by_bits(index, d), "index {index:#x}, dimension {d}");
+        }
+    }
 }
