@@ -2,6 +2,8 @@
 //! same sorting network and stack discipline, so that hits agree with the GPU's triangle for
 //! triangle except at near-ties.
 
+use std::mem::MaybeUninit;
+
 use glam::{Vec3, Vec4};
 use rayon::prelude::*;
 
@@ -69,7 +71,9 @@ pub fn trace(nodes: &[GpuWideNode], tris: &[GpuTriangle], ray: &GpuRay, any_hit:
     let mut hit = GpuHit { t: ray.tmax, tri: MISS, u: 0.0, v: 0.0 };
     let org = Vec3::from_array(ray.origin);
     let inv = safe_inverse(ray.dir);
-    let mut stack = [(0u32, 0f32); WIDE_STACK_SIZE as usize];
+    // Left uninitialised: zeroing its 768 bytes cost every ray a memset (entries below `top` are
+    // always written before they are read).
+    let mut stack = [const { MaybeUninit::<(u32, f32)>::uninit() }; WIDE_STACK_SIZE as usize];
     let mut top = 0usize;
     let mut child = 0u32; // the root: inner node 0
     loop {
@@ -89,21 +93,23 @@ pub fn trace(nodes: &[GpuWideNode], tris: &[GpuTriangle], ray: &GpuRay, any_hit:
                 child = r[0];
                 for k in (1..4).rev() {
                     if t[k] != f32::INFINITY {
-                        stack[top] = (r[k], t[k]);
+                        stack[top] = MaybeUninit::new((r[k], t[k]));
                         top += 1;
                     }
                 }
                 continue;
             }
         }
-        while top > 0 && stack[top - 1].1 >= hit.t {
+        // SAFETY: every entry below `top` was written by the push above.
+        let pending = |i: usize| unsafe { stack[i].assume_init() };
+        while top > 0 && pending(top - 1).1 >= hit.t {
             top -= 1;
         }
         if top == 0 {
             break;
         }
         top -= 1;
-        child = stack[top].0;
+        child = pending(top).0;
     }
     hit
 }
