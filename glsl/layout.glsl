@@ -355,19 +355,21 @@ const uint PSF_DIRECTION = 8u;
 const uint PSF_GIVE_UPS = 0u;        // filter vertices whose cell found no slot (left unfiltered)
 const uint PSF_FLOAT_GIVE_UPS = 1u;  // float additions lost to contention (no float atomics)
 const uint PSF_JITTER_SIDE = 512u;   // path_rng_side numbers of the jitter: past the warm-up's
-const float PSF_MIN_ALBEDO = 0.02;   // the least albedo per channel a filter vertex divides by
+const float PSF_MIN_ALBEDO = 0.02;   // the least albedo per channel a filter vertex weighs by
 
 struct PsfVertex {
     vec3 pre;     // the path's radiance before the vertex reflects (its emission included)
     uint hash;    // slot hash of the vertex's cell
-    vec3 weight;  // throughput × albedo: the pixel gets pre + weight · the cell's mean
+    vec3 beta;    // throughput to the vertex
     uint key;     // verification key; 0: no filter vertex (the path's radiance is kept)
+    vec3 albedo;  // the pixel gets pre + β · albedo · the cell's Σ reflected / Σ albedo
+    uint _pad;
 };
 
 struct PsfRefs {
     uvec2 vertices;  // per path: PsfVertex
     uvec2 keys;      // per slot: verification key (0 = free)
-    uvec2 sums;      // per slot: vec4(Σ irradiance, vertices)
+    uvec2 sums;      // per slot: vec4(Σ reflected light, vertices), vec4(Σ albedo, 0)
     uvec2 counters;  // PSF_GIVE_UPS, PSF_FLOAT_GIVE_UPS
     uint table_size;
     uint max_probe;

@@ -342,7 +342,7 @@ pub const PSF_COUNTERS: u64 = 4;
 pub const PSF_MIN_ALBEDO: f32 = 0.02;
 
 /// What a path leaves at its path-space-filter vertex (`PsfVertex` in layout.glsl): its radiance
-/// before the vertex reflects, the weight its cell's mean is multiplied by, and its cell's hashes.
+/// before the vertex reflects, its throughput and albedo there, and its cell's hashes.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct GpuPsfVertex {
@@ -350,10 +350,14 @@ pub struct GpuPsfVertex {
     pub pre: [f32; 3],
     /// Slot hash of the vertex's cell (before `% table_size`).
     pub hash: u32,
-    /// Throughput to the vertex × its albedo: the pixel gets `pre + weight · cell mean`.
-    pub weight: [f32; 3],
+    /// Throughput to the vertex.
+    pub beta: [f32; 3],
     /// Verification key of the cell; 0: the path has no filter vertex (its radiance is kept).
     pub key: u32,
+    /// The vertex's albedo (see `psf::albedo`): the pixel gets pre + β · albedo · the cell's
+    /// Σ reflected / Σ albedo.
+    pub albedo: [f32; 3],
+    pub _pad: u32,
 }
 
 /// The path space filter's arrays by device address and its grid (`PsfRefs` in layout.glsl).
@@ -364,7 +368,7 @@ pub struct GpuPsfRefs {
     pub vertices: [u32; 2],
     /// Per slot: verification key (0 = free).
     pub keys: [u32; 2],
-    /// Per slot: Σ irradiance (rgb, f32) and the number of vertices (f32).
+    /// Per slot, eight f32: Σ reflected light (rgb) and the number of vertices, Σ albedo (rgb), 0.
     pub sums: [u32; 2],
     /// `PSF_GIVE_UPS`, `PSF_FLOAT_GIVE_UPS`.
     pub counters: [u32; 2],

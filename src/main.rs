@@ -354,8 +354,8 @@ impl GuideArgs {
 struct PsfArgs {
     /// Filter in path space (Binder, Fricke and Keller 2019; the talk's "partial CDF with path
     /// space filtering"): at each path's first vertex that is diffuse enough, the light it gathers
-    /// beyond it, over its albedo, is averaged in a jittered world-space cell of a few pixels, and
-    /// the pixel receives the cell's mean times its own albedo. Far less noise after the first
+    /// beyond it is pooled in a jittered world-space cell of a few pixels, as irradiance (over the
+    /// albedo), and the pixel receives the cell's irradiance times its own albedo. Far less noise after the first
     /// bounce; biased (light leaks across a cell), so off by default. `compare` renders every
     /// sampler with and without it, against an unfiltered reference.
     #[arg(long)]

@@ -103,6 +103,22 @@ fn textures_finer_than_the_cells_stay_sharp() {
     assert!(f.rel_mse < 0.8 * p.rel_mse, "filtered relMSE {:.4e}, unfiltered {:.4e}", f.rel_mse, p.rel_mse);
 }
 
+/// At direct light every filter vertex is a camera ray's hit (throughput 1), and a cell hands its
+/// vertices exactly the light they gathered, in shares of their albedo: the filtered image's total
+/// is the unfiltered one's to float precision, however the textured scene's albedos vary in a cell.
+#[test]
+fn cells_of_camera_hits_hand_out_exactly_the_light_they_gathered() {
+    let (scene, camera) = builtin_scene("textured");
+    let arrays = SceneArrays::build(&scene).unwrap();
+    let big = PsfSettings { cell_pixels: 16.0, ..PsfSettings::default() };
+    let (plain, _) = cpu(&arrays, &camera, &settings(96, 72, 4, 1, None));
+    let (filtered, stats) = cpu(&arrays, &camera, &settings(96, 72, 4, 1, Some(big)));
+    let moved = Metrics::of(&filtered.mean, &plain.mean).unwrap();
+    eprintln!("flux moved {:+.2e}, relMSE between them {:.3e}; {}", moved.flux_bias, moved.rel_mse, stats.psf.unwrap());
+    assert!(moved.rel_mse > 1e-4, "the filter changed nothing: the test would prove nothing");
+    assert!(moved.flux_bias.abs() < 1e-5, "the cells created or lost {:+.2e} of the light", moved.flux_bias);
+}
+
 /// Share of pixels that differ beyond float precision, and the block z-scores.
 fn agreement(a: &PtImage, b: &PtImage) -> (f64, f64, f64) {
     let diverged = a
@@ -128,7 +144,9 @@ fn the_gpu_filters_as_its_cpu_twin_pixel_by_pixel() {
     let ctx = common::gpu();
     let shaders = ShaderLibrary::embedded().unwrap();
     let tracer = PathTracer::new(&ctx, &shaders).unwrap();
-    for name in ["cornell", "textured"] {
+    // The glossy hall's floor is no filter vertex: its paths filter at their second vertex or
+    // later, in the shade passes that keep the filter (the others leave it out after the first).
+    for name in ["cornell", "textured", "glossy"] {
         let (scene, camera) = builtin_scene(name);
         let arrays = SceneArrays::build(&scene).unwrap();
         let gpu_scene = GpuScene::upload(&ctx, &scene).unwrap();

@@ -184,7 +184,7 @@ void main() {
     put(pr.flags); putf(pr.scale); putf(pr.lod_factor2); putf(pr.min_alpha); put2(pr._pad);
     put4(queries[2]); put4(queries[3]);
     PsfVertex pv = psf_vertices[1];
-    put3(pv.pre); put(pv.hash); put3(pv.weight); put(pv.key);
+    put3(pv.pre); put(pv.hash); put3(pv.beta); put(pv.key); put3(pv.albedo); put(pv._pad);
     put_scene(pc.scene); put_sampler(pc.light_sampler);
     put(pc.a); put(pc.b); put(pc.c.x); put(pc.c.y);
     put_constants();

@@ -1,5 +1,7 @@
 // Path tracer, pass 5: adds every path's sample to its pixel's sums (Σ L and Σ L², for the mean
 // and its error bar); with the path space filter, the sample as its cell resolves it (psf.glsl).
+// Filter vertices past the storage-binding limit are read through their address:
+// variant address: SCENE_VIA_ADDRESS
 #version 460
 #extension GL_GOOGLE_include_directive : require
 
@@ -11,7 +13,7 @@ void main() {
     uint i = flat_invocation();
     if (i >= g.path_count) return;
     vec3 l = paths[i].radiance;
-    if (FEATURE_PSF && psf_enabled(g.psf)) l = psf_resolve(g.psf, PsfVertices(g.psf.vertices).v[i], l);
+    if (FEATURE_PSF && psf_enabled(g.psf)) l = psf_resolve(g.psf, PSF_VERTEX(g.psf, i), l);
     uint pixel = paths[i].pixel;
     accum[pixel] += vec4(l, 1.0);
     accum2[pixel] += vec4(l * l, 0.0);

@@ -13,6 +13,7 @@
 #define SCENE_BINDING 8
 #define SAMPLER_BINDING 13
 #define PT_TEXELS 16
+#define PSF_VERTEX_BINDING 19
 #endif
 
 #include "common.glsl"

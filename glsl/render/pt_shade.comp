@@ -99,8 +99,8 @@ void main() {
     if (FEATURE_PSF && psf_enabled(g.psf) && (path.flags & PATH_FILTERED) == 0u && psf_filters_at(bsdf, g.psf.min_alpha)) {
         path.flags |= PATH_FILTERED;
         vec2 u = vec2(path_rng_side(rng, PSF_JITTER_SIDE), path_rng_side(rng, PSF_JITTER_SIDE + 1u));
-        PsfVertices(g.psf.vertices).v[i] = psf_vertex(psf_grid(g.psf, g.camera.origin.xyz), s.position, ng, wo, u,
-                                                      path.radiance, path.throughput, psf_albedo(bsdf));
+        PSF_VERTEX(g.psf, i) = psf_vertex(psf_grid(g.psf, g.camera.origin.xyz), s.position, ng, wo, u,
+                                          path.radiance, path.throughput, psf_albedo(bsdf));
     }
 
     // Next-event estimation: K lights from the sampler, one shadow ray each.

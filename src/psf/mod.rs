@@ -1,10 +1,12 @@
 //! Path space filtering (the talk's "partial CDF with path space filtering"; Binder, Fricke and
 //! Keller, "Massively Parallel Path Space Filtering", arXiv 1902.05942): at the first vertex of a
-//! path that is diffuse enough, what the path gathers beyond it — the vertex's outgoing radiance
-//! divided by its albedo, so that texture detail stays in the pixel — goes into a hashed cell of
-//! the same level-of-detail grid the guide uses (jittered descriptor, second hash as key, linear
-//! probing); the pixel receives its radiance up to the vertex plus throughput × albedo × the
-//! cell's mean. Consistent as the cells shrink, biased at any fixed size: off by default.
+//! path that is diffuse enough, the light the path reflects there (per unit throughput) and the
+//! vertex's albedo go into a hashed cell of the same level-of-detail grid the guide uses (jittered
+//! descriptor, second hash as key, linear probing); the pixel receives its radiance up to the
+//! vertex plus throughput × albedo × the cell's irradiance, Σ reflected / Σ albedo — the
+//! albedo-weighted mean of its vertices' reflected light over their albedo, so that texture
+//! detail stays in the pixel and a cell of camera hits hands out exactly the light it gathered.
+//! Consistent as the cells shrink, biased at any fixed size: off by default.
 //!
 //! Plain Rust here (the CPU twin, which gathers sequentially: its images do not depend on thread
 //! timing); the GPU side is `glsl/render/psf.glsl` (the vertex, in `pt_shade`), `psf_gather.comp`
@@ -14,10 +16,11 @@ use std::sync::atomic::{AtomicU32, Ordering};
 
 use anyhow::{ensure, Result};
 use glam::Vec3;
+use rayon::prelude::*;
 
 use crate::bsdf::Bsdf;
 use crate::guide::{descriptor, hash, hash2, table, GridParams, GridVertex};
-use crate::layout::{GpuPsfVertex, PSF_DIRECTION, PSF_ENABLED, PSF_JITTER, PSF_MIN_ALBEDO, PSF_NORMAL};
+use crate::layout::{GpuMaterial, GpuPsfVertex, PSF_DIRECTION, PSF_ENABLED, PSF_JITTER, PSF_MIN_ALBEDO, PSF_NORMAL};
 
 /// How the filter's cells are made (`--path-space-filter`, `--psf-*`).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -104,42 +107,57 @@ impl PsfSettings {
     }
 }
 
-/// Whether a vertex with `bsdf` is diffuse enough to be a path's filter vertex: rough enough, and
-/// not black (a black emitter's cell mates would receive its specular light over its albedo, 50×
-/// over: the Cornell box's ceiling beside its light). Twin: `psf_filters_at`.
+/// Whether a vertex with `bsdf` is diffuse enough to be a path's filter vertex. Twin: `psf_filters_at`.
 pub fn filters_at(bsdf: &Bsdf, min_alpha: f32) -> bool {
-    (bsdf.lambert || bsdf.alpha >= min_alpha) && bsdf.base_color.max_element() >= PSF_MIN_ALBEDO
+    bsdf.lambert || bsdf.alpha >= min_alpha
 }
 
-/// What a filter vertex divides its outgoing radiance by. Twin: `psf_albedo`.
+/// Whether every vertex of these materials is a filter vertex, so that every path filters at its
+/// first vertex: the passes after it may leave the filter out (lavapipe runs every branch, and the
+/// filter vertex cost its shade pass 15% per dispatch).
+pub fn filters_at_every_material(materials: &[GpuMaterial], lambert_only: bool, settings: &PsfSettings) -> bool {
+    materials.iter().all(|m| {
+        let bsdf = Bsdf::new(Vec3::ONE, m.metallic, m.roughness, lambert_only);
+        filters_at(&bsdf, settings.min_alpha())
+    })
+}
+
+/// What weighs a filter vertex's share of its cell's light (at least `PSF_MIN_ALBEDO` per
+/// channel, so that no cell's albedo sums to 0). Twin: `psf_albedo`.
 pub fn albedo(bsdf: &Bsdf) -> Vec3 {
     bsdf.base_color.max(Vec3::splat(PSF_MIN_ALBEDO))
 }
 
-/// The record a path leaves at its filter vertex `v` (jittered by `u`), its radiance so far `pre`
-/// and its throughput `beta` there; a key of 0 (no filtering) where the weight is not positive
-/// and finite in every channel. Twin: `psf_vertex`.
+/// The record a path leaves at its filter vertex `v` (jittered by `u`): its radiance so far
+/// `pre`, its throughput `beta` there and the vertex's albedo; a key of 0 (no filtering) where the
+/// throughput is not positive and finite in every channel. Twin: `psf_vertex`.
 pub fn vertex(params: &GridParams, v: &GridVertex, u: [f32; 2], pre: Vec3, beta: Vec3, albedo: Vec3) -> GpuPsfVertex {
-    let weight = beta * albedo;
-    let usable = weight.min_element() > 0.0 && weight.is_finite() && pre.is_finite();
+    let usable = beta.min_element() > 0.0 && beta.is_finite() && pre.is_finite();
     let d = descriptor(params, v, u);
     GpuPsfVertex {
         pre: pre.to_array(),
         hash: hash(&d),
-        weight: weight.to_array(),
+        beta: beta.to_array(),
         key: if usable { hash2(&d) } else { 0 },
+        albedo: albedo.to_array(),
+        _pad: 0,
     }
 }
 
-/// What a path with final radiance `radiance` adds to its filter vertex's cell: its radiance
-/// beyond the vertex over the vertex's weight. Twin: `psf_irradiance`.
-pub fn irradiance(v: &GpuPsfVertex, radiance: Vec3) -> Vec3 {
-    (radiance - Vec3::from_array(v.pre)) / Vec3::from_array(v.weight)
+/// What a path with final radiance `radiance` adds to its filter vertex's cell: the light it
+/// reflects there per unit throughput, (L − pre) / β. Twin: `psf_reflected`.
+pub fn reflected(v: &GpuPsfVertex, radiance: Vec3) -> Vec3 {
+    (radiance - Vec3::from_array(v.pre)) / Vec3::from_array(v.beta)
 }
 
-/// The filtered radiance of a path whose filter vertex's cell has mean irradiance `mean`.
-pub fn filtered(v: &GpuPsfVertex, mean: Vec3) -> Vec3 {
-    Vec3::from_array(v.pre) + Vec3::from_array(v.weight) * mean
+/// The filtered radiance of a path whose filter vertex's cell sums `reflected` light and albedo
+/// over its vertices: pre + β · albedo · Σ reflected / Σ albedo. The cell's irradiance is the
+/// albedo-weighted mean of its vertices' reflected light over their albedo, so a texture stays
+/// sharp, a dark texel's specular light (large over its small albedo) weighs little, and a cell
+/// of primary vertices hands out exactly the light it gathered. Twin: `psf_filtered`.
+pub fn filtered(v: &GpuPsfVertex, reflected: Vec3, albedo: Vec3) -> Vec3 {
+    let weight = Vec3::from_array(v.beta) * Vec3::from_array(v.albedo);
+    Vec3::from_array(v.pre) + weight * (reflected / albedo)
 }
 
 /// How the filter fared in a render.
@@ -168,61 +186,81 @@ impl std::fmt::Display for PsfStats {
     }
 }
 
-/// The CPU twin's cells for one iteration: keys claimed as on the GPU (`guide::table`), sums of
-/// irradiance and counts per slot.
+/// The CPU twin's cells for one iteration: keys claimed as on the GPU (`guide::table`); per slot
+/// the sums of reflected light and count, and of albedo (as `PsfSums` on the GPU). The slots are
+/// `PARTS` tables side by side, a vertex's chosen by its key: the parts gather in parallel, each
+/// in path order, so the sums do not depend on thread timing. (The GPU's one table puts a cell
+/// in another slot; its vertices and their sums are the same.)
 pub struct PsfTable {
     keys: Vec<AtomicU32>,
-    sums: Vec<[f32; 4]>,
+    sums: Vec<[f32; 8]>,
     max_probe: u32,
     give_ups: u64,
     filtered: u64,
 }
 
+/// Tables the CPU twin's slots are split into (a power of two: `PsfSettings::table_size` is one
+/// of at least 1024).
+const PARTS: usize = 8;
+
 impl PsfTable {
     pub fn new(slots: u32, max_probe: u32) -> Self {
+        assert!((slots as usize).is_multiple_of(PARTS), "{slots} slots do not split into {PARTS} tables");
         Self {
             keys: (0..slots).map(|_| AtomicU32::new(0)).collect(),
-            sums: vec![[0.0; 4]; slots as usize],
+            sums: vec![[0.0; 8]; slots as usize],
             max_probe,
             give_ups: 0,
             filtered: 0,
         }
     }
 
-    /// Adds every path's irradiance to its filter vertex's cell (`radiance[i]` is path i's, whose
-    /// record is `vertices[i]`), after emptying the cells of the last iteration. In path order:
-    /// the sums do not depend on thread timing.
-    pub fn gather(&mut self, vertices: &[GpuPsfVertex], radiance: &[Vec3]) {
-        self.keys.iter().for_each(|k| k.store(0, Ordering::Relaxed));
-        self.sums.iter_mut().for_each(|s| *s = [0.0; 4]);
-        self.filtered = 0;
-        for (v, &l) in vertices.iter().zip(radiance) {
-            if v.key == 0 {
-                continue;
-            }
-            self.filtered += 1;
-            let Some(slot) = table::insert(&self.keys, v.hash, v.key, self.max_probe) else {
-                self.give_ups += 1;
-                continue;
-            };
-            let e = irradiance(v, l);
-            let s = &mut self.sums[slot as usize];
-            *s = [s[0] + e.x, s[1] + e.y, s[2] + e.z, s[3] + 1.0];
-        }
+    fn part_len(&self) -> usize {
+        self.keys.len() / PARTS
     }
 
-    /// Path `v`'s radiance after filtering: its cell's mean in place of its own irradiance, or
+    /// Adds every path's reflected light and albedo to its filter vertex's cell (`radiance[i]` is
+    /// path i's, whose record is `vertices[i]`), after emptying the cells of the last iteration.
+    pub fn gather(&mut self, vertices: &[GpuPsfVertex], radiance: &[Vec3]) {
+        let (len, max_probe) = (self.part_len(), self.max_probe);
+        let parts = self.keys.par_chunks(len).zip(self.sums.par_chunks_mut(len)).enumerate();
+        let (filtered, give_ups) = parts
+            .map(|(part, (keys, sums))| {
+                keys.iter().for_each(|k| k.store(0, Ordering::Relaxed));
+                sums.iter_mut().for_each(|s| *s = [0.0; 8]);
+                let (mut filtered, mut give_ups) = (0u64, 0u64);
+                for (v, &l) in vertices.iter().zip(radiance) {
+                    if v.key == 0 || v.key as usize % PARTS != part {
+                        continue;
+                    }
+                    filtered += 1;
+                    let Some(slot) = table::insert(keys, v.hash, v.key, max_probe) else {
+                        give_ups += 1;
+                        continue;
+                    };
+                    let (r, a) = (reflected(v, l), v.albedo);
+                    let s = &mut sums[slot as usize];
+                    *s = [s[0] + r.x, s[1] + r.y, s[2] + r.z, s[3] + 1.0, s[4] + a[0], s[5] + a[1], s[6] + a[2], 0.0];
+                }
+                (filtered, give_ups)
+            })
+            .reduce(|| (0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
+        self.filtered = filtered;
+        self.give_ups += give_ups;
+    }
+
+    /// Path `v`'s radiance after filtering: its cell's light in place of its own, or
     /// `radiance` unchanged where it has no filter vertex or its cell no slot.
     pub fn resolve(&self, v: &GpuPsfVertex, radiance: Vec3) -> Vec3 {
         if v.key == 0 {
             return radiance;
         }
-        let len = self.keys.len() as u32;
-        let found = table::find_by(len, |s| self.keys[s].load(Ordering::Relaxed), v.hash, v.key, self.max_probe);
-        match found {
+        let (len, base) = (self.part_len(), (v.key as usize % PARTS) * self.part_len());
+        let key_at = |s: usize| self.keys[base + s].load(Ordering::Relaxed);
+        match table::find_by(len as u32, key_at, v.hash, v.key, self.max_probe) {
             Some(slot) => {
-                let s = self.sums[slot as usize];
-                filtered(v, Vec3::new(s[0], s[1], s[2]) / s[3])
+                let s = self.sums[base + slot as usize];
+                filtered(v, Vec3::new(s[0], s[1], s[2]), Vec3::new(s[4], s[5], s[6]))
             }
             None => radiance,
         }

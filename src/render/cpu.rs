@@ -443,13 +443,14 @@ pub fn render_cpu_with_grid(
             }
             shadow_rays.fetch_add(rays, Ordering::Relaxed);
         });
-        if let Some(table) = psf_table.as_mut() {
-            table.gather(&vertices, &frame);
-            let table = &*table;
-            frame.par_iter_mut().zip(vertices.par_iter()).for_each(|(l, v)| *l = table.resolve(v, *l));
-        }
         if keep {
-            sum.par_iter_mut().zip(sum2.par_iter_mut()).zip(frame.par_iter()).for_each(|((s, s2), l)| {
+            if let Some(table) = psf_table.as_mut() {
+                table.gather(&vertices, &frame);
+            }
+            let table = psf_table.as_ref();
+            let paths = sum.par_iter_mut().zip(sum2.par_iter_mut()).zip(frame.par_iter().zip(vertices.par_iter()));
+            paths.for_each(|((s, s2), (&l, v))| {
+                let l = table.map_or(l, |t| t.resolve(v, l));
                 *s = [s[0] + l.x, s[1] + l.y, s[2] + l.z, s[3] + 1.0];
                 *s2 = [s2[0] + l.x * l.x, s2[1] + l.y * l.y, s2[2] + l.z * l.z, 0.0];
             });

@@ -247,7 +247,8 @@ pub struct PathTracer {
     ctx: Context,
     camera: Pipeline,
     extend: Pipeline,
-    psf_gather: Pipeline,
+    /// `psf_gather` reading the vertices through their binding, and through their address.
+    psf_gather: [Pipeline; 2],
     guide_build: Pipeline,
     guide_prior: Pipeline,
     /// The pass built to read the scene's arrays through their addresses, for arrays too large
@@ -256,8 +257,9 @@ pub struct PathTracer {
     /// The shade and shadow passes' SPIR-V; their pipelines are specialised per `Features`.
     shade_code: [Vec<u32>; 2],
     shadow_code: [Vec<u32>; 2],
-    /// `pt_accumulate`'s, specialised per `Features` too (the filter's resolve compiled out).
-    accumulate_code: Vec<u32>,
+    /// `pt_accumulate`'s (address variant, bound), specialised per `Features` too (the filter's
+    /// resolve compiled out).
+    accumulate_code: [Vec<u32>; 2],
     /// Shade, shadow and accumulate pipelines made so far, by features and access path (texels: true).
     specialized: Mutex<HashMap<(Features, bool), Specialized>>,
     /// Stands in for the scene's bindings where they are not read.
@@ -321,12 +323,16 @@ struct PtBuffers {
     /// `paths`, `hits` and `shadows` as texels (bindings 16–18), which the passes read them as;
     /// `None` where one exceeds the device's texel buffer limit.
     texels: Option<[TexelView; Self::TEXELS]>,
+    /// Binding 19 of a render without the path space filter (or reading it through addresses).
+    no_psf_vertices: Buffer,
 }
 
 impl PtBuffers {
     const OWN: usize = 6;
     const TEXELS: usize = 3;
-    const COUNT: u32 = (Self::OWN + TEXEL_ARRAYS + Self::TEXELS) as u32;
+    /// The path space filter's vertices, last (binding 19).
+    const PSF: usize = Self::OWN + TEXEL_ARRAYS + Self::TEXELS;
+    const COUNT: u32 = (Self::PSF + 1) as u32;
 
     /// For `paths` paths of up to `shadow_rays` shadow rays per vertex.
     fn new(ctx: &Context, globals: &GpuPtGlobals, paths: u64, shadow_rays: u64) -> Result<Self> {
@@ -347,30 +353,38 @@ impl PtBuffers {
             sum: Buffer::zeroed_array::<[f32; 4]>(ctx, "radiance sum", paths)?,
             sum2: Buffer::zeroed_array::<[f32; 4]>(ctx, "radiance sum of squares", paths)?,
             texels,
+            no_psf_vertices: Buffer::zeroed_array::<GpuPsfVertex>(ctx, "no psf vertices", 1)?,
         })
     }
 
-    /// Binding i's kind: the passes' own storage buffers, then texel buffers.
+    /// Binding i's kind: the passes' own storage buffers, texel buffers, the filter's vertices.
     fn slots() -> [Slot; Self::COUNT as usize] {
-        std::array::from_fn(|i| if i < Self::OWN { Slot::Storage } else { Slot::Texels })
+        std::array::from_fn(|i| if i < Self::OWN || i == Self::PSF { Slot::Storage } else { Slot::Texels })
     }
 
-    /// The binding table over the scene's texels, or over `placeholder` where the passes read
-    /// through addresses (`scene` `None`, or this render's own arrays past the texel limit).
+    /// The binding table over the scene's texels and the filter's vertices `psf` (if any), or
+    /// over `placeholder` where the passes read through addresses (`scene` `None`, or this
+    /// render's own arrays past the texel limit).
     fn table<'a>(
         &'a self,
         scene: Option<[Binding<'a>; TEXEL_ARRAYS]>,
         placeholder: Binding<'a>,
+        psf: Option<&'a Buffer>,
     ) -> [Binding<'a>; Self::COUNT as usize] {
         let own = [&self.globals, &self.paths, &self.hits, &self.shadows, &self.sum, &self.sum2];
-        let (scene, texels) = match (scene, &self.texels) {
-            (Some(scene), Some(t)) => (scene, [Binding::Texels(&t[0]), Binding::Texels(&t[1]), Binding::Texels(&t[2])]),
-            _ => ([placeholder; TEXEL_ARRAYS], [placeholder; Self::TEXELS]),
+        let (scene, texels, psf) = match (scene, &self.texels) {
+            (Some(scene), Some(t)) => (
+                scene,
+                [Binding::Texels(&t[0]), Binding::Texels(&t[1]), Binding::Texels(&t[2])],
+                psf.unwrap_or(&self.no_psf_vertices),
+            ),
+            _ => ([placeholder; TEXEL_ARRAYS], [placeholder; Self::TEXELS], &self.no_psf_vertices),
         };
         std::array::from_fn(|i| match i {
             i if i < Self::OWN => Binding::Buffer(own[i]),
             i if i < Self::OWN + TEXEL_ARRAYS => scene[i - Self::OWN],
-            i => texels[i - Self::OWN - TEXEL_ARRAYS],
+            i if i < Self::PSF => texels[i - Self::OWN - TEXEL_ARRAYS],
+            _ => Binding::Buffer(psf),
         })
     }
 
@@ -417,7 +431,7 @@ impl PsfBuffers {
         let slots = p.table_size(paths);
         let vertices = Buffer::zeroed_array::<GpuPsfVertex>(ctx, "psf vertices", paths as u64)?;
         let keys = Buffer::zeroed_array::<u32>(ctx, "psf keys", slots as u64)?;
-        let sums = Buffer::zeroed_array::<[f32; 4]>(ctx, "psf sums", slots as u64)?;
+        let sums = Buffer::zeroed_array::<[f32; 8]>(ctx, "psf sums", slots as u64)?;
         let counters = Buffer::zeroed_array::<u32>(ctx, "psf counters", PSF_COUNTERS)?;
         let a = |b: &Buffer| split_address(b.address());
         let refs = GpuPsfRefs {
@@ -434,6 +448,11 @@ impl PsfBuffers {
             _pad: [0; 2],
         };
         Ok(Self { vertices, keys, sums, counters, refs })
+    }
+
+    /// Whether the vertices fit a storage binding (else the passes read them through their address).
+    fn bindable(&self, ctx: &Context) -> bool {
+        self.vertices.bytes() <= ctx.info().max_storage_buffer_range as u64
     }
 
     fn stats(&self, ctx: &Context, paths: u32) -> Result<PsfStats> {
@@ -543,7 +562,7 @@ impl PathTracer {
         // Learning adds floats: one atomic each where the device can.
         let atomic = if ctx.info().float_atomic_add { "atomic_float_" } else { "" };
         let shadow = if atomic.is_empty() { "pt_shadow".to_string() } else { "pt_shadow.atomic_float".to_string() };
-        let gather = if atomic.is_empty() { "psf_gather" } else { "psf_gather.atomic_float" };
+
         let code = |name: &str| shaders.get(name).map(|c| c.to_vec());
         Ok(Self {
             ctx: ctx.clone(),
@@ -555,8 +574,11 @@ impl PathTracer {
             specialized: Mutex::new(HashMap::new()),
             placeholder_texels: Placeholder::new(ctx)?,
             force_addresses: false,
-            accumulate_code: code("pt_accumulate")?,
-            psf_gather: make(gather)?,
+            accumulate_code: [code("pt_accumulate.address")?, code("pt_accumulate")?],
+            psf_gather: [
+                make(if atomic.is_empty() { "psf_gather.address" } else { "psf_gather.atomic_float_address" })?,
+                make(if atomic.is_empty() { "psf_gather" } else { "psf_gather.atomic_float" })?,
+            ],
             guide_build: make("guide_build")?,
             guide_prior: make("guide_prior")?,
         })
@@ -574,7 +596,7 @@ impl PathTracer {
         let passes = Arc::new([
             make("pt_shade", &self.shade_code[bound as usize])?,
             make("pt_shadow", &self.shadow_code[bound as usize])?,
-            make("pt_accumulate", &self.accumulate_code)?,
+            make("pt_accumulate", &self.accumulate_code[bound as usize])?,
         ]);
         made.insert((features, bound), passes.clone());
         Ok(passes)
@@ -595,7 +617,7 @@ impl PathTracer {
         let globals = GpuPtGlobals { guide: guide.refs, ..bytemuck::Zeroable::zeroed() };
         // The guide passes read only the globals: one path's worth of the rest.
         let buffers = PtBuffers::new(ctx, &globals, 1, 1)?;
-        let table = buffers.table(None, self.placeholder_texels.binding());
+        let table = buffers.table(None, self.placeholder_texels.binding(), None);
         let prior = self.guide_prior.bind_slots(&table)?;
         let build = self.guide_build.bind_slots(&table)?;
         let push = PtPush { depth: 0, sample_index: 0, shadow_rays: 0, stratified_rays: 0 };
@@ -659,17 +681,31 @@ impl PathTracer {
             psf: psf.as_ref().map_or_else(GpuPsfRefs::default, |b| b.refs),
         };
         let buffers = PtBuffers::new(ctx, &globals, paths as u64, settings.max_shadow_rays() as u64)?;
-        let bound = buffers.bound(scene) && !self.force_addresses;
+        // Vertices of the filter past the storage-binding limit (48 bytes a path: 2.8M paths on
+        // lavapipe) send every pass to the address variants, as arrays past the texel limit do.
+        let bound = buffers.bound(scene) && !self.force_addresses && psf.as_ref().is_none_or(|p| p.bindable(ctx));
         let texels = scene.texel_bindings().filter(|_| bound);
-        let table = buffers.table(texels, self.placeholder_texels.binding());
+        let table = buffers.table(texels, self.placeholder_texels.binding(), psf.as_ref().map(|p| &p.vertices));
         let pick = |bound_pipeline, via_address| if bound { bound_pipeline } else { via_address };
         let camera_pass = Bound::new("camera", &self.camera, &table)?;
         let extend = Bound::new("extend", pick(&self.extend, &self.extend_via_address), &table)?;
         let specialized = self.specialized_passes(Features::of(scene, settings), bound)?;
         let shade = Bound::new("shade", &specialized[0], &table)?;
+        // Where every material filters, every path's first vertex is its filter vertex: the
+        // later vertices' shade passes leave the filter out.
+        let later = match &settings.psf {
+            Some(p) if crate::psf::filters_at_every_material(&scene.materials, settings.lambert_only, p) => {
+                Some(self.specialized_passes(Features { psf: false, ..Features::of(scene, settings) }, bound)?)
+            }
+            _ => None,
+        };
+        let shade_later = match &later {
+            Some(passes) => Bound::new("shade", &passes[0], &table)?,
+            None => Bound::new("shade", &specialized[0], &table)?,
+        };
         let shadow = Bound::new("shadow", &specialized[1], &table)?;
         let accumulate = Bound::new("accumulate", &specialized[2], &table)?;
-        let psf_gather = Bound::new("psf gather", &self.psf_gather, &table)?;
+        let psf_gather = Bound::new("psf gather", &self.psf_gather[bound as usize], &table)?;
         let guide_prior = Bound::new("guide prior", &self.guide_prior, &table)?;
         let guide_build = Bound::new("guide build", &self.guide_build, &table)?;
         let groups = groups_for(paths, LOCAL);
@@ -706,7 +742,7 @@ impl PathTracer {
                     pass(&camera_pass, 0, groups);
                     for depth in 0..=settings.max_depth {
                         pass(&extend, depth, groups);
-                        pass(&shade, depth, groups);
+                        pass(if depth == 0 { &shade } else { &shade_later }, depth, groups);
                         if depth < settings.max_depth {
                             pass(&shadow, depth, groups);
                         }
