@@ -420,7 +420,9 @@ pub fn render_cpu_with_grid(
     let batches: Vec<Mutex<LearnBatch>> = (0..rayon::current_num_threads()).map(|_| Mutex::default()).collect();
     // This iteration's paths: radiance and filter vertex per pixel.
     let mut frame = vec![Vec3::ZERO; (w * h) as usize];
-    let mut vertices = vec![GpuPsfVertex::default(); (w * h) as usize];
+    // Filter vertices per pixel when filtering, else one placeholder per row.
+    let vertices_per_row = if settings.psf.is_some() { w as usize } else { 1 };
+    let mut vertices = vec![GpuPsfVertex::default(); vertices_per_row * h as usize];
     let psf_grid = settings.psf.map(|p| p.grid_params(camera.position(), camera.yfov, h, arrays.diagonal()));
     let mut psf_table = settings.psf.map(|p| PsfTable::new(p.table_size(w * h), p.max_probe));
     for sample in 0..settings.spp {
@@ -432,14 +434,17 @@ pub fn render_cpu_with_grid(
             settings,
         };
         let keep = !(sample < warmup && settings.guide.discard_warmup);
-        let rows = frame.par_chunks_mut(w as usize).zip(vertices.par_chunks_mut(w as usize));
+        let rows = frame.par_chunks_mut(w as usize).zip(vertices.par_chunks_mut(vertices_per_row));
         rows.enumerate().for_each(|(y, (row, row_vertices))| {
             // A worker runs one row at a time, so its batch's lock is never contended.
             let mut learned = batches[rayon::current_thread_index().unwrap_or(0) % batches.len()].lock().unwrap();
             let mut rays = 0;
-            for x in 0..w as usize {
-                let (l, v) = tracer.path(&cam, y as u32 * w + x as u32, sample, &mut rays, &mut learned);
-                (row[x], row_vertices[x]) = (l, v);
+            for (x, l) in row.iter_mut().enumerate() {
+                let v;
+                (*l, v) = tracer.path(&cam, y as u32 * w + x as u32, sample, &mut rays, &mut learned);
+                if let Some(slot) = row_vertices.get_mut(x) {
+                    *slot = v;
+                }
             }
             shadow_rays.fetch_add(rays, Ordering::Relaxed);
         });
@@ -447,10 +452,10 @@ pub fn render_cpu_with_grid(
             if let Some(table) = psf_table.as_mut() {
                 table.gather(&vertices, &frame);
             }
-            let table = psf_table.as_ref();
-            let paths = sum.par_iter_mut().zip(sum2.par_iter_mut()).zip(frame.par_iter().zip(vertices.par_iter()));
-            paths.for_each(|((s, s2), (&l, v))| {
-                let l = table.map_or(l, |t| t.resolve(v, l));
+            let resolved = |i: usize| psf_table.as_ref().map_or(frame[i], |t| t.resolve(&vertices[i], frame[i]));
+            let paths = sum.par_iter_mut().zip(sum2.par_iter_mut()).enumerate();
+            paths.for_each(|(i, (s, s2))| {
+                let l = resolved(i);
                 *s = [s[0] + l.x, s[1] + l.y, s[2] + l.z, s[3] + 1.0];
                 *s2 = [s2[0] + l.x * l.x, s2[1] + l.y * l.y, s2[2] + l.z * l.z, 0.0];
             });
