@@ -337,8 +337,8 @@ pub const PSF_FLOAT_GIVE_UPS: usize = 1;
 pub const PSF_JITTER_SIDE: u32 = 512;
 /// Words in the filter's counter buffer, padded to 16 bytes.
 pub const PSF_COUNTERS: u64 = 4;
-/// The albedo a filter vertex divides by is at least this per channel: a black texel would
-/// otherwise blow its specular light up into its cell's neighbours.
+/// The albedo a filter vertex weighs its cell's light by is at least this per channel, so that no
+/// cell's albedo sums to 0.
 pub const PSF_MIN_ALBEDO: f32 = 0.02;
 
 /// What a path leaves at its path-space-filter vertex (`PsfVertex` in layout.glsl): its radiance
