@@ -187,3 +187,31 @@ fn bad_filter_settings_are_refused_by_name() {
     }
     assert!(settings(8, 8, 1, 2, Some(PsfSettings::default())).check().is_ok());
 }
+
+/// The filter's passes read its vertices through binding 19 or, past the storage-binding limit,
+/// through their address (`.address` variants, the glossy hall's later vertices included): the
+/// same images but for the order of the cells' float additions.
+#[test]
+fn bound_and_address_filter_passes_render_the_same_images() {
+    let ctx = common::gpu();
+    let shaders = ShaderLibrary::embedded().unwrap();
+    for name in ["cornell", "glossy"] {
+        let (scene, camera) = builtin_scene(name);
+        let gpu_scene = GpuScene::upload(&ctx, &scene).unwrap();
+        let s = settings(48, 32, 2, 4, Some(PsfSettings::default()));
+        let bound = PathTracer::new(&ctx, &shaders).unwrap().render(&gpu_scene, &camera, &s, false, |_, _| {});
+        let addressed = PathTracer::new(&ctx, &shaders).unwrap().through_addresses().render(
+            &gpu_scene,
+            &camera,
+            &s,
+            false,
+            |_, _| {},
+        );
+        let ((bound, bound_stats), (addressed, addressed_stats)) = (bound.unwrap(), addressed.unwrap());
+        assert_eq!(bound_stats.psf, addressed_stats.psf, "{name}: the two filtered different paths");
+        assert!(bound_stats.psf.unwrap().filtered_share > 0.5, "{name}: {}", bound_stats.psf.unwrap());
+        let (share, _, _) = agreement(&bound, &addressed);
+        assert!(share == 0.0, "{name}: {:.2}% of the pixels differ beyond 1e-4", 100.0 * share);
+    }
+    common::assert_validation_clean(&ctx);
+}
