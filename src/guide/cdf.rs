@@ -211,6 +211,17 @@ impl LightSampler for Mixture<'_> {
     fn choose(&self, ctx: &ShadingPoint, u: f32) -> Option<LightChoice> {
         self.choose_mixed(ctx, u)
     }
+
+    /// A cell that has learned nothing samples the fallback alone: all of its samples at once.
+    fn choose_many(&self, ctx: &ShadingPoint, us: &[f32], out: &mut [Option<LightChoice>]) {
+        if self.learned().is_some() {
+            for (o, &u) in out.iter_mut().zip(us) {
+                *o = self.choose_mixed(ctx, u);
+            }
+            return;
+        }
+        self.fallback.choose_many(ctx, us, out);
+    }
 }
 
 /// The fallback probabilities a cell chooses among when it learns its b (twin: `GUIDE_B_CANDIDATES`

@@ -309,6 +309,65 @@ impl LightSampler for HierarchySampler {
         unreachable!("the builder keeps every leaf within MAX_DEPTH")
     }
 
+    /// The walks of all samples at once: a node's child probability is evaluated once for every
+    /// sample that reaches it (the warm-up's 16 samples at a vertex share the top levels), each
+    /// sample's number and pmf updated as its own walk would.
+    fn sample_many(&self, ctx: &ShadingPoint, us: &[f32], out: &mut [Option<(u32, f32)>]) {
+        const MOST: usize = 64;
+        let n = us.len().min(out.len());
+        if n > MOST || self.walk.is_empty() {
+            for (o, &u) in out.iter_mut().zip(us) {
+                *o = self.sample(ctx, u);
+            }
+            return;
+        }
+        let (root_importance, root_p0) = self.root(ctx);
+        if root_importance == 0.0 {
+            out[..n].fill(None);
+            return;
+        }
+        let (mut u, mut pmf, mut order) = ([0f32; MOST], [1f32; MOST], [0usize; MOST]);
+        u[..n].copy_from_slice(&us[..n]);
+        order.iter_mut().enumerate().for_each(|(i, o)| *o = i);
+        // Pending (node, range of `order`): depth first, so at most one sibling per level waits.
+        let mut pending = [(0usize, 0usize, 0usize); 2 * MAX_DEPTH + 2];
+        pending[0] = (0, 0, n);
+        let mut top = 1;
+        while top > 0 {
+            top -= 1;
+            let (node, start, end) = pending[top];
+            let nd = &self.walk[node];
+            if nd.leaf {
+                for &s in &order[start..end] {
+                    out[s] = Some((nd.child_or_light, pmf[s]));
+                }
+                continue;
+            }
+            let (c0, c1) = (node + 1, nd.child_or_light as usize);
+            let p0 = self.child_probability(node, c1, root_p0, ctx);
+            // Those that go to the first child to the front, each rescaled as `sample` does.
+            let mut mid = start;
+            for i in start..end {
+                let s = order[i];
+                if u[s] < p0 {
+                    u[s] = (u[s] / p0).min(ONE_MINUS_EPSILON);
+                    pmf[s] *= p0;
+                    order.swap(i, mid);
+                    mid += 1;
+                } else {
+                    u[s] = ((u[s] - p0) / (1.0 - p0)).min(ONE_MINUS_EPSILON);
+                    pmf[s] *= 1.0 - p0;
+                }
+            }
+            for (child, a, b) in [(c1, mid, end), (c0, start, mid)] {
+                if b > a {
+                    pending[top] = (child, a, b);
+                    top += 1;
+                }
+            }
+        }
+    }
+
     fn pmf(&self, ctx: &ShadingPoint, light: u32) -> f32 {
         let Some(&t) = self.trails.get(light as usize) else {
             return 0.0;

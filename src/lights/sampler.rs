@@ -25,6 +25,23 @@ pub trait LightSampler: Sync {
     fn choose(&self, ctx: &ShadingPoint, u: f32) -> Option<LightChoice> {
         self.sample(ctx, u).map(|(light, pmf)| LightChoice { light, pmf, parts: None })
     }
+    /// `sample` for every number of `us` at one shading point, into `out` (as long): the same
+    /// results, bit for bit; a sampler may share work between them.
+    fn sample_many(&self, ctx: &ShadingPoint, us: &[f32], out: &mut [Option<(u32, f32)>]) {
+        for (o, &u) in out.iter_mut().zip(us) {
+            *o = self.sample(ctx, u);
+        }
+    }
+    /// `choose` for every number of `us` (at most 64), as `sample_many` is to `sample`; a sampler
+    /// that overrides `choose` overrides this too.
+    fn choose_many(&self, ctx: &ShadingPoint, us: &[f32], out: &mut [Option<LightChoice>]) {
+        let mut picks = [None; 64];
+        let n = us.len().min(64);
+        self.sample_many(ctx, &us[..n], &mut picks[..n]);
+        for (o, p) in out.iter_mut().zip(&picks[..n]) {
+            *o = p.map(|(light, pmf)| LightChoice { light, pmf, parts: None });
+        }
+    }
 }
 
 /// A light drawn by a sampler, with its pmf.

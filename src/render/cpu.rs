@@ -295,18 +295,26 @@ impl Tracer<'_> {
             } else {
                 VertexSampler::Classic(self.sampler)
             };
+            // Every light sample's numbers first, in the order pt_shade draws them, then the lights
+            // at once (the hierarchy evaluates the nodes its samples share once).
+            let (mut u_lights, mut u_points) = ([0f32; 64], [Vec2::ZERO; 64]);
             for k in 0..k_count {
                 // The warm-up's extra rays draw side numbers (as pt_shade): the same dimensions in
                 // every iteration.
                 let side = 2 + 3 * k;
-                let (u_light, u_point) = if k < s.shadow_rays {
+                (u_lights[k as usize], u_points[k as usize]) = if k < s.shadow_rays {
                     let (u_light, u_point) = rng.next_light_sample();
                     (u_light, Vec2::from_array(u_point))
                 } else {
                     (rng.side_f32(side), Vec2::new(rng.side_f32(side + 1), rng.side_f32(side + 2)))
                 };
+            }
+            let mut choices = [None; 64];
+            let k_used = k_count as usize;
+            nee.get().choose_many(&ctx, &u_lights[..k_used], &mut choices[..k_used]);
+            for (&choice, &u_point) in choices[..k_used].iter().zip(&u_points) {
                 // The guided pmf's parts (fallback pmf, q) feed the cell's b statistics.
-                let Some(LightChoice { light, pmf, parts }) = nee.get().choose(&ctx, u_light) else {
+                let Some(LightChoice { light, pmf, parts }) = choice else {
                     continue;
                 };
                 if pmf <= 0.0 {
