@@ -295,24 +295,36 @@ impl Tracer<'_> {
             } else {
                 VertexSampler::Classic(self.sampler)
             };
-            // Every light sample's numbers first, in the order pt_shade draws them, then the lights
-            // at once (the hierarchy evaluates the nodes its samples share once).
-            let (mut u_lights, mut u_points) = ([0f32; 64], [Vec2::ZERO; 64]);
-            for k in 0..k_count {
-                // The warm-up's extra rays draw side numbers (as pt_shade): the same dimensions in
-                // every iteration.
-                let side = 2 + 3 * k;
-                (u_lights[k as usize], u_points[k as usize]) = if k < s.shadow_rays {
+            // The warm-up's extra rays draw side numbers (as pt_shade): the same dimensions in
+            // every iteration.
+            let mut draw = |k: u32| -> (f32, Vec2) {
+                if k < s.shadow_rays {
                     let (u_light, u_point) = rng.next_light_sample();
                     (u_light, Vec2::from_array(u_point))
                 } else {
+                    let side = 2 + 3 * k;
                     (rng.side_f32(side), Vec2::new(rng.side_f32(side + 1), rng.side_f32(side + 2)))
-                };
-            }
-            let mut choices = [None; 64];
-            let k_used = k_count as usize;
-            nee.get().choose_many(&ctx, &u_lights[..k_used], &mut choices[..k_used]);
-            for (&choice, &u_point) in choices[..k_used].iter().zip(&u_points) {
+                }
+            };
+            // Several light samples: every one's numbers first, in the order pt_shade draws them,
+            // then the lights at once (the hierarchy evaluates the nodes they share once). One: as
+            // it is (zeroing the arrays for 64 cost a vertex more than its walk).
+            let (one_point, one_choice);
+            let (mut batch_lights, mut batch_points, mut batch_choices);
+            let (u_points, choices): (&[Vec2], &[Option<LightChoice>]) = if k_count == 1 {
+                let (u_light, u_point) = draw(0);
+                (one_point, one_choice) = ([u_point], [nee.get().choose(&ctx, u_light)]);
+                (&one_point, &one_choice)
+            } else {
+                (batch_lights, batch_points, batch_choices) = ([0f32; 64], [Vec2::ZERO; 64], [None; 64]);
+                let k_used = k_count as usize;
+                for k in 0..k_count {
+                    (batch_lights[k as usize], batch_points[k as usize]) = draw(k);
+                }
+                nee.get().choose_many(&ctx, &batch_lights[..k_used], &mut batch_choices[..k_used]);
+                (&batch_points[..k_used], &batch_choices[..k_used])
+            };
+            for (&choice, &u_point) in choices.iter().zip(u_points) {
                 // The guided pmf's parts (fallback pmf, q) feed the cell's b statistics.
                 let Some(LightChoice { light, pmf, parts }) = choice else {
                     continue;
