@@ -109,8 +109,9 @@ struct AliasEntry {
 
 const uint LIGHT_NODE_LEAF = 1u;
 const uint LIGHT_NODE_TWO_SIDED = 2u;
+const uint LIGHT_NODE_CHILDREN_SHIFT = 8u;  // an inner node's child count (2–4), three bits
 const uvec2 NO_TRAIL = uvec2(0xffffffffu);
-const uint LIGHT_TREE_MAX_DEPTH = 64u;  // the deepest leaf (one trail bit per level); twin in layout.rs
+const uint LIGHT_TREE_MAX_DEPTH = 32u;  // the deepest leaf (two trail bits per level); twin in layout.rs
 
 struct LightNode {
     vec3 bmin;

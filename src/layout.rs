@@ -149,15 +149,18 @@ pub struct GpuAliasEntry {
 
 pub const LIGHT_NODE_LEAF: u32 = 1;
 pub const LIGHT_NODE_TWO_SIDED: u32 = 2;
+/// An inner node's child count (2–4) sits in its flags from this bit on (three bits).
+pub const LIGHT_NODE_CHILDREN_SHIFT: u32 = 8;
 /// The trail of a light that is not in the hierarchy.
 pub const NO_TRAIL: [u32; 2] = [u32::MAX, u32::MAX];
-/// The deepest a light-hierarchy leaf may lie (the root is at depth 0): a trail holds one bit per
-/// level, 64 in all. The builder keeps to it and both walks (`LIGHT_TREE_MAX_DEPTH` in
-/// layout.glsl, `HierarchySampler`) go this deep.
-pub const LIGHT_TREE_MAX_DEPTH: u32 = 64;
+/// The deepest a light-hierarchy leaf may lie (the root is at depth 0): a trail holds two bits per
+/// level (the child taken among up to four), 64 in all. The builder keeps to it and both walks
+/// (`LIGHT_TREE_MAX_DEPTH` in layout.glsl, `HierarchySampler`) go this deep.
+pub const LIGHT_TREE_MAX_DEPTH: u32 = 32;
 
-/// A node of the light hierarchy. Inner: first child at index + 1, second at `child_or_light`;
-/// leaf: `child_or_light` is the light's index.
+/// A node of the 4-wide light hierarchy. Inner: its 2–4 children (count in the flags from
+/// `LIGHT_NODE_CHILDREN_SHIFT`) lie side by side from `child_or_light`; leaf: `child_or_light` is
+/// the light's index.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct GpuLightNode {

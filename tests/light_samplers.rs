@@ -109,14 +109,15 @@ fn assert_twins_agree(ctx: &Context, gpu_scene: &GpuScene, qs: &[GpuLightQuery])
 }
 
 /// A light hierarchy as deep as its trails allow: 65 small triangles on the x axis at x = 1.9^i with
-/// power 2^i, so that every cost-driven split peels off the farthest, strongest light and the two
-/// nearest lie at depth 64 (LIGHT_TREE_MAX_DEPTH). Queries near them must sample them, on the GPU
-/// as on the CPU, and every pmf still sums to one: a walk that stops a level short returns nothing.
+/// power 2^i, so that every cost-driven split peels off the farthest, strongest light, the two
+/// nearest lie at binary depth 64 and so, two binary levels to one, at depth 32 of the 4-wide
+/// tree (LIGHT_TREE_MAX_DEPTH). Queries near them must sample them, on the GPU as on the CPU, and
+/// every pmf still sums to one: a walk that stops a level short returns nothing.
 #[test]
 fn the_deepest_hierarchy_the_trails_allow_is_walked_to_its_leaves() {
     use shadowguide::layout::LIGHT_TREE_MAX_DEPTH;
     let mut scene = shadowguide::scene::Scene::default();
-    for i in 0..=LIGHT_TREE_MAX_DEPTH {
+    for i in 0..=2 * LIGHT_TREE_MAX_DEPTH {
         let x = 1.9f32.powi(i as i32);
         let emitter = common::add_emitter(&mut scene, Vec3::splat(2f32.powi(i as i32)), false);
         // Facing −x, toward the queries near the origin.
@@ -135,7 +136,7 @@ fn the_deepest_hierarchy_the_trails_allow_is_walked_to_its_leaves() {
         })
         .collect();
     assert_twins_agree(&ctx, &gpu_scene, &qs);
-    // The deepest leaves are the nearest triangles, at a pmf of about 1% (64 branchings): the
+    // The deepest leaves are the nearest triangles, at a pmf of about 1% (32 branchings): the
     // GPU's samples must reach them.
     let (samples, _) = Probe::new(&ctx).run(&gpu_scene, SamplerKind::Hierarchy, &qs, false);
     let hierarchy = &gpu_scene.light_set.hierarchy;
@@ -297,4 +298,44 @@ fn light_samples_drawn_at_once_are_those_drawn_one_by_one() {
         }
     }
     assert!(walked > 10_000, "too few samples found a light: {walked}");
+}
+
+/// The hierarchy is 4-wide: over a grid of 1,024 equal lights every inner node has two to four
+/// children side by side, most have four, every light's trail leads to its own leaf, and no leaf
+/// lies deeper than a level past log4 of the count (the binary tree it collapses is twice as deep).
+#[test]
+fn the_light_hierarchy_is_four_wide_and_half_as_deep() {
+    use shadowguide::layout::{LIGHT_NODE_CHILDREN_SHIFT, LIGHT_NODE_LEAF};
+    use shadowguide::lights::{LightSampler, ONE_MINUS_EPSILON};
+    use shadowguide::render::SceneArrays;
+    let scene = shadowguide::bench::throughput::light_grid(1024);
+    let arrays = SceneArrays::build(&scene).unwrap();
+    let h = &arrays.light_set.hierarchy;
+    let (mut inner, mut children, mut leaves) = (0usize, 0usize, 0usize);
+    for n in &h.nodes {
+        if n.flags & LIGHT_NODE_LEAF != 0 {
+            leaves += 1;
+            continue;
+        }
+        let count = (n.flags >> LIGHT_NODE_CHILDREN_SHIFT & 7) as usize;
+        assert!((2..=4).contains(&count), "an inner node of {count} children");
+        assert!(n.child_or_light as usize + count <= h.nodes.len(), "children past the node array");
+        inner += 1;
+        children += count;
+    }
+    assert_eq!(leaves, 1024, "one leaf per light");
+    assert_eq!(children, h.nodes.len() - 1, "every node but the root is one node's child");
+    assert!(children as f64 / inner as f64 > 3.5, "{children} children over {inner} inner nodes");
+    for light in 0..1024u32 {
+        let depth = h.depth_of(light).expect("every light is in the tree");
+        assert!(depth <= 6, "light {light} at depth {depth}");
+    }
+    // Each trail ends at its own light's leaf: the pmf the walk follows is that light's.
+    let ctx = ShadingPoint { p: Vec3::new(0.3, 0.0, -0.2), n: Vec3::Y };
+    let total: f32 = (0..1024).map(|l| h.pmf(&ctx, l)).sum();
+    assert!((total - 1.0).abs() < 1e-4, "pmfs sum to {total}");
+    for u in [0.0, 0.1234, 0.5, 0.987, ONE_MINUS_EPSILON] {
+        let (light, pmf) = h.sample(&ctx, u).expect("the floor sees every light");
+        assert_eq!(pmf.to_bits(), h.pmf(&ctx, light).to_bits(), "u {u}: light {light}");
+    }
 }

@@ -62,17 +62,62 @@ struct LightChoice {
     float pmf;
 };
 
-// Probability of descending into the first child; an even split where the parent was important
-// but neither child is (see src/lights/hierarchy.rs).
-float first_child_probability(SamplerRefs s, uint c0, uint c1, vec3 p, vec3 n) {
-    float i0 = light_node_importance(SAMPLER_NODE(s, c0), p, n);
-    float i1 = light_node_importance(SAMPLER_NODE(s, c1), p, n);
-    return i0 + i1 > 0.0 ? i0 / (i0 + i1) : 0.5;
+// The probabilities of inner `node`'s children (0 past its count): each one's importance over
+// their sum; an even split where the parent was important but none of its children is (see
+// src/lights/hierarchy.rs, split_probabilities). Written out child by child: lavapipe turns a
+// dynamically indexed vector into scalar scatters and gathers.
+vec4 child_probabilities(SamplerRefs s, LightNode node, vec3 p, vec3 n) {
+    uint count = (node.flags >> LIGHT_NODE_CHILDREN_SHIFT) & 7u;
+    uint first = node.child_or_light;
+    // Lanes past the count read the last child (no read past the array) and weigh nothing.
+    float i0 = light_node_importance(SAMPLER_NODE(s, first), p, n);
+    float i1 = light_node_importance(SAMPLER_NODE(s, first + 1u), p, n);
+    float i2 = count > 2u ? light_node_importance(SAMPLER_NODE(s, first + min(2u, count - 1u)), p, n) : 0.0;
+    float i3 = count > 3u ? light_node_importance(SAMPLER_NODE(s, first + min(3u, count - 1u)), p, n) : 0.0;
+    float sum = ((i0 + i1) + i2) + i3;
+    if (sum > 0.0) return vec4(i0, i1, i2, i3) / sum;
+    float even = 1.0 / float(count);
+    return vec4(even, even, count > 2u ? even : 0.0, count > 3u ? even : 0.0);
 }
 
-// One root-to-leaf walk: toward the leaf of `trail` where `follow` (the pmf of its light), else
-// down the children u picks (a sample). One loop for both, so that an 8-lane vector of lavapipe in
-// which some lanes sample and some evaluate a pmf walks the tree once, not twice.
+// prob[j], without indexing a vector at run time.
+float probability_of(vec4 prob, uint j) {
+    return j == 0u ? prob.x : j == 1u ? prob.y : j == 2u ? prob.z : prob.w;
+}
+
+// The child u picks with probabilities `prob` (intervals of [0, 1) in child order; 0 past the
+// count), u rescaled to its interval; past the last interval (rounding), the last child with any
+// probability at the top of its interval. Twin: pick_child, whose running sum `below` is b1–b3.
+uint pick_child(vec4 prob, inout float u) {
+    float b1 = 0.0 + prob.x;
+    float b2 = b1 + prob.y;
+    float b3 = b2 + prob.z;
+    uint j;
+    float below;
+    if (prob.x > 0.0 && u < prob.x) {
+        j = 0u;
+        below = 0.0;
+    } else if (prob.y > 0.0 && u < b1 + prob.y) {
+        j = 1u;
+        below = b1;
+    } else if (prob.z > 0.0 && u < b2 + prob.z) {
+        j = 2u;
+        below = b2;
+    } else if (prob.w > 0.0 && u < b3 + prob.w) {
+        j = 3u;
+        below = b3;
+    } else {
+        u = ONE_MINUS_EPSILON;
+        return prob.w > 0.0 ? 3u : prob.z > 0.0 ? 2u : prob.y > 0.0 ? 1u : 0u;
+    }
+    u = min((u - below) / probability_of(prob, j), ONE_MINUS_EPSILON);
+    return j;
+}
+
+// One root-to-leaf walk of the 4-wide tree: toward the leaf of `trail` where `follow` (the pmf of
+// its light), else down the children u picks (a sample). One loop for both, so that an 8-lane
+// vector of lavapipe in which some lanes sample and some evaluate a pmf walks the tree once, not
+// twice.
 LightChoice hierarchy_walk(SamplerRefs s, vec3 p, vec3 n, float u, bool follow, uvec2 trail) {
     if (light_node_importance(SAMPLER_NODE(s, 0u), p, n) == 0.0) return LightChoice(MISS, 0.0);
     uint index = 0u;
@@ -80,19 +125,11 @@ LightChoice hierarchy_walk(SamplerRefs s, vec3 p, vec3 n, float u, bool follow, 
     for (uint depth = 0u; depth <= LIGHT_TREE_MAX_DEPTH; ++depth) {
         LightNode node = SAMPLER_NODE(s, index);
         if ((node.flags & LIGHT_NODE_LEAF) != 0u) return LightChoice(node.child_or_light, pmf);
-        uint c0 = index + 1u;
-        uint c1 = node.child_or_light;
-        float p0 = first_child_probability(s, c0, c1, p, n);
-        bool second = follow ? ((depth < 32u ? (trail.x >> depth) : (trail.y >> (depth - 32u))) & 1u) == 1u : !(u < p0);
-        if (second) {
-            index = c1;
-            u = min((u - p0) / (1.0 - p0), ONE_MINUS_EPSILON);
-            pmf *= 1.0 - p0;
-        } else {
-            index = c0;
-            u = min(u / p0, ONE_MINUS_EPSILON);
-            pmf *= p0;
-        }
+        vec4 prob = child_probabilities(s, node, p, n);
+        uint picked = pick_child(prob, u);
+        uint j = follow ? ((depth < 16u ? (trail.x >> (2u * depth)) : (trail.y >> (2u * depth - 32u))) & 3u) : picked;
+        pmf *= probability_of(prob, j);
+        index = node.child_or_light + j;
     }
     return LightChoice(MISS, 0.0);
 }

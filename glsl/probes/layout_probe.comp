@@ -82,6 +82,7 @@ void put_constants() {
     put(LIGHT_SPOT);
     put(LIGHT_TWO_SIDED);
     put(LIGHT_NODE_LEAF);
+    put(LIGHT_NODE_CHILDREN_SHIFT);
     put(LIGHT_NODE_TWO_SIDED);
     put(LIGHT_TREE_MAX_DEPTH);
     put(SAMPLER_UNIFORM);

@@ -1,17 +1,27 @@
-//! The light hierarchy: a BVH over emitters with spatial bounds, normal cones and power
-//! (Conty & Kulla 2018; pbrt-v4's BVHLightSampler), traversed stochastically in proportion to the
-//! children's importance. `pmf` of any light follows its stored root-to-leaf trail. Where the
-//! root has no importance at all, no light can contribute: `sample` returns None, `pmf` zero.
+//! The light hierarchy: a 4-wide BVH over emitters with spatial bounds, normal cones and power
+//! (Conty & Kulla 2018; pbrt-v4's BVHLightSampler builds it binary), traversed stochastically in
+//! proportion to the children's importance. The binary tree pbrt-v4 builds is collapsed two levels
+//! into one (each node's children are its binary grandchildren, or a binary child that is a leaf):
+//! a walk takes half the steps, and each step weighs up to four clusters in one SIMD evaluation
+//! where the binary walk weighed two. `pmf` of any light follows its stored root-to-leaf trail.
+//! Where the root has no importance at all, no light can contribute: `sample` returns None, `pmf`
+//! zero.
 
 use glam::Vec3;
 
 use super::bounds::{importance4, Cluster, LightBounds};
 use super::sampler::{LightSampler, ShadingPoint, ONE_MINUS_EPSILON};
-use crate::layout::{GpuLightNode, LIGHT_NODE_LEAF, LIGHT_NODE_TWO_SIDED, LIGHT_TREE_MAX_DEPTH, NO_TRAIL};
+use crate::layout::{
+    GpuLightNode, LIGHT_NODE_CHILDREN_SHIFT, LIGHT_NODE_LEAF, LIGHT_NODE_TWO_SIDED, LIGHT_TREE_MAX_DEPTH, NO_TRAIL,
+};
 
 const BUCKETS: usize = 12;
-/// Trails are 64 bits, one per level: no leaf lies deeper than this.
+/// Trails are 64 bits, two per level: no leaf lies deeper than this.
 const MAX_DEPTH: usize = LIGHT_TREE_MAX_DEPTH as usize;
+/// The binary build's bound: every level of the 4-wide tree is at most two of it.
+const MAX_BINARY_DEPTH: usize = 2 * MAX_DEPTH;
+/// Children of an inner node at most.
+const WIDTH: usize = 4;
 
 /// Levels that halving splits need to turn `lights` lights into leaves: ⌈log2 lights⌉.
 fn halving_levels(lights: usize) -> usize {
@@ -20,8 +30,8 @@ fn halving_levels(lights: usize) -> usize {
 
 pub struct HierarchySampler {
     pub nodes: Vec<GpuLightNode>,
-    /// Per light: bit i is the branch taken at depth i (0: first child); `NO_TRAIL` for lights
-    /// that are not in the tree (no power).
+    /// Per light: bits 2i and 2i + 1 are the child taken at depth i; `NO_TRAIL` for lights that
+    /// are not in the tree (no power).
     pub trails: Vec<[u32; 2]>,
     count: u32,
     /// Per node, what the twin's walk reads of it (see `WalkNode`).
@@ -29,16 +39,24 @@ pub struct HierarchySampler {
 }
 
 /// A node as the twin's walk reads it: what its importance derives from its bounds alone, and
-/// where it leads. One cache line each: a step weighs both children, and the child it takes
-/// then tells the next step where to go without another line (the GPU layout's node, read
-/// apart from the bounds, was a third miss per level with many lights).
+/// where it leads. One cache line each, a node's children on consecutive lines: a step weighs
+/// them all, and the child it takes then tells the next step where to go without another line.
 #[derive(Clone, Copy, Debug)]
 #[repr(align(64))]
 struct WalkNode {
     cluster: Cluster,
-    /// The second child (inner; the first is the next node) or the light (leaf).
+    /// The first child (inner) or the light (leaf).
     child_or_light: u32,
-    leaf: bool,
+    /// 2–4 for an inner node, 0 for a leaf.
+    children: u32,
+}
+
+/// A node of the binary tree the build splits into, before it is collapsed.
+struct BinaryNode {
+    bounds: LightBounds,
+    /// The light of a leaf, else None with the children in `children`.
+    light: Option<u32>,
+    children: [usize; 2],
 }
 
 fn node_bounds(n: &GpuLightNode) -> LightBounds {
@@ -53,7 +71,10 @@ fn node_bounds(n: &GpuLightNode) -> LightBounds {
     }
 }
 
-fn gpu_node(b: &LightBounds, child_or_light: u32, leaf: bool) -> GpuLightNode {
+/// The device node of bounds `b`: a leaf of light `child_or_light` (`children` 0), or an inner
+/// node of `children` children from index `child_or_light`.
+fn gpu_node(b: &LightBounds, child_or_light: u32, children: u32) -> GpuLightNode {
+    let kind = if children == 0 { LIGHT_NODE_LEAF } else { children << LIGHT_NODE_CHILDREN_SHIFT };
     GpuLightNode {
         min: b.min.to_array(),
         phi: b.phi,
@@ -62,8 +83,17 @@ fn gpu_node(b: &LightBounds, child_or_light: u32, leaf: bool) -> GpuLightNode {
         w: b.w.to_array(),
         cos_theta_e: b.cos_theta_e,
         child_or_light,
-        flags: if leaf { LIGHT_NODE_LEAF } else { 0 } | if b.two_sided { LIGHT_NODE_TWO_SIDED } else { 0 },
+        flags: kind | if b.two_sided { LIGHT_NODE_TWO_SIDED } else { 0 },
         _pad: [0; 2],
+    }
+}
+
+/// The child count of a device node (0: a leaf).
+fn children_of(n: &GpuLightNode) -> u32 {
+    if n.flags & LIGHT_NODE_LEAF != 0 {
+        0
+    } else {
+        n.flags >> LIGHT_NODE_CHILDREN_SHIFT & 7
     }
 }
 
@@ -102,6 +132,102 @@ fn union_all<'a>(it: impl Iterator<Item = &'a (u32, LightBounds)>) -> Option<Lig
     it.map(|(_, b)| *b).reduce(|a, b| LightBounds::union(&a, &b))
 }
 
+/// Splits `lights` into a binary tree in `tree` (children before their parent), as pbrt-v4's
+/// BVHLightSampler does; returns the root's index.
+fn build_binary(tree: &mut Vec<BinaryNode>, lights: &mut [(u32, LightBounds)], depth: usize) -> usize {
+    if lights.len() == 1 {
+        let (light, bounds) = lights[0];
+        tree.push(BinaryNode { bounds, light: Some(light), children: [0; 2] });
+        return tree.len() - 1;
+    }
+    // The cost-driven split may peel off a single light; it is taken only while even that
+    // leaves the bigger child room to finish by halving within MAX_BINARY_DEPTH (halving always
+    // can: the root needs ⌈log2 n⌉ ≤ 32 levels).
+    let split = if depth + 1 + halving_levels(lights.len() - 1) <= MAX_BINARY_DEPTH {
+        choose_split(lights)
+    } else {
+        median_split(lights)
+    };
+    debug_assert!(depth + halving_levels(lights.len()) <= MAX_BINARY_DEPTH);
+    let (left, right) = lights.split_at_mut(split);
+    let c0 = build_binary(tree, left, depth + 1);
+    let c1 = build_binary(tree, right, depth + 1);
+    let bounds = LightBounds::union(&tree[c0].bounds, &tree[c1].bounds);
+    tree.push(BinaryNode { bounds, light: None, children: [c0, c1] });
+    tree.len() - 1
+}
+
+/// The children of inner binary node `b` in the 4-wide tree: each binary child's own two
+/// children, or the child itself where it is a leaf. Returns them and their count (2–4).
+fn wide_children(tree: &[BinaryNode], b: usize) -> ([usize; WIDTH], usize) {
+    let (mut out, mut count) = ([0; WIDTH], 0);
+    for c in tree[b].children {
+        if tree[c].light.is_some() {
+            out[count] = c;
+            count += 1;
+        } else {
+            out[count..count + 2].copy_from_slice(&tree[c].children);
+            count += 2;
+        }
+    }
+    (out, count)
+}
+
+/// Partitions `lights` and returns the size of the first half (≥ 1, < len).
+fn choose_split(lights: &mut [(u32, LightBounds)]) -> usize {
+    let all = union_all(lights.iter()).unwrap();
+    let (mut cmin, mut cmax) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
+    for (_, b) in lights.iter() {
+        cmin = cmin.min(b.centroid());
+        cmax = cmax.max(b.centroid());
+    }
+    let extent = all.max - all.min;
+    let mut best: Option<(f32, usize, usize)> = None; // cost, dim, bucket boundary
+    for dim in 0..3 {
+        if cmax[dim] == cmin[dim] {
+            continue;
+        }
+        let bucket_of = |b: &LightBounds| {
+            let t = (b.centroid()[dim] - cmin[dim]) / (cmax[dim] - cmin[dim]);
+            ((t * BUCKETS as f32) as usize).min(BUCKETS - 1)
+        };
+        let mut buckets: [Option<LightBounds>; BUCKETS] = [None; BUCKETS];
+        for (_, b) in lights.iter() {
+            let k = bucket_of(b);
+            buckets[k] = Some(buckets[k].map_or(*b, |x| LightBounds::union(&x, b)));
+        }
+        for boundary in 1..BUCKETS {
+            let below = buckets[..boundary].iter().flatten().copied().reduce(|a, b| LightBounds::union(&a, &b));
+            let above = buckets[boundary..].iter().flatten().copied().reduce(|a, b| LightBounds::union(&a, &b));
+            let (Some(below), Some(above)) = (below, above) else {
+                continue;
+            };
+            let cost = split_cost(&below, extent, dim) + split_cost(&above, extent, dim);
+            if best.is_none_or(|(c, _, _)| cost < c) {
+                best = Some((cost, dim, boundary));
+            }
+        }
+    }
+    match best {
+        Some((_, dim, boundary)) => {
+            let t = |b: &LightBounds| {
+                let t = (b.centroid()[dim] - cmin[dim]) / (cmax[dim] - cmin[dim]);
+                ((t * BUCKETS as f32) as usize).min(BUCKETS - 1) < boundary
+            };
+            let mut i = 0;
+            for j in 0..lights.len() {
+                if t(&lights[j].1) {
+                    lights.swap(i, j);
+                    i += 1;
+                }
+            }
+            i.clamp(1, lights.len() - 1)
+        }
+        // All centroids coincide: any split is as good.
+        None => median_split(lights),
+    }
+}
+
 impl HierarchySampler {
     /// Builds over `bounds[i]` of light i; lights without power are left out (pmf 0).
     pub fn new(bounds: &[LightBounds]) -> Self {
@@ -118,7 +244,10 @@ impl HierarchySampler {
             walk: Vec::new(),
         };
         if !lights.is_empty() {
-            s.build(&mut lights, 0, 0);
+            let mut tree = Vec::with_capacity(2 * lights.len());
+            let root = build_binary(&mut tree, &mut lights, 0);
+            s.nodes.push(GpuLightNode::default());
+            s.collapse(&tree, root, 0, 0, 0);
         }
         s.walk = s
             .nodes
@@ -126,91 +255,27 @@ impl HierarchySampler {
             .map(|n| WalkNode {
                 cluster: Cluster::from(&node_bounds(n)),
                 child_or_light: n.child_or_light,
-                leaf: n.flags & LIGHT_NODE_LEAF != 0,
+                children: children_of(n),
             })
             .collect();
         s
     }
 
-    fn build(&mut self, lights: &mut [(u32, LightBounds)], trail: u64, depth: usize) -> LightBounds {
-        let index = self.nodes.len();
-        if lights.len() == 1 {
-            let (light, b) = lights[0];
-            self.nodes.push(gpu_node(&b, light, true));
+    /// Writes binary node `b` as the 4-wide node at `index` (already allotted), its children
+    /// side by side after every node written so far, and their subtrees depth first.
+    fn collapse(&mut self, tree: &[BinaryNode], b: usize, index: usize, trail: u64, depth: usize) {
+        let bounds = &tree[b].bounds;
+        if let Some(light) = tree[b].light {
+            self.nodes[index] = gpu_node(bounds, light, 0);
             self.trails[light as usize] = [trail as u32, (trail >> 32) as u32];
-            return b;
+            return;
         }
-        // The cost-driven split may peel off a single light; it is taken only while even that
-        // leaves the bigger child room to finish by halving within MAX_DEPTH (halving always
-        // can: the root needs ⌈log2 n⌉ ≤ 32 levels).
-        let split = if depth + 1 + halving_levels(lights.len() - 1) <= MAX_DEPTH {
-            self.choose_split(lights)
-        } else {
-            median_split(lights)
-        };
-        debug_assert!(depth + halving_levels(lights.len()) <= MAX_DEPTH);
-        self.nodes.push(GpuLightNode::default());
-        let (left, right) = lights.split_at_mut(split);
-        let lb = self.build(left, trail, depth + 1);
-        let second = self.nodes.len() as u32;
-        let rb = self.build(right, trail | (1u64 << depth), depth + 1);
-        let b = LightBounds::union(&lb, &rb);
-        self.nodes[index] = gpu_node(&b, second, false);
-        b
-    }
-
-    /// Partitions `lights` and returns the size of the first half (≥ 1, < len).
-    fn choose_split(&self, lights: &mut [(u32, LightBounds)]) -> usize {
-        let all = union_all(lights.iter()).unwrap();
-        let (mut cmin, mut cmax) = (Vec3::splat(f32::INFINITY), Vec3::splat(f32::NEG_INFINITY));
-        for (_, b) in lights.iter() {
-            cmin = cmin.min(b.centroid());
-            cmax = cmax.max(b.centroid());
-        }
-        let extent = all.max - all.min;
-        let mut best: Option<(f32, usize, usize)> = None; // cost, dim, bucket boundary
-        for dim in 0..3 {
-            if cmax[dim] == cmin[dim] {
-                continue;
-            }
-            let bucket_of = |b: &LightBounds| {
-                let t = (b.centroid()[dim] - cmin[dim]) / (cmax[dim] - cmin[dim]);
-                ((t * BUCKETS as f32) as usize).min(BUCKETS - 1)
-            };
-            let mut buckets: [Option<LightBounds>; BUCKETS] = [None; BUCKETS];
-            for (_, b) in lights.iter() {
-                let k = bucket_of(b);
-                buckets[k] = Some(buckets[k].map_or(*b, |x| LightBounds::union(&x, b)));
-            }
-            for boundary in 1..BUCKETS {
-                let below = buckets[..boundary].iter().flatten().copied().reduce(|a, b| LightBounds::union(&a, &b));
-                let above = buckets[boundary..].iter().flatten().copied().reduce(|a, b| LightBounds::union(&a, &b));
-                let (Some(below), Some(above)) = (below, above) else {
-                    continue;
-                };
-                let cost = split_cost(&below, extent, dim) + split_cost(&above, extent, dim);
-                if best.is_none_or(|(c, _, _)| cost < c) {
-                    best = Some((cost, dim, boundary));
-                }
-            }
-        }
-        match best {
-            Some((_, dim, boundary)) => {
-                let t = |b: &LightBounds| {
-                    let t = (b.centroid()[dim] - cmin[dim]) / (cmax[dim] - cmin[dim]);
-                    ((t * BUCKETS as f32) as usize).min(BUCKETS - 1) < boundary
-                };
-                let mut i = 0;
-                for j in 0..lights.len() {
-                    if t(&lights[j].1) {
-                        lights.swap(i, j);
-                        i += 1;
-                    }
-                }
-                i.clamp(1, lights.len() - 1)
-            }
-            // All centroids coincide: any split is as good.
-            None => median_split(lights),
+        let (children, count) = wide_children(tree, b);
+        let first = self.nodes.len();
+        self.nodes[index] = gpu_node(bounds, first as u32, count as u32);
+        self.nodes.resize(first + count, GpuLightNode::default());
+        for (j, &c) in children[..count].iter().enumerate() {
+            self.collapse(tree, c, first + j, trail | (j as u64) << (2 * depth), depth + 1);
         }
     }
 
@@ -223,11 +288,11 @@ impl HierarchySampler {
         let trail = t[0] as u64 | (t[1] as u64) << 32;
         let mut node = 0usize;
         for depth in 0..=MAX_DEPTH {
-            let n = &self.nodes[node];
-            if n.flags & LIGHT_NODE_LEAF != 0 {
+            let n = &self.walk[node];
+            if n.children == 0 {
                 return Some(depth);
             }
-            node = if trail >> depth & 1 == 1 { n.child_or_light as usize } else { node + 1 };
+            node = n.child_or_light as usize + child_on_trail(trail, depth);
         }
         None
     }
@@ -237,79 +302,78 @@ impl HierarchySampler {
         (0..self.count).filter_map(|l| self.depth_of(l)).max().unwrap_or(0)
     }
 
-    /// The root's importance and, where the root is inner, its first child's probability: the
-    /// three nodes in one SIMD evaluation (the walk's first step, and its check that any light
-    /// can contribute).
-    fn root(&self, ctx: &ShadingPoint) -> (f32, f32) {
-        let w = &self.walk;
-        if w[0].leaf {
-            return (importance4([&w[0].cluster; 4], ctx.p, ctx.n)[0], 1.0);
-        }
-        let c1 = &w[w[0].child_or_light as usize].cluster;
-        let [i, i0, i1, _] = importance4([&w[0].cluster, &w[1].cluster, c1, c1], ctx.p, ctx.n);
-        (i, split_probability(i0, i1))
+    /// The root's importance: zero where no light can contribute.
+    fn root_importance(&self, ctx: &ShadingPoint) -> f32 {
+        importance4([&self.walk[0].cluster; 4], ctx.p, ctx.n)[0]
     }
 
-    /// The probability of descending into the first child (see `split_probability`).
-    fn first_child_probability(&self, c0: usize, c1: usize, ctx: &ShadingPoint) -> f32 {
-        let (a, b) = (&self.walk[c0].cluster, &self.walk[c1].cluster);
-        let [i0, i1, _, _] = importance4([a, b, b, b], ctx.p, ctx.n);
-        split_probability(i0, i1)
-    }
-
-    /// The probability of `node`'s first child, the root's known from `root`.
-    fn child_probability(&self, node: usize, c1: usize, root_p0: f32, ctx: &ShadingPoint) -> f32 {
-        if node == 0 {
-            root_p0
-        } else {
-            self.first_child_probability(node + 1, c1, ctx)
-        }
+    /// The probabilities of inner node `n`'s children (0 past its count): each one's importance
+    /// over their sum, all four in one SIMD evaluation.
+    fn child_probabilities(&self, n: &WalkNode, ctx: &ShadingPoint) -> [f32; WIDTH] {
+        let (first, count) = (n.child_or_light as usize, n.children as usize);
+        let cluster = |j: usize| &self.walk[first + j.min(count - 1)].cluster;
+        let i = importance4([cluster(0), cluster(1), cluster(2), cluster(3)], ctx.p, ctx.n);
+        split_probabilities([i[0], i[1], if count > 2 { i[2] } else { 0.0 }, if count > 3 { i[3] } else { 0.0 }], count)
     }
 }
 
-/// A child's share of its parent from the two children's importances. Where the parent was
-/// important but neither child is (the bounds of a parent are looser), both halves are equally
-/// useless: splitting evenly keeps the pmf summing to one without favouring either.
-fn split_probability(i0: f32, i1: f32) -> f32 {
-    if i0 + i1 > 0.0 {
-        i0 / (i0 + i1)
+/// The child at `depth` of a trail: two bits a level.
+fn child_on_trail(trail: u64, depth: usize) -> usize {
+    (trail >> (2 * depth) & 3) as usize
+}
+
+/// Children's shares of their parent from their importances `i` (0 past `count`). Where the
+/// parent was important but none of its children is (the bounds of a parent are looser), all
+/// are equally useless: splitting evenly keeps the pmf summing to one without favouring any.
+fn split_probabilities(i: [f32; WIDTH], count: usize) -> [f32; WIDTH] {
+    let sum = ((i[0] + i[1]) + i[2]) + i[3];
+    if sum > 0.0 {
+        i.map(|x| x / sum)
     } else {
-        0.5
+        let even = 1.0 / count as f32;
+        std::array::from_fn(|j| if j < count { even } else { 0.0 })
     }
+}
+
+/// The child `u` picks among `count` with probabilities `p` (each an interval of [0, 1) in child
+/// order), and `u` rescaled to that interval. Rounding may leave u past the last interval: then
+/// the last child with any probability, at the top of its interval.
+fn pick_child(p: &[f32; WIDTH], count: usize, u: f32) -> (usize, f32) {
+    let (mut below, mut last) = (0.0f32, 0usize);
+    for (j, &pj) in p[..count].iter().enumerate() {
+        if pj > 0.0 {
+            if u < below + pj {
+                return (j, ((u - below) / pj).min(ONE_MINUS_EPSILON));
+            }
+            last = j;
+        }
+        below += pj;
+    }
+    (last, ONE_MINUS_EPSILON)
 }
 
 impl LightSampler for HierarchySampler {
     fn sample(&self, ctx: &ShadingPoint, mut u: f32) -> Option<(u32, f32)> {
-        if self.walk.is_empty() {
-            return None;
-        }
-        let (root_importance, root_p0) = self.root(ctx);
-        if root_importance == 0.0 {
+        if self.walk.is_empty() || self.root_importance(ctx) == 0.0 {
             return None;
         }
         let mut node = 0usize;
         let mut pmf = 1.0f32;
         for _depth in 0..=MAX_DEPTH {
             let n = &self.walk[node];
-            if n.leaf {
+            if n.children == 0 {
                 return Some((n.child_or_light, pmf));
             }
-            let (c0, c1) = (node + 1, n.child_or_light as usize);
-            let p0 = self.child_probability(node, c1, root_p0, ctx);
-            if u < p0 {
-                node = c0;
-                u = (u / p0).min(ONE_MINUS_EPSILON);
-                pmf *= p0;
-            } else {
-                node = c1;
-                u = ((u - p0) / (1.0 - p0)).min(ONE_MINUS_EPSILON);
-                pmf *= 1.0 - p0;
-            }
+            let p = self.child_probabilities(n, ctx);
+            let (j, rescaled) = pick_child(&p, n.children as usize, u);
+            u = rescaled;
+            pmf *= p[j];
+            node = n.child_or_light as usize + j;
         }
         unreachable!("the builder keeps every leaf within MAX_DEPTH")
     }
 
-    /// The walks of all samples at once: a node's child probability is evaluated once for every
+    /// The walks of all samples at once: a node's child probabilities are evaluated once for every
     /// sample that reaches it (the warm-up's 16 samples at a vertex share the top levels), each
     /// sample's number and pmf updated as its own walk would.
     fn sample_many(&self, ctx: &ShadingPoint, us: &[f32], out: &mut [Option<(u32, f32)>]) {
@@ -321,47 +385,53 @@ impl LightSampler for HierarchySampler {
             }
             return;
         }
-        let (root_importance, root_p0) = self.root(ctx);
-        if root_importance == 0.0 {
+        if self.root_importance(ctx) == 0.0 {
             out[..n].fill(None);
             return;
         }
-        let (mut u, mut pmf, mut order) = ([0f32; MOST], [1f32; MOST], [0usize; MOST]);
+        let (mut u, mut pmf, mut order, mut picked) = ([0f32; MOST], [1f32; MOST], [0usize; MOST], [0usize; MOST]);
         u[..n].copy_from_slice(&us[..n]);
         order.iter_mut().enumerate().for_each(|(i, o)| *o = i);
-        // Pending (node, range of `order`): depth first, so at most one sibling per level waits.
-        let mut pending = [(0usize, 0usize, 0usize); 2 * MAX_DEPTH + 2];
+        // Pending (node, range of `order`): depth first, so at most three siblings per level wait.
+        let mut pending = [(0usize, 0usize, 0usize); (WIDTH - 1) * MAX_DEPTH + 2];
         pending[0] = (0, 0, n);
         let mut top = 1;
         while top > 0 {
             top -= 1;
             let (node, start, end) = pending[top];
             let nd = &self.walk[node];
-            if nd.leaf {
+            if nd.children == 0 {
                 for &s in &order[start..end] {
                     out[s] = Some((nd.child_or_light, pmf[s]));
                 }
                 continue;
             }
-            let (c0, c1) = (node + 1, nd.child_or_light as usize);
-            let p0 = self.child_probability(node, c1, root_p0, ctx);
-            // Those that go to the first child to the front, each rescaled as `sample` does.
-            let mut mid = start;
-            for i in start..end {
-                let s = order[i];
-                if u[s] < p0 {
-                    u[s] = (u[s] / p0).min(ONE_MINUS_EPSILON);
-                    pmf[s] *= p0;
-                    order.swap(i, mid);
-                    mid += 1;
-                } else {
-                    u[s] = ((u[s] - p0) / (1.0 - p0)).min(ONE_MINUS_EPSILON);
-                    pmf[s] *= 1.0 - p0;
-                }
+            let count = nd.children as usize;
+            let p = self.child_probabilities(nd, ctx);
+            // Each sample's child, rescaled as `sample` does; then the range grouped by child.
+            let mut per_child = [0usize; WIDTH];
+            for &s in &order[start..end] {
+                let (j, rescaled) = pick_child(&p, count, u[s]);
+                (u[s], picked[s]) = (rescaled, j);
+                pmf[s] *= p[j];
+                per_child[j] += 1;
             }
-            for (child, a, b) in [(c1, mid, end), (c0, start, mid)] {
-                if b > a {
-                    pending[top] = (child, a, b);
+            let mut grouped = [0usize; MOST];
+            let mut at = [0usize; WIDTH];
+            for j in 1..count {
+                at[j] = at[j - 1] + per_child[j - 1];
+            }
+            for &s in &order[start..end] {
+                grouped[at[picked[s]]] = s;
+                at[picked[s]] += 1;
+            }
+            order[start..end].copy_from_slice(&grouped[..end - start]);
+            let mut from = end;
+            for j in (0..count).rev() {
+                let to = from;
+                from -= per_child[j];
+                if to > from {
+                    pending[top] = (nd.child_or_light as usize + j, from, to);
                     top += 1;
                 }
             }
@@ -372,27 +442,20 @@ impl LightSampler for HierarchySampler {
         let Some(&t) = self.trails.get(light as usize) else {
             return 0.0;
         };
-        if t == NO_TRAIL {
+        if t == NO_TRAIL || self.root_importance(ctx) == 0.0 {
             return 0.0;
         }
-        let (root_importance, root_p0) = self.root(ctx);
-        if root_importance == 0.0 {
-            return 0.0;
-        }
-        let mut trail = t[0] as u64 | (t[1] as u64) << 32;
+        let trail = t[0] as u64 | (t[1] as u64) << 32;
         let mut node = 0usize;
         let mut pmf = 1.0f32;
-        for _depth in 0..=MAX_DEPTH {
+        for depth in 0..=MAX_DEPTH {
             let n = &self.walk[node];
-            if n.leaf {
+            if n.children == 0 {
                 return pmf;
             }
-            let (c0, c1) = (node + 1, n.child_or_light as usize);
-            let p0 = self.child_probability(node, c1, root_p0, ctx);
-            let second = trail & 1 == 1;
-            pmf *= if second { 1.0 - p0 } else { p0 };
-            node = if second { c1 } else { c0 };
-            trail >>= 1;
+            let j = child_on_trail(trail, depth);
+            pmf *= self.child_probabilities(n, ctx)[j];
+            node = n.child_or_light as usize + j;
         }
         unreachable!("the builder keeps every leaf within MAX_DEPTH")
     }
