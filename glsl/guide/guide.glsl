@@ -18,6 +18,23 @@ layout(buffer_reference, std430, buffer_reference_align = 4) buffer GuideUints {
 layout(buffer_reference, std430, buffer_reference_align = 4) readonly buffer GuideFloats { float f[]; };
 layout(buffer_reference, std430, buffer_reference_align = 16) buffer GuideQuads { uvec4 q[]; };
 
+// The sampling snapshot's lights, cumulative values and b per cell: texels where the pass defines
+// GUIDE_BINDING (the path tracer's shade pass: its lookups' binary searches are most of the
+// guide's loads, and bench-loads has a load through an address at a third of a texel's rate), else
+// through their addresses (the guide's own passes, and arrays past the texel limit).
+#ifdef GUIDE_BINDING
+layout(binding = GUIDE_BINDING) uniform usamplerBuffer guide_cdf_light_texels;
+layout(binding = GUIDE_BINDING + 1) uniform usamplerBuffer guide_cdf_value_texels;
+layout(binding = GUIDE_BINDING + 2) uniform usamplerBuffer guide_cdf_b_texels;
+#define GUIDE_CDF_LIGHT(GR_, I_) texelFetch(guide_cdf_light_texels, int(I_)).x
+#define GUIDE_CDF_VALUE(GR_, I_) uintBitsToFloat(texelFetch(guide_cdf_value_texels, int(I_)).x)
+#define GUIDE_CDF_B(GR_, I_) uintBitsToFloat(texelFetch(guide_cdf_b_texels, int(I_)).x)
+#else
+#define GUIDE_CDF_LIGHT(GR_, I_) GuideUints((GR_).cdf_lights).u[I_]
+#define GUIDE_CDF_VALUE(GR_, I_) GuideFloats((GR_).cdf_values).f[I_]
+#define GUIDE_CDF_B(GR_, I_) GuideFloats((GR_).cdf_b).f[I_]
+#endif
+
 // Where a search of a cell's k entries (from `base`) for `light` or a free entry (MISS) may start:
 // the first group of four that holds either, read four entries per load (a quarter of the loads of
 // a crowded cell's scan, where learning spent most of its time under lavapipe; guide_learn tries
@@ -39,15 +56,21 @@ uint guide_first_quad_with(uvec2 entries, uint base, uint k, uint light) {
 // search does not land on it: guide_build leaves the entries in ascending light order (free ones,
 // MISS, last), and only lights learned since are out of order behind them. Landing on the light is
 // proof of its entry (each light has one); not landing proves nothing, and the caller scans.
-uint guide_sorted_find(GuideUints lights, uint base, uint k, uint light) {
-    uint lo = 0u;
-    uint hi = k;
-    while (lo < hi) {
-        uint mid = (lo + hi) / 2u;
-        if (lights.u[base + mid] < light) lo = mid + 1u; else hi = mid;
+// One body for the learning entries and the snapshot's, each read its own way (LOAD_).
+#define GUIDE_SORTED_FIND(NAME_, ENTRIES_, LOAD_)                          \
+    uint NAME_(ENTRIES_ entries, uint base, uint k, uint light) {         \
+        uint lo = 0u;                                                      \
+        uint hi = k;                                                       \
+        while (lo < hi) {                                                  \
+            uint mid = (lo + hi) / 2u;                                     \
+            if (LOAD_(entries, base + mid) < light) lo = mid + 1u;         \
+            else hi = mid;                                                 \
+        }                                                                  \
+        return lo < k && LOAD_(entries, base + lo) == light ? lo : MISS;   \
     }
-    return lo < k && lights.u[base + lo] == light ? lo : MISS;
-}
+#define GUIDE_LEARNED_LIGHT(ENTRIES_, I_) (ENTRIES_).u[I_]
+GUIDE_SORTED_FIND(guide_sorted_find, GuideUints, GUIDE_LEARNED_LIGHT)
+GUIDE_SORTED_FIND(guide_snapshot_find, GuideRefs, GUIDE_CDF_LIGHT)
 
 bool guide_enabled(GuideRefs gr) { return (gr.flags & GUIDE_ENABLED) != 0u; }
 
@@ -83,7 +106,7 @@ uint guide_lookup(GuideRefs gr, vec3 camera, vec3 p, vec3 n, vec3 wo, uint layer
     } else {
         sample_cell = (slot != MISS && GuideUints(gr.cdf_keys).u[slot] == key) ? slot : MISS;
     }
-    if (sample_cell != MISS && GuideUints(gr.cdf_lights).u[sample_cell * gr.k] == MISS) sample_cell = MISS;
+    if (sample_cell != MISS && GUIDE_CDF_LIGHT(gr, sample_cell * gr.k) == MISS) sample_cell = MISS;
     return slot;
 }
 
@@ -92,17 +115,16 @@ uint guide_lookup(GuideRefs gr, vec3 camera, vec3 p, vec3 n, vec3 wo, uint layer
 // binary search away. Twin: CellCdf::q.
 float guide_q(GuideRefs gr, uint cell, uint light) {
     if (light == MISS) return 0.0;
-    GuideFloats cum = GuideFloats(gr.cdf_values);
     uint base = cell * gr.k;
-    uint j = guide_sorted_find(GuideUints(gr.cdf_lights), base, gr.k, light);
+    uint j = guide_snapshot_find(gr, base, gr.k, light);
     if (j == MISS) return 0.0;
-    return cum.f[base + j] - (j == 0u ? 0.0 : cum.f[base + j - 1u]);
+    return GUIDE_CDF_VALUE(gr, base + j) - (j == 0u ? 0.0 : GUIDE_CDF_VALUE(gr, base + j - 1u));
 }
 
 // The cell's own fallback probability: b, or more where its k entries hold only part of the
 // visible weight it has seen (a crowded cell trusts its partial CDF less).
 float guide_cell_b(GuideRefs gr, uint cell) {
-    return GuideFloats(gr.cdf_b).f[cell];
+    return GUIDE_CDF_B(gr, cell);
 }
 
 // The mixture pmf of `light`, with its parts: the fallback's pmf and the cell's q (0 without one).
@@ -133,8 +155,6 @@ LightChoice guided_sample(GuideRefs gr, SamplerRefs fallback, uint cell, vec3 p,
     if (from_cdf) {
         // Binary search of the cumulative Q over the used entries.
         u = min(u / (1.0 - b), ONE_MINUS_EPSILON);
-        GuideUints lights = GuideUints(gr.cdf_lights);
-        GuideFloats cum = GuideFloats(gr.cdf_values);
         uint base = cell * gr.k;
         // guide_build writes the used entries first: their count by binary search for the first
         // MISS, not a scan of all k.
@@ -142,15 +162,15 @@ LightChoice guided_sample(GuideRefs gr, SamplerRefs fallback, uint cell, vec3 p,
         uint end = gr.k;
         while (n_used < end) {
             uint mid = (n_used + end) / 2u;
-            if (lights.u[base + mid] == MISS) end = mid; else n_used = mid + 1u;
+            if (GUIDE_CDF_LIGHT(gr, base + mid) == MISS) end = mid; else n_used = mid + 1u;
         }
         uint lo = 0u;
         uint hi = n_used - 1u;
         while (lo < hi) {
             uint mid = (lo + hi) / 2u;
-            if (u < cum.f[base + mid]) hi = mid; else lo = mid + 1u;
+            if (u < GUIDE_CDF_VALUE(gr, base + mid)) hi = mid; else lo = mid + 1u;
         }
-        light = lights.u[base + lo];
+        light = GUIDE_CDF_LIGHT(gr, base + lo);
     } else if (learned) {
         u = min((u - (1.0 - b)) / b, ONE_MINUS_EPSILON);
     }

@@ -5,15 +5,16 @@
 // The BVH's nodes and triangles at bindings 6 and 7 (see bvh/traverse.glsl), the scene's surface
 // and light arrays at 8–12 and the light sampler's tables at 13–15 (see layout.glsl), and the path
 // states, hits and shadow rays that earlier passes wrote (bindings 1–3) again at 16–18, all as
-// texel buffers (bench-loads: a 16-byte texel costs what one storage word does) — unless the pass
-// is built to read them through their addresses and bindings 1–3: an array beyond the device's
-// texel buffer limit.
+// texel buffers (bench-loads: a 16-byte texel costs what one storage word does), and the guide's
+// sampling snapshot at 20–22 (see guide/guide.glsl) — unless the pass is built to read them
+// through their addresses and bindings 1–3: an array beyond the device's texel buffer limit.
 #ifndef SCENE_VIA_ADDRESS
 #define BVH_BINDING 6
 #define SCENE_BINDING 8
 #define SAMPLER_BINDING 13
 #define PT_TEXELS 16
 #define PSF_VERTEX_BINDING 19
+#define GUIDE_BINDING 20
 #endif
 
 #include "common.glsl"

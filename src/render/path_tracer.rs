@@ -311,6 +311,9 @@ impl Features {
     }
 }
 
+/// The guide's snapshot arrays the shade pass reads as texels: cdf_lights, cdf_values, cdf_b.
+const GUIDE_TEXEL_ARRAYS: usize = 3;
+
 /// What every path-tracer pass binds, in the binding order of `glsl/render/pt_common.glsl`, but
 /// for the scene's arrays (bindings 6–15, texels: `GpuScene::texel_bindings`).
 struct PtBuffers {
@@ -330,9 +333,11 @@ struct PtBuffers {
 impl PtBuffers {
     const OWN: usize = 6;
     const TEXELS: usize = 3;
-    /// The path space filter's vertices, last (binding 19).
+    /// The path space filter's vertices (binding 19).
     const PSF: usize = Self::OWN + TEXEL_ARRAYS + Self::TEXELS;
-    const COUNT: u32 = (Self::PSF + 1) as u32;
+    /// The guide's sampling snapshot as texels (bindings 20–22, `GUIDE_BINDING` in pt_common.glsl).
+    const GUIDE: usize = Self::PSF + 1;
+    const COUNT: u32 = (Self::GUIDE + GUIDE_TEXEL_ARRAYS) as u32;
 
     /// For `paths` paths of up to `shadow_rays` shadow rays per vertex.
     fn new(ctx: &Context, globals: &GpuPtGlobals, paths: u64, shadow_rays: u64) -> Result<Self> {
@@ -362,29 +367,37 @@ impl PtBuffers {
         std::array::from_fn(|i| if i < Self::OWN || i == Self::PSF { Slot::Storage } else { Slot::Texels })
     }
 
-    /// The binding table over the scene's texels and the filter's vertices `psf` (if any), or
-    /// over `placeholder` where the passes read through addresses (`scene` `None`, or this
-    /// render's own arrays past the texel limit).
+    /// The binding table over the scene's texels, the filter's vertices `psf` and the guide's
+    /// snapshot texels `guide` (each if any), or over `placeholder` where the passes read through
+    /// addresses (`scene` `None`, or this render's own arrays past the texel limit).
     fn table<'a>(
         &'a self,
         scene: Option<[Binding<'a>; TEXEL_ARRAYS]>,
         placeholder: Binding<'a>,
         psf: Option<&'a Buffer>,
+        guide: Option<&'a [TexelView; GUIDE_TEXEL_ARRAYS]>,
     ) -> [Binding<'a>; Self::COUNT as usize] {
         let own = [&self.globals, &self.paths, &self.hits, &self.shadows, &self.sum, &self.sum2];
-        let (scene, texels, psf) = match (scene, &self.texels) {
+        let (scene, texels, psf, guide) = match (scene, &self.texels) {
             (Some(scene), Some(t)) => (
                 scene,
                 [Binding::Texels(&t[0]), Binding::Texels(&t[1]), Binding::Texels(&t[2])],
                 psf.unwrap_or(&self.no_psf_vertices),
+                guide.map_or([placeholder; GUIDE_TEXEL_ARRAYS], |g| g.each_ref().map(Binding::Texels)),
             ),
-            _ => ([placeholder; TEXEL_ARRAYS], [placeholder; Self::TEXELS], &self.no_psf_vertices),
+            _ => (
+                [placeholder; TEXEL_ARRAYS],
+                [placeholder; Self::TEXELS],
+                &self.no_psf_vertices,
+                [placeholder; GUIDE_TEXEL_ARRAYS],
+            ),
         };
         std::array::from_fn(|i| match i {
             i if i < Self::OWN => Binding::Buffer(own[i]),
             i if i < Self::OWN + TEXEL_ARRAYS => scene[i - Self::OWN],
             i if i < Self::PSF => texels[i - Self::OWN - TEXEL_ARRAYS],
-            _ => Binding::Buffer(psf),
+            Self::PSF => Binding::Buffer(psf),
+            _ => guide[i - Self::GUIDE],
         })
     }
 
@@ -487,6 +500,10 @@ pub struct GuideBuffers {
     pub b_prior: Buffer,
     /// Their addresses, the table's size and the grid geometry, for the shaders.
     pub refs: GpuGuideRefs,
+    /// `cdf_lights`, `cdf_values` and `cdf_b` as texels, which the shade pass samples from
+    /// (bench-loads: a texel costs lavapipe a third of a load through an address; the lookups'
+    /// binary searches are most of the guide's loads); `None` past the device's texel limit.
+    pub texels: Option<[TexelView; GUIDE_TEXEL_ARRAYS]>,
 }
 
 impl GuideBuffers {
@@ -509,6 +526,16 @@ impl GuideBuffers {
             cell_half: Buffer::zeroed_array::<u32>(ctx, "guide cell halves", slots)?,
             b_prior: Buffer::zeroed_array::<f32>(ctx, "guide b prior", 2 * b_stats)?,
             refs: GpuGuideRefs::default(),
+            texels: None,
+        };
+        let view = |b: &Buffer, name| TexelView::new(ctx, b, TexelFormat::R32Uint, name).ok();
+        let texels = match (
+            view(&buffers.cdf_lights, "guide cdf light texels"),
+            view(&buffers.cdf_values, "guide cdf value texels"),
+            view(&buffers.cdf_b, "guide cdf b texels"),
+        ) {
+            (Some(l), Some(v), Some(b)) => Some([l, v, b]),
+            _ => None,
         };
         let a = |b: &Buffer| split_address(b.address());
         let refs = GpuGuideRefs {
@@ -534,7 +561,7 @@ impl GuideBuffers {
             b: g.b,
             _pad: [0; 3],
         };
-        Ok(Self { refs, ..buffers })
+        Ok(Self { refs, texels, ..buffers })
     }
 
     fn stats(&self, ctx: &Context) -> Result<GuideStats> {
@@ -617,7 +644,7 @@ impl PathTracer {
         let globals = GpuPtGlobals { guide: guide.refs, ..bytemuck::Zeroable::zeroed() };
         // The guide passes read only the globals: one path's worth of the rest.
         let buffers = PtBuffers::new(ctx, &globals, 1, 1)?;
-        let table = buffers.table(None, self.placeholder_texels.binding(), None);
+        let table = buffers.table(None, self.placeholder_texels.binding(), None, None);
         let prior = self.guide_prior.bind_slots(&table)?;
         let build = self.guide_build.bind_slots(&table)?;
         let push = PtPush { depth: 0, sample_index: 0, shadow_rays: 0, stratified_rays: 0 };
@@ -683,9 +710,18 @@ impl PathTracer {
         let buffers = PtBuffers::new(ctx, &globals, paths as u64, settings.max_shadow_rays() as u64)?;
         // Vertices of the filter past the storage-binding limit (48 bytes a path: 2.8M paths on
         // lavapipe) send every pass to the address variants, as arrays past the texel limit do.
-        let bound = buffers.bound(scene) && !self.force_addresses && psf.as_ref().is_none_or(|p| p.bindable(ctx));
+        // So does a guide table past the texel limit.
+        let bound = buffers.bound(scene)
+            && !self.force_addresses
+            && psf.as_ref().is_none_or(|p| p.bindable(ctx))
+            && guide.as_ref().is_none_or(|g| g.texels.is_some());
         let texels = scene.texel_bindings().filter(|_| bound);
-        let table = buffers.table(texels, self.placeholder_texels.binding(), psf.as_ref().map(|p| &p.vertices));
+        let table = buffers.table(
+            texels,
+            self.placeholder_texels.binding(),
+            psf.as_ref().map(|p| &p.vertices),
+            guide.as_ref().and_then(|g| g.texels.as_ref()),
+        );
         let pick = |bound_pipeline, via_address| if bound { bound_pipeline } else { via_address };
         let camera_pass = Bound::new("camera", &self.camera, &table)?;
         let extend = Bound::new("extend", pick(&self.extend, &self.extend_via_address), &table)?;
