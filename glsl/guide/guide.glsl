@@ -29,7 +29,15 @@ layout(binding = GUIDE_BINDING + 2) uniform usamplerBuffer guide_cdf_b_texels;
 #define GUIDE_CDF_LIGHT(GR_, I_) texelFetch(guide_cdf_light_texels, int(I_)).x
 #define GUIDE_CDF_VALUE(GR_, I_) uintBitsToFloat(texelFetch(guide_cdf_value_texels, int(I_)).x)
 #define GUIDE_CDF_B(GR_, I_) uintBitsToFloat(texelFetch(guide_cdf_b_texels, int(I_)).x)
+// And the learning entries' lights and counts, which every shadow ray searches and counts in, as
+// storage bindings (bench-loads: 3.5× the loads of an address).
+layout(std430, binding = GUIDE_BINDING + 3) buffer GuideCellLights { uint guide_cell_lights[]; };
+layout(std430, binding = GUIDE_BINDING + 4) buffer GuideCellCounts { uint guide_cell_counts[]; };
+#define GUIDE_CELL_LIGHT(GR_, I_) guide_cell_lights[I_]
+#define GUIDE_CELL_COUNT(GR_, I_) guide_cell_counts[I_]
 #else
+#define GUIDE_CELL_LIGHT(GR_, I_) GuideUints((GR_).cell_lights).u[I_]
+#define GUIDE_CELL_COUNT(GR_, I_) GuideUints((GR_).cell_counts).u[I_]
 #define GUIDE_CDF_LIGHT(GR_, I_) GuideUints((GR_).cdf_lights).u[I_]
 #define GUIDE_CDF_VALUE(GR_, I_) GuideFloats((GR_).cdf_values).f[I_]
 #define GUIDE_CDF_B(GR_, I_) GuideFloats((GR_).cdf_b).f[I_]
@@ -68,8 +76,7 @@ uint guide_first_quad_with(uvec2 entries, uint base, uint k, uint light) {
         }                                                                  \
         return lo < k && LOAD_(entries, base + lo) == light ? lo : MISS;   \
     }
-#define GUIDE_LEARNED_LIGHT(ENTRIES_, I_) (ENTRIES_).u[I_]
-GUIDE_SORTED_FIND(guide_sorted_find, GuideUints, GUIDE_LEARNED_LIGHT)
+GUIDE_SORTED_FIND(guide_learned_find, GuideRefs, GUIDE_CELL_LIGHT)
 GUIDE_SORTED_FIND(guide_snapshot_find, GuideRefs, GUIDE_CDF_LIGHT)
 
 bool guide_enabled(GuideRefs gr) { return (gr.flags & GUIDE_ENABLED) != 0u; }
@@ -220,30 +227,28 @@ float guide_entry_value(GuideRefs gr, float weight, uint count) {
 // free entry ends the search. Twin: HashGrid::learn.
 void guide_learn(GuideRefs gr, uint cell, uint light, float weight) {
     if ((gr.flags & GUIDE_Q_RMS) != 0u) weight *= weight;
-    GuideUints lights = GuideUints(gr.cell_lights);
-    GuideUints counts = GuideUints(gr.cell_counts);
     uint base = cell * gr.k;
     // Most samples are of lights the last build sorted in: a binary search finds them.
-    uint sorted = guide_sorted_find(lights, base, gr.k, light);
+    uint sorted = guide_learned_find(gr, base, gr.k, light);
     if (sorted != MISS) {
-        atomicAdd(counts.u[base + sorted], 1u);
+        atomicAdd(GUIDE_CELL_COUNT(gr, base + sorted), 1u);
         if (weight > 0.0) guide_add_float(gr, gr.cell_weights, base + sorted, weight);
         return;
     }
     uint j = guide_first_quad_with(gr.cell_lights, base, gr.k, light);
     for (; j < gr.k; ++j) {
-        uint seen = lights.u[base + j];
+        uint seen = GUIDE_CELL_LIGHT(gr, base + j);
         if (seen == light) {
-            atomicAdd(counts.u[base + j], 1u);
+            atomicAdd(GUIDE_CELL_COUNT(gr, base + j), 1u);
             if (weight > 0.0) guide_add_float(gr, gr.cell_weights, base + j, weight);
             return;
         }
         if (seen != MISS) continue;
         // The light is not in the cell: only a visible sample brings it in.
         if (!(weight > 0.0)) return;
-        uint prev = atomicCompSwap(lights.u[base + j], MISS, light);
+        uint prev = atomicCompSwap(GUIDE_CELL_LIGHT(gr, base + j), MISS, light);
         if (prev == MISS || prev == light) {
-            atomicAdd(counts.u[base + j], 1u);
+            atomicAdd(GUIDE_CELL_COUNT(gr, base + j), 1u);
             guide_add_float(gr, gr.cell_weights, base + j, weight);
             return;
         }

@@ -313,6 +313,8 @@ impl Features {
 
 /// The guide's snapshot arrays the shade pass reads as texels: cdf_lights, cdf_values, cdf_b.
 const GUIDE_TEXEL_ARRAYS: usize = 3;
+/// The guide's learning arrays the shadow pass searches and counts in: cell_lights, cell_counts.
+const GUIDE_STORAGE_ARRAYS: usize = 2;
 
 /// What every path-tracer pass binds, in the binding order of `glsl/render/pt_common.glsl`, but
 /// for the scene's arrays (bindings 6–15, texels: `GpuScene::texel_bindings`).
@@ -335,9 +337,11 @@ impl PtBuffers {
     const TEXELS: usize = 3;
     /// The path space filter's vertices (binding 19).
     const PSF: usize = Self::OWN + TEXEL_ARRAYS + Self::TEXELS;
-    /// The guide's sampling snapshot as texels (bindings 20–22, `GUIDE_BINDING` in pt_common.glsl).
+    /// The guide's sampling snapshot as texels (bindings 20–22, `GUIDE_BINDING` in
+    /// pt_common.glsl), then its learning lights and counts as storage (23, 24).
     const GUIDE: usize = Self::PSF + 1;
-    const COUNT: u32 = (Self::GUIDE + GUIDE_TEXEL_ARRAYS) as u32;
+    const GUIDE_STORAGE: usize = Self::GUIDE + GUIDE_TEXEL_ARRAYS;
+    const COUNT: u32 = (Self::GUIDE_STORAGE + GUIDE_STORAGE_ARRAYS) as u32;
 
     /// For `paths` paths of up to `shadow_rays` shadow rays per vertex.
     fn new(ctx: &Context, globals: &GpuPtGlobals, paths: u64, shadow_rays: u64) -> Result<Self> {
@@ -364,7 +368,13 @@ impl PtBuffers {
 
     /// Binding i's kind: the passes' own storage buffers, texel buffers, the filter's vertices.
     fn slots() -> [Slot; Self::COUNT as usize] {
-        std::array::from_fn(|i| if i < Self::OWN || i == Self::PSF { Slot::Storage } else { Slot::Texels })
+        std::array::from_fn(|i| {
+            if i < Self::OWN || i == Self::PSF || i >= Self::GUIDE_STORAGE {
+                Slot::Storage
+            } else {
+                Slot::Texels
+            }
+        })
     }
 
     /// The binding table over the scene's texels, the filter's vertices `psf` and the guide's
@@ -375,21 +385,27 @@ impl PtBuffers {
         scene: Option<[Binding<'a>; TEXEL_ARRAYS]>,
         placeholder: Binding<'a>,
         psf: Option<&'a Buffer>,
-        guide: Option<&'a [TexelView; GUIDE_TEXEL_ARRAYS]>,
+        guide: Option<&'a GuideBuffers>,
     ) -> [Binding<'a>; Self::COUNT as usize] {
         let own = [&self.globals, &self.paths, &self.hits, &self.shadows, &self.sum, &self.sum2];
-        let (scene, texels, psf, guide) = match (scene, &self.texels) {
+        // Storage bindings nothing reads stand on a small buffer of the passes' own.
+        let unused = &self.no_psf_vertices;
+        let (scene, texels, psf, guide_texels, guide_storage) = match (scene, &self.texels) {
             (Some(scene), Some(t)) => (
                 scene,
                 [Binding::Texels(&t[0]), Binding::Texels(&t[1]), Binding::Texels(&t[2])],
-                psf.unwrap_or(&self.no_psf_vertices),
-                guide.map_or([placeholder; GUIDE_TEXEL_ARRAYS], |g| g.each_ref().map(Binding::Texels)),
+                psf.unwrap_or(unused),
+                guide
+                    .and_then(|g| g.texels.as_ref())
+                    .map_or([placeholder; GUIDE_TEXEL_ARRAYS], |t| t.each_ref().map(Binding::Texels)),
+                guide.map_or([unused; GUIDE_STORAGE_ARRAYS], |g| [&g.cell_lights, &g.cell_counts]),
             ),
             _ => (
                 [placeholder; TEXEL_ARRAYS],
                 [placeholder; Self::TEXELS],
-                &self.no_psf_vertices,
+                unused,
                 [placeholder; GUIDE_TEXEL_ARRAYS],
+                [unused; GUIDE_STORAGE_ARRAYS],
             ),
         };
         std::array::from_fn(|i| match i {
@@ -397,7 +413,8 @@ impl PtBuffers {
             i if i < Self::OWN + TEXEL_ARRAYS => scene[i - Self::OWN],
             i if i < Self::PSF => texels[i - Self::OWN - TEXEL_ARRAYS],
             Self::PSF => Binding::Buffer(psf),
-            _ => guide[i - Self::GUIDE],
+            i if i < Self::GUIDE_STORAGE => guide_texels[i - Self::GUIDE],
+            _ => Binding::Buffer(guide_storage[i - Self::GUIDE_STORAGE]),
         })
     }
 
@@ -564,6 +581,13 @@ impl GuideBuffers {
         Ok(Self { refs, texels, ..buffers })
     }
 
+    /// Whether the render passes can read the guide through bindings: the snapshot's texels
+    /// exist and the learning entries fit storage bindings (else they read through addresses).
+    fn bindable(&self, ctx: &Context) -> bool {
+        let range = ctx.info().max_storage_buffer_range as u64;
+        self.texels.is_some() && self.cell_lights.bytes() <= range && self.cell_counts.bytes() <= range
+    }
+
     fn stats(&self, ctx: &Context) -> Result<GuideStats> {
         let counters: Vec<u32> = self.counters.read(ctx, GUIDE_COUNTERS as usize)?;
         let keys: Vec<u32> = self.keys.read(ctx, self.refs.table_size as usize)?;
@@ -714,14 +738,10 @@ impl PathTracer {
         let bound = buffers.bound(scene)
             && !self.force_addresses
             && psf.as_ref().is_none_or(|p| p.bindable(ctx))
-            && guide.as_ref().is_none_or(|g| g.texels.is_some());
+            && guide.as_ref().is_none_or(|g| g.bindable(ctx));
         let texels = scene.texel_bindings().filter(|_| bound);
-        let table = buffers.table(
-            texels,
-            self.placeholder_texels.binding(),
-            psf.as_ref().map(|p| &p.vertices),
-            guide.as_ref().and_then(|g| g.texels.as_ref()),
-        );
+        let table =
+            buffers.table(texels, self.placeholder_texels.binding(), psf.as_ref().map(|p| &p.vertices), guide.as_ref());
         let pick = |bound_pipeline, via_address| if bound { bound_pipeline } else { via_address };
         let camera_pass = Bound::new("camera", &self.camera, &table)?;
         let extend = Bound::new("extend", pick(&self.extend, &self.extend_via_address), &table)?;
