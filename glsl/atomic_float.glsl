@@ -16,21 +16,33 @@ bool atomic_add_float(uvec2 address, uint index, float value) {
     atomicAdd(AtomicFloats(address).f[index], value);
     return true;
 }
+// Defines `bool NAME_(uint index, float value)`, the same addition into ARRAY_, the float array of
+// a storage binding (declared as floats with ATOMIC_FLOAT, as uints without).
+#define ATOMIC_ADD_FLOAT_AT(NAME_, ARRAY_)        \
+    bool NAME_(uint index, float value) {         \
+        atomicAdd(ARRAY_[index], value);          \
+        return true;                              \
+    }
 #else
 #ifndef ATOMIC_FLOAT_ATTEMPTS
 #define ATOMIC_FLOAT_ATTEMPTS 64u
 #endif
+// The compare-and-swap loop on the word WORD_, returning from the function it is in.
+#define ATOMIC_FLOAT_CAS_LOOP(WORD_, VALUE_)                                                           \
+    uint old = WORD_;                                                                                  \
+    for (uint attempt = 0u; attempt < ATOMIC_FLOAT_ATTEMPTS; ++attempt) {                              \
+        uint expected = old;                                                                           \
+        old = atomicCompSwap(WORD_, expected, floatBitsToUint(uintBitsToFloat(expected) + (VALUE_)));  \
+        if (old == expected) return true;                                                              \
+    }                                                                                                  \
+    return false;
 layout(buffer_reference, std430, buffer_reference_align = 4) buffer AtomicFloatWords { uint u[]; };
 bool atomic_add_float(uvec2 address, uint index, float value) {
     AtomicFloatWords words = AtomicFloatWords(address);
-    uint old = words.u[index];
-    for (uint attempt = 0u; attempt < ATOMIC_FLOAT_ATTEMPTS; ++attempt) {
-        uint expected = old;
-        old = atomicCompSwap(words.u[index], expected, floatBitsToUint(uintBitsToFloat(expected) + value));
-        if (old == expected) return true;
-    }
-    return false;
+    ATOMIC_FLOAT_CAS_LOOP(words.u[index], value)
 }
+#define ATOMIC_ADD_FLOAT_AT(NAME_, ARRAY_) \
+    bool NAME_(uint index, float value) { ATOMIC_FLOAT_CAS_LOOP(ARRAY_[index], value) }
 #endif
 
 #endif

@@ -29,13 +29,27 @@ layout(binding = GUIDE_BINDING + 2) uniform usamplerBuffer guide_cdf_b_texels;
 #define GUIDE_CDF_LIGHT(GR_, I_) texelFetch(guide_cdf_light_texels, int(I_)).x
 #define GUIDE_CDF_VALUE(GR_, I_) uintBitsToFloat(texelFetch(guide_cdf_value_texels, int(I_)).x)
 #define GUIDE_CDF_B(GR_, I_) uintBitsToFloat(texelFetch(guide_cdf_b_texels, int(I_)).x)
-// And the learning entries' lights and counts, which every shadow ray searches and counts in, as
-// storage bindings (bench-loads: 3.5× the loads of an address).
+// And the learning arrays every shadow ray searches, counts in and adds to, as storage bindings
+// (bench-loads: 3.5× the loads of an address).
 layout(std430, binding = GUIDE_BINDING + 3) buffer GuideCellLights { uint guide_cell_lights[]; };
 layout(std430, binding = GUIDE_BINDING + 4) buffer GuideCellCounts { uint guide_cell_counts[]; };
 #define GUIDE_CELL_LIGHT(GR_, I_) guide_cell_lights[I_]
 #define GUIDE_CELL_COUNT(GR_, I_) guide_cell_counts[I_]
+// The entries' weights and the cells' b statistics, which they add to (atomic_float.glsl).
+#ifdef ATOMIC_FLOAT
+layout(std430, binding = GUIDE_BINDING + 5) buffer GuideCellWeights { float guide_cell_weights[]; };
+layout(std430, binding = GUIDE_BINDING + 6) buffer GuideBStats { float guide_b_stats[]; };
 #else
+layout(std430, binding = GUIDE_BINDING + 5) buffer GuideCellWeights { uint guide_cell_weights[]; };
+layout(std430, binding = GUIDE_BINDING + 6) buffer GuideBStats { uint guide_b_stats[]; };
+#endif
+ATOMIC_ADD_FLOAT_AT(guide_add_weight_at, guide_cell_weights)
+ATOMIC_ADD_FLOAT_AT(guide_add_b_stat_at, guide_b_stats)
+#define GUIDE_ADD_WEIGHT(GR_, I_, V_) guide_count_loss(GR_, guide_add_weight_at(I_, V_))
+#define GUIDE_ADD_B_STAT(GR_, I_, V_) guide_count_loss(GR_, guide_add_b_stat_at(I_, V_))
+#else
+#define GUIDE_ADD_WEIGHT(GR_, I_, V_) guide_count_loss(GR_, atomic_add_float((GR_).cell_weights, I_, V_))
+#define GUIDE_ADD_B_STAT(GR_, I_, V_) guide_count_loss(GR_, atomic_add_float((GR_).b_stats, I_, V_))
 #define GUIDE_CELL_LIGHT(GR_, I_) GuideUints((GR_).cell_lights).u[I_]
 #define GUIDE_CELL_COUNT(GR_, I_) GuideUints((GR_).cell_counts).u[I_]
 #define GUIDE_CDF_LIGHT(GR_, I_) GuideUints((GR_).cdf_lights).u[I_]
@@ -193,10 +207,10 @@ LightChoice guided_sample(GuideRefs gr, SamplerRefs fallback, uint cell, vec3 p,
     return LightChoice(light, (1.0 - b) * q + b * fb);
 }
 
-// Adds `value` to a float of the guide's (atomic_float.glsl), counting an addition lost to
-// contention in GUIDE_FLOAT_GIVE_UPS.
-void guide_add_float(GuideRefs gr, uvec2 address, uint index, float value) {
-    if (!atomic_add_float(address, index, value)) atomicAdd(GuideUints(gr.counters).u[GUIDE_FLOAT_GIVE_UPS], 1u);
+// Counts in GUIDE_FLOAT_GIVE_UPS a float addition of the guide's lost to contention (`added`
+// false: atomic_float.glsl's compare-and-swap loop gave up).
+void guide_count_loss(GuideRefs gr, bool added) {
+    if (!added) atomicAdd(GuideUints(gr.counters).u[GUIDE_FLOAT_GIVE_UPS], 1u);
 }
 
 // What a light sample teaches its cell if its shadow ray gets through: cos · L / p(x), the light's
@@ -232,7 +246,7 @@ void guide_learn(GuideRefs gr, uint cell, uint light, float weight) {
     uint sorted = guide_learned_find(gr, base, gr.k, light);
     if (sorted != MISS) {
         atomicAdd(GUIDE_CELL_COUNT(gr, base + sorted), 1u);
-        if (weight > 0.0) guide_add_float(gr, gr.cell_weights, base + sorted, weight);
+        if (weight > 0.0) GUIDE_ADD_WEIGHT(gr, base + sorted, weight);
         return;
     }
     uint j = guide_first_quad_with(gr.cell_lights, base, gr.k, light);
@@ -240,7 +254,7 @@ void guide_learn(GuideRefs gr, uint cell, uint light, float weight) {
         uint seen = GUIDE_CELL_LIGHT(gr, base + j);
         if (seen == light) {
             atomicAdd(GUIDE_CELL_COUNT(gr, base + j), 1u);
-            if (weight > 0.0) guide_add_float(gr, gr.cell_weights, base + j, weight);
+            if (weight > 0.0) GUIDE_ADD_WEIGHT(gr, base + j, weight);
             return;
         }
         if (seen != MISS) continue;
@@ -249,14 +263,14 @@ void guide_learn(GuideRefs gr, uint cell, uint light, float weight) {
         uint prev = atomicCompSwap(GUIDE_CELL_LIGHT(gr, base + j), MISS, light);
         if (prev == MISS || prev == light) {
             atomicAdd(GUIDE_CELL_COUNT(gr, base + j), 1u);
-            guide_add_float(gr, gr.cell_weights, base + j, weight);
+            GUIDE_ADD_WEIGHT(gr, base + j, weight);
             return;
         }
     }
     // A full cell: what it cannot hold of the visible weight it saw raises its b.
     if (!(weight > 0.0)) return;
     atomicAdd(GuideUints(gr.counters).u[GUIDE_FULL_DROPS], 1u);
-    guide_add_float(gr, gr.cell_dropped, cell, weight);
+    guide_count_loss(gr, atomic_add_float(gr.cell_dropped, cell, weight));
 }
 
 // One light sample of `cell` into its b statistics: for each candidate b', Φ² / (b'·fb + (1−b')·q)
@@ -268,10 +282,10 @@ void guide_learn_b(GuideRefs gr, uint cell, float phi, float fb_share, float q_s
         for (uint j = 0u; j < GUIDE_B_CANDIDATE_COUNT; ++j) {
             float b = GUIDE_B_CANDIDATES[j];
             float share = b * fb_share + (1.0 - b) * q_share;
-            guide_add_float(gr, gr.b_stats, base + j, share > 0.0 ? phi * phi / share : uintBitsToFloat(0x7f800000u));
+            GUIDE_ADD_B_STAT(gr, base + j, share > 0.0 ? phi * phi / share : uintBitsToFloat(0x7f800000u));
         }
     }
-    guide_add_float(gr, gr.b_stats, base + GUIDE_B_CANDIDATE_COUNT, 1.0);
+    GUIDE_ADD_B_STAT(gr, base + GUIDE_B_CANDIDATE_COUNT, 1.0);
 }
 
 #endif

@@ -313,8 +313,9 @@ impl Features {
 
 /// The guide's snapshot arrays the shade pass reads as texels: cdf_lights, cdf_values, cdf_b.
 const GUIDE_TEXEL_ARRAYS: usize = 3;
-/// The guide's learning arrays the shadow pass searches and counts in: cell_lights, cell_counts.
-const GUIDE_STORAGE_ARRAYS: usize = 2;
+/// The guide's learning arrays the shadow pass searches and adds to: cell_lights, cell_counts,
+/// cell_weights, b_stats.
+const GUIDE_STORAGE_ARRAYS: usize = 4;
 
 /// What every path-tracer pass binds, in the binding order of `glsl/render/pt_common.glsl`, but
 /// for the scene's arrays (bindings 6–15, texels: `GpuScene::texel_bindings`).
@@ -338,7 +339,7 @@ impl PtBuffers {
     /// The path space filter's vertices (binding 19).
     const PSF: usize = Self::OWN + TEXEL_ARRAYS + Self::TEXELS;
     /// The guide's sampling snapshot as texels (bindings 20–22, `GUIDE_BINDING` in
-    /// pt_common.glsl), then its learning lights and counts as storage (23, 24).
+    /// pt_common.glsl), then its learning arrays as storage (23–26).
     const GUIDE: usize = Self::PSF + 1;
     const GUIDE_STORAGE: usize = Self::GUIDE + GUIDE_TEXEL_ARRAYS;
     const COUNT: u32 = (Self::GUIDE_STORAGE + GUIDE_STORAGE_ARRAYS) as u32;
@@ -398,7 +399,7 @@ impl PtBuffers {
                 guide
                     .and_then(|g| g.texels.as_ref())
                     .map_or([placeholder; GUIDE_TEXEL_ARRAYS], |t| t.each_ref().map(Binding::Texels)),
-                guide.map_or([unused; GUIDE_STORAGE_ARRAYS], |g| [&g.cell_lights, &g.cell_counts]),
+                guide.map_or([unused; GUIDE_STORAGE_ARRAYS], |g| g.storage()),
             ),
             _ => (
                 [placeholder; TEXEL_ARRAYS],
@@ -585,7 +586,12 @@ impl GuideBuffers {
     /// exist and the learning entries fit storage bindings (else they read through addresses).
     fn bindable(&self, ctx: &Context) -> bool {
         let range = ctx.info().max_storage_buffer_range as u64;
-        self.texels.is_some() && self.cell_lights.bytes() <= range && self.cell_counts.bytes() <= range
+        self.texels.is_some() && self.storage().iter().all(|b| b.bytes() <= range)
+    }
+
+    /// The learning arrays the path tracer's passes bind as storage (bindings 23–26).
+    fn storage(&self) -> [&Buffer; GUIDE_STORAGE_ARRAYS] {
+        [&self.cell_lights, &self.cell_counts, &self.cell_weights, &self.b_stats]
     }
 
     fn stats(&self, ctx: &Context) -> Result<GuideStats> {
