@@ -292,6 +292,36 @@ fn gpu_and_cpu_guided_renders_agree() {
     common::assert_validation_clean(&ctx);
 }
 
+/// The path tracer's passes read the guide through bindings (its snapshot as texels, its learning
+/// arrays as storage); their address variants, which guide tables past a binding's limit take,
+/// through device addresses. Both learn and sample alike: the same cells, and images that agree
+/// within their error bars (learning adds floats in scheduling order, so not bit for bit).
+#[test]
+fn bound_and_address_passes_guide_alike() {
+    let (ctx, gpu_scene, tracer, camera) = on_gpu("maze");
+    let mut s = settings(40, 24, 64, SamplerKind::CdfHierarchy);
+    // Small cells and every candidate b allowed, as in `gpu_and_cpu_guided_renders_agree`.
+    s.guide.pixels_per_cell = 12.0;
+    s.guide.b = 0.05;
+    let (bound, b) = tracer.render(&gpu_scene, &camera, &s, false, |_, _| {}).unwrap();
+    let addresses = PathTracer::new(&ctx, &ShaderLibrary::embedded().unwrap()).unwrap().through_addresses();
+    let (via_address, a) =
+        addresses.render(&gpu_scene, &camera, &PtSettings { seed: 9, ..s }, false, |_, _| {}).unwrap();
+    let (b, a) = (b.guide.unwrap(), a.guide.unwrap());
+    eprintln!("bound {b:?}\naddresses {a:?}");
+    assert!(b.cells > 0 && (b.cells as f64 - a.cells as f64).abs() < 0.1 * a.cells as f64, "{b:?} vs {a:?}");
+    assert!((b.mean_b - a.mean_b).abs() < 0.25 * a.mean_b, "{b:?} vs {a:?}");
+    common::assert_same_mean(
+        "maze cdf-hierarchy, bound vs addresses",
+        common::image_mean(&bound),
+        common::image_mean(&via_address),
+    );
+    let (z2, worst) = common::block_z_scores(&bound, &via_address);
+    eprintln!("bound vs address passes over 8×8 blocks: mean z² {z2:.3}, largest |z| {worst:.2}");
+    assert!(z2 < 2.0 && worst < 5.0);
+    common::assert_validation_clean(&ctx);
+}
+
 #[test]
 fn the_oracle_is_unbiased_and_rejected_on_the_gpu() {
     let (scene, camera) = builtin("maze");

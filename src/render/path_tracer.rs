@@ -379,8 +379,9 @@ impl PtBuffers {
     }
 
     /// The binding table over the scene's texels, the filter's vertices `psf` and the guide's
-    /// snapshot texels `guide` (each if any), or over `placeholder` where the passes read through
-    /// addresses (`scene` `None`, or this render's own arrays past the texel limit).
+    /// snapshot texels and learning arrays (each if any), or over `placeholder` (and a small
+    /// buffer for storage) where the passes read through addresses (`scene` `None`, or this
+    /// render's own arrays past the texel limit).
     fn table<'a>(
         &'a self,
         scene: Option<[Binding<'a>; TEXEL_ARRAYS]>,
