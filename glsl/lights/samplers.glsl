@@ -64,18 +64,20 @@ struct LightChoice {
 
 // The probabilities of inner `node`'s children (0 past its count): each one's importance over
 // their sum; an even split where the parent was important but none of its children is (see
-// src/lights/hierarchy.rs, split_probabilities). Written out child by child: lavapipe turns a
-// dynamically indexed vector into scalar scatters and gathers.
+// src/lights/hierarchy.rs, split_probabilities). Each importance lands in its lane by selects:
+// lavapipe turns a dynamically indexed vector into scalar scatters and gathers.
 vec4 child_probabilities(SamplerRefs s, LightNode node, vec3 p, vec3 n) {
     uint count = (node.flags >> LIGHT_NODE_CHILDREN_SHIFT) & 7u;
-    uint first = node.child_or_light;
-    // Lanes past the count read the last child (no read past the array) and weigh nothing.
-    float i0 = light_node_importance(SAMPLER_NODE(s, first), p, n);
-    float i1 = light_node_importance(SAMPLER_NODE(s, first + 1u), p, n);
-    float i2 = count > 2u ? light_node_importance(SAMPLER_NODE(s, first + min(2u, count - 1u)), p, n) : 0.0;
-    float i3 = count > 3u ? light_node_importance(SAMPLER_NODE(s, first + min(3u, count - 1u)), p, n) : 0.0;
-    float sum = ((i0 + i1) + i2) + i3;
-    if (sum > 0.0) return vec4(i0, i1, i2, i3) / sum;
+    vec4 importance = vec4(0.0);
+    // A loop to the count, not four calls: lavapipe runs both sides of a branch, but a loop only
+    // while any lane is in it (a Cornell box's two lights are one node of two).
+    for (uint j = 0u; j < count; ++j) {
+        float i = light_node_importance(SAMPLER_NODE(s, node.child_or_light + j), p, n);
+        importance = vec4(j == 0u ? i : importance.x, j == 1u ? i : importance.y, j == 2u ? i : importance.z,
+                          j == 3u ? i : importance.w);
+    }
+    float sum = ((importance.x + importance.y) + importance.z) + importance.w;
+    if (sum > 0.0) return importance / sum;
     float even = 1.0 / float(count);
     return vec4(even, even, count > 2u ? even : 0.0, count > 3u ? even : 0.0);
 }
