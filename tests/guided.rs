@@ -9,7 +9,8 @@ use shadowguide::layout::{GpuRay, LIGHT_TRIANGLE, MISS};
 use shadowguide::lights::{LightSampler, SamplerKind, ShadingPoint};
 use shadowguide::render::rays::primary_rays;
 use shadowguide::render::{
-    grid_for, render_cpu, render_cpu_with_grid, GpuScene, PathTracer, PixelFilter, PtSettings, SceneArrays,
+    grid_for, render_cpu, render_cpu_with_grid, GpuScene, GuideStats, PathTracer, PixelFilter, PtImage, PtSettings,
+    SceneArrays,
 };
 use shadowguide::rng::Rng;
 use shadowguide::scene::{self, Camera, Scene};
@@ -264,61 +265,58 @@ fn guided_samplers_without_the_split_are_unbiased_on_the_street() {
     unbiased_on_with("street", 48, 32, 512, false, 8);
 }
 
+/// Maze settings with small cells and every candidate b allowed: many cells, each choosing its own b.
+fn many_cells(spp: u32) -> PtSettings {
+    let mut s = settings(40, 24, spp, SamplerKind::CdfHierarchy);
+    s.guide.pixels_per_cell = 12.0;
+    s.guide.b = 0.05;
+    s
+}
+
+/// Two guided renders (`what`: which two) that learn and converge alike: the same descriptors (cell
+/// counts within 10%), about the same b on average (each cell's b is one of a few candidates: the
+/// mean of ~150 differs by ~0.02 between seeds), images within their error bars.
+fn assert_guided_alike(what: &str, x: (&PtImage, &GuideStats), y: (&PtImage, &GuideStats)) {
+    let ((xi, xs), (yi, ys)) = (x, y);
+    eprintln!("{what}:\n{xs:?}\n{ys:?}");
+    assert!(xs.cells > 0 && (xs.cells as f64 - ys.cells as f64).abs() < 0.1 * ys.cells as f64, "{what}");
+    assert!((xs.mean_b - ys.mean_b).abs() < 0.25 * ys.mean_b, "{what}: mean b {} vs {}", xs.mean_b, ys.mean_b);
+    common::assert_same_mean(what, common::image_mean(xi), common::image_mean(yi));
+    let (z2, worst) = common::block_z_scores(xi, yi);
+    eprintln!("{what} over 8×8 blocks: mean z² {z2:.3}, largest |z| {worst:.2}");
+    assert!(z2 < 2.0 && worst < 5.0, "{what}");
+}
+
 #[test]
 fn gpu_and_cpu_guided_renders_agree() {
     let (ctx, gpu_scene, tracer, camera) = on_gpu("maze");
-    let mut s = settings(40, 24, 128, SamplerKind::CdfHierarchy);
-    // Small cells, and every candidate b allowed: many cells, each choosing its own b.
-    s.guide.pixels_per_cell = 12.0;
-    s.guide.b = 0.05;
     // With the jitter (off by default), so that both sides render with it too.
+    let mut s = many_cells(128);
     s.guide.jitter = true;
     let (gpu, stats) = tracer.render(&gpu_scene, &camera, &s, false, |_, _| {}).unwrap();
     let (cpu, cpu_stats) = render_cpu(&gpu_scene, &camera, &PtSettings { seed: 5, ..s }, |_, _| {}).unwrap();
     let (g, c) = (stats.guide.unwrap(), cpu_stats.guide.unwrap());
-    eprintln!("GPU {g:?}\nCPU {c:?}");
-    assert!(g.cells > 0 && g.give_ups == 0, "{g:?}");
-    // The same descriptors on both sides: the cell counts agree closely (jitter draws differ).
-    assert!((g.cells as f64 - c.cells as f64).abs() < 0.1 * c.cells as f64, "GPU {g:?} vs CPU {c:?}");
-    // Both learn b per cell from the same statistics and prior: about the same b on average (each
-    // cell's b is one of a few candidates: the mean of ~150 differs by ~0.02 between seeds), and
-    // well above the floor of 0.05 (else one side did not learn).
-    assert!((g.mean_b - c.mean_b).abs() < 0.25 * c.mean_b, "GPU {g:?} vs CPU {c:?}");
+    assert!(g.give_ups == 0, "{g:?}");
+    // Both learn b, well above the floor of 0.05 (else one side did not learn).
     assert!(g.mean_b > 0.15 && c.mean_b > 0.15, "GPU {g:?} vs CPU {c:?}");
-    common::assert_same_mean("maze cdf-hierarchy GPU vs CPU", common::image_mean(&gpu), common::image_mean(&cpu));
-    let (z2, worst) = common::block_z_scores(&gpu, &cpu);
-    eprintln!("GPU vs CPU cdf-hierarchy over 8×8 blocks: mean z² {z2:.3}, largest |z| {worst:.2}");
-    assert!(z2 < 2.0 && worst < 5.0);
+    assert_guided_alike("maze cdf-hierarchy, GPU vs CPU", (&gpu, &g), (&cpu, &c));
     common::assert_validation_clean(&ctx);
 }
 
 /// The path tracer's passes read the guide through bindings (its snapshot as texels, its learning
 /// arrays as storage); their address variants, which guide tables past a binding's limit take,
-/// through device addresses. Both learn and sample alike: the same cells, and images that agree
-/// within their error bars (learning adds floats in scheduling order, so not bit for bit).
+/// through device addresses. Both learn and sample alike (learning adds floats in scheduling
+/// order, so not bit for bit).
 #[test]
 fn bound_and_address_passes_guide_alike() {
     let (ctx, gpu_scene, tracer, camera) = on_gpu("maze");
-    let mut s = settings(40, 24, 64, SamplerKind::CdfHierarchy);
-    // Small cells and every candidate b allowed, as in `gpu_and_cpu_guided_renders_agree`.
-    s.guide.pixels_per_cell = 12.0;
-    s.guide.b = 0.05;
+    let s = many_cells(64);
     let (bound, b) = tracer.render(&gpu_scene, &camera, &s, false, |_, _| {}).unwrap();
     let addresses = PathTracer::new(&ctx, &ShaderLibrary::embedded().unwrap()).unwrap().through_addresses();
     let (via_address, a) =
         addresses.render(&gpu_scene, &camera, &PtSettings { seed: 9, ..s }, false, |_, _| {}).unwrap();
     let (b, a) = (b.guide.unwrap(), a.guide.unwrap());
-    eprintln!("bound {b:?}\naddresses {a:?}");
-    assert!(b.cells > 0 && (b.cells as f64 - a.cells as f64).abs() < 0.1 * a.cells as f64, "{b:?} vs {a:?}");
-    assert!((b.mean_b - a.mean_b).abs() < 0.25 * a.mean_b, "{b:?} vs {a:?}");
-    common::assert_same_mean(
-        "maze cdf-hierarchy, bound vs addresses",
-        common::image_mean(&bound),
-        common::image_mean(&via_address),
-    );
-    let (z2, worst) = common::block_z_scores(&bound, &via_address);
-    eprintln!("bound vs address passes over 8×8 blocks: mean z² {z2:.3}, largest |z| {worst:.2}");
-    assert!(z2 < 2.0 && worst < 5.0);
+    assert_guided_alike("maze cdf-hierarchy, bound vs address passes", (&bound, &b), (&via_address, &a));
     common::assert_validation_clean(&ctx);
 }
 
