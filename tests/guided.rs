@@ -543,6 +543,38 @@ fn warm_up_samples_are_kept_or_discarded_as_asked() {
     common::assert_validation_clean(&ctx);
 }
 
+#[test]
+fn cells_hold_one_entry_more_than_the_scene_has_lights_and_render_the_same_bits() {
+    let (scene, camera) = builtin("cornell");
+    let arrays = SceneArrays::build(&scene).unwrap();
+    assert_eq!(arrays.light_count(), 2);
+    let s = PtSettings { max_depth: 3, ..settings(24, 24, 4, SamplerKind::CdfHierarchy) };
+    assert_eq!(s.guide.k, 128);
+    let k_for = |lights: u32| s.for_scene(lights).guide.k;
+    assert_eq!((k_for(2), k_for(100), k_for(127), k_for(1000)), (3, 101, 128, 128));
+    assert_eq!(grid_for(&arrays, &camera, &s).k, 3);
+    // One worker: two add their cells' weights in either order, and floats round by order.
+    let one_thread = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+    let render_with_k = |k: u32| {
+        let g = GuideSettings { k, ..s.guide };
+        let params = g.grid_params(camera.position(), camera.yfov, s.height, arrays.diagonal());
+        let mut grid = shadowguide::guide::HashGrid::new(&g, params);
+        one_thread.install(|| render_cpu_with_grid(&arrays, &camera, &s, Some(&mut grid), |_, _| {}).unwrap().0.mean)
+    };
+    let (all, capped) = (render_with_k(128), render_with_k(3));
+    assert!(all.iter().any(|p| p[0] > 0.0));
+    assert!(all == capped, "the entries past the light count changed the image");
+    // With k = 2 a cell that has seen both lights is full, and every build evicts one of them.
+    assert!(render_with_k(2) != all, "k = 2 should evict");
+    // The GPU's cells of three entries (not a multiple of the four its scans read at once).
+    let (ctx, gpu_scene, tracer, camera) = on_gpu("cornell");
+    let s = PtSettings { max_depth: 3, ..many_cells(64) };
+    let (gpu, g) = tracer.render(&gpu_scene, &camera, &s, false, |_, _| {}).unwrap();
+    let (cpu, c) = render_cpu(&gpu_scene, &camera, &PtSettings { seed: 5, ..s }, |_, _| {}).unwrap();
+    assert_guided_alike("Cornell cdf-hierarchy, k 3, GPU vs CPU", (&gpu, &g.guide.unwrap()), (&cpu, &c.guide.unwrap()));
+    common::assert_validation_clean(&ctx);
+}
+
 /// A grid of `table_size` cells of `k` entries (b 0.1, unsplit) that learns each cell's b.
 fn b_learning_grid(table_size: u32, k: u32) -> shadowguide::guide::HashGrid {
     let params = shadowguide::guide::GridParams::new(Vec3::ZERO, 0.1, 0.8, 100, 16.0);

@@ -399,7 +399,7 @@ impl Tracer<'_> {
 
 /// The CPU twin of the grid that `PathTracer` allocates for a guided render.
 pub fn grid_for(arrays: &SceneArrays, camera: &Camera, settings: &PtSettings) -> HashGrid {
-    let g = &settings.guide;
+    let g = &settings.for_scene(arrays.light_count()).guide;
     HashGrid::new(g, g.grid_params(camera.position(), camera.yfov, settings.height, arrays.diagonal()))
 }
 

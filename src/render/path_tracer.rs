@@ -131,11 +131,15 @@ impl PtSettings {
     /// These settings for a scene of `light_count` lights: the warm-up traces no more rays per
     /// vertex than there are lights (at least `--shadow-rays`). The extra rays are there to find
     /// the visible few among many lights; with two, two rays per vertex learn as well as sixteen
-    /// (Cornell and textured scenes: equal error within 0.4%, 23% less time per spp).
+    /// (Cornell and textured scenes: equal error within 0.4%, 23% less time per spp). A cell
+    /// holds at most one entry more than there are lights: it could never fill the rest, which
+    /// every build, search and learning scan would still walk over, and the spare one keeps a
+    /// cell that has seen every light from counting as full (a build evicts from full cells).
     pub fn for_scene(&self, light_count: u32) -> PtSettings {
         let cap = self.shadow_rays.max(light_count);
         let warmup_shadow_rays = self.guide.warmup_shadow_rays.min(cap);
-        PtSettings { guide: GuideSettings { warmup_shadow_rays, ..self.guide }, ..*self }
+        let k = self.guide.k.min(light_count.saturating_add(1));
+        PtSettings { guide: GuideSettings { warmup_shadow_rays, k, ..self.guide }, ..*self }
     }
 
     /// Shadow rays per vertex in iteration `sample`: never fewer than `--shadow-rays`.
