@@ -758,5 +758,20 @@ fn guided_iteration_kernels_agree(q_rms: bool) {
         );
         assert!((fb - cpu_fb).abs() <= 1e-6 * cpu_fb.max(1e-6), "query {i}: fallback pmf GPU {fb} CPU {cpu_fb}");
     }
+
+    // A second build: every cell now holds the k − 1 entries its eviction left, so its CDF is one
+    // entry shorter than the last build's, whose last entry must not linger (builds write only
+    // the used entries and free what the last build left behind them).
+    grid.build();
+    tracer.build_guide(&buffers).unwrap();
+    let (g_cdf_lights, g_cdf_values) = (read_u32(&buffers.cdf_lights, entries), read_f32(&buffers.cdf_values, entries));
+    for (&key, &(cs, gs)) in &cells {
+        let gs = gs as usize;
+        let cpu: Vec<u32> = grid.cell(cs).lights().collect();
+        let gpu: Vec<u32> = (0..k).map(|j| g_cdf_lights[gs * k + j]).take_while(|&l| l != MISS).collect();
+        assert_eq!(cpu.len(), k - 1, "cell {key:#x}: the CPU's rebuilt CDF");
+        assert_eq!(cpu, gpu, "cell {key:#x}: the rebuilt CDFs' lights");
+        assert!((k - 1..k).all(|j| g_cdf_lights[gs * k + j] == MISS && g_cdf_values[gs * k + j] == 0.0));
+    }
     common::assert_validation_clean(&ctx);
 }

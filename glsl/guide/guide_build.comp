@@ -11,8 +11,8 @@ layout(buffer_reference, std430, buffer_reference_align = 4) buffer GuideFloatsR
 
 // Puts the cell's used entries (packed at `base`) in ascending light order: by insertion, which
 // costs a pass when the previous build sorted them and only the lights learned since (appended
-// behind them) move. Twin: HashGrid::sort_entries.
-void sort_entries(GuideUints lights, GuideFloatsRW weights, GuideUints counts, uint base, uint k) {
+// behind them) move. Returns how many are used. Twin: HashGrid::sort_entries.
+uint sort_entries(GuideUints lights, GuideFloatsRW weights, GuideUints counts, uint base, uint k) {
     uint used = 0u;
     while (used < k && lights.u[base + used] != MISS) used += 1u;
     for (uint j = 1u; j < used; ++j) {
@@ -31,6 +31,7 @@ void sort_entries(GuideUints lights, GuideFloatsRW weights, GuideUints counts, u
         weights.f[base + i] = w;
         counts.u[base + i] = c;
     }
+    return used;
 }
 
 void main() {
@@ -48,19 +49,15 @@ void main() {
     cdf_keys.u[s] = keys.u[s];
     // An unclaimed slot has never had entries: its built CDF is still the empty one it started as.
     if (keys.u[s] == 0u) return;
-    sort_entries(lights, weights, counts, base, gr.k);
+    // Only the used entries: a cell of 128 that holds 20 lights costs 20 steps, not 128.
+    uint used = sort_entries(lights, weights, counts, base, gr.k);
     float total = 0.0;       // Σ of the entries' values: q_j = value_j / total
     float seen = 0.0;        // Σ of their weights: against the dropped weight
     float weakest_mean = 0.0;
-    uint used = 0u;
     uint weakest = MISS;
-    for (uint j = 0u; j < gr.k; ++j) {
-        out_lights.u[base + j] = MISS;
-        out_cum.f[base + j] = 0.0;
-        if (lights.u[base + j] == MISS) continue;
+    for (uint j = 0u; j < used; ++j) {
         float w = weights.f[base + j];
         float m = guide_entry_value(gr, w, counts.u[base + j]);
-        used += 1u;
         if (w > 0.0) seen += w;
         if (m > 0.0) total += m;
         if (weakest == MISS || m < weakest_mean) {
@@ -68,20 +65,25 @@ void main() {
             weakest_mean = m;
         }
     }
+    uint n = 0u;
     if (total > 0.0 && !isinf(total)) {
         // In entry order, which sort_entries made the lights' (guide_q's binary search).
         float acc = 0.0;
-        uint n = 0u;
-        for (uint j = 0u; j < gr.k; ++j) {
-            uint l = lights.u[base + j];
+        for (uint j = 0u; j < used; ++j) {
             float m = guide_entry_value(gr, weights.f[base + j], counts.u[base + j]);
-            if (l == MISS || !(m > 0.0)) continue;
+            if (!(m > 0.0)) continue;
             acc += m / total;
-            out_lights.u[base + n] = l;
+            out_lights.u[base + n] = lights.u[base + j];
             out_cum.f[base + n] = acc;
             n += 1u;
         }
         out_cum.f[base + n - 1u] = 1.0;
+    }
+    // Free the rest up to where the last build's entries ended: the searches stop at the first
+    // free one (the arrays start all free, PathTracer's GuideBuffers::new).
+    for (uint j = n; j < gr.k && out_lights.u[base + j] != MISS; ++j) {
+        out_lights.u[base + j] = MISS;
+        out_cum.f[base + j] = 0.0;
     }
     // The share of the visible weight the entries hold sets how much the cell trusts them.
     float dropped = GuideFloatsRW(gr.cell_dropped).f[s];

@@ -274,8 +274,9 @@ impl HashGrid {
             if self.snapshot[s].key == 0 {
                 continue;
             }
-            let r = s * k..(s + 1) * k;
-            self.sort_entries(s);
+            // Only the used entries (packed first): a cell of 128 that holds 20 lights costs 20.
+            let used = self.sort_entries(s);
+            let r = s * k..s * k + used;
             let lights: Vec<u32> = self.cell_lights[r.clone()].iter().map(|a| a.load(Ordering::Relaxed)).collect();
             let weights: Vec<f32> =
                 self.cell_weights[r.clone()].iter().map(|a| f32::from_bits(a.load(Ordering::Relaxed))).collect();
@@ -284,11 +285,14 @@ impl HashGrid {
                 .zip(&self.cell_counts[r.clone()])
                 .map(|(&w, c)| entry_value(w, c.load(Ordering::Relaxed), self.q_rms))
                 .collect();
-            let (mut built_lights, mut built_q) = (vec![MISS; k], vec![0.0; k]);
+            let (mut built_lights, mut built_q) = (vec![MISS; used], vec![0.0; used]);
             build_cell(&lights, &means, &mut built_lights, &mut built_q);
             for (e, (&light, &cumulative)) in self.cdf[r.clone()].iter_mut().zip(built_lights.iter().zip(&built_q)) {
                 *e = CdfEntry { light, cumulative };
             }
+            // The last build's entries past this one's used ones (one at most: an eviction).
+            let last_len = self.snapshot[s].len as usize;
+            self.cdf[r.end..(s * k + last_len).max(r.end)].fill(CdfEntry::default());
             self.snapshot[s].len = built_lights.iter().take_while(|&&l| l != MISS).count() as u32;
             // The share of the visible weight the entries hold sets how much the cell trusts them.
             let total: f32 = lights.iter().zip(&weights).filter(|(&l, &w)| l != MISS && w > 0.0).map(|(_, &w)| w).sum();
@@ -300,7 +304,7 @@ impl HashGrid {
                 Some(b) => b,
                 None => self.b.max(1.0 - held),
             };
-            if lights.iter().all(|&l| l != MISS) {
+            if used == k {
                 // Evict the first of the smallest means (as guide_build) by moving the entries
                 // after it down by one: the entries stay packed and in light order.
                 let weakest = (0..k).fold(0, |w, j| if means[j] < means[w] { j } else { w });
@@ -319,8 +323,9 @@ impl HashGrid {
 
     /// Puts cell `s`'s used entries in ascending light order, as guide_build does: by insertion,
     /// which costs a pass when the previous build sorted them and only the lights learned since
-    /// (appended behind them) have to move. The built CDF then lists its lights in order.
-    fn sort_entries(&self, s: usize) {
+    /// (appended behind them) have to move. The built CDF then lists its lights in order. Returns
+    /// how many entries are used.
+    fn sort_entries(&self, s: usize) -> usize {
         let r = s * self.k..(s + 1) * self.k;
         let (lights, weights, counts) =
             (&self.cell_lights[r.clone()], &self.cell_weights[r.clone()], &self.cell_counts[r]);
@@ -342,6 +347,7 @@ impl HashGrid {
             weights[i].store(w, Ordering::Relaxed);
             counts[i].store(c, Ordering::Relaxed);
         }
+        used
     }
 
     pub fn give_ups(&self) -> u64 {
