@@ -257,7 +257,7 @@ struct BenchThroughputArgs {
 #[derive(Args, Clone)]
 #[command(next_help_heading = "Guiding (--sampler cdf, cdf-hierarchy)")]
 struct GuideArgs {
-    /// Light references per cell: the k of the partial CDF.
+    /// Light references per cell: the k of the partial CDF (at most one more than the scene has lights).
     #[arg(long, default_value_t = GuideSettings::default().k)]
     guide_k: u32,
     /// Probability b of sampling the fallback (uniform or hierarchy) instead of the cell's CDF:
