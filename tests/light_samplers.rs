@@ -225,7 +225,7 @@ fn sampling_frequencies_match_the_pmf() {
 /// normal.
 #[test]
 fn importance_of_four_clusters_at_once_is_the_scalar_bit_for_bit() {
-    use shadowguide::lights::{importance4, Cluster, LightBounds};
+    use shadowguide::lights::{importance4, Cluster, Cluster4, LightBounds};
     let mut rng = Rng::seed(41, 7, 3);
     let mut r = move || rng.next_f32();
     let bounds = |r: &mut dyn FnMut() -> f32| {
@@ -247,7 +247,7 @@ fn importance_of_four_clusters_at_once_is_the_scalar_bit_for_bit() {
         let p = if i % 7 == 0 { b[0].min + (b[0].max - b[0].min) * 0.5 } else { Vec3::new(r(), r(), r()) * 16.0 - 8.0 };
         let n = if i % 5 == 0 { Vec3::ZERO } else { (Vec3::new(r(), r(), r()) - 0.5).normalize_or(Vec3::Z) };
         let c = b.each_ref().map(Cluster::from);
-        let lanes = importance4(c.each_ref(), p, n);
+        let lanes = importance4(&Cluster4::new(c.each_ref()), p, n);
         for lane in 0..4 {
             let scalar = b[lane].importance(p, n);
             assert_eq!(
@@ -337,5 +337,42 @@ fn the_light_hierarchy_is_four_wide_and_half_as_deep() {
     for u in [0.0, 0.1234, 0.5, 0.987, ONE_MINUS_EPSILON] {
         let (light, pmf) = h.sample(&ctx, u).expect("the floor sees every light");
         assert_eq!(pmf.to_bits(), h.pmf(&ctx, light).to_bits(), "u {u}: light {light}");
+    }
+}
+
+/// A tree of one light (or of one with power beside powerless ones) is a leaf for a root: every
+/// sample that can reach the light picks it with pmf 1, and none where it cannot contribute.
+#[test]
+fn a_hierarchy_of_one_light_picks_it_with_pmf_one_where_it_can_contribute() {
+    use shadowguide::lights::{HierarchySampler, LightBounds, LightSampler, ShadingPoint};
+    let light = LightBounds {
+        min: Vec3::new(-1.0, 2.0, -1.0),
+        max: Vec3::new(1.0, 2.0, 1.0),
+        phi: 4.0,
+        w: Vec3::NEG_Y,
+        cos_theta_o: 1.0,
+        cos_theta_e: 0.0,
+        two_sided: false,
+    };
+    let dark = LightBounds { phi: 0.0, ..light };
+    for bounds in [vec![light], vec![dark, light, dark]] {
+        let h = HierarchySampler::new(&bounds);
+        let index = bounds.iter().position(|b| b.phi > 0.0).unwrap() as u32;
+        assert_eq!((h.depth_of(index), h.depth()), (Some(0), 0));
+        let below = ShadingPoint { p: Vec3::ZERO, n: Vec3::Y };
+        let above = ShadingPoint { p: Vec3::new(0.0, 10.0, 0.0), n: Vec3::Y };
+        let us = [0.0, 0.3, 0.999];
+        let mut many = [None; 3];
+        h.sample_many(&below, &us, &mut many);
+        for (&u, m) in us.iter().zip(many) {
+            assert_eq!(h.sample(&below, u), Some((index, 1.0)));
+            assert_eq!(m, Some((index, 1.0)));
+        }
+        assert_eq!(h.pmf(&below, index), 1.0);
+        assert_eq!((0..bounds.len() as u32).map(|l| h.pmf(&below, l)).sum::<f32>(), 1.0);
+        // Behind the light's emitting side: nothing to sample.
+        assert_eq!((h.sample(&above, 0.5), h.pmf(&above, index)), (None, 0.0));
+        h.sample_many(&above, &us, &mut many);
+        assert!(many.iter().all(Option::is_none));
     }
 }

@@ -258,12 +258,42 @@ impl From<&LightBounds> for Cluster {
     }
 }
 
+/// Four clusters as the SIMD lanes `importance4` computes in, field by field (structure of
+/// arrays). The hierarchy keeps one per inner node, its children's: gathering fourteen fields
+/// from four clusters into lanes at every step cost the walk more than the arithmetic.
+#[derive(Clone, Copy, Debug)]
+pub struct Cluster4 {
+    center: [Vec4; 3],
+    radius: Vec4,
+    w: [Vec4; 3],
+    phi: Vec4,
+    cos_theta_o: Vec4,
+    sin_theta_o: Vec4,
+    cos_theta_e: Vec4,
+    two_sided: BVec4A,
+}
+
+impl Cluster4 {
+    pub fn new(c: [&Cluster; 4]) -> Self {
+        let lanes = |f: &dyn Fn(&Cluster) -> f32| Vec4::new(f(c[0]), f(c[1]), f(c[2]), f(c[3]));
+        Self {
+            center: [lanes(&|b| b.center.x), lanes(&|b| b.center.y), lanes(&|b| b.center.z)],
+            radius: lanes(&|b| b.radius),
+            w: [lanes(&|b| b.w.x), lanes(&|b| b.w.y), lanes(&|b| b.w.z)],
+            phi: lanes(&|b| b.phi),
+            cos_theta_o: lanes(&|b| b.cos_theta_o),
+            sin_theta_o: lanes(&|b| b.sin_theta_o),
+            cos_theta_e: lanes(&|b| b.cos_theta_e),
+            two_sided: BVec4A::new(c[0].two_sided, c[1].two_sided, c[2].two_sided, c[3].two_sided),
+        }
+    }
+}
+
 /// `importance` of four clusters at once, one per SIMD lane: the scalar function's operations in
 /// its order, its branches as selects, so that each lane is bit for bit what `importance` returns
 /// for its cluster (tests/light_samplers.rs checks it) at about the cost of one. The hierarchy's
-/// walk weighs a node's two children (at the root, the root too) in one call: most of its time.
-pub fn importance4(c: [&Cluster; 4], p: Vec3, n: Vec3) -> [f32; 4] {
-    let lanes = |f: fn(&Cluster) -> f32| Vec4::new(f(c[0]), f(c[1]), f(c[2]), f(c[3]));
+/// walk weighs a node's (up to four) children in one call: most of its time.
+pub fn importance4(c: &Cluster4, p: Vec3, n: Vec3) -> [f32; 4] {
     let select = |mask: BVec4A, a: Vec4, b: Vec4| Vec4::select(mask, a, b);
     let (zero, one) = (Vec4::ZERO, Vec4::ONE);
     let safe_sqrt = |x: Vec4| x.max(zero).sqrt();
@@ -273,16 +303,8 @@ pub fn importance4(c: [&Cluster; 4], p: Vec3, n: Vec3) -> [f32; 4] {
     let sin_sub_clamped = |sin_a: Vec4, cos_a: Vec4, sin_b: Vec4, cos_b: Vec4| {
         select(cos_a.cmpgt(cos_b), zero, sin_a * cos_b - cos_a * sin_b)
     };
-    let phi = lanes(|b| b.phi);
-    let (cos_theta_o, sin_theta_o, cos_theta_e) =
-        (lanes(|b| b.cos_theta_o), lanes(|b| b.sin_theta_o), lanes(|b| b.cos_theta_e));
-    let two_sided = lanes(|b| if b.two_sided { 1.0 } else { 0.0 }).cmpgt(zero);
-    let radius = lanes(|b| b.radius);
-    let (d_x, d_y, d_z) = (
-        Vec4::splat(p.x) - lanes(|b| b.center.x),
-        Vec4::splat(p.y) - lanes(|b| b.center.y),
-        Vec4::splat(p.z) - lanes(|b| b.center.z),
-    );
+    let Cluster4 { center, radius, w, phi, cos_theta_o, sin_theta_o, cos_theta_e, two_sided } = *c;
+    let (d_x, d_y, d_z) = (Vec4::splat(p.x) - center[0], Vec4::splat(p.y) - center[1], Vec4::splat(p.z) - center[2]);
     let dist2 = d_x * d_x + d_y * d_y + d_z * d_z;
     let d2 = dist2.max(radius);
     // normalize_or_zero: 1/length where finite and positive, else the zero vector.
@@ -290,7 +312,7 @@ pub fn importance4(c: [&Cluster; 4], p: Vec3, n: Vec3) -> [f32; 4] {
     let normal = rcp.cmpgt(zero) & rcp.cmplt(Vec4::splat(f32::INFINITY));
     let (wi_x, wi_y, wi_z) =
         (select(normal, d_x * rcp, zero), select(normal, d_y * rcp, zero), select(normal, d_z * rcp, zero));
-    let (w_x, w_y, w_z) = (lanes(|b| b.w.x), lanes(|b| b.w.y), lanes(|b| b.w.z));
+    let [w_x, w_y, w_z] = w;
     let cos_w = w_x * wi_x + w_y * wi_y + w_z * wi_z;
     let cos_theta_w = select(two_sided, cos_w.abs(), cos_w);
     let sin_theta_w = safe_sqrt(one - cos_theta_w * cos_theta_w);

@@ -9,7 +9,7 @@
 
 use glam::Vec3;
 
-use super::bounds::{importance4, Cluster, LightBounds};
+use super::bounds::{importance4, Cluster, Cluster4, LightBounds};
 use super::sampler::{LightSampler, ShadingPoint, ONE_MINUS_EPSILON};
 use crate::layout::{
     GpuLightNode, LIGHT_NODE_CHILDREN_SHIFT, LIGHT_NODE_LEAF, LIGHT_NODE_TWO_SIDED, LIGHT_TREE_MAX_DEPTH, NO_TRAIL,
@@ -34,21 +34,75 @@ pub struct HierarchySampler {
     /// are not in the tree (no power).
     pub trails: Vec<[u32; 2]>,
     count: u32,
-    /// Per node, what the twin's walk reads of it (see `WalkNode`).
-    walk: Vec<WalkNode>,
+    /// What the twin's walk reads: one step per inner node, the root's first (see `WalkStep`).
+    steps: Vec<WalkStep>,
+    /// The root's cluster in every lane (None: no light has power).
+    root: Option<Cluster4>,
+    /// The light of a root that is a leaf (a tree of one light: no steps).
+    root_light: Option<u32>,
 }
 
-/// A node as the twin's walk reads it: what its importance derives from its bounds alone, and
-/// where it leads. One cache line each, a node's children on consecutive lines: a step weighs
-/// them all, and the child it takes then tells the next step where to go without another line.
+/// An inner node as the twin's walk reads it: its children's clusters as the SIMD lanes that
+/// `importance4` computes in, and where each child leads, on four consecutive cache lines. A step
+/// reads nothing else (gathering the children's fields from four nodes into lanes at every step
+/// cost more than the arithmetic).
 #[derive(Clone, Copy, Debug)]
-#[repr(align(64))]
-struct WalkNode {
-    cluster: Cluster,
-    /// The first child (inner) or the light (leaf).
-    child_or_light: u32,
-    /// 2–4 for an inner node, 0 for a leaf.
-    children: u32,
+#[repr(C, align(64))]
+struct WalkStep {
+    /// Lanes past `count` repeat the last child (its probability is zeroed).
+    children: Cluster4,
+    /// Per child: its own step (inner) or its light (leaf).
+    next: [u32; WIDTH],
+    /// Bit j: child j is a leaf.
+    leaves: u32,
+    /// 2–4.
+    count: u32,
+}
+
+/// Where a step's child leads.
+enum Child {
+    Step(usize),
+    Light(u32),
+}
+
+impl WalkStep {
+    /// The steps of the tree `nodes`, one per inner node in node order (the root's first).
+    fn all(nodes: &[GpuLightNode]) -> Vec<WalkStep> {
+        let inner = |n: &GpuLightNode| children_of(n) > 0;
+        let mut step_of = vec![u32::MAX; nodes.len()];
+        for (step, (i, _)) in nodes.iter().enumerate().filter(|(_, n)| inner(n)).enumerate() {
+            step_of[i] = step as u32;
+        }
+        let step = |n: &GpuLightNode| {
+            let (first, count) = (n.child_or_light as usize, children_of(n) as usize);
+            let child = |j: usize| first + j.min(count - 1);
+            let clusters: [Cluster; WIDTH] = std::array::from_fn(|j| Cluster::from(&node_bounds(&nodes[child(j)])));
+            let leaf = |j: usize| !inner(&nodes[child(j)]);
+            WalkStep {
+                children: Cluster4::new(clusters.each_ref()),
+                next: std::array::from_fn(|j| if leaf(j) { nodes[child(j)].child_or_light } else { step_of[child(j)] }),
+                leaves: (0..WIDTH).filter(|&j| leaf(j)).fold(0, |bits, j| bits | 1 << j),
+                count: count as u32,
+            }
+        };
+        nodes.iter().filter(|n| inner(n)).map(step).collect()
+    }
+
+    fn child(&self, j: usize) -> Child {
+        if self.leaves >> j & 1 != 0 {
+            Child::Light(self.next[j])
+        } else {
+            Child::Step(self.next[j] as usize)
+        }
+    }
+
+    /// The probabilities of the children (0 past the count): each one's importance over their
+    /// sum, all four in one SIMD evaluation.
+    fn probabilities(&self, ctx: &ShadingPoint) -> [f32; WIDTH] {
+        let count = self.count as usize;
+        let i = importance4(&self.children, ctx.p, ctx.n);
+        split_probabilities([i[0], i[1], if count > 2 { i[2] } else { 0.0 }, if count > 3 { i[3] } else { 0.0 }], count)
+    }
 }
 
 /// A node of the binary tree the build splits into, before it is collapsed.
@@ -241,7 +295,9 @@ impl HierarchySampler {
             nodes: Vec::new(),
             trails: vec![NO_TRAIL; bounds.len()],
             count: bounds.len() as u32,
-            walk: Vec::new(),
+            steps: Vec::new(),
+            root: None,
+            root_light: None,
         };
         if !lights.is_empty() {
             let mut tree = Vec::with_capacity(2 * lights.len());
@@ -249,15 +305,11 @@ impl HierarchySampler {
             s.nodes.push(GpuLightNode::default());
             s.collapse(&tree, root, 0, 0, 0);
         }
-        s.walk = s
-            .nodes
-            .iter()
-            .map(|n| WalkNode {
-                cluster: Cluster::from(&node_bounds(n)),
-                child_or_light: n.child_or_light,
-                children: children_of(n),
-            })
-            .collect();
+        s.steps = WalkStep::all(&s.nodes);
+        if let Some(root) = s.nodes.first() {
+            s.root = Some(Cluster4::new([&Cluster::from(&node_bounds(root)); 4]));
+            s.root_light = (children_of(root) == 0).then_some(root.child_or_light);
+        }
         s
     }
 
@@ -285,14 +337,16 @@ impl HierarchySampler {
         if t == NO_TRAIL {
             return None;
         }
+        if self.root_light.is_some() {
+            return Some(0);
+        }
         let trail = t[0] as u64 | (t[1] as u64) << 32;
-        let mut node = 0usize;
-        for depth in 0..=MAX_DEPTH {
-            let n = &self.walk[node];
-            if n.children == 0 {
-                return Some(depth);
+        let mut step = 0usize;
+        for depth in 0..MAX_DEPTH {
+            match self.steps[step].child(child_on_trail(trail, depth)) {
+                Child::Light(_) => return Some(depth + 1),
+                Child::Step(next) => step = next,
             }
-            node = n.child_or_light as usize + child_on_trail(trail, depth);
         }
         None
     }
@@ -304,16 +358,7 @@ impl HierarchySampler {
 
     /// The root's importance: zero where no light can contribute.
     fn root_importance(&self, ctx: &ShadingPoint) -> f32 {
-        importance4([&self.walk[0].cluster; 4], ctx.p, ctx.n)[0]
-    }
-
-    /// The probabilities of inner node `n`'s children (0 past its count): each one's importance
-    /// over their sum, all four in one SIMD evaluation.
-    fn child_probabilities(&self, n: &WalkNode, ctx: &ShadingPoint) -> [f32; WIDTH] {
-        let (first, count) = (n.child_or_light as usize, n.children as usize);
-        let cluster = |j: usize| &self.walk[first + j.min(count - 1)].cluster;
-        let i = importance4([cluster(0), cluster(1), cluster(2), cluster(3)], ctx.p, ctx.n);
-        split_probabilities([i[0], i[1], if count > 2 { i[2] } else { 0.0 }, if count > 3 { i[3] } else { 0.0 }], count)
+        self.root.as_ref().map_or(0.0, |r| importance4(r, ctx.p, ctx.n)[0])
     }
 }
 
@@ -354,32 +399,34 @@ fn pick_child(p: &[f32; WIDTH], count: usize, u: f32) -> (usize, f32) {
 
 impl LightSampler for HierarchySampler {
     fn sample(&self, ctx: &ShadingPoint, mut u: f32) -> Option<(u32, f32)> {
-        if self.walk.is_empty() || self.root_importance(ctx) == 0.0 {
+        if self.root.is_none() || self.root_importance(ctx) == 0.0 {
             return None;
         }
-        let mut node = 0usize;
-        let mut pmf = 1.0f32;
-        for _depth in 0..=MAX_DEPTH {
-            let n = &self.walk[node];
-            if n.children == 0 {
-                return Some((n.child_or_light, pmf));
-            }
-            let p = self.child_probabilities(n, ctx);
-            let (j, rescaled) = pick_child(&p, n.children as usize, u);
+        if let Some(light) = self.root_light {
+            return Some((light, 1.0));
+        }
+        let (mut step, mut pmf) = (0usize, 1.0f32);
+        for _depth in 0..MAX_DEPTH {
+            let s = &self.steps[step];
+            let p = s.probabilities(ctx);
+            let (j, rescaled) = pick_child(&p, s.count as usize, u);
             u = rescaled;
             pmf *= p[j];
-            node = n.child_or_light as usize + j;
+            match s.child(j) {
+                Child::Light(light) => return Some((light, pmf)),
+                Child::Step(next) => step = next,
+            }
         }
         unreachable!("the builder keeps every leaf within MAX_DEPTH")
     }
 
-    /// The walks of all samples at once: a node's child probabilities are evaluated once for every
+    /// The walks of all samples at once: a step's child probabilities are evaluated once for every
     /// sample that reaches it (the warm-up's 16 samples at a vertex share the top levels), each
     /// sample's number and pmf updated as its own walk would.
     fn sample_many(&self, ctx: &ShadingPoint, us: &[f32], out: &mut [Option<(u32, f32)>]) {
         const MOST: usize = 64;
         let n = us.len().min(out.len());
-        if n > MOST || self.walk.is_empty() {
+        if n > MOST || self.root_light.is_some() || self.root.is_none() {
             for (o, &u) in out.iter_mut().zip(us) {
                 *o = self.sample(ctx, u);
             }
@@ -392,22 +439,16 @@ impl LightSampler for HierarchySampler {
         let (mut u, mut pmf, mut order, mut picked) = ([0f32; MOST], [1f32; MOST], [0usize; MOST], [0usize; MOST]);
         u[..n].copy_from_slice(&us[..n]);
         order.iter_mut().enumerate().for_each(|(i, o)| *o = i);
-        // Pending (node, range of `order`): depth first, so at most three siblings per level wait.
+        // Pending (step, range of `order`): depth first, so at most three siblings per level wait.
         let mut pending = [(0usize, 0usize, 0usize); (WIDTH - 1) * MAX_DEPTH + 2];
         pending[0] = (0, 0, n);
         let mut top = 1;
         while top > 0 {
             top -= 1;
-            let (node, start, end) = pending[top];
-            let nd = &self.walk[node];
-            if nd.children == 0 {
-                for &s in &order[start..end] {
-                    out[s] = Some((nd.child_or_light, pmf[s]));
-                }
-                continue;
-            }
-            let count = nd.children as usize;
-            let p = self.child_probabilities(nd, ctx);
+            let (step, start, end) = pending[top];
+            let st = &self.steps[step];
+            let count = st.count as usize;
+            let p = st.probabilities(ctx);
             // Each sample's child, rescaled as `sample` does; then the range grouped by child.
             let mut per_child = [0usize; WIDTH];
             for &s in &order[start..end] {
@@ -430,9 +471,15 @@ impl LightSampler for HierarchySampler {
             for j in (0..count).rev() {
                 let to = from;
                 from -= per_child[j];
-                if to > from {
-                    pending[top] = (nd.child_or_light as usize + j, from, to);
-                    top += 1;
+                if to == from {
+                    continue;
+                }
+                match st.child(j) {
+                    Child::Light(light) => order[from..to].iter().for_each(|&s| out[s] = Some((light, pmf[s]))),
+                    Child::Step(next) => {
+                        pending[top] = (next, from, to);
+                        top += 1;
+                    }
                 }
             }
         }
@@ -442,20 +489,22 @@ impl LightSampler for HierarchySampler {
         let Some(&t) = self.trails.get(light as usize) else {
             return 0.0;
         };
-        if t == NO_TRAIL || self.root_importance(ctx) == 0.0 {
+        if t == NO_TRAIL || self.root.is_none() || self.root_importance(ctx) == 0.0 {
             return 0.0;
         }
+        if self.root_light.is_some() {
+            return 1.0;
+        }
         let trail = t[0] as u64 | (t[1] as u64) << 32;
-        let mut node = 0usize;
-        let mut pmf = 1.0f32;
-        for depth in 0..=MAX_DEPTH {
-            let n = &self.walk[node];
-            if n.children == 0 {
-                return pmf;
-            }
+        let (mut step, mut pmf) = (0usize, 1.0f32);
+        for depth in 0..MAX_DEPTH {
+            let s = &self.steps[step];
             let j = child_on_trail(trail, depth);
-            pmf *= self.child_probabilities(n, ctx)[j];
-            node = n.child_or_light as usize + j;
+            pmf *= s.probabilities(ctx)[j];
+            match s.child(j) {
+                Child::Light(_) => return pmf,
+                Child::Step(next) => step = next,
+            }
         }
         unreachable!("the builder keeps every leaf within MAX_DEPTH")
     }

@@ -12,7 +12,7 @@ mod sampler;
 pub mod spherical;
 mod uniform;
 
-pub use bounds::{importance, importance4, light_power, Cluster, DirectionCone, LightBounds};
+pub use bounds::{importance, importance4, light_power, Cluster, Cluster4, DirectionCone, LightBounds};
 pub use hierarchy::HierarchySampler;
 pub use list::gpu_lights;
 pub use oracle::{OracleSampler, ORACLE_FLOOR, ORACLE_POINTS};
