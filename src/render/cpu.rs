@@ -397,6 +397,13 @@ impl Tracer<'_> {
     }
 }
 
+/// `n` zeros written in parallel. `vec![0; n]` maps the kernel's zero page, so each page's first
+/// addition (a read, then a write) faults twice and the second fault flushes the other cores'
+/// TLBs: 13% of a 4M-pixel, 1-spp render on two cores.
+fn written_zeros(n: usize) -> Vec<[f32; 4]> {
+    (0..n).into_par_iter().map(|_| [0f32; 4]).collect()
+}
+
 /// The CPU twin of the grid that `PathTracer` allocates for a guided render.
 pub fn grid_for(arrays: &SceneArrays, camera: &Camera, settings: &PtSettings) -> HashGrid {
     let g = &settings.for_scene(arrays.light_count()).guide;
@@ -432,8 +439,8 @@ pub fn render_cpu_with_grid(
     let cam = camera_to_gpu(camera, settings.width, settings.height);
     let start = Instant::now();
     let (w, h) = (settings.width, settings.height);
-    let mut sum = vec![[0f32; 4]; (w * h) as usize];
-    let mut sum2 = vec![[0f32; 4]; (w * h) as usize];
+    let mut sum = written_zeros((w * h) as usize);
+    let mut sum2 = written_zeros((w * h) as usize);
     let shadow_rays = AtomicU64::new(0);
     let warmup = settings.warmup();
     // Each worker's learning, summed over its rows and added to the grid after the iteration.
