@@ -4,6 +4,8 @@
 
 use std::sync::atomic::{AtomicU32, AtomicU64, Ordering};
 
+use rayon::prelude::*;
+
 use super::cdf::{
     b_moment, best_b, build_cell, entry_value, CdfEntry, CellCdf, Mixture, B_CANDIDATES, B_PRIOR_SAMPLES, B_STATS,
 };
@@ -71,8 +73,10 @@ struct SnapshotSlot {
     b: f32,
 }
 
+/// `n` atomics holding `value`, written by all cores: a guide of 2^16 cells of 128 entries is
+/// 8M entries per array.
 fn atomics(n: usize, value: u32) -> Vec<AtomicU32> {
-    (0..n).map(|_| AtomicU32::new(value)).collect()
+    (0..n).into_par_iter().map(|_| AtomicU32::new(value)).collect()
 }
 
 impl HashGrid {
@@ -93,7 +97,7 @@ impl HashGrid {
             cell_weights: atomics(entries, 0),
             cell_counts: atomics(entries, 0),
             snapshot: vec![SnapshotSlot { key: 0, len: 0, b }; slots],
-            cdf: vec![CdfEntry::default(); entries],
+            cdf: (0..entries).into_par_iter().map(|_| CdfEntry::default()).collect(),
             cell_dropped: atomics(slots, 0),
             b_stats: atomics(slots * B_STATS, 0),
             give_ups: AtomicU64::new(0),
