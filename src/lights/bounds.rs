@@ -275,15 +275,15 @@ pub struct Cluster4 {
 
 impl Cluster4 {
     pub fn new(c: [&Cluster; 4]) -> Self {
-        let lanes = |f: &dyn Fn(&Cluster) -> f32| Vec4::new(f(c[0]), f(c[1]), f(c[2]), f(c[3]));
+        let lanes = |f: fn(&Cluster) -> f32| Vec4::new(f(c[0]), f(c[1]), f(c[2]), f(c[3]));
         Self {
-            center: [lanes(&|b| b.center.x), lanes(&|b| b.center.y), lanes(&|b| b.center.z)],
-            radius: lanes(&|b| b.radius),
-            w: [lanes(&|b| b.w.x), lanes(&|b| b.w.y), lanes(&|b| b.w.z)],
-            phi: lanes(&|b| b.phi),
-            cos_theta_o: lanes(&|b| b.cos_theta_o),
-            sin_theta_o: lanes(&|b| b.sin_theta_o),
-            cos_theta_e: lanes(&|b| b.cos_theta_e),
+            center: [lanes(|b| b.center.x), lanes(|b| b.center.y), lanes(|b| b.center.z)],
+            radius: lanes(|b| b.radius),
+            w: [lanes(|b| b.w.x), lanes(|b| b.w.y), lanes(|b| b.w.z)],
+            phi: lanes(|b| b.phi),
+            cos_theta_o: lanes(|b| b.cos_theta_o),
+            sin_theta_o: lanes(|b| b.sin_theta_o),
+            cos_theta_e: lanes(|b| b.cos_theta_e),
             two_sided: BVec4A::new(c[0].two_sided, c[1].two_sided, c[2].two_sided, c[3].two_sided),
         }
     }
