@@ -21,7 +21,7 @@ use crate::layout::{GpuHit, GpuRay, GpuTriangle, GpuWideNode};
 
 pub use binary::{trace_binary, BinaryNode};
 pub use intersect::{hit_box, hit_triangle, safe_inverse};
-pub use traverse::{trace, trace_batch};
+pub use traverse::{decode, trace, trace_batch, DecodedNode};
 pub use wide::collapse;
 
 /// The deepest binary tree accepted (its reference walk and the wide tree's stack bound follow).
@@ -49,8 +49,10 @@ fn build_params(triangles: usize) -> BvhBuildParams {
 pub struct Bvh {
     /// The binary tree (CPU only: geometric queries, the reference traversal, the collapse).
     pub nodes: Vec<BinaryNode>,
-    /// The 4-wide tree, root first: what `trace` and the GPU walk.
+    /// The 4-wide tree, root first: what the GPU walks.
     pub wide: Vec<GpuWideNode>,
+    /// The same tree with its boxes decoded to floats: what `trace` walks.
+    pub decoded: Vec<DecodedNode>,
     /// Triangles in leaf order, each carrying its original id.
     pub triangles: Vec<GpuTriangle>,
     pub build_time: Duration,
@@ -104,17 +106,18 @@ impl Bvh {
             bail!("BVH depth {depth} exceeds the deepest the traversal takes ({MAX_DEPTH})");
         }
         let (wide, stack_need) = collapse(&nodes)?;
-        Ok(Self { nodes, wide, triangles, build_time: start.elapsed(), depth, stack_need })
+        let decoded = decode(&wide);
+        Ok(Self { nodes, wide, decoded, triangles, build_time: start.elapsed(), depth, stack_need })
     }
 
     /// Closest hit of `ray` in (tmin, tmax), or the first hit found when `any_hit`.
     pub fn trace(&self, ray: &GpuRay, any_hit: bool) -> GpuHit {
-        trace(&self.wide, &self.triangles, ray, any_hit)
+        trace(&self.decoded, &self.triangles, ray, any_hit)
     }
 
     /// Traces every ray on all cores.
     pub fn trace_batch(&self, rays: &[GpuRay], any_hit: bool) -> Vec<GpuHit> {
-        trace_batch(&self.wide, &self.triangles, rays, any_hit)
+        trace_batch(&self.decoded, &self.triangles, rays, any_hit)
     }
 
     /// Bytes of the wide nodes (what the GPU reads).
