@@ -87,6 +87,7 @@ pub fn bench_trace(gpu: &GpuOptions, scene: &Scene, camera: &Camera, width: u32,
     let build_ms = bvh.build_time.as_secs_f64() * 1e3;
     let (nodes, depth) = (bvh.wide.len(), bvh.depth);
     let bvh_mib = (bvh.node_bytes() + bvh.triangle_bytes()) as f64 / 1048576.0;
+    let twin_mib = bvh.twin.bytes() as f64 / 1048576.0;
     let baseline = Baseline::build(scene)?;
     let tracer = GpuTracer::open(gpu)?;
     let gpu_scene = tracer.upload(scene, bvh)?;
@@ -113,8 +114,8 @@ pub fn bench_trace(gpu: &GpuOptions, scene: &Scene, camera: &Camera, width: u32,
     writeln!(out, "scene: {} triangles; device: {}", scene.triangles.len(), tracer.device_name())?;
     writeln!(
         out,
-        "BVH: built in {build_ms:.0} ms, {nodes} 4-wide nodes (binary depth {depth}), {bvh_mib:.1} MiB (nodes + triangles); \
-         CPU twin on {} threads",
+        "BVH: built in {build_ms:.0} ms, {nodes} 4-wide nodes (binary depth {depth}), {bvh_mib:.1} MiB (nodes + triangles; \
+         the CPU twin's decoded copy {twin_mib:.1} MiB); CPU twin on {} threads",
         rayon::current_num_threads()
     )?;
     match &baseline {

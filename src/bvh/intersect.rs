@@ -1,6 +1,7 @@
 //! Intersection tests written once for every CPU traversal: the ray–box slab test of the binary
 //! reference walk, and Möller–Trumbore (its GLSL twin, operation for operation, is in
-//! glsl/bvh/traverse.glsl; the wide nodes' box test is in `traverse`).
+//! glsl/bvh/traverse.glsl; the wide walk's box test and its four-lane Möller–Trumbore, bit for bit
+//! this one, are in `traverse`).
 
 use glam::Vec3;
 

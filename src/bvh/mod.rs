@@ -6,6 +6,7 @@ mod binary;
 mod intersect;
 mod overlap;
 mod traverse;
+mod twin_layout;
 mod wide;
 
 use std::time::{Duration, Instant};
@@ -21,7 +22,8 @@ use crate::layout::{GpuHit, GpuRay, GpuTriangle, GpuWideNode};
 
 pub use binary::{trace_binary, BinaryNode};
 pub use intersect::{hit_box, hit_triangle, safe_inverse};
-pub use traverse::{decode, trace, trace_batch, DecodedNode};
+pub use traverse::{trace, trace_batch};
+pub use twin_layout::TwinTree;
 pub use wide::collapse;
 
 /// The deepest binary tree accepted (its reference walk and the wide tree's stack bound follow).
@@ -51,8 +53,8 @@ pub struct Bvh {
     pub nodes: Vec<BinaryNode>,
     /// The 4-wide tree, root first: what the GPU walks.
     pub wide: Vec<GpuWideNode>,
-    /// The same tree with its boxes decoded to floats: what `trace` walks.
-    pub decoded: Vec<DecodedNode>,
+    /// The same tree as the CPU twin walks it (`trace`): boxes decoded, leaves in SIMD lanes.
+    pub twin: TwinTree,
     /// Triangles in leaf order, each carrying its original id.
     pub triangles: Vec<GpuTriangle>,
     pub build_time: Duration,
@@ -106,18 +108,18 @@ impl Bvh {
             bail!("BVH depth {depth} exceeds the deepest the traversal takes ({MAX_DEPTH})");
         }
         let (wide, stack_need) = collapse(&nodes)?;
-        let decoded = decode(&wide);
-        Ok(Self { nodes, wide, decoded, triangles, build_time: start.elapsed(), depth, stack_need })
+        let twin = TwinTree::new(&wide, &triangles);
+        Ok(Self { nodes, wide, twin, triangles, build_time: start.elapsed(), depth, stack_need })
     }
 
     /// Closest hit of `ray` in (tmin, tmax), or the first hit found when `any_hit`.
     pub fn trace(&self, ray: &GpuRay, any_hit: bool) -> GpuHit {
-        trace(&self.decoded, &self.triangles, ray, any_hit)
+        trace(&self.twin, ray, any_hit)
     }
 
     /// Traces every ray on all cores.
     pub fn trace_batch(&self, rays: &[GpuRay], any_hit: bool) -> Vec<GpuHit> {
-        trace_batch(&self.decoded, &self.triangles, rays, any_hit)
+        trace_batch(&self.twin, rays, any_hit)
     }
 
     /// Bytes of the wide nodes (what the GPU reads).
@@ -148,6 +150,9 @@ fn tree_depth(nodes: &[BinaryNode]) -> usize {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::layout::MISS;
+    use crate::rng::pcg_hash;
+    use glam::Vec3;
 
     #[test]
     fn reinsertion_covers_small_scenes_and_stays_within_budget_on_large_ones() {
@@ -156,5 +161,74 @@ mod tests {
         assert_eq!(build_params(3_000_000).reinsertion_batch_ratio, medium);
         let mid = build_params(200_000).reinsertion_batch_ratio;
         assert!((mid * 200_000.0 - REINSERTION_BUDGET as f32).abs() < 1.0, "{mid}");
+    }
+
+    /// Our builder makes leaves of at most 3 triangles; the twin's leaf blocks hold 4 and a leaf may
+    /// span several. Leaves of 1, 4, 5 and 9 triangles (one block, one full, two, three) hit what
+    /// `hit_triangle` finds over the same triangles in order, bit for bit.
+    #[test]
+    fn leaf_blocks_of_every_fill_hit_as_the_scalar_test() {
+        let mut n = 0u32;
+        let mut unit = || {
+            n += 1;
+            pcg_hash(n) as f32 / u32::MAX as f32
+        };
+        let mut point = || Vec3::new(unit(), unit(), unit());
+        let sizes = [1u32, 4, 5, 9];
+        let triangles: Vec<GpuTriangle> = (0..sizes.iter().sum::<u32>())
+            .map(|id| {
+                let (a, b, c) = (point(), point(), point());
+                let (e1, e2) = (b - a, c - a);
+                GpuTriangle {
+                    v0: [a.x, a.y, a.z, f32::from_bits(id)],
+                    e1: [e1.x, e1.y, e1.z, 0.0],
+                    e2: [e2.x, e2.y, e2.z, 0.0],
+                }
+            })
+            .collect();
+        let corners = |t: &GpuTriangle| {
+            let a = Vec3::new(t.v0[0], t.v0[1], t.v0[2]);
+            [a, a + Vec3::new(t.e1[0], t.e1[1], t.e1[2]), a + Vec3::new(t.e2[0], t.e2[1], t.e2[2])]
+        };
+        let node = |first: u32, count: u32, children: u32| {
+            let (mut lo, mut hi) = (Vec3::INFINITY, Vec3::NEG_INFINITY);
+            for t in &triangles[first as usize..(first + count) as usize] {
+                for c in corners(t) {
+                    (lo, hi) = (lo.min(c), hi.max(c));
+                }
+            }
+            let (prim_count, first_index) = if children > 0 { (0, children) } else { (count, first) };
+            BinaryNode { min: lo.to_array(), prim_count, max: hi.to_array(), first_index }
+        };
+        // root → (inner → leaves 1, 4), (inner → leaves 5, 9)
+        let all = triangles.len() as u32;
+        let nodes = vec![
+            node(0, all, 1),
+            node(0, 5, 3),
+            node(5, 14, 5),
+            node(0, 1, 0),
+            node(1, 4, 0),
+            node(5, 5, 0),
+            node(10, 9, 0),
+        ];
+        let (wide, _) = collapse(&nodes).unwrap();
+        let twin = TwinTree::new(&wide, &triangles);
+        assert_eq!(twin.leaves.len(), 1 + 1 + 2 + 3);
+        let mut hits = 0;
+        for _ in 0..4000 {
+            let origin = point() * 3.0 - Vec3::ONE;
+            let dir = (point() - origin).normalize();
+            let ray = GpuRay { origin: origin.to_array(), tmin: 0.0, dir: dir.to_array(), tmax: f32::INFINITY };
+            let mut scalar = GpuHit { t: ray.tmax, tri: MISS, u: 0.0, v: 0.0 };
+            for t in &triangles {
+                hit_triangle(t, &ray, &mut scalar);
+            }
+            let closest = trace(&twin, &ray, false);
+            let bits = |h: &GpuHit| (h.tri, h.t.to_bits(), h.u.to_bits(), h.v.to_bits());
+            assert_eq!(bits(&closest), bits(&scalar), "{ray:?}");
+            assert_eq!(trace(&twin, &ray, true).tri == MISS, scalar.tri == MISS, "{ray:?}");
+            hits += (scalar.tri != MISS) as usize;
+        }
+        assert!(hits > 1000, "only {hits} of the rays hit");
     }
 }

@@ -1,5 +1,6 @@
-//! The CPU twin of glsl/bvh/traverse.glsl: the same wide tree (its boxes decoded once to floats),
-//! the same sorting network and stack discipline, so that hits agree with the GPU's triangle for
+//! The CPU twin of glsl/bvh/traverse.glsl: the same wide tree (in the form `twin_layout` gives it:
+//! boxes as float lanes, leaves as blocks of four triangles), the same sorting network and stack
+//! discipline, so that hits agree with the GPU's triangle for
 //! triangle except at near-ties. A child's entry distance is (corner − origin) / d here and
 //! q · (step / d) + (node origin − origin) / d on the GPU: the same box, rounded differently, so an
 //! entry may differ in its last bits (which only reorders children at equal distance).
@@ -9,8 +10,9 @@ use std::mem::MaybeUninit;
 use glam::{Vec3, Vec4};
 use rayon::prelude::*;
 
-use super::intersect::{hit_triangle, safe_inverse};
-use crate::layout::{GpuHit, GpuRay, GpuTriangle, GpuWideNode, MISS, WIDE_COUNT_BITS, WIDE_EMPTY, WIDE_STACK_SIZE};
+use super::intersect::safe_inverse;
+use super::twin_layout::{DecodedNode, TriangleLanes, TwinTree, LANES};
+use crate::layout::{GpuHit, GpuRay, MISS, WIDE_COUNT_BITS, WIDE_STACK_SIZE};
 
 const COUNT_MASK: u32 = (1 << WIDE_COUNT_BITS) - 1;
 
@@ -24,53 +26,22 @@ fn sort_nearest_first(t: &mut [f32; 4], r: &mut [u32; 4]) {
     }
 }
 
-/// The twin's copy of a wide node: the same tree and child order, each child box decoded once to
-/// the float corners `GpuWideNode::child_box` gives (exactly), one SIMD lane per child. The GPU
-/// widens the bytes at every visit, where its memory is what costs; on the CPU the widening and the
-/// per-node scale were half the box test's instructions (`perf annotate`), while 128 bytes a node
-/// stay in cache for any scene of ours. An empty child's box runs from +inf to −inf: every ray
-/// misses it, so no lane checks its reference.
-#[repr(C, align(64))]
-#[derive(Clone, Copy, Debug)]
-pub struct DecodedNode {
-    /// lo x, hi x, lo y, hi y, lo z, hi z: plane 2·axis + side, child i in lane i.
-    planes: [Vec4; 6],
-    children: [u32; 4],
-}
-
-impl DecodedNode {
-    fn new(node: &GpuWideNode) -> Self {
-        let mut planes = [Vec4::ZERO; 6];
-        for (i, &child) in node.children.iter().enumerate() {
-            let (lo, hi) = if child == WIDE_EMPTY { (Vec3::INFINITY, Vec3::NEG_INFINITY) } else { node.child_box(i) };
-            for axis in 0..3 {
-                planes[2 * axis][i] = lo[axis];
-                planes[2 * axis + 1][i] = hi[axis];
-            }
-        }
-        Self { planes, children: node.children }
-    }
-}
-
-/// The twin's nodes of `wide`, index for index.
-pub fn decode(wide: &[GpuWideNode]) -> Vec<DecodedNode> {
-    wide.par_iter().map(DecodedNode::new).collect()
-}
-
-/// What a ray brings to every box test: its origin and inverse direction in all four lanes, and for
-/// each axis which plane it meets first (by the sign of its direction, as the GLSL's octant).
+/// What a ray brings to every box and triangle test: its origin, direction and inverse direction in
+/// all four lanes, and for each axis which plane it meets first (by the sign of its direction, as the GLSL's octant).
 struct RayLanes {
     org: [Vec4; 3],
+    dir: [Vec4; 3],
     inv: [Vec4; 3],
     near: [usize; 3],
 }
 
 impl RayLanes {
-    fn new(org: Vec3, inv: Vec3) -> Self {
+    fn new(org: Vec3, dir: Vec3, inv: Vec3) -> Self {
         // Spelled out: `[0, 1, 2].map(..)` stayed a call per ray (2.5% of a bench-trace run).
         let near = |axis: usize| 2 * axis + (inv[axis] < 0.0) as usize;
         Self {
             org: [Vec4::splat(org.x), Vec4::splat(org.y), Vec4::splat(org.z)],
+            dir: [Vec4::splat(dir.x), Vec4::splat(dir.y), Vec4::splat(dir.z)],
             inv: [Vec4::splat(inv.x), Vec4::splat(inv.y), Vec4::splat(inv.z)],
             near: [near(0), near(1), near(2)],
         }
@@ -85,13 +56,57 @@ impl RayLanes {
         let tfar = fx.min(fy).min(fz.min(Vec4::splat(tmax)));
         Vec4::select(tnear.cmple(tfar), tnear, Vec4::INFINITY).to_array()
     }
+
+    /// `hit_triangle` on the block's four lanes at once, operation for operation (so bit for bit),
+    /// then the lane it would have kept testing them in order: the nearest hit closer than
+    /// `hit.t`, the first lane among equals; with `any_hit` the first lane that hits. True when
+    /// `hit` was replaced.
+    fn hit_block(&self, block: &TriangleLanes, tmin: f32, hit: &mut GpuHit, any_hit: bool) -> bool {
+        let p = cross(self.dir, block.e2);
+        let det = dot(block.e1, p);
+        let inv_det = Vec4::ONE / det;
+        let s = [self.org[0] - block.v0[0], self.org[1] - block.v0[1], self.org[2] - block.v0[2]];
+        let u = dot(s, p) * inv_det;
+        let q = cross(s, block.e1);
+        let v = dot(self.dir, q) * inv_det;
+        let t = dot(block.e2, q) * inv_det;
+        let inside = u.cmpge(Vec4::ZERO) & u.cmple(Vec4::ONE) & !(v.cmplt(Vec4::ZERO) | (u + v).cmpgt(Vec4::ONE));
+        let ahead = t.cmpgt(Vec4::splat(tmin)) & t.cmplt(Vec4::splat(hit.t));
+        let mut mask = (det.cmpne(Vec4::ZERO) & inside & ahead).bitmask();
+        if mask == 0 {
+            return false;
+        }
+        let (t, u, v) = (t.to_array(), u.to_array(), v.to_array());
+        let mut best = mask.trailing_zeros() as usize;
+        if !any_hit {
+            while mask != 0 {
+                let lane = mask.trailing_zeros() as usize;
+                if t[lane] < t[best] {
+                    best = lane;
+                }
+                mask &= mask - 1;
+            }
+        }
+        *hit = GpuHit { t: t[best], tri: block.ids[best], u: u[best], v: v[best] };
+        true
+    }
+}
+
+/// `a × b` lane by lane, as glam's `Vec3::cross` computes it.
+fn cross(a: [Vec4; 3], b: [Vec4; 3]) -> [Vec4; 3] {
+    [a[1] * b[2] - b[1] * a[2], a[2] * b[0] - b[2] * a[0], a[0] * b[1] - b[0] * a[1]]
+}
+
+/// `a · b` lane by lane, as glam's `Vec3::dot` sums it.
+fn dot(a: [Vec4; 3], b: [Vec4; 3]) -> Vec4 {
+    a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 }
 
 /// Closest hit in (tmin, tmax), or the first hit found when `any_hit`. Children are visited
 /// nearest first; pending ones behind the closest hit found since are dropped unvisited.
-pub fn trace(nodes: &[DecodedNode], tris: &[GpuTriangle], ray: &GpuRay, any_hit: bool) -> GpuHit {
+pub fn trace(tree: &TwinTree, ray: &GpuRay, any_hit: bool) -> GpuHit {
     let mut hit = GpuHit { t: ray.tmax, tri: MISS, u: 0.0, v: 0.0 };
-    let lanes = RayLanes::new(Vec3::from_array(ray.origin), safe_inverse(ray.dir));
+    let lanes = RayLanes::new(Vec3::from_array(ray.origin), Vec3::from_array(ray.dir), safe_inverse(ray.dir));
     // Left uninitialised: zeroing its 768 bytes cost every ray a memset (entries below `top` are
     // always written before they are read).
     let mut stack = [const { MaybeUninit::<(u32, f32)>::uninit() }; WIDE_STACK_SIZE as usize];
@@ -100,13 +115,13 @@ pub fn trace(nodes: &[DecodedNode], tris: &[GpuTriangle], ray: &GpuRay, any_hit:
     loop {
         let (index, count) = ((child >> WIDE_COUNT_BITS) as usize, child & COUNT_MASK);
         if count > 0 {
-            for tri in &tris[index..index + count as usize] {
-                if hit_triangle(tri, ray, &mut hit) && any_hit {
+            for block in &tree.leaves[index..index + (count as usize).div_ceil(LANES)] {
+                if lanes.hit_block(block, ray.tmin, &mut hit, any_hit) && any_hit {
                     return hit;
                 }
             }
         } else {
-            let node = &nodes[index];
+            let node = &tree.nodes[index];
             let mut t = lanes.entries(node, ray.tmin, hit.t);
             let mut r = node.children;
             sort_nearest_first(&mut t, &mut r);
@@ -136,6 +151,6 @@ pub fn trace(nodes: &[DecodedNode], tris: &[GpuTriangle], ray: &GpuRay, any_hit:
 }
 
 /// Traces every ray on all cores.
-pub fn trace_batch(nodes: &[DecodedNode], tris: &[GpuTriangle], rays: &[GpuRay], any_hit: bool) -> Vec<GpuHit> {
-    rays.par_iter().map(|r| trace(nodes, tris, r, any_hit)).collect()
+pub fn trace_batch(tree: &TwinTree, rays: &[GpuRay], any_hit: bool) -> Vec<GpuHit> {
+    rays.par_iter().map(|r| trace(tree, r, any_hit)).collect()
 }
