@@ -87,7 +87,6 @@ pub fn bench_trace(gpu: &GpuOptions, scene: &Scene, camera: &Camera, width: u32,
     let build_ms = bvh.build_time.as_secs_f64() * 1e3;
     let (nodes, depth) = (bvh.wide.len(), bvh.depth);
     let bvh_mib = (bvh.node_bytes() + bvh.triangle_bytes()) as f64 / 1048576.0;
-    let twin_mib = bvh.twin.bytes() as f64 / 1048576.0;
     let baseline = Baseline::build(scene)?;
     let tracer = GpuTracer::open(gpu)?;
     let gpu_scene = tracer.upload(scene, bvh)?;
@@ -96,6 +95,9 @@ pub fn bench_trace(gpu: &GpuOptions, scene: &Scene, camera: &Camera, width: u32,
     let primary_hits = tracer.trace(&gpu_scene, &primary, false)?;
     let bounce = bounce_rays(scene, &primary, &primary_hits, 7);
     let bvh = &gpu_scene.bvh;
+    let start = Instant::now();
+    let twin_mib = bvh.twin().bytes() as f64 / 1048576.0;
+    let twin_ms = start.elapsed().as_secs_f64() * 1e3;
     let mut rows = Vec::new();
     for (label, rays) in [("primary", &primary), ("diffuse bounce", &bounce)] {
         if rays.is_empty() {
@@ -115,7 +117,7 @@ pub fn bench_trace(gpu: &GpuOptions, scene: &Scene, camera: &Camera, width: u32,
     writeln!(
         out,
         "BVH: built in {build_ms:.0} ms, {nodes} 4-wide nodes (binary depth {depth}), {bvh_mib:.1} MiB (nodes + triangles; \
-         the CPU twin's decoded copy {twin_mib:.1} MiB); CPU twin on {} threads",
+         the CPU twin's decoded copy {twin_mib:.1} MiB, made in {twin_ms:.0} ms); CPU twin on {} threads",
         rayon::current_num_threads()
     )?;
     match &baseline {

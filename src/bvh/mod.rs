@@ -9,6 +9,7 @@ mod traverse;
 mod twin_layout;
 mod wide;
 
+use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
 use anyhow::{bail, Result};
@@ -53,8 +54,8 @@ pub struct Bvh {
     pub nodes: Vec<BinaryNode>,
     /// The 4-wide tree, root first: what the GPU walks.
     pub wide: Vec<GpuWideNode>,
-    /// The same tree as the CPU twin walks it (`trace`): boxes decoded, leaves in SIMD lanes.
-    pub twin: TwinTree,
+    /// The same tree as the CPU twin walks it: made on first use (`twin`).
+    twin: OnceLock<TwinTree>,
     /// Triangles in leaf order, each carrying its original id.
     pub triangles: Vec<GpuTriangle>,
     pub build_time: Duration,
@@ -108,18 +109,23 @@ impl Bvh {
             bail!("BVH depth {depth} exceeds the deepest the traversal takes ({MAX_DEPTH})");
         }
         let (wide, stack_need) = collapse(&nodes)?;
-        let twin = TwinTree::new(&wide, &triangles);
-        Ok(Self { nodes, wide, twin, triangles, build_time: start.elapsed(), depth, stack_need })
+        Ok(Self { nodes, wide, twin: OnceLock::new(), triangles, build_time: start.elapsed(), depth, stack_need })
+    }
+
+    /// The tree as the CPU twin walks it (boxes decoded, leaves in SIMD lanes), made on the first
+    /// call: a render on the GPU never needs it, and for 1M triangles it is 0.1 s and 100 MiB.
+    pub fn twin(&self) -> &TwinTree {
+        self.twin.get_or_init(|| TwinTree::new(&self.wide, &self.triangles))
     }
 
     /// Closest hit of `ray` in (tmin, tmax), or the first hit found when `any_hit`.
     pub fn trace(&self, ray: &GpuRay, any_hit: bool) -> GpuHit {
-        trace(&self.twin, ray, any_hit)
+        trace(self.twin(), ray, any_hit)
     }
 
     /// Traces every ray on all cores.
     pub fn trace_batch(&self, rays: &[GpuRay], any_hit: bool) -> Vec<GpuHit> {
-        trace_batch(&self.twin, rays, any_hit)
+        trace_batch(self.twin(), rays, any_hit)
     }
 
     /// Bytes of the wide nodes (what the GPU reads).

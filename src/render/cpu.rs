@@ -437,6 +437,8 @@ pub fn render_cpu_with_grid(
     let guided = settings.sampler.is_guided();
     anyhow::ensure!(guided == grid.is_some(), "a guided sampler needs a grid, and only a guided one");
     let cam = camera_to_gpu(camera, settings.width, settings.height);
+    // The twin's form of the BVH is scene set-up, not render time.
+    arrays.bvh.twin();
     let start = Instant::now();
     let (w, h) = (settings.width, settings.height);
     let mut sum = written_zeros((w * h) as usize);
