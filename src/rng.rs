@@ -102,13 +102,16 @@ pub const fn sobol_directions() -> [[u32; 32]; 3] {
 
 const SOBOL_DIRECTIONS: [[u32; 32]; 3] = sobol_directions();
 
-/// The XOR of the direction numbers that each value of each byte of an index flips, per
-/// dimension 1 + i: a point is four lookups instead of one XOR per set bit (a scrambled index
-/// has sixteen on average; the bit loop was a fifth of the CPU twin's time).
-const fn sobol_byte_tables() -> [[[u32; 256]; 4]; 3] {
-    let mut t = [[[0u32; 256]; 4]; 3];
+/// Sobol' points in the bit-reversed domain that Owen scrambling works in: `t[d][k][v]` is the
+/// XOR of the *reversed* direction numbers of dimension d (0: the bit reversal itself) that the
+/// index bits under byte k = v of the *reversed* index flip. A scrambled domain (`sobol_domain`)
+/// holds its index reversed and wants each point reversed, so it reads them off directly: four
+/// lookups per point and no bit reversal in between (the bit loop was a fifth of the CPU twin's
+/// time; then the reversals around these lookups an eighth of a light sweep's).
+const fn reversed_sobol_byte_tables() -> [[[u32; 256]; 4]; 4] {
+    let mut t = [[[0u32; 256]; 4]; 4];
     let mut d = 0;
-    while d < 3 {
+    while d < 4 {
         let mut byte = 0;
         while byte < 4 {
             let mut value = 0;
@@ -117,7 +120,11 @@ const fn sobol_byte_tables() -> [[[u32; 256]; 4]; 3] {
                 let mut bit = 0;
                 while bit < 8 {
                     if (value >> bit) & 1 == 1 {
-                        x ^= SOBOL_DIRECTIONS[d][8 * byte + bit];
+                        // Bit 8·byte + bit of the reversed index is bit 31 − that of the index.
+                        let index_bit = 31 - (8 * byte + bit);
+                        let direction =
+                            if d == 0 { 1u32 << (31 - index_bit) } else { SOBOL_DIRECTIONS[d - 1][index_bit] };
+                        x ^= direction.reverse_bits();
                     }
                     bit += 1;
                 }
@@ -131,17 +138,20 @@ const fn sobol_byte_tables() -> [[[u32; 256]; 4]; 3] {
     t
 }
 
-static SOBOL_BYTES: [[[u32; 256]; 4]; 3] = sobol_byte_tables();
+static REVERSED_SOBOL_BYTES: [[[u32; 256]; 4]; 4] = reversed_sobol_byte_tables();
+
+/// Dimension `dim` (0–3) of the Sobol' point whose index is `reversed_index` bit-reversed, itself
+/// bit-reversed.
+fn reversed_sobol(reversed_index: u32, dim: usize) -> u32 {
+    let t = &REVERSED_SOBOL_BYTES[dim];
+    let [b0, b1, b2, b3] = reversed_index.to_le_bytes();
+    t[0][b0 as usize] ^ t[1][b1 as usize] ^ t[2][b2 as usize] ^ t[3][b3 as usize]
+}
 
 /// Dimension `dim` (0–3) of Sobol' point `index`, in 32-bit fixed point: the XOR of the direction
 /// numbers of the index's set bits (`sobol` in common.glsl, bit by bit), a byte at a time.
 pub fn sobol(index: u32, dim: usize) -> u32 {
-    if dim == 0 {
-        return index.reverse_bits();
-    }
-    let t = &SOBOL_BYTES[dim - 1];
-    let [b0, b1, b2, b3] = index.to_le_bytes();
-    t[0][b0 as usize] ^ t[1][b1 as usize] ^ t[2][b2 as usize] ^ t[3][b3 as usize]
+    reversed_sobol(index.reverse_bits(), dim).reverse_bits()
 }
 
 /// [`sobol`] bit by bit, as the GPU computes it: what the byte tables must agree with.
@@ -187,11 +197,16 @@ pub struct PathRng {
     seed: u32,
     dim: u32,
     pattern: SamplePattern,
+    /// What every Sobol' domain of the path starts from: the sample index reversed (the domain
+    /// Owen scrambling works in) and the render seed's part of each domain's scramble seed.
+    reversed_sample: u32,
+    sobol_seed: u32,
 }
 
 impl PathRng {
     pub fn new(pixel: u32, sample: u32, seed: u32) -> Self {
-        Self { pixel, sample, seed, dim: 0, pattern: SamplePattern::default() }
+        let (reversed_sample, sobol_seed) = (sample.reverse_bits(), pcg_hash(seed ^ 0x50b0_1000));
+        Self { pixel, sample, seed, dim: 0, pattern: SamplePattern::default(), reversed_sample, sobol_seed }
     }
 
     pub fn pattern(self, pattern: SamplePattern) -> Self {
@@ -278,9 +293,13 @@ impl PathRng {
     fn sobol_domain<const N: usize>(&mut self) -> [f32; N] {
         let domain = self.dim;
         self.dim += 1;
-        let seed = pcg_hash(self.pixel ^ pcg_hash(domain ^ pcg_hash(self.seed ^ 0x50b0_1000)));
-        let index = nested_uniform_scramble(self.sample, seed);
-        std::array::from_fn(|d| to_unit(nested_uniform_scramble(sobol(index, d), pcg_hash(seed ^ (d as u32 + 1)))))
+        let seed = pcg_hash(self.pixel ^ pcg_hash(domain ^ self.sobol_seed));
+        // The scrambled index, nested_uniform_scramble(sample, seed), kept reversed; each point
+        // nested_uniform_scramble(sobol(index, d), ..) with its reversals cancelled.
+        let reversed_index = owen_hash(self.reversed_sample, seed);
+        std::array::from_fn(|d| {
+            to_unit(owen_hash(reversed_sobol(reversed_index, d), pcg_hash(seed ^ (d as u32 + 1))).reverse_bits())
+        })
     }
 }
 
