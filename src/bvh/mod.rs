@@ -91,19 +91,8 @@ impl Bvh {
                 first_index: n.first_index,
             })
             .collect();
-        let triangles: Vec<GpuTriangle> = bvh2
-            .primitive_indices
-            .par_iter()
-            .map(|&id| {
-                let [a, b, c] = corners[id as usize];
-                let (e1, e2) = (b - a, c - a);
-                GpuTriangle {
-                    v0: [a.x, a.y, a.z, f32::from_bits(id)],
-                    e1: [e1.x, e1.y, e1.z, 0.0],
-                    e2: [e2.x, e2.y, e2.z, 0.0],
-                }
-            })
-            .collect();
+        let triangles: Vec<GpuTriangle> =
+            bvh2.primitive_indices.par_iter().map(|&id| leaf_triangle(id, corners[id as usize])).collect();
         let depth = tree_depth(&nodes);
         if depth > MAX_DEPTH {
             bail!("BVH depth {depth} exceeds the deepest the traversal takes ({MAX_DEPTH})");
@@ -136,6 +125,12 @@ impl Bvh {
     pub fn triangle_bytes(&self) -> usize {
         std::mem::size_of_val(self.triangles.as_slice())
     }
+}
+
+/// Triangle `id` as the traversals read it: a corner and the two edges from it.
+fn leaf_triangle(id: u32, [a, b, c]: [glam::Vec3; 3]) -> GpuTriangle {
+    let (e1, e2) = (b - a, c - a);
+    GpuTriangle { v0: [a.x, a.y, a.z, f32::from_bits(id)], e1: [e1.x, e1.y, e1.z, 0.0], e2: [e2.x, e2.y, e2.z, 0.0] }
 }
 
 /// Longest root-to-leaf path in nodes (a lone root leaf has depth 1).
@@ -181,17 +176,8 @@ mod tests {
         };
         let mut point = || Vec3::new(unit(), unit(), unit());
         let sizes = [1u32, 4, 5, 9];
-        let triangles: Vec<GpuTriangle> = (0..sizes.iter().sum::<u32>())
-            .map(|id| {
-                let (a, b, c) = (point(), point(), point());
-                let (e1, e2) = (b - a, c - a);
-                GpuTriangle {
-                    v0: [a.x, a.y, a.z, f32::from_bits(id)],
-                    e1: [e1.x, e1.y, e1.z, 0.0],
-                    e2: [e2.x, e2.y, e2.z, 0.0],
-                }
-            })
-            .collect();
+        let triangles: Vec<GpuTriangle> =
+            (0..sizes.iter().sum::<u32>()).map(|id| leaf_triangle(id, [point(), point(), point()])).collect();
         let corners = |t: &GpuTriangle| {
             let a = Vec3::new(t.v0[0], t.v0[1], t.v0[2]);
             [a, a + Vec3::new(t.e1[0], t.e1[1], t.e1[2]), a + Vec3::new(t.e2[0], t.e2[1], t.e2[2])]
