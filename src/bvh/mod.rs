@@ -1,6 +1,6 @@
 //! The BVH: built on the CPU with `obvhs` (PLOC + reinsertion + leaf collapse; ~0.8 s for 1M
 //! triangles here), collapsed into the 4-wide quantised tree the GPU traverses (`wide`), and
-//! traversed by a Rust twin over the very same arrays.
+//! traversed by a Rust twin over the same tree, node for node, decoded for a CPU (`twin_layout`).
 
 mod binary;
 mod intersect;

@@ -1,9 +1,9 @@
 //! The CPU twin of glsl/bvh/traverse.glsl: the same wide tree (in the form `twin_layout` gives it:
 //! boxes as float lanes, leaves as blocks of four triangles), the same sorting network and stack
-//! discipline, so that hits agree with the GPU's triangle for
-//! triangle except at near-ties. A child's entry distance is (corner − origin) / d here and
-//! q · (step / d) + (node origin − origin) / d on the GPU: the same box, rounded differently, so an
-//! entry may differ in its last bits (which only reorders children at equal distance).
+//! discipline, so that hits agree with the GPU's triangle for triangle except at near-ties. A
+//! child's entry distance is (corner − origin) / d here and q · (step / d) + (node origin −
+//! origin) / d on the GPU: the same box, rounded differently, so an entry may differ in its last
+//! bits (which only reorders children at equal distance).
 
 use std::mem::MaybeUninit;
 
@@ -27,7 +27,8 @@ fn sort_nearest_first(t: &mut [f32; 4], r: &mut [u32; 4]) {
 }
 
 /// What a ray brings to every box and triangle test: its origin, direction and inverse direction in
-/// all four lanes, and for each axis which plane it meets first (by the sign of its direction, as the GLSL's octant).
+/// all four lanes, and for each axis which plane it meets first (by the sign of its direction, as
+/// the GLSL's octant).
 struct RayLanes {
     org: [Vec4; 3],
     dir: [Vec4; 3],
