@@ -7,7 +7,6 @@
 //! triangles sit in SIMD lanes, four to a block (Embree's Triangle4 layout).
 
 use glam::{Vec3, Vec4};
-use rayon::prelude::*;
 
 use crate::layout::{GpuTriangle, GpuWideNode, WIDE_COUNT_BITS, WIDE_EMPTY};
 
@@ -47,10 +46,12 @@ pub struct TwinTree {
 pub(super) const LANES: usize = 4;
 
 impl TwinTree {
-    /// The twin's form of `wide` over `tris` (in leaf order).
+    /// The twin's form of `wide` over `tris` (in leaf order). On one thread: as fast as on both
+    /// here (70 ms for 1M triangles, mostly the new pages' faults), and a rayon worker that makes
+    /// it on first use (`Bvh::twin`) could otherwise, waiting inside a parallel loop, steal a
+    /// tracing job that waits on this very build.
     pub fn new(wide: &[GpuWideNode], tris: &[GpuTriangle]) -> Self {
-        // Each leaf's first block, in node and child order (a short serial pass; rayon's collect
-        // keeps that order for the blocks).
+        // Each leaf's first block, in node and child order: the order the blocks are made in.
         let mut first_block = Vec::with_capacity(wide.len());
         let mut blocks = 0u32;
         for node in wide {
@@ -63,12 +64,12 @@ impl TwinTree {
             }
             first_block.push(firsts);
         }
-        let nodes = wide.par_iter().zip(&first_block).map(|(n, firsts)| decoded_node(n, firsts)).collect();
+        let nodes = wide.iter().zip(&first_block).map(|(n, firsts)| decoded_node(n, firsts)).collect();
         let leaves = wide
-            .par_iter()
-            .flat_map_iter(|n| n.children)
+            .iter()
+            .flat_map(|n| n.children)
             .filter(|&c| c != WIDE_EMPTY && c & COUNT_MASK > 0)
-            .flat_map_iter(|c| {
+            .flat_map(|c| {
                 let (first, count) = ((c >> WIDE_COUNT_BITS) as usize, (c & COUNT_MASK) as usize);
                 tris[first..first + count].chunks(LANES).map(triangle_lanes)
             })
