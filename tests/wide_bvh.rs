@@ -109,3 +109,22 @@ fn wide_traversal_finds_what_the_binary_walk_finds() {
         }
     }
 }
+
+/// The CPU twin's copy of the tree is made by whichever trace comes first: here every worker of an
+/// 8-thread pool asks for it at once, from inside a parallel loop, and all of them trace what a
+/// batch traced with the copy made beforehand finds.
+#[test]
+fn the_twins_tree_made_on_first_use_from_every_worker_at_once_traces_as_one_made_before() {
+    use rayon::prelude::*;
+    let scene = common::terrain(200);
+    let rays = random_rays(&scene, 100_000, 9);
+    let pool = rayon::ThreadPoolBuilder::new().num_threads(8).build().unwrap();
+    let first_use = Bvh::build(&triangle_corners(&scene)).unwrap();
+    let concurrent: Vec<u32> =
+        pool.install(|| rays.par_iter().with_max_len(64).map(|r| first_use.trace(r, false).tri).collect());
+    let made_before = Bvh::build(&triangle_corners(&scene)).unwrap();
+    made_before.twin();
+    let batch: Vec<u32> = made_before.trace_batch(&rays, false).iter().map(|h| h.tri).collect();
+    assert!(concurrent.iter().any(|&t| t != MISS));
+    assert_eq!(concurrent, batch);
+}
