@@ -307,3 +307,27 @@ impl PathRng {
 fn to_unit(u: u32) -> f32 {
     (u >> 8) as f32 * (1.0 / 16_777_216.0)
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A Sobol' domain as its definition reads (`sobol_domain`'s reversals cancelled, here spelled
+    /// out): the scrambled index's point, each dimension scrambled by its own seed.
+    fn domain_by_definition(pixel: u32, sample: u32, seed: u32, domain: u32) -> [f32; 3] {
+        let seed = pcg_hash(pixel ^ pcg_hash(domain ^ pcg_hash(seed ^ 0x50b0_1000)));
+        let index = nested_uniform_scramble(sample, seed);
+        std::array::from_fn(|d| to_unit(nested_uniform_scramble(sobol(index, d), pcg_hash(seed ^ (d as u32 + 1)))))
+    }
+
+    #[test]
+    fn sobol_domains_are_the_scrambled_points_they_are_defined_as() {
+        for (pixel, sample, seed) in [(0, 0, 0), (7, 1, 3), (123_456, 17, 9), (u32::MAX, 4095, 1 << 31)] {
+            let mut rng = PathRng::new(pixel, sample, seed).pattern(SamplePattern::Sobol);
+            for domain in 0..6 {
+                let (light, [x, y]) = rng.next_light_sample();
+                assert_eq!([x, y, light], domain_by_definition(pixel, sample, seed, domain), "domain {domain}");
+            }
+        }
+    }
+}
