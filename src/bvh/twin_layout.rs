@@ -51,29 +51,8 @@ impl TwinTree {
     /// it on first use (`Bvh::twin`) could otherwise, waiting inside a parallel loop, steal a
     /// tracing job that waits on this very build.
     pub fn new(wide: &[GpuWideNode], tris: &[GpuTriangle]) -> Self {
-        // Each leaf's first block, in node and child order: the order the blocks are made in.
-        let mut first_block = Vec::with_capacity(wide.len());
-        let mut blocks = 0u32;
-        for node in wide {
-            let mut firsts = [0u32; 4];
-            for (slot, &child) in node.children.iter().enumerate() {
-                if child != WIDE_EMPTY && child & COUNT_MASK > 0 {
-                    firsts[slot] = blocks;
-                    blocks += (child & COUNT_MASK).div_ceil(LANES as u32);
-                }
-            }
-            first_block.push(firsts);
-        }
-        let nodes = wide.iter().zip(&first_block).map(|(n, firsts)| decoded_node(n, firsts)).collect();
-        let leaves = wide
-            .iter()
-            .flat_map(|n| n.children)
-            .filter(|&c| c != WIDE_EMPTY && c & COUNT_MASK > 0)
-            .flat_map(|c| {
-                let (first, count) = ((c >> WIDE_COUNT_BITS) as usize, (c & COUNT_MASK) as usize);
-                tris[first..first + count].chunks(LANES).map(triangle_lanes)
-            })
-            .collect();
+        let mut leaves = Vec::new();
+        let nodes = wide.iter().map(|node| decoded_node(node, tris, &mut leaves)).collect();
         Self { nodes, leaves }
     }
 
@@ -83,7 +62,9 @@ impl TwinTree {
     }
 }
 
-fn decoded_node(node: &GpuWideNode, first_block: &[u32; 4]) -> DecodedNode {
+/// The decoded `node`; its leaves' triangles appended to `leaves` as blocks, which its references
+/// then index.
+fn decoded_node(node: &GpuWideNode, tris: &[GpuTriangle], leaves: &mut Vec<TriangleLanes>) -> DecodedNode {
     let mut planes = [Vec4::ZERO; 6];
     let mut children = node.children;
     for (i, &child) in node.children.iter().enumerate() {
@@ -92,8 +73,12 @@ fn decoded_node(node: &GpuWideNode, first_block: &[u32; 4]) -> DecodedNode {
             planes[2 * axis][i] = lo[axis];
             planes[2 * axis + 1][i] = hi[axis];
         }
-        if child != WIDE_EMPTY && child & COUNT_MASK > 0 {
-            children[i] = first_block[i] << WIDE_COUNT_BITS | child & COUNT_MASK;
+        let count = child & COUNT_MASK;
+        if child != WIDE_EMPTY && count > 0 {
+            // Block indices fit a reference: there are no more blocks than triangles.
+            children[i] = (leaves.len() as u32) << WIDE_COUNT_BITS | count;
+            let first = (child >> WIDE_COUNT_BITS) as usize;
+            leaves.extend(tris[first..first + count as usize].chunks(LANES).map(triangle_lanes));
         }
     }
     DecodedNode { planes, children }
