@@ -103,11 +103,12 @@ pub const fn sobol_directions() -> [[u32; 32]; 3] {
 const SOBOL_DIRECTIONS: [[u32; 32]; 3] = sobol_directions();
 
 /// Sobol' points in the bit-reversed domain that Owen scrambling works in: `t[d][k][v]` is the
-/// XOR of the *reversed* direction numbers of dimension d (0: the bit reversal itself) that the
-/// index bits under byte k = v of the *reversed* index flip. A scrambled domain (`sobol_domain`)
-/// holds its index reversed and wants each point reversed, so it reads them off directly: four
-/// lookups per point and no bit reversal in between (the bit loop was a fifth of the CPU twin's
-/// time; then the reversals around these lookups an eighth of a light sweep's).
+/// XOR of the *reversed* direction numbers of dimension d (0: the bit reversal itself) of the
+/// index bits that byte k of the *reversed* index holds when it is v. A scrambled domain
+/// (`sobol_domain`) holds its index reversed and wants each point reversed, so it reads them off
+/// directly: four lookups per point and no bit reversal in between (the bit loop was a fifth of
+/// the CPU twin's time; with the reversals around the lookups the sampler's functions were still
+/// an eighth of a light sweep's).
 const fn reversed_sobol_byte_tables() -> [[[u32; 256]; 4]; 4] {
     let mut t = [[[0u32; 256]; 4]; 4];
     let mut d = 0;
