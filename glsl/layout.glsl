@@ -394,7 +394,8 @@ struct PtGlobals {
     uint pixel_filter;
     uint flags;
     uint path_count;
-    uvec2 _pad;
+    uint fold_groups;  // the most workgroups in x of a dispatch the shade pass writes (pt_common.glsl)
+    uint _pad;
     GuideRefs guide;  // ends on a 16-byte boundary: std430 would round the struct up, Rust would not
     PsfRefs psf;      // likewise
 };

@@ -414,7 +414,10 @@ pub struct GpuPtGlobals {
     pub pixel_filter: u32,
     pub flags: u32,
     pub path_count: u32,
-    pub _pad: [u32; 2],
+    /// The most workgroups in x of a dispatch the shade pass writes for the next vertex: rows of
+    /// them fold into y past it (`MAX_GROUPS_X`, less in tests).
+    pub fold_groups: u32,
+    pub _pad: u32,
     pub guide: GpuGuideRefs,
     pub psf: GpuPsfRefs,
 }

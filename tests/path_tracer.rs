@@ -361,3 +361,32 @@ fn texel_and_address_passes_render_the_same_bits() {
     }
     common::assert_validation_clean(&ctx);
 }
+
+/// The later vertices' passes run over the paths the shade pass before queued, from a dispatch
+/// it folds into a second row past `fold_groups` workgroups (pt_common.glsl; 4,194,240 paths at
+/// the device's least limit). Folded into rows of one and of three workgroups the render is the
+/// same bits: a path the queue lost, or a workgroup the fold left out, would leave its pixel
+/// without its later bounces. The furnace's closed room keeps every camera path alive past its
+/// first vertex, and roulette thins them from the second on, so queues of every fill are run.
+#[test]
+fn folded_dispatches_of_the_live_paths_render_the_same_bits() {
+    let (scene, camera) = common::furnace::scene(2);
+    let ctx = common::gpu();
+    let shaders = ShaderLibrary::embedded().unwrap();
+    let gpu = GpuScene::upload(&ctx, &scene).unwrap();
+    let s = settings(40, 32, 2, 5);
+    let render = |fold| {
+        let tracer = PathTracer::new(&ctx, &shaders).unwrap().folding_dispatches_at(fold);
+        tracer.render(&gpu, &camera, &s, false, |_, _| {}).unwrap().0
+    };
+    let unfolded = render(shadowguide::vk::MAX_GROUPS_X);
+    assert!(common::image_mean(&unfolded).0 > 0.0, "black image");
+    for fold in [1, 3] {
+        let folded = render(fold);
+        assert!(
+            folded.mean == unfolded.mean && folded.variance_of_mean == unfolded.variance_of_mean,
+            "dispatches folded at {fold} workgroups render a different image"
+        );
+    }
+    common::assert_validation_clean(&ctx);
+}

@@ -52,11 +52,43 @@ uvec4 shadow_texel(uint i, uint k) { return texelFetch(shadow_texels, int(5u * i
 #define SHADOW_IN(I_) shadows[I_]
 #endif
 
+// The live paths of each vertex after the first, so the later passes' workgroups run full of live
+// paths (dead lanes among live ones cost lavapipe as much as live ones): the shade pass at vertex
+// d queues the paths that go on to vertex d + 1, alternating between two queues of path_count
+// each, and counts them into the vertex's dispatch: x, y, z a VkDispatchIndirectCommand the
+// later passes run from (folded into rows of g.fold_groups, as groups_for folds), w the queued
+// paths. The host
+// resets every vertex's entry to (0, 1, 1, 0) before each sample. Vertex 0 runs every path.
+layout(std430, binding = 27) buffer LiveEven { uint live_even[]; };
+layout(std430, binding = 28) buffer LiveOdd { uint live_odd[]; };
+layout(std430, binding = 29) buffer LiveDispatch { uvec4 live_dispatch[]; };
+
 layout(push_constant) uniform Push {
     uint depth;
     uint sample_index;
     uint shadow_rays;  // this iteration's shadow rays per vertex (more while the guide warms up)
     uint stratified_rays;  // how many of them draw from the sequence; the rest from side hashes
 } pc;
+
+// The path this invocation works on at vertex pc.depth, or MISS past the vertex's paths.
+uint live_path() {
+    uint n = flat_invocation();
+    if (pc.depth == 0u) return n < g.path_count ? n : MISS;
+    if (n >= live_dispatch[pc.depth].w) return MISS;
+    return (pc.depth & 1u) == 0u ? live_even[n] : live_odd[n];
+}
+
+// Queues path `i` for vertex `depth`; the invocation that opens a workgroup's worth of paths
+// grows the dispatch to cover it.
+void queue_live_path(uint depth, uint i) {
+    uint slot = atomicAdd(live_dispatch[depth].w, 1u);
+    if ((depth & 1u) == 0u) live_even[slot] = i;
+    else live_odd[slot] = i;
+    if (slot % WORKGROUP_SIZE == 0u) {
+        uint groups = slot / WORKGROUP_SIZE + 1u;
+        atomicMax(live_dispatch[depth].x, min(groups, g.fold_groups));
+        atomicMax(live_dispatch[depth].y, (groups + g.fold_groups - 1u) / g.fold_groups);
+    }
+}
 
 #endif

@@ -28,8 +28,8 @@ bool emits_toward(Material m, vec3 n, vec3 w) {
 }
 
 void main() {
-    uint i = flat_invocation();
-    if (i >= g.path_count) return;
+    uint i = live_path();
+    if (i == MISS) return;
     uint k_count = pc.shadow_rays;
     uint first_shadow = i * g.shadow_rays;
     for (uint k = 0u; k < k_count; ++k) shadows[first_shadow + k].contribution = vec3(0.0);
@@ -172,4 +172,5 @@ void main() {
     path.prev_cell = sample_cell;
     path.rng = rng.dim;
     paths[i] = path;
+    if (alive) queue_live_path(pc.depth + 1u, i);
 }

@@ -13,8 +13,8 @@
 #include "guide/guide.glsl"
 
 void main() {
-    uint i = flat_invocation();
-    if (i >= g.path_count) return;
+    uint i = live_path();  // the paths the shade pass of this vertex ran on
+    if (i == MISS) return;
     vec3 add = vec3(0.0);
     uint traced = 0u;
     for (uint k = 0u; k < pc.shadow_rays; ++k) {

@@ -20,7 +20,7 @@ use crate::scene::Camera;
 use crate::timing::PassTime;
 use crate::vk::{
     groups_for, Binding, Buffer, Context, DescriptorSet, Pipeline, Profiler, Recorder, ShaderLibrary, Slot,
-    TexelFormat, TexelView,
+    TexelFormat, TexelView, MAX_GROUPS_X,
 };
 
 const LOCAL: u32 = 64;
@@ -270,6 +270,8 @@ pub struct PathTracer {
     placeholder_texels: Placeholder,
     /// Run the address variants even where the arrays fit texel bindings (for the tests).
     force_addresses: bool,
+    /// Where the later vertices' dispatches fold into a second dimension (`GpuPtGlobals`).
+    fold_groups: u32,
 }
 
 /// A render's shade, shadow and accumulate pipelines.
@@ -335,7 +337,17 @@ struct PtBuffers {
     texels: Option<[TexelView; Self::TEXELS]>,
     /// Binding 19 of a render without the path space filter (or reading it through addresses).
     no_psf_vertices: Buffer,
+    /// The live paths of the even and the odd vertices (bindings 27, 28), and each vertex's
+    /// dispatch and count of them (29); `LiveDispatch` in pt_common.glsl.
+    live: [Buffer; 2],
+    live_dispatch: Buffer,
+    /// What `live_dispatch` starts every sample as: no workgroups, no paths.
+    live_dispatch_reset: Buffer,
 }
+
+/// A vertex's entry in `live_dispatch` before its shade pass queues paths: a
+/// `VkDispatchIndirectCommand` of no workgroups (x 0, y and z 1), then the count.
+const NO_LIVE_PATHS: [u32; 4] = [0, 1, 1, 0];
 
 impl PtBuffers {
     const OWN: usize = 6;
@@ -346,10 +358,12 @@ impl PtBuffers {
     /// pt_common.glsl), then its learning arrays as storage (23–26).
     const GUIDE: usize = Self::PSF + 1;
     const GUIDE_STORAGE: usize = Self::GUIDE + GUIDE_TEXEL_ARRAYS;
-    const COUNT: u32 = (Self::GUIDE_STORAGE + GUIDE_STORAGE_ARRAYS) as u32;
+    /// The live paths' queues and dispatches (bindings 27–29, pt_common.glsl).
+    const LIVE: usize = Self::GUIDE_STORAGE + GUIDE_STORAGE_ARRAYS;
+    const COUNT: u32 = (Self::LIVE + 3) as u32;
 
-    /// For `paths` paths of up to `shadow_rays` shadow rays per vertex.
-    fn new(ctx: &Context, globals: &GpuPtGlobals, paths: u64, shadow_rays: u64) -> Result<Self> {
+    /// For `paths` paths of up to `shadow_rays` shadow rays at each of `vertices` vertices.
+    fn new(ctx: &Context, globals: &GpuPtGlobals, paths: u64, shadow_rays: u64, vertices: usize) -> Result<Self> {
         let paths_buffer = Buffer::zeroed_array::<GpuPathState>(ctx, "paths", paths)?;
         let hits = Buffer::zeroed_array::<GpuHit>(ctx, "hits", paths)?;
         let shadows = Buffer::zeroed_array::<GpuShadowRay>(ctx, "shadow rays", paths * shadow_rays)?;
@@ -368,7 +382,18 @@ impl PtBuffers {
             sum2: Buffer::zeroed_array::<[f32; 4]>(ctx, "radiance sum of squares", paths)?,
             texels,
             no_psf_vertices: Buffer::zeroed_array::<GpuPsfVertex>(ctx, "no psf vertices", 1)?,
+            live: [
+                Buffer::zeroed_array::<u32>(ctx, "live paths (even vertices)", paths)?,
+                Buffer::zeroed_array::<u32>(ctx, "live paths (odd vertices)", paths)?,
+            ],
+            live_dispatch: Buffer::zeroed_array::<[u32; 4]>(ctx, "live path dispatches", vertices as u64)?,
+            live_dispatch_reset: Buffer::from_slice(ctx, "no live paths", &vec![NO_LIVE_PATHS; vertices])?,
         })
+    }
+
+    /// The byte offset of vertex `depth`'s dispatch in `live_dispatch`.
+    fn live_dispatch_at(depth: u32) -> u64 {
+        depth as u64 * std::mem::size_of_val(&NO_LIVE_PATHS) as u64
     }
 
     /// Binding i's kind: the passes' own storage buffers, texel buffers, the filter's vertices.
@@ -420,7 +445,9 @@ impl PtBuffers {
             i if i < Self::PSF => texels[i - Self::OWN - TEXEL_ARRAYS],
             Self::PSF => Binding::Buffer(psf),
             i if i < Self::GUIDE_STORAGE => guide_texels[i - Self::GUIDE],
-            _ => Binding::Buffer(guide_storage[i - Self::GUIDE_STORAGE]),
+            i if i < Self::LIVE => Binding::Buffer(guide_storage[i - Self::GUIDE_STORAGE]),
+            i if i < Self::LIVE + 2 => Binding::Buffer(&self.live[i - Self::LIVE]),
+            _ => Binding::Buffer(&self.live_dispatch),
         })
     }
 
@@ -636,6 +663,7 @@ impl PathTracer {
             specialized: Mutex::new(HashMap::new()),
             placeholder_texels: Placeholder::new(ctx)?,
             force_addresses: false,
+            fold_groups: MAX_GROUPS_X,
             accumulate_code: [code("pt_accumulate.address")?, code("pt_accumulate")?],
             psf_gather: [
                 make(if atomic.is_empty() { "psf_gather.address" } else { "psf_gather.atomic_float_address" })?,
@@ -672,13 +700,21 @@ impl PathTracer {
         self
     }
 
+    /// This path tracer, folding the later vertices' dispatches into rows of `groups` workgroups
+    /// (at least 1) instead of the device's least limit: so a test reaches the fold with a few
+    /// thousand paths instead of four million.
+    pub fn folding_dispatches_at(mut self, groups: u32) -> Self {
+        self.fold_groups = groups.max(1);
+        self
+    }
+
     /// The passes between two iterations of a guided render, on their own: each half's b prior
     /// (when learning b) and the sampling snapshot (`HashGrid::build`'s twin). For the tests.
     pub fn build_guide(&self, guide: &GuideBuffers) -> Result<()> {
         let ctx = &self.ctx;
         let globals = GpuPtGlobals { guide: guide.refs, ..bytemuck::Zeroable::zeroed() };
         // The guide passes read only the globals: one path's worth of the rest.
-        let buffers = PtBuffers::new(ctx, &globals, 1, 1)?;
+        let buffers = PtBuffers::new(ctx, &globals, 1, 1, 1)?;
         let table = buffers.table(None, self.placeholder_texels.binding(), None, None);
         let prior = self.guide_prior.bind_slots(&table)?;
         let build = self.guide_build.bind_slots(&table)?;
@@ -738,11 +774,13 @@ impl PathTracer {
                 | settings.sample_pattern().gpu_flags()
                 | if settings.solid_angle_lights { PT_SOLID_ANGLE } else { 0 },
             path_count: paths,
-            _pad: [0; 2],
+            fold_groups: self.fold_groups,
+            _pad: 0,
             guide: guide.as_ref().map_or_else(GpuGuideRefs::default, |b| b.refs),
             psf: psf.as_ref().map_or_else(GpuPsfRefs::default, |b| b.refs),
         };
-        let buffers = PtBuffers::new(ctx, &globals, paths as u64, settings.max_shadow_rays() as u64)?;
+        let vertices = settings.max_depth as usize + 1;
+        let buffers = PtBuffers::new(ctx, &globals, paths as u64, settings.max_shadow_rays() as u64, vertices)?;
         // Vertices of the filter past the storage-binding limit (48 bytes a path: 2.8M paths on
         // lavapipe) send every pass to the address variants, as arrays past the texel limit do.
         // So does a guide table past the texel limit.
@@ -795,36 +833,52 @@ impl PathTracer {
                         rec.fill_zero(&p.sums);
                         rec.end_pass();
                     }
-                    let mut pass = |bound: &Bound, depth: u32, groups: [u32; 3]| {
+                    let push = |depth| PtPush {
+                        depth,
+                        sample_index: sample,
+                        shadow_rays: settings.shadow_rays_at(sample),
+                        stratified_rays: settings.shadow_rays,
+                    };
+                    // A pass over `groups`, or (None) over the paths the shade pass before
+                    // queued for this vertex (pt_common.glsl): vertex 0 runs every path.
+                    let pass = |rec: &mut Recorder, bound: &Bound, depth: u32, groups: Option<[u32; 3]>| {
                         rec.begin_pass(bound.name);
-                        let push = PtPush {
-                            depth,
-                            sample_index: sample,
-                            shadow_rays: settings.shadow_rays_at(sample),
-                            stratified_rays: settings.shadow_rays,
-                        };
-                        rec.dispatch(bound.pipeline, &bound.set, &push, groups);
+                        match groups {
+                            Some(groups) => rec.dispatch(bound.pipeline, &bound.set, &push(depth), groups),
+                            None => {
+                                let at = PtBuffers::live_dispatch_at(depth);
+                                rec.dispatch_indirect(
+                                    bound.pipeline,
+                                    &bound.set,
+                                    &push(depth),
+                                    &buffers.live_dispatch,
+                                    at,
+                                )
+                            }
+                        }
                         rec.end_pass();
                     };
-                    pass(&camera_pass, 0, groups);
+                    let live = |depth| if depth == 0 { Some(groups) } else { None };
+                    rec.copy(&buffers.live_dispatch_reset, &buffers.live_dispatch, buffers.live_dispatch.bytes());
+                    pass(rec, &camera_pass, 0, Some(groups));
                     for depth in 0..=settings.max_depth {
-                        pass(&extend, depth, groups);
-                        pass(if depth == 0 { &shade } else { &shade_later }, depth, groups);
+                        pass(rec, &extend, depth, live(depth));
+                        pass(rec, if depth == 0 { &shade } else { &shade_later }, depth, live(depth));
                         if depth < settings.max_depth {
-                            pass(&shadow, depth, groups);
+                            pass(rec, &shadow, depth, live(depth));
                         }
                     }
                     if !(sample < warmup && g.discard_warmup) {
                         if psf.is_some() {
-                            pass(&psf_gather, 0, groups);
+                            pass(rec, &psf_gather, 0, Some(groups));
                         }
-                        pass(&accumulate, 0, groups);
+                        pass(rec, &accumulate, 0, Some(groups));
                     }
                     if guided && g.learn_b {
-                        pass(&guide_prior, 0, [1, 1, 1]);
+                        pass(rec, &guide_prior, 0, Some([1, 1, 1]));
                     }
                     if guided {
-                        pass(&guide_build, 0, build_groups);
+                        pass(rec, &guide_build, 0, Some(build_groups));
                     }
                 }
             };

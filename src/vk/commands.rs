@@ -24,18 +24,24 @@ pub struct Recorder<'a> {
 /// index with `flat_invocation()` from `common.glsl`.
 pub fn groups_for(n: u32, local: u32) -> [u32; 3] {
     let groups = n.div_ceil(local).max(1);
-    if groups <= 65535 {
+    if groups <= MAX_GROUPS_X {
         [groups, 1, 1]
     } else {
-        let y = groups.div_ceil(65535);
+        let y = groups.div_ceil(MAX_GROUPS_X);
         [groups.div_ceil(y), y, 1]
     }
 }
 
+/// Workgroups a dispatch's x dimension may hold on every device (the least
+/// maxComputeWorkGroupCount.x Vulkan allows).
+pub const MAX_GROUPS_X: u32 = 65535;
+
 impl Recorder<'_> {
     fn barrier(&mut self) {
-        let stages =
-            vk::PipelineStageFlags::COMPUTE_SHADER | vk::PipelineStageFlags::TRANSFER | vk::PipelineStageFlags::HOST;
+        let stages = vk::PipelineStageFlags::COMPUTE_SHADER
+            | vk::PipelineStageFlags::DRAW_INDIRECT
+            | vk::PipelineStageFlags::TRANSFER
+            | vk::PipelineStageFlags::HOST;
         let barrier = vk::MemoryBarrier::default()
             .src_access_mask(vk::AccessFlags::SHADER_WRITE | vk::AccessFlags::TRANSFER_WRITE)
             .dst_access_mask(
@@ -43,6 +49,7 @@ impl Recorder<'_> {
                     | vk::AccessFlags::SHADER_WRITE
                     | vk::AccessFlags::TRANSFER_READ
                     | vk::AccessFlags::TRANSFER_WRITE
+                    | vk::AccessFlags::INDIRECT_COMMAND_READ
                     | vk::AccessFlags::HOST_READ,
             );
         unsafe {
@@ -76,6 +83,27 @@ impl Recorder<'_> {
 
     /// Runs `pipeline` over `groups` workgroups with `push` as its push constants.
     pub fn dispatch<P: bytemuck::Pod>(&mut self, pipeline: &Pipeline, set: &DescriptorSet, push: &P, groups: [u32; 3]) {
+        self.bind(pipeline, set, push);
+        unsafe { self.ctx.device().cmd_dispatch(self.cb, groups[0], groups[1], groups[2]) };
+        self.barrier();
+    }
+
+    /// Runs `pipeline` over the workgroups an earlier pass wrote into `args` at byte `offset` (a
+    /// `VkDispatchIndirectCommand`).
+    pub fn dispatch_indirect<P: bytemuck::Pod>(
+        &mut self,
+        pipeline: &Pipeline,
+        set: &DescriptorSet,
+        push: &P,
+        args: &Buffer,
+        offset: u64,
+    ) {
+        self.bind(pipeline, set, push);
+        unsafe { self.ctx.device().cmd_dispatch_indirect(self.cb, args.raw, offset) };
+        self.barrier();
+    }
+
+    fn bind<P: bytemuck::Pod>(&mut self, pipeline: &Pipeline, set: &DescriptorSet, push: &P) {
         let device = self.ctx.device();
         let bytes = bytemuck::bytes_of(push);
         debug_assert_eq!(bytes.len() as u32, pipeline.push_size, "push constants of {}", pipeline.name);
@@ -94,9 +122,7 @@ impl Recorder<'_> {
             if !bytes.is_empty() {
                 device.cmd_push_constants(self.cb, pipeline.layout, vk::ShaderStageFlags::COMPUTE, 0, bytes);
             }
-            device.cmd_dispatch(self.cb, groups[0], groups[1], groups[2]);
         }
-        self.barrier();
     }
 
     /// Opens a named pass: a debug label, and a timestamp when profiling.

@@ -21,7 +21,7 @@ mod variants;
 pub(crate) static DRIVER_INIT_LOCK: std::sync::Mutex<()> = std::sync::Mutex::new(());
 
 pub use buffer::Buffer;
-pub use commands::{groups_for, Recorder};
+pub use commands::{groups_for, Recorder, MAX_GROUPS_X};
 pub use context::{list_devices, validation_layer_installed, Context, ContextOptions, DeviceInfo, ValidationLog};
 pub use pipeline::{Binding, DescriptorSet, Pipeline, Slot};
 pub use profiler::Profiler;
