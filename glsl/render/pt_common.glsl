@@ -52,16 +52,19 @@ uvec4 shadow_texel(uint i, uint k) { return texelFetch(shadow_texels, int(5u * i
 #define SHADOW_IN(I_) shadows[I_]
 #endif
 
-// The live paths of each vertex after the first, so the later passes' workgroups run full of live
-// paths (dead lanes among live ones cost lavapipe as much as live ones): the shade pass at vertex
-// d queues the paths that go on to vertex d + 1, alternating between two queues of path_count
-// each, and counts them into the vertex's dispatch: x, y, z a VkDispatchIndirectCommand the
-// later passes run from (folded into rows of g.fold_groups, as groups_for folds), w the queued
-// paths. The host
-// resets every vertex's entry to (0, 1, 1, 0) before each sample. Vertex 0 runs every path.
+// The live paths of each vertex after the first, and the paths with shadow rays at each vertex,
+// so the passes' workgroups run full of paths with work (a lane without any costs lavapipe as
+// much as one with: it runs eight as one). The shade pass at vertex d queues the paths that go on
+// to vertex d + 1, alternating between two queues of path_count each, and those whose shadow
+// rays it wrote, and counts each queue into its dispatch: x, y, z a VkDispatchIndirectCommand
+// the passes run from (folded into rows of g.fold_groups, as groups_for folds), w the queued
+// paths. Vertex d's paths are entry d of live_dispatch, its paths with shadow rays entry
+// max_depth + 1 + d; the host resets all to (0, 1, 1, 0) before each sample. Vertex 0 runs every
+// path.
 layout(std430, binding = 27) buffer LiveEven { uint live_even[]; };
 layout(std430, binding = 28) buffer LiveOdd { uint live_odd[]; };
 layout(std430, binding = 29) buffer LiveDispatch { uvec4 live_dispatch[]; };
+layout(std430, binding = 30) buffer LiveShadow { uint live_shadow[]; };
 
 layout(push_constant) uniform Push {
     uint depth;
@@ -70,24 +73,35 @@ layout(push_constant) uniform Push {
     uint stratified_rays;  // how many of them draw from the sequence; the rest from side hashes
 } pc;
 
-// The path this invocation works on at vertex pc.depth, or MISS past the vertex's paths.
-uint live_path() {
-    uint n = flat_invocation();
-    if (pc.depth == 0u) return n < g.path_count ? n : MISS;
-    if (n >= live_dispatch[pc.depth].w) return MISS;
-    return (pc.depth & 1u) == 0u ? live_even[n] : live_odd[n];
+uint shadow_queue(uint depth) {
+    return g.max_depth + 1u + depth;
 }
 
-// Queues path `i` for vertex `depth`; the invocation that opens a workgroup's worth of paths
-// grows the dispatch to cover it.
-void queue_live_path(uint depth, uint i) {
-    uint slot = atomicAdd(live_dispatch[depth].w, 1u);
-    if ((depth & 1u) == 0u) live_even[slot] = i;
+// The path this invocation works on from queue `entry`, or MISS past its paths.
+uint queued_path(uint entry) {
+    uint n = flat_invocation();
+    if (n >= live_dispatch[entry].w) return MISS;
+    if (entry > g.max_depth) return live_shadow[n];
+    return (entry & 1u) == 0u ? live_even[n] : live_odd[n];
+}
+
+// The path this invocation extends or shades at vertex pc.depth, or MISS.
+uint live_path() {
+    if (pc.depth == 0u) return flat_invocation() < g.path_count ? flat_invocation() : MISS;
+    return queued_path(pc.depth);
+}
+
+// Queues path `i` in queue `entry`; the invocation that opens a workgroup's worth of paths grows
+// the dispatch to cover it.
+void queue_path(uint entry, uint i) {
+    uint slot = atomicAdd(live_dispatch[entry].w, 1u);
+    if (entry > g.max_depth) live_shadow[slot] = i;
+    else if ((entry & 1u) == 0u) live_even[slot] = i;
     else live_odd[slot] = i;
     if (slot % WORKGROUP_SIZE == 0u) {
         uint groups = slot / WORKGROUP_SIZE + 1u;
-        atomicMax(live_dispatch[depth].x, min(groups, g.fold_groups));
-        atomicMax(live_dispatch[depth].y, (groups + g.fold_groups - 1u) / g.fold_groups);
+        atomicMax(live_dispatch[entry].x, min(groups, g.fold_groups));
+        atomicMax(live_dispatch[entry].y, (groups + g.fold_groups - 1u) / g.fold_groups);
     }
 }
 

@@ -104,6 +104,7 @@ void main() {
     }
 
     // Next-event estimation: K lights from the sampler, one shadow ray each.
+    bool any_shadow = false;
     // The warm-up's extra rays draw side numbers, so every iteration keeps the same dimensions.
     for (uint k = 0u; k < k_count; ++k) {
         bool stratified = k < pc.stratified_rays;
@@ -141,6 +142,7 @@ void main() {
             fb_share = fb / choice.pmf;
             q_share = q / choice.pmf;
         }
+        any_shadow = true;
         shadows[first_shadow + k] = ShadowRay(Ray(origin, 0.0, to_target / reach, reach * (1.0 - 1e-4)),
                                               contribution, choice.light, learn_cell, learn, choice.pmf, fb_share, q_share,
                                               0u, 0u, 0u);
@@ -172,5 +174,6 @@ void main() {
     path.prev_cell = sample_cell;
     path.rng = rng.dim;
     paths[i] = path;
-    if (alive) queue_live_path(pc.depth + 1u, i);
+    if (any_shadow) queue_path(shadow_queue(pc.depth), i);
+    if (alive) queue_path(pc.depth + 1u, i);
 }

@@ -13,7 +13,7 @@
 #include "guide/guide.glsl"
 
 void main() {
-    uint i = live_path();  // the paths the shade pass of this vertex ran on
+    uint i = queued_path(shadow_queue(pc.depth));  // the paths the shade pass gave shadow rays
     if (i == MISS) return;
     vec3 add = vec3(0.0);
     uint traced = 0u;

@@ -337,10 +337,12 @@ struct PtBuffers {
     texels: Option<[TexelView; Self::TEXELS]>,
     /// Binding 19 of a render without the path space filter (or reading it through addresses).
     no_psf_vertices: Buffer,
-    /// The live paths of the even and the odd vertices (bindings 27, 28), and each vertex's
-    /// dispatch and count of them (29); `LiveDispatch` in pt_common.glsl.
+    /// The live paths of the even and the odd vertices (bindings 27, 28), each vertex's dispatch
+    /// and count of them and of its paths with shadow rays (29), and those paths (30);
+    /// `LiveDispatch` in pt_common.glsl.
     live: [Buffer; 2],
     live_dispatch: Buffer,
+    live_shadow: Buffer,
     /// What `live_dispatch` starts every sample as: no workgroups, no paths.
     live_dispatch_reset: Buffer,
 }
@@ -358,9 +360,9 @@ impl PtBuffers {
     /// pt_common.glsl), then its learning arrays as storage (23–26).
     const GUIDE: usize = Self::PSF + 1;
     const GUIDE_STORAGE: usize = Self::GUIDE + GUIDE_TEXEL_ARRAYS;
-    /// The live paths' queues and dispatches (bindings 27–29, pt_common.glsl).
+    /// The live paths' queues and dispatches (bindings 27–30, pt_common.glsl).
     const LIVE: usize = Self::GUIDE_STORAGE + GUIDE_STORAGE_ARRAYS;
-    const COUNT: u32 = (Self::LIVE + 3) as u32;
+    const COUNT: u32 = (Self::LIVE + 4) as u32;
 
     /// For `paths` paths of up to `shadow_rays` shadow rays at each of `vertices` vertices.
     fn new(ctx: &Context, globals: &GpuPtGlobals, paths: u64, shadow_rays: u64, vertices: usize) -> Result<Self> {
@@ -386,14 +388,15 @@ impl PtBuffers {
                 Buffer::zeroed_array::<u32>(ctx, "live paths (even vertices)", paths)?,
                 Buffer::zeroed_array::<u32>(ctx, "live paths (odd vertices)", paths)?,
             ],
-            live_dispatch: Buffer::zeroed_array::<[u32; 4]>(ctx, "live path dispatches", vertices as u64)?,
-            live_dispatch_reset: Buffer::from_slice(ctx, "no live paths", &vec![NO_LIVE_PATHS; vertices])?,
+            live_dispatch: Buffer::zeroed_array::<[u32; 4]>(ctx, "live path dispatches", 2 * vertices as u64)?,
+            live_dispatch_reset: Buffer::from_slice(ctx, "no live paths", &vec![NO_LIVE_PATHS; 2 * vertices])?,
+            live_shadow: Buffer::zeroed_array::<u32>(ctx, "paths with shadow rays", paths)?,
         })
     }
 
-    /// The byte offset of vertex `depth`'s dispatch in `live_dispatch`.
-    fn live_dispatch_at(depth: u32) -> u64 {
-        depth as u64 * std::mem::size_of_val(&NO_LIVE_PATHS) as u64
+    /// The byte offset of queue `entry`'s dispatch in `live_dispatch`.
+    fn live_dispatch_at(entry: u32) -> u64 {
+        entry as u64 * std::mem::size_of_val(&NO_LIVE_PATHS) as u64
     }
 
     /// Binding i's kind: the passes' own storage buffers, texel buffers, the filter's vertices.
@@ -447,7 +450,8 @@ impl PtBuffers {
             i if i < Self::GUIDE_STORAGE => guide_texels[i - Self::GUIDE],
             i if i < Self::LIVE => Binding::Buffer(guide_storage[i - Self::GUIDE_STORAGE]),
             i if i < Self::LIVE + 2 => Binding::Buffer(&self.live[i - Self::LIVE]),
-            _ => Binding::Buffer(&self.live_dispatch),
+            i if i == Self::LIVE + 2 => Binding::Buffer(&self.live_dispatch),
+            _ => Binding::Buffer(&self.live_shadow),
         })
     }
 
@@ -455,6 +459,14 @@ impl PtBuffers {
     fn bound(&self, scene: &GpuScene) -> bool {
         self.texels.is_some() && scene.texel_bindings().is_some()
     }
+}
+
+/// What a pass runs over: the workgroups given, or the paths in a queue of `live_dispatch` that
+/// a shade pass filled (pt_common.glsl).
+#[derive(Clone, Copy)]
+enum Over {
+    Groups([u32; 3]),
+    Queue(u32),
 }
 
 /// A pass ready to record: its pipeline and its descriptor set over the binding table.
@@ -839,46 +851,42 @@ impl PathTracer {
                         shadow_rays: settings.shadow_rays_at(sample),
                         stratified_rays: settings.shadow_rays,
                     };
-                    // A pass over `groups`, or (None) over the paths the shade pass before
-                    // queued for this vertex (pt_common.glsl): vertex 0 runs every path.
-                    let pass = |rec: &mut Recorder, bound: &Bound, depth: u32, groups: Option<[u32; 3]>| {
+                    let pass = |rec: &mut Recorder, bound: &Bound, depth: u32, over: Over| {
                         rec.begin_pass(bound.name);
-                        match groups {
-                            Some(groups) => rec.dispatch(bound.pipeline, &bound.set, &push(depth), groups),
-                            None => {
-                                let at = PtBuffers::live_dispatch_at(depth);
-                                rec.dispatch_indirect(
-                                    bound.pipeline,
-                                    &bound.set,
-                                    &push(depth),
-                                    &buffers.live_dispatch,
-                                    at,
-                                )
+                        match over {
+                            Over::Groups(groups) => rec.dispatch(bound.pipeline, &bound.set, &push(depth), groups),
+                            Over::Queue(entry) => {
+                                let at = PtBuffers::live_dispatch_at(entry);
+                                let args = &buffers.live_dispatch;
+                                rec.dispatch_indirect(bound.pipeline, &bound.set, &push(depth), args, at)
                             }
                         }
                         rec.end_pass();
                     };
-                    let live = |depth| if depth == 0 { Some(groups) } else { None };
+                    // Vertex 0 runs every path; each shade pass queues the paths of the next
+                    // vertex and those it gave shadow rays (pt_common.glsl's entries).
+                    let vertex = |depth| if depth == 0 { Over::Groups(groups) } else { Over::Queue(depth) };
+                    let shadowed = |depth| Over::Queue(settings.max_depth + 1 + depth);
                     rec.copy(&buffers.live_dispatch_reset, &buffers.live_dispatch, buffers.live_dispatch.bytes());
-                    pass(rec, &camera_pass, 0, Some(groups));
+                    pass(rec, &camera_pass, 0, Over::Groups(groups));
                     for depth in 0..=settings.max_depth {
-                        pass(rec, &extend, depth, live(depth));
-                        pass(rec, if depth == 0 { &shade } else { &shade_later }, depth, live(depth));
+                        pass(rec, &extend, depth, vertex(depth));
+                        pass(rec, if depth == 0 { &shade } else { &shade_later }, depth, vertex(depth));
                         if depth < settings.max_depth {
-                            pass(rec, &shadow, depth, live(depth));
+                            pass(rec, &shadow, depth, shadowed(depth));
                         }
                     }
                     if !(sample < warmup && g.discard_warmup) {
                         if psf.is_some() {
-                            pass(rec, &psf_gather, 0, Some(groups));
+                            pass(rec, &psf_gather, 0, Over::Groups(groups));
                         }
-                        pass(rec, &accumulate, 0, Some(groups));
+                        pass(rec, &accumulate, 0, Over::Groups(groups));
                     }
                     if guided && g.learn_b {
-                        pass(rec, &guide_prior, 0, Some([1, 1, 1]));
+                        pass(rec, &guide_prior, 0, Over::Groups([1, 1, 1]));
                     }
                     if guided {
-                        pass(rec, &guide_build, 0, Some(build_groups));
+                        pass(rec, &guide_build, 0, Over::Groups(build_groups));
                     }
                 }
             };
