@@ -413,7 +413,8 @@ pub struct GpuPtGlobals {
     pub seed: u32,
     pub pixel_filter: u32,
     pub flags: u32,
-    pub path_count: u32,
+    /// Paths in flight: the pool the path arrays and queues hold (a turn of pixels).
+    pub pool_paths: u32,
     /// The most workgroups in x of a dispatch the shade pass writes for the next vertex: rows of
     /// them fold into y past it (`MAX_GROUPS_X`, less in tests).
     pub fold_groups: u32,
@@ -437,6 +438,11 @@ pub struct PtPush {
     pub shadow_rays: u32,
     /// How many of them draw from the sequence; the rest from side hashes.
     pub stratified_rays: u32,
+    /// The pixel of this pass's path 0: the render runs its pixels through the pool of paths
+    /// in turn.
+    pub first_pixel: u32,
+    /// The paths of this turn (the pool's, or fewer in the last).
+    pub path_count: u32,
 }
 
 /// Push constants of `trace.comp`.

@@ -390,3 +390,38 @@ fn folded_dispatches_of_the_live_paths_render_the_same_bits() {
     }
     common::assert_validation_clean(&ctx);
 }
+
+/// The pixels run through a pool of paths in turns where the path arrays would not fit one
+/// binding: in four turns of 320 paths, and in three of 448 (the last one short), the image is the
+/// one a single turn renders, bit for bit — each path keeps its pixel's numbers and sums.
+#[test]
+fn a_render_in_turns_of_the_path_pool_is_the_same_bits() {
+    let (scene, camera) = common::furnace::scene(2);
+    let ctx = common::gpu();
+    let shaders = ShaderLibrary::embedded().unwrap();
+    let gpu = GpuScene::upload(&ctx, &scene).unwrap();
+    let s = settings(40, 32, 2, 5);
+    let render = |tracer: PathTracer| tracer.render(&gpu, &camera, &s, false, |_, _| {}).unwrap().0;
+    let whole = render(PathTracer::new(&ctx, &shaders).unwrap());
+    assert!(common::image_mean(&whole).0 > 0.0, "black image");
+    for pool in [320, 448] {
+        let turns = render(PathTracer::new(&ctx, &shaders).unwrap().with_path_pool(pool));
+        assert!(
+            turns.mean == whole.mean && turns.variance_of_mean == whole.variance_of_mean,
+            "turns of {pool} paths render a different image"
+        );
+    }
+    common::assert_validation_clean(&ctx);
+}
+
+/// 64 shadow rays a vertex over 256×256 pixels would be 335 MB of shadow rays, past lavapipe's
+/// 128 MiB storage bindings: the pool holds what fits, the validation layer stays quiet, and the
+/// image is the CPU twin's pixel for pixel.
+#[test]
+fn shadow_rays_past_one_binding_render_in_turns_as_on_the_cpu() {
+    use shadowguide::scene;
+    let scene = scene::load_gltf_slice(scene::builtin::generate("textured").unwrap().as_bytes(), None).unwrap();
+    let camera = scene.camera(None).unwrap();
+    let s = PtSettings { lambert_only: false, shadow_rays: 64, ..settings(256, 256, 2, 1) };
+    assert_same_seed_images_agree("64 shadow rays a vertex", &scene, &camera, &s);
+}

@@ -16,7 +16,7 @@
 
 void main() {
     uint i = flat_invocation();
-    if (i >= g.path_count) return;
+    if (i >= pc.path_count) return;
     PsfVertex v = PSF_VERTEX(g.psf, i);
     if (v.key == 0u) return;
     uint slot = grid_insert(g.psf.keys, g.psf.table_size, v.hash, v.key, g.psf.max_probe);

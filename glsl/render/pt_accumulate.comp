@@ -11,7 +11,7 @@
 
 void main() {
     uint i = flat_invocation();
-    if (i >= g.path_count) return;
+    if (i >= pc.path_count) return;
     vec3 l = paths[i].radiance;
     if (FEATURE_PSF && psf_enabled(g.psf)) l = psf_resolve(g.psf, PSF_VERTEX(g.psf, i), l);
     uint pixel = paths[i].pixel;

@@ -10,19 +10,20 @@ float tent(float u) {
 
 void main() {
     uint i = flat_invocation();
-    if (i >= g.path_count) return;
-    PathRng rng = PathRng(i, pc.sample_index, g.seed, 0u, path_rng_pattern(g.flags));
+    if (i >= pc.path_count) return;
+    uint pixel = pc.first_pixel + i;
+    PathRng rng = PathRng(pixel, pc.sample_index, g.seed, 0u, path_rng_pattern(g.flags));
     vec2 u = path_rng_2d(rng);
     vec2 offset = g.pixel_filter == FILTER_CENTER ? vec2(0.5)
                 : g.pixel_filter == FILTER_TENT ? vec2(0.5) + vec2(tent(u.x), tent(u.y))
                 : u;
-    vec2 film = (vec2(i % g.width, i / g.width) + offset) / vec2(g.width, g.height);
+    vec2 film = (vec2(pixel % g.width, pixel / g.width) + offset) / vec2(g.width, g.height);
     vec2 ndc = vec2(2.0 * film.x - 1.0, 1.0 - 2.0 * film.y);
     vec3 dir = normalize(g.camera.forward.xyz + ndc.x * g.camera.right.xyz + ndc.y * g.camera.up.xyz);
     PathState p;
     p.ray = Ray(g.camera.origin.xyz, 0.0, dir, 1.0 / 0.0);
     p.throughput = vec3(1.0);
-    p.pixel = i;
+    p.pixel = pixel;
     p.prev_p = vec3(0.0);
     p.prev_bsdf_pdf = 0.0;
     p.prev_n = vec3(0.0);

@@ -55,7 +55,7 @@ uvec4 shadow_texel(uint i, uint k) { return texelFetch(shadow_texels, int(5u * i
 // The live paths of each vertex after the first, and the paths with shadow rays at each vertex,
 // so the passes' workgroups run full of paths with work (a lane without any costs lavapipe as
 // much as one with: it runs eight as one). The shade pass at vertex d queues the paths that go on
-// to vertex d + 1, alternating between two queues of path_count each, and those whose shadow
+// to vertex d + 1, alternating between two queues of pool_paths each, and those whose shadow
 // rays it wrote, and counts each queue into its dispatch: x, y, z a VkDispatchIndirectCommand
 // the passes run from (folded into rows of g.fold_groups, as groups_for folds), w the queued
 // paths. Vertex d's paths are entry d of live_dispatch, its paths with shadow rays entry
@@ -71,6 +71,8 @@ layout(push_constant) uniform Push {
     uint sample_index;
     uint shadow_rays;  // this iteration's shadow rays per vertex (more while the guide warms up)
     uint stratified_rays;  // how many of them draw from the sequence; the rest from side hashes
+    uint first_pixel;  // the pixel of path 0 in this turn of the pool (PtPush)
+    uint path_count;   // the paths of this turn
 } pc;
 
 uint shadow_queue(uint depth) {
@@ -87,7 +89,7 @@ uint queued_path(uint entry) {
 
 // The path this invocation extends or shades at vertex pc.depth, or MISS.
 uint live_path() {
-    if (pc.depth == 0u) return flat_invocation() < g.path_count ? flat_invocation() : MISS;
+    if (pc.depth == 0u) return flat_invocation() < pc.path_count ? flat_invocation() : MISS;
     return queued_path(pc.depth);
 }
 

@@ -272,6 +272,8 @@ pub struct PathTracer {
     force_addresses: bool,
     /// Where the later vertices' dispatches fold into a second dimension (`GpuPtGlobals`).
     fold_groups: u32,
+    /// The most paths in flight, below what the device's bindings allow (for the tests).
+    pool_limit: Option<u32>,
 }
 
 /// A render's shade, shadow and accumulate pipelines.
@@ -364,8 +366,16 @@ impl PtBuffers {
     const LIVE: usize = Self::GUIDE_STORAGE + GUIDE_STORAGE_ARRAYS;
     const COUNT: u32 = (Self::LIVE + 4) as u32;
 
-    /// For `paths` paths of up to `shadow_rays` shadow rays at each of `vertices` vertices.
-    fn new(ctx: &Context, globals: &GpuPtGlobals, paths: u64, shadow_rays: u64, vertices: usize) -> Result<Self> {
+    /// For a pool of `paths` paths of up to `shadow_rays` shadow rays at each of `vertices`
+    /// vertices, over `pixels` pixels.
+    fn new(
+        ctx: &Context,
+        globals: &GpuPtGlobals,
+        paths: u64,
+        pixels: u64,
+        shadow_rays: u64,
+        vertices: usize,
+    ) -> Result<Self> {
         let paths_buffer = Buffer::zeroed_array::<GpuPathState>(ctx, "paths", paths)?;
         let hits = Buffer::zeroed_array::<GpuHit>(ctx, "hits", paths)?;
         let shadows = Buffer::zeroed_array::<GpuShadowRay>(ctx, "shadow rays", paths * shadow_rays)?;
@@ -380,8 +390,8 @@ impl PtBuffers {
             paths: paths_buffer,
             hits,
             shadows,
-            sum: Buffer::zeroed_array::<[f32; 4]>(ctx, "radiance sum", paths)?,
-            sum2: Buffer::zeroed_array::<[f32; 4]>(ctx, "radiance sum of squares", paths)?,
+            sum: Buffer::zeroed_array::<[f32; 4]>(ctx, "radiance sum", pixels)?,
+            sum2: Buffer::zeroed_array::<[f32; 4]>(ctx, "radiance sum of squares", pixels)?,
             texels,
             no_psf_vertices: Buffer::zeroed_array::<GpuPsfVertex>(ctx, "no psf vertices", 1)?,
             live: [
@@ -676,6 +686,7 @@ impl PathTracer {
             placeholder_texels: Placeholder::new(ctx)?,
             force_addresses: false,
             fold_groups: MAX_GROUPS_X,
+            pool_limit: None,
             accumulate_code: [code("pt_accumulate.address")?, code("pt_accumulate")?],
             psf_gather: [
                 make(if atomic.is_empty() { "psf_gather.address" } else { "psf_gather.atomic_float_address" })?,
@@ -712,6 +723,35 @@ impl PathTracer {
         self
     }
 
+    /// This path tracer, with at most `paths` paths in flight (rounded down to whole workgroups,
+    /// at least one): so a test renders a small image in several turns of the pool.
+    pub fn with_path_pool(mut self, paths: u32) -> Self {
+        self.pool_limit = Some(paths);
+        self
+    }
+
+    /// Paths in flight for `settings`: every pixel's at once where the path arrays fit the
+    /// device's storage bindings (and always with the path space filter, whose gather and
+    /// resolve see a sample's paths together), else as many whole workgroups as fit — the
+    /// pixels then run through the pool in turns. With 16 warm-up shadow rays of 80 bytes a path,
+    /// lavapipe's 128 MiB bindings hold 104,832 paths: a 512² render takes three turns a sample.
+    fn pool_size(&self, settings: &PtSettings) -> u32 {
+        let pixels = settings.width * settings.height;
+        if settings.psf.is_some() {
+            return pixels;
+        }
+        let per_path = [
+            std::mem::size_of::<GpuPathState>() as u64,
+            std::mem::size_of::<GpuHit>() as u64,
+            std::mem::size_of::<GpuShadowRay>() as u64 * settings.max_shadow_rays() as u64,
+        ];
+        let limit = self.ctx.info().max_storage_buffer_range as u64;
+        let fit = (limit / per_path.into_iter().max().unwrap_or(1)).min(u32::MAX as u64) as u32;
+        let pool = self.pool_limit.map_or(fit, |l| l.min(fit));
+        let pool = (pool / LOCAL * LOCAL).max(LOCAL);
+        pool.min(pixels)
+    }
+
     /// This path tracer, folding the later vertices' dispatches into rows of `groups` workgroups
     /// (at least 1) instead of the device's least limit: so a test reaches the fold with a few
     /// thousand paths instead of four million.
@@ -726,11 +766,12 @@ impl PathTracer {
         let ctx = &self.ctx;
         let globals = GpuPtGlobals { guide: guide.refs, ..bytemuck::Zeroable::zeroed() };
         // The guide passes read only the globals: one path's worth of the rest.
-        let buffers = PtBuffers::new(ctx, &globals, 1, 1, 1)?;
+        let buffers = PtBuffers::new(ctx, &globals, 1, 1, 1, 1)?;
         let table = buffers.table(None, self.placeholder_texels.binding(), None, None);
         let prior = self.guide_prior.bind_slots(&table)?;
         let build = self.guide_build.bind_slots(&table)?;
-        let push = PtPush { depth: 0, sample_index: 0, shadow_rays: 0, stratified_rays: 0 };
+        let push =
+            PtPush { depth: 0, sample_index: 0, shadow_rays: 0, stratified_rays: 0, first_pixel: 0, path_count: 0 };
         ctx.submit(|rec| {
             if guide.refs.flags & GUIDE_LEARN_B != 0 {
                 rec.dispatch(&self.guide_prior, &prior, &push, [1, 1, 1]);
@@ -756,7 +797,18 @@ impl PathTracer {
             "--sampler oracle traces a shadow ray to every light at every vertex: it runs on --backend cpu only"
         );
         let ctx = &self.ctx;
-        let paths = settings.width * settings.height;
+        let pixels = settings.width * settings.height;
+        let pool = self.pool_size(settings);
+        let limit = ctx.info().max_storage_buffer_range as u64;
+        let sums = pixels as u64 * std::mem::size_of::<[f32; 4]>() as u64;
+        ensure!(
+            sums <= limit,
+            "{}×{} pixels need {} MiB of sums per binding, more than this device's {} MiB: render a smaller image, or on --backend cpu",
+            settings.width,
+            settings.height,
+            sums >> 20,
+            limit >> 20
+        );
         let guided = settings.sampler.is_guided();
         let g = &settings.guide;
         let guide = if guided {
@@ -768,7 +820,7 @@ impl PathTracer {
         let psf = match &settings.psf {
             Some(p) => {
                 let grid = p.grid_params(camera.position(), camera.yfov, settings.height, scene.diagonal());
-                Some(PsfBuffers::new(ctx, p, &grid, paths)?)
+                Some(PsfBuffers::new(ctx, p, &grid, pool)?)
             }
             None => None,
         };
@@ -785,14 +837,15 @@ impl PathTracer {
             flags: if settings.lambert_only { PT_LAMBERT_ONLY } else { 0 }
                 | settings.sample_pattern().gpu_flags()
                 | if settings.solid_angle_lights { PT_SOLID_ANGLE } else { 0 },
-            path_count: paths,
+            pool_paths: pool,
             fold_groups: self.fold_groups,
             _pad: 0,
             guide: guide.as_ref().map_or_else(GpuGuideRefs::default, |b| b.refs),
             psf: psf.as_ref().map_or_else(GpuPsfRefs::default, |b| b.refs),
         };
         let vertices = settings.max_depth as usize + 1;
-        let buffers = PtBuffers::new(ctx, &globals, paths as u64, settings.max_shadow_rays() as u64, vertices)?;
+        let k = settings.max_shadow_rays() as u64;
+        let buffers = PtBuffers::new(ctx, &globals, pool as u64, pixels as u64, k, vertices)?;
         // Vertices of the filter past the storage-binding limit (48 bytes a path: 2.8M paths on
         // lavapipe) send every pass to the address variants, as arrays past the texel limit do.
         // So does a guide table past the texel limit.
@@ -825,9 +878,9 @@ impl PathTracer {
         let psf_gather = Bound::new("psf gather", &self.psf_gather[bound as usize], &table)?;
         let guide_prior = Bound::new("guide prior", &self.guide_prior, &table)?;
         let guide_build = Bound::new("guide build", &self.guide_build, &table)?;
-        let groups = groups_for(paths, LOCAL);
+        let turns = pixels.div_ceil(pool);
         let build_groups = groups_for(g.table_size, LOCAL);
-        let profiler_capacity = SAMPLES_PER_SUBMIT as usize * passes_per_sample(settings);
+        let profiler_capacity = SAMPLES_PER_SUBMIT as usize * turns as usize * passes_per_sample(settings);
         let mut profiler = if profile { Some(Profiler::new(ctx, profiler_capacity)?) } else { None };
         let mut stats = PtStats::default();
         let start = std::time::Instant::now();
@@ -845,48 +898,69 @@ impl PathTracer {
                         rec.fill_zero(&p.sums);
                         rec.end_pass();
                     }
-                    let push = |depth| PtPush {
-                        depth,
-                        sample_index: sample,
-                        shadow_rays: settings.shadow_rays_at(sample),
-                        stratified_rays: settings.shadow_rays,
-                    };
-                    let pass = |rec: &mut Recorder, bound: &Bound, depth: u32, over: Over| {
-                        rec.begin_pass(bound.name);
-                        match over {
-                            Over::Groups(groups) => rec.dispatch(bound.pipeline, &bound.set, &push(depth), groups),
-                            Over::Queue(entry) => {
-                                let at = PtBuffers::live_dispatch_at(entry);
-                                let args = &buffers.live_dispatch;
-                                rec.dispatch_indirect(bound.pipeline, &bound.set, &push(depth), args, at)
+                    // The pixels in turns of the pool: each turn's paths run to their end.
+                    for turn in 0..turns {
+                        let first_pixel = turn * pool;
+                        let path_count = pool.min(pixels - first_pixel);
+                        let groups = groups_for(path_count, LOCAL);
+                        let push = |depth| PtPush {
+                            depth,
+                            sample_index: sample,
+                            shadow_rays: settings.shadow_rays_at(sample),
+                            stratified_rays: settings.shadow_rays,
+                            first_pixel,
+                            path_count,
+                        };
+                        let pass = |rec: &mut Recorder, bound: &Bound, depth: u32, over: Over| {
+                            rec.begin_pass(bound.name);
+                            match over {
+                                Over::Groups(groups) => rec.dispatch(bound.pipeline, &bound.set, &push(depth), groups),
+                                Over::Queue(entry) => {
+                                    let at = PtBuffers::live_dispatch_at(entry);
+                                    let args = &buffers.live_dispatch;
+                                    rec.dispatch_indirect(bound.pipeline, &bound.set, &push(depth), args, at)
+                                }
+                            }
+                            rec.end_pass();
+                        };
+                        // Vertex 0 runs every path; each shade pass queues the paths of the next
+                        // vertex and those it gave shadow rays (pt_common.glsl's entries).
+                        let vertex = |depth| if depth == 0 { Over::Groups(groups) } else { Over::Queue(depth) };
+                        let shadowed = |depth| Over::Queue(settings.max_depth + 1 + depth);
+                        rec.copy(&buffers.live_dispatch_reset, &buffers.live_dispatch, buffers.live_dispatch.bytes());
+                        pass(rec, &camera_pass, 0, Over::Groups(groups));
+                        for depth in 0..=settings.max_depth {
+                            pass(rec, &extend, depth, vertex(depth));
+                            pass(rec, if depth == 0 { &shade } else { &shade_later }, depth, vertex(depth));
+                            if depth < settings.max_depth {
+                                pass(rec, &shadow, depth, shadowed(depth));
                             }
                         }
+                        if !(sample < warmup && g.discard_warmup) {
+                            if psf.is_some() {
+                                pass(rec, &psf_gather, 0, Over::Groups(groups));
+                            }
+                            pass(rec, &accumulate, 0, Over::Groups(groups));
+                        }
+                    }
+                    let push = PtPush {
+                        depth: 0,
+                        sample_index: sample,
+                        shadow_rays: 0,
+                        stratified_rays: 0,
+                        first_pixel: 0,
+                        path_count: 0,
+                    };
+                    let pass = |rec: &mut Recorder, bound: &Bound, groups: [u32; 3]| {
+                        rec.begin_pass(bound.name);
+                        rec.dispatch(bound.pipeline, &bound.set, &push, groups);
                         rec.end_pass();
                     };
-                    // Vertex 0 runs every path; each shade pass queues the paths of the next
-                    // vertex and those it gave shadow rays (pt_common.glsl's entries).
-                    let vertex = |depth| if depth == 0 { Over::Groups(groups) } else { Over::Queue(depth) };
-                    let shadowed = |depth| Over::Queue(settings.max_depth + 1 + depth);
-                    rec.copy(&buffers.live_dispatch_reset, &buffers.live_dispatch, buffers.live_dispatch.bytes());
-                    pass(rec, &camera_pass, 0, Over::Groups(groups));
-                    for depth in 0..=settings.max_depth {
-                        pass(rec, &extend, depth, vertex(depth));
-                        pass(rec, if depth == 0 { &shade } else { &shade_later }, depth, vertex(depth));
-                        if depth < settings.max_depth {
-                            pass(rec, &shadow, depth, shadowed(depth));
-                        }
-                    }
-                    if !(sample < warmup && g.discard_warmup) {
-                        if psf.is_some() {
-                            pass(rec, &psf_gather, 0, Over::Groups(groups));
-                        }
-                        pass(rec, &accumulate, 0, Over::Groups(groups));
-                    }
                     if guided && g.learn_b {
-                        pass(rec, &guide_prior, 0, Over::Groups([1, 1, 1]));
+                        pass(rec, &guide_prior, [1, 1, 1]);
                     }
                     if guided {
-                        pass(rec, &guide_build, 0, Over::Groups(build_groups));
+                        pass(rec, &guide_build, build_groups);
                     }
                 }
             };
@@ -905,10 +979,10 @@ impl PathTracer {
             stats.guide = Some(gb.stats(ctx)?);
         }
         if let Some(p) = &psf {
-            stats.psf = Some(p.stats(ctx, paths)?);
+            stats.psf = Some(p.stats(ctx, pool)?);
         }
-        let s: Vec<[f32; 4]> = buffers.sum.read(ctx, paths as usize)?;
-        let s2: Vec<[f32; 4]> = buffers.sum2.read(ctx, paths as usize)?;
+        let s: Vec<[f32; 4]> = buffers.sum.read(ctx, pixels as usize)?;
+        let s2: Vec<[f32; 4]> = buffers.sum2.read(ctx, pixels as usize)?;
         Ok((PtImage::from_sums(settings.width, settings.height, &s, &s2), stats))
     }
 }
