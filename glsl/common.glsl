@@ -14,6 +14,13 @@ uint flat_invocation() {
     return gl_GlobalInvocationID.y * gl_NumWorkGroups.x * WORKGROUP_SIZE + gl_GlobalInvocationID.x;
 }
 
+// The (x, y) workgroups of a dispatch that covers `groups`, folded into rows of `fold` as
+// groups_for folds: what the passes that count their own dispatch (a queue's, the claimed cells')
+// grow it to.
+uvec2 folded_groups(uint groups, uint fold) {
+    return uvec2(min(groups, fold), (groups + fold - 1u) / fold);
+}
+
 // PCG hash (Jarzynski & Olano 2020): a good 32-bit mix for seeding per sample.
 uint pcg_hash(uint v) {
     uint state = v * 747796405u + 2891336453u;

@@ -315,6 +315,9 @@ pub struct GpuGuideRefs {
     pub b_prior: [u32; 2],
     /// Per entry: how many samples drew its light from the cell, visible or not.
     pub cell_counts: [u32; 2],
+    /// The claimed cells in claiming order, after the `VkDispatchIndirectCommand` over them and
+    /// their count (guide_lookup appends, guide_build runs over them).
+    pub claimed: [u32; 2],
     pub table_size: u32,
     pub k: u32,
     pub max_probe: u32,
@@ -322,7 +325,7 @@ pub struct GpuGuideRefs {
     pub scale: f32,
     pub lod_factor2: f32,
     pub b: f32,
-    pub _pad: [u32; 3],
+    pub _pad: u32,
 }
 
 /// Path space filtering (`PsfRefs` in layout.glsl): on, jittered descriptors, the normal's bucket

@@ -100,6 +100,20 @@ GridParams guide_grid(GuideRefs gr, vec3 camera) {
                       (gr.flags & GUIDE_DIRECTION) != 0u, (gr.flags & GUIDE_LAYER) != 0u);
 }
 
+// Appends a cell just claimed to gr.claimed, so that guide_build runs over claimed cells only (a
+// free slot among claimed ones costs lavapipe what a claimed one does: it runs eight as one), and
+// grows the dispatch over them (rows of the least maxComputeWorkGroupCount.x, MAX_GROUPS_X).
+void guide_list_claimed(GuideRefs gr, uint slot) {
+    GuideUints list = GuideUints(gr.claimed);
+    uint n = atomicAdd(list.u[3], 1u);
+    list.u[4u + n] = slot;
+    if (n % WORKGROUP_SIZE == 0u) {
+        uvec2 groups = folded_groups(n / WORKGROUP_SIZE + 1u, 65535u);
+        atomicMax(list.u[0], groups.x);
+        atomicMax(list.u[1], groups.y);
+    }
+}
+
 // Which half of the pixels a pixel is in: a checkerboard, so both halves are in every cell.
 uint pixel_half(uint index, uint width) {
     return (index % width + index / width) & 1u;
@@ -117,7 +131,9 @@ uint guide_lookup(GuideRefs gr, vec3 camera, vec3 p, vec3 n, vec3 wo, uint layer
     uint slot_prefix = grid_hash_prefix(GRID_SLOT_SEED, d);
     uint key_prefix = grid_hash_prefix(GRID_KEY_SEED, d);
     uint key = grid_finish_key(key_prefix, own);
-    uint slot = grid_insert(gr.keys, gr.table_size, grid_finish_hash(slot_prefix, own), key, gr.max_probe);
+    bool claimed;
+    uint slot = grid_claim(gr.keys, gr.table_size, grid_finish_hash(slot_prefix, own), key, gr.max_probe, claimed);
+    if (claimed) guide_list_claimed(gr, slot);
     if (slot == MISS) atomicAdd(GuideUints(gr.counters).u[GUIDE_GIVE_UPS], 1u);
     else if (split) GuideUints(gr.cell_half).u[slot] = half_id;  // every writer writes the same
     if (split) {

@@ -35,9 +35,11 @@ uint sort_entries(GuideUints lights, GuideFloatsRW weights, GuideUints counts, u
 }
 
 void main() {
-    uint s = flat_invocation();
     GuideRefs gr = g.guide;
-    if (s >= gr.table_size) return;
+    GuideUints claimed = GuideUints(gr.claimed);
+    uint listed = flat_invocation();
+    if (listed >= claimed.u[3]) return;
+    uint s = claimed.u[4u + listed];
     GuideUints keys = GuideUints(gr.keys);
     GuideUints cdf_keys = GuideUints(gr.cdf_keys);
     GuideUints lights = GuideUints(gr.cell_lights);
@@ -46,9 +48,9 @@ void main() {
     GuideUints out_lights = GuideUints(gr.cdf_lights);
     GuideFloatsRW out_cum = GuideFloatsRW(gr.cdf_values);
     uint base = s * gr.k;
+    // Only claimed cells (an unclaimed slot has never had entries: its built CDF, key 0 and no
+    // lights, is still the one it started as).
     cdf_keys.u[s] = keys.u[s];
-    // An unclaimed slot has never had entries: its built CDF is still the empty one it started as.
-    if (keys.u[s] == 0u) return;
     // Only the used entries: a cell of 128 that holds 20 lights costs 20 steps, not 128.
     uint used = sort_entries(lights, weights, counts, base, gr.k);
     float total = 0.0;       // Σ of the entries' values: q_j = value_j / total

@@ -105,7 +105,9 @@ uint grid_hash2(GridDescriptor d) { return grid_finish_key(grid_hash_prefix(GRID
 layout(buffer_reference, std430, buffer_reference_align = 4) buffer KeyArray { uint k[]; };
 
 // Claims or finds the slot of `key` by linear probing from hash % size; MISS past max_probe.
-uint grid_insert(uvec2 keys_address, uint size, uint hash, uint key, uint max_probe) {
+// `claimed`: this call claimed it (it was free).
+uint grid_claim(uvec2 keys_address, uint size, uint hash, uint key, uint max_probe, out bool claimed) {
+    claimed = false;
     KeyArray keys = KeyArray(keys_address);
     uint start = hash % size;
     uint probes = min(max_probe, size);
@@ -117,9 +119,15 @@ uint grid_insert(uvec2 keys_address, uint size, uint hash, uint key, uint max_pr
         if (seen == key) return s;
         if (seen != 0u) continue;
         uint prev = atomicCompSwap(keys.k[s], 0u, key);
+        claimed = prev == 0u;
         if (prev == 0u || prev == key) return s;
     }
     return MISS;
+}
+
+uint grid_insert(uvec2 keys_address, uint size, uint hash, uint key, uint max_probe) {
+    bool claimed;
+    return grid_claim(keys_address, size, hash, key, max_probe, claimed);
 }
 
 // Finds the slot of `key` in a table nobody writes (the sampling snapshot); MISS if absent.

@@ -101,9 +101,9 @@ void queue_path(uint entry, uint i) {
     else if ((entry & 1u) == 0u) live_even[slot] = i;
     else live_odd[slot] = i;
     if (slot % WORKGROUP_SIZE == 0u) {
-        uint groups = slot / WORKGROUP_SIZE + 1u;
-        atomicMax(live_dispatch[entry].x, min(groups, g.fold_groups));
-        atomicMax(live_dispatch[entry].y, (groups + g.fold_groups - 1u) / g.fold_groups);
+        uvec2 groups = folded_groups(slot / WORKGROUP_SIZE + 1u, g.fold_groups);
+        atomicMax(live_dispatch[entry].x, groups.x);
+        atomicMax(live_dispatch[entry].y, groups.y);
     }
 }
 

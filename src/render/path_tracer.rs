@@ -349,9 +349,10 @@ struct PtBuffers {
     live_dispatch_reset: Buffer,
 }
 
-/// A vertex's entry in `live_dispatch` before its shade pass queues paths: a
-/// `VkDispatchIndirectCommand` of no workgroups (x 0, y and z 1), then the count.
-const NO_LIVE_PATHS: [u32; 4] = [0, 1, 1, 0];
+/// A queue's dispatch before anything is queued (an entry of `live_dispatch`, the head of
+/// `GuideBuffers::claimed`): a `VkDispatchIndirectCommand` of no workgroups (x 0, y and z 1),
+/// then the count.
+const NO_WORKGROUPS: [u32; 4] = [0, 1, 1, 0];
 
 impl PtBuffers {
     const OWN: usize = 6;
@@ -399,14 +400,14 @@ impl PtBuffers {
                 Buffer::zeroed_array::<u32>(ctx, "live paths (odd vertices)", paths)?,
             ],
             live_dispatch: Buffer::zeroed_array::<[u32; 4]>(ctx, "live path dispatches", 2 * vertices as u64)?,
-            live_dispatch_reset: Buffer::from_slice(ctx, "no live paths", &vec![NO_LIVE_PATHS; 2 * vertices])?,
+            live_dispatch_reset: Buffer::from_slice(ctx, "no live paths", &vec![NO_WORKGROUPS; 2 * vertices])?,
             live_shadow: Buffer::zeroed_array::<u32>(ctx, "paths with shadow rays", paths)?,
         })
     }
 
     /// The byte offset of queue `entry`'s dispatch in `live_dispatch`.
     fn live_dispatch_at(entry: u32) -> u64 {
-        entry as u64 * std::mem::size_of_val(&NO_LIVE_PATHS) as u64
+        entry as u64 * std::mem::size_of_val(&NO_WORKGROUPS) as u64
     }
 
     /// Binding i's kind: the passes' own storage buffers, texel buffers, the filter's vertices.
@@ -570,6 +571,9 @@ pub struct GuideBuffers {
     pub b_stats: Buffer,
     pub cell_half: Buffer,
     pub b_prior: Buffer,
+    /// The claimed cells after the dispatch over them (`GpuGuideRefs::claimed`): what
+    /// guide_build runs from.
+    pub claimed: Buffer,
     /// Their addresses, the table's size and the grid geometry, for the shaders.
     pub refs: GpuGuideRefs,
     /// `cdf_lights`, `cdf_values` and `cdf_b` as texels, which the shade pass samples from
@@ -597,6 +601,7 @@ impl GuideBuffers {
             b_stats: Buffer::zeroed_array::<f32>(ctx, "guide b statistics", slots * b_stats)?,
             cell_half: Buffer::zeroed_array::<u32>(ctx, "guide cell halves", slots)?,
             b_prior: Buffer::zeroed_array::<f32>(ctx, "guide b prior", 2 * b_stats)?,
+            claimed: Buffer::zeroed_array::<u32>(ctx, "guide claimed cells", 4 + slots)?,
             refs: GpuGuideRefs::default(),
             texels: None,
         };
@@ -624,6 +629,7 @@ impl GuideBuffers {
             cell_half: a(&buffers.cell_half),
             b_prior: a(&buffers.b_prior),
             cell_counts: a(&buffers.cell_counts),
+            claimed: a(&buffers.claimed),
             table_size: g.table_size,
             k: g.k,
             max_probe: g.max_probe,
@@ -631,8 +637,9 @@ impl GuideBuffers {
             scale: grid.scale,
             lod_factor2: grid.lod_factor2,
             b: g.b,
-            _pad: [0; 3],
+            _pad: 0,
         };
+        buffers.claimed.write(ctx, &NO_WORKGROUPS)?;
         Ok(Self { refs, texels, ..buffers })
     }
 
@@ -776,7 +783,7 @@ impl PathTracer {
             if guide.refs.flags & GUIDE_LEARN_B != 0 {
                 rec.dispatch(&self.guide_prior, &prior, &push, [1, 1, 1]);
             }
-            rec.dispatch(&self.guide_build, &build, &push, groups_for(guide.refs.table_size, LOCAL));
+            rec.dispatch_indirect(&self.guide_build, &build, &push, &guide.claimed, 0);
         })
     }
 
@@ -879,7 +886,6 @@ impl PathTracer {
         let guide_prior = Bound::new("guide prior", &self.guide_prior, &table)?;
         let guide_build = Bound::new("guide build", &self.guide_build, &table)?;
         let turns = pixels.div_ceil(pool);
-        let build_groups = groups_for(g.table_size, LOCAL);
         let profiler_capacity = SAMPLES_PER_SUBMIT as usize * turns as usize * passes_per_sample(settings);
         let mut profiler = if profile { Some(Profiler::new(ctx, profiler_capacity)?) } else { None };
         let mut stats = PtStats::default();
@@ -951,16 +957,16 @@ impl PathTracer {
                         first_pixel: 0,
                         path_count: 0,
                     };
-                    let pass = |rec: &mut Recorder, bound: &Bound, groups: [u32; 3]| {
-                        rec.begin_pass(bound.name);
-                        rec.dispatch(bound.pipeline, &bound.set, &push, groups);
-                        rec.end_pass();
-                    };
                     if guided && g.learn_b {
-                        pass(rec, &guide_prior, [1, 1, 1]);
+                        rec.begin_pass(guide_prior.name);
+                        rec.dispatch(guide_prior.pipeline, &guide_prior.set, &push, [1, 1, 1]);
+                        rec.end_pass();
                     }
-                    if guided {
-                        pass(rec, &guide_build, build_groups);
+                    if let Some(gb) = &guide {
+                        // Over the claimed cells only (guide_lookup lists them).
+                        rec.begin_pass(guide_build.name);
+                        rec.dispatch_indirect(guide_build.pipeline, &guide_build.set, &push, &gb.claimed, 0);
+                        rec.end_pass();
                     }
                 }
             };
