@@ -124,9 +124,12 @@ pub struct BackendChoice {
 /// the device (llvmpipe compiles its shaders at the first dispatch, once).
 pub fn auto_backend(engine: &Engine, camera: &Camera, base: &PtSettings) -> Result<BackendChoice> {
     let fixed = |backend, reason: String| Ok(BackendChoice { backend, rates: None, reason });
-    let Engine::Gpu { ctx, .. } = engine else {
+    let Engine::Gpu { ctx, tracer, .. } = engine else {
         return fixed(Backend::Cpu, "no Vulkan device is open: the CPU twin renders".to_string());
     };
+    if let Some(why) = tracer.cannot_render(base) {
+        return fixed(Backend::Cpu, format!("{why}: the CPU twin renders"));
+    }
     let device = ctx.info().name.clone();
     if !ctx.info().is_cpu() {
         return fixed(Backend::Gpu, format!("{device} is a {}", ctx.info().type_name()));

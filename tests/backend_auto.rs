@@ -40,3 +40,28 @@ fn auto_picks_the_backend_that_measured_faster_and_says_why() {
     );
     common::assert_validation_clean(&ctx);
 }
+
+/// A render whose pixels' sums would not fit one storage binding of the device (8.4M pixels on
+/// lavapipe) goes to the CPU twin under `auto`, saying why, and `--backend gpu` refuses it with
+/// the reason instead of binding past the limit.
+#[test]
+fn auto_leaves_a_render_too_large_for_the_device_to_the_twin() {
+    let scene = scene::default_scene().unwrap();
+    let camera = scene.camera(None).unwrap();
+    let ctx = common::gpu();
+    let limit = ctx.info().max_storage_buffer_range as u64;
+    let width = 4096u32;
+    let height = (limit / 16 / width as u64 + 1) as u32;
+    if width as u64 * height as u64 > 1 << 25 {
+        eprintln!("{}'s bindings hold the sums of every image size a render allows", ctx.info().name);
+        return;
+    }
+    let base = shadowguide::render::PtSettings { width, height, ..shadowguide::bench::suite::base_settings(48, 32) };
+    let gpu = Engine::gpu(&ctx, &ShaderLibrary::embedded().unwrap(), SceneArrays::build(&scene).unwrap()).unwrap();
+    let choice = auto_backend(&gpu, &camera, &base).unwrap();
+    assert_eq!(choice.backend, Backend::Cpu, "{choice:?}");
+    assert!(choice.rates.is_none() && choice.reason.contains("MiB of sums"), "{choice:?}");
+    let refused = gpu.render_on(Backend::Gpu, &camera, &base, false, |_, _| {}).err().expect("refused");
+    assert!(refused.to_string().contains("MiB of sums"), "{refused}");
+    common::assert_validation_clean(&ctx);
+}

@@ -759,6 +759,23 @@ impl PathTracer {
         pool.min(pixels)
     }
 
+    /// Why this device cannot render `settings`, if it cannot: the pixels' sums (16 bytes each,
+    /// bound whole) past one storage binding — 8.4M pixels on lavapipe.
+    pub fn cannot_render(&self, settings: &PtSettings) -> Option<String> {
+        let limit = self.ctx.info().max_storage_buffer_range as u64;
+        let sums = settings.width as u64 * settings.height as u64 * std::mem::size_of::<[f32; 4]>() as u64;
+        (sums > limit).then(|| {
+            format!(
+                "{}×{} pixels need {:.1} MiB of sums in one binding, more than {}'s {:.1} MiB",
+                settings.width,
+                settings.height,
+                sums as f64 / 1048576.0,
+                self.ctx.info().name,
+                limit as f64 / 1048576.0
+            )
+        })
+    }
+
     /// This path tracer, folding the later vertices' dispatches into rows of `groups` workgroups
     /// (at least 1) instead of the device's least limit: so a test reaches the fold with a few
     /// thousand paths instead of four million.
@@ -804,18 +821,11 @@ impl PathTracer {
             "--sampler oracle traces a shadow ray to every light at every vertex: it runs on --backend cpu only"
         );
         let ctx = &self.ctx;
+        if let Some(why) = self.cannot_render(settings) {
+            anyhow::bail!("{why}: render a smaller image, or on --backend cpu");
+        }
         let pixels = settings.width * settings.height;
         let pool = self.pool_size(settings);
-        let limit = ctx.info().max_storage_buffer_range as u64;
-        let sums = pixels as u64 * std::mem::size_of::<[f32; 4]>() as u64;
-        ensure!(
-            sums <= limit,
-            "{}×{} pixels need {} MiB of sums per binding, more than this device's {} MiB: render a smaller image, or on --backend cpu",
-            settings.width,
-            settings.height,
-            sums >> 20,
-            limit >> 20
-        );
         let guided = settings.sampler.is_guided();
         let g = &settings.guide;
         let guide = if guided {
