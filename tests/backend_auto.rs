@@ -61,7 +61,7 @@ fn auto_leaves_a_render_too_large_for_the_device_to_the_twin() {
     let choice = auto_backend(&gpu, &camera, &base).unwrap();
     assert_eq!(choice.backend, Backend::Cpu, "{choice:?}");
     assert!(choice.rates.is_none() && choice.reason.contains("MiB of sums"), "{choice:?}");
-    let refused = gpu.render_on(Backend::Gpu, &camera, &base, false, |_, _| {}).err().expect("refused");
+    let refused = gpu.render_on(Backend::Gpu, &camera, &base, false, |_, _| {}).expect_err("refused");
     assert!(refused.to_string().contains("MiB of sums"), "{refused}");
     common::assert_validation_clean(&ctx);
 }
