@@ -70,7 +70,7 @@ enum Command {
     Bench(BenchArgs),
     /// Paths per second of whole renders on every built-in scene, the GPU beside the CPU twin,
     /// with GPU milliseconds per pass; with --sweeps, the cost per path from 64k to 4M paths per
-    /// iteration and from 10 to 100k lights.
+    /// iteration and from 10 to 100k lights (emitting triangles, then points).
     BenchThroughput(BenchThroughputArgs),
 }
 
@@ -240,8 +240,9 @@ struct BenchThroughputArgs {
     /// Only this backend (default, or `auto`: both, side by side).
     #[arg(long, value_enum)]
     backend: Option<BackendArg>,
-    /// Also the scaling sweeps: Cornell at 256² to 2048² (64k to 4M paths per iteration, about a
-    /// GiB of path state at the top) and a grid of 10 to 100k lights over a floor.
+    /// Also the scaling sweeps: Cornell at 256² to 2048² (64k to 4M paths per iteration) and a
+    /// grid of 10 to 100k lights over a floor, as emitting triangles and as point lights (whose
+    /// geometry stays the floor's: what the light count costs next-event estimation alone).
     #[arg(long)]
     sweeps: bool,
     /// Also render each built-in scene with Blender Cycles (CPU, light tree, as many threads as
@@ -807,6 +808,23 @@ fn bench_throughput(args: BenchThroughputArgs) -> Result<()> {
         args.spp,
         sweep_sampler.name(),
         throughput::sweep_table("lights", &sweep)
+    );
+    let mut sweep = Vec::new();
+    for lights in throughput::LIGHT_COUNTS {
+        let grid = throughput::point_light_grid(lights);
+        let camera = grid.camera(None)?;
+        let grid_engine = engine(&grid, open_on, &args.gpu)?;
+        let s = settings(args.width, args.height, args.spp, 1);
+        sweep.push((lights as u64, runs(&grid_engine, &camera, &s, &format!("{lights} point lights"))?));
+    }
+    println!(
+        "Point lights (the same grid as points: the geometry is the floor alone, so the light count \
+         costs only next-event estimation; {}×{}, {} spp, direct light, {}):\n\n{}",
+        args.width,
+        args.height,
+        args.spp,
+        sweep_sampler.name(),
+        throughput::sweep_table("point lights", &sweep)
     );
     Ok(())
 }

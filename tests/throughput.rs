@@ -3,7 +3,7 @@
 
 mod common;
 
-use shadowguide::bench::throughput::{light_grid, sweep_table, Throughput};
+use shadowguide::bench::throughput::{light_grid, point_light_grid, sweep_table, Throughput};
 use shadowguide::render::{render_cpu, Backend, PixelFilter, PtSettings, SceneArrays};
 use shadowguide::scene::Scene;
 
@@ -37,6 +37,25 @@ fn the_light_grid_has_the_lights_asked_for_and_the_same_brightness_at_every_coun
     eprintln!("image mean: 10 lights {few:.4} ± {few_err:.4}, 1000 lights {many:.4} ± {many_err:.4}");
     assert!(few > 0.05, "the floor is dark: {few}");
     assert!((few / many - 1.0).abs() < 0.1, "10 lights give {few:.4}, 1000 give {many:.4}");
+}
+
+/// The point-light sweep changes the number of lights and nothing else: the floor's two triangles
+/// at every count, and the same brightness (points shine sideways more than the emitters, whose
+/// power is the same, so the floor is not as bright as theirs).
+#[test]
+fn the_point_light_grid_keeps_its_geometry_and_brightness_at_every_count() {
+    for n in [10, 100, 1000] {
+        let scene = point_light_grid(n);
+        assert_eq!(scene.punctual_lights.len(), n as usize);
+        assert_eq!(scene.triangles.len(), 2);
+        assert_eq!(SceneArrays::build(&scene).unwrap().light_count(), n);
+    }
+    let means: Vec<f64> = [10, 100, 1000, 10_000].map(|n| floor_brightness(&point_light_grid(n)).0).to_vec();
+    eprintln!("image mean at 10, 100, 1000, 10,000 points: {means:.4?}");
+    assert!(means[0] > 0.01, "the floor is dark: {means:?}");
+    for m in &means[1..] {
+        assert!((m / means[0] - 1.0).abs() < 0.15, "the floor's brightness moves with the light count: {means:?}");
+    }
 }
 
 #[test]

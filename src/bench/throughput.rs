@@ -11,7 +11,7 @@ use glam::{Vec2, Vec3};
 use crate::eval::pass_summary;
 use crate::lights::SamplerKind;
 use crate::render::{Backend, Engine, PtSettings, PtStats};
-use crate::scene::{Camera, Material, Scene, Triangle, Vertex};
+use crate::scene::{Camera, Material, PunctualKind, PunctualLight, Scene, Triangle, Vertex};
 
 /// One timed render.
 pub struct Throughput {
@@ -183,31 +183,68 @@ pub fn sweep_table(what: &str, rows: &[(u64, Vec<Throughput>)]) -> String {
 /// at y = 0, total power fixed, no occluders: the cost of NEE as the light
 /// count grows, with visibility and the image's brightness left alone. A camera looks down at it.
 pub fn light_grid(lights: u32) -> Scene {
-    let mut scene = Scene::default();
-    let floor = Material { name: "floor".into(), base_color: [0.5, 0.5, 0.5, 1.0], ..Material::default() };
-    let side = (lights as f32).sqrt().ceil().max(1.0) as u32;
-    let cell = 4.0 / side as f32;
+    let mut scene = grey_floor();
+    let (side, cell) = grid_cells(lights);
     let size = 0.5 * cell;
     let emission = Vec3::splat(4.0 / (lights as f32 * 0.5 * size * size));
     let emitter =
         Material { name: "emitter".into(), base_color: [0.0, 0.0, 0.0, 1.0], emission, ..Material::default() };
-    scene.materials = vec![floor, emitter];
-    let mut push = |p: [Vec3; 3], material: u32| {
-        let n = (p[1] - p[0]).cross(p[2] - p[0]).normalize_or(Vec3::Y);
-        let base = scene.vertices.len() as u32;
-        scene.vertices.extend(p.iter().map(|&position| Vertex { position, normal: n, uv: Vec2::ZERO }));
-        scene.triangles.push(Triangle { indices: [base, base + 1, base + 2], material });
-    };
-    let v = Vec3::new;
-    push([v(-3.0, 0.0, -3.0), v(-3.0, 0.0, 3.0), v(3.0, 0.0, 3.0)], 0);
-    push([v(-3.0, 0.0, -3.0), v(3.0, 0.0, 3.0), v(3.0, 0.0, -3.0)], 0);
+    scene.materials.push(emitter);
     for i in 0..lights {
-        let c = v(-2.0 + cell * ((i % side) as f32 + 0.5), 2.0, -2.0 + cell * ((i / side) as f32 + 0.5));
+        let c = grid_point(i, side, cell);
         // Clockwise seen from below: the front face looks down.
-        push([c, c + v(size, 0.0, 0.0), c + v(0.0, 0.0, size)], 1);
+        push_triangle(&mut scene, [c, c + Vec3::new(size, 0.0, 0.0), c + Vec3::new(0.0, 0.0, size)], 1);
     }
+    scene
+}
+
+/// `lights` equal point lights on `light_grid`'s grid over the same floor, total power as
+/// `light_grid`'s emitters': the scene's geometry is the floor's two triangles at every count, so
+/// what the light count costs is next-event estimation's alone (in `light_grid` the emitters are
+/// geometry too, and every ray crosses a BVH over them).
+pub fn point_light_grid(lights: u32) -> Scene {
+    let mut scene = grey_floor();
+    let (side, cell) = grid_cells(lights);
+    scene.punctual_lights = (0..lights)
+        .map(|i| PunctualLight {
+            name: format!("point {i}"),
+            position: grid_point(i, side, cell),
+            direction: Vec3::NEG_Y,
+            // An emitter of radiance L and area A emits π L A, a point of intensity I 4π I.
+            intensity: Vec3::splat(1.0 / lights as f32),
+            kind: PunctualKind::Point,
+        })
+        .collect();
+    scene
+}
+
+/// A 6 × 6 grey floor at y = 0 and a camera looking down at it.
+fn grey_floor() -> Scene {
+    let mut scene = Scene::default();
+    scene.materials = vec![Material { name: "floor".into(), base_color: [0.5, 0.5, 0.5, 1.0], ..Material::default() }];
+    let v = Vec3::new;
+    push_triangle(&mut scene, [v(-3.0, 0.0, -3.0), v(-3.0, 0.0, 3.0), v(3.0, 0.0, 3.0)], 0);
+    push_triangle(&mut scene, [v(-3.0, 0.0, -3.0), v(3.0, 0.0, 3.0), v(3.0, 0.0, -3.0)], 0);
     scene.cameras.push(Camera::look_at("above", v(0.0, 4.5, 5.0), v(0.0, 0.0, 0.0), 0.9));
     scene
+}
+
+/// Cells per side of a square grid of `lights` over the middle 4 × 4 of the floor, and a cell's side.
+fn grid_cells(lights: u32) -> (u32, f32) {
+    let side = (lights as f32).sqrt().ceil().max(1.0) as u32;
+    (side, 4.0 / side as f32)
+}
+
+/// The centre of grid cell `i` at y = 2 (where `light_grid`'s emitter has its first corner).
+fn grid_point(i: u32, side: u32, cell: f32) -> Vec3 {
+    Vec3::new(-2.0 + cell * ((i % side) as f32 + 0.5), 2.0, -2.0 + cell * ((i / side) as f32 + 0.5))
+}
+
+fn push_triangle(scene: &mut Scene, p: [Vec3; 3], material: u32) {
+    let n = (p[1] - p[0]).cross(p[2] - p[0]).normalize_or(Vec3::Y);
+    let base = scene.vertices.len() as u32;
+    scene.vertices.extend(p.iter().map(|&position| Vertex { position, normal: n, uv: Vec2::ZERO }));
+    scene.triangles.push(Triangle { indices: [base, base + 1, base + 2], material });
 }
 
 /// The light counts of the lights sweep.
