@@ -793,37 +793,27 @@ fn bench_throughput(args: BenchThroughputArgs) -> Result<()> {
         sweep_sampler.name(),
         throughput::sweep_table("paths", &sweep)
     );
-    let mut sweep = Vec::new();
-    for lights in throughput::LIGHT_COUNTS {
-        let grid = throughput::light_grid(lights);
-        let camera = grid.camera(None)?;
-        let grid_engine = engine(&grid, open_on, &args.gpu)?;
-        let s = settings(args.width, args.height, args.spp, 1);
-        sweep.push((lights as u64, runs(&grid_engine, &camera, &s, &format!("{lights} lights"))?));
-    }
+    let light_sweep = |make: fn(u32) -> scene::Scene, kind: &str| -> Result<Vec<(u64, Vec<throughput::Throughput>)>> {
+        let mut sweep = Vec::new();
+        for lights in throughput::LIGHT_COUNTS {
+            let grid = make(lights);
+            let camera = grid.camera(None)?;
+            let grid_engine = engine(&grid, open_on, &args.gpu)?;
+            let s = settings(args.width, args.height, args.spp, 1);
+            sweep.push((lights as u64, runs(&grid_engine, &camera, &s, &format!("{lights} {kind}"))?));
+        }
+        Ok(sweep)
+    };
+    let (size, spp, sampler) = (format!("{}×{}", args.width, args.height), args.spp, sweep_sampler.name());
+    let sweep = light_sweep(throughput::light_grid, "lights")?;
     println!(
-        "Lights (a grid of equal emitters over a floor, {}×{}, {} spp, direct light, {}):\n\n{}",
-        args.width,
-        args.height,
-        args.spp,
-        sweep_sampler.name(),
+        "Lights (a grid of equal emitters over a floor, {size}, {spp} spp, direct light, {sampler}):\n\n{}",
         throughput::sweep_table("lights", &sweep)
     );
-    let mut sweep = Vec::new();
-    for lights in throughput::LIGHT_COUNTS {
-        let grid = throughput::point_light_grid(lights);
-        let camera = grid.camera(None)?;
-        let grid_engine = engine(&grid, open_on, &args.gpu)?;
-        let s = settings(args.width, args.height, args.spp, 1);
-        sweep.push((lights as u64, runs(&grid_engine, &camera, &s, &format!("{lights} point lights"))?));
-    }
+    let sweep = light_sweep(throughput::point_light_grid, "point lights")?;
     println!(
         "Point lights (the same grid as points: the geometry is the floor alone, so the light count \
-         costs only next-event estimation; {}×{}, {} spp, direct light, {}):\n\n{}",
-        args.width,
-        args.height,
-        args.spp,
-        sweep_sampler.name(),
+         costs only next-event estimation; {size}, {spp} spp, direct light, {sampler}):\n\n{}",
         throughput::sweep_table("point lights", &sweep)
     );
     Ok(())

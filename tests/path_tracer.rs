@@ -362,33 +362,39 @@ fn texel_and_address_passes_render_the_same_bits() {
     common::assert_validation_clean(&ctx);
 }
 
-/// The later vertices' passes run over the paths the shade pass before queued, from a dispatch
-/// it folds into a second row past `fold_groups` workgroups (pt_common.glsl; 4,194,240 paths at
-/// the device's least limit). Folded into rows of one and of three workgroups the render is the
-/// same bits: a path the queue lost, or a workgroup the fold left out, would leave its pixel
-/// without its later bounces. The furnace's closed room keeps every camera path alive past its
-/// first vertex, and roulette thins them from the second on, so queues of every fill are run.
-#[test]
-fn folded_dispatches_of_the_live_paths_render_the_same_bits() {
+/// Renders the furnace (40×32, 2 spp, depth 5: the closed room keeps every camera path alive past
+/// its first vertex, and roulette thins them from the second on) with the default path tracer and
+/// with each of `variants`, and asserts the same bits.
+fn assert_furnace_renders_the_same_bits(variants: &[(&str, &dyn Fn(PathTracer) -> PathTracer)]) {
     let (scene, camera) = common::furnace::scene(2);
     let ctx = common::gpu();
     let shaders = ShaderLibrary::embedded().unwrap();
     let gpu = GpuScene::upload(&ctx, &scene).unwrap();
     let s = settings(40, 32, 2, 5);
-    let render = |fold| {
-        let tracer = PathTracer::new(&ctx, &shaders).unwrap().folding_dispatches_at(fold);
-        tracer.render(&gpu, &camera, &s, false, |_, _| {}).unwrap().0
-    };
-    let unfolded = render(shadowguide::vk::MAX_GROUPS_X);
-    assert!(common::image_mean(&unfolded).0 > 0.0, "black image");
-    for fold in [1, 3] {
-        let folded = render(fold);
+    let render = |tracer: PathTracer| tracer.render(&gpu, &camera, &s, false, |_, _| {}).unwrap().0;
+    let plain = render(PathTracer::new(&ctx, &shaders).unwrap());
+    assert!(common::image_mean(&plain).0 > 0.0, "black image");
+    for (what, variant) in variants {
+        let image = render(variant(PathTracer::new(&ctx, &shaders).unwrap()));
         assert!(
-            folded.mean == unfolded.mean && folded.variance_of_mean == unfolded.variance_of_mean,
-            "dispatches folded at {fold} workgroups render a different image"
+            image.mean == plain.mean && image.variance_of_mean == plain.variance_of_mean,
+            "{what}: a different image"
         );
     }
     common::assert_validation_clean(&ctx);
+}
+
+/// The later vertices' passes run over the paths the shade pass before queued, from a dispatch
+/// it folds into a second row past `fold_groups` workgroups (pt_common.glsl; 4,194,240 paths at
+/// the device's least limit). Folded into rows of one and of three workgroups the render is the
+/// same bits: a path the queue lost, or a workgroup the fold left out, would leave its pixel
+/// without its later bounces.
+#[test]
+fn folded_dispatches_of_the_live_paths_render_the_same_bits() {
+    assert_furnace_renders_the_same_bits(&[
+        ("dispatches folded at 1 workgroup", &|t: PathTracer| t.folding_dispatches_at(1)),
+        ("dispatches folded at 3 workgroups", &|t: PathTracer| t.folding_dispatches_at(3)),
+    ]);
 }
 
 /// The pixels run through a pool of paths in turns where the path arrays would not fit one
@@ -396,22 +402,10 @@ fn folded_dispatches_of_the_live_paths_render_the_same_bits() {
 /// one a single turn renders, bit for bit — each path keeps its pixel's numbers and sums.
 #[test]
 fn a_render_in_turns_of_the_path_pool_is_the_same_bits() {
-    let (scene, camera) = common::furnace::scene(2);
-    let ctx = common::gpu();
-    let shaders = ShaderLibrary::embedded().unwrap();
-    let gpu = GpuScene::upload(&ctx, &scene).unwrap();
-    let s = settings(40, 32, 2, 5);
-    let render = |tracer: PathTracer| tracer.render(&gpu, &camera, &s, false, |_, _| {}).unwrap().0;
-    let whole = render(PathTracer::new(&ctx, &shaders).unwrap());
-    assert!(common::image_mean(&whole).0 > 0.0, "black image");
-    for pool in [320, 448] {
-        let turns = render(PathTracer::new(&ctx, &shaders).unwrap().with_path_pool(pool));
-        assert!(
-            turns.mean == whole.mean && turns.variance_of_mean == whole.variance_of_mean,
-            "turns of {pool} paths render a different image"
-        );
-    }
-    common::assert_validation_clean(&ctx);
+    assert_furnace_renders_the_same_bits(&[
+        ("turns of 320 paths", &|t: PathTracer| t.with_path_pool(320)),
+        ("turns of 448 paths", &|t: PathTracer| t.with_path_pool(448)),
+    ]);
 }
 
 /// 64 shadow rays a vertex over 256×256 pixels would be 335 MB of shadow rays, past lavapipe's

@@ -220,8 +220,8 @@ pub fn point_light_grid(lights: u32) -> Scene {
 
 /// A 6 × 6 grey floor at y = 0 and a camera looking down at it.
 fn grey_floor() -> Scene {
-    let mut scene = Scene::default();
-    scene.materials = vec![Material { name: "floor".into(), base_color: [0.5, 0.5, 0.5, 1.0], ..Material::default() }];
+    let floor = Material { name: "floor".into(), base_color: [0.5, 0.5, 0.5, 1.0], ..Material::default() };
+    let mut scene = Scene { materials: vec![floor], ..Scene::default() };
     let v = Vec3::new;
     push_triangle(&mut scene, [v(-3.0, 0.0, -3.0), v(-3.0, 0.0, 3.0), v(3.0, 0.0, 3.0)], 0);
     push_triangle(&mut scene, [v(-3.0, 0.0, -3.0), v(3.0, 0.0, 3.0), v(3.0, 0.0, -3.0)], 0);
