@@ -399,12 +399,15 @@ fn folded_dispatches_of_the_live_paths_render_the_same_bits() {
 
 /// The pixels run through a pool of paths in turns where the path arrays would not fit one
 /// binding: in four turns of 320 paths, and in three of 448 (the last one short), the image is the
-/// one a single turn renders, bit for bit — each path keeps its pixel's numbers and sums.
+/// one a single turn renders, bit for bit — each path keeps its pixel's numbers and sums; so it is
+/// with the passes that read through addresses, and with the queues' dispatches folded.
 #[test]
 fn a_render_in_turns_of_the_path_pool_is_the_same_bits() {
     assert_furnace_renders_the_same_bits(&[
         ("turns of 320 paths", &|t: PathTracer| t.with_path_pool(320)),
         ("turns of 448 paths", &|t: PathTracer| t.with_path_pool(448)),
+        ("turns of 320 paths through addresses", &|t: PathTracer| t.through_addresses().with_path_pool(320)),
+        ("turns of 448 paths folded at 1 workgroup", &|t: PathTracer| t.with_path_pool(448).folding_dispatches_at(1)),
     ]);
 }
 
