@@ -328,6 +328,7 @@ struct GuideRefs {
     uvec2 b_prior;       // 2 × GUIDE_B_STATS: each half's b statistics summed over its cells
     uvec2 cell_counts;   // per entry: how many samples drew its light from the cell, seen or not
     uvec2 claimed;       // the dispatch over the claimed cells (x, y, z), their count, then their slots
+    uvec2 cell_sorted;   // per cell: how many of its first entries the last build left in light order
     uint table_size;
     uint k;
     uint max_probe;
@@ -336,6 +337,8 @@ struct GuideRefs {
     float lod_factor2;
     float b;
     uint _pad0;
+    uint _pad1;
+    uint _pad2;
 };
 
 const uint FILTER_BOX = 0u;

@@ -318,6 +318,9 @@ pub struct GpuGuideRefs {
     /// The claimed cells in claiming order, after the `VkDispatchIndirectCommand` over them and
     /// their count (guide_lookup appends, guide_build runs over them).
     pub claimed: [u32; 2],
+    /// Per cell: how many of its first entries the last build left in light order (learning
+    /// searches them by bisection and scans only those after).
+    pub cell_sorted: [u32; 2],
     pub table_size: u32,
     pub k: u32,
     pub max_probe: u32,
@@ -325,7 +328,7 @@ pub struct GpuGuideRefs {
     pub scale: f32,
     pub lod_factor2: f32,
     pub b: f32,
-    pub _pad: u32,
+    pub _pad: [u32; 3],
 }
 
 /// Path space filtering (`PsfRefs` in layout.glsl): on, jittered descriptors, the normal's bucket

@@ -209,7 +209,7 @@ struct GuideProbeRefs {
     camera: [f32; 4],
 }
 
-const _: () = assert!(std::mem::size_of::<GuideProbeRefs>() == 192, "std430 layout of GuideProbeRefs");
+const _: () = assert!(std::mem::size_of::<GuideProbeRefs>() == 208, "std430 layout of GuideProbeRefs");
 
 /// Insert queries: `Query.p.x` carries the hash bits and `.y` the key bits.
 fn insert_queries(pairs: &[(u32, u32)]) -> Vec<Query> {
@@ -339,7 +339,10 @@ fn learn_on_gpu(ctx: &Context, variant: &str, cells: u32, k: u32, batches: &[&[Q
     let counts = Buffer::zeroed(ctx, "cell counts", entries * 4).unwrap();
     let counters = Buffer::zeroed(ctx, "counters", 16).unwrap();
     let dropped = Buffer::zeroed(ctx, "dropped", cells as u64 * 4).unwrap();
+    // No build has sorted any entries yet: learning scans them all.
+    let sorted = Buffer::zeroed(ctx, "sorted entries", cells as u64 * 4).unwrap();
     let refs = GpuGuideRefs {
+        cell_sorted: split_address(sorted.address()),
         cell_lights: split_address(lights.address()),
         cell_weights: split_address(weights.address()),
         cell_counts: split_address(counts.address()),
@@ -772,6 +775,45 @@ fn guided_iteration_kernels_agree(q_rms: bool) {
         assert_eq!(cpu.len(), k - 1, "cell {key:#x}: the CPU's rebuilt CDF");
         assert_eq!(cpu, gpu, "cell {key:#x}: the rebuilt CDFs' lights");
         assert!((k - 1..k).all(|j| g_cdf_lights[gs * k + j] == MISS && g_cdf_values[gs * k + j] == 0.0));
+    }
+
+    // Learning after a build: the GPU searches the entries the build sorted by bisection and scans
+    // only those behind them. Per cell, an occluded sample of its 12 lights (counted where held,
+    // nothing where not), a visible one of a held light, and one of a light it does not hold,
+    // which takes the free entry the eviction left (one per cell: the twins then cannot differ in
+    // which light wins it). Weights are small integers, so their sums are exact in any order.
+    let mut third_cpu = Vec::new();
+    let mut third_gpu = Vec::new();
+    for (&key, &(cs, gs)) in &cells {
+        let held: std::collections::HashSet<u32> = grid.entries(cs).iter().map(|e| e.0).collect();
+        let all = lights_of(key);
+        let new = *all.iter().find(|l| !held.contains(l)).expect("the eviction left a light out");
+        let old = *all.iter().find(|l| held.contains(l)).expect("the cell holds lights");
+        // (No occluded sample of the new light: whether it counts depends on which runs first.)
+        let occluded = all.iter().filter(|&&l| l != new).map(|&l| (l, 0.0));
+        for (l, w) in occluded.chain([(old, 1.0), (new, 2.0)]) {
+            third_cpu.push(sample(cs, l, w));
+            third_gpu.push(sample(gs, l, w));
+        }
+    }
+    for q in &third_cpu {
+        grid.learn(q.p[0].to_bits(), q.p[1].to_bits(), q.p[2]);
+    }
+    probe.run(&third_gpu, push(mode::LEARN));
+    let (g_lights, g_weights, g_counts) = (
+        read_u32(&buffers.cell_lights, entries),
+        read_f32(&buffers.cell_weights, entries),
+        read_u32(&buffers.cell_counts, entries),
+    );
+    for (&key, &(cs, gs)) in &cells {
+        let gs = gs as usize;
+        let cpu: BTreeMap<u32, (f32, u32)> = grid.entries(cs).iter().map(|&(l, w, c)| (l, (w, c))).collect();
+        let gpu: BTreeMap<u32, (f32, u32)> = (0..k)
+            .filter(|&j| g_lights[gs * k + j] != MISS)
+            .map(|j| (g_lights[gs * k + j], (g_weights[gs * k + j], g_counts[gs * k + j])))
+            .collect();
+        assert_eq!(cpu.len(), k, "cell {key:#x}: the new light did not enter the CPU's cell");
+        assert_eq!(cpu, gpu, "cell {key:#x}: entries after learning on a built cell");
     }
     common::assert_validation_clean(&ctx);
 }

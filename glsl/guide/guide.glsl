@@ -16,7 +16,6 @@
 
 layout(buffer_reference, std430, buffer_reference_align = 4) buffer GuideUints { uint u[]; };
 layout(buffer_reference, std430, buffer_reference_align = 4) readonly buffer GuideFloats { float f[]; };
-layout(buffer_reference, std430, buffer_reference_align = 16) buffer GuideQuads { uvec4 q[]; };
 
 // The sampling snapshot's lights, cumulative values and b per cell: texels where the pass defines
 // GUIDE_BINDING (the path tracer's shade pass: its lookups' binary searches are most of the
@@ -57,28 +56,11 @@ ATOMIC_ADD_FLOAT_AT(guide_add_b_stat_at, guide_b_stats)
 #define GUIDE_CDF_B(GR_, I_) GuideFloats((GR_).cdf_b).f[I_]
 #endif
 
-// Where a search of a cell's k entries (from `base`) for `light` or a free entry (MISS) may start:
-// the first group of four that holds either, read four entries per load (a quarter of the loads of
-// a crowded cell's scan, where learning spent most of its time under lavapipe; guide_learn tries
-// guide_sorted_find first and scans only when that misses). 0 where k is not a multiple of four or the array is not
-// 16-byte aligned: the search then reads every entry. Skipping the groups read here is what an
-// entry-by-entry search would do with what they held.
-uint guide_first_quad_with(uvec2 entries, uint base, uint k, uint light) {
-    if ((k & 3u) != 0u || (entries.x & 15u) != 0u) return 0u;
-    GuideQuads quads = GuideQuads(entries);
-    uint j = 0u;
-    for (; j < k; j += 4u) {
-        uvec4 seen = quads.q[(base + j) >> 2];
-        if (any(equal(seen, uvec4(light))) || any(equal(seen, uvec4(MISS)))) break;
-    }
-    return j;
-}
-
-// The entry of `light` among a cell's k entries (from `base`) by binary search, MISS if the
-// search does not land on it: guide_build leaves the entries in ascending light order (free ones,
-// MISS, last), and only lights learned since are out of order behind them. Landing on the light is
-// proof of its entry (each light has one); not landing proves nothing, and the caller scans.
-// One body for the learning entries and the snapshot's, each read its own way (LOAD_).
+// The entry of `light` among a cell's first k entries (from `base`), which are in ascending light
+// order (free ones, MISS, last), by binary search; MISS if none of them holds it. guide_build
+// leaves a cell's entries so (the snapshot's all k; the learning entries' first cell_sorted, the
+// lights learned since following them). One body for the learning entries and the snapshot's,
+// each read its own way (LOAD_).
 #define GUIDE_SORTED_FIND(NAME_, ENTRIES_, LOAD_)                          \
     uint NAME_(ENTRIES_ entries, uint base, uint k, uint light) {         \
         uint lo = 0u;                                                      \
@@ -258,15 +240,17 @@ float guide_entry_value(GuideRefs gr, float weight, uint count) {
 void guide_learn(GuideRefs gr, uint cell, uint light, float weight) {
     if ((gr.flags & GUIDE_Q_RMS) != 0u) weight *= weight;
     uint base = cell * gr.k;
-    // Most samples are of lights the last build sorted in: a binary search finds them.
-    uint sorted = guide_learned_find(gr, base, gr.k, light);
+    // Most samples are of lights the last build sorted in: a binary search of those finds them,
+    // and missing proves them absent there, so only the entries learned since are scanned (an
+    // occluded sample of a light the cell does not hold, most of a crowded cell's, reads no more).
+    uint sorted_count = GuideUints(gr.cell_sorted).u[cell];
+    uint sorted = guide_learned_find(gr, base, sorted_count, light);
     if (sorted != MISS) {
         atomicAdd(GUIDE_CELL_COUNT(gr, base + sorted), 1u);
         if (weight > 0.0) GUIDE_ADD_WEIGHT(gr, base + sorted, weight);
         return;
     }
-    uint j = guide_first_quad_with(gr.cell_lights, base, gr.k, light);
-    for (; j < gr.k; ++j) {
+    for (uint j = sorted_count; j < gr.k; ++j) {
         uint seen = GUIDE_CELL_LIGHT(gr, base + j);
         if (seen == light) {
             atomicAdd(GUIDE_CELL_COUNT(gr, base + j), 1u);

@@ -128,5 +128,8 @@ void main() {
         lights.u[last] = MISS;
         weights.f[last] = 0.0;
         counts.u[last] = 0u;
+        used -= 1u;
     }
+    // What learning may search by bisection until the next build (guide_learn).
+    GuideUints(gr.cell_sorted).u[s] = used;
 }

@@ -178,8 +178,8 @@ void main() {
     put(g.seed); put(g.pixel_filter); put(g.flags); put(g.pool_paths); put(g.fold_groups); put(g._pad);
     GuideRefs gr = g.guide;
     put2(gr.keys); put2(gr.cdf_keys); put2(gr.cell_lights); put2(gr.cell_weights); put2(gr.cdf_lights);
-    put2(gr.cdf_values); put2(gr.counters); put2(gr.cell_dropped); put2(gr.cdf_b); put2(gr.b_stats); put2(gr.cell_half); put2(gr.b_prior); put2(gr.cell_counts); put2(gr.claimed); put(gr.table_size); put(gr.k); put(gr.max_probe); put(gr.flags);
-    putf(gr.scale); putf(gr.lod_factor2); putf(gr.b); put(gr._pad0);
+    put2(gr.cdf_values); put2(gr.counters); put2(gr.cell_dropped); put2(gr.cdf_b); put2(gr.b_stats); put2(gr.cell_half); put2(gr.b_prior); put2(gr.cell_counts); put2(gr.claimed); put2(gr.cell_sorted); put(gr.table_size); put(gr.k); put(gr.max_probe); put(gr.flags);
+    putf(gr.scale); putf(gr.lod_factor2); putf(gr.b); put(gr._pad0); put(gr._pad1); put(gr._pad2);
     PsfRefs pr = g.psf;
     put2(pr.vertices); put2(pr.keys); put2(pr.sums); put2(pr.counters); put(pr.table_size); put(pr.max_probe);
     put(pr.flags); putf(pr.scale); putf(pr.lod_factor2); putf(pr.min_alpha); put2(pr._pad);

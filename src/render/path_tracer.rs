@@ -570,6 +570,8 @@ pub struct GuideBuffers {
     pub cdf_b: Buffer,
     pub b_stats: Buffer,
     pub cell_half: Buffer,
+    /// Per cell: its entries in light order after the last build (`GpuGuideRefs::cell_sorted`).
+    pub cell_sorted: Buffer,
     pub b_prior: Buffer,
     /// The claimed cells after the dispatch over them (`GpuGuideRefs::claimed`): what
     /// guide_build runs from.
@@ -600,6 +602,7 @@ impl GuideBuffers {
             cdf_b: Buffer::filled_words(ctx, "guide cell b", slots, g.b.to_bits())?,
             b_stats: Buffer::zeroed_array::<f32>(ctx, "guide b statistics", slots * b_stats)?,
             cell_half: Buffer::zeroed_array::<u32>(ctx, "guide cell halves", slots)?,
+            cell_sorted: Buffer::zeroed_array::<u32>(ctx, "guide cells' sorted entries", slots)?,
             b_prior: Buffer::zeroed_array::<f32>(ctx, "guide b prior", 2 * b_stats)?,
             claimed: Buffer::zeroed_array::<u32>(ctx, "guide claimed cells", 4 + slots)?,
             refs: GpuGuideRefs::default(),
@@ -627,6 +630,7 @@ impl GuideBuffers {
             cdf_b: a(&buffers.cdf_b),
             b_stats: a(&buffers.b_stats),
             cell_half: a(&buffers.cell_half),
+            cell_sorted: a(&buffers.cell_sorted),
             b_prior: a(&buffers.b_prior),
             cell_counts: a(&buffers.cell_counts),
             claimed: a(&buffers.claimed),
@@ -637,7 +641,7 @@ impl GuideBuffers {
             scale: grid.scale,
             lod_factor2: grid.lod_factor2,
             b: g.b,
-            _pad: 0,
+            _pad: [0; 3],
         };
         buffers.claimed.write(ctx, &NO_WORKGROUPS)?;
         Ok(Self { refs, texels, ..buffers })
