@@ -395,9 +395,8 @@ struct PtGlobals {
     uint seed;
     uint pixel_filter;
     uint flags;
-    uint pool_paths;   // paths in flight: what the path arrays and queues hold (pc.path_count: this turn's)
     uint fold_groups;  // the most workgroups in x of a dispatch the shade pass writes (pt_common.glsl)
-    uint _pad;
+    uvec2 _pad;
     GuideRefs guide;  // ends on a 16-byte boundary: std430 would round the struct up, Rust would not
     PsfRefs psf;      // likewise
 };

@@ -419,12 +419,10 @@ pub struct GpuPtGlobals {
     pub seed: u32,
     pub pixel_filter: u32,
     pub flags: u32,
-    /// Paths in flight: the pool the path arrays and queues hold (a turn of pixels).
-    pub pool_paths: u32,
     /// The most workgroups in x of a dispatch the shade pass writes for the next vertex: rows of
     /// them fold into y past it (`MAX_GROUPS_X`, less in tests).
     pub fold_groups: u32,
-    pub _pad: u32,
+    pub _pad: [u32; 2],
     pub guide: GpuGuideRefs,
     pub psf: GpuPsfRefs,
 }

@@ -55,7 +55,7 @@ uvec4 shadow_texel(uint i, uint k) { return texelFetch(shadow_texels, int(5u * i
 // The live paths of each vertex after the first, and the paths with shadow rays at each vertex,
 // so the passes' workgroups run full of paths with work (a lane without any costs lavapipe as
 // much as one with: it runs eight as one). The shade pass at vertex d queues the paths that go on
-// to vertex d + 1, alternating between two queues of pool_paths each, and those whose shadow
+// to vertex d + 1, alternating between two queues as long as the pool, and those whose shadow
 // rays it wrote, and counts each queue into its dispatch: x, y, z a VkDispatchIndirectCommand
 // the passes run from (folded into rows of g.fold_groups, as groups_for folds), w the queued
 // paths. Vertex d's paths are entry d of live_dispatch, its paths with shadow rays entry

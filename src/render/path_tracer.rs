@@ -858,9 +858,8 @@ impl PathTracer {
             flags: if settings.lambert_only { PT_LAMBERT_ONLY } else { 0 }
                 | settings.sample_pattern().gpu_flags()
                 | if settings.solid_angle_lights { PT_SOLID_ANGLE } else { 0 },
-            pool_paths: pool,
             fold_groups: self.fold_groups,
-            _pad: 0,
+            _pad: [0; 2],
             guide: guide.as_ref().map_or_else(GpuGuideRefs::default, |b| b.refs),
             psf: psf.as_ref().map_or_else(GpuPsfRefs::default, |b| b.refs),
         };
