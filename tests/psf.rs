@@ -215,3 +215,31 @@ fn bound_and_address_filter_passes_render_the_same_images() {
     }
     common::assert_validation_clean(&ctx);
 }
+
+/// 64 shadow rays a vertex over 256×256 pixels (335 MB of shadow rays, past lavapipe's 128 MiB
+/// storage bindings) with the filter on: the pool takes its turns, each pooling its own paths in
+/// the cells, the validation layer stays quiet (it reported the shadow rays' binding when a
+/// filtered render took every pixel at once), and the image is the CPU twin's within its error
+/// bars (the twin pools a sample's paths: only cells cut by a turn's edge see fewer).
+#[test]
+fn a_filtered_render_past_one_binding_takes_turns_and_agrees_with_the_twin() {
+    let ctx = common::gpu();
+    let shaders = ShaderLibrary::embedded().unwrap();
+    let (scene, camera) = builtin_scene("textured");
+    let arrays = SceneArrays::build(&scene).unwrap();
+    let gpu_scene = GpuScene::upload(&ctx, &scene).unwrap();
+    let s = PtSettings { shadow_rays: 64, ..settings(256, 256, 2, 2, Some(PsfSettings::default())) };
+    let (gpu, gpu_stats) =
+        PathTracer::new(&ctx, &shaders).unwrap().render(&gpu_scene, &camera, &s, false, |_, _| {}).unwrap();
+    let (twin, twin_stats) = cpu(&arrays, &camera, &s);
+    let (g, t) = (gpu_stats.psf.unwrap(), twin_stats.psf.unwrap());
+    let (_, z2, worst) = agreement(&gpu, &twin);
+    eprintln!("filtered in turns: blocks mean z² {z2:.3}, largest |z| {worst:.2}; GPU (last turn) {g}; twin {t}");
+    // The last turn is the image's bottom rows, the floor's: its paths filter as the image's do.
+    assert!(g.filtered_share > 0.25 && t.filtered_share > 0.25, "GPU {g}; twin {t}");
+    assert!(g.paths < t.paths && t.paths == 256 * 256, "the GPU took no turns: GPU {g}; twin {t}");
+    assert_eq!((g.give_ups, g.float_give_ups), (0, 0), "{g}");
+    assert!(common::image_mean(&twin).0 > 0.01, "the image is black");
+    assert!(z2 < 2.0 && worst < 5.0, "GPU in turns and CPU images differ beyond their error bars");
+    common::assert_validation_clean(&ctx);
+}

@@ -163,10 +163,13 @@ pub fn filtered(v: &GpuPsfVertex, reflected: Vec3, albedo: Vec3) -> Vec3 {
 /// How the filter fared in a render.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct PsfStats {
-    /// Cells claimed in the last iteration.
+    /// Cells claimed in the last iteration (on the GPU, in its last turn of the path pool).
     pub cells: u64,
-    /// Paths with a filter vertex, over all paths, in the last iteration.
+    /// Paths with a filter vertex, over all paths, in the last iteration (likewise).
     pub filtered_share: f64,
+    /// The paths those two count: every pixel's, or the last turn's where the GPU's pool took
+    /// several.
+    pub paths: u64,
     /// Filter vertices (all iterations) whose cell found no slot: their paths kept their radiance.
     pub give_ups: u64,
     /// Float additions lost to contention (devices without float atomics; 0 on the CPU).
@@ -177,9 +180,11 @@ impl std::fmt::Display for PsfStats {
     fn fmt(&self, f: &mut std::fmt::Formatter) -> std::fmt::Result {
         write!(
             f,
-            "{} cells, {:.1}% of the paths filtered, {} vertices found no cell, {} float additions lost",
+            "{} cells, {:.1}% of the paths filtered (of the last {} paths), {} vertices found no cell, {} float \
+             additions lost",
             self.cells,
             100.0 * self.filtered_share,
+            self.paths,
             self.give_ups,
             self.float_give_ups
         )
@@ -271,6 +276,7 @@ impl PsfTable {
         PsfStats {
             cells: self.keys.iter().filter(|k| k.load(Ordering::Relaxed) != 0).count() as u64,
             filtered_share: self.filtered as f64 / paths.max(1) as f64,
+            paths: paths as u64,
             give_ups: self.give_ups,
             float_give_ups: 0,
         }

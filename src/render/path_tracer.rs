@@ -502,7 +502,7 @@ fn passes_per_sample(settings: &PtSettings) -> usize {
 }
 
 /// The path space filter's device buffers for one render (the GPU side of `psf::PsfTable`): the
-/// paths' filter vertices, and the cells' keys and sums, emptied before every sample.
+/// paths' filter vertices, and the cells' keys and sums, emptied before every turn of the pool.
 struct PsfBuffers {
     vertices: Buffer,
     keys: Buffer,
@@ -548,6 +548,7 @@ impl PsfBuffers {
         Ok(PsfStats {
             cells: keys.iter().filter(|&&k| k != 0).count() as u64,
             filtered_share: vertices.iter().filter(|v| v.key != 0).count() as f64 / paths.max(1) as f64,
+            paths: paths as u64,
             give_ups: counters[PSF_GIVE_UPS] as u64,
             float_give_ups: counters[PSF_FLOAT_GIVE_UPS] as u64,
         })
@@ -742,15 +743,12 @@ impl PathTracer {
     }
 
     /// Paths in flight for `settings`: every pixel's at once where the path arrays fit the
-    /// device's storage bindings (and always with the path space filter, whose gather and
-    /// resolve see a sample's paths together), else as many whole workgroups as fit — the
-    /// pixels then run through the pool in turns. With 16 warm-up shadow rays of 80 bytes a path,
+    /// device's storage bindings, else as many whole workgroups as fit — the pixels then run
+    /// through the pool in turns (the path space filter then pools each turn's paths, its cells
+    /// emptied between turns: the CPU twin pools a sample's). With 16 warm-up shadow rays of 80 bytes a path,
     /// lavapipe's 128 MiB bindings hold 104,832 paths: a 512² render takes three turns a sample.
     fn pool_size(&self, settings: &PtSettings) -> u32 {
         let pixels = settings.width * settings.height;
-        if settings.psf.is_some() {
-            return pixels;
-        }
         let per_path = [
             std::mem::size_of::<GpuPathState>() as u64,
             std::mem::size_of::<GpuHit>() as u64,
@@ -909,16 +907,17 @@ impl PathTracer {
             let batch = SAMPLES_PER_SUBMIT.min(settings.spp - done);
             let record = |rec: &mut Recorder| {
                 for sample in done..done + batch {
-                    if let Some(p) = &psf {
-                        // Every sample's cells from scratch (the filter averages within a sample).
-                        rec.begin_pass("psf clear");
-                        rec.fill_zero(&p.vertices);
-                        rec.fill_zero(&p.keys);
-                        rec.fill_zero(&p.sums);
-                        rec.end_pass();
-                    }
                     // The pixels in turns of the pool: each turn's paths run to their end.
                     for turn in 0..turns {
+                        if let Some(p) = &psf {
+                            // Every turn's cells from scratch: the filter pools the paths in
+                            // flight, a sample's when they fit one turn (the twin's always).
+                            rec.begin_pass("psf clear");
+                            rec.fill_zero(&p.vertices);
+                            rec.fill_zero(&p.keys);
+                            rec.fill_zero(&p.sums);
+                            rec.end_pass();
+                        }
                         let first_pixel = turn * pool;
                         let path_count = pool.min(pixels - first_pixel);
                         let groups = groups_for(path_count, LOCAL);
@@ -998,7 +997,8 @@ impl PathTracer {
             stats.guide = Some(gb.stats(ctx)?);
         }
         if let Some(p) = &psf {
-            stats.psf = Some(p.stats(ctx, pool)?);
+            // The last turn's paths (all of them when they fit one).
+            stats.psf = Some(p.stats(ctx, pixels - (turns - 1) * pool)?);
         }
         let s: Vec<[f32; 4]> = buffers.sum.read(ctx, pixels as usize)?;
         let s2: Vec<[f32; 4]> = buffers.sum2.read(ctx, pixels as usize)?;
