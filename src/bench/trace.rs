@@ -24,8 +24,18 @@ struct Row {
     gpu_ms: f64,
     cpu_ms: f64,
     hit_fraction: f64,
-    /// Embree's time and the share of rays whose hit (triangle, or whether any) equals the twin's.
-    embree: Option<(f64, f64)>,
+    embree: Option<EmbreeRow>,
+}
+
+/// Embree's figures in a row: its median time, the share of rays whose hit (triangle, or whether
+/// any) equals the twin's, and the GPU's and the twin's rates over Embree's as medians over the
+/// rounds (each round times all three one after another, so a drift of the machine's speed
+/// moves them together).
+struct EmbreeRow {
+    ms: f64,
+    same: f64,
+    gpu_ratio: f64,
+    cpu_ratio: f64,
 }
 
 /// The same rays through Embree, when this build has it.
@@ -42,8 +52,8 @@ impl Baseline {
         format!("Embree 3 (not robust, {} threads) built in {:.0} ms", rayon::current_num_threads(), self.0.build_ms)
     }
 
-    fn time(&self, rays: &[GpuRay], any: bool, repeat: u32, twin: &[GpuHit]) -> (f64, f64) {
-        let (ms, hits) = self.0.time(rays, any, repeat);
+    fn once(&self, rays: &[GpuRay], any: bool, twin: &[GpuHit]) -> (f64, f64) {
+        let (ms, hits) = self.0.time(rays, any, 1);
         let same = hits
             .iter()
             .zip(twin)
@@ -65,20 +75,16 @@ impl Baseline {
         String::new()
     }
 
-    fn time(&self, _rays: &[GpuRay], _any: bool, _repeat: u32, _twin: &[GpuHit]) -> (f64, f64) {
+    fn once(&self, _rays: &[GpuRay], _any: bool, _twin: &[GpuHit]) -> (f64, f64) {
         (0.0, 0.0)
     }
 }
 
-fn cpu_ms(bvh: &Bvh, rays: &[GpuRay], any: bool, repeat: u32) -> (f64, Vec<GpuHit>) {
-    let mut times = Vec::new();
-    let mut hits = Vec::new();
-    for _ in 0..repeat {
-        let start = Instant::now();
-        hits = bvh.trace_batch(rays, any);
-        times.push(start.elapsed().as_secs_f64() * 1e3);
-    }
-    (median(times), hits)
+/// The twin's wall time in ms for one pass over `rays`, and its hits.
+fn cpu_once(bvh: &Bvh, rays: &[GpuRay], any: bool) -> (f64, Vec<GpuHit>) {
+    let start = Instant::now();
+    let hits = bvh.trace_batch(rays, any);
+    (start.elapsed().as_secs_f64() * 1e3, hits)
 }
 
 /// Runs the benchmark and returns its report (a markdown table).
@@ -104,11 +110,33 @@ pub fn bench_trace(gpu: &GpuOptions, scene: &Scene, camera: &Camera, width: u32,
             continue;
         }
         for (query, any) in [("closest", false), ("any", true)] {
-            let gpu = tracer.time(&gpu_scene, rays, any, repeat)?;
-            let (cpu, hits) = cpu_ms(bvh, rays, any, repeat);
+            let mut gpu = tracer.timed(&gpu_scene, rays, any)?;
+            let (mut gpu_ms, mut cpu_ms, mut embree_ms, mut gpu_ratio, mut cpu_ratio) =
+                (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
+            let (mut hits, mut same) = (Vec::new(), 0.0);
+            for _ in 0..repeat.max(1) {
+                let g = gpu.once()?;
+                let c;
+                (c, hits) = cpu_once(bvh, rays, any);
+                gpu_ms.push(g);
+                cpu_ms.push(c);
+                if let Some(b) = &baseline {
+                    let e;
+                    (e, same) = b.once(rays, any, &hits);
+                    embree_ms.push(e);
+                    gpu_ratio.push(e / g);
+                    cpu_ratio.push(e / c);
+                }
+            }
             let hit_fraction = hits.iter().filter(|h| h.tri != MISS).count() as f64 / hits.len() as f64;
-            let embree = baseline.as_ref().map(|b| b.time(rays, any, repeat, &hits));
-            rows.push(Row { rays: label, query, count: rays.len(), gpu_ms: gpu, cpu_ms: cpu, hit_fraction, embree });
+            let embree = baseline.as_ref().map(|_| EmbreeRow {
+                ms: median(embree_ms),
+                same,
+                gpu_ratio: median(gpu_ratio),
+                cpu_ratio: median(cpu_ratio),
+            });
+            let (gpu_ms, cpu_ms) = (median(gpu_ms), median(cpu_ms));
+            rows.push(Row { rays: label, query, count: rays.len(), gpu_ms, cpu_ms, hit_fraction, embree });
         }
     }
 
@@ -149,15 +177,15 @@ pub fn bench_trace(gpu: &GpuOptions, scene: &Scene, camera: &Camera, width: u32,
             r.gpu_ms,
             r.cpu_ms
         )?;
-        if let Some((ms, same)) = r.embree {
-            write!(out, " {:.2} | {:.3} | {:.3} | {:.2} |", rate(ms), ms / r.gpu_ms, ms / r.cpu_ms, 100.0 * same)?;
+        if let Some(e) = &r.embree {
+            write!(out, " {:.2} | {:.3} | {:.3} | {:.2} |", rate(e.ms), e.gpu_ratio, e.cpu_ratio, 100.0 * e.same)?;
         }
         writeln!(out)?;
     }
     writeln!(
         out,
-        "\nGPU time from timestamp queries (median of {repeat}); CPU and Embree time is wall clock (median of \
-         {repeat}); a ratio is rays/s over Embree's."
+        "\nGPU time from timestamp queries, CPU and Embree time wall clock, medians of {repeat} rounds (each \
+         round times the three in turn); a ratio is rays/s over Embree's, the median of its rounds' ratios."
     )?;
     tracer.check_validation()?;
     Ok(out)

@@ -76,18 +76,27 @@ impl GpuTracer {
     /// The median GPU time in ms (timestamp queries) of `repeat` dispatches tracing `rays`,
     /// after one untimed warm-up dispatch (the first is slow: lavapipe compiles the shader).
     pub fn time(&self, scene: &GpuScene, rays: &[GpuRay], any_hit: bool, repeat: u32) -> Result<f64> {
-        let ray_buf = Buffer::from_slice(&self.ctx, "bench rays", rays)?;
-        let hit_buf = Buffer::zeroed(&self.ctx, "bench hits", hits_bytes(rays.len()))?;
-        let mut profiler = Profiler::new(&self.ctx, 4)?;
-        let n = rays.len() as u32;
-        self.trace_buffers(scene, &ray_buf, &hit_buf, n, any_hit, None)?;
-        let mut times = Vec::new();
-        for _ in 0..repeat.max(1) {
-            self.trace_buffers(scene, &ray_buf, &hit_buf, n, any_hit, Some(&mut profiler))?;
-            times.push(profiler.results()?.iter().map(|p| p.ms).sum::<f64>());
-        }
+        let mut timed = self.timed(scene, rays, any_hit)?;
+        let mut times = (0..repeat.max(1)).map(|_| timed.once()).collect::<Result<Vec<_>>>()?;
         times.sort_by(f64::total_cmp);
         Ok(times[times.len() / 2])
+    }
+
+    /// `rays` on the device, traced once untimed (the first dispatch is slow: lavapipe compiles
+    /// the shader), for timed dispatches one at a time — so a benchmark can take turns with
+    /// other tracers on a machine whose speed drifts.
+    pub fn timed<'a>(&'a self, scene: &'a GpuScene, rays: &[GpuRay], any_hit: bool) -> Result<TimedTrace<'a>> {
+        let timed = TimedTrace {
+            tracer: self,
+            scene,
+            rays: Buffer::from_slice(&self.ctx, "bench rays", rays)?,
+            hits: Buffer::zeroed(&self.ctx, "bench hits", hits_bytes(rays.len()))?,
+            count: rays.len() as u32,
+            any_hit,
+            profiler: Profiler::new(&self.ctx, 4)?,
+        };
+        self.trace_buffers(scene, &timed.rays, &timed.hits, timed.count, any_hit, None)?;
+        Ok(timed)
     }
 
     /// Traces `rays` and returns one hit each.
@@ -123,6 +132,26 @@ impl GpuTracer {
             Some(p) => self.ctx.submit_profiled(p, record),
             None => self.ctx.submit(record),
         }
+    }
+}
+
+/// Rays on the device for `GpuTracer::timed`.
+pub struct TimedTrace<'a> {
+    tracer: &'a GpuTracer,
+    scene: &'a GpuScene,
+    rays: Buffer,
+    hits: Buffer,
+    count: u32,
+    any_hit: bool,
+    profiler: Profiler,
+}
+
+impl TimedTrace<'_> {
+    /// One dispatch over the rays: its GPU time in ms (timestamp queries).
+    pub fn once(&mut self) -> Result<f64> {
+        let t = self.tracer;
+        t.trace_buffers(self.scene, &self.rays, &self.hits, self.count, self.any_hit, Some(&mut self.profiler))?;
+        Ok(self.profiler.results()?.iter().map(|p| p.ms).sum::<f64>())
     }
 }
 
