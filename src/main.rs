@@ -234,7 +234,9 @@ struct BenchThroughputArgs {
     /// the first's (the default pair shows what the guide costs). The sweeps use the last.
     #[arg(long, value_enum, value_delimiter = ',', default_value = "hierarchy,cdf-hierarchy")]
     samplers: Vec<SamplerArg>,
-    /// Renders per measurement; the median wall time is reported.
+    /// Renders per measurement; the median wall time is reported. The scene table renders in
+    /// rounds (every sampler on every backend once, in turn), and its time over the first
+    /// sampler's is the median of the rounds' ratios: a drifting machine moves both alike.
     #[arg(long, default_value_t = 1)]
     repeat: u32,
     /// Only this backend (default, or `auto`: both, side by side).
@@ -751,11 +753,18 @@ fn bench_throughput(args: BenchThroughputArgs) -> Result<()> {
         let camera = scene.camera(None)?;
         let scene_engine = engine(&scene, open_on, &args.gpu)?;
         let lights = scene_engine.arrays().light_count();
-        for &sampler in &samplers {
-            let s = PtSettings { sampler, ..base };
-            for run in runs(&scene_engine, &camera, &s, &format!("{name}, {}", sampler.name()))? {
-                rows.push(SceneRow { scene: name.to_string(), triangles: scene.triangles.len(), lights, sampler, run });
-            }
+        // Every sampler on every backend in turns, so that each row's time over the first
+        // sampler's compares renders of the same minute.
+        let renders: Vec<(PtSettings, Backend)> = samplers
+            .iter()
+            .flat_map(|&sampler| backends.iter().map(move |&b| (PtSettings { sampler, ..base }, b)))
+            .collect();
+        eprintln!("{name}: {} samplers on {:?}, {} rounds…", samplers.len(), backends, args.repeat.max(1));
+        for ((run, relative), (s, _)) in
+            throughput::measure_in_rounds(&scene_engine, &camera, &renders, args.repeat)?.into_iter().zip(&renders)
+        {
+            let (triangles, sampler) = (scene.triangles.len(), s.sampler);
+            rows.push(SceneRow { scene: name.to_string(), triangles, lights, sampler, run, relative });
         }
     }
     println!(

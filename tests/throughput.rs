@@ -75,27 +75,35 @@ fn a_sweep_reports_each_cost_per_path_relative_to_the_first_row() {
     assert!(rows[1].ends_with("| 150 | 1.50 |"), "{}", rows[1]);
 }
 
+/// Each render's time over the first sampler's on its backend is a median of the rounds' ratios:
+/// here the machine slows over the rounds and the CPU's second render stalls in the first, yet
+/// round by round it takes 1.10× the first render's time, which the medians' ratio (3.0 / 2.0)
+/// would read as 1.50.
 #[test]
-fn the_scene_table_gives_each_time_over_the_first_samplers_on_its_scene_and_backend() {
+fn rounds_give_each_time_over_the_first_samplers_on_its_backend_round_by_round() {
+    use shadowguide::bench::throughput::ratios_to_first;
+    let seconds = [vec![1.0, 2.0, 3.0], vec![4.0, 4.4, 4.0], vec![3.0, 2.2, 3.3], vec![8.0, 8.8, 10.0]];
+    let backends = [Backend::Cpu, Backend::Gpu, Backend::Cpu, Backend::Gpu];
+    let ratios: Vec<String> = ratios_to_first(&seconds, &backends).iter().map(|r| format!("{r:.2}")).collect();
+    assert_eq!(ratios, ["1.00", "1.00", "1.10", "2.00"]);
+}
+
+#[test]
+fn the_scene_table_gives_each_rows_time_over_the_first_samplers() {
     use shadowguide::bench::throughput::{scene_table, SceneRow};
     use shadowguide::lights::SamplerKind;
-    let row = |scene: &str, sampler, backend, seconds| SceneRow {
-        scene: scene.to_string(),
+    let row = |sampler, seconds, relative| SceneRow {
+        scene: "a".to_string(),
         triangles: 2,
         lights: 1,
         sampler,
-        run: Throughput { backend, seconds, paths: 1e6, shadow_rays: 1e6, pass_ms: Vec::new() },
+        run: Throughput { backend: Backend::Cpu, seconds, paths: 1e6, shadow_rays: 1e6, pass_ms: Vec::new() },
+        relative,
     };
-    let rows = [
-        row("a", SamplerKind::Hierarchy, Backend::Cpu, 1.0),
-        row("a", SamplerKind::Hierarchy, Backend::Gpu, 2.0),
-        row("a", SamplerKind::CdfHierarchy, Backend::Cpu, 1.6),
-        row("a", SamplerKind::CdfHierarchy, Backend::Gpu, 2.5),
-        row("b", SamplerKind::CdfHierarchy, Backend::Cpu, 3.0),
-    ];
+    let rows = [row(SamplerKind::Hierarchy, 1.0, 1.0), row(SamplerKind::CdfHierarchy, 1.6, 1.25)];
     let ratios: Vec<String> =
         scene_table(&rows).lines().skip(2).map(|l| l.split('|').map(str::trim).nth(9).unwrap().to_string()).collect();
-    assert_eq!(ratios, ["1.00", "1.00", "1.60", "1.25", "1.00"]);
+    assert_eq!(ratios, ["1.00", "1.25"]);
 }
 
 #[test]
@@ -108,6 +116,7 @@ fn the_cycles_table_gives_each_rate_over_cycles_on_its_scene() {
         lights: 1,
         sampler: SamplerKind::Hierarchy,
         run: Throughput { backend, seconds, paths: 1e6, shadow_rays: 1e6, pass_ms: Vec::new() },
+        relative: 1.0,
     };
     let rows = [
         row("a", Backend::Cpu, 1.0),

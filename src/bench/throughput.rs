@@ -50,21 +50,63 @@ pub fn measure(
     backend: Backend,
     repeat: u32,
 ) -> Result<Throughput> {
-    engine.render_on(backend, camera, &PtSettings { spp: 1, ..*settings }, false, |_, _| {})?;
-    let mut runs = Vec::new();
-    for _ in 0..repeat.max(1) {
-        let (image, stats) = engine.render_on(backend, camera, settings, backend == Backend::Gpu, |_, _| {})?;
-        runs.push((stats.seconds, image.shadow_rays, stats));
+    let mut rounds = measure_in_rounds(engine, camera, &[(*settings, backend)], repeat)?;
+    Ok(rounds.swap_remove(0).0)
+}
+
+/// `measure` of several renders (settings and backend) that take turns: after each one's
+/// untimed sample, `repeat` rounds render each once in order. Each one's median render, and its
+/// time over the first one's on the same backend as the median of the rounds' ratios (1 for
+/// the first) — on a machine whose speed drifts, a ratio's two renders ran minutes apart when
+/// each one's repetitions came in a block.
+pub fn measure_in_rounds(
+    engine: &Engine,
+    camera: &Camera,
+    renders: &[(PtSettings, Backend)],
+    repeat: u32,
+) -> Result<Vec<(Throughput, f64)>> {
+    for (settings, backend) in renders {
+        engine.render_on(*backend, camera, &PtSettings { spp: 1, ..*settings }, false, |_, _| {})?;
     }
-    runs.sort_by(|a, b| a.0.total_cmp(&b.0));
-    let (seconds, shadow_rays, stats) = runs.swap_remove(runs.len() / 2);
-    Ok(Throughput {
-        backend,
-        seconds,
-        paths: settings.width as f64 * settings.height as f64 * settings.spp as f64,
-        shadow_rays,
-        pass_ms: per_sample_ms(&stats, settings.spp),
-    })
+    let mut runs: Vec<Vec<(f64, f64, PtStats)>> = renders.iter().map(|_| Vec::new()).collect();
+    for _ in 0..repeat.max(1) {
+        for (i, (settings, backend)) in renders.iter().enumerate() {
+            let (image, stats) = engine.render_on(*backend, camera, settings, *backend == Backend::Gpu, |_, _| {})?;
+            runs[i].push((stats.seconds, image.shadow_rays, stats));
+        }
+    }
+    let seconds: Vec<Vec<f64>> = runs.iter().map(|r| r.iter().map(|run| run.0).collect()).collect();
+    let backends: Vec<Backend> = renders.iter().map(|r| r.1).collect();
+    Ok(renders
+        .iter()
+        .zip(runs)
+        .zip(ratios_to_first(&seconds, &backends))
+        .map(|(((settings, backend), mut runs), ratio)| {
+            runs.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let (seconds, shadow_rays, stats) = runs.swap_remove(runs.len() / 2);
+            let run = Throughput {
+                backend: *backend,
+                seconds,
+                paths: settings.width as f64 * settings.height as f64 * settings.spp as f64,
+                shadow_rays,
+                pass_ms: per_sample_ms(&stats, settings.spp),
+            };
+            (run, ratio)
+        })
+        .collect())
+}
+
+/// For renders timed in rounds (`seconds[render][round]`) on `backends`: each one's time over the
+/// first render's on its backend, round by round, and the median of those.
+pub fn ratios_to_first(seconds: &[Vec<f64>], backends: &[Backend]) -> Vec<f64> {
+    (0..seconds.len())
+        .map(|i| {
+            let first = backends.iter().position(|b| *b == backends[i]).unwrap_or(i);
+            let mut ratios: Vec<f64> = seconds[i].iter().zip(&seconds[first]).map(|(t, f)| t / f).collect();
+            ratios.sort_by(f64::total_cmp);
+            ratios.get(ratios.len() / 2).copied().unwrap_or(f64::NAN)
+        })
+        .collect()
 }
 
 fn per_sample_ms(stats: &PtStats, spp: u32) -> Vec<(String, f64)> {
@@ -78,6 +120,9 @@ pub struct SceneRow {
     pub lights: u32,
     pub sampler: SamplerKind,
     pub run: Throughput,
+    /// The render's time over the first sampler's on the same scene and backend
+    /// (`measure_in_rounds`).
+    pub relative: f64,
 }
 
 fn backend_name(b: Backend) -> &'static str {
@@ -101,8 +146,6 @@ pub fn scene_table(rows: &[SceneRow]) -> String {
     for r in rows {
         let t = &r.run;
         let total: f64 = t.pass_ms.iter().map(|(_, ms)| ms).sum();
-        let first =
-            rows.iter().find(|f| f.scene == r.scene && f.run.backend == t.backend).map_or(t.seconds, |f| f.run.seconds);
         let _ = writeln!(
             out,
             "| {} | {} | {} | {} | {} | {:.3} | {:.3} | {:.2} | {:.2} | {} | {} | {} | {} | {} | {} |",
@@ -114,7 +157,7 @@ pub fn scene_table(rows: &[SceneRow]) -> String {
             t.paths_per_second() / 1e6,
             t.shadow_rays / t.seconds / 1e6,
             t.seconds,
-            t.seconds / first,
+            r.relative,
             ms_cell(t.pass(&["camera"])),
             ms_cell(t.pass(&["extend"])),
             ms_cell(t.pass(&["shade"])),
