@@ -349,6 +349,7 @@ const uint PT_LAMBERT_ONLY = 1u;
 const uint PT_INDEPENDENT_SAMPLES = 2u;  // see PathRng in common.glsl
 const uint PT_SOBOL = 4u;                // Owen-scrambled Sobol' (RNG_SOBOL)
 const uint PT_SOLID_ANGLE = 8u;          // large-looking triangle lights by solid angle
+const uint PT_ROULETTE_LINEAR = 16u;     // roulette survival β, not √β (render/roulette.rs)
 
 // Path space filtering (src/psf): what a path leaves at its filter vertex, and the filter's arrays.
 const uint PSF_ENABLED = 1u;

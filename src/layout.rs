@@ -402,6 +402,8 @@ pub const PT_INDEPENDENT_SAMPLES: u32 = 2;
 pub const PT_SOBOL: u32 = 4;
 /// Triangle lights that look large are sampled by solid angle (`--solid-angle-lights`).
 pub const PT_SOLID_ANGLE: u32 = 8;
+/// Russian roulette by the throughput, not its root (`Roulette::Linear`).
+pub const PT_ROULETTE_LINEAR: u32 = 16;
 
 /// What every path-tracer pass reads (binding 0).
 #[repr(C)]

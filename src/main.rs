@@ -9,7 +9,7 @@ use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
 
 mod cli;
 
-use cli::{BackendArg, PatternArg, PixelFilterArg, SamplerArg};
+use cli::{BackendArg, PatternArg, PixelFilterArg, RouletteArg, SamplerArg};
 use shadowguide::bench::{self, suite};
 use shadowguide::compare::{self, CompareSpec, ReferenceSpec};
 use shadowguide::eval;
@@ -102,6 +102,11 @@ struct FilmArgs {
     /// the GPU), so off by default.
     #[arg(long)]
     solid_angle_lights: bool,
+    /// Russian roulette from the second bounce on: a path whose throughput's largest channel β is
+    /// below 1 goes on with probability √β (Cycles' rule) or β (pbrt-v4's), reweighted by its
+    /// inverse.
+    #[arg(long, value_enum, default_value_t = RouletteArg::Sqrt)]
+    roulette: RouletteArg,
     /// `lambert`: every material becomes Lambert with its (textured) base colour as albedo,
     /// emission kept — for comparisons with renderers on equal terms.
     #[arg(long, value_enum, default_value_t = Materials::Gltf)]
@@ -134,6 +139,7 @@ impl FilmArgs {
             pixel_filter: self.pixel_filter.into(),
             pattern: self.sampler_pattern.into(),
             solid_angle_lights: self.solid_angle_lights,
+            roulette: self.roulette.into(),
             lambert_only: self.materials == Materials::Lambert,
             guide: self.guide.settings(),
             psf: self.psf.settings(),

@@ -21,6 +21,7 @@ fn base() -> PtSettings {
         pixel_filter: PixelFilter::Box,
         pattern: Default::default(),
         solid_angle_lights: false,
+        roulette: Default::default(),
         lambert_only: false,
         guide: Default::default(),
         psf: None,

@@ -33,6 +33,7 @@ fn settings(sampler: SamplerKind, max_depth: u32) -> PtSettings {
         pixel_filter: PixelFilter::Box,
         pattern: Default::default(),
         solid_angle_lights: false,
+        roulette: Default::default(),
         lambert_only: true,
         guide: Default::default(),
         psf: None,

@@ -28,6 +28,7 @@ fn settings(width: u32, height: u32, spp: u32, sampler: SamplerKind) -> PtSettin
         pixel_filter: PixelFilter::Center,
         pattern: Default::default(),
         solid_angle_lights: false,
+        roulette: Default::default(),
         lambert_only: false,
         guide: Default::default(),
         psf: None,
@@ -566,11 +567,13 @@ fn cells_hold_one_entry_more_than_the_scene_has_lights_and_render_the_same_bits(
     assert!(all == capped, "the entries past the light count changed the image");
     // With k = 2 a cell that has seen both lights is full, and every build evicts one of them.
     assert!(render_with_k(2) != all, "k = 2 should evict");
-    // The GPU's cells of three entries (not a multiple of the four its scans read at once).
+    // The GPU's cells of three entries (not a multiple of the four its scans read at once), at
+    // the same seed: the mean b of these 156 cells moves with the seed (0.11–0.19 over seeds 3–9)
+    // more than between the twins (about 0.02 apart at each of those seeds).
     let (ctx, gpu_scene, tracer, camera) = on_gpu("cornell");
-    let s = PtSettings { max_depth: 3, ..many_cells(64) };
+    let s = PtSettings { max_depth: 3, seed: 5, ..many_cells(64) };
     let (gpu, g) = tracer.render(&gpu_scene, &camera, &s, false, |_, _| {}).unwrap();
-    let (cpu, c) = render_cpu(&gpu_scene, &camera, &PtSettings { seed: 5, ..s }, |_, _| {}).unwrap();
+    let (cpu, c) = render_cpu(&gpu_scene, &camera, &s, |_, _| {}).unwrap();
     assert_guided_alike("Cornell cdf-hierarchy, k 3, GPU vs CPU", (&gpu, &g.guide.unwrap()), (&cpu, &c.guide.unwrap()));
     common::assert_validation_clean(&ctx);
 }

@@ -34,6 +34,7 @@ fn settings(sampler: SamplerKind) -> PtSettings {
         pixel_filter: PixelFilter::Tent,
         pattern: Default::default(),
         solid_angle_lights: false,
+        roulette: Default::default(),
         lambert_only: false,
         guide: Default::default(),
         psf: None,

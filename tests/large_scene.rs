@@ -70,6 +70,7 @@ fn three_million_triangles_past_the_binding_limit() {
         pixel_filter: PixelFilter::Box,
         pattern: Default::default(),
         solid_angle_lights: false,
+        roulette: Default::default(),
         lambert_only: true,
         guide: Default::default(),
         psf: None,

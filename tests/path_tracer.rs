@@ -21,6 +21,7 @@ fn settings(width: u32, height: u32, spp: u32, max_depth: u32) -> PtSettings {
         pixel_filter: PixelFilter::Box,
         pattern: Default::default(),
         solid_angle_lights: false,
+        roulette: Default::default(),
         lambert_only: true,
         guide: Default::default(),
         psf: None,
@@ -329,6 +330,41 @@ fn solid_angle_and_area_sampling_converge_to_the_same_image() {
         let (z2, worst) = common::block_z_scores(&a, &b);
         eprintln!("{backend}: area vs solid angle over 8×8 blocks: mean z² {z2:.3}, largest |z| {worst:.2}");
         assert!(z2 < 2.0 && worst < 5.0, "{backend}: area and solid-angle sampling converge to different images");
+    }
+    common::assert_validation_clean(&ctx);
+}
+
+/// Cycles' roulette (survival √β) and pbrt-v4's (β) converge to the same image on both backends,
+/// the Cornell box at depth 5 where most paths meet the roulette; Cycles' cuts fewer of them, so
+/// its image is the less noisy (the GPU's flag read the wrong way round would show here).
+#[test]
+fn both_roulette_rules_converge_to_the_same_image_and_the_root_is_less_noisy() {
+    use shadowguide::render::Roulette;
+    use shadowguide::scene;
+    let scene = scene::load_gltf_slice(scene::builtin::generate("cornell").unwrap().as_bytes(), None).unwrap();
+    let camera = scene.camera(None).unwrap();
+    let ctx = common::gpu();
+    let root = PtSettings { roulette: Roulette::Sqrt, ..settings(32, 32, 256, 5) };
+    let linear = PtSettings { roulette: Roulette::Linear, seed: 17, ..root };
+    // Relative, as relMSE: the roulette's noise is in the pixels lit indirectly, the dim ones.
+    let noise = |img: &PtImage| {
+        let pixels = img.mean.iter().zip(&img.variance_of_mean);
+        pixels.map(|(m, v)| (0..3).map(|c| v[c] as f64 / (m[c] as f64 * m[c] as f64 + 1e-2)).sum::<f64>()).sum::<f64>()
+    };
+    for (backend, a, b) in [
+        ("CPU", cpu_render(&scene, &camera, &root), cpu_render(&scene, &camera, &linear)),
+        ("GPU", gpu_render(&ctx, &scene, &camera, &root), gpu_render(&ctx, &scene, &camera, &linear)),
+    ] {
+        let (ma, mb) = (common::image_mean(&a), common::image_mean(&b));
+        assert!(ma.0 > 0.01, "{backend}: the image is black");
+        common::assert_same_mean(&format!("{backend}: √β vs β roulette"), ma, mb);
+        let (z2, worst) = common::block_z_scores(&a, &b);
+        let (na, nb) = (noise(&a), noise(&b));
+        eprintln!(
+            "{backend}: roulette √β vs β: blocks mean z² {z2:.3}, largest |z| {worst:.2}; noise {na:.3e} vs {nb:.3e}"
+        );
+        assert!(z2 < 2.0 && worst < 5.0, "{backend}: the two roulettes converge to different images");
+        assert!(na < 0.9 * nb, "{backend}: √β roulette noise {na:.3e}, β's {nb:.3e}");
     }
     common::assert_validation_clean(&ctx);
 }

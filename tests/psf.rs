@@ -29,6 +29,7 @@ fn settings(width: u32, height: u32, spp: u32, max_depth: u32, psf: Option<PsfSe
         pixel_filter: PixelFilter::Box,
         pattern: Default::default(),
         solid_angle_lights: false,
+        roulette: Default::default(),
         lambert_only: false,
         guide: Default::default(),
         psf,

@@ -57,6 +57,7 @@ fn render_with(ctx: &Context, shaders: &ShaderLibrary) -> PtImage {
         pixel_filter: PixelFilter::Box,
         pattern: Default::default(),
         solid_angle_lights: false,
+        roulette: Default::default(),
         lambert_only: false,
         guide: Default::default(),
         psf: None,

@@ -16,6 +16,7 @@ fn floor_brightness(scene: &Scene) -> (f64, f64) {
         pixel_filter: PixelFilter::Box,
         pattern: Default::default(),
         solid_angle_lights: false,
+        roulette: Default::default(),
         ..shadowguide::bench::suite::base_settings(24, 24)
     };
     let arrays = SceneArrays::build(scene).unwrap();

@@ -112,6 +112,7 @@ void put_constants() {
     put(PT_INDEPENDENT_SAMPLES);
     put(PT_SOBOL);
     put(PT_SOLID_ANGLE);
+    put(PT_ROULETTE_LINEAR);
     put(WIDE_WIDTH);
     put(WIDE_EMPTY);
     put(WIDE_COUNT_BITS);

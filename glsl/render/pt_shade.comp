@@ -158,10 +158,10 @@ void main() {
     alive = alive && pdf > 0.0 && dot(ng, wi) > 0.0 && f != vec3(0.0);
     if (alive) {
         path.throughput *= f * wi_local.z / pdf;
-        // Russian roulette from the second bounce on (pbrt-v4's rule).
-        float m_beta = max(path.throughput.x, max(path.throughput.y, path.throughput.z));
-        if (m_beta < 1.0 && pc.depth + 1u > 1u) {
-            float q = max(0.0, 1.0 - m_beta);
+        // Russian roulette from the second bounce on.
+        float survival = roulette_survival(g.flags, max(path.throughput.x, max(path.throughput.y, path.throughput.z)));
+        if (survival < 1.0 && pc.depth + 1u > 1u) {
+            float q = max(0.0, 1.0 - survival);
             if (path_rng_next(rng) < q) alive = false;
             else path.throughput /= 1.0 - q;
         }

@@ -38,6 +38,7 @@ pub fn base_settings(width: u32, height: u32) -> PtSettings {
         pixel_filter: PixelFilter::Box,
         pattern: Default::default(),
         solid_angle_lights: false,
+        roulette: Default::default(),
         lambert_only: false,
         guide: GuideSettings::default(),
         psf: None,

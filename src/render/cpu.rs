@@ -374,9 +374,9 @@ impl Tracer<'_> {
                 break;
             }
             beta *= f * wi_local.z / pdf;
-            let m_beta = beta.max_element();
-            if m_beta < 1.0 && depth + 1 > 1 {
-                let q = (1.0 - m_beta).max(0.0);
+            let survival = s.roulette.survival(beta.max_element());
+            if survival < 1.0 && depth + 1 > 1 {
+                let q = (1.0 - survival).max(0.0);
                 if rng.next_f32() < q {
                     break;
                 }

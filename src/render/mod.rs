@@ -8,6 +8,7 @@ pub mod gpu_scene;
 pub mod load_probe;
 mod path_tracer;
 pub mod rays;
+mod roulette;
 mod tracer;
 
 pub use crate::vk::DeviceInfo;
@@ -16,4 +17,5 @@ pub use cpu::{grid_for, render_cpu, render_cpu_with_grid};
 pub use engine::{list_devices, Backend, Engine, GpuOptions};
 pub use gpu_scene::{GpuScene, SceneArrays};
 pub use path_tracer::{GuideBuffers, GuideStats, PathTracer, PixelFilter, PtImage, PtSettings, PtStats};
+pub use roulette::Roulette;
 pub use tracer::GpuTracer;

@@ -9,6 +9,7 @@ use anyhow::{ensure, Result};
 
 use super::camera::camera_to_gpu;
 use super::gpu_scene::{GpuScene, SceneArrays, TEXEL_ARRAYS};
+use super::roulette::Roulette;
 use super::tracer::Placeholder;
 use crate::film::Image;
 use crate::guide::{GridParams, GuideSettings};
@@ -67,6 +68,8 @@ pub struct PtSettings {
     /// Triangle lights that look large from the shading point sampled by solid angle instead of
     /// by area (`src/lights/spherical.rs`).
     pub solid_angle_lights: bool,
+    /// Which dim paths go on past a bounce (`--roulette`).
+    pub roulette: Roulette,
     /// Every material as Lambert with its base colour (`--materials lambert`).
     pub lambert_only: bool,
     pub guide: GuideSettings,
@@ -855,7 +858,8 @@ impl PathTracer {
             pixel_filter: settings.pixel_filter.gpu_id(),
             flags: if settings.lambert_only { PT_LAMBERT_ONLY } else { 0 }
                 | settings.sample_pattern().gpu_flags()
-                | if settings.solid_angle_lights { PT_SOLID_ANGLE } else { 0 },
+                | if settings.solid_angle_lights { PT_SOLID_ANGLE } else { 0 }
+                | settings.roulette.gpu_flags(),
             fold_groups: self.fold_groups,
             _pad: [0; 2],
             guide: guide.as_ref().map_or_else(GpuGuideRefs::default, |b| b.refs),
