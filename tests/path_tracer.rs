@@ -309,29 +309,37 @@ fn gpu_and_cpu_agree_pixel_by_pixel_on_the_textured_scene() {
     assert_same_seed_images_agree("textured, solid-angle lights", &scene, &camera, &s);
 }
 
+/// Renders the Cornell box with `a` and with `b` on both backends and checks that each backend's
+/// two images converge alike (`what`: the two, for the messages); returns them by backend.
+fn cornell_pair_converges(what: &str, a: &PtSettings, b: &PtSettings) -> Vec<(&'static str, PtImage, PtImage)> {
+    use shadowguide::scene;
+    let scene = scene::load_gltf_slice(scene::builtin::generate("cornell").unwrap().as_bytes(), None).unwrap();
+    let camera = scene.camera(None).unwrap();
+    let ctx = common::gpu();
+    let pairs = vec![
+        ("CPU", cpu_render(&scene, &camera, a), cpu_render(&scene, &camera, b)),
+        ("GPU", gpu_render(&ctx, &scene, &camera, a), gpu_render(&ctx, &scene, &camera, b)),
+    ];
+    for (backend, a, b) in &pairs {
+        let (ma, mb) = (common::image_mean(a), common::image_mean(b));
+        assert!(ma.0 > 0.01, "{backend}: the image is black");
+        common::assert_same_mean(&format!("{backend}: {what}"), ma, mb);
+        let (z2, worst) = common::block_z_scores(a, b);
+        eprintln!("{backend}: {what} over 8×8 blocks: mean z² {z2:.3}, largest |z| {worst:.2}");
+        assert!(z2 < 2.0 && worst < 5.0, "{backend}: {what} converge to different images");
+    }
+    common::assert_validation_clean(&ctx);
+    pairs
+}
+
 /// Sampling large-looking triangle lights by solid angle converges to the image that area sampling
 /// converges to, on both backends (the Cornell box, whose quad light is large near the ceiling;
 /// depth 3, so that BSDF rays that hit the light carry its MIS weight).
 #[test]
 fn solid_angle_and_area_sampling_converge_to_the_same_image() {
-    use shadowguide::scene;
-    let scene = scene::load_gltf_slice(scene::builtin::generate("cornell").unwrap().as_bytes(), None).unwrap();
-    let camera = scene.camera(None).unwrap();
-    let ctx = common::gpu();
     let area = PtSettings { pixel_filter: PixelFilter::Center, ..settings(32, 32, 512, 3) };
     let solid = PtSettings { solid_angle_lights: true, seed: 17, ..area };
-    for (backend, a, b) in [
-        ("CPU", cpu_render(&scene, &camera, &area), cpu_render(&scene, &camera, &solid)),
-        ("GPU", gpu_render(&ctx, &scene, &camera, &area), gpu_render(&ctx, &scene, &camera, &solid)),
-    ] {
-        let (ma, mb) = (common::image_mean(&a), common::image_mean(&b));
-        assert!(ma.0 > 0.01, "{backend}: the image is black");
-        common::assert_same_mean(&format!("{backend}: area vs solid angle"), ma, mb);
-        let (z2, worst) = common::block_z_scores(&a, &b);
-        eprintln!("{backend}: area vs solid angle over 8×8 blocks: mean z² {z2:.3}, largest |z| {worst:.2}");
-        assert!(z2 < 2.0 && worst < 5.0, "{backend}: area and solid-angle sampling converge to different images");
-    }
-    common::assert_validation_clean(&ctx);
+    cornell_pair_converges("area and solid-angle sampling", &area, &solid);
 }
 
 /// Cycles' roulette (survival √β) and pbrt-v4's (β) converge to the same image on both backends,
@@ -340,10 +348,6 @@ fn solid_angle_and_area_sampling_converge_to_the_same_image() {
 #[test]
 fn both_roulette_rules_converge_to_the_same_image_and_the_root_is_less_noisy() {
     use shadowguide::render::Roulette;
-    use shadowguide::scene;
-    let scene = scene::load_gltf_slice(scene::builtin::generate("cornell").unwrap().as_bytes(), None).unwrap();
-    let camera = scene.camera(None).unwrap();
-    let ctx = common::gpu();
     let root = PtSettings { roulette: Roulette::Sqrt, ..settings(32, 32, 256, 5) };
     let linear = PtSettings { roulette: Roulette::Linear, seed: 17, ..root };
     // Relative, as relMSE: the roulette's noise is in the pixels lit indirectly, the dim ones.
@@ -351,22 +355,11 @@ fn both_roulette_rules_converge_to_the_same_image_and_the_root_is_less_noisy() {
         let pixels = img.mean.iter().zip(&img.variance_of_mean);
         pixels.map(|(m, v)| (0..3).map(|c| v[c] as f64 / (m[c] as f64 * m[c] as f64 + 1e-2)).sum::<f64>()).sum::<f64>()
     };
-    for (backend, a, b) in [
-        ("CPU", cpu_render(&scene, &camera, &root), cpu_render(&scene, &camera, &linear)),
-        ("GPU", gpu_render(&ctx, &scene, &camera, &root), gpu_render(&ctx, &scene, &camera, &linear)),
-    ] {
-        let (ma, mb) = (common::image_mean(&a), common::image_mean(&b));
-        assert!(ma.0 > 0.01, "{backend}: the image is black");
-        common::assert_same_mean(&format!("{backend}: √β vs β roulette"), ma, mb);
-        let (z2, worst) = common::block_z_scores(&a, &b);
+    for (backend, a, b) in cornell_pair_converges("√β and β roulettes", &root, &linear) {
         let (na, nb) = (noise(&a), noise(&b));
-        eprintln!(
-            "{backend}: roulette √β vs β: blocks mean z² {z2:.3}, largest |z| {worst:.2}; noise {na:.3e} vs {nb:.3e}"
-        );
-        assert!(z2 < 2.0 && worst < 5.0, "{backend}: the two roulettes converge to different images");
+        eprintln!("{backend}: relative noise with √β {na:.3e}, with β {nb:.3e}");
         assert!(na < 0.9 * nb, "{backend}: √β roulette noise {na:.3e}, β's {nb:.3e}");
     }
-    common::assert_validation_clean(&ctx);
 }
 
 /// The passes that read the scene and the path state as texels and their address variants (for
