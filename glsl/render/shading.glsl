@@ -28,14 +28,14 @@ Surface surface_at(SceneRefs scene, Hit hit) {
     return s;
 }
 
-// Offset along the normal on the side of `toward`, scaled to the coordinates' magnitude so that
-// far-away geometry does not self-intersect.
 // The probability that a path whose throughput's largest channel is m goes on: √m as Cycles, or m
 // as pbrt-v4 with PT_ROULETTE_LINEAR (twin: Roulette::survival in src/render/roulette.rs).
 float roulette_survival(uint flags, float m) {
     return (flags & PT_ROULETTE_LINEAR) != 0u ? m : sqrt(m);
 }
 
+// Offset along the normal on the side of `toward`, scaled to the coordinates' magnitude so that
+// far-away geometry does not self-intersect.
 vec3 offset_origin(vec3 p, vec3 n, vec3 toward) {
     float scale = 1e-4 * max(1.0, max(abs(p.x), max(abs(p.y), abs(p.z))));
     return p + (dot(n, toward) >= 0.0 ? n : -n) * scale;

@@ -748,8 +748,9 @@ impl PathTracer {
     /// Paths in flight for `settings`: every pixel's at once where the path arrays fit the
     /// device's storage bindings, else as many whole workgroups as fit — the pixels then run
     /// through the pool in turns (the path space filter then pools each turn's paths, its cells
-    /// emptied between turns: the CPU twin pools a sample's). With 16 warm-up shadow rays of 80 bytes a path,
-    /// lavapipe's 128 MiB bindings hold 104,832 paths: a 512² render takes three turns a sample.
+    /// emptied between turns: the CPU twin pools a sample's). With 16 warm-up shadow rays of 80
+    /// bytes a path, lavapipe's 128 MiB bindings hold 104,832 paths: a 512² render takes three
+    /// turns a sample.
     fn pool_size(&self, settings: &PtSettings) -> u32 {
         let pixels = settings.width * settings.height;
         let per_path = [

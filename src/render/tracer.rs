@@ -73,15 +73,6 @@ impl GpuTracer {
         ensure_validation_clean(&self.ctx)
     }
 
-    /// The median GPU time in ms (timestamp queries) of `repeat` dispatches tracing `rays`,
-    /// after one untimed warm-up dispatch (the first is slow: lavapipe compiles the shader).
-    pub fn time(&self, scene: &GpuScene, rays: &[GpuRay], any_hit: bool, repeat: u32) -> Result<f64> {
-        let mut timed = self.timed(scene, rays, any_hit)?;
-        let mut times = (0..repeat.max(1)).map(|_| timed.once()).collect::<Result<Vec<_>>>()?;
-        times.sort_by(f64::total_cmp);
-        Ok(times[times.len() / 2])
-    }
-
     /// `rays` on the device, traced once untimed (the first dispatch is slow: lavapipe compiles
     /// the shader), for timed dispatches one at a time — so a benchmark can take turns with
     /// other tracers on a machine whose speed drifts.
