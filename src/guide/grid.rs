@@ -55,12 +55,14 @@ pub struct HashGrid {
     full_drops: AtomicU64,
 }
 
-/// A slot of the learning table: its verification key (0 = free) and the half of the pixels that
-/// learns it (0 when not split).
+/// A slot of the learning table: its verification key (0 = free), the half of the pixels that
+/// learns it (0 when not split), and how many of its entries the last build left in light order
+/// (learning bisects those: the GPU's `cell_sorted`).
 #[derive(Default)]
 struct LearnSlot {
     key: AtomicU32,
     half: AtomicU32,
+    sorted: AtomicU32,
 }
 
 /// A slot of the sampling snapshot: the key it had at the last build, its CDF's entries (none:
@@ -194,7 +196,17 @@ impl HashGrid {
                 add_f32(&self.cell_weights[base + j], weight);
             }
         };
-        for j in 0..self.k {
+        // Most samples are of lights the last build sorted in: a binary search of those finds
+        // them, and missing proves them absent there, so only the entries learned since are
+        // scanned (as guide_learn: an occluded sample of a light a crowded cell does not hold
+        // read all of its entries).
+        let sorted = self.learning[slot as usize].sorted.load(Ordering::Relaxed) as usize;
+        let lights = &self.cell_lights[base..base + sorted];
+        if let Ok(j) = lights.binary_search_by_key(&light, |l| l.load(Ordering::Relaxed)) {
+            add(j);
+            return;
+        }
+        for j in sorted..self.k {
             let entry = &self.cell_lights[base + j];
             match entry.load(Ordering::Acquire) {
                 l if l == light => {
@@ -322,6 +334,8 @@ impl HashGrid {
                 self.cell_weights[last].store(0, Ordering::Relaxed);
                 self.cell_counts[last].store(0, Ordering::Relaxed);
             }
+            // What learning may search by bisection until the next build (learn_summed).
+            self.learning[s].sorted.store(used.min(k - 1) as u32, Ordering::Relaxed);
         }
     }
 
