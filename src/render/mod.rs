@@ -18,4 +18,4 @@ pub use engine::{list_devices, Backend, Engine, GpuOptions};
 pub use gpu_scene::{GpuScene, SceneArrays};
 pub use path_tracer::{GuideBuffers, GuideStats, PathTracer, PixelFilter, PtImage, PtSettings, PtStats};
 pub use roulette::Roulette;
-pub use tracer::GpuTracer;
+pub use tracer::{GpuTracer, TimedTrace};
