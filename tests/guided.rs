@@ -575,6 +575,14 @@ fn cells_hold_one_entry_more_than_the_scene_has_lights_and_render_the_same_bits(
     let (gpu, g) = tracer.render(&gpu_scene, &camera, &s, false, |_, _| {}).unwrap();
     let (cpu, c) = render_cpu(&gpu_scene, &camera, &s, |_, _| {}).unwrap();
     assert_guided_alike("Cornell cdf-hierarchy, k 3, GPU vs CPU", (&gpu, &g.guide.unwrap()), (&cpu, &c.guide.unwrap()));
+    // And the images at independent seeds, as before the comparison of b moved to one seed (two
+    // renders at one seed share their numbers, so their agreement proves less).
+    let other_seed = PtSettings { seed: 3, ..s };
+    let (gpu, _) = tracer.render(&gpu_scene, &camera, &other_seed, false, |_, _| {}).unwrap();
+    let what = "Cornell cdf-hierarchy, k 3, GPU at seed 3 vs CPU at seed 5";
+    common::assert_same_mean(what, common::image_mean(&gpu), common::image_mean(&cpu));
+    let (z2, worst) = common::block_z_scores(&gpu, &cpu);
+    assert!(z2 < 2.0 && worst < 5.0, "{what}: mean z² {z2:.3}, largest |z| {worst:.2}");
     common::assert_validation_clean(&ctx);
 }
 
