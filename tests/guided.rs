@@ -678,14 +678,11 @@ fn direction_and_layer_parts_split_cells_alike_on_gpu_and_cpu() {
     common::assert_validation_clean(&ctx);
 }
 
-#[test]
-fn learning_through_a_batch_equals_learning_sample_by_sample() {
-    use shadowguide::guide::{HashGrid, LearnBatch};
-    let (direct, batched) = (b_learning_grid(1024, 64), b_learning_grid(1024, 64));
-    // 300 cells × up to 48 lights: more (cell, light) pairs than a batch holds, so it flushes
-    // itself on the way; each pair's first sample visible (a batch also counts occluded samples
-    // that come before the first visible one, which sample-by-sample learning drops).
-    let slots: Vec<u32> = (0..300)
+/// Two grids of `k` entries per cell and the same 300 claimed cells: one to learn sample by
+/// sample, one through a `LearnBatch`.
+fn twin_learning_grids(k: u32) -> (shadowguide::guide::HashGrid, shadowguide::guide::HashGrid, Vec<u32>) {
+    let (direct, batched) = (b_learning_grid(1024, k), b_learning_grid(1024, k));
+    let slots = (0..300)
         .map(|i| {
             let v = GridVertex::new(Vec3::new(i as f32 * 0.37, 2.0, 3.0), Vec3::Y);
             let (a, b) = (direct.lookup(&v, [0.5, 0.5], 0), batched.lookup(&v, [0.5, 0.5], 0));
@@ -693,40 +690,124 @@ fn learning_through_a_batch_equals_learning_sample_by_sample() {
             a.learn.unwrap()
         })
         .collect();
-    let mut rng = Rng::seed(5, 6, 7);
+    (direct, batched, slots)
+}
+
+/// `samples` random samples of lights below `lights` in random cells of `slots`, learned by
+/// `direct` one at a time and by `batched` through a batch. Each (cell, light)'s first sample
+/// is visible (a batch also counts occluded samples that come before the first visible one,
+/// which sample-by-sample learning drops).
+fn learn_alike(
+    (direct, batched): (&shadowguide::guide::HashGrid, &shadowguide::guide::HashGrid),
+    slots: &[u32],
+    lights: u32,
+    samples: u32,
+    seed: u32,
+) {
+    let mut rng = Rng::seed(5, 6, seed);
     let mut seen = std::collections::HashSet::new();
-    let mut batch = LearnBatch::default();
-    for _ in 0..60_000 {
+    let mut batch = shadowguide::guide::LearnBatch::default();
+    for _ in 0..samples {
         let slot = slots[(rng.next_f32() * slots.len() as f32) as usize];
-        let light = (rng.next_f32() * 48.0) as u32;
+        let light = (rng.next_f32() * lights as f32) as u32;
         let visible = seen.insert((slot, light)) || rng.next_f32() < 0.6;
         let weight = if visible { 0.1 + 4.0 * rng.next_f32() } else { 0.0 };
         let (phi, fb, q) = (weight, rng.next_f32() + 0.1, rng.next_f32());
         direct.learn(slot, light, weight);
         direct.learn_b_stats(slot, phi, fb, q);
-        batch.learn(&batched, slot, light, weight);
-        batch.learn_b_stats(&batched, slot, phi, fb, q);
+        batch.learn(batched, slot, light, weight);
+        batch.learn_b_stats(batched, slot, phi, fb, q);
     }
-    batch.flush(&batched);
+    batch.flush(batched);
     assert!(batch.is_empty());
-    let (mut direct, mut batched) = (direct, batched);
-    for &slot in &slots {
-        let sorted = |g: &HashGrid| {
+}
+
+/// Both grids hold the same lights with the same counts and (to rounding) weights in every cell.
+fn assert_same_entries(direct: &shadowguide::guide::HashGrid, batched: &shadowguide::guide::HashGrid, slots: &[u32]) {
+    for &slot in slots {
+        let sorted = |g: &shadowguide::guide::HashGrid| {
             let mut e = g.entries(slot);
             e.sort_by_key(|&(light, _, _)| light);
             e
         };
-        let (a, b) = (sorted(&direct), sorted(&batched));
+        let (a, b) = (sorted(direct), sorted(batched));
         assert_eq!(a.len(), b.len(), "cell {slot}: the same lights");
         for ((la, wa, ca), (lb, wb, cb)) in a.into_iter().zip(b) {
             assert_eq!((la, ca), (lb, cb), "cell {slot}: light and sample count");
             assert!((wa - wb).abs() <= 1e-5 * wa.abs().max(1.0), "cell {slot}, light {la}: weight {wa} vs {wb}");
         }
     }
+}
+
+/// After a build, both grids' cells chose the same b.
+fn assert_same_b(direct: &shadowguide::guide::HashGrid, batched: &shadowguide::guide::HashGrid, slots: &[u32]) {
+    for &slot in slots {
+        let b = |g: &shadowguide::guide::HashGrid| g.mixture(Some(slot), grid_fallback()).b;
+        assert_eq!(b(direct), b(batched), "cell {slot}: the b its statistics choose");
+    }
+}
+
+#[test]
+fn learning_through_a_batch_equals_learning_sample_by_sample() {
+    // 300 cells × up to 48 lights: more (cell, light) pairs than a batch holds, so it flushes
+    // itself on the way.
+    let (mut direct, mut batched, slots) = twin_learning_grids(64);
+    learn_alike((&direct, &batched), &slots, 48, 60_000, 7);
+    assert_same_entries(&direct, &batched, &slots);
     direct.build();
     batched.build();
-    for &slot in &slots {
-        let b = |g: &HashGrid| g.mixture(Some(slot), grid_fallback()).b;
-        assert_eq!(b(&direct), b(&batched), "cell {slot}: the b its statistics choose");
+    assert_same_b(&direct, &batched, &slots);
+}
+
+/// A batch learns a cell's lights together, each found by bisecting what the last build sorted or
+/// in an index of what the cell learned since, new ones claimed in the order they came, and what a
+/// full cell cannot hold added once: the same entries, drops and b as sample-by-sample learning,
+/// over builds that sort and evict and cells that fill (16 entries, 40 lights).
+#[test]
+fn learning_a_cells_lights_together_equals_learning_them_one_by_one_across_builds_and_full_cells() {
+    let (mut direct, mut batched, slots) = twin_learning_grids(16);
+    for round in 0..3 {
+        learn_alike((&direct, &batched), &slots, 40, 30_000, 11 + round);
+        assert_same_entries(&direct, &batched, &slots);
+        assert_eq!(direct.full_drops(), batched.full_drops(), "round {round}: visible samples full cells dropped");
+        direct.build();
+        batched.build();
+        assert_same_b(&direct, &batched, &slots);
+    }
+    assert!(direct.full_drops() > 10_000, "the cells filled: {} samples dropped", direct.full_drops());
+}
+
+/// Two workers' batches learning the same lights into the same cells at the same time (each
+/// flushing every few samples, so that their claims of new entries race): each cell still holds
+/// every light once, and every (visible) sample is counted in its light's entry.
+#[test]
+fn batches_learning_the_same_cells_at_once_keep_each_light_once() {
+    let (grid, _, slots) = twin_learning_grids(64);
+    let mut cells: Vec<u32> = slots.clone();
+    cells.sort_unstable();
+    cells.dedup();
+    let start = std::sync::Barrier::new(2);
+    std::thread::scope(|scope| {
+        for _ in 0..2 {
+            let (grid, cells, start) = (&grid, &cells, &start);
+            scope.spawn(move || {
+                let mut batch = shadowguide::guide::LearnBatch::default();
+                start.wait();
+                for &slot in cells {
+                    for light in 0..64 {
+                        batch.learn(grid, slot, light, 1.0);
+                        if light % 4 == 3 {
+                            batch.flush(grid);
+                        }
+                    }
+                }
+            });
+        }
+    });
+    for &slot in &cells {
+        let entries = grid.entries(slot);
+        let lights: std::collections::HashSet<u32> = entries.iter().map(|e| e.0).collect();
+        assert_eq!(lights.len(), entries.len(), "cell {slot}: a light held twice");
+        assert_eq!(entries.iter().map(|e| e.2).sum::<u32>(), 2 * 64, "cell {slot}: samples counted");
     }
 }

@@ -12,7 +12,7 @@ use crate::lights::{LightChoice, LightSampler, ShadingPoint, ONE_MINUS_EPSILON};
 
 /// One entry of a built cell: its light beside the cumulative Q_j up to it (a sample reads both:
 /// apart, they were two cache misses into two arrays of 16 MiB).
-#[derive(Clone, Copy, Debug, PartialEq)]
+#[derive(Clone, Copy, Debug, PartialEq, bytemuck::Zeroable)]
 pub struct CdfEntry {
     pub light: u32,
     pub cumulative: f32,

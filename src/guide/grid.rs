@@ -4,7 +4,7 @@
 
 use std::sync::atomic::{AtomicU32, AtomicU64, Ordering};
 
-use rayon::prelude::*;
+use bytemuck::Zeroable;
 
 use super::cdf::{
     b_moment, best_b, build_cell, entry_value, CdfEntry, CellCdf, Mixture, B_CANDIDATES, B_PRIOR_SAMPLES, B_STATS,
@@ -38,7 +38,7 @@ pub struct HashGrid {
     pub q_rms: bool,
     /// Per slot, what a lookup claims and checks together (one cache line, not two).
     learning: Vec<LearnSlot>,
-    cell_lights: Vec<AtomicU32>,
+    cell_lights: EntryLights,
     /// f32 bits, added to by compare-and-swap as on the GPU.
     cell_weights: Vec<AtomicU32>,
     /// Per entry: the samples that drew its light from the cell, visible or not.
@@ -55,10 +55,80 @@ pub struct HashGrid {
     full_drops: AtomicU64,
 }
 
+/// A light's samples from one cell, summed (see `LearnBatch`): `samples` of them, `visible` of
+/// those visible, their weights' sum.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub(crate) struct Summed {
+    pub light: u32,
+    pub weight: f32,
+    pub samples: u32,
+    pub visible: u32,
+}
+
+/// What a full cell could not take in: visible weight and samples.
+#[derive(Default)]
+struct Dropped {
+    weight: f32,
+    visible: u32,
+}
+
+/// Light → entry of the entries a cell learned since its last build (`learn_cell`), by open
+/// addressing over 512 slots (a cell holds at most 256 entries). A slot is the current cell's only
+/// while it carries the cell's stamp, so a batch reuses one index for every cell it learns into
+/// without clearing it.
+pub(crate) struct LocalIndex {
+    stamp: u32,
+    stamps: Vec<u32>,
+    lights: Vec<u32>,
+    entries: Vec<u16>,
+}
+
+const LOCAL_SLOTS: usize = 512;
+
+impl Default for LocalIndex {
+    fn default() -> Self {
+        Self { stamp: 0, stamps: vec![0; LOCAL_SLOTS], lights: vec![0; LOCAL_SLOTS], entries: vec![0; LOCAL_SLOTS] }
+    }
+}
+
+impl LocalIndex {
+    /// Empties the index for the next cell.
+    fn clear(&mut self) {
+        self.stamp = self.stamp.wrapping_add(1);
+        if self.stamp == 0 {
+            self.stamps.fill(0);
+            self.stamp = 1;
+        }
+    }
+
+    fn first_slot(light: u32) -> usize {
+        (light.wrapping_mul(0x9e37_79b1) >> 23) as usize
+    }
+
+    fn insert(&mut self, light: u32, entry: usize) {
+        let mut i = Self::first_slot(light);
+        while self.stamps[i] == self.stamp && self.lights[i] != light {
+            i = (i + 1) & (LOCAL_SLOTS - 1);
+        }
+        (self.stamps[i], self.lights[i], self.entries[i]) = (self.stamp, light, entry as u16);
+    }
+
+    fn get(&self, light: u32) -> Option<usize> {
+        let mut i = Self::first_slot(light);
+        while self.stamps[i] == self.stamp {
+            if self.lights[i] == light {
+                return Some(self.entries[i] as usize);
+            }
+            i = (i + 1) & (LOCAL_SLOTS - 1);
+        }
+        None
+    }
+}
+
 /// A slot of the learning table: its verification key (0 = free), the half of the pixels that
 /// learns it (0 when not split), and how many of its entries the last build left in light order
 /// (learning bisects those: the GPU's `cell_sorted`).
-#[derive(Default)]
+#[derive(Default, Zeroable)]
 struct LearnSlot {
     key: AtomicU32,
     half: AtomicU32,
@@ -75,10 +145,51 @@ struct SnapshotSlot {
     b: f32,
 }
 
-/// `n` atomics holding `value`, written by all cores: a guide of 2^16 cells of 128 entries is
-/// 8M entries per array.
-fn atomics(n: usize, value: u32) -> Vec<AtomicU32> {
-    (0..n).into_par_iter().map(|_| AtomicU32::new(value)).collect()
+/// `n` zeroed atomics. A guide of 2^16 cells of 128 entries is 8M entries per array, and writing
+/// every array took a render 66 ms (nearly a third of the wall time of a 4-spp 256² render with
+/// 100k lights); zeroed pages from the allocator cost nothing until a cell in use touches them.
+fn atomics(n: usize) -> Vec<AtomicU32> {
+    bytemuck::zeroed_vec(n)
+}
+
+/// Each entry's light, stored as light + 1: a free entry (MISS) is then a zero word, so the array
+/// starts as zeroed pages, and stored words still ascend with their lights (a build sorts them,
+/// learning bisects them).
+struct EntryLights(Vec<AtomicU32>);
+
+impl EntryLights {
+    fn new(n: usize) -> Self {
+        Self(atomics(n))
+    }
+
+    fn get(&self, e: usize) -> u32 {
+        self.0[e].load(Ordering::Relaxed).wrapping_sub(1)
+    }
+
+    fn set(&self, e: usize, light: u32) {
+        self.0[e].store(light.wrapping_add(1), Ordering::Relaxed);
+    }
+
+    /// Entry `e` of a build's sorted entries `range` that holds `light`.
+    fn find_sorted(&self, range: std::ops::Range<usize>, light: u32) -> Option<usize> {
+        let start = range.start;
+        let key = light.wrapping_add(1);
+        self.0[range].binary_search_by_key(&key, |l| l.load(Ordering::Relaxed)).ok().map(|j| start + j)
+    }
+
+    /// Takes free entry `e` for `light`; the light it holds instead when another learner was first.
+    fn claim(&self, e: usize, light: u32) -> Result<(), u32> {
+        let stored = light.wrapping_add(1);
+        self.0[e]
+            .compare_exchange(0, stored, Ordering::AcqRel, Ordering::Acquire)
+            .map(|_| ())
+            .map_err(|l| l.wrapping_sub(1))
+    }
+
+    /// Entry `e`'s light as learning reads it, ordered after the claim of the learner that wrote it.
+    fn acquire(&self, e: usize) -> u32 {
+        self.0[e].load(Ordering::Acquire).wrapping_sub(1)
+    }
 }
 
 impl HashGrid {
@@ -94,14 +205,15 @@ impl HashGrid {
             split,
             learn_b,
             q_rms,
-            learning: (0..slots).map(|_| LearnSlot::default()).collect(),
-            cell_lights: atomics(entries, MISS),
-            cell_weights: atomics(entries, 0),
-            cell_counts: atomics(entries, 0),
+            learning: bytemuck::zeroed_vec(slots),
+            cell_lights: EntryLights::new(entries),
+            cell_weights: atomics(entries),
+            cell_counts: atomics(entries),
             snapshot: vec![SnapshotSlot { key: 0, len: 0, b }; slots],
-            cdf: (0..entries).into_par_iter().map(|_| CdfEntry::default()).collect(),
-            cell_dropped: atomics(slots, 0),
-            b_stats: atomics(slots * B_STATS, 0),
+            // Read up to each slot's snapshot length only, which starts at 0.
+            cdf: bytemuck::zeroed_vec(entries),
+            cell_dropped: atomics(slots),
+            b_stats: atomics(slots * B_STATS),
             give_ups: AtomicU64::new(0),
             full_drops: AtomicU64::new(0),
         }
@@ -140,9 +252,9 @@ impl HashGrid {
     pub fn entries(&self, slot: u32) -> Vec<(u32, f32, u32)> {
         let base = slot as usize * self.k;
         (base..base + self.k)
-            .filter(|&e| self.cell_lights[e].load(Ordering::Relaxed) != MISS)
+            .filter(|&e| self.cell_lights.get(e) != MISS)
             .map(|e| {
-                let light = self.cell_lights[e].load(Ordering::Relaxed);
+                let light = self.cell_lights.get(e);
                 let weight = f32::from_bits(self.cell_weights[e].load(Ordering::Relaxed));
                 (light, weight, self.cell_counts[e].load(Ordering::Relaxed))
             })
@@ -189,51 +301,80 @@ impl HashGrid {
     /// them visible, with summed `weight`: as that many calls of [`HashGrid::learn`], but a light
     /// not in the cell is brought in with all of its samples when any was visible.
     pub fn learn_summed(&self, slot: u32, light: u32, weight: f32, samples: u32, visible: u32) {
+        self.learn_cell(slot, [Summed { light, weight, samples, visible }], &mut LocalIndex::default());
+    }
+
+    /// [`HashGrid::learn_summed`] of several lights of cell `slot`. Most samples are of lights the
+    /// last build sorted in: a binary search of those finds them, and missing proves them absent
+    /// there. The entries learned since are read once into a local index instead of scanned for
+    /// each light (in the warm-up, with many lights, every sample scanned a full cell's 128), and
+    /// what a full cell cannot hold is added once.
+    pub(crate) fn learn_cell(&self, slot: u32, lights: impl IntoIterator<Item = Summed>, since: &mut LocalIndex) {
         let base = slot as usize * self.k;
-        let add = |j: usize| {
-            self.cell_counts[base + j].fetch_add(samples, Ordering::Relaxed);
-            if weight > 0.0 {
-                add_f32(&self.cell_weights[base + j], weight);
+        let sorted = self.learning[slot as usize].sorted.load(Ordering::Relaxed) as usize;
+        since.clear();
+        // Entries stay packed (inserts take the first free one, `build` fills an evicted entry
+        // with the last), so the first free entry ends them.
+        let mut free = sorted;
+        while free < self.k {
+            match self.cell_lights.acquire(base + free) {
+                MISS => break,
+                l => since.insert(l, free),
+            }
+            free += 1;
+        }
+        let add = |j: usize, s: &Summed| {
+            self.cell_counts[base + j].fetch_add(s.samples, Ordering::Relaxed);
+            if s.weight > 0.0 {
+                add_f32(&self.cell_weights[base + j], s.weight);
             }
         };
-        // Most samples are of lights the last build sorted in: a binary search of those finds
-        // them, and missing proves them absent there, so only the entries learned since are
-        // scanned (as guide_learn: an occluded sample of a light a crowded cell does not hold
-        // read all of its entries).
-        let sorted = self.learning[slot as usize].sorted.load(Ordering::Relaxed) as usize;
-        let lights = &self.cell_lights[base..base + sorted];
-        if let Ok(j) = lights.binary_search_by_key(&light, |l| l.load(Ordering::Relaxed)) {
-            add(j);
-            return;
-        }
-        for j in sorted..self.k {
-            let entry = &self.cell_lights[base + j];
-            match entry.load(Ordering::Acquire) {
-                l if l == light => {
-                    add(j);
-                    return;
+        let mut dropped = Dropped::default();
+        for s in lights {
+            let found = match self.cell_lights.find_sorted(base..base + sorted, s.light) {
+                Some(e) => Some(e - base),
+                None => since.get(s.light),
+            };
+            // A light not in the cell: only a visible sample brings it in.
+            let entry =
+                found.or_else(|| (s.weight > 0.0).then(|| self.claim_entry(base, &mut free, since, s.light))?);
+            match entry {
+                Some(j) => add(j, &s),
+                // A full cell: what it cannot hold of the visible weight it saw raises its b.
+                None if s.weight > 0.0 => {
+                    dropped.weight += s.weight;
+                    dropped.visible += s.visible;
                 }
-                MISS => {}
-                _ => continue,
+                None => {}
             }
-            // The light is not in the cell: only a visible sample brings it in.
-            if weight.is_nan() || weight <= 0.0 {
-                return;
-            }
-            match entry.compare_exchange(MISS, light, Ordering::AcqRel, Ordering::Acquire) {
-                Ok(_) => {}
-                Err(existing) if existing == light => {}
-                Err(_) => continue,
-            }
-            add(j);
-            return;
         }
-        // A full cell: what it cannot hold of the visible weight it saw raises its b.
-        if weight.is_nan() || weight <= 0.0 {
-            return;
+        if dropped.visible > 0 {
+            self.full_drops.fetch_add(dropped.visible as u64, Ordering::Relaxed);
+            add_f32(&self.cell_dropped[slot as usize], dropped.weight);
         }
-        self.full_drops.fetch_add(visible as u64, Ordering::Relaxed);
-        add_f32(&self.cell_dropped[slot as usize], weight);
+    }
+
+    /// The first free entry at or after `free` taken for `light` (None: the cell is full). Another
+    /// learner may have taken entries since the index was read: those join it, and one that took
+    /// this very light is the light's entry.
+    fn claim_entry(&self, base: usize, free: &mut usize, since: &mut LocalIndex, light: u32) -> Option<usize> {
+        while *free < self.k {
+            let j = *free;
+            *free += 1;
+            match self.cell_lights.claim(base + j, light) {
+                Ok(()) => {
+                    since.insert(light, j);
+                    return Some(j);
+                }
+                Err(existing) => {
+                    since.insert(existing, j);
+                    if existing == light {
+                        return Some(j);
+                    }
+                }
+            }
+        }
+        None
     }
 
     /// Adds one light sample of the learning cell `slot` to its b statistics: `phi` its learning
@@ -293,7 +434,7 @@ impl HashGrid {
             // Only the used entries (packed first): a cell of 128 that holds 20 lights costs 20.
             let used = self.sort_entries(s);
             let r = s * k..s * k + used;
-            let lights: Vec<u32> = self.cell_lights[r.clone()].iter().map(|a| a.load(Ordering::Relaxed)).collect();
+            let lights: Vec<u32> = r.clone().map(|e| self.cell_lights.get(e)).collect();
             let weights: Vec<f32> =
                 self.cell_weights[r.clone()].iter().map(|a| f32::from_bits(a.load(Ordering::Relaxed))).collect();
             let means: Vec<f32> = weights
@@ -325,12 +466,12 @@ impl HashGrid {
                 // after it down by one: the entries stay packed and in light order.
                 let weakest = (0..k).fold(0, |w, j| if means[j] < means[w] { j } else { w });
                 for j in s * k + weakest..s * k + k - 1 {
-                    for array in [&self.cell_lights, &self.cell_weights, &self.cell_counts] {
+                    for array in [&self.cell_lights.0, &self.cell_weights, &self.cell_counts] {
                         array[j].store(array[j + 1].load(Ordering::Relaxed), Ordering::Relaxed);
                     }
                 }
                 let last = s * k + k - 1;
-                self.cell_lights[last].store(MISS, Ordering::Relaxed);
+                self.cell_lights.set(last, MISS);
                 self.cell_weights[last].store(0, Ordering::Relaxed);
                 self.cell_counts[last].store(0, Ordering::Relaxed);
             }
@@ -346,8 +487,9 @@ impl HashGrid {
     fn sort_entries(&self, s: usize) -> usize {
         let r = s * self.k..(s + 1) * self.k;
         let (lights, weights, counts) =
-            (&self.cell_lights[r.clone()], &self.cell_weights[r.clone()], &self.cell_counts[r]);
-        let used = lights.iter().take_while(|l| l.load(Ordering::Relaxed) != MISS).count();
+            (&self.cell_lights.0[r.clone()], &self.cell_weights[r.clone()], &self.cell_counts[r]);
+        // Stored words: 0 is a free entry, and they ascend as their lights do.
+        let used = lights.iter().take_while(|l| l.load(Ordering::Relaxed) != 0).count();
         for j in 1..used {
             let l = lights[j].load(Ordering::Relaxed);
             if lights[j - 1].load(Ordering::Relaxed) < l {
