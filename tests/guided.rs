@@ -760,9 +760,9 @@ fn learning_through_a_batch_equals_learning_sample_by_sample() {
 }
 
 /// A batch learns a cell's lights together, each found by bisecting what the last build sorted or
-/// in an index of what the cell learned since, new ones claimed in the order they came, and what a
+/// by probing what the cell learned since, new ones claimed in the order they came, and what a
 /// full cell cannot hold added once: the same entries, drops and b as sample-by-sample learning,
-/// over builds that sort and evict and cells that fill (16 entries, 40 lights).
+/// over builds that pack, sort and evict and cells that fill (16 entries, 40 lights).
 #[test]
 fn learning_a_cells_lights_together_equals_learning_them_one_by_one_across_builds_and_full_cells() {
     let (mut direct, mut batched, slots) = twin_learning_grids(16);
@@ -782,7 +782,9 @@ fn learning_a_cells_lights_together_equals_learning_them_one_by_one_across_build
 /// every light once, and every (visible) sample is counted in its light's entry.
 #[test]
 fn batches_learning_the_same_cells_at_once_keep_each_light_once() {
-    let (grid, _, slots) = twin_learning_grids(64);
+    // 32 entries, as many as the probes reach: every light finds a free one whatever the order.
+    use shadowguide::layout::GUIDE_ENTRY_PROBES;
+    let (grid, _, slots) = twin_learning_grids(GUIDE_ENTRY_PROBES);
     let mut cells: Vec<u32> = slots.clone();
     cells.sort_unstable();
     cells.dedup();
@@ -794,7 +796,7 @@ fn batches_learning_the_same_cells_at_once_keep_each_light_once() {
                 let mut batch = shadowguide::guide::LearnBatch::default();
                 start.wait();
                 for &slot in cells {
-                    for light in 0..64 {
+                    for light in 0..GUIDE_ENTRY_PROBES {
                         batch.learn(grid, slot, light, 1.0);
                         if light % 4 == 3 {
                             batch.flush(grid);
@@ -808,6 +810,6 @@ fn batches_learning_the_same_cells_at_once_keep_each_light_once() {
         let entries = grid.entries(slot);
         let lights: std::collections::HashSet<u32> = entries.iter().map(|e| e.0).collect();
         assert_eq!(lights.len(), entries.len(), "cell {slot}: a light held twice");
-        assert_eq!(entries.iter().map(|e| e.2).sum::<u32>(), 2 * 64, "cell {slot}: samples counted");
+        assert_eq!(entries.iter().map(|e| e.2).sum::<u32>(), 2 * GUIDE_ENTRY_PROBES, "cell {slot}: samples counted");
     }
 }

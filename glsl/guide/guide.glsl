@@ -234,9 +234,11 @@ float guide_entry_value(GuideRefs gr, float weight, uint count) {
 // One sample of `light` from `cell`: counts it in the light's entry and adds `weight` (its
 // contribution given the light, 0 when occluded), inserting the light if it was seen and a slot is
 // free (with GUIDE_Q_RMS the entry sums the weight's square); guide_entry_value of its sum and
-// count is what the cell's q follows. Entries stay packed
-// (inserts take the first free one, guide_build fills an evicted entry with the last), so the first
-// free entry ends the search. Twin: HashGrid::learn.
+// count is what the cell's q follows. The entries the last build sorted come first; behind them,
+// the lights learned since sit where linear probing from a hash of the light puts them (at most
+// GUIDE_ENTRY_PROBES probes; guide_build packs them again), so that a crowded cell does not scan
+// all of them for every sample: appended in order, a warm-up with 100k lights spent most of its
+// shadow pass scanning 128 entries per ray. Twin: HashGrid::learn.
 void guide_learn(GuideRefs gr, uint cell, uint light, float weight) {
     if ((gr.flags & GUIDE_Q_RMS) != 0u) weight *= weight;
     uint base = cell * gr.k;
@@ -250,7 +252,9 @@ void guide_learn(GuideRefs gr, uint cell, uint light, float weight) {
         if (weight > 0.0) GUIDE_ADD_WEIGHT(gr, base + sorted, weight);
         return;
     }
-    for (uint j = sorted_count; j < gr.k; ++j) {
+    uint region = gr.k - sorted_count;  // at least 1: a build leaves a full cell one free entry
+    uint j = sorted_count + pcg_hash(light) % region;
+    for (uint p = 0u; p < min(region, GUIDE_ENTRY_PROBES); ++p, j = j + 1u == gr.k ? sorted_count : j + 1u) {
         uint seen = GUIDE_CELL_LIGHT(gr, base + j);
         if (seen == light) {
             atomicAdd(GUIDE_CELL_COUNT(gr, base + j), 1u);
@@ -267,7 +271,8 @@ void guide_learn(GuideRefs gr, uint cell, uint light, float weight) {
             return;
         }
     }
-    // A full cell: what it cannot hold of the visible weight it saw raises its b.
+    // A full cell (or full where the light probes): what it cannot hold of the visible weight it saw
+    // raises its b.
     if (!(weight > 0.0)) return;
     atomicAdd(GuideUints(gr.counters).u[GUIDE_FULL_DROPS], 1u);
     guide_count_loss(gr, atomic_add_float(gr.cell_dropped, cell, weight));

@@ -9,12 +9,25 @@
 
 layout(buffer_reference, std430, buffer_reference_align = 4) buffer GuideFloatsRW { float f[]; };
 
-// Puts the cell's used entries (packed at `base`) in ascending light order: by insertion, which
-// costs a pass when the previous build sorted them and only the lights learned since (appended
-// behind them) move. Returns how many are used. Twin: HashGrid::sort_entries.
-uint sort_entries(GuideUints lights, GuideFloatsRW weights, GuideUints counts, uint base, uint k) {
-    uint used = 0u;
-    while (used < k && lights.u[base + used] != MISS) used += 1u;
+// Packs the cell's used entries at `base` and puts them in ascending light order: the first
+// `sorted` are the last build's, in order; the lights learned since, scattered behind them by
+// guide_learn's probes, move down behind them, then into place by insertion (a pass over the
+// sorted ones, which stay). Returns how many are used. Twin: HashGrid::sort_entries.
+uint sort_entries(GuideUints lights, GuideFloatsRW weights, GuideUints counts, uint base, uint k, uint sorted) {
+    uint used = sorted;
+    for (uint j = sorted; j < k; ++j) {
+        uint l = lights.u[base + j];
+        if (l == MISS) continue;
+        if (j != used) {
+            lights.u[base + used] = l;
+            weights.f[base + used] = weights.f[base + j];
+            counts.u[base + used] = counts.u[base + j];
+            lights.u[base + j] = MISS;
+            weights.f[base + j] = 0.0;
+            counts.u[base + j] = 0u;
+        }
+        used += 1u;
+    }
     for (uint j = 1u; j < used; ++j) {
         uint l = lights.u[base + j];
         if (lights.u[base + j - 1u] < l) continue;
@@ -52,7 +65,7 @@ void main() {
     // lights, is still the one it started as).
     cdf_keys.u[s] = keys.u[s];
     // Only the used entries: a cell of 128 that holds 20 lights costs 20 steps, not 128.
-    uint used = sort_entries(lights, weights, counts, base, gr.k);
+    uint used = sort_entries(lights, weights, counts, base, gr.k, GuideUints(gr.cell_sorted).u[s]);
     float total = 0.0;       // Σ of the entries' values: q_j = value_j / total
     float seen = 0.0;        // Σ of their weights: against the dropped weight
     float weakest_mean = 0.0;
@@ -117,7 +130,7 @@ void main() {
     }
     GuideFloatsRW(gr.cdf_b).f[s] = b;
     // Evict the weakest entry of a full cell by moving the ones after it down: the entries stay
-    // packed (learning's search ends at the first free entry) and in light order.
+    // packed and in light order, and learning has a free entry to probe.
     if (used == gr.k) {
         uint last = base + gr.k - 1u;
         for (uint j = base + weakest; j < last; ++j) {

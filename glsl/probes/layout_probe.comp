@@ -105,6 +105,7 @@ void put_constants() {
     put(GUIDE_GIVE_UPS);
     put(GUIDE_FULL_DROPS);
     put(GUIDE_FLOAT_GIVE_UPS);
+    put(GUIDE_ENTRY_PROBES);
     put(FILTER_BOX);
     put(FILTER_CENTER);
     put(FILTER_TENT);

@@ -6,7 +6,7 @@
 //! drew before its first visible one, which the per-sample order could miss).
 
 use super::cdf::{b_moment, B_CANDIDATES, B_STATS};
-use super::grid::{HashGrid, LocalIndex, Summed};
+use super::grid::{HashGrid, Summed};
 use crate::rng::pcg_hash;
 
 /// Slots of each open-addressing map; a batch flushes when either is half full.
@@ -36,8 +36,6 @@ pub struct LearnBatch {
     /// Index + 1 into `cells` (0: free), by hash of the slot.
     cell_index: Vec<u32>,
     cells: Vec<Cell>,
-    /// `HashGrid::learn_cell`'s scratch.
-    since: LocalIndex,
 }
 
 impl Default for LearnBatch {
@@ -47,7 +45,6 @@ impl Default for LearnBatch {
             entries: Vec::with_capacity(CAPACITY / 2),
             cell_index: vec![0; CAPACITY],
             cells: Vec::with_capacity(CAPACITY / 2),
-            since: LocalIndex::default(),
         }
     }
 }
@@ -112,13 +109,13 @@ impl LearnBatch {
 
     /// Adds everything pending to `grid` and empties the batch.
     pub fn flush(&mut self, grid: &HashGrid) {
-        // A cell's lights together: it reads what it learned since its build once for all of them.
+        // A cell's lights together: what its full cell cannot hold is added once.
         // Stable: each cell takes its new lights in the order they came, as one by one.
         self.entries.sort_by_key(|e| e.slot);
         for run in self.entries.chunk_by(|a, b| a.slot == b.slot) {
             let summed =
                 run.iter().map(|e| Summed { light: e.light, weight: e.weight, samples: e.samples, visible: e.visible });
-            grid.learn_cell(run[0].slot, summed, &mut self.since);
+            grid.learn_cell(run[0].slot, summed);
         }
         self.entries.clear();
         for c in self.cells.drain(..) {

@@ -12,8 +12,9 @@ use super::cdf::{
 use super::descriptor::{descriptor, hashes_by_half, GridParams, GridVertex};
 use super::settings::GuideSettings;
 use super::table;
-use crate::layout::MISS;
+use crate::layout::{GUIDE_ENTRY_PROBES, MISS};
 use crate::lights::LightSampler;
+use crate::rng::pcg_hash;
 
 /// The cell of one vertex: where it learns, and where it samples from (None: fallback only).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -70,59 +71,6 @@ pub(crate) struct Summed {
 struct Dropped {
     weight: f32,
     visible: u32,
-}
-
-/// Light → entry of the entries a cell learned since its last build (`learn_cell`), by open
-/// addressing over 512 slots (a cell holds at most 256 entries). A slot is the current cell's only
-/// while it carries the cell's stamp, so a batch reuses one index for every cell it learns into
-/// without clearing it.
-pub(crate) struct LocalIndex {
-    stamp: u32,
-    stamps: Vec<u32>,
-    lights: Vec<u32>,
-    entries: Vec<u16>,
-}
-
-const LOCAL_SLOTS: usize = 512;
-
-impl Default for LocalIndex {
-    fn default() -> Self {
-        Self { stamp: 0, stamps: vec![0; LOCAL_SLOTS], lights: vec![0; LOCAL_SLOTS], entries: vec![0; LOCAL_SLOTS] }
-    }
-}
-
-impl LocalIndex {
-    /// Empties the index for the next cell.
-    fn clear(&mut self) {
-        self.stamp = self.stamp.wrapping_add(1);
-        if self.stamp == 0 {
-            self.stamps.fill(0);
-            self.stamp = 1;
-        }
-    }
-
-    fn first_slot(light: u32) -> usize {
-        (light.wrapping_mul(0x9e37_79b1) >> 23) as usize
-    }
-
-    fn insert(&mut self, light: u32, entry: usize) {
-        let mut i = Self::first_slot(light);
-        while self.stamps[i] == self.stamp && self.lights[i] != light {
-            i = (i + 1) & (LOCAL_SLOTS - 1);
-        }
-        (self.stamps[i], self.lights[i], self.entries[i]) = (self.stamp, light, entry as u16);
-    }
-
-    fn get(&self, light: u32) -> Option<usize> {
-        let mut i = Self::first_slot(light);
-        while self.stamps[i] == self.stamp {
-            if self.lights[i] == light {
-                return Some(self.entries[i] as usize);
-            }
-            i = (i + 1) & (LOCAL_SLOTS - 1);
-        }
-        None
-    }
 }
 
 /// A slot of the learning table: its verification key (0 = free), the half of the pixels that
@@ -280,8 +228,7 @@ impl HashGrid {
 
     /// One sample of `light` from cell `slot`: counts it in the light's entry and adds `weight` (its
     /// contribution given the light, 0 when occluded), inserting the light if it was seen and an
-    /// entry is free. Entries stay packed (inserts take the first free one, `build` fills an
-    /// evicted entry with the last), so the first free entry ends the search.
+    /// entry is free where it probes (see `learn_cell`).
     pub fn learn(&self, slot: u32, light: u32, weight: f32) {
         let weight = self.learned_weight(weight);
         self.learn_summed(slot, light, weight, 1, (weight > 0.0) as u32);
@@ -301,46 +248,33 @@ impl HashGrid {
     /// them visible, with summed `weight`: as that many calls of [`HashGrid::learn`], but a light
     /// not in the cell is brought in with all of its samples when any was visible.
     pub fn learn_summed(&self, slot: u32, light: u32, weight: f32, samples: u32, visible: u32) {
-        self.learn_cell(slot, [Summed { light, weight, samples, visible }], &mut LocalIndex::default());
+        self.learn_cell(slot, [Summed { light, weight, samples, visible }]);
     }
 
-    /// [`HashGrid::learn_summed`] of several lights of cell `slot`. Most samples are of lights the
-    /// last build sorted in: a binary search of those finds them, and missing proves them absent
-    /// there. The entries learned since are read once into a local index instead of scanned for
-    /// each light (in the warm-up, with many lights, every sample scanned a full cell's 128), and
-    /// what a full cell cannot hold is added once.
-    pub(crate) fn learn_cell(&self, slot: u32, lights: impl IntoIterator<Item = Summed>, since: &mut LocalIndex) {
+    /// [`HashGrid::learn_summed`] of several lights of cell `slot`, what the full cell cannot hold
+    /// added once. Most samples are of lights the last build sorted in: a binary search of those
+    /// finds them, and missing proves them absent there. The lights learned since sit behind them
+    /// where linear probing from a hash of the light puts them (`entry_since_build`), as the GPU's
+    /// guide_learn places them.
+    pub(crate) fn learn_cell(&self, slot: u32, lights: impl IntoIterator<Item = Summed>) {
         let base = slot as usize * self.k;
         let sorted = self.learning[slot as usize].sorted.load(Ordering::Relaxed) as usize;
-        since.clear();
-        // Entries stay packed (inserts take the first free one, `build` fills an evicted entry
-        // with the last), so the first free entry ends them.
-        let mut free = sorted;
-        while free < self.k {
-            match self.cell_lights.acquire(base + free) {
-                MISS => break,
-                l => since.insert(l, free),
-            }
-            free += 1;
-        }
-        let add = |j: usize, s: &Summed| {
-            self.cell_counts[base + j].fetch_add(s.samples, Ordering::Relaxed);
-            if s.weight > 0.0 {
-                add_f32(&self.cell_weights[base + j], s.weight);
-            }
-        };
         let mut dropped = Dropped::default();
         for s in lights {
-            let found = match self.cell_lights.find_sorted(base..base + sorted, s.light) {
-                Some(e) => Some(e - base),
-                None => since.get(s.light),
-            };
             // A light not in the cell: only a visible sample brings it in.
-            let entry =
-                found.or_else(|| (s.weight > 0.0).then(|| self.claim_entry(base, &mut free, since, s.light))?);
+            let entry = match self.cell_lights.find_sorted(base..base + sorted, s.light) {
+                Some(e) => Some(e - base),
+                None => self.entry_since_build(base, sorted, s.light, s.weight > 0.0),
+            };
             match entry {
-                Some(j) => add(j, &s),
-                // A full cell: what it cannot hold of the visible weight it saw raises its b.
+                Some(j) => {
+                    self.cell_counts[base + j].fetch_add(s.samples, Ordering::Relaxed);
+                    if s.weight > 0.0 {
+                        add_f32(&self.cell_weights[base + j], s.weight);
+                    }
+                }
+                // A full cell (or full where the light probes): what it cannot hold of the
+                // visible weight it saw raises its b.
                 None if s.weight > 0.0 => {
                     dropped.weight += s.weight;
                     dropped.visible += s.visible;
@@ -354,25 +288,27 @@ impl HashGrid {
         }
     }
 
-    /// The first free entry at or after `free` taken for `light` (None: the cell is full). Another
-    /// learner may have taken entries since the index was read: those join it, and one that took
-    /// this very light is the light's entry.
-    fn claim_entry(&self, base: usize, free: &mut usize, since: &mut LocalIndex, light: u32) -> Option<usize> {
-        while *free < self.k {
-            let j = *free;
-            *free += 1;
-            match self.cell_lights.claim(base + j, light) {
-                Ok(()) => {
-                    since.insert(light, j);
-                    return Some(j);
-                }
-                Err(existing) => {
-                    since.insert(existing, j);
-                    if existing == light {
-                        return Some(j);
-                    }
-                }
+    /// `light`'s entry among those the cell at `base` learned since its last build, which fill
+    /// the entries from `sorted` on by linear probing from the light's hash, at most
+    /// `GUIDE_ENTRY_PROBES` probes (a light scanned all of them when they were appended in
+    /// order). A free entry ends the search: taken for the light when `claim` (another learner may
+    /// take it first, for this light or another), else the light is not there.
+    fn entry_since_build(&self, base: usize, sorted: usize, light: u32, claim: bool) -> Option<usize> {
+        // At least 1: a build leaves a full cell one free entry.
+        let region = self.k - sorted;
+        let mut j = sorted + pcg_hash(light) as usize % region;
+        for _ in 0..region.min(GUIDE_ENTRY_PROBES as usize) {
+            match self.cell_lights.acquire(base + j) {
+                l if l == light => return Some(j),
+                MISS if !claim => return None,
+                MISS => match self.cell_lights.claim(base + j, light) {
+                    Ok(()) => return Some(j),
+                    Err(l) if l == light => return Some(j),
+                    Err(_) => {}
+                },
+                _ => {}
             }
+            j = if j + 1 == self.k { sorted } else { j + 1 };
         }
         None
     }
@@ -431,7 +367,8 @@ impl HashGrid {
             if self.snapshot[s].key == 0 {
                 continue;
             }
-            // Only the used entries (packed first): a cell of 128 that holds 20 lights costs 20.
+            // Only the used entries (packed first by the sort): a cell of 128 that holds 20 lights
+            // costs 20 beyond the pass that packs them.
             let used = self.sort_entries(s);
             let r = s * k..s * k + used;
             let lights: Vec<u32> = r.clone().map(|e| self.cell_lights.get(e)).collect();
@@ -480,16 +417,29 @@ impl HashGrid {
         }
     }
 
-    /// Puts cell `s`'s used entries in ascending light order, as guide_build does: by insertion,
-    /// which costs a pass when the previous build sorted them and only the lights learned since
-    /// (appended behind them) have to move. The built CDF then lists its lights in order. Returns
-    /// how many entries are used.
+    /// Packs cell `s`'s used entries and puts them in ascending light order, as guide_build does:
+    /// the last build's sorted ones stay first; the lights learned since, scattered behind them by
+    /// learning's probes, move down behind them, then into place by insertion (a pass over the
+    /// sorted ones). The built CDF then lists its lights in order. Returns how many entries are
+    /// used.
     fn sort_entries(&self, s: usize) -> usize {
         let r = s * self.k..(s + 1) * self.k;
         let (lights, weights, counts) =
             (&self.cell_lights.0[r.clone()], &self.cell_weights[r.clone()], &self.cell_counts[r]);
         // Stored words: 0 is a free entry, and they ascend as their lights do.
-        let used = lights.iter().take_while(|l| l.load(Ordering::Relaxed) != 0).count();
+        let sorted = self.learning[s].sorted.load(Ordering::Relaxed) as usize;
+        let mut used = sorted;
+        for j in sorted..self.k {
+            if lights[j].load(Ordering::Relaxed) == 0 {
+                continue;
+            }
+            if j != used {
+                for array in [lights, weights, counts] {
+                    array[used].store(array[j].swap(0, Ordering::Relaxed), Ordering::Relaxed);
+                }
+            }
+            used += 1;
+        }
         for j in 1..used {
             let l = lights[j].load(Ordering::Relaxed);
             if lights[j - 1].load(Ordering::Relaxed) < l {
