@@ -817,3 +817,99 @@ fn guided_iteration_kernels_agree(q_rms: bool) {
     }
     common::assert_validation_clean(&ctx);
 }
+
+/// The lights a cell learns between builds land where linear probing puts them, holes between
+/// them; the build packs them behind the sorted ones on the GPU as on the CPU twin: 20 lights in
+/// cells of 32, then the same packed entries in ascending light order and the same built CDFs.
+#[test]
+fn a_build_packs_the_probed_entries_into_the_cpu_twins_cells() {
+    use shadowguide::guide::GuideSettings;
+    use shadowguide::layout::{split_address, MISS};
+    use shadowguide::lights::SamplerKind;
+    use shadowguide::render::{GpuScene, GuideBuffers, PathTracer};
+
+    let ctx = common::gpu();
+    let probe = Probe::new(&ctx);
+    let scene = common::many_lights(300, 10, 2.0, 4);
+    let gpu_scene = GpuScene::upload(&ctx, &scene).unwrap();
+    let lights = gpu_scene.light_count;
+    let settings = GuideSettings {
+        table_size: 1 << 10,
+        k: 32,
+        split: false,
+        learn_b: false,
+        pixels_per_cell: 4.0,
+        ..GuideSettings::default()
+    };
+    let camera = shadowguide::scene::Camera::look_at("c", Vec3::new(5.0, 6.0, 25.0), Vec3::splat(5.0), 0.8);
+    let params = settings.grid_params(camera.position(), camera.yfov, 200, gpu_scene.diagonal());
+    let mut grid = guide::HashGrid::new(&settings, params);
+    let buffers = GuideBuffers::new(&ctx, &settings, &params, settings.gpu_flags()).unwrap();
+    let probe_refs = GuideProbeRefs {
+        guide: buffers.refs,
+        fallback: gpu_scene.sampler_refs(SamplerKind::CdfHierarchy),
+        camera: camera.position().extend(1.0).to_array(),
+    };
+    let refs_buffer = Buffer::from_slice(&ctx, "guide probe refs", &[probe_refs]).unwrap();
+    let push = |mode| ProbePush { mode, keys: split_address(refs_buffer.address()), ..Default::default() };
+
+    // One vertex per cell, far apart.
+    let vertices: Vec<Query> = (0..40)
+        .map(|i| Query { p: [i as f32 * 3.0, 1.0, 2.0], n: [0.0, 1.0, 0.0], wo: [0.0, 1.0, 0.0], ..Default::default() })
+        .collect();
+    let cpu_cells: Vec<u32> = vertices
+        .iter()
+        .map(|q| {
+            let v = GridVertex { p: Vec3::from_array(q.p), n: Vec3::Y, wo: Vec3::Y, layer: 0 };
+            grid.lookup(&v, [0.5, 0.5], 0).learn.unwrap()
+        })
+        .collect();
+    let (gpu_cells, _, _) = probe.run(&vertices, push(mode::LOOKUP));
+    assert_eq!(cpu_cells.iter().collect::<HashSet<_>>().len(), vertices.len(), "a cell per vertex");
+    let sample = |slot: u32, light: u32, w: f32| Query {
+        p: [f32::from_bits(slot), f32::from_bits(light), w],
+        ..Default::default()
+    };
+    let (mut cpu_samples, mut gpu_samples) = (Vec::new(), Vec::new());
+    for (i, (&cs, g)) in cpu_cells.iter().zip(&gpu_cells).enumerate() {
+        // 20 distinct lights seen (small integer weights: exact sums in any order), 5 only occluded.
+        for j in 0..25u32 {
+            let light = (i as u32 * 131 + j * 7) % lights;
+            let w = if j < 20 { (j % 3 + 1) as f32 } else { 0.0 };
+            cpu_samples.push(sample(cs, light, w));
+            gpu_samples.push(sample(g[0], light, w));
+        }
+    }
+    for q in &cpu_samples {
+        grid.learn(q.p[0].to_bits(), q.p[1].to_bits(), q.p[2]);
+    }
+    probe.run(&gpu_samples, push(mode::LEARN));
+    let k = settings.k as usize;
+    let entries = settings.table_size as usize * k;
+    let scattered: Vec<u32> = buffers.cell_lights.read(&ctx, entries).unwrap();
+    let holes = gpu_cells
+        .iter()
+        .filter(|g| {
+            let cell = &scattered[g[0] as usize * k..(g[0] as usize + 1) * k];
+            cell.iter().position(|&l| l == MISS).is_some_and(|free| cell[free..].iter().any(|&l| l != MISS))
+        })
+        .count();
+    assert!(holes > gpu_cells.len() / 2, "only {holes} cells have free entries between used ones");
+
+    grid.build();
+    let tracer = PathTracer::new(&ctx, &ShaderLibrary::embedded().unwrap()).unwrap();
+    tracer.build_guide(&buffers).unwrap();
+    let (g_lights, g_cdf): (Vec<u32>, Vec<u32>) =
+        (buffers.cell_lights.read(&ctx, entries).unwrap(), buffers.cdf_lights.read(&ctx, entries).unwrap());
+    for (i, (&cs, g)) in cpu_cells.iter().zip(&gpu_cells).enumerate() {
+        let gs = g[0] as usize;
+        let held: Vec<u32> = g_lights[gs * k..(gs + 1) * k].to_vec();
+        let cpu: Vec<u32> = grid.entries(cs).iter().map(|e| e.0).collect();
+        assert_eq!(cpu.len(), 20, "vertex {i}: the CPU's cell");
+        assert_eq!(held[..20], cpu[..], "vertex {i}: the GPU's entries, packed and in light order");
+        assert!(held[20..].iter().all(|&l| l == MISS), "vertex {i}: entries left behind the packed ones");
+        let gpu_cdf: Vec<u32> = g_cdf[gs * k..(gs + 1) * k].iter().copied().take_while(|&l| l != MISS).collect();
+        assert_eq!(gpu_cdf, grid.cell(cs).lights().collect::<Vec<_>>(), "vertex {i}: the built CDFs' lights");
+    }
+    common::assert_validation_clean(&ctx);
+}
