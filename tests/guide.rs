@@ -488,6 +488,27 @@ fn the_learning_weight_is_the_cpu_twins_with_and_without_the_bsdf() {
 /// (`guided_sample`, `guided_pmf`) against `Mixture` for the same u. Cells are matched by their
 /// keys (two threads may claim colliding slots in either order); integer weights keep every sum
 /// exact, so entries, counts and q compare exactly or to 1e-6.
+/// A CPU twin's grid and the GPU's guide buffers, both set up as `settings` say over `gpu_scene`
+/// seen from the tests' camera, and the probe's references to the GPU's (with the cdf-hierarchy
+/// fallback).
+fn guide_rig(
+    ctx: &Context,
+    gpu_scene: &shadowguide::render::GpuScene,
+    settings: &shadowguide::guide::GuideSettings,
+) -> (guide::HashGrid, shadowguide::render::GuideBuffers, Buffer) {
+    let camera = shadowguide::scene::Camera::look_at("c", Vec3::new(5.0, 6.0, 25.0), Vec3::splat(5.0), 0.8);
+    let params = settings.grid_params(camera.position(), camera.yfov, 200, gpu_scene.diagonal());
+    let grid = guide::HashGrid::new(settings, params);
+    let buffers = shadowguide::render::GuideBuffers::new(ctx, settings, &params, settings.gpu_flags()).unwrap();
+    let probe_refs = GuideProbeRefs {
+        guide: buffers.refs,
+        fallback: gpu_scene.sampler_refs(shadowguide::lights::SamplerKind::CdfHierarchy),
+        camera: camera.position().extend(1.0).to_array(),
+    };
+    let refs_buffer = Buffer::from_slice(ctx, "guide probe refs", &[probe_refs]).unwrap();
+    (grid, buffers, refs_buffer)
+}
+
 #[test]
 fn a_guided_iteration_on_the_gpu_equals_the_cpu_twin_kernel_by_kernel() {
     guided_iteration_kernels_agree(false);
@@ -503,7 +524,7 @@ fn guided_iteration_kernels_agree(q_rms: bool) {
     use shadowguide::guide::GuideSettings;
     use shadowguide::layout::{split_address, GUIDE_FULL_DROPS, MISS};
     use shadowguide::lights::{LightSampler, SamplerKind, ShadingPoint};
-    use shadowguide::render::{GpuScene, GuideBuffers, PathTracer};
+    use shadowguide::render::{GpuScene, PathTracer};
     use std::collections::BTreeMap;
 
     let ctx = common::gpu();
@@ -522,16 +543,7 @@ fn guided_iteration_kernels_agree(q_rms: bool) {
         q_rms,
         ..GuideSettings::default()
     };
-    let camera = shadowguide::scene::Camera::look_at("c", Vec3::new(5.0, 6.0, 25.0), Vec3::splat(5.0), 0.8);
-    let params = settings.grid_params(camera.position(), camera.yfov, 200, gpu_scene.diagonal());
-    let mut grid = guide::HashGrid::new(&settings, params);
-    let buffers = GuideBuffers::new(&ctx, &settings, &params, settings.gpu_flags()).unwrap();
-    let probe_refs = GuideProbeRefs {
-        guide: buffers.refs,
-        fallback: gpu_scene.sampler_refs(SamplerKind::CdfHierarchy),
-        camera: camera.position().extend(1.0).to_array(),
-    };
-    let refs_buffer = Buffer::from_slice(&ctx, "guide probe refs", &[probe_refs]).unwrap();
+    let (mut grid, buffers, refs_buffer) = guide_rig(&ctx, &gpu_scene, &settings);
     let push = |mode| ProbePush { mode, keys: split_address(refs_buffer.address()), ..Default::default() };
 
     // Vertices around 150 points, so that cells see many of them, in both halves.
@@ -825,8 +837,7 @@ fn guided_iteration_kernels_agree(q_rms: bool) {
 fn a_build_packs_the_probed_entries_into_the_cpu_twins_cells() {
     use shadowguide::guide::GuideSettings;
     use shadowguide::layout::{split_address, MISS};
-    use shadowguide::lights::SamplerKind;
-    use shadowguide::render::{GpuScene, GuideBuffers, PathTracer};
+    use shadowguide::render::{GpuScene, PathTracer};
 
     let ctx = common::gpu();
     let probe = Probe::new(&ctx);
@@ -841,16 +852,7 @@ fn a_build_packs_the_probed_entries_into_the_cpu_twins_cells() {
         pixels_per_cell: 4.0,
         ..GuideSettings::default()
     };
-    let camera = shadowguide::scene::Camera::look_at("c", Vec3::new(5.0, 6.0, 25.0), Vec3::splat(5.0), 0.8);
-    let params = settings.grid_params(camera.position(), camera.yfov, 200, gpu_scene.diagonal());
-    let mut grid = guide::HashGrid::new(&settings, params);
-    let buffers = GuideBuffers::new(&ctx, &settings, &params, settings.gpu_flags()).unwrap();
-    let probe_refs = GuideProbeRefs {
-        guide: buffers.refs,
-        fallback: gpu_scene.sampler_refs(SamplerKind::CdfHierarchy),
-        camera: camera.position().extend(1.0).to_array(),
-    };
-    let refs_buffer = Buffer::from_slice(&ctx, "guide probe refs", &[probe_refs]).unwrap();
+    let (mut grid, buffers, refs_buffer) = guide_rig(&ctx, &gpu_scene, &settings);
     let push = |mode| ProbePush { mode, keys: split_address(refs_buffer.address()), ..Default::default() };
 
     // One vertex per cell, far apart.
