@@ -310,7 +310,7 @@ const float GUIDE_B_PRIOR_SAMPLES = 256.0;  // a cell's statistics start from it
 const uint GUIDE_GIVE_UPS = 0u;    // lookups that ran past the probe bound
 const uint GUIDE_FULL_DROPS = 1u;  // visible samples of a light not in a full cell
 const uint GUIDE_FLOAT_GIVE_UPS = 2u;  // float additions lost to contention (CAS loop only)
-const uint GUIDE_ENTRY_PROBES = 32u;   // probes of the entries learned since a build (guide_learn)
+const uint GUIDE_ENTRY_PROBES = 64u;   // probes of the entries learned since a build (guide_learn)
 
 // The hash grid of partial CDFs: learning writes keys / cell_*, sampling reads the snapshot
 // cdf_keys / cdf_* built from them before the iteration (double buffering).

@@ -292,8 +292,9 @@ pub const GUIDE_FLOAT_GIVE_UPS: usize = 2;
 /// Words in the guide's counter buffer: the three counters above, padded to 16 bytes.
 pub const GUIDE_COUNTERS: u64 = 4;
 /// Probes of a cell's entries learned since its last build: a light that finds neither itself nor a
-/// free entry within them is dropped as if the cell were full.
-pub const GUIDE_ENTRY_PROBES: u32 = 32;
+/// free entry within them is dropped as if the cell were full. 32 dropped lights from the street's
+/// crowded cells that still had room (relMSE +1–2%); 64 drop what appending did (README).
+pub const GUIDE_ENTRY_PROBES: u32 = 64;
 
 /// The hash grid of partial CDFs by device address (`GuideRefs` in layout.glsl).
 #[repr(C)]
