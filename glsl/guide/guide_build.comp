@@ -64,7 +64,8 @@ void main() {
     // Only claimed cells (an unclaimed slot has never had entries: its built CDF, key 0 and no
     // lights, is still the one it started as).
     cdf_keys.u[s] = keys.u[s];
-    // Only the used entries: a cell of 128 that holds 20 lights costs 20 steps, not 128.
+    // Past the packing (which reads the entries behind the sorted ones), only the used entries: a
+    // cell of 128 that holds 20 lights costs 20 steps, not 128.
     uint used = sort_entries(lights, weights, counts, base, gr.k, GuideUints(gr.cell_sorted).u[s]);
     float total = 0.0;       // Σ of the entries' values: q_j = value_j / total
     float seen = 0.0;        // Σ of their weights: against the dropped weight
