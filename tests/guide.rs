@@ -339,7 +339,7 @@ fn learn_on_gpu(ctx: &Context, variant: &str, cells: u32, k: u32, batches: &[&[Q
     let counts = Buffer::zeroed(ctx, "cell counts", entries * 4).unwrap();
     let counters = Buffer::zeroed(ctx, "counters", 16).unwrap();
     let dropped = Buffer::zeroed(ctx, "dropped", cells as u64 * 4).unwrap();
-    // No build has sorted any entries yet: learning scans them all.
+    // No build has sorted any entries yet: learning probes them all.
     let sorted = Buffer::zeroed(ctx, "sorted entries", cells as u64 * 4).unwrap();
     let refs = GpuGuideRefs {
         cell_sorted: split_address(sorted.address()),
@@ -789,7 +789,7 @@ fn guided_iteration_kernels_agree(q_rms: bool) {
         assert!((k - 1..k).all(|j| g_cdf_lights[gs * k + j] == MISS && g_cdf_values[gs * k + j] == 0.0));
     }
 
-    // Learning after a build: the GPU searches the entries the build sorted by bisection and scans
+    // Learning after a build: the GPU searches the entries the build sorted by bisection and probes
     // only those behind them. Per cell, an occluded sample of its 12 lights (counted where held,
     // nothing where not), a visible one of a held light, and one of a light it does not hold,
     // which takes the free entry the eviction left (one per cell: the twins then cannot differ in

@@ -782,7 +782,7 @@ fn learning_a_cells_lights_together_equals_learning_them_one_by_one_across_build
 /// every light once, and every (visible) sample is counted in its light's entry.
 #[test]
 fn batches_learning_the_same_cells_at_once_keep_each_light_once() {
-    // 32 entries, as many as the probes reach: every light finds a free one whatever the order.
+    // As many entries as the probes reach: every light finds a free one whatever the order.
     use shadowguide::layout::GUIDE_ENTRY_PROBES;
     let (grid, _, slots) = twin_learning_grids(GUIDE_ENTRY_PROBES);
     let mut cells: Vec<u32> = slots.clone();

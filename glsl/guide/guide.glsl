@@ -243,7 +243,7 @@ void guide_learn(GuideRefs gr, uint cell, uint light, float weight) {
     if ((gr.flags & GUIDE_Q_RMS) != 0u) weight *= weight;
     uint base = cell * gr.k;
     // Most samples are of lights the last build sorted in: a binary search of those finds them,
-    // and missing proves them absent there, so only the entries learned since are scanned (an
+    // and missing proves them absent there, so only the entries learned since are probed (an
     // occluded sample of a light the cell does not hold, most of a crowded cell's, reads no more).
     uint sorted_count = GuideUints(gr.cell_sorted).u[cell];
     uint sorted = guide_learned_find(gr, base, sorted_count, light);
