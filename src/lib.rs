@@ -13,6 +13,7 @@ pub mod film;
 pub mod guide;
 pub mod layout;
 pub mod lights;
+pub mod prefetch;
 pub mod psf;
 pub mod render;
 pub mod rng;

@@ -14,6 +14,7 @@ use super::sampler::{LightSampler, ShadingPoint, ONE_MINUS_EPSILON};
 use crate::layout::{
     GpuLightNode, LIGHT_NODE_CHILDREN_SHIFT, LIGHT_NODE_LEAF, LIGHT_NODE_TWO_SIDED, LIGHT_TREE_MAX_DEPTH, NO_TRAIL,
 };
+use crate::prefetch::prefetch;
 
 const BUCKETS: usize = 12;
 /// Trails are 64 bits, two per level: no leaf lies deeper than this.
@@ -422,7 +423,10 @@ impl LightSampler for HierarchySampler {
 
     /// The walks of all samples at once: a step's child probabilities are evaluated once for every
     /// sample that reaches it (the warm-up's 16 samples at a vertex share the top levels), each
-    /// sample's number and pmf updated as its own walk would.
+    /// sample's number and pmf updated as its own walk would. Level by level (the steps waiting
+    /// form a queue), each step's memory asked for when it is queued: a tree of 100k lights is
+    /// megabytes, and one step after another, each waiting for its cache lines, was most of the
+    /// warm-up's time there.
     fn sample_many(&self, ctx: &ShadingPoint, us: &[f32], out: &mut [Option<(u32, f32)>]) {
         const MOST: usize = 64;
         let n = us.len().min(out.len());
@@ -436,51 +440,57 @@ impl LightSampler for HierarchySampler {
             out[..n].fill(None);
             return;
         }
-        let (mut u, mut pmf, mut order, mut picked) = ([0f32; MOST], [1f32; MOST], [0usize; MOST], [0usize; MOST]);
+        let (mut u, mut pmf) = ([0f32; MOST], [1f32; MOST]);
         u[..n].copy_from_slice(&us[..n]);
-        order.iter_mut().enumerate().for_each(|(i, o)| *o = i);
-        // Pending (step, range of `order`): depth first, so at most three siblings per level wait.
-        let mut pending = [(0usize, 0usize, 0usize); (WIDTH - 1) * MAX_DEPTH + 2];
-        pending[0] = (0, 0, n);
-        let mut top = 1;
-        while top > 0 {
-            top -= 1;
-            let (step, start, end) = pending[top];
+        // Sample indices, grouped by the step they wait at (a queued step owns a range of them).
+        let mut order: [u8; MOST] = std::array::from_fn(|i| i as u8);
+        let mut picked = [0u8; MOST];
+        // Queued (step, range of `order`): each holds at least one sample, so at most n wait.
+        let mut queue = [(0usize, 0usize, 0usize); MOST];
+        queue[0] = (0, 0, n);
+        let (mut head, mut tail) = (0usize, 1usize);
+        while head < tail {
+            let (step, start, end) = queue[head % MOST];
+            head += 1;
             let st = &self.steps[step];
             let count = st.count as usize;
             let p = st.probabilities(ctx);
             // Each sample's child, rescaled as `sample` does; then the range grouped by child.
             let mut per_child = [0usize; WIDTH];
             for &s in &order[start..end] {
+                let s = s as usize;
                 let (j, rescaled) = pick_child(&p, count, u[s]);
-                (u[s], picked[s]) = (rescaled, j);
+                (u[s], picked[s]) = (rescaled, j as u8);
                 pmf[s] *= p[j];
                 per_child[j] += 1;
             }
-            let mut grouped = [0usize; MOST];
+            let mut grouped = [0u8; MOST];
             let mut at = [0usize; WIDTH];
             for j in 1..count {
                 at[j] = at[j - 1] + per_child[j - 1];
             }
             for &s in &order[start..end] {
-                grouped[at[picked[s]]] = s;
-                at[picked[s]] += 1;
+                let j = picked[s as usize] as usize;
+                grouped[at[j]] = s;
+                at[j] += 1;
             }
             order[start..end].copy_from_slice(&grouped[..end - start]);
-            let mut from = end;
-            for j in (0..count).rev() {
-                let to = from;
-                from -= per_child[j];
-                if to == from {
-                    continue;
-                }
-                match st.child(j) {
-                    Child::Light(light) => order[from..to].iter().for_each(|&s| out[s] = Some((light, pmf[s]))),
-                    Child::Step(next) => {
-                        pending[top] = (next, from, to);
-                        top += 1;
+            let mut from = start;
+            for (j, &taken) in per_child.iter().enumerate().take(count) {
+                let to = from + taken;
+                if taken > 0 {
+                    match st.child(j) {
+                        Child::Light(light) => {
+                            order[from..to].iter().for_each(|&s| out[s as usize] = Some((light, pmf[s as usize])))
+                        }
+                        Child::Step(next) => {
+                            prefetch(&self.steps[next]);
+                            queue[tail % MOST] = (next, from, to);
+                            tail += 1;
+                        }
                     }
                 }
+                from = to;
             }
         }
     }

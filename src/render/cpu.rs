@@ -20,6 +20,7 @@ use crate::lights::{
     sample_light_point, triangle_point_pdf, LightChoice, LightPoint, LightSampler, OracleSampler, SamplerKind,
     ShadingPoint, ORACLE_POINTS,
 };
+use crate::prefetch::prefetch;
 use crate::psf::{self, PsfTable};
 use crate::rng::PathRng;
 use crate::scene::Camera;
@@ -322,6 +323,10 @@ impl Tracer<'_> {
                     (batch_lights[k as usize], batch_points[k as usize]) = draw(k);
                 }
                 nee.get().choose_many(&ctx, &batch_lights[..k_used], &mut batch_choices[..k_used]);
+                // All of the drawn lights asked for before the first is read (prefetch.rs).
+                for choice in batch_choices[..k_used].iter().flatten() {
+                    prefetch(&self.a.light_set.lights[choice.light as usize]);
+                }
                 (&batch_points[..k_used], &batch_choices[..k_used])
             };
             for (&choice, &u_point) in choices.iter().zip(u_points) {
