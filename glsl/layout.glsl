@@ -311,6 +311,8 @@ const uint GUIDE_GIVE_UPS = 0u;    // lookups that ran past the probe bound
 const uint GUIDE_FULL_DROPS = 1u;  // visible samples of a light not in a full cell
 const uint GUIDE_FLOAT_GIVE_UPS = 2u;  // float additions lost to contention (CAS loop only)
 const uint GUIDE_ENTRY_PROBES = 64u;   // probes of the entries learned since a build (guide_learn)
+const uint GUIDE_SORTED_MASK = 0xffffu;  // cell_sorted's low half: the entries a build left in order
+const uint GUIDE_CLAIM_UNIT = 0x10000u;  // its high half counts the entries claimed since, in these
 
 // The hash grid of partial CDFs: learning writes keys / cell_*, sampling reads the snapshot
 // cdf_keys / cdf_* built from them before the iteration (double buffering).
@@ -329,7 +331,8 @@ struct GuideRefs {
     uvec2 b_prior;       // 2 × GUIDE_B_STATS: each half's b statistics summed over its cells
     uvec2 cell_counts;   // per entry: how many samples drew its light from the cell, seen or not
     uvec2 claimed;       // the dispatch over the claimed cells (x, y, z), their count, then their slots
-    uvec2 cell_sorted;   // per cell: how many of its first entries the last build left in light order
+    uvec2 cell_sorted;   // per cell: how many of its first entries the last build left in light order,
+                         // and in the high half how many behind them learning claimed since
     uint table_size;
     uint k;
     uint max_probe;

@@ -295,6 +295,10 @@ pub const GUIDE_COUNTERS: u64 = 4;
 /// free entry within them is dropped as if the cell were full. 32 dropped lights from the street's
 /// crowded cells that still had room (relMSE +1–2%); 64 drop what appending did (README).
 pub const GUIDE_ENTRY_PROBES: u32 = 64;
+/// `GpuGuideRefs::cell_sorted`'s low half: how many entries the last build left in light order.
+pub const GUIDE_SORTED_MASK: u32 = 0xffff;
+/// Its high half counts the entries learning claimed behind them since, in these.
+pub const GUIDE_CLAIM_UNIT: u32 = 0x1_0000;
 
 /// The hash grid of partial CDFs by device address (`GuideRefs` in layout.glsl).
 #[repr(C)]
@@ -323,7 +327,9 @@ pub struct GpuGuideRefs {
     /// their count (guide_lookup appends, guide_build runs over them).
     pub claimed: [u32; 2],
     /// Per cell: how many of its first entries the last build left in light order (learning
-    /// searches them by bisection and scans only those after).
+    /// searches them by bisection and probes only those after) in the low half
+    /// (`GUIDE_SORTED_MASK`), and how many of those after it has claimed since (in
+    /// `GUIDE_CLAIM_UNIT`s): one word, so that learning reads both with one load.
     pub cell_sorted: [u32; 2],
     pub table_size: u32,
     pub k: u32,

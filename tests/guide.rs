@@ -374,20 +374,21 @@ fn learn_on_gpu(ctx: &Context, variant: &str, cells: u32, k: u32, batches: &[&[Q
     (learned, counters.read(ctx, 4).unwrap())
 }
 
-/// The CPU twin's entries after the same samples.
-fn learn_on_cpu(cells: u32, k: u32, batches: &[&[Query]]) -> LearnedCells {
+/// The CPU twin's entries after the same samples, and its full cells' drops.
+fn learn_on_cpu(cells: u32, k: u32, batches: &[&[Query]]) -> (LearnedCells, u64) {
     let params = GridParams::new(Vec3::ZERO, 0.1, 0.8, 100, 16.0);
     let grid = guide::HashGrid::new(&common::plain_grid_settings(cells, k, 0.2, 8), params);
     for q in batches.iter().flat_map(|b| b.iter()) {
         grid.learn(q.p[0].to_bits(), q.p[1].to_bits(), q.p[2]);
     }
-    (0..cells)
+    let learned = (0..cells)
         .map(|cell| {
             let mut e = grid.entries(cell);
             e.sort_by_key(|x| x.0);
             e
         })
-        .collect()
+        .collect();
+    (learned, grid.full_drops())
 }
 
 /// `guide_learn` on the GPU, many invocations at once, against `HashGrid::learn`: the same entries,
@@ -406,7 +407,7 @@ fn gpu_learning_counts_and_sums_like_the_cpu_twin() {
     }
     // k = 32 searches a cell four entries per load (guide_first_quad_with), k = 30 one by one.
     for k in [32u32, 30] {
-        let cpu = learn_on_cpu(cells, k, &batches);
+        let (cpu, _) = learn_on_cpu(cells, k, &batches);
         for &variant in &variants {
             let (gpu, counters) = learn_on_gpu(&ctx, variant, cells, k, &batches);
             for cell in 0..cells as usize {
@@ -422,6 +423,42 @@ fn gpu_learning_counts_and_sums_like_the_cpu_twin() {
     common::assert_validation_clean(&ctx);
 }
 
+/// Once learning has claimed every entry of a cell, it looks for no light there until a build
+/// sorts them in, on the GPU as on the twin: per cell of 16 entries, 16 lights fill it with one
+/// visible sample each; the 400 samples after (of those lights, seen or occluded, and of 8 new
+/// ones) add to no entry, and each visible one counts as a full cell's drop. Fails on either
+/// backend where learning probed a full cell (its lights' counts would grow).
+#[test]
+fn a_cell_whose_entries_are_all_claimed_looks_for_no_light_until_its_build() {
+    use shadowguide::layout::GUIDE_FULL_DROPS;
+    let ctx = common::gpu();
+    let (cells, k) = (4u32, 16u32);
+    let mut rng = Rng::seed(8, 9, 10);
+    let sample = |cell: u32, light: u32, weight: f32| Query {
+        p: [f32::from_bits(cell), f32::from_bits(light), weight],
+        ..Default::default()
+    };
+    let fill: Vec<Query> = (0..cells).flat_map(|c| (0..k).map(move |l| sample(c, c * 1000 + l, 1.0))).collect();
+    let after: Vec<Query> = (0..cells * 400)
+        .map(|i| {
+            let light = i % cells * 1000 + (rng.next_f32() * (k + 8) as f32) as u32;
+            sample(i % cells, light, (rng.next_f32() * 2.0) as u32 as f32)
+        })
+        .collect();
+    let visible_after = after.iter().filter(|q| q.p[2] > 0.0).count() as u32;
+    let batches: [&[Query]; 2] = [&fill, &after];
+    let (cpu, cpu_drops) = learn_on_cpu(cells, k, &batches);
+    let (gpu, counters) = learn_on_gpu(&ctx, "guide_probe", cells, k, &batches);
+    for cell in 0..cells {
+        let filled: Vec<(u32, f32, u32)> = (0..k).map(|l| (cell * 1000 + l, 1.0, 1)).collect();
+        assert_eq!(cpu[cell as usize], filled, "twin, cell {cell}");
+        assert_eq!(gpu[cell as usize], filled, "GPU, cell {cell}");
+    }
+    assert_eq!(counters[GUIDE_FULL_DROPS], visible_after);
+    assert_eq!(cpu_drops, visible_after as u64);
+    common::assert_validation_clean(&ctx);
+}
+
 /// The compare-and-swap loop's give-ups are counted, never silent: with one attempt (the probe's
 /// `one_attempt` variant) contention loses additions, and the weight each cell lacks against the
 /// twin is exactly what the counted give-ups can explain (every lost weight is 1 or 2); counts,
@@ -433,7 +470,7 @@ fn lost_float_additions_are_counted() {
     let (cells, k) = (8u32, 32u32);
     let (first, second) = learning_batches(cells);
     let batches: [&[Query]; 2] = [&first, &second];
-    let cpu = learn_on_cpu(cells, k, &batches);
+    let (cpu, _) = learn_on_cpu(cells, k, &batches);
     let (gpu, counters) = learn_on_gpu(&ctx, "guide_probe.one_attempt", cells, k, &batches);
     let give_ups = counters[GUIDE_FLOAT_GIVE_UPS] as f64;
     let mut lacking = 0.0f64;

@@ -245,7 +245,8 @@ void guide_learn(GuideRefs gr, uint cell, uint light, float weight) {
     // Most samples are of lights the last build sorted in: a binary search of those finds them,
     // and missing proves them absent there, so only the entries learned since are probed (an
     // occluded sample of a light the cell does not hold, most of a crowded cell's, reads no more).
-    uint sorted_count = GuideUints(gr.cell_sorted).u[cell];
+    uint learned = GuideUints(gr.cell_sorted).u[cell];
+    uint sorted_count = learned & GUIDE_SORTED_MASK;
     uint sorted = guide_learned_find(gr, base, sorted_count, light);
     if (sorted != MISS) {
         atomicAdd(GUIDE_CELL_COUNT(gr, base + sorted), 1u);
@@ -253,8 +254,13 @@ void guide_learn(GuideRefs gr, uint cell, uint light, float weight) {
         return;
     }
     uint region = gr.k - sorted_count;  // at least 1: a build leaves a full cell one free entry
+    // Once every entry behind the sorted ones is claimed, a light not sorted in is not looked for
+    // (until the build sorts them in): a probe could find no free entry, and with 100k lights in
+    // view most samples are of lights such a cell does not hold, each probing all 64 — and
+    // lavapipe runs a loop for as long as any of its eight lanes is in it.
+    uint probes = learned / GUIDE_CLAIM_UNIT >= region ? 0u : min(region, GUIDE_ENTRY_PROBES);
     uint j = sorted_count + pcg_hash(light) % region;
-    for (uint p = 0u; p < min(region, GUIDE_ENTRY_PROBES); ++p, j = j + 1u == gr.k ? sorted_count : j + 1u) {
+    for (uint p = 0u; p < probes; ++p, j = j + 1u == gr.k ? sorted_count : j + 1u) {
         uint seen = GUIDE_CELL_LIGHT(gr, base + j);
         if (seen == light) {
             atomicAdd(GUIDE_CELL_COUNT(gr, base + j), 1u);
@@ -265,6 +271,7 @@ void guide_learn(GuideRefs gr, uint cell, uint light, float weight) {
         // The light is not in the cell: only a visible sample brings it in.
         if (!(weight > 0.0)) return;
         uint prev = atomicCompSwap(GUIDE_CELL_LIGHT(gr, base + j), MISS, light);
+        if (prev == MISS) atomicAdd(GuideUints(gr.cell_sorted).u[cell], GUIDE_CLAIM_UNIT);
         if (prev == MISS || prev == light) {
             atomicAdd(GUIDE_CELL_COUNT(gr, base + j), 1u);
             GUIDE_ADD_WEIGHT(gr, base + j, weight);

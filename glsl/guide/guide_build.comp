@@ -66,7 +66,7 @@ void main() {
     cdf_keys.u[s] = keys.u[s];
     // Past the packing (which reads the entries behind the sorted ones), only the used entries: a
     // cell of 128 that holds 20 lights costs 20 steps, not 128.
-    uint used = sort_entries(lights, weights, counts, base, gr.k, GuideUints(gr.cell_sorted).u[s]);
+    uint used = sort_entries(lights, weights, counts, base, gr.k, GuideUints(gr.cell_sorted).u[s] & GUIDE_SORTED_MASK);
     float total = 0.0;       // Σ of the entries' values: q_j = value_j / total
     float seen = 0.0;        // Σ of their weights: against the dropped weight
     float weakest_mean = 0.0;
@@ -144,6 +144,6 @@ void main() {
         counts.u[last] = 0u;
         used -= 1u;
     }
-    // What learning may search by bisection until the next build (guide_learn).
+    // What learning may search by bisection until the next build (guide_learn), none claimed since.
     GuideUints(gr.cell_sorted).u[s] = used;
 }

@@ -106,6 +106,8 @@ void put_constants() {
     put(GUIDE_FULL_DROPS);
     put(GUIDE_FLOAT_GIVE_UPS);
     put(GUIDE_ENTRY_PROBES);
+    put(GUIDE_SORTED_MASK);
+    put(GUIDE_CLAIM_UNIT);
     put(FILTER_BOX);
     put(FILTER_CENTER);
     put(FILTER_TENT);

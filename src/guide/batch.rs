@@ -3,7 +3,9 @@
 //! count and weight, the b statistics' nine sums and count), which was a tenth of a guided render
 //! on the CPU twin. Nothing reads what is learned before the iteration's `build`, so summing first
 //! changes only the order of the additions (and counts the occluded samples of a light that a row
-//! drew before its first visible one, which the per-sample order could miss).
+//! drew before its first visible one, which the per-sample order could miss, and in a cell whose
+//! entries all get claimed, the samples of its lights that came after: learning one by one looks
+//! for no light there then, see `HashGrid::entry_since_build`).
 
 use super::cdf::{b_moment, B_CANDIDATES, B_STATS};
 use super::grid::{HashGrid, Summed};

@@ -75,12 +75,14 @@ struct Dropped {
 
 /// A slot of the learning table: its verification key (0 = free), the half of the pixels that
 /// learns it (0 when not split), and how many of its entries the last build left in light order
-/// (learning bisects those: the GPU's `cell_sorted`).
+/// (learning bisects those: the GPU's `cell_sorted`), and how many entries behind those learning
+/// claimed since (the high half of the GPU's word).
 #[derive(Default, Zeroable)]
 struct LearnSlot {
     key: AtomicU32,
     half: AtomicU32,
     sorted: AtomicU32,
+    claimed_since_build: AtomicU32,
 }
 
 /// A slot of the sampling snapshot: the key it had at the last build, its CDF's entries (none:
@@ -264,7 +266,7 @@ impl HashGrid {
             // A light not in the cell: only a visible sample brings it in.
             let entry = match self.cell_lights.find_sorted(base..base + sorted, s.light) {
                 Some(e) => Some(e - base),
-                None => self.entry_since_build(base, sorted, s.light, s.weight > 0.0),
+                None => self.entry_since_build(slot as usize, sorted, s.light, s.weight > 0.0),
             };
             match entry {
                 Some(j) => {
@@ -288,21 +290,30 @@ impl HashGrid {
         }
     }
 
-    /// `light`'s entry among those the cell at `base` learned since its last build, which fill
-    /// the entries from `sorted` on by linear probing from the light's hash, at most
+    /// `light`'s entry among those cell `slot` learned since its last build, which fill the
+    /// entries from `sorted` on by linear probing from the light's hash, at most
     /// `GUIDE_ENTRY_PROBES` probes (a light scanned all of them when they were appended in
     /// order). A free entry ends the search: taken for the light when `claim` (another learner may
-    /// take it first, for this light or another), else the light is not there.
-    fn entry_since_build(&self, base: usize, sorted: usize, light: u32, claim: bool) -> Option<usize> {
+    /// take it first, for this light or another), else the light is not there. Once all of them
+    /// are claimed none is looked for until the build sorts them in (as guide_learn: with 100k
+    /// lights in view, most samples would probe all 64 to find their light absent).
+    fn entry_since_build(&self, slot: usize, sorted: usize, light: u32, claim: bool) -> Option<usize> {
+        let (base, claimed) = (slot * self.k, &self.learning[slot].claimed_since_build);
         // At least 1: a build leaves a full cell one free entry.
         let region = self.k - sorted;
+        if claimed.load(Ordering::Relaxed) as usize >= region {
+            return None;
+        }
         let mut j = sorted + pcg_hash(light) as usize % region;
         for _ in 0..region.min(GUIDE_ENTRY_PROBES as usize) {
             match self.cell_lights.acquire(base + j) {
                 l if l == light => return Some(j),
                 MISS if !claim => return None,
                 MISS => match self.cell_lights.claim(base + j, light) {
-                    Ok(()) => return Some(j),
+                    Ok(()) => {
+                        claimed.fetch_add(1, Ordering::Relaxed);
+                        return Some(j);
+                    }
                     Err(l) if l == light => return Some(j),
                     Err(_) => {}
                 },
@@ -412,8 +423,10 @@ impl HashGrid {
                 self.cell_weights[last].store(0, Ordering::Relaxed);
                 self.cell_counts[last].store(0, Ordering::Relaxed);
             }
-            // What learning may search by bisection until the next build (learn_summed).
+            // What learning may search by bisection until the next build (learn_cell), and none
+            // claimed behind it since.
             self.learning[s].sorted.store(used.min(k - 1) as u32, Ordering::Relaxed);
+            self.learning[s].claimed_since_build.store(0, Ordering::Relaxed);
         }
     }
 
