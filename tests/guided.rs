@@ -750,8 +750,8 @@ fn assert_same_b(direct: &shadowguide::guide::HashGrid, batched: &shadowguide::g
 #[test]
 fn learning_through_a_batch_equals_learning_sample_by_sample() {
     // 300 cells × up to 48 lights: more (cell, light) pairs than a batch holds, so it flushes
-    // itself on the way.
-    // Across builds that pack and sort (no cell fills: 48 lights in 64 entries).
+    // itself on the way; three rounds, with builds that pack and sort between (no cell fills: 48
+    // lights in 64 entries).
     let (mut direct, mut batched, slots) = twin_learning_grids(64);
     for round in 0..3 {
         learn_alike((&direct, &batched), &slots, 48, 60_000, 7 + round);
