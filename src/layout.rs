@@ -469,7 +469,10 @@ pub struct TracePush {
     pub ray_count: u32,
     /// 0: closest hit, 1: any hit.
     pub any_hit: u32,
-    pub _pad: [u32; 2],
+    /// The hit index of the first ray in the bound view: a batch past the device's texel limit
+    /// is traced through several views.
+    pub first_ray: u32,
+    pub _pad: u32,
 }
 
 /// A pinhole camera: a primary ray through pixel coordinates (sx, sy) ∈ [-1,1]² has direction

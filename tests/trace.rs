@@ -101,6 +101,27 @@ fn gpu_matches_cpu_on_axis_aligned_boxes() {
     check_scene("boxes", &common::box_city(40), RAYS);
 }
 
+/// A batch past the device's texel limit is traced through several views of the rays, each
+/// writing its hits from its first ray on: here in views of 64 rays (the last one partial), the
+/// hits are those of one view, bit for bit.
+#[test]
+fn rays_traced_through_several_views_hit_what_one_view_hits() {
+    let ctx = common::gpu();
+    let shaders = ShaderLibrary::embedded().unwrap();
+    let scene = common::triangle_soup(20_000, 4);
+    let gpu_scene = GpuScene::upload(&ctx, &scene).unwrap();
+    let whole = GpuTracer::new(&ctx, &shaders).unwrap();
+    let parts = GpuTracer::new(&ctx, &shaders).unwrap().in_views_of(64);
+    let rays = random_rays(&scene, 64 * 7 + 13, 5);
+    for any_hit in [false, true] {
+        let one = whole.trace(&gpu_scene, &rays, any_hit).unwrap();
+        let several = parts.trace(&gpu_scene, &rays, any_hit).unwrap();
+        assert!(one.iter().filter(|h| h.tri != MISS).count() > rays.len() / 20, "too few hits to tell");
+        assert_eq!(one, several, "any_hit={any_hit}");
+    }
+    common::assert_validation_clean(&ctx);
+}
+
 /// The CPU twin itself against brute force over all triangles: the BVH finds the true closest hit.
 #[test]
 fn cpu_twin_matches_brute_force() {

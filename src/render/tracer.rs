@@ -27,10 +27,28 @@ pub struct GpuTracer {
     placeholder: Placeholder,
     /// Read the BVH through its addresses even where it could be bound (for the tests).
     force_addresses: bool,
+    /// At most this many rays a texel view (for the tests; the device's limit otherwise).
+    rays_per_view: Option<u32>,
 }
 
-/// The rays, the hits, then the BVH's nodes and triangles.
-const TRACE_SLOTS: [Slot; 4] = [Slot::Storage, Slot::Storage, Slot::Texels, Slot::Texels];
+/// The rays (texels: lavapipe loads a storage buffer lane by lane, bounds-checked, and those loads
+/// of the rays' eight words were a sixth of bench-trace's time), the hits, then the BVH's nodes
+/// and triangles.
+const TRACE_SLOTS: [Slot; 4] = [Slot::Texels, Slot::Storage, Slot::Texels, Slot::Texels];
+
+/// Two RGBA32UI texels a ray.
+const RAY_TEXELS: u64 = (std::mem::size_of::<GpuRay>() / 16) as u64;
+
+/// The most rays one dispatch reads through one texel view: within the device's texel limit (and
+/// `cap`), a multiple of the workgroup and of the views' offset alignment, so the next view can
+/// start there.
+fn rays_per_view(ctx: &Context, cap: Option<u32>) -> u32 {
+    let info = ctx.info();
+    let ray_bytes = RAY_TEXELS * 16;
+    let step = (info.min_texel_buffer_offset_alignment.div_ceil(ray_bytes)).max(1).next_multiple_of(LOCAL as u64);
+    let most = (info.max_texel_buffer_elements as u64 / RAY_TEXELS).min(cap.map_or(u64::MAX, |c| c as u64));
+    ((most / step) * step).clamp(step, u32::MAX as u64) as u32
+}
 
 impl GpuTracer {
     pub fn new(ctx: &Context, shaders: &ShaderLibrary) -> Result<Self> {
@@ -42,6 +60,7 @@ impl GpuTracer {
             via_address: make("trace.address")?,
             placeholder: Placeholder::new(ctx)?,
             force_addresses: false,
+            rays_per_view: None,
         })
     }
 
@@ -49,6 +68,14 @@ impl GpuTracer {
     /// binding: the path that scenes beyond the device's texel buffer limit take.
     pub fn through_addresses(mut self) -> Self {
         self.force_addresses = true;
+        self
+    }
+
+    /// This tracer, reading at most about `rays` rays through one texel view (rounded up to a
+    /// workgroup and the views' alignment): a batch past the device's texel limit is traced in
+    /// views of that many rays each, as this one is.
+    pub fn in_views_of(mut self, rays: u32) -> Self {
+        self.rays_per_view = Some(rays);
         self
     }
 
@@ -112,11 +139,28 @@ impl GpuTracer {
             Some(bvh) if !self.force_addresses => (&self.bound, bvh),
             _ => (&self.via_address, [self.placeholder.binding(); 2]),
         };
-        let set = pipeline.bind_slots(&[Binding::Buffer(rays), Binding::Buffer(hits), nodes, triangles])?;
-        let push = TracePush { scene: scene.refs, ray_count: count, any_hit: any_hit as u32, _pad: [0; 2] };
+        let per_view = rays_per_view(&self.ctx, self.rays_per_view);
+        let mut parts = Vec::new();
+        for first in (0..count).step_by(per_view as usize) {
+            let n = per_view.min(count - first);
+            let view = TexelView::part(
+                &self.ctx,
+                rays,
+                TexelFormat::Rgba32Uint,
+                first as u64 * RAY_TEXELS,
+                n as u64 * RAY_TEXELS,
+                "rays",
+            )?;
+            let set = pipeline.bind_slots(&[Binding::Texels(&view), Binding::Buffer(hits), nodes, triangles])?;
+            let push =
+                TracePush { scene: scene.refs, ray_count: n, any_hit: any_hit as u32, first_ray: first, _pad: 0 };
+            parts.push((view, set, push));
+        }
         let record = |rec: &mut crate::vk::Recorder| {
             rec.begin_pass(if any_hit { "trace any-hit" } else { "trace closest" });
-            rec.dispatch(pipeline, &set, &push, groups_for(count, LOCAL));
+            for (_, set, push) in &parts {
+                rec.dispatch(pipeline, set, push, groups_for(push.ray_count, LOCAL));
+            }
             rec.end_pass();
         };
         match profiler {

@@ -40,6 +40,8 @@ pub struct DeviceInfo {
     pub max_storage_buffer_range: u32,
     /// Elements a texel buffer view may cover (`maxTexelBufferElements`).
     pub max_texel_buffer_elements: u32,
+    /// Where a texel buffer view may start, in bytes (`minTexelBufferOffsetAlignment`).
+    pub min_texel_buffer_offset_alignment: u64,
     pub max_uniform_buffer_range: u32,
     pub max_workgroup_invocations: u32,
     pub max_workgroup_count: [u32; 3],
@@ -263,6 +265,7 @@ fn describe(instance: &ash::Instance, index: usize, pd: vk::PhysicalDevice) -> D
         driver: format!("{} {}", cstr(&driver.driver_name), cstr(&driver.driver_info)),
         max_storage_buffer_range: limits.max_storage_buffer_range,
         max_texel_buffer_elements: limits.max_texel_buffer_elements,
+        min_texel_buffer_offset_alignment: limits.min_texel_buffer_offset_alignment.max(1),
         max_uniform_buffer_range: limits.max_uniform_buffer_range,
         max_workgroup_invocations: limits.max_compute_work_group_invocations,
         max_workgroup_count: limits.max_compute_work_group_count,

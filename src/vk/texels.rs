@@ -50,7 +50,31 @@ impl TexelView {
     /// Views `buffer` as texels of `format`; fails when the buffer holds more texels than the
     /// device's `maxTexelBufferElements`.
     pub fn new(ctx: &Context, buffer: &Buffer, format: TexelFormat, name: &str) -> Result<Self> {
-        let texels = buffer.bytes() / format.bytes();
+        Self::part(ctx, buffer, format, 0, buffer.bytes() / format.bytes(), name)
+    }
+
+    /// Views `texels` texels of `buffer` from texel `first` on; `first` must start the view on the
+    /// device's `minTexelBufferOffsetAlignment`.
+    pub fn part(
+        ctx: &Context,
+        buffer: &Buffer,
+        format: TexelFormat,
+        first: u64,
+        texels: u64,
+        name: &str,
+    ) -> Result<Self> {
+        let offset = first * format.bytes();
+        let alignment = ctx.info().min_texel_buffer_offset_alignment;
+        anyhow::ensure!(
+            offset % alignment == 0,
+            "{name}: a view from byte {offset} is not on the device's texel buffer offset alignment ({alignment} bytes)"
+        );
+        anyhow::ensure!(
+            (first + texels) * format.bytes() <= buffer.bytes(),
+            "{name}: texels {first}..{} lie beyond the buffer's {} bytes",
+            first + texels,
+            buffer.bytes()
+        );
         let limit = ctx.info().max_texel_buffer_elements as u64;
         anyhow::ensure!(
             texels <= limit,
@@ -59,7 +83,7 @@ impl TexelView {
         let info = vk::BufferViewCreateInfo::default()
             .buffer(buffer.raw)
             .format(format.vk())
-            .offset(0)
+            .offset(offset)
             .range(texels * format.bytes());
         let raw = unsafe { ctx.device().create_buffer_view(&info, None) }
             .with_context(|| format!("vkCreateBufferView failed for {name}"))?;
