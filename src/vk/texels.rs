@@ -66,7 +66,7 @@ impl TexelView {
         let offset = first * format.bytes();
         let alignment = ctx.info().min_texel_buffer_offset_alignment;
         anyhow::ensure!(
-            offset % alignment == 0,
+            offset.is_multiple_of(alignment),
             "{name}: a view from byte {offset} is not on the device's texel buffer offset alignment ({alignment} bytes)"
         );
         anyhow::ensure!(
