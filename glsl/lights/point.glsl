@@ -34,8 +34,19 @@ float triangle_point_pdf(Light light, vec3 p, float dist2, float cos_l, bool sol
     return dist2 / (cos_l * light.a.w);
 }
 
+// A uniform point of a triangle as the weights of its second and third corners: Heitz's
+// low-distortion map, the Rust twin's uniform_triangle (exact arithmetic, the same bits).
+vec2 uniform_triangle(vec2 u) {
+    if (u.x < u.y) {
+        float b0 = u.x * 0.5;
+        return vec2(b0, u.y - b0);
+    }
+    float b1 = u.y * 0.5;
+    return vec2(u.x - b1, b1);
+}
+
 // On a triangle, uniform in the solid angle it subtends where that pays (spherical_triangle) when
-// solid_angle, else uniform by area.
+// solid_angle, else uniform by area (uniform_triangle).
 bool sample_light_point(SceneRefs scene, Light light, vec3 p, vec2 u, bool solid_angle, out LightPoint lp) {
     uint kind = light.kind & 0xffu;
     if (kind == LIGHT_TRIANGLE) {
@@ -46,8 +57,7 @@ bool sample_light_point(SceneRefs scene, Light light, vec3 p, vec2 u, bool solid
         if (spherical) {
             if (!barycentrics_along(v0, light.b.xyz, light.c.xyz, p, spherical_triangle_sample(st, u), b)) return false;
         } else {
-            float su = sqrt(u.x);
-            b = vec2(su * (1.0 - u.y), su * u.y);
+            b = uniform_triangle(u);
         }
         vec3 x = v0 + b.x * light.b.xyz + b.y * light.c.xyz;
         vec3 d = x - p;

@@ -20,8 +20,8 @@ pub enum SamplerArg {
     /// were seen unoccluded from it, mixed with uniform selection (probability b).
     Cdf,
     /// The partial CDF mixed with the light hierarchy (the talk's MIS of both); the default: it
-    /// measured no worse than `hierarchy` at equal spp on every built-in scene, far better where
-    /// lights are hidden.
+    /// measured no worse than `hierarchy` at equal spp on every built-in scene but the Cornell
+    /// box's direct light (README), far better where lights are hidden.
     CdfHierarchy,
     /// The limit (CPU backend only, O(lights) per vertex): every light's contribution with shadow
     /// rays to four points of it, sampled in proportion (1% hierarchy floor keeps it unbiased).

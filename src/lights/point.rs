@@ -36,10 +36,24 @@ pub fn triangle_point_pdf(light: &GpuLight, p: Vec3, dist2: f32, cos_l: f32, sol
     }
 }
 
+/// A uniform point of a triangle as the weights of its second and third corners, by Heitz's
+/// low-distortion map ("A Low-Distortion Map Between Triangle and Square", 2019; pbrt-v4's
+/// `SampleUniformTriangle`): nearby points of the square stay nearby, so the square's
+/// stratification carries over, where the square-root map squeezes a whole edge into a corner.
+/// Only halvings and subtractions: exact, so the GLSL twin's points are these bit for bit.
+pub fn uniform_triangle(u: Vec2) -> Vec2 {
+    if u.x < u.y {
+        let b0 = u.x * 0.5;
+        Vec2::new(b0, u.y - b0)
+    } else {
+        let b1 = u.y * 0.5;
+        Vec2::new(u.x - b1, b1)
+    }
+}
+
 /// The point `u` picks on `light`, seen from `p` — on a triangle uniform in the solid angle it
 /// subtends where that is well conditioned (`spherical_triangle`) if `solid_angle`, else uniform
-/// by area; None when it
-/// cannot light `p` (behind a one-sided emitter, or at `p` itself). A triangle's radiance comes
+/// by area (`uniform_triangle`); None when it cannot light `p` (behind a one-sided emitter, or at `p` itself). A triangle's radiance comes
 /// from `emission(triangle, barycentric)`: the scene's materials and textures know it.
 pub fn sample_light_point(
     light: &GpuLight,
@@ -54,10 +68,7 @@ pub fn sample_light_point(
         let spherical = solid_angle.then(|| spherical_triangle(triangle_corners(light), p)).flatten();
         let b = match &spherical {
             Some(t) => barycentrics_along(v0, e1, e2, p, t.sample(u))?,
-            None => {
-                let su = u.x.sqrt();
-                Vec2::new(su * (1.0 - u.y), su * u.y)
-            }
+            None => uniform_triangle(u),
         };
         let x = v0 + b.x * e1 + b.y * e2;
         let d = x - p;
@@ -96,4 +107,61 @@ pub fn sample_light_point(
         li *= ramp * ramp;
     }
     Some(LightPoint { wi, dist, li, pdf: 1.0, delta: true })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The 16 congruent sub-triangles of the unit triangle (its sides halved twice) that a point
+    /// of weights `b` lies in.
+    fn sub_triangle(b: Vec2) -> usize {
+        let (x, y) = (b.x * 4.0, b.y * 4.0);
+        let (i, j) = (x.floor().min(3.0), y.floor().min(3.0));
+        let upper = (x - i) + (y - j) >= 1.0;
+        // Row j holds 2 (4 - j) - 1 triangles; rows below j hold 16 - (4 - j)².
+        let before = 16 - (4 - j as usize).pow(2);
+        before + 2 * i as usize + upper as usize
+    }
+
+    #[test]
+    fn a_grid_of_the_square_covers_the_triangle_evenly() {
+        const N: usize = 256;
+        let mut counts = [0usize; 16];
+        for i in 0..N {
+            for j in 0..N {
+                let u = Vec2::new((i as f32 + 0.5) / N as f32, (j as f32 + 0.5) / N as f32);
+                let b = uniform_triangle(u);
+                assert!(b.x >= 0.0 && b.y >= 0.0 && b.x + b.y <= 1.0, "{u} -> {b}");
+                counts[sub_triangle(b)] += 1;
+            }
+        }
+        let expected = (N * N / 16) as f32;
+        for (t, &c) in counts.iter().enumerate() {
+            assert!(
+                (c as f32 - expected).abs() <= 0.02 * expected,
+                "sub-triangle {t}: {c} points, {expected} expected"
+            );
+        }
+    }
+
+    /// Neighbours of the square stay neighbours on the triangle (Heitz's map stretches no distance
+    /// by more than a small factor), which the square-root map breaks along the edge it squeezes
+    /// into a corner: what lets a stratified pattern stay stratified on the light.
+    #[test]
+    fn neighbouring_numbers_give_neighbouring_points() {
+        const N: usize = 512;
+        let h = 1.0 / N as f32;
+        let mut stretch = 0.0f32;
+        for i in 0..N - 1 {
+            for j in 0..N - 1 {
+                let u = Vec2::new((i as f32 + 0.5) * h, (j as f32 + 0.5) * h);
+                let b = uniform_triangle(u);
+                for d in [Vec2::new(h, 0.0), Vec2::new(0.0, h)] {
+                    stretch = stretch.max((uniform_triangle(u + d) - b).length() / h);
+                }
+            }
+        }
+        assert!(stretch <= 1.5, "a step of the square moved a point by {stretch} steps");
+    }
 }
