@@ -72,6 +72,8 @@ const uint RNG_SOBOL = 1u;
 // it with --guide-no-split; split, a pixel samples only from cells the other half of the pixels
 // learned.)
 const uint RNG_INDEPENDENT = 2u;
+// pbrt-v4's ZSobol: one Sobol' sequence over the image in Morton order (SamplePattern::ZSobol).
+const uint RNG_ZSOBOL = 3u;
 
 struct PathRng {
     uint pixel;
@@ -79,7 +81,24 @@ struct PathRng {
     uint seed;
     uint dim;
     uint pattern;
+    uint morton_index;  // ZSobol: the pixel's Morton code << log2 spp | the sample (path_rng_morton_index)
+    uvec2 zsobol;       // ZSobol: log2 spp, base-4 digits of a morton_index (ZSobolLayout)
 };
+
+// x and y's low 16 bits interleaved, x in the even bits (src/rng.rs: morton2).
+uint morton2(uint x, uint y) {
+    uvec2 v = uvec2(x, y) & 0xffffu;
+    v = (v | (v << 8u)) & 0x00ff00ffu;
+    v = (v | (v << 4u)) & 0x0f0f0f0fu;
+    v = (v | (v << 2u)) & 0x33333333u;
+    v = (v | (v << 1u)) & 0x55555555u;
+    return v.x | (v.y << 1u);
+}
+
+// Where pixel (x, y)'s sample sits in the image's ZSobol sequence (PathRng::zsobol).
+uint path_rng_morton_index(uint x, uint y, uint sample_index, uvec2 zsobol) {
+    return (morton2(x, y) << zsobol.x) | sample_index;
+}
 
 // The top 24 bits of a 32-bit fraction as a float in [0, 1), exactly (src/rng.rs: to_unit).
 float rng_unit(uint u) {
@@ -122,8 +141,44 @@ uint nested_uniform_scramble(uint x, uint seed) {
     return bitfieldReverse(x);
 }
 
+// Digit `digit` of the p-th (lexicographic) order of 0..3 (src/rng.rs: permuted_digit).
+uint zsobol_permuted_digit(uint p, uint digit) {
+    uint rest = 0xe4u;  // the digits not yet placed, 2 bits each, ascending
+    uint value = 0u;
+    for (uint place = 0u; place <= digit; ++place) {
+        uint pick = place == 0u ? p / 6u : place == 1u ? (p / 2u) % 3u : place == 2u ? p % 2u : 0u;
+        value = (rest >> (2u * pick)) & 3u;
+        rest = (rest & ((1u << (2u * pick)) - 1u)) | ((rest >> (2u * pick + 2u)) << (2u * pick));
+    }
+    return value;
+}
+
+// ZSobol's index in `domain` (src/rng.rs: zsobol_index): each base-4 digit of morton_index
+// permuted by one of the 24 orders of four that a hash of the digits above it and of the domain
+// picks; with an odd log2 spp the last digit is binary, flipped by such a hash.
+uint zsobol_index(uint morton_index, uvec2 zsobol, uint domain) {
+    uint odd = zsobol.x & 1u;
+    uint index = 0u;
+    for (uint i = zsobol.y; i > odd; --i) {
+        uint shift = 2u * (i - 1u) - odd;
+        uint digit = (morton_index >> shift) & 3u;
+        uint higher = shift + 2u >= 32u ? 0u : morton_index >> (shift + 2u);
+        uint p = (pcg_hash(higher ^ (0x55555555u * domain)) >> 24u) % 24u;
+        index |= zsobol_permuted_digit(p, digit) << shift;
+    }
+    if (odd == 1u) index |= (morton_index & 1u) ^ (pcg_hash((morton_index >> 1u) ^ (0x55555555u * domain)) & 1u);
+    return index;
+}
+
 // The next Sobol' domain: its seed and the sample's scrambled index (PathRng::sobol_domain).
+// ZSobol: one sequence for the image, so the seed takes no pixel and the index is the sample's
+// place in it.
 uint path_rng_domain(inout PathRng r, out uint index) {
+    if (r.pattern == RNG_ZSOBOL) {
+        uint domain = r.dim++;
+        index = zsobol_index(r.morton_index, r.zsobol, domain);
+        return pcg_hash(domain ^ pcg_hash(r.seed ^ 0x50b01000u));
+    }
     uint seed = pcg_hash(r.pixel ^ pcg_hash(r.dim++ ^ pcg_hash(r.seed ^ 0x50b01000u)));
     index = nested_uniform_scramble(r.sample_index, seed);
     return seed;
@@ -135,7 +190,7 @@ float sobol_unit(uint index, uint d, uint seed) {
 
 // A one-dimensional domain (Kronecker: the next dimension).
 float path_rng_next(inout PathRng r) {
-    if (r.pattern == RNG_SOBOL) {
+    if (r.pattern == RNG_SOBOL || r.pattern == RNG_ZSOBOL) {
         uint index;
         uint seed = path_rng_domain(r, index);
         return sobol_unit(index, 0u, seed);
@@ -149,7 +204,7 @@ float path_rng_next(inout PathRng r) {
 }
 
 vec2 path_rng_2d(inout PathRng r) {
-    if (r.pattern == RNG_SOBOL) {
+    if (r.pattern == RNG_SOBOL || r.pattern == RNG_ZSOBOL) {
         uint index;
         uint seed = path_rng_domain(r, index);
         return vec2(sobol_unit(index, 0u, seed), sobol_unit(index, 1u, seed));
@@ -159,7 +214,7 @@ vec2 path_rng_2d(inout PathRng r) {
 }
 
 vec3 path_rng_3d(inout PathRng r) {
-    if (r.pattern == RNG_SOBOL) {
+    if (r.pattern == RNG_SOBOL || r.pattern == RNG_ZSOBOL) {
         uint index;
         uint seed = path_rng_domain(r, index);
         return vec3(sobol_unit(index, 0u, seed), sobol_unit(index, 1u, seed), sobol_unit(index, 2u, seed));
@@ -171,7 +226,7 @@ vec3 path_rng_3d(inout PathRng r) {
 
 // A light sample's numbers: .x picks the light, .yz the point on it (PathRng::next_light_sample).
 vec3 path_rng_light_sample(inout PathRng r) {
-    if (r.pattern == RNG_SOBOL) return path_rng_3d(r).zxy;
+    if (r.pattern == RNG_SOBOL || r.pattern == RNG_ZSOBOL) return path_rng_3d(r).zxy;
     return path_rng_3d(r);
 }
 

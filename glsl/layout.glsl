@@ -354,6 +354,7 @@ const uint PT_INDEPENDENT_SAMPLES = 2u;  // see PathRng in common.glsl
 const uint PT_SOBOL = 4u;                // Owen-scrambled Sobol' (RNG_SOBOL)
 const uint PT_SOLID_ANGLE = 8u;          // large-looking triangle lights by solid angle
 const uint PT_ROULETTE_LINEAR = 16u;     // roulette survival β, not √β (render/roulette.rs)
+const uint PT_ZSOBOL = 32u;              // pbrt-v4's ZSobol (RNG_ZSOBOL; PtGlobals.zsobol)
 
 // Path space filtering (src/psf): what a path leaves at its filter vertex, and the filter's arrays.
 const uint PSF_ENABLED = 1u;
@@ -401,7 +402,7 @@ struct PtGlobals {
     uint pixel_filter;
     uint flags;
     uint fold_groups;  // the most workgroups in x of a dispatch the shade pass writes (pt_common.glsl)
-    uvec2 _pad;
+    uvec2 zsobol;     // ZSobol's layout: log2 spp, base-4 digits (ZSobolLayout)
     GuideRefs guide;  // ends on a 16-byte boundary: std430 would round the struct up, Rust would not
     PsfRefs psf;      // likewise
 };

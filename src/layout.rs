@@ -414,6 +414,8 @@ pub const PT_SOBOL: u32 = 4;
 pub const PT_SOLID_ANGLE: u32 = 8;
 /// Russian roulette by the throughput, not its root (`Roulette::Linear`).
 pub const PT_ROULETTE_LINEAR: u32 = 16;
+/// pbrt-v4's ZSobol pattern (`SamplePattern::ZSobol`; `PtGlobals::zsobol` its layout).
+pub const PT_ZSOBOL: u32 = 32;
 
 /// What every path-tracer pass reads (binding 0).
 #[repr(C)]
@@ -434,7 +436,8 @@ pub struct GpuPtGlobals {
     /// The most workgroups in x of a dispatch the shade pass writes for the next vertex: rows of
     /// them fold into y past it (`MAX_GROUPS_X`, less in tests).
     pub fold_groups: u32,
-    pub _pad: [u32; 2],
+    /// ZSobol's layout of the image (`ZSobolLayout::words`): log2 spp, base-4 digits.
+    pub zsobol: [u32; 2],
     pub guide: GpuGuideRefs,
     pub psf: GpuPsfRefs,
 }

@@ -52,6 +52,12 @@ pub enum SamplePattern {
     Kronecker,
     /// Every number an independent hash.
     Independent,
+    /// pbrt-v4's ZSobol (Ahmed and Wonka 2020): one Owen-scrambled Sobol' sequence for the whole
+    /// image, pixels taking its consecutive blocks in Morton order with each base-4 digit of the
+    /// index permuted per domain, so that neighbouring pixels' samples are a net together and
+    /// their errors blue noise. Needs the pixel's position and the samples per pixel
+    /// (`PathRng::zsobol`).
+    ZSobol,
 }
 
 impl SamplePattern {
@@ -61,8 +67,82 @@ impl SamplePattern {
             SamplePattern::Sobol => crate::layout::PT_SOBOL,
             SamplePattern::Kronecker => 0,
             SamplePattern::Independent => crate::layout::PT_INDEPENDENT_SAMPLES,
+            SamplePattern::ZSobol => crate::layout::PT_ZSOBOL,
         }
     }
+
+    /// Whether the pattern draws each domain from Sobol' points (Sobol', ZSobol).
+    fn sobol_like(self) -> bool {
+        matches!(self, SamplePattern::Sobol | SamplePattern::ZSobol)
+    }
+}
+
+/// Where an image's pixels and samples sit in ZSobol's one sequence: samples per pixel rounded up
+/// to a power of two (2^log2_spp), and the base-4 digits of a (Morton code, sample) index, capped
+/// at 16 (32 bits: past 2^32 pixel samples the pattern repeats in tiles).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct ZSobolLayout {
+    pub log2_spp: u32,
+    pub digits: u32,
+}
+
+impl ZSobolLayout {
+    pub fn new(width: u32, height: u32, spp: u32) -> Self {
+        let log2_spp = spp.max(1).next_power_of_two().trailing_zeros();
+        let log2_res = width.max(height).max(1).next_power_of_two().trailing_zeros();
+        Self { log2_spp, digits: (log2_res + log2_spp.div_ceil(2)).min(16) }
+    }
+
+    /// The GPU's packing (`PtGlobals::zsobol`): log2 spp, digits.
+    pub fn words(self) -> [u32; 2] {
+        [self.log2_spp, self.digits]
+    }
+}
+
+/// x and y's low 16 bits interleaved, x in the even bits.
+pub fn morton2(x: u32, y: u32) -> u32 {
+    fn spread(v: u32) -> u32 {
+        let mut v = v & 0xffff;
+        v = (v | (v << 8)) & 0x00ff_00ff;
+        v = (v | (v << 4)) & 0x0f0f_0f0f;
+        v = (v | (v << 2)) & 0x3333_3333;
+        (v | (v << 1)) & 0x5555_5555
+    }
+    spread(x) | (spread(y) << 1)
+}
+
+/// Digit `digit` of the `p`-th (lexicographic) of the 24 orders of 0..3: p's factorial digits
+/// (p / 6, p / 2 mod 3, p mod 2) pick each place from the digits not yet placed. Twin:
+/// `zsobol_permuted_digit`.
+pub fn permuted_digit(p: u32, digit: u32) -> u32 {
+    let picks = [p / 6, (p / 2) % 3, p % 2, 0];
+    let mut rest = 0b11_10_01_00u32; // the digits not yet placed, 2 bits each, ascending
+    let mut value = 0;
+    for &pick in &picks[..=digit as usize] {
+        value = (rest >> (2 * pick)) & 3;
+        rest = (rest & ((1 << (2 * pick)) - 1)) | ((rest >> (2 * pick + 2)) << (2 * pick));
+    }
+    value
+}
+
+/// ZSobol's index of the sample whose (Morton code << log2 spp | sample) is `morton_index`, in
+/// domain `domain`: each base-4 digit permuted by one of the 24 orders that a hash of the digits
+/// above it and of the domain picks (pbrt-v4's `ZSobolSampler::GetSampleIndex`, with pcg_hash for
+/// its MixBits); with an odd log2 spp the last digit is binary and flipped by such a hash.
+pub fn zsobol_index(morton_index: u32, layout: ZSobolLayout, domain: u32) -> u32 {
+    let odd = layout.log2_spp & 1;
+    let mut index = 0u32;
+    for i in (odd..layout.digits).rev() {
+        let shift = 2 * i - odd;
+        let digit = (morton_index >> shift) & 3;
+        let higher = if shift + 2 >= 32 { 0 } else { morton_index >> (shift + 2) };
+        let p = (pcg_hash(higher ^ 0x5555_5555u32.wrapping_mul(domain)) >> 24) % 24;
+        index |= permuted_digit(p, digit) << shift;
+    }
+    if odd == 1 {
+        index |= (morton_index & 1) ^ (pcg_hash((morton_index >> 1) ^ 0x5555_5555u32.wrapping_mul(domain)) & 1);
+    }
+    index
 }
 
 /// Sobol' direction numbers of dimensions 1–3 (dimension 0 is the bit reversal), from Joe and Kuo's
@@ -202,12 +282,32 @@ pub struct PathRng {
     /// Owen scrambling works in) and the render seed's part of each domain's scramble seed.
     reversed_sample: u32,
     sobol_seed: u32,
+    /// ZSobol: the pixel's Morton code << log2 spp | the sample, and the image's layout.
+    morton_index: u32,
+    zsobol: ZSobolLayout,
 }
 
 impl PathRng {
     pub fn new(pixel: u32, sample: u32, seed: u32) -> Self {
         let (reversed_sample, sobol_seed) = (sample.reverse_bits(), pcg_hash(seed ^ 0x50b0_1000));
-        Self { pixel, sample, seed, dim: 0, pattern: SamplePattern::default(), reversed_sample, sobol_seed }
+        Self {
+            pixel,
+            sample,
+            seed,
+            dim: 0,
+            pattern: SamplePattern::default(),
+            reversed_sample,
+            sobol_seed,
+            morton_index: 0,
+            zsobol: ZSobolLayout::default(),
+        }
+    }
+
+    /// Where the path's pixel (x, y) and sample sit in the image's ZSobol sequence; used when the
+    /// pattern is `ZSobol`. Twin: `path_rng_morton_index` in common.glsl.
+    pub fn zsobol(self, x: u32, y: u32, layout: ZSobolLayout) -> Self {
+        let morton_index = (morton2(x, y) << layout.log2_spp) | self.sample;
+        Self { morton_index, zsobol: layout, ..self }
     }
 
     pub fn pattern(self, pattern: SamplePattern) -> Self {
@@ -248,7 +348,7 @@ impl PathRng {
 
     /// Uniform in [0, 1) with 24 bits: a one-dimensional domain (Kronecker: the next dimension).
     pub fn next_f32(&mut self) -> f32 {
-        if self.pattern == SamplePattern::Sobol {
+        if self.pattern.sobol_like() {
             return self.sobol_domain::<1>()[0];
         }
         let d = self.dim;
@@ -265,7 +365,7 @@ impl PathRng {
 
     /// A two-dimensional domain (Kronecker: the next two dimensions).
     pub fn next_2d(&mut self) -> [f32; 2] {
-        if self.pattern == SamplePattern::Sobol {
+        if self.pattern.sobol_like() {
             return self.sobol_domain::<2>();
         }
         [self.next_f32(), self.next_f32()]
@@ -273,7 +373,7 @@ impl PathRng {
 
     /// A three-dimensional domain (Kronecker: the next three dimensions).
     pub fn next_3d(&mut self) -> [f32; 3] {
-        if self.pattern == SamplePattern::Sobol {
+        if self.pattern.sobol_like() {
             return self.sobol_domain::<3>();
         }
         [self.next_f32(), self.next_f32(), self.next_f32()]
@@ -283,7 +383,7 @@ impl PathRng {
     /// point takes dimensions 0 and 1 (a (0, k, 2)-net at every 2^k samples), the light dimension 2
     /// (stratified in itself). Kronecker: the next three dimensions, light first.
     pub fn next_light_sample(&mut self) -> (f32, [f32; 2]) {
-        if self.pattern == SamplePattern::Sobol {
+        if self.pattern.sobol_like() {
             let [x, y, light] = self.sobol_domain::<3>();
             return (light, [x, y]);
         }
@@ -294,10 +394,16 @@ impl PathRng {
     fn sobol_domain<const N: usize>(&mut self) -> [f32; N] {
         let domain = self.dim;
         self.dim += 1;
-        let seed = pcg_hash(self.pixel ^ pcg_hash(domain ^ self.sobol_seed));
-        // The scrambled index, nested_uniform_scramble(sample, seed), kept reversed; each point
-        // nested_uniform_scramble(sobol(index, d), ..) with its reversals cancelled.
-        let reversed_index = owen_hash(self.reversed_sample, seed);
+        let (seed, reversed_index) = if self.pattern == SamplePattern::ZSobol {
+            // One sequence for the image: the scramble takes no pixel, the index its place in it.
+            let seed = pcg_hash(domain ^ self.sobol_seed);
+            (seed, zsobol_index(self.morton_index, self.zsobol, domain).reverse_bits())
+        } else {
+            // The scrambled index, nested_uniform_scramble(sample, seed), kept reversed.
+            let seed = pcg_hash(self.pixel ^ pcg_hash(domain ^ self.sobol_seed));
+            (seed, owen_hash(self.reversed_sample, seed))
+        };
+        // Each point nested_uniform_scramble(sobol(index, d), ..) with its reversals cancelled.
         std::array::from_fn(|d| {
             to_unit(owen_hash(reversed_sobol(reversed_index, d), pcg_hash(seed ^ (d as u32 + 1))).reverse_bits())
         })

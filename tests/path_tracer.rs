@@ -168,6 +168,31 @@ fn samplers_converge_to_the_same_image_on_gpu_and_cpu() {
     common::assert_validation_clean(&ctx);
 }
 
+/// ZSobol draws other numbers than Sobol' for the same estimator: on both backends it converges
+/// to the image Sobol' gives, and the GPU does draw it (its image is neither the Sobol' nor the
+/// Kronecker pattern's, as it would be if the flag or the layout did not reach the shaders).
+#[test]
+fn the_zsobol_pattern_converges_to_the_sobol_image_on_gpu_and_cpu() {
+    use shadowguide::rng::SamplePattern;
+    let (scene, camera) = many_light_room();
+    let ctx = common::gpu();
+    let base = PtSettings { pixel_filter: PixelFilter::Box, ..settings(48, 32, 256, 1) };
+    let with = |pattern| PtSettings { pattern, ..base };
+    let sobol = gpu_render(&ctx, &scene, &camera, &with(SamplePattern::Sobol));
+    let kronecker = gpu_render(&ctx, &scene, &camera, &with(SamplePattern::Kronecker));
+    let gpu = gpu_render(&ctx, &scene, &camera, &with(SamplePattern::ZSobol));
+    let cpu = cpu_render(&scene, &camera, &PtSettings { seed: 99, ..with(SamplePattern::ZSobol) });
+    for (what, a, b) in [("ZSobol GPU vs CPU", &gpu, &cpu), ("ZSobol vs Sobol' on the GPU", &gpu, &sobol)] {
+        common::assert_same_mean(what, common::image_mean(a), common::image_mean(b));
+        let (z2, worst) = common::block_z_scores(a, b);
+        eprintln!("{what} over 8×8 blocks: mean z² {z2:.3}, largest |z| {worst:.2}");
+        assert!(z2 < 2.0 && worst < 5.0, "{what}: the images differ beyond their error bars");
+    }
+    assert_ne!(gpu.mean, sobol.mean, "the GPU drew Sobol' points");
+    assert_ne!(gpu.mean, kronecker.mean, "the GPU drew Kronecker points");
+    common::assert_validation_clean(&ctx);
+}
+
 /// A scene whose only light has no power is refused by both renderers with a message that says
 /// so (the light hierarchy would have no node for the GPU to read); so is a negative emission.
 #[test]

@@ -5,12 +5,16 @@
 
 mod common;
 
-use shadowguide::rng::{pcg_hash, sobol, sobol_by_bits, PathRng, SamplePattern};
+use shadowguide::rng::{
+    morton2, pcg_hash, permuted_digit, sobol, sobol_by_bits, zsobol_index, PathRng, SamplePattern, ZSobolLayout,
+};
 use shadowguide::vk::{groups_for, Buffer};
 
 const ROUNDS: u32 = 8;
 const WORDS: usize = 11 * ROUNDS as usize;
-const PATTERNS: [SamplePattern; 3] = [SamplePattern::Kronecker, SamplePattern::Sobol, SamplePattern::Independent];
+/// In the order of RNG_* in common.glsl.
+const PATTERNS: [SamplePattern; 4] =
+    [SamplePattern::Kronecker, SamplePattern::Sobol, SamplePattern::Independent, SamplePattern::ZSobol];
 
 #[repr(C)]
 #[derive(Clone, Copy, Debug, bytemuck::Pod, bytemuck::Zeroable)]
@@ -19,11 +23,17 @@ struct RngQuery {
     sample_index: u32,
     seed: u32,
     pattern: u32,
+    /// ZSobol: the pixel's position and the image's layout.
+    x: u32,
+    y: u32,
+    zsobol: [u32; 2],
 }
 
 /// What rng_probe.comp writes for `q`, drawn by the Rust twin.
 fn cpu_stream(q: &RngQuery) -> Vec<u32> {
-    let mut rng = PathRng::new(q.pixel, q.sample_index, q.seed).pattern(PATTERNS[q.pattern as usize]);
+    let layout = ZSobolLayout { log2_spp: q.zsobol[0], digits: q.zsobol[1] };
+    let mut rng =
+        PathRng::new(q.pixel, q.sample_index, q.seed).pattern(PATTERNS[q.pattern as usize]).zsobol(q.x, q.y, layout);
     let mut out = Vec::with_capacity(WORDS);
     for k in 0..ROUNDS {
         out.push(rng.side_f32(k).to_bits());
@@ -43,12 +53,24 @@ fn glsl_and_rust_paths_draw_the_same_numbers() {
     let ctx = common::gpu();
     let pipeline = common::probe_pipeline(&ctx, "rng_probe", 2, 4);
     // Pixels and samples over their whole range, including the first samples and large indices.
+    // ZSobol over images of 1 to 4096 pixels a side and 1 to 2^12 samples (odd and even log2 spp),
+    // the sample within the pixel's 2^log2_spp.
     let queries: Vec<RngQuery> = (0..20_000u32)
-        .map(|i| RngQuery {
-            pixel: if i % 3 == 0 { i } else { pcg_hash(i) % (1 << 25) },
-            sample_index: if i % 5 == 0 { i % 7 } else { pcg_hash(i ^ 0xabc) % 100_000 },
-            seed: pcg_hash(i / 1000) % 16,
-            pattern: i % 3,
+        .map(|i| {
+            let side = 1 + pcg_hash(i ^ 0x51de) % 4096;
+            let spp = 1 + pcg_hash(i ^ 0x5a) % 4096;
+            let layout = ZSobolLayout::new(side, side / 2 + 1, spp);
+            let pattern = i % 4;
+            let sample_index = if i % 5 == 0 { i % 7 } else { pcg_hash(i ^ 0xabc) % 100_000 };
+            RngQuery {
+                pixel: if i % 3 == 0 { i } else { pcg_hash(i) % (1 << 25) },
+                sample_index: if pattern == 3 { sample_index % (1 << layout.log2_spp) } else { sample_index },
+                seed: pcg_hash(i / 1000) % 16,
+                pattern,
+                x: pcg_hash(i ^ 0x78) % side,
+                y: pcg_hash(i ^ 0x79) % (side / 2 + 1),
+                zsobol: layout.words(),
+            }
         })
         .collect();
     let q = Buffer::from_slice(&ctx, "rng queries", &queries).unwrap();
@@ -131,6 +153,89 @@ fn sobol_by_byte_tables_is_sobol_by_bits() {
     for index in indices {
         for d in 0..4 {
             assert_eq!(sobol(index, d), sobol_by_bits(index, d), "index {index:#x}, dimension {d}");
+        }
+    }
+}
+
+/// A ZSobol pixel's 2^k samples of a 2-D domain in its image, as `PathRng` draws them.
+fn zsobol_points(layout: ZSobolLayout, x: u32, y: u32, domain: u32, seed: u32) -> Vec<[f32; 2]> {
+    (0..1u32 << layout.log2_spp)
+        .map(|sample| {
+            let mut rng = PathRng::new(y * 64 + x, sample, seed).pattern(SamplePattern::ZSobol).zsobol(x, y, layout);
+            for _ in 0..domain {
+                rng.next_2d();
+            }
+            rng.next_2d()
+        })
+        .collect()
+}
+
+/// Whether `points` put one point in every elementary interval of area 1 / len (len a power of 2).
+fn is_net(points: &[[f32; 2]]) -> bool {
+    let k = points.len().trailing_zeros();
+    (0..=k).all(|x_bits| {
+        let mut seen = std::collections::HashSet::new();
+        points
+            .iter()
+            .all(|p| seen.insert(((p[0] * (1 << x_bits) as f32) as u32, (p[1] * (1 << (k - x_bits)) as f32) as u32)))
+    })
+}
+
+/// ZSobol (pbrt-v4's ZSobolSampler): a pixel's 2^k samples of every 2-D domain are a (0, k, 2)-net,
+/// as with Sobol', and — what makes its error blue noise — so are the 4 · 2^k samples of every
+/// aligned 2×2 block of pixels together, for odd and even k. Sobol' scrambled per pixel, the
+/// default, fails the second.
+#[test]
+fn zsobol_pixels_and_their_2x2_blocks_are_nets() {
+    for log2_spp in 1..=6u32 {
+        let layout = ZSobolLayout::new(64, 64, 1 << log2_spp);
+        assert_eq!(layout.log2_spp, log2_spp);
+        for (bx, by) in [(0u32, 0u32), (2, 6), (30, 12), (62, 62)] {
+            for domain in [0u32, 3] {
+                let mut block = Vec::new();
+                for (dx, dy) in [(0, 0), (1, 0), (0, 1), (1, 1)] {
+                    let points = zsobol_points(layout, bx + dx, by + dy, domain, 9);
+                    assert!(is_net(&points), "pixel ({}, {}), domain {domain}, 2^{log2_spp} spp", bx + dx, by + dy);
+                    block.extend(points);
+                }
+                assert!(is_net(&block), "block at ({bx}, {by}), domain {domain}, 2^{log2_spp} spp");
+            }
+        }
+        // Per-pixel Sobol', for contrast: its pixels are nets, their blocks not.
+        let per_pixel: Vec<[f32; 2]> = [(0u32, 0u32), (1, 0), (0, 1), (1, 1)]
+            .iter()
+            .flat_map(|&(x, y)| {
+                (0..1u32 << log2_spp)
+                    .map(move |s| PathRng::new(y * 64 + x, s, 9).pattern(SamplePattern::Sobol).next_2d())
+            })
+            .collect();
+        assert!(!is_net(&per_pixel), "2^{log2_spp} spp: per-pixel Sobol' happened to make a net");
+    }
+}
+
+/// The digit orders are the 24 permutations of 0..3, each once; the index a bijection of the
+/// pixel-and-sample indices of an image (no two samples share a Sobol' point).
+#[test]
+fn zsobol_permutes_digits_and_indices_one_to_one() {
+    let orders: std::collections::HashSet<[u32; 4]> =
+        (0..24).map(|p| std::array::from_fn(|d| permuted_digit(p, d as u32))).collect();
+    assert_eq!(orders.len(), 24);
+    assert!(orders.iter().all(|o| {
+        let mut s = *o;
+        s.sort();
+        s == [0, 1, 2, 3]
+    }));
+    for (side, spp) in [(8u32, 4u32), (16, 8), (5, 3)] {
+        let layout = ZSobolLayout::new(side, side, spp);
+        let mut seen = std::collections::HashSet::new();
+        let pixels = side.next_power_of_two();
+        for y in 0..pixels {
+            for x in 0..pixels {
+                for s in 0..1u32 << layout.log2_spp {
+                    let index = zsobol_index((morton2(x, y) << layout.log2_spp) | s, layout, 7);
+                    assert!(seen.insert(index), "{side}², {spp} spp: index {index} twice");
+                }
+            }
         }
     }
 }

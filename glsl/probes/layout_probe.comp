@@ -114,6 +114,7 @@ void put_constants() {
     put(PT_LAMBERT_ONLY);
     put(PT_INDEPENDENT_SAMPLES);
     put(PT_SOBOL);
+    put(PT_ZSOBOL);
     put(PT_SOLID_ANGLE);
     put(PT_ROULETTE_LINEAR);
     put(WIDE_WIDTH);
@@ -179,7 +180,7 @@ void main() {
     PtGlobals g = globals[1];
     put_camera(g.camera); put_scene(g.scene); put_sampler(g.light_sampler);
     put(g.width); put(g.height); put(g.max_depth); put(g.shadow_rays);
-    put(g.seed); put(g.pixel_filter); put(g.flags); put(g.fold_groups); put2(g._pad);
+    put(g.seed); put(g.pixel_filter); put(g.flags); put(g.fold_groups); put2(g.zsobol);
     GuideRefs gr = g.guide;
     put2(gr.keys); put2(gr.cdf_keys); put2(gr.cell_lights); put2(gr.cell_weights); put2(gr.cdf_lights);
     put2(gr.cdf_values); put2(gr.counters); put2(gr.cell_dropped); put2(gr.cdf_b); put2(gr.b_stats); put2(gr.cell_half); put2(gr.b_prior); put2(gr.cell_counts); put2(gr.claimed); put2(gr.cell_sorted); put(gr.table_size); put(gr.k); put(gr.max_probe); put(gr.flags);

@@ -15,6 +15,9 @@ struct RngQuery {
     uint sample_index;
     uint seed;
     uint pattern;
+    uint x;           // ZSobol: the pixel's position
+    uint y;
+    uvec2 zsobol;     // ZSobol: log2 spp, digits
 };
 
 layout(std430, binding = 0) readonly buffer Queries { RngQuery queries[]; };
@@ -26,7 +29,8 @@ void main() {
     uint i = flat_invocation();
     if (i >= pc.count) return;
     RngQuery q = queries[i];
-    PathRng rng = PathRng(q.pixel, q.sample_index, q.seed, 0u, q.pattern);
+    PathRng rng = PathRng(q.pixel, q.sample_index, q.seed, 0u, q.pattern,
+                          path_rng_morton_index(q.x, q.y, q.sample_index, q.zsobol), q.zsobol);
     uint w = i * RNG_WORDS;
     for (uint k = 0u; k < RNG_ROUNDS; ++k) {
         outs[w++] = floatBitsToUint(path_rng_side(rng, k));

@@ -12,7 +12,7 @@ void main() {
     uint i = flat_invocation();
     if (i >= pc.path_count) return;
     uint pixel = pc.first_pixel + i;
-    PathRng rng = PathRng(pixel, pc.sample_index, g.seed, 0u, path_rng_pattern(g.flags));
+    PathRng rng = path_rng_at(pixel, pc.sample_index, 0u);
     vec2 u = path_rng_2d(rng);
     vec2 offset = g.pixel_filter == FILTER_CENTER ? vec2(0.5)
                 : g.pixel_filter == FILTER_TENT ? vec2(0.5) + vec2(tent(u.x), tent(u.y))

@@ -23,11 +23,19 @@
 // The pattern the render's flags ask for (PT_INDEPENDENT_SAMPLES wins: see RNG_INDEPENDENT).
 uint path_rng_pattern(uint flags) {
     return (flags & PT_INDEPENDENT_SAMPLES) != 0u ? RNG_INDEPENDENT
+         : (flags & PT_ZSOBOL) != 0u             ? RNG_ZSOBOL
          : (flags & PT_SOBOL) != 0u              ? RNG_SOBOL
                                                  : RNG_KRONECKER;
 }
 
 layout(std430, binding = 0) readonly buffer Globals { PtGlobals g; };
+
+// The numbers of sample `sample_index` of the path at `pixel`, from dimension `dim` on, in the
+// render's pattern (PathRng::new(..).pattern(..).zsobol(..) in src/render/cpu.rs).
+PathRng path_rng_at(uint pixel, uint sample_index, uint dim) {
+    return PathRng(pixel, sample_index, g.seed, dim, path_rng_pattern(g.flags),
+                   path_rng_morton_index(pixel % g.width, pixel / g.width, sample_index, g.zsobol), g.zsobol);
+}
 layout(std430, binding = 1) buffer Paths { PathState paths[]; };
 layout(std430, binding = 2) buffer Hits { Hit hits[]; };
 layout(std430, binding = 3) buffer Shadows { ShadowRay shadows[]; };

@@ -40,7 +40,7 @@ void main() {
         paths[i].flags = 0u;
         return;
     }
-    PathRng rng = PathRng(path.pixel, pc.sample_index, g.seed, path.rng, path_rng_pattern(g.flags));
+    PathRng rng = path_rng_at(path.pixel, pc.sample_index, path.rng);
     Surface s = surface_at(g.scene, hit);
     Material m = SCENE_MATERIAL(g.scene, s.material);
     vec3 wo = -path.ray.dir;

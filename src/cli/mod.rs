@@ -72,6 +72,11 @@ pub enum PatternArg {
     Kronecker,
     /// Every number an independent hash.
     Independent,
+    /// pbrt-v4's ZSobol: one Owen-scrambled Sobol' sequence over the image in Morton order, its
+    /// index digits permuted per domain; each pixel's samples a net as Sobol's are, and
+    /// neighbouring pixels' together (blue-noise error across pixels). Samples per pixel are
+    /// rounded up to a power of two for its layout.
+    Zsobol,
 }
 
 impl From<PatternArg> for SamplePattern {
@@ -80,6 +85,7 @@ impl From<PatternArg> for SamplePattern {
             PatternArg::Sobol => SamplePattern::Sobol,
             PatternArg::Kronecker => SamplePattern::Kronecker,
             PatternArg::Independent => SamplePattern::Independent,
+            PatternArg::Zsobol => SamplePattern::ZSobol,
         }
     }
 }

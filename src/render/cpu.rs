@@ -207,7 +207,11 @@ impl Tracer<'_> {
     ) -> (Vec3, GpuPsfVertex) {
         let s = self.settings;
         let k_count = s.shadow_rays_at(sample);
-        let mut rng = PathRng::new(pixel, sample, s.seed).pattern(s.sample_pattern());
+        let mut rng = PathRng::new(pixel, sample, s.seed).pattern(s.sample_pattern()).zsobol(
+            pixel % s.width,
+            pixel / s.width,
+            s.zsobol_layout(),
+        );
         let u = Vec2::from_array(rng.next_2d());
         let offset = match s.pixel_filter {
             PixelFilter::Center => Vec2::splat(0.5),

@@ -16,7 +16,7 @@ use crate::guide::{GridParams, GuideSettings};
 use crate::layout::*;
 use crate::lights::SamplerKind;
 use crate::psf::{PsfSettings, PsfStats};
-use crate::rng::SamplePattern;
+use crate::rng::{SamplePattern, ZSobolLayout};
 use crate::scene::Camera;
 use crate::timing::PassTime;
 use crate::vk::{
@@ -112,6 +112,11 @@ impl PtSettings {
 
     /// The pattern the paths draw: the one asked for, or independent numbers where
     /// `independent_samples` says so.
+    /// Where the pixels and samples sit in ZSobol's sequence (read when the pattern is ZSobol).
+    pub fn zsobol_layout(&self) -> ZSobolLayout {
+        ZSobolLayout::new(self.width, self.height, self.spp)
+    }
+
     pub fn sample_pattern(&self) -> SamplePattern {
         if self.independent_samples() {
             SamplePattern::Independent
@@ -862,7 +867,7 @@ impl PathTracer {
                 | if settings.solid_angle_lights { PT_SOLID_ANGLE } else { 0 }
                 | settings.roulette.gpu_flags(),
             fold_groups: self.fold_groups,
-            _pad: [0; 2],
+            zsobol: settings.zsobol_layout().words(),
             guide: guide.as_ref().map_or_else(GpuGuideRefs::default, |b| b.refs),
             psf: psf.as_ref().map_or_else(GpuPsfRefs::default, |b| b.refs),
         };
