@@ -88,8 +88,10 @@ pub struct ZSobolLayout {
 
 impl ZSobolLayout {
     pub fn new(width: u32, height: u32, spp: u32) -> Self {
-        let log2_spp = spp.max(1).next_power_of_two().trailing_zeros();
-        let log2_res = width.max(height).max(1).next_power_of_two().trailing_zeros();
+        // Capped below 32 so the shift past it stays defined (2^30 samples a pixel and more share
+        // their pixels' bits).
+        let log2_spp = spp.max(1).checked_next_power_of_two().map_or(31, u32::trailing_zeros).min(30);
+        let log2_res = width.max(height).max(1).checked_next_power_of_two().map_or(32, u32::trailing_zeros);
         Self { log2_spp, digits: (log2_res + log2_spp.div_ceil(2)).min(16) }
     }
 

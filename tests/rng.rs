@@ -239,3 +239,15 @@ fn zsobol_permutes_digits_and_indices_one_to_one() {
         }
     }
 }
+
+/// Layouts of extreme images and sample counts stay within 32-bit indices (no overflow, no
+/// undefined shift on the GPU).
+#[test]
+fn zsobol_layouts_of_extreme_sizes_fit_32_bits() {
+    for (w, h, spp) in [(1u32, 1u32, 1u32), (65_536, 3, 7), (u32::MAX, 1, u32::MAX), (4096, 4096, 1 << 31)] {
+        let layout = ZSobolLayout::new(w, h, spp);
+        assert!(layout.log2_spp <= 30 && layout.digits <= 16, "{w}×{h}, {spp} spp: {layout:?}");
+        let mut rng = PathRng::new(0, 0, 1).pattern(SamplePattern::ZSobol).zsobol(w - 1, h - 1, layout);
+        assert!(rng.next_2d().iter().all(|v| (0.0..1.0).contains(v)));
+    }
+}
