@@ -53,7 +53,8 @@ pub fn uniform_triangle(u: Vec2) -> Vec2 {
 
 /// The point `u` picks on `light`, seen from `p` — on a triangle uniform in the solid angle it
 /// subtends where that is well conditioned (`spherical_triangle`) if `solid_angle`, else uniform
-/// by area (`uniform_triangle`); None when it cannot light `p` (behind a one-sided emitter, or at `p` itself). A triangle's radiance comes
+/// by area (`uniform_triangle`); None when it cannot light `p` (behind a one-sided emitter, or at
+/// `p` itself). A triangle's radiance comes
 /// from `emission(triangle, barycentric)`: the scene's materials and textures know it.
 pub fn sample_light_point(
     light: &GpuLight,

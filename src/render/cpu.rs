@@ -22,7 +22,7 @@ use crate::lights::{
 };
 use crate::prefetch::prefetch;
 use crate::psf::{self, PsfTable};
-use crate::rng::PathRng;
+use crate::rng::{PathRng, ZSobolLayout};
 use crate::scene::Camera;
 use crate::texture;
 
@@ -74,6 +74,8 @@ struct Tracer<'a> {
     /// The path space filter's cells, when filtering.
     psf: Option<&'a GridParams>,
     settings: &'a PtSettings,
+    /// Where the pixels' samples sit in ZSobol's sequence (`settings.zsobol_layout()`, once).
+    zsobol: ZSobolLayout,
 }
 
 /// The light sampler NEE uses at one vertex, chosen once: the oracle's pmf there, a guided cell's
@@ -210,7 +212,7 @@ impl Tracer<'_> {
         let mut rng = PathRng::new(pixel, sample, s.seed).pattern(s.sample_pattern()).zsobol(
             pixel % s.width,
             pixel / s.width,
-            s.zsobol_layout(),
+            self.zsobol,
         );
         let u = Vec2::from_array(rng.next_2d());
         let offset = match s.pixel_filter {
@@ -470,6 +472,7 @@ pub fn render_cpu_with_grid(
             grid: grid.as_deref(),
             psf: psf_grid.as_ref(),
             settings,
+            zsobol: settings.zsobol_layout(),
         };
         let keep = !(sample < warmup && settings.guide.discard_warmup);
         let rows = frame.par_chunks_mut(w as usize).zip(vertices.par_chunks_mut(vertices_per_row));
