@@ -91,6 +91,7 @@ const uint LIGHT_TRIANGLE = 0u;
 const uint LIGHT_POINT = 1u;
 const uint LIGHT_SPOT = 2u;
 const uint LIGHT_TWO_SIDED = 0x100u;
+const uint LIGHT_PARALLELOGRAM = 0x200u;  // two triangles of one quad: a corner, two edges; twin in layout.rs
 
 struct Light {
     vec4 a;

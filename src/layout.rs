@@ -123,7 +123,13 @@ pub const LIGHT_SPOT: u32 = 2;
 /// OR-ed into `GpuLight::kind`: a triangle light that emits from both faces.
 pub const LIGHT_TWO_SIDED: u32 = 0x100;
 
-/// One light. Triangle: `a` = vertex 0 (w: area), `b`, `c` = edges (w of `b`: triangle id).
+/// OR-ed into `GpuLight::kind` of a triangle light: two triangles of one emitting parallelogram, lit
+/// as one light (`a` = a corner, `b`, `c` = its edges, w of `a`: the whole area; w of `c`: the
+/// second triangle's id).
+pub const LIGHT_PARALLELOGRAM: u32 = 0x200;
+
+/// One light. Triangle: `a` = vertex 0 (w: area), `b`, `c` = edges (w of `b`: triangle id);
+/// parallelogram (`LIGHT_PARALLELOGRAM`): the same for a corner, w of `c`: the second triangle's id.
 /// Point/spot: `a` = position; spot: `b` = unit direction (w: cos outer), `c.x` = cos inner.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]

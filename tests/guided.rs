@@ -306,18 +306,26 @@ fn gpu_and_cpu_guided_renders_agree() {
 
 /// The path tracer's passes read the guide through bindings (its snapshot as texels, its learning
 /// arrays as storage); their address variants, which guide tables past a binding's limit take,
-/// through device addresses. Both learn and sample alike (learning adds floats in scheduling
-/// order, so not bit for bit).
+/// through device addresses. At the same seed both learn and sample alike (learning adds floats in
+/// scheduling order, so not bit for bit). The same seed, because a cell's b is a choice among a
+/// few candidates by noisy moments: on this small maze the mean b of ~115 cells ranges over
+/// 0.06–0.18 across seeds.
 #[test]
 fn bound_and_address_passes_guide_alike() {
     let (ctx, gpu_scene, tracer, camera) = on_gpu("maze");
     let s = many_cells(64);
     let (bound, b) = tracer.render(&gpu_scene, &camera, &s, false, |_, _| {}).unwrap();
     let addresses = PathTracer::new(&ctx, &ShaderLibrary::embedded().unwrap()).unwrap().through_addresses();
-    let (via_address, a) =
-        addresses.render(&gpu_scene, &camera, &PtSettings { seed: 9, ..s }, false, |_, _| {}).unwrap();
+    let (via_address, a) = addresses.render(&gpu_scene, &camera, &s, false, |_, _| {}).unwrap();
     let (b, a) = (b.guide.unwrap(), a.guide.unwrap());
     assert_guided_alike("maze cdf-hierarchy, bound vs address passes", (&bound, &b), (&via_address, &a));
+    // And the images at independent seeds (two renders at one seed share their numbers).
+    let (via_address, _) =
+        addresses.render(&gpu_scene, &camera, &PtSettings { seed: 9, ..s }, false, |_, _| {}).unwrap();
+    let what = "maze cdf-hierarchy, bound passes at seed 11 vs address passes at seed 9";
+    common::assert_same_mean(what, common::image_mean(&bound), common::image_mean(&via_address));
+    let (z2, worst) = common::block_z_scores(&bound, &via_address);
+    assert!(z2 < 2.0 && worst < 5.0, "{what}: mean z² {z2:.3}, largest |z| {worst:.2}");
     common::assert_validation_clean(&ctx);
 }
 
@@ -502,7 +510,7 @@ fn split_halves_sample_what_the_other_half_learned() {
 
 #[test]
 fn warm_up_samples_are_kept_or_discarded_as_asked() {
-    let (ctx, gpu_scene, tracer, camera) = on_gpu("cornell");
+    let (ctx, gpu_scene, tracer, camera) = on_gpu("textured");
     for discard in [false, true] {
         let mut s = settings(16, 12, 5, SamplerKind::CdfHierarchy);
         s.guide.warmup = Some(2);
@@ -515,7 +523,7 @@ fn warm_up_samples_are_kept_or_discarded_as_asked() {
         assert!(gpu.mean.iter().any(|p| p[0] > 0.0) && cpu.mean.iter().any(|p| p[0] > 0.0));
     }
     // The warm-up traces its own number of shadow rays, but no more per vertex than there are
-    // lights: the box has two, so 2 warm-up iterations at 4 (capped to 2) and 3 at 1 per vertex
+    // lights: the textured scene has two, so 2 warm-up iterations at 4 (capped to 2) and 3 at 1 per vertex
     // trace (4 + 3) / (2 + 3) = 1.4 times the rays of 5 iterations at 1.
     let mut s = settings(16, 12, 5, SamplerKind::CdfHierarchy);
     s.guide.warmup = Some(2);
@@ -546,7 +554,7 @@ fn warm_up_samples_are_kept_or_discarded_as_asked() {
 
 #[test]
 fn cells_hold_one_entry_more_than_the_scene_has_lights_and_render_the_same_bits() {
-    let (scene, camera) = builtin("cornell");
+    let (scene, camera) = builtin("textured");
     let arrays = SceneArrays::build(&scene).unwrap();
     assert_eq!(arrays.light_count(), 2);
     let s = PtSettings { max_depth: 3, ..settings(24, 24, 4, SamplerKind::CdfHierarchy) };
@@ -568,18 +576,22 @@ fn cells_hold_one_entry_more_than_the_scene_has_lights_and_render_the_same_bits(
     // With k = 2 a cell that has seen both lights is full, and every build evicts one of them.
     assert!(render_with_k(2) != all, "k = 2 should evict");
     // The GPU's cells of three entries (not a multiple of the four its scans read at once), at
-    // the same seed: the mean b of these 156 cells moves with the seed (0.11–0.19 over seeds 3–9)
-    // more than between the twins (about 0.02 apart at each of those seeds).
-    let (ctx, gpu_scene, tracer, camera) = on_gpu("cornell");
+    // the same seed: the mean b of a hundred-odd cells moves with the seed (on the Cornell box,
+    // when its light was two triangles, 0.11–0.19 over seeds 3–9) more than between the twins.
+    let (ctx, gpu_scene, tracer, camera) = on_gpu("textured");
     let s = PtSettings { max_depth: 3, seed: 5, ..many_cells(64) };
     let (gpu, g) = tracer.render(&gpu_scene, &camera, &s, false, |_, _| {}).unwrap();
     let (cpu, c) = render_cpu(&gpu_scene, &camera, &s, |_, _| {}).unwrap();
-    assert_guided_alike("Cornell cdf-hierarchy, k 3, GPU vs CPU", (&gpu, &g.guide.unwrap()), (&cpu, &c.guide.unwrap()));
+    assert_guided_alike(
+        "textured cdf-hierarchy, k 3, GPU vs CPU",
+        (&gpu, &g.guide.unwrap()),
+        (&cpu, &c.guide.unwrap()),
+    );
     // And the images at independent seeds, as before the comparison of b moved to one seed (two
     // renders at one seed share their numbers, so their agreement proves less).
     let other_seed = PtSettings { seed: 3, ..s };
     let (gpu, _) = tracer.render(&gpu_scene, &camera, &other_seed, false, |_, _| {}).unwrap();
-    let what = "Cornell cdf-hierarchy, k 3, GPU at seed 3 vs CPU at seed 5";
+    let what = "textured cdf-hierarchy, k 3, GPU at seed 3 vs CPU at seed 5";
     common::assert_same_mean(what, common::image_mean(&gpu), common::image_mean(&cpu));
     let (z2, worst) = common::block_z_scores(&gpu, &cpu);
     assert!(z2 < 2.0 && worst < 5.0, "{what}: mean z² {z2:.3}, largest |z| {worst:.2}");

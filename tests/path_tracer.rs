@@ -334,6 +334,22 @@ fn gpu_and_cpu_agree_pixel_by_pixel_on_the_textured_scene() {
     assert_same_seed_images_agree("textured, solid-angle lights", &scene, &camera, &s);
 }
 
+/// The Cornell box's ceiling light is one parallelogram light (its two triangles): GPU and CPU
+/// draw the same points on it, by area and by solid angle, pixel for pixel at the same seed.
+#[test]
+fn gpu_and_cpu_agree_pixel_by_pixel_on_a_parallelogram_light() {
+    use shadowguide::layout::LIGHT_PARALLELOGRAM;
+    use shadowguide::scene;
+    let scene = scene::load_gltf_slice(scene::builtin::generate("cornell").unwrap().as_bytes(), None).unwrap();
+    let lights = shadowguide::lights::gpu_lights(&scene);
+    assert!(lights.len() == 1 && lights[0].kind & LIGHT_PARALLELOGRAM != 0, "the box's light should be one quad");
+    let camera = scene.camera(None).unwrap();
+    let s = settings(48, 48, 8, 3);
+    assert_same_seed_images_agree("Cornell box", &scene, &camera, &s);
+    let s = PtSettings { solid_angle_lights: true, ..s };
+    assert_same_seed_images_agree("Cornell box, solid-angle lights", &scene, &camera, &s);
+}
+
 /// Renders the Cornell box with `a` and with `b` on both backends and checks that each backend's
 /// two images converge alike (`what`: the two, for the messages); returns them by backend.
 fn cornell_pair_converges(what: &str, a: &PtSettings, b: &PtSettings) -> Vec<(&'static str, PtImage, PtImage)> {

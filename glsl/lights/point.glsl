@@ -28,9 +28,9 @@ struct LightPoint {
 // The solid-angle pdf with which sample_light_point picks the point of triangle `light` that lies
 // dist2 away from p at cosine cos_l to the light's normal (MIS of a BSDF ray that hits it).
 float triangle_point_pdf(Light light, vec3 p, float dist2, float cos_l, bool solid_angle) {
-    vec3 v0 = light.a.xyz;
-    SphericalTriangle st;
-    if (solid_angle && spherical_triangle(v0, v0 + light.b.xyz, v0 + light.c.xyz, p, st)) return 1.0 / st.area;
+    bool parallelogram = (light.kind & LIGHT_PARALLELOGRAM) != 0u;
+    SphericalLight s;
+    if (solid_angle && spherical_light(light.a.xyz, light.b.xyz, light.c.xyz, parallelogram, p, s)) return 1.0 / s.area;
     return dist2 / (cos_l * light.a.w);
 }
 
@@ -45,19 +45,21 @@ vec2 uniform_triangle(vec2 u) {
     return vec2(u.x - b1, b1);
 }
 
-// On a triangle, uniform in the solid angle it subtends where that pays (spherical_triangle) when
-// solid_angle, else uniform by area (uniform_triangle).
+// On a triangle or parallelogram, uniform in the solid angle it subtends where that pays
+// (spherical_light) when solid_angle, else uniform by area (uniform_triangle; a parallelogram's
+// weights are u itself).
 bool sample_light_point(SceneRefs scene, Light light, vec3 p, vec2 u, bool solid_angle, out LightPoint lp) {
     uint kind = light.kind & 0xffu;
     if (kind == LIGHT_TRIANGLE) {
         vec3 v0 = light.a.xyz;
-        SphericalTriangle st;
-        bool spherical = solid_angle && spherical_triangle(v0, v0 + light.b.xyz, v0 + light.c.xyz, p, st);
+        bool parallelogram = (light.kind & LIGHT_PARALLELOGRAM) != 0u;
+        SphericalLight s;
+        bool spherical = solid_angle && spherical_light(v0, light.b.xyz, light.c.xyz, parallelogram, p, s);
         vec2 b;
         if (spherical) {
-            if (!barycentrics_along(v0, light.b.xyz, light.c.xyz, p, spherical_triangle_sample(st, u), b)) return false;
+            if (!spherical_light_sample(s, parallelogram, v0, light.b.xyz, light.c.xyz, p, u, b)) return false;
         } else {
-            b = uniform_triangle(u);
+            b = parallelogram ? u : uniform_triangle(u);
         }
         vec3 x = v0 + b.x * light.b.xyz + b.y * light.c.xyz;
         vec3 d = x - p;
@@ -69,7 +71,7 @@ bool sample_light_point(SceneRefs scene, Light light, vec3 p, vec2 u, bool solid
         float cos_l = dot(nl, -lp.wi);
         if ((light.kind & LIGHT_TWO_SIDED) != 0u) cos_l = abs(cos_l);
         if (cos_l <= 0.0) return false;
-        lp.pdf = spherical ? 1.0 / st.area : dist2 / (cos_l * light.a.w);
+        lp.pdf = spherical ? 1.0 / s.area : dist2 / (cos_l * light.a.w);
         uint tri = floatBitsToUint(light.b.w);
         TriIndices t = SCENE_INDICES(scene, tri);
         Material m = SCENE_MATERIAL(scene, t.material);

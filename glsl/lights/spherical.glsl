@@ -125,4 +125,42 @@ bool barycentrics_along(vec3 v0, vec3 e1, vec3 e2, vec3 p, vec3 w, out vec2 bary
     return true;
 }
 
+// A triangle or parallelogram light v0 + s·e1 + t·e2 seen from a shading point, sampled uniformly in
+// its solid angle: a parallelogram as its two spherical triangles (the first corner's half and the
+// opposite corner's), chosen by the first number in proportion to their solid angles; a triangle
+// is its first half alone (split 1). Rust twin: SphericalLight.
+struct SphericalLight {
+    SphericalTriangle first;
+    SphericalTriangle second;
+    float split;
+    float area;
+};
+
+bool spherical_light(vec3 v0, vec3 e1, vec3 e2, bool parallelogram, vec3 p, out SphericalLight s) {
+    s.split = 1.0;
+    s.area = 0.0;
+    s.second.area = 0.0;
+    if (!spherical_triangle(v0, v0 + e1, v0 + e2, p, s.first)) return false;
+    if (!parallelogram) {
+        s.area = s.first.area;
+        return true;
+    }
+    vec3 opposite = v0 + e1 + e2;
+    if (!spherical_triangle(opposite, opposite - e1, opposite - e2, p, s.second)) return false;
+    s.area = s.first.area + s.second.area;
+    s.split = s.first.area / s.area;
+    return true;
+}
+
+// The point that u picks, as its weights along e1 and e2 (pdf 1 / s.area in solid angle).
+bool spherical_light_sample(SphericalLight s, bool parallelogram, vec3 v0, vec3 e1, vec3 e2, vec3 p, vec2 u, out vec2 b) {
+    if (parallelogram && u.x >= s.split) {
+        vec2 v = vec2((u.x - s.split) / (1.0 - s.split), u.y);
+        bool ok = barycentrics_along(v0 + e1 + e2, -e1, -e2, p, spherical_triangle_sample(s.second, v), b);
+        b = vec2(1.0) - b;
+        return ok;
+    }
+    return barycentrics_along(v0, e1, e2, p, spherical_triangle_sample(s.first, vec2(u.x / s.split, u.y)), b);
+}
+
 #endif

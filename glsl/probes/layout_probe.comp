@@ -81,6 +81,7 @@ void put_constants() {
     put(LIGHT_POINT);
     put(LIGHT_SPOT);
     put(LIGHT_TWO_SIDED);
+    put(LIGHT_PARALLELOGRAM);
     put(LIGHT_NODE_LEAF);
     put(LIGHT_NODE_CHILDREN_SHIFT);
     put(LIGHT_NODE_TWO_SIDED);

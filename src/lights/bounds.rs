@@ -4,7 +4,7 @@
 
 use glam::{BVec4A, Vec3, Vec4};
 
-use crate::layout::{GpuLight, LIGHT_POINT, LIGHT_SPOT, LIGHT_TRIANGLE, LIGHT_TWO_SIDED};
+use crate::layout::{GpuLight, LIGHT_PARALLELOGRAM, LIGHT_POINT, LIGHT_SPOT, LIGHT_TRIANGLE, LIGHT_TWO_SIDED};
 
 /// A cone of directions: axis `w` and cos of its half-angle (−1: all directions).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -106,9 +106,10 @@ impl LightBounds {
                 let e1 = Vec3::new(l.b[0], l.b[1], l.b[2]);
                 let e2 = Vec3::new(l.c[0], l.c[1], l.c[2]);
                 let (q, r) = (p + e1, p + e2);
+                let s = if l.kind & LIGHT_PARALLELOGRAM != 0 { q + e2 } else { p };
                 Self {
-                    min: p.min(q).min(r),
-                    max: p.max(q).max(r),
+                    min: p.min(q).min(r).min(s),
+                    max: p.max(q).max(r).max(s),
                     phi,
                     w: e1.cross(e2).normalize_or(Vec3::Z),
                     cos_theta_o: 1.0,

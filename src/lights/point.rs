@@ -3,8 +3,8 @@
 
 use glam::{Vec2, Vec3};
 
-use super::spherical::{barycentrics_along, spherical_triangle};
-use crate::layout::{GpuLight, LIGHT_SPOT, LIGHT_TRIANGLE, LIGHT_TWO_SIDED};
+use super::spherical::{spherical_light, SphericalLight};
+use crate::layout::{GpuLight, LIGHT_PARALLELOGRAM, LIGHT_SPOT, LIGHT_TRIANGLE, LIGHT_TWO_SIDED};
 
 /// A point on a light seen from a shading point: direction, distance, incident radiance (or
 /// intensity / d²) and the solid-angle pdf of the point given the light (1 for delta lights).
@@ -20,20 +20,20 @@ fn v4(a: [f32; 4]) -> Vec3 {
     Vec3::new(a[0], a[1], a[2])
 }
 
-/// A triangle light's corners.
-pub fn triangle_corners(light: &GpuLight) -> [Vec3; 3] {
-    let v0 = v4(light.a);
-    [v0, v0 + v4(light.b), v0 + v4(light.c)]
-}
-
-/// The solid-angle pdf with which `sample_light_point` picks the point of triangle `light` that
+/// The solid-angle pdf with which `sample_light_point` picks the point of area light `light` that
 /// lies `dist2` away from `p` at cosine `cos_l` to the light's normal: what MIS needs when a BSDF
 /// ray hits the light.
 pub fn triangle_point_pdf(light: &GpuLight, p: Vec3, dist2: f32, cos_l: f32, solid_angle: bool) -> f32 {
-    match solid_angle.then(|| spherical_triangle(triangle_corners(light), p)).flatten() {
-        Some(t) => 1.0 / t.area,
+    match solid_angle.then(|| spherical_of(light, p)).flatten() {
+        Some(s) => 1.0 / s.area,
         None => dist2 / (cos_l * light.a[3]),
     }
+}
+
+/// The area light as seen from `p`, where it is sampled by solid angle.
+fn spherical_of(light: &GpuLight, p: Vec3) -> Option<SphericalLight> {
+    let parallelogram = light.kind & LIGHT_PARALLELOGRAM != 0;
+    spherical_light(v4(light.a), v4(light.b), v4(light.c), parallelogram, p)
 }
 
 /// A uniform point of a triangle as the weights of its second and third corners, by Heitz's
@@ -51,9 +51,9 @@ pub fn uniform_triangle(u: Vec2) -> Vec2 {
     }
 }
 
-/// The point `u` picks on `light`, seen from `p` — on a triangle uniform in the solid angle it
-/// subtends where that is well conditioned (`spherical_triangle`) if `solid_angle`, else uniform
-/// by area (`uniform_triangle`); None when it cannot light `p` (behind a one-sided emitter, or at
+/// The point `u` picks on `light`, seen from `p` — on a triangle or parallelogram uniform in the
+/// solid angle it subtends where that is well conditioned (`spherical_light`) if `solid_angle`, else
+/// uniform by area (`uniform_triangle`; a parallelogram's weights are `u` itself); None when it cannot light `p` (behind a one-sided emitter, or at
 /// `p` itself). A triangle's radiance comes
 /// from `emission(triangle, barycentric)`: the scene's materials and textures know it.
 pub fn sample_light_point(
@@ -66,9 +66,10 @@ pub fn sample_light_point(
     let kind = light.kind & 0xff;
     if kind == LIGHT_TRIANGLE {
         let (v0, e1, e2) = (v4(light.a), v4(light.b), v4(light.c));
-        let spherical = solid_angle.then(|| spherical_triangle(triangle_corners(light), p)).flatten();
+        let spherical = solid_angle.then(|| spherical_of(light, p)).flatten();
         let b = match &spherical {
-            Some(t) => barycentrics_along(v0, e1, e2, p, t.sample(u))?,
+            Some(s) => s.sample(v0, e1, e2, p, u)?,
+            None if light.kind & LIGHT_PARALLELOGRAM != 0 => u,
             None => uniform_triangle(u),
         };
         let x = v0 + b.x * e1 + b.y * e2;
@@ -89,7 +90,7 @@ pub fn sample_light_point(
         }
         let li = emission(light.b[3].to_bits(), b);
         let pdf = match spherical {
-            Some(t) => 1.0 / t.area,
+            Some(s) => 1.0 / s.area,
             None => dist2 / (cos_l * light.a[3]),
         };
         return Some(LightPoint { wi, dist, li, pdf, delta: false });
@@ -143,6 +144,52 @@ mod tests {
                 (c as f32 - expected).abs() <= 0.02 * expected,
                 "sub-triangle {t}: {c} points, {expected} expected"
             );
+        }
+    }
+
+    /// NEE and the MIS weight of a BSDF ray that hits the light agree on the pdf of every point a
+    /// triangle or parallelogram light draws, by area and by solid angle; a parallelogram's
+    /// points fill it where a triangle's fill half of it.
+    #[test]
+    fn sampled_points_have_the_pdf_that_a_hit_reads() {
+        let (v0, e1, e2) = (Vec3::new(-0.6, -0.5, 1.0), Vec3::new(1.2, 0.1, 0.0), Vec3::new(0.0, 1.0, 0.2));
+        let normal = e1.cross(e2);
+        let p = Vec3::ZERO;
+        let mut rng = crate::rng::Rng::seed(7, 8, 9);
+        for parallelogram in [false, true] {
+            let area = if parallelogram { normal.length() } else { 0.5 * normal.length() };
+            let kind = LIGHT_TRIANGLE | if parallelogram { LIGHT_PARALLELOGRAM } else { 0 };
+            let light = GpuLight {
+                a: [v0.x, v0.y, v0.z, area],
+                b: [e1.x, e1.y, e1.z, f32::from_bits(0)],
+                c: [e2.x, e2.y, e2.z, f32::from_bits(1)],
+                emission: [1.0; 3],
+                kind: kind | LIGHT_TWO_SIDED,
+            };
+            assert!(spherical_of(&light, p).is_some(), "the light should look large enough for solid angle");
+            for solid_angle in [false, true] {
+                let mut beyond_half = 0;
+                for _ in 0..2000 {
+                    let u = Vec2::new(rng.next_f32(), rng.next_f32());
+                    let lp = sample_light_point(&light, p, u, solid_angle, |_, _| Vec3::ONE).unwrap();
+                    let x = p + lp.wi * lp.dist;
+                    let cos_l = normal.normalize().dot(-lp.wi).abs();
+                    let pdf = triangle_point_pdf(&light, p, lp.dist * lp.dist, cos_l, solid_angle);
+                    assert!(
+                        (pdf - lp.pdf).abs() <= 1e-4 * lp.pdf,
+                        "{parallelogram} {solid_angle}: {pdf} vs {}",
+                        lp.pdf
+                    );
+                    let [s, t] = [(x - v0).dot(e1) / e1.length_squared(), (x - v0).dot(e2) / e2.length_squared()];
+                    beyond_half += (s + t > 1.01) as usize;
+                }
+                let what = format!("parallelogram {parallelogram}, solid angle {solid_angle}");
+                assert_eq!(
+                    beyond_half > 500,
+                    parallelogram,
+                    "{what}: {beyond_half} of 2000 points beyond the first half"
+                );
+            }
         }
     }
 

@@ -1,4 +1,4 @@
-//! A triangle light seen from a shading point as a spherical triangle: its solid angle, and
+//! A triangle light (or a parallelogram's two halves) seen from a shading point as a spherical triangle: its solid angle, and
 //! directions uniform within it (Arvo 1995, in the form of pbrt-v4's `SampleSphericalTriangle`,
 //! with the solid angle by Van Oosterom and Strackee's formula and the corner angle's sine and
 //! cosine from the triple product: one atan2 and one sin_cos instead of four inverse and direct
@@ -144,6 +144,45 @@ impl SphericalTriangle {
     }
 }
 
+/// A triangle or parallelogram light `v0 + s·e1 + t·e2` seen from a shading point, sampled
+/// uniformly in its solid angle: a parallelogram as its two spherical triangles — the first
+/// corner's half and the opposite corner's — the first number choosing between them in proportion
+/// to their solid angles (a triangle is its first half alone, `split` 1).
+pub struct SphericalLight {
+    first: SphericalTriangle,
+    second: Option<SphericalTriangle>,
+    split: f32,
+    pub area: f32,
+}
+
+/// The light as seen from `p` when sampling it by solid angle pays and is well conditioned (for a
+/// parallelogram: in both halves); None where it is to be sampled by area.
+pub fn spherical_light(v0: Vec3, e1: Vec3, e2: Vec3, parallelogram: bool, p: Vec3) -> Option<SphericalLight> {
+    let first = spherical_triangle([v0, v0 + e1, v0 + e2], p)?;
+    if !parallelogram {
+        let area = first.area;
+        return Some(SphericalLight { first, second: None, split: 1.0, area });
+    }
+    let opposite = v0 + e1 + e2;
+    let second = spherical_triangle([opposite, opposite - e1, opposite - e2], p)?;
+    let area = first.area + second.area;
+    Some(SphericalLight { split: first.area / area, first, second: Some(second), area })
+}
+
+impl SphericalLight {
+    /// The point that `u` picks, as its weights along e1 and e2 (pdf 1 / `area` in solid angle).
+    pub fn sample(&self, v0: Vec3, e1: Vec3, e2: Vec3, p: Vec3, u: Vec2) -> Option<Vec2> {
+        match &self.second {
+            Some(second) if u.x >= self.split => {
+                let u = Vec2::new((u.x - self.split) / (1.0 - self.split), u.y);
+                let b = barycentrics_along(v0 + e1 + e2, -e1, -e2, p, second.sample(u))?;
+                Some(Vec2::ONE - b)
+            }
+            _ => barycentrics_along(v0, e1, e2, p, self.first.sample(Vec2::new(u.x / self.split, u.y))),
+        }
+    }
+}
+
 /// Barycentrics (of corners 1 and 2) where the ray from `p` along `w` meets the plane of the
 /// triangle `v0 + s·e1 + t·e2`, clamped into the triangle (a direction at an edge may land a
 /// rounding error outside).
@@ -235,6 +274,42 @@ mod tests {
                 assert!(sigma < 0.5 * a_sigma, "solid angle sampling ±{sigma}, area sampling ±{a_sigma}");
             }
         }
+    }
+
+    /// A parallelogram light sampled by solid angle through its two halves: every point lies on
+    /// it, each half gets its share of the solid angle, and the mean of cos / pdf is Lambert's
+    /// irradiance of the whole (within 4σ).
+    #[test]
+    fn parallelogram_samples_integrate_to_the_closed_form_irradiance() {
+        let (p, n) = (Vec3::ZERO, Vec3::Z);
+        let (v0, e1, e2) = (Vec3::new(-1.0, -0.8, 0.7), Vec3::new(2.0, 0.2, 0.3), Vec3::new(0.3, 1.6, -0.1));
+        let light = spherical_light(v0, e1, e2, true, p).expect("well conditioned");
+        let halves = [[v0, v0 + e1, v0 + e2], [v0 + e1 + e2, v0 + e2, v0 + e1]];
+        let first = spherical_triangle(halves[0], p).unwrap().area;
+        assert!((light.area - first - spherical_triangle(halves[1], p).unwrap().area).abs() < 1e-6);
+        let mut rng = Rng::seed(4, 5, 6);
+        let count = 200_000;
+        let (mut sum, mut sum2, mut in_first) = (0.0f64, 0.0f64, 0usize);
+        for _ in 0..count {
+            let b = light.sample(v0, e1, e2, p, Vec2::new(rng.next_f32(), rng.next_f32())).unwrap();
+            assert!(b.cmpge(Vec2::ZERO).all() && b.cmple(Vec2::ONE).all(), "{b} lies off the parallelogram");
+            in_first += (b.x + b.y <= 1.0) as usize;
+            let w = (v0 + b.x * e1 + b.y * e2 - p).normalize();
+            let f = (n.dot(w).max(0.0) * light.area) as f64;
+            sum += f;
+            sum2 += f * f;
+        }
+        let mean = sum / count as f64;
+        let sigma = ((sum2 / count as f64 - mean * mean) / count as f64).sqrt();
+        let exact = (lambert_irradiance(halves[0], p, n) + lambert_irradiance(halves[1], p, n)) as f64;
+        let share = in_first as f64 / count as f64;
+        let expected_share = (first / light.area) as f64;
+        eprintln!(
+            "estimate {mean:.6} ± {sigma:.2e}, closed form {exact:.6}; first half {share:.4} of {expected_share:.4}"
+        );
+        assert!((mean - exact).abs() < 4.0 * sigma, "{mean} vs {exact}");
+        assert!((share - expected_share).abs() < 0.01, "first half drew {share}, its solid angle is {expected_share}");
+        assert!(expected_share > 0.2 && expected_share < 0.8, "the halves should both matter: {expected_share}");
     }
 
     /// The twins' own sin / cos agree with the standard library's to 2·10^-7 and atan2 to 5·10^-7

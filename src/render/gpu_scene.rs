@@ -275,6 +275,9 @@ pub fn triangle_lights(triangles: usize, lights: &[GpuLight]) -> Vec<u32> {
     for (i, l) in lights.iter().enumerate() {
         if l.kind & 0xff == LIGHT_TRIANGLE {
             map[l.b[3].to_bits() as usize] = i as u32;
+            if l.kind & LIGHT_PARALLELOGRAM != 0 {
+                map[l.c[3].to_bits() as usize] = i as u32;
+            }
         }
     }
     map
