@@ -389,6 +389,9 @@ fn table(rows: &[Row], engine: &Engine, spec: &CompareSpec) -> String {
         let g = r.guide.unwrap();
         let _ = writeln!(t, "\n{} at {} spp: {g}", label(r.sampler, r.filtered), r.spp);
     }
+    if rows.iter().any(|r| r.sampler.is_guided() && r.guide.is_none()) {
+        let _ = writeln!(t, "\nguided samplers: {}", PtSettings::NOTHING_TO_LEARN);
+    }
     t
 }
 

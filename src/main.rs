@@ -598,6 +598,9 @@ fn render(args: RenderArgs) -> Result<()> {
     bar.finish_and_clear();
     let seconds = stats.seconds;
     print_guide_stats(&stats);
+    if settings.guide_has_nothing_to_learn(engine.arrays().light_count()) {
+        eprintln!("guide: {}", PtSettings::NOTHING_TO_LEARN);
+    }
     let image = result.image();
     film::check_finite(&image)?;
     let png = film::png_beside(&args.out);

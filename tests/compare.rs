@@ -158,13 +158,14 @@ fn compare_with_the_path_space_filter_adds_a_filtered_row_per_render() {
 
 #[test]
 fn profiled_compare_writes_one_trace_event_per_pass_per_iteration() {
-    let scene = scene::default_scene().unwrap();
+    // Two lights: on the box's one the guided sampler skips its guide passes.
+    let scene = scene::load_gltf_slice(scene::builtin::generate("textured").unwrap().as_bytes(), None).unwrap();
     let camera = scene.camera(None).unwrap();
     let ctx = common::gpu();
     let engine = Engine::gpu(&ctx, &ShaderLibrary::embedded().unwrap(), SceneArrays::build(&scene).unwrap()).unwrap();
     let out = out_dir("trace");
     let spec = CompareSpec {
-        scene_id: "cornell".into(),
+        scene_id: "textured".into(),
         samplers: vec![SamplerKind::Hierarchy, SamplerKind::CdfHierarchy],
         spps: vec![3],
         equal_time: None,

@@ -851,3 +851,35 @@ fn batches_learning_the_same_cells_at_once_keep_each_light_once() {
         assert_eq!(entries.iter().map(|e| e.2).sum::<u32>(), 2 * GUIDE_ENTRY_PROBES, "cell {slot}: samples counted");
     }
 }
+
+/// With one light (the Cornell box's quad) every pmf picks it with probability 1: a guided render
+/// skips the guide and renders its fallback's image bit for bit, on both backends, and a grid
+/// handed to the twin stays empty. With `--guide-no-split` (independent numbers) the guide runs.
+#[test]
+fn with_one_light_a_guided_render_is_its_fallbacks_without_the_guide() {
+    let (ctx, gpu_scene, tracer, camera) = on_gpu("cornell");
+    assert_eq!(gpu_scene.light_count(), 1);
+    let base = PtSettings { max_depth: 3, ..settings(24, 24, 4, SamplerKind::Hierarchy) };
+    for (guided, fallback) in
+        [(SamplerKind::CdfHierarchy, SamplerKind::Hierarchy), (SamplerKind::Cdf, SamplerKind::Uniform)]
+    {
+        let s = PtSettings { sampler: guided, ..base };
+        assert!(s.guide_has_nothing_to_learn(1) && !s.guide_has_nothing_to_learn(2));
+        let plain = PtSettings { sampler: fallback, ..base };
+        let (gpu, gpu_stats) = tracer.render(&gpu_scene, &camera, &s, false, |_, _| {}).unwrap();
+        let (cpu, cpu_stats) = render_cpu(&gpu_scene, &camera, &s, |_, _| {}).unwrap();
+        assert!(gpu_stats.guide.is_none() && cpu_stats.guide.is_none(), "{guided:?}: the guide ran");
+        let gpu_plain = tracer.render(&gpu_scene, &camera, &plain, false, |_, _| {}).unwrap().0;
+        let cpu_plain = render_cpu(&gpu_scene, &camera, &plain, |_, _| {}).unwrap().0;
+        assert!(common::image_mean(&cpu).0 > 0.01, "black image");
+        assert!(gpu.mean == gpu_plain.mean && cpu.mean == cpu_plain.mean, "{guided:?} is not {fallback:?} bit for bit");
+        let mut grid = grid_for(&gpu_scene, &camera, &s);
+        render_cpu_with_grid(&gpu_scene, &camera, &s, Some(&mut grid), |_, _| {}).unwrap();
+        assert_eq!(grid.cells(), 0, "{guided:?}: the grid learned");
+    }
+    let unsplit =
+        PtSettings { sampler: SamplerKind::CdfHierarchy, guide: GuideSettings { split: false, ..base.guide }, ..base };
+    assert!(!unsplit.guide_has_nothing_to_learn(1));
+    assert!(render_cpu(&gpu_scene, &camera, &unsplit, |_, _| {}).unwrap().1.guide.is_some());
+    common::assert_validation_clean(&ctx);
+}

@@ -19,9 +19,9 @@ pub enum SamplerArg {
     /// The talk's method: a learned partial CDF per hashed world-space cell over the lights that
     /// were seen unoccluded from it, mixed with uniform selection (probability b).
     Cdf,
-    /// The partial CDF mixed with the light hierarchy (the talk's MIS of both); the default: it
-    /// measured no worse than `hierarchy` at equal spp on every built-in scene but the Cornell
-    /// box's direct light (README), far better where lights are hidden.
+    /// The partial CDF mixed with the light hierarchy (the talk's MIS of both); the default: at
+    /// equal spp it measured no worse than `hierarchy` on every built-in scene (within 5% on the
+    /// textured scene's two lights at direct light; README), far better where lights are hidden.
     CdfHierarchy,
     /// The limit (CPU backend only, O(lights) per vertex): every light's contribution with shadow
     /// rays to four points of it, sampled in proportion (1% hierarchy floor keeps it unbiased).

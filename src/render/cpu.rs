@@ -429,24 +429,32 @@ pub fn render_cpu(
     settings: &PtSettings,
     progress: impl FnMut(u32, u32),
 ) -> Result<(PtImage, PtStats)> {
-    let mut grid = settings.sampler.is_guided().then(|| grid_for(arrays, camera, settings));
+    let guided = settings.for_scene(arrays.light_count()).sampler.is_guided();
+    let mut grid = guided.then(|| grid_for(arrays, camera, settings));
     render_cpu_with_grid(arrays, camera, settings, grid.as_mut(), progress)
 }
 
 /// As [`render_cpu`], learning into (and sampling from) a grid the caller keeps, so that it can
-/// look inside afterwards or go on learning. `grid` must be given exactly for guided samplers.
+/// look inside afterwards or go on learning. `grid` must be given exactly for guided samplers; it
+/// may be None, and stays untouched, where the guide has nothing to learn
+/// (`PtSettings::guide_has_nothing_to_learn`).
 pub fn render_cpu_with_grid(
     arrays: &SceneArrays,
     camera: &Camera,
     settings: &PtSettings,
-    mut grid: Option<&mut HashGrid>,
+    grid: Option<&mut HashGrid>,
     mut progress: impl FnMut(u32, u32),
 ) -> Result<(PtImage, PtStats)> {
     settings.check()?;
     arrays.check_lights()?;
+    let nothing_to_learn = settings.guide_has_nothing_to_learn(arrays.light_count());
+    anyhow::ensure!(
+        settings.sampler.is_guided() == grid.is_some() || nothing_to_learn,
+        "a guided sampler needs a grid, and only a guided one"
+    );
     let settings = &settings.for_scene(arrays.light_count());
     let guided = settings.sampler.is_guided();
-    anyhow::ensure!(guided == grid.is_some(), "a guided sampler needs a grid, and only a guided one");
+    let mut grid = if guided { grid } else { None };
     let cam = camera_to_gpu(camera, settings.width, settings.height);
     // The twin's form of the BVH is scene set-up, not render time.
     arrays.bvh.twin();

@@ -143,11 +143,27 @@ impl PtSettings {
     /// holds at most one entry more than there are lights: it could never fill the rest, which
     /// every build, search and learning scan would still walk over, and the spare one keeps a
     /// cell that has seen every light from counting as full (a build evicts from full cells).
+    /// With one light (`guide_has_nothing_to_learn`) a guided sampler is its fallback alone.
     pub fn for_scene(&self, light_count: u32) -> PtSettings {
         let cap = self.shadow_rays.max(light_count);
         let warmup_shadow_rays = self.guide.warmup_shadow_rays.min(cap);
         let k = self.guide.k.min(light_count.saturating_add(1));
-        PtSettings { guide: GuideSettings { warmup_shadow_rays, k, ..self.guide }, ..*self }
+        let sampler = if self.guide_has_nothing_to_learn(light_count) { self.sampler.fallback() } else { self.sampler };
+        PtSettings { sampler, guide: GuideSettings { warmup_shadow_rays, k, ..self.guide }, ..*self }
+    }
+
+    /// What a render says where `guide_has_nothing_to_learn`.
+    pub const NOTHING_TO_LEARN: &'static str =
+        "the scene has one light, which every sampler picks with probability 1: \
+         no guide, the fallback renders alone (the same image, bit for bit, at the fallback's cost)";
+
+    /// Whether a guided sampler would render its fallback's image bit for bit, at the guide's cost:
+    /// with one light every pmf picks it with probability 1 (the warm-up traces no more rays than
+    /// there are lights, and the light's point draws the same numbers either way). Not with
+    /// `--guide-no-split`, whose independent numbers would change the image, nor with
+    /// `--guide-discard-warmup`, which changes the samples kept.
+    pub fn guide_has_nothing_to_learn(&self, light_count: u32) -> bool {
+        self.sampler.is_guided() && light_count == 1 && self.guide.split && !self.guide.discard_warmup
     }
 
     /// Shadow rays per vertex in iteration `sample`: never fewer than `--shadow-rays`.
