@@ -115,10 +115,27 @@ float bsdf_pdf(Bsdf b, vec3 wo, vec3 wi) {
     return ps * spec + (1.0 - ps) * diffuse;
 }
 
+// Shirley and Chiu's concentric map of the unit square onto the unit disk (Rust twin:
+// concentric_disk): strata stay nearly square where the polar map's are thin wedges.
+vec2 concentric_disk(vec2 u) {
+    vec2 o = 2.0 * u - 1.0;
+    if (o.x == 0.0 && o.y == 0.0) return vec2(0.0);
+    float r;
+    float theta;
+    if (abs(o.x) > abs(o.y)) {
+        r = o.x;
+        theta = (PI / 4.0) * (o.y / o.x);
+    } else {
+        r = o.y;
+        theta = PI / 2.0 - (PI / 4.0) * (o.x / o.y);
+    }
+    return r * vec2(cos(theta), sin(theta));
+}
+
+// A cosine-distributed direction about +z: the concentric disk point lifted to the hemisphere.
 vec3 cosine_hemisphere(vec2 u) {
-    float r = sqrt(u.x);
-    float phi = 2.0 * PI * u.y;
-    return vec3(r * cos(phi), r * sin(phi), sqrt(max(0.0, 1.0 - u.x)));
+    vec2 d = concentric_disk(u);
+    return vec3(d, sqrt(max(0.0, 1.0 - d.x * d.x - d.y * d.y)));
 }
 
 // Heitz 2018, "Sampling the GGX Distribution of Visible Normals".

@@ -153,10 +153,27 @@ fn schlick(f0: Vec3, cos_theta: f32) -> Vec3 {
     f0 + (Vec3::ONE - f0) * (m2 * m2 * m)
 }
 
+/// A cosine-distributed direction about +z: a point of the unit disk by Shirley and Chiu's
+/// concentric map, lifted to the hemisphere (Malley's method; pbrt-v4's `SampleCosineHemisphere`).
+/// The concentric map keeps neighbouring numbers neighbouring points and strata nearly square,
+/// where the polar map's strata are thin wedges, so the pattern's stratification carries over.
 pub fn cosine_hemisphere(u1: f32, u2: f32) -> Vec3 {
-    let r = u1.sqrt();
-    let phi = 2.0 * PI * u2;
-    Vec3::new(r * phi.cos(), r * phi.sin(), (1.0 - u1).max(0.0).sqrt())
+    let d = concentric_disk(u1, u2);
+    Vec3::new(d.x, d.y, (1.0 - d.x * d.x - d.y * d.y).max(0.0).sqrt())
+}
+
+/// Shirley and Chiu's concentric map of the unit square onto the unit disk.
+pub fn concentric_disk(u1: f32, u2: f32) -> glam::Vec2 {
+    let (x, y) = (2.0 * u1 - 1.0, 2.0 * u2 - 1.0);
+    if x == 0.0 && y == 0.0 {
+        return glam::Vec2::ZERO;
+    }
+    let (r, theta) = if x.abs() > y.abs() {
+        (x, std::f32::consts::FRAC_PI_4 * (y / x))
+    } else {
+        (y, std::f32::consts::FRAC_PI_2 - std::f32::consts::FRAC_PI_4 * (x / y))
+    };
+    glam::Vec2::new(r * theta.cos(), r * theta.sin())
 }
 
 /// Heitz 2018, "Sampling the GGX Distribution of Visible Normals".
@@ -181,4 +198,76 @@ pub fn basis(n: Vec3) -> (Vec3, Vec3) {
     let a = -1.0 / (s + n.z);
     let c = n.x * n.y * a;
     (Vec3::new(1.0 + s * n.x * n.x * a, s * c, -s * n.x), Vec3::new(c, s + n.y * n.y * a, -n.y))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The polar map the concentric one replaced, for the tests to show what it would fail.
+    fn polar_disk(u1: f32, u2: f32) -> glam::Vec2 {
+        let (r, phi) = (u1.sqrt(), 2.0 * PI * u2);
+        glam::Vec2::new(r * phi.cos(), r * phi.sin())
+    }
+
+    /// The largest distance a step of 1/512 of the square moves a point of the disk, in steps.
+    fn stretch(map: impl Fn(f32, f32) -> glam::Vec2) -> f32 {
+        const N: usize = 512;
+        let h = 1.0 / N as f32;
+        let mut most = 0.0f32;
+        for i in 0..N - 1 {
+            for j in 0..N - 1 {
+                let (x, y) = ((i as f32 + 0.5) * h, (j as f32 + 0.5) * h);
+                let p = map(x, y);
+                most = most.max((map(x + h, y) - p).length() / h).max((map(x, y + h) - p).length() / h);
+            }
+        }
+        most
+    }
+
+    /// The concentric map keeps areas (a grid of the square fills 8 rings × 16 sectors of equal
+    /// area evenly) and stretches no step by more than √(2² + (π/2)²) (the polar map's stretch
+    /// grows without bound toward the centre): what lets the square's strata stay strata.
+    #[test]
+    fn the_concentric_map_keeps_areas_and_neighbours() {
+        const N: usize = 1024;
+        let mut counts = [0usize; 128];
+        for i in 0..N {
+            for j in 0..N {
+                let d = concentric_disk((i as f32 + 0.5) / N as f32, (j as f32 + 0.5) / N as f32);
+                let r2 = d.length_squared();
+                assert!(r2 <= 1.0 + 1e-6, "{d} lies off the disk");
+                let ring = ((r2 * 8.0) as usize).min(7);
+                let sector = (((d.y.atan2(d.x) / (2.0 * PI) + 1.0) % 1.0 * 16.0) as usize).min(15);
+                counts[ring * 16 + sector] += 1;
+            }
+        }
+        let expected = (N * N / 128) as f32;
+        for (cell, &c) in counts.iter().enumerate() {
+            assert!(
+                (c as f32 - expected).abs() <= 0.02 * expected,
+                "ring/sector {cell}: {c} points, {expected} expected"
+            );
+        }
+        let (concentric, polar) = (stretch(concentric_disk), stretch(polar_disk));
+        eprintln!("largest stretch: concentric {concentric:.3}, polar {polar:.3}");
+        // Radially 2 (the square's side 1 spans the radius 1 twice), along the edge π/2.
+        let bound = (4.0 + 0.25 * PI * PI).sqrt();
+        assert!(concentric <= bound + 0.01, "concentric map stretched a step {concentric}×");
+        assert!(polar > 2.0 * concentric, "the polar map should stretch more near the centre: {polar}");
+    }
+
+    /// Directions from the concentric map are unit vectors of the upper hemisphere whose height is
+    /// the disk point's √(1 − r²): Malley's method, so the density stays cos θ / π.
+    #[test]
+    fn cosine_directions_are_the_disk_lifted() {
+        for i in 0..64 {
+            for j in 0..64 {
+                let (u1, u2) = ((i as f32 + 0.5) / 64.0, (j as f32 + 0.5) / 64.0);
+                let (w, d) = (cosine_hemisphere(u1, u2), concentric_disk(u1, u2));
+                assert!((w.length() - 1.0).abs() < 1e-5 && w.z >= 0.0, "{w}");
+                assert!((w.truncate() - d).length() < 1e-7, "{w} is not above {d}");
+            }
+        }
+    }
 }
