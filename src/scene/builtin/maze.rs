@@ -146,7 +146,7 @@ fn maze_lamps(n: usize, c: &mut Choices) -> EmitterPalette {
 }
 
 /// A maze of `MAZE_ROOMS`² rooms (each `MAZE_ROOM_SIZE` square, ceiling height 1) joined by
-/// doorways along a spanning tree, with ~1,200 small ceiling lights (two triangles each): from
+/// doorways along a spanning tree, with ~600 small ceiling lights (quads: one light each): from
 /// any one room nearly every light is hidden behind walls. The case guiding is for: a sampler
 /// that ignores visibility wastes almost every shadow ray here.
 pub(super) fn maze() -> GltfBuilder {

@@ -154,8 +154,8 @@ fn street_signs(buildings: &[(Vec3, Vec3)], c: &mut Choices) -> EmitterPalette {
     signs
 }
 
-/// A small city: 4 × 6 blocks of four buildings each between 16 m streets, ~7,000 lit windows
-/// (two triangles each), ~300 street lamps and ten signs. Open (much is visible from the street)
+/// A small city: 4 × 6 blocks of four buildings each between 16 m streets, lit windows, street
+/// lamps and signs, ~5,800 quads that are one light each. Open (much is visible from the street)
 /// and with light powers spanning four decades: the case where power-proportional sampling
 /// should already do well and a guide must not do worse.
 pub(super) fn street() -> GltfBuilder {
