@@ -96,10 +96,11 @@ struct FilmArgs {
     /// independent ones).
     #[arg(long, value_enum, default_value_t = PatternArg::Sobol)]
     sampler_pattern: PatternArg,
-    /// Sample triangle lights that look large from the shading point uniformly in the solid angle
-    /// they subtend (Arvo's spherical triangles) instead of by area: 4–11% less error at equal
-    /// samples on the built-in area-lit scenes, but 12–21% more time on the CPU twin (about 3% on
-    /// the GPU), so off by default.
+    /// Sample triangle and quad lights that look large from the shading point uniformly in the
+    /// solid angle they subtend (Arvo's spherical triangles; a quad as its two halves) instead of by
+    /// area: 4–11% less error at equal samples on the built-in area-lit scenes while their quads
+    /// were two triangle lights, on the Cornell box's quad now 13% more at direct light and 7% less
+    /// at depth 3; 12–21% more time on the CPU twin (about 3% on the GPU), so off by default.
     #[arg(long)]
     solid_angle_lights: bool,
     /// Russian roulette from the second bounce on: a path whose throughput's largest channel β is
