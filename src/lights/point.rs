@@ -52,9 +52,9 @@ pub fn uniform_triangle(u: Vec2) -> Vec2 {
 }
 
 /// The point `u` picks on `light`, seen from `p` — on a triangle or parallelogram uniform in the
-/// solid angle it subtends where that is well conditioned (`spherical_light`) if `solid_angle`, else
-/// uniform by area (`uniform_triangle`; a parallelogram's weights are `u` itself); None when it cannot light `p` (behind a one-sided emitter, or at
-/// `p` itself). A triangle's radiance comes
+/// solid angle it subtends where that is well conditioned (`spherical_light`) if `solid_angle`,
+/// else uniform by area (`uniform_triangle`; a parallelogram's weights are `u` itself); None when
+/// it cannot light `p` (behind a one-sided emitter, or at `p` itself). A triangle's radiance comes
 /// from `emission(triangle, barycentric)`: the scene's materials and textures know it.
 pub fn sample_light_point(
     light: &GpuLight,

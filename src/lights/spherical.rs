@@ -1,5 +1,5 @@
-//! A triangle light (or a parallelogram's two halves) seen from a shading point as a spherical triangle: its solid angle, and
-//! directions uniform within it (Arvo 1995, in the form of pbrt-v4's `SampleSphericalTriangle`,
+//! A triangle light (or each half of a parallelogram light) seen from a shading point as a
+//! spherical triangle: its solid angle, and directions uniform within it (Arvo 1995, in the form of pbrt-v4's `SampleSphericalTriangle`,
 //! with the solid angle by Van Oosterom and Strackee's formula and the corner angle's sine and
 //! cosine from the triple product: one atan2 and one sin_cos instead of four inverse and direct
 //! trigonometric calls). Sampling by solid angle removes the 1/d² and cosine variance that area
