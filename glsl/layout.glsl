@@ -356,6 +356,7 @@ const uint PT_SOBOL = 4u;                // Owen-scrambled Sobol' (RNG_SOBOL)
 const uint PT_SOLID_ANGLE = 8u;          // large-looking triangle lights by solid angle
 const uint PT_ROULETTE_LINEAR = 16u;     // roulette survival β, not √β (render/roulette.rs)
 const uint PT_ZSOBOL = 32u;              // pbrt-v4's ZSobol (RNG_ZSOBOL; PtGlobals.zsobol)
+const uint PT_ROULETTE_START_SHIFT = 8u;  // flags >> this: the first vertex roulette plays at
 
 // Path space filtering (src/psf): what a path leaves at its filter vertex, and the filter's arrays.
 const uint PSF_ENABLED = 1u;

@@ -418,8 +418,10 @@ pub const PT_INDEPENDENT_SAMPLES: u32 = 2;
 pub const PT_SOBOL: u32 = 4;
 /// Triangle lights that look large are sampled by solid angle (`--solid-angle-lights`).
 pub const PT_SOLID_ANGLE: u32 = 8;
-/// Russian roulette by the throughput, not its root (`Roulette::Linear`).
+/// Russian roulette by the throughput, not its root (`Survival::Linear`).
 pub const PT_ROULETTE_LINEAR: u32 = 16;
+/// The flag bits from here up hold `Roulette::start`, the first vertex roulette plays at.
+pub const PT_ROULETTE_START_SHIFT: u32 = 8;
 /// pbrt-v4's ZSobol pattern (`SamplePattern::ZSobol`; `PtGlobals::zsobol` its layout).
 pub const PT_ZSOBOL: u32 = 32;
 

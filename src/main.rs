@@ -17,7 +17,7 @@ use shadowguide::film;
 use shadowguide::guide::GuideSettings;
 use shadowguide::lights::SamplerKind;
 use shadowguide::psf::PsfSettings;
-use shadowguide::render::{list_devices, load_probe, Backend, Engine, GpuOptions, PtSettings, PtStats};
+use shadowguide::render::{list_devices, load_probe, Backend, Engine, GpuOptions, PtSettings, PtStats, Roulette};
 use shadowguide::scene::{self, Scene};
 
 #[derive(Parser)]
@@ -103,11 +103,14 @@ struct FilmArgs {
     /// at depth 3; 12–21% more time on the CPU twin (about 3% on the GPU), so off by default.
     #[arg(long)]
     solid_angle_lights: bool,
-    /// Russian roulette from the second bounce on: a path whose throughput's largest channel β is
+    /// Russian roulette from vertex --roulette-start on: a path whose throughput's largest channel β is
     /// below 1 goes on with probability √β (Cycles' rule) or β (pbrt-v4's), reweighted by its
     /// inverse.
     #[arg(long, value_enum, default_value_t = RouletteArg::Sqrt)]
     roulette: RouletteArg,
+    /// The first vertex (1: the camera ray's hit) after which roulette may end a path.
+    #[arg(long, default_value_t = Roulette::DEFAULT_START, value_parser = clap::value_parser!(u32).range(1..=Roulette::MAX_START as i64))]
+    roulette_start: u32,
     /// `lambert`: every material becomes Lambert with its (textured) base colour as albedo,
     /// emission kept — for comparisons with renderers on equal terms.
     #[arg(long, value_enum, default_value_t = Materials::Gltf)]
@@ -140,7 +143,7 @@ impl FilmArgs {
             pixel_filter: self.pixel_filter.into(),
             pattern: self.sampler_pattern.into(),
             solid_angle_lights: self.solid_angle_lights,
-            roulette: self.roulette.into(),
+            roulette: Roulette { survival: self.roulette.into(), start: self.roulette_start },
             lambert_only: self.materials == Materials::Lambert,
             guide: self.guide.settings(),
             psf: self.psf.settings(),

@@ -350,6 +350,20 @@ fn gpu_and_cpu_agree_pixel_by_pixel_on_a_parallelogram_light() {
     assert_same_seed_images_agree("Cornell box, solid-angle lights", &scene, &camera, &s);
 }
 
+/// The GPU starts the roulette at the vertex the twin does, wherever that is: pixel for pixel at
+/// the same seed, the Cornell box at depth 5 (a start read one vertex off cuts other paths).
+#[test]
+fn gpu_and_cpu_agree_pixel_by_pixel_wherever_the_roulette_starts() {
+    use shadowguide::render::Roulette;
+    use shadowguide::scene;
+    let scene = scene::load_gltf_slice(scene::builtin::generate("cornell").unwrap().as_bytes(), None).unwrap();
+    let camera = scene.camera(None).unwrap();
+    for start in [1, 2, 4] {
+        let s = PtSettings { roulette: Roulette { start, ..Roulette::default() }, ..settings(48, 48, 8, 5) };
+        assert_same_seed_images_agree(&format!("Cornell box, roulette from vertex {start}"), &scene, &camera, &s);
+    }
+}
+
 /// Renders the Cornell box with `a` and with `b` on both backends and checks that each backend's
 /// two images converge alike (`what`: the two, for the messages); returns them by backend.
 fn cornell_pair_converges(what: &str, a: &PtSettings, b: &PtSettings) -> Vec<(&'static str, PtImage, PtImage)> {
@@ -384,13 +398,14 @@ fn solid_angle_and_area_sampling_converge_to_the_same_image() {
 }
 
 /// Cycles' roulette (survival √β) and pbrt-v4's (β) converge to the same image on both backends,
-/// the Cornell box at depth 5 where most paths meet the roulette; Cycles' cuts fewer of them, so
-/// its image is the less noisy (the GPU's flag read the wrong way round would show here).
+/// the Cornell box at depth 5 with roulette from the second vertex on, where most paths meet it;
+/// Cycles' cuts fewer of them, so its image is the less noisy (the GPU's flag read the wrong way
+/// round would show here).
 #[test]
 fn both_roulette_rules_converge_to_the_same_image_and_the_root_is_less_noisy() {
-    use shadowguide::render::Roulette;
-    let root = PtSettings { roulette: Roulette::Sqrt, ..settings(32, 32, 256, 5) };
-    let linear = PtSettings { roulette: Roulette::Linear, seed: 17, ..root };
+    use shadowguide::render::{Roulette, Survival};
+    let root = PtSettings { roulette: Roulette { survival: Survival::Sqrt, start: 2 }, ..settings(32, 32, 256, 5) };
+    let linear = PtSettings { roulette: Roulette { survival: Survival::Linear, start: 2 }, seed: 17, ..root };
     // Relative, as relMSE: the roulette's noise is in the pixels lit indirectly, the dim ones.
     let noise = |img: &PtImage| {
         let pixels = img.mean.iter().zip(&img.variance_of_mean);

@@ -118,6 +118,7 @@ void put_constants() {
     put(PT_ZSOBOL);
     put(PT_SOLID_ANGLE);
     put(PT_ROULETTE_LINEAR);
+    put(PT_ROULETTE_START_SHIFT);
     put(WIDE_WIDTH);
     put(WIDE_EMPTY);
     put(WIDE_COUNT_BITS);

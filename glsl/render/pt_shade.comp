@@ -158,9 +158,8 @@ void main() {
     alive = alive && pdf > 0.0 && dot(ng, wi) > 0.0 && f != vec3(0.0);
     if (alive) {
         path.throughput *= f * wi_local.z / pdf;
-        // Russian roulette from the second bounce on.
         float survival = roulette_survival(g.flags, max(path.throughput.x, max(path.throughput.y, path.throughput.z)));
-        if (survival < 1.0 && pc.depth + 1u > 1u) {
+        if (survival < 1.0 && roulette_plays(g.flags, pc.depth)) {
             float q = max(0.0, 1.0 - survival);
             if (path_rng_next(rng) < q) alive = false;
             else path.throughput /= 1.0 - q;

@@ -34,6 +34,12 @@ float roulette_survival(uint flags, float m) {
     return (flags & PT_ROULETTE_LINEAR) != 0u ? m : sqrt(m);
 }
 
+// Whether roulette may cut a path at vertex `depth` (0: the camera ray's hit; twin:
+// Roulette::plays_at).
+bool roulette_plays(uint flags, uint depth) {
+    return depth + 1u >= (flags >> PT_ROULETTE_START_SHIFT);
+}
+
 // Offset along the normal on the side of `toward`, scaled to the coordinates' magnitude so that
 // far-away geometry does not self-intersect.
 vec3 offset_origin(vec3 p, vec3 n, vec3 toward) {

@@ -4,7 +4,7 @@
 use clap::ValueEnum;
 
 use shadowguide::lights::SamplerKind;
-use shadowguide::render::{Backend, PixelFilter, Roulette};
+use shadowguide::render::{Backend, PixelFilter, Survival};
 use shadowguide::rng::SamplePattern;
 
 /// Which light sampler NEE uses (`--sampler`).
@@ -101,11 +101,11 @@ pub enum RouletteArg {
     Linear,
 }
 
-impl From<RouletteArg> for Roulette {
+impl From<RouletteArg> for Survival {
     fn from(r: RouletteArg) -> Self {
         match r {
-            RouletteArg::Sqrt => Roulette::Sqrt,
-            RouletteArg::Linear => Roulette::Linear,
+            RouletteArg::Sqrt => Survival::Sqrt,
+            RouletteArg::Linear => Survival::Linear,
         }
     }
 }

@@ -386,7 +386,7 @@ impl Tracer<'_> {
             }
             beta *= f * wi_local.z / pdf;
             let survival = s.roulette.survival(beta.max_element());
-            if survival < 1.0 && depth + 1 > 1 {
+            if survival < 1.0 && s.roulette.plays_at(depth) {
                 let q = (1.0 - survival).max(0.0);
                 if rng.next_f32() < q {
                     break;

@@ -17,5 +17,5 @@ pub use cpu::{grid_for, render_cpu, render_cpu_with_grid};
 pub use engine::{list_devices, Backend, Engine, GpuOptions};
 pub use gpu_scene::{GpuScene, SceneArrays};
 pub use path_tracer::{GuideBuffers, GuideStats, PathTracer, PixelFilter, PtImage, PtSettings, PtStats};
-pub use roulette::Roulette;
+pub use roulette::{Roulette, Survival};
 pub use tracer::{GpuTracer, TimedTrace};

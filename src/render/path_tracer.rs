@@ -88,6 +88,11 @@ impl PtSettings {
         );
         ensure!(self.spp > 0, "--spp must be at least 1");
         ensure!(self.max_depth >= 1 && self.max_depth <= 64, "--max-depth must be in 1..=64");
+        ensure!(
+            (1..=Roulette::MAX_START).contains(&self.roulette.start),
+            "--roulette-start must be in 1..={}",
+            Roulette::MAX_START
+        );
         ensure!(self.shadow_rays >= 1 && self.shadow_rays <= 64, "--shadow-rays must be in 1..=64");
         self.guide.check()?;
         if let Some(psf) = &self.psf {
