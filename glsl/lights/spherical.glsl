@@ -52,6 +52,8 @@ vec2 sin_cos(float theta) {
     return q == 0u ? vec2(s, c) : q == 1u ? vec2(c, -s) : q == 2u ? vec2(-s, -c) : vec2(-c, s);
 }
 
+#include "lights/spherical_rectangle.glsl"
+
 vec3 unit_or_zero(vec3 v) {
     float l = length(v);
     return l > 0.0 ? v * (1.0 / l) : vec3(0.0);
@@ -126,12 +128,14 @@ bool barycentrics_along(vec3 v0, vec3 e1, vec3 e2, vec3 p, vec3 w, out vec2 bary
 }
 
 // A triangle or parallelogram light v0 + s·e1 + t·e2 seen from a shading point, sampled uniformly in
-// its solid angle: a parallelogram as its two spherical triangles (the first corner's half and the
-// opposite corner's), chosen by the first number in proportion to their solid angles; a triangle
-// is its first half alone (split 1). Rust twin: SphericalLight.
+// its solid angle: a rectangle by Ureña's map, another parallelogram as its two spherical triangles
+// (the first corner's half and the opposite corner's), chosen by the first number in proportion to
+// their solid angles; a triangle is its first half alone (split 1). Rust twin: SphericalLight.
 struct SphericalLight {
     SphericalTriangle first;
     SphericalTriangle second;
+    SphericalRectangle rect;
+    bool is_rect;
     float split;
     float area;
 };
@@ -140,6 +144,14 @@ bool spherical_light(vec3 v0, vec3 e1, vec3 e2, bool parallelogram, vec3 p, out 
     s.split = 1.0;
     s.area = 0.0;
     s.second.area = 0.0;
+    s.is_rect = parallelogram && is_rectangle(e1, e2);
+    if (s.is_rect) {
+        vec3 to_center = v0 + 0.5 * (e1 + e2) - p;
+        if (length(cross(e1, e2)) < MIN_SPHERICAL_SIZE * dot(to_center, to_center)) return false;
+        if (!spherical_rectangle(v0, e1, e2, p, s.rect)) return false;
+        s.area = s.rect.area;
+        return true;
+    }
     if (!spherical_triangle(v0, v0 + e1, v0 + e2, p, s.first)) return false;
     if (!parallelogram) {
         s.area = s.first.area;
@@ -154,6 +166,10 @@ bool spherical_light(vec3 v0, vec3 e1, vec3 e2, bool parallelogram, vec3 p, out 
 
 // The point that u picks, as its weights along e1 and e2 (pdf 1 / s.area in solid angle).
 bool spherical_light_sample(SphericalLight s, bool parallelogram, vec3 v0, vec3 e1, vec3 e2, vec3 p, vec2 u, out vec2 b) {
+    if (s.is_rect) {
+        b = spherical_rectangle_sample(s.rect, u);
+        return true;
+    }
     if (parallelogram && u.x >= s.split) {
         vec2 v = vec2((u.x - s.split) / (1.0 - s.split), u.y);
         bool ok = barycentrics_along(v0 + e1 + e2, -e1, -e2, p, spherical_triangle_sample(s.second, v), b);

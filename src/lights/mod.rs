@@ -10,6 +10,7 @@ mod point;
 mod power;
 mod sampler;
 pub mod spherical;
+pub mod spherical_rectangle;
 mod uniform;
 
 pub use bounds::{importance, importance4, light_power, Cluster, Cluster4, DirectionCone, LightBounds};

@@ -7,6 +7,8 @@
 
 use glam::{Vec2, Vec3};
 
+use super::spherical_rectangle::{is_rectangle, spherical_rectangle, SphericalRectangle};
+
 /// Sampling by solid angle only where the triangle looks large from the shading point: its area
 /// over the squared distance to its centroid (about its solid angle when it faces the point) above
 /// this. Below it area sampling is nearly as good (the 1/d² and cosine vary little over the
@@ -145,40 +147,55 @@ impl SphericalTriangle {
 }
 
 /// A triangle or parallelogram light `v0 + s·e1 + t·e2` seen from a shading point, sampled
-/// uniformly in its solid angle: a parallelogram as its two spherical triangles — the first
-/// corner's half and the opposite corner's — the first number choosing between them in proportion
-/// to their solid angles (a triangle is its first half alone, `split` 1).
+/// uniformly in its solid angle: a rectangle by Ureña's map (`spherical_rectangle`), another
+/// parallelogram as its two spherical triangles — the first corner's half and the opposite
+/// corner's — the first number choosing between them in proportion to their solid angles.
 pub struct SphericalLight {
-    first: SphericalTriangle,
-    second: Option<SphericalTriangle>,
-    split: f32,
+    shape: Shape,
     pub area: f32,
 }
 
+enum Shape {
+    Triangle(SphericalTriangle),
+    Rectangle(SphericalRectangle),
+    Halves { first: SphericalTriangle, second: SphericalTriangle, split: f32 },
+}
+
 /// The light as seen from `p` when sampling it by solid angle pays and is well conditioned (for a
-/// parallelogram: in both halves); None where it is to be sampled by area.
+/// parallelogram that is not a rectangle: in both halves); None where it is to be sampled by area.
 pub fn spherical_light(v0: Vec3, e1: Vec3, e2: Vec3, parallelogram: bool, p: Vec3) -> Option<SphericalLight> {
+    if parallelogram && is_rectangle(e1, e2) {
+        let center = v0 + 0.5 * (e1 + e2);
+        if e1.cross(e2).length() < MIN_SPHERICAL_SIZE * center.distance_squared(p) {
+            return None;
+        }
+        let r = spherical_rectangle(v0, e1, e2, p)?;
+        return Some(SphericalLight { area: r.area, shape: Shape::Rectangle(r) });
+    }
     let first = spherical_triangle([v0, v0 + e1, v0 + e2], p)?;
     if !parallelogram {
-        let area = first.area;
-        return Some(SphericalLight { first, second: None, split: 1.0, area });
+        return Some(SphericalLight { area: first.area, shape: Shape::Triangle(first) });
     }
     let opposite = v0 + e1 + e2;
     let second = spherical_triangle([opposite, opposite - e1, opposite - e2], p)?;
     let area = first.area + second.area;
-    Some(SphericalLight { split: first.area / area, first, second: Some(second), area })
+    Some(SphericalLight { area, shape: Shape::Halves { split: first.area / area, first, second } })
 }
 
 impl SphericalLight {
     /// The point that `u` picks, as its weights along e1 and e2 (pdf 1 / `area` in solid angle).
     pub fn sample(&self, v0: Vec3, e1: Vec3, e2: Vec3, p: Vec3, u: Vec2) -> Option<Vec2> {
-        match &self.second {
-            Some(second) if u.x >= self.split => {
-                let u = Vec2::new((u.x - self.split) / (1.0 - self.split), u.y);
+        match &self.shape {
+            Shape::Rectangle(r) => Some(r.sample(u)),
+            Shape::Halves { second, split, .. } if u.x >= *split => {
+                let u = Vec2::new((u.x - split) / (1.0 - split), u.y);
                 let b = barycentrics_along(v0 + e1 + e2, -e1, -e2, p, second.sample(u))?;
                 Some(Vec2::ONE - b)
             }
-            _ => barycentrics_along(v0, e1, e2, p, self.first.sample(Vec2::new(u.x / self.split, u.y))),
+            Shape::Halves { first, split, .. } => {
+                barycentrics_along(v0, e1, e2, p, first.sample(Vec2::new(u.x / split, u.y)))
+            }
+            Shape::Triangle(t) => barycentrics_along(v0, e1, e2, p, t.sample(u)),
         }
     }
 }
