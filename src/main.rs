@@ -97,10 +97,10 @@ struct FilmArgs {
     #[arg(long, value_enum, default_value_t = PatternArg::Sobol)]
     sampler_pattern: PatternArg,
     /// Sample triangle and quad lights that look large from the shading point uniformly in the
-    /// solid angle they subtend (Arvo's spherical triangles; a quad as its two halves) instead of by
-    /// area: 4–11% less error at equal samples on the built-in area-lit scenes while their quads
-    /// were two triangle lights, on the Cornell box's quad now 13% more at direct light and 7% less
-    /// at depth 3; 12–21% more time on the CPU twin (about 3% on the GPU), so off by default.
+    /// solid angle they subtend (Arvo's spherical triangles; a rectangle by Ureña's map, another
+    /// parallelogram as its two halves) instead of by area: on the Cornell box's rectangle 5% less
+    /// error at direct light and 9% less at depth 3 (16 spp), for 14–33% more time on the CPU twin,
+    /// so off by default.
     #[arg(long)]
     solid_angle_lights: bool,
     /// Russian roulette from vertex --roulette-start on: a path whose throughput's largest channel β is
