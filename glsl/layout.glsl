@@ -306,6 +306,7 @@ const float GUIDE_B_CANDIDATES[8] = float[8](0.05, 0.1, 0.2, 0.3, 0.5, 0.7, 0.85
 const uint GUIDE_B_STATS = GUIDE_B_CANDIDATE_COUNT + 1u;  // a second-moment sum per candidate, a count
 const float GUIDE_B_MIN_SAMPLES = 32.0;
 const float GUIDE_B_PRIOR_SAMPLES = 256.0;  // a cell's statistics start from its half's, scaled to this
+const float GUIDE_B_STRATIFIED_EDGE = 0.8;  // b = 1's second moment counts at this (guide::cdf)
 
 // Guide counters (in GuideRefs.counters).
 const uint GUIDE_GIVE_UPS = 0u;    // lookups that ran past the probe bound

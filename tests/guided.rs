@@ -557,7 +557,10 @@ fn cells_hold_one_entry_more_than_the_scene_has_lights_and_render_the_same_bits(
     let (scene, camera) = builtin("textured");
     let arrays = SceneArrays::build(&scene).unwrap();
     assert_eq!(arrays.light_count(), 2);
-    let s = PtSettings { max_depth: 3, ..settings(24, 24, 4, SamplerKind::CdfHierarchy) };
+    // b fixed at --guide-b: with two lights that every point sees, the textured scene's cells learn
+    // b = 1 (B_STRATIFIED_EDGE) and would never sample their entries.
+    let base = settings(24, 24, 4, SamplerKind::CdfHierarchy);
+    let s = PtSettings { max_depth: 3, guide: GuideSettings { learn_b: false, ..base.guide }, ..base };
     assert_eq!(s.guide.k, 128);
     let k_for = |lights: u32| s.for_scene(lights).guide.k;
     assert_eq!((k_for(2), k_for(100), k_for(127), k_for(1000)), (3, 101, 128, 128));
@@ -579,7 +582,8 @@ fn cells_hold_one_entry_more_than_the_scene_has_lights_and_render_the_same_bits(
     // the same seed: the mean b of a hundred-odd cells moves with the seed (on the Cornell box,
     // when its light was two triangles, 0.11–0.19 over seeds 3–9) more than between the twins.
     let (ctx, gpu_scene, tracer, camera) = on_gpu("textured");
-    let s = PtSettings { max_depth: 3, seed: 5, ..many_cells(64) };
+    let base = many_cells(64);
+    let s = PtSettings { max_depth: 3, seed: 5, guide: GuideSettings { learn_b: false, ..base.guide }, ..base };
     let (gpu, g) = tracer.render(&gpu_scene, &camera, &s, false, |_, _| {}).unwrap();
     let (cpu, c) = render_cpu(&gpu_scene, &camera, &s, |_, _| {}).unwrap();
     assert_guided_alike(
@@ -650,6 +654,14 @@ fn a_cell_learns_a_large_b_where_its_cdf_misses_and_a_small_one_where_it_fits() 
     stats[B_CANDIDATES.len()] = B_MIN_SAMPLES;
     assert_eq!(best_b(&stats, 0.0), Some(B_CANDIDATES[0]));
     assert_eq!(best_b(&stats, 0.25), Some(0.3));
+    // b = 1 keeps the pattern's strata: a mixture must estimate below B_STRATIFIED_EDGE of its
+    // second moment to be chosen.
+    let edge = shadowguide::guide::cdf::B_STRATIFIED_EDGE;
+    stats[..B_CANDIDATES.len()].copy_from_slice(&[10.0; 8]);
+    stats[B_CANDIDATES.len() - 1] = 10.0 / edge * 0.99;
+    assert_eq!(best_b(&stats, 0.0), Some(1.0));
+    stats[B_CANDIDATES.len() - 1] = 10.0 / edge * 1.01;
+    assert_eq!(best_b(&stats, 0.0), Some(B_CANDIDATES[0]));
     stats[B_CANDIDATES.len()] = B_MIN_SAMPLES - 1.0;
     assert_eq!(best_b(&stats, 0.0), None);
 }

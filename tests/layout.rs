@@ -86,16 +86,27 @@ const CONSTANTS: &[(&str, u32)] = &[
     ("PSF_FLOAT_GIVE_UPS", PSF_FLOAT_GIVE_UPS as u32),
     ("PSF_JITTER_SIDE", PSF_JITTER_SIDE),
 ];
-const FLOAT_CONSTANTS: [&str; 5] =
-    ["NO_TRAIL", "GUIDE_B_CANDIDATES", "GUIDE_B_MIN_SAMPLES", "GUIDE_B_PRIOR_SAMPLES", "PSF_MIN_ALBEDO"];
+const FLOAT_CONSTANTS: [&str; 6] = [
+    "NO_TRAIL",
+    "GUIDE_B_CANDIDATES",
+    "GUIDE_B_MIN_SAMPLES",
+    "GUIDE_B_PRIOR_SAMPLES",
+    "GUIDE_B_STRATIFIED_EDGE",
+    "PSF_MIN_ALBEDO",
+];
 
 /// The words `put_constants` writes, from the Rust declarations.
 fn constant_words() -> Vec<u32> {
-    use shadowguide::guide::cdf::{B_CANDIDATES, B_MIN_SAMPLES, B_PRIOR_SAMPLES};
+    use shadowguide::guide::cdf::{B_CANDIDATES, B_MIN_SAMPLES, B_PRIOR_SAMPLES, B_STRATIFIED_EDGE};
     let mut words: Vec<u32> = CONSTANTS.iter().map(|&(_, v)| v).collect();
     words.extend(NO_TRAIL);
     words.extend(B_CANDIDATES.iter().map(|b| b.to_bits()));
-    words.extend([B_MIN_SAMPLES.to_bits(), B_PRIOR_SAMPLES.to_bits(), PSF_MIN_ALBEDO.to_bits()]);
+    words.extend([
+        B_MIN_SAMPLES.to_bits(),
+        B_PRIOR_SAMPLES.to_bits(),
+        B_STRATIFIED_EDGE.to_bits(),
+        PSF_MIN_ALBEDO.to_bits(),
+    ]);
     words
 }
 

@@ -106,7 +106,7 @@ void main() {
     float held = seen > 0.0 ? seen / (seen + max(dropped, 0.0)) : 0.0;
     float b = max(gr.b, 1.0 - held);
     // A cell that has seen enough samples takes the candidate b ≥ --guide-b with the least second
-    // moment (twin: guide::cdf::best_b).
+    // moment, b = 1's weighed by GUIDE_B_STRATIFIED_EDGE (twin: guide::cdf::best_b).
     // Its statistics start from its half's over all cells (guide_prior.comp), scaled to
     // GUIDE_B_PRIOR_SAMPLES samples.
     GuideFloatsRW stats = GuideFloatsRW(gr.b_stats);
@@ -122,6 +122,7 @@ void main() {
         for (uint j = 0u; j < GUIDE_B_CANDIDATE_COUNT; ++j) {
             if (GUIDE_B_CANDIDATES[j] < gr.b) continue;  // --guide-b is the floor
             float moment = stats.f[sb + j] + prior.f[pb + j] * scale;
+            if (GUIDE_B_CANDIDATES[j] == 1.0) moment *= GUIDE_B_STRATIFIED_EDGE;  // keeps the pattern's strata
             if (best == MISS || moment < best_moment) {
                 best = j;
                 best_moment = moment;

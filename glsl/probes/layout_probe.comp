@@ -134,6 +134,7 @@ void put_constants() {
     for (uint i = 0u; i < GUIDE_B_CANDIDATE_COUNT; ++i) putf(GUIDE_B_CANDIDATES[i]);
     putf(GUIDE_B_MIN_SAMPLES);
     putf(GUIDE_B_PRIOR_SAMPLES);
+    putf(GUIDE_B_STRATIFIED_EDGE);
     putf(PSF_MIN_ALBEDO);
 }
 

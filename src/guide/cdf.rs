@@ -238,6 +238,16 @@ pub const B_PRIOR_SAMPLES: f32 = 256.0;
 /// Fewer samples than this (its half's prior included) and a cell keeps the configured b.
 pub const B_MIN_SAMPLES: f32 = 32.0;
 
+/// b = 1, the fallback alone, keeps the sample pattern's stratification of the light choice across
+/// a pixel's samples, which a mixture breaks (the fallback's draws no longer land where its pmf
+/// puts the integrand's mass) and which second moments estimated as for independent samples do
+/// not see: its estimate is weighed at this factor, so a mixture must look 20% better to be chosen.
+/// Measured on the CPU twin, relMSE means over seeds 0–1 against 1.0: the terrain's direct light
+/// 1.86× lower at 16 spp and 2.24× at 64 (64 lights every point sees; there the hierarchy with
+/// Sobol' numbers has a ninth of its error with independent ones), textured 1.02–1.04×, the maze,
+/// street, glossy hall and punctual scene within 2%; 0.6 costs the punctual scene 3.5%.
+pub const B_STRATIFIED_EDGE: f32 = 0.8;
+
 /// What one light sample adds to the second-moment sum of candidate b′, given the sampled light's
 /// fallback pmf and q as shares `fb`, `q` of the pmf it was drawn with and its learning weight
 /// Φ = c / p: with c the sample's (visible) contribution, E_p[c² / (p_b′ · p)] = E_{p_b′}[(c / p_b′)²]
@@ -251,7 +261,8 @@ pub fn b_moment(phi: f32, fb: f32, q: f32, b: f32) -> f32 {
     }
 }
 
-/// The candidate b of at least `floor` with the smallest estimated second moment, or None with
+/// The candidate b of at least `floor` with the smallest estimated second moment (b = 1's
+/// weighed by `B_STRATIFIED_EDGE`), or None with
 /// too few samples. The floor (`--guide-b`) guards against rare bright samples a cell has not seen
 /// yet: below it, an estimate from a few hundred samples picks too small a b too often.
 pub fn best_b(stats: &[f32], floor: f32) -> Option<f32> {
@@ -259,7 +270,9 @@ pub fn best_b(stats: &[f32], floor: f32) -> Option<f32> {
     if count[0].is_nan() || count[0] < B_MIN_SAMPLES {
         return None;
     }
-    let best =
-        (0..B_CANDIDATES.len()).filter(|&j| B_CANDIDATES[j] >= floor).min_by(|&a, &b| sums[a].total_cmp(&sums[b]))?;
+    let moment = |j: usize| if B_CANDIDATES[j] == 1.0 { sums[j] * B_STRATIFIED_EDGE } else { sums[j] };
+    let best = (0..B_CANDIDATES.len())
+        .filter(|&j| B_CANDIDATES[j] >= floor)
+        .min_by(|&a, &b| moment(a).total_cmp(&moment(b)))?;
     sums[best].is_finite().then_some(B_CANDIDATES[best])
 }
