@@ -99,8 +99,8 @@ struct FilmArgs {
     /// Sample triangle and quad lights that look large from the shading point uniformly in the
     /// solid angle they subtend (Arvo's spherical triangles; a rectangle by Ureña's map, another
     /// parallelogram as its two halves) instead of by area: on the Cornell box's rectangle 5% less
-    /// error at direct light and 9% less at depth 3 (16 spp), for 14–33% more time on the CPU twin,
-    /// so off by default.
+    /// error at direct light and 9% less at depth 3 (16 spp), for 14–33% more time on the CPU twin
+    /// and 5–10% on lavapipe, so off by default.
     #[arg(long)]
     solid_angle_lights: bool,
     /// Russian roulette from vertex --roulette-start on: a path whose throughput's largest channel β is
