@@ -23,8 +23,9 @@ pub enum Survival {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Roulette {
     pub survival: Survival,
-    /// 1 is the camera ray's hit; 2 (pbrt-v4's rule) lets every path reach its third vertex
-    /// whatever its throughput, 3 (the default) its fourth.
+    /// The first vertex after which roulette may end the path (1 is the camera ray's hit): 2
+    /// (pbrt-v4's rule) lets every path reach its second vertex whatever its throughput, 3 (the
+    /// default) its third.
     pub start: u32,
 }
 
