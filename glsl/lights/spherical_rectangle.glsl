@@ -56,6 +56,8 @@ bool spherical_rectangle(vec3 v0, vec3 e1, vec3 e2, vec3 p, out SphericalRectang
     float h = abs(dot(d, z));
     float x1 = x0 + x_len;
     float y1 = y0 + y_len;
+    r.area = 0.0;
+    if (!(h > 0.0)) return false;  // edge-on: no solid angle (Rust twin)
     // Coordinates near 1 keep the products in f32's range in any scene's units.
     float inv = 1.0 / max(max(max(max(abs(x0), abs(x1)), abs(y0)), abs(y1)), h);
     r.x0 = x0 * inv;

@@ -63,6 +63,11 @@ pub fn spherical_rectangle(v0: Vec3, e1: Vec3, e2: Vec3, p: Vec3) -> Option<Sphe
     let d = v0 - p;
     let (x0, y0, h) = (d.dot(x), d.dot(y), d.dot(z).abs());
     let (x1, y1) = (x0 + x_len, y0 + y_len);
+    // A point in the rectangle's plane sees it edge-on: no solid angle (the corner angles would be
+    // 0 or π and sum to anything).
+    if h.is_nan() || h <= 0.0 {
+        return None;
+    }
     // Angles and weights do not change with the scale: coordinates near 1 keep the products
     // below of any scene's units inside f32's range.
     let inv = 1.0 / x0.abs().max(x1.abs()).max(y0.abs()).max(y1.abs()).max(h);
@@ -274,6 +279,24 @@ mod tests {
         }
         assert!(sampled > 10_000, "only {sampled} points sampled by solid angle");
         assert!(worst < 1e-4, "a point moved {worst:.2e} of its distance for an ulp of the shading point");
+    }
+
+    /// A point in the rectangle's plane, inside it or beside it, sees no solid angle; one just
+    /// above its centre sees nearly a hemisphere, as the closed form 4 atan(a b / (h √(a² + b² +
+    /// h²))) says, and one far away too little to sample by solid angle.
+    #[test]
+    fn edge_on_near_and_far_rectangles() {
+        let v = Vec3::new;
+        let (v0, e1, e2) = (v(-1.0, -1.0, 0.0), v(2.0, 0.0, 0.0), v(0.0, 2.0, 0.0));
+        // (3, −1, 0) lies on the line of an edge, where two corners have no angle at all.
+        for p in [v(0.0, 0.0, 0.0), v(3.0, 0.5, 0.0), v(-4.0, -4.0, 0.0), v(3.0, -1.0, 0.0)] {
+            assert!(spherical_rectangle(v0, e1, e2, p).is_none(), "{p} lies in the plane");
+        }
+        let h = 0.05f32;
+        let near = spherical_rectangle(v0, e1, e2, v(0.0, 0.0, h)).expect("a near rectangle");
+        let exact = 4.0 * (1.0 / (h * (2.0 + h * h).sqrt())).atan();
+        assert!((near.area - exact).abs() < 1e-5 && exact > 6.0, "{} vs {exact}", near.area);
+        assert!(spherical_rectangle(v0, e1, e2, v(0.0, 0.0, 200.0)).is_none(), "too far to sample by solid angle");
     }
 
     /// A rectangle's solid angle is the spherical triangles' it replaces.
