@@ -301,6 +301,7 @@ const uint GUIDE_SPLIT = 64u;      // checkerboard halves learn for each other
 const uint GUIDE_LEARN_B = 128u;   // each cell chooses its b among GUIDE_B_CANDIDATES
 const uint GUIDE_Q_RMS = 256u;     // q ∝ √(mean squared contribution), not the mean
 const uint GUIDE_BSDF = 512u;      // cells learn f · cos · L / p(x), the BSDF included
+const uint GUIDE_STEP_ASIDE = 1024u;  // once every cell chooses b = 1, the fallback renders alone
 const uint GUIDE_B_CANDIDATE_COUNT = 8u;
 const float GUIDE_B_CANDIDATES[8] = float[8](0.05, 0.1, 0.2, 0.3, 0.5, 0.7, 0.85, 1.0);
 const uint GUIDE_B_STATS = GUIDE_B_CANDIDATE_COUNT + 1u;  // a second-moment sum per candidate, a count
@@ -312,6 +313,8 @@ const float GUIDE_B_STRATIFIED_EDGE = 0.8;  // b = 1's second moment counts at t
 const uint GUIDE_GIVE_UPS = 0u;    // lookups that ran past the probe bound
 const uint GUIDE_FULL_DROPS = 1u;  // visible samples of a light not in a full cell
 const uint GUIDE_FLOAT_GIVE_UPS = 2u;  // float additions lost to contention (CAS loop only)
+const uint GUIDE_MIXING_CELLS = 3u;    // cells the last build left sampling their CDF (b < 1, or b not learned)
+const uint GUIDE_STEPPED_ASIDE = 4u;   // the first sample the fallback rendered alone (0: none)
 const uint GUIDE_ENTRY_PROBES = 64u;   // probes of the entries learned since a build (guide_learn)
 const uint GUIDE_SORTED_MASK = 0xffffu;  // cell_sorted's low half: the entries a build left in order
 const uint GUIDE_CLAIM_UNIT = 0x10000u;  // its high half counts the entries claimed since, in these

@@ -291,12 +291,18 @@ pub const GUIDE_SPLIT: u32 = 64;
 pub const GUIDE_LEARN_B: u32 = 128;
 pub const GUIDE_Q_RMS: u32 = 256;
 pub const GUIDE_BSDF: u32 = 512;
+/// Once a build finds every cell choosing b = 1 by its statistics, the fallback renders alone.
+pub const GUIDE_STEP_ASIDE: u32 = 1024;
 pub const GUIDE_GIVE_UPS: usize = 0;
 pub const GUIDE_FULL_DROPS: usize = 1;
 /// Float additions the compare-and-swap loop gave up on (devices without float atomics).
 pub const GUIDE_FLOAT_GIVE_UPS: usize = 2;
-/// Words in the guide's counter buffer: the three counters above, padded to 16 bytes.
-pub const GUIDE_COUNTERS: u64 = 4;
+/// Cells the last build left sampling their CDF: b < 1, or a b not chosen by statistics.
+pub const GUIDE_MIXING_CELLS: usize = 3;
+/// The first sample that the fallback rendered alone (0: the guide never stepped aside).
+pub const GUIDE_STEPPED_ASIDE: usize = 4;
+/// Words in the guide's counter buffer: the five counters above, padded to 32 bytes.
+pub const GUIDE_COUNTERS: u64 = 8;
 /// Probes of a cell's entries learned since its last build: a light that finds neither itself nor a
 /// free entry within them is dropped as if the cell were full. 32 dropped lights from the street's
 /// crowded cells that still had room (relMSE +1–2%); 64 drop what appending did (README).

@@ -310,6 +310,11 @@ struct GuideArgs {
     /// moments its samples estimate for each candidate (0.05 … 1).
     #[arg(long)]
     guide_fixed_b: bool,
+    /// Keep looking up and learning cells after every cell has chosen b = 1 (by default the
+    /// fallback then renders the rest of the samples alone: the same samples at its cost; the
+    /// render's guide line says from which sample on).
+    #[arg(long)]
+    guide_never_step_aside: bool,
     /// Cells are about this many pixels across where the camera sees them.
     #[arg(long, default_value_t = GuideSettings::default().pixels_per_cell)]
     guide_cell_pixels: f32,
@@ -350,6 +355,7 @@ impl GuideArgs {
             layer: self.guide_layer,
             split: !self.guide_no_split,
             learn_b: !self.guide_fixed_b,
+            step_aside: !self.guide_never_step_aside,
             pixels_per_cell: self.guide_cell_pixels,
             warmup: self.guide_warmup,
             discard_warmup: self.guide_discard_warmup,

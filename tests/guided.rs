@@ -895,3 +895,65 @@ fn with_one_light_a_guided_render_is_its_fallbacks_without_the_guide() {
     assert!(render_cpu(&gpu_scene, &camera, &unsplit, |_, _| {}).unwrap().1.guide.is_some());
     common::assert_validation_clean(&ctx);
 }
+
+/// Where every cell learns b = 1 (the textured scene: two lights every point sees) the mixture
+/// samples exactly what the fallback does, so once a build finds no cell mixing, the fallback
+/// renders the remaining samples alone: the twin's image is the same bit for bit (one worker:
+/// learning's float additions round by order), both twins step aside after the same sample, and
+/// the GPU's image agrees with its own that never steps aside. Where cells mix (the maze) the
+/// guide stays.
+#[test]
+fn a_guide_whose_cells_all_choose_the_fallback_steps_aside_with_the_same_samples() {
+    let (ctx, gpu_scene, tracer, camera) = on_gpu("textured");
+    let s = PtSettings { max_depth: 3, ..settings(32, 20, 16, SamplerKind::CdfHierarchy) };
+    let stays = PtSettings { guide: GuideSettings { step_aside: false, ..s.guide }, ..s };
+    let one_thread = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
+    let twin = |s: &PtSettings| one_thread.install(|| render_cpu(&gpu_scene, &camera, s, |_, _| {}).unwrap());
+    let ((aside, aside_stats), (kept, kept_stats)) = (twin(&s), twin(&stays));
+    let stepped = aside_stats.guide.unwrap().stepped_aside_at;
+    // The warm-up's build has no b statistics yet; the next one can step aside.
+    assert!(stepped.is_some_and(|at| (2..s.spp).contains(&at)), "stepped aside at {stepped:?}");
+    assert_eq!(kept_stats.guide.unwrap().stepped_aside_at, None);
+    assert!(aside.mean.iter().any(|p| p[0] > 0.0), "black image");
+    assert!(aside.mean == kept.mean, "stepping aside changed the samples");
+    // The GPU decides on the device (guide_build counts the mixing cells, guide_prior makes it final).
+    let (gpu_aside, gpu_stats) = tracer.render(&gpu_scene, &camera, &s, false, |_, _| {}).unwrap();
+    let (gpu_kept, gpu_kept_stats) = tracer.render(&gpu_scene, &camera, &stays, false, |_, _| {}).unwrap();
+    assert_eq!(gpu_stats.guide.unwrap().stepped_aside_at, stepped, "GPU and twin step aside at different samples");
+    assert_eq!(gpu_kept_stats.guide.unwrap().stepped_aside_at, None);
+    // (Nearly the same samples: the images differ only where learning's float additions rounded
+    // in another order before the guide stepped aside, far less than their noise.)
+    let what = "textured, GPU stepping aside vs not";
+    let (mean_aside, mean_kept) = (common::image_mean(&gpu_aside).0, common::image_mean(&gpu_kept).0);
+    assert!((mean_aside - mean_kept).abs() < 1e-3 * mean_kept, "{what}: {mean_aside} vs {mean_kept}");
+    let (z2, worst) = common::block_z_scores(&gpu_aside, &gpu_kept);
+    assert!(z2 < 2.0 && worst < 5.0, "{what}: mean z² {z2:.3}, largest |z| {worst:.2}");
+    // Aside, the shade passes look up no cells: with a table too small for the view, the lookups
+    // that give up are those of the samples before it only.
+    let tiny = GuideSettings { table_size: 8, max_probe: 1, ..s.guide };
+    let give_ups = |step_aside: bool, gpu: bool| {
+        let s = PtSettings { guide: GuideSettings { step_aside, ..tiny }, ..s };
+        let stats = if gpu {
+            tracer.render(&gpu_scene, &camera, &s, false, |_, _| {}).unwrap().1
+        } else {
+            render_cpu(&gpu_scene, &camera, &s, |_, _| {}).unwrap().1
+        };
+        let g = stats.guide.unwrap();
+        (g.give_ups as f64, g.stepped_aside_at)
+    };
+    for gpu in [false, true] {
+        let ((aside, at), (kept, _)) = (give_ups(true, gpu), give_ups(false, gpu));
+        let share = at.expect("a tiny table's cells step aside too") as f64 / s.spp as f64;
+        eprintln!("GPU {gpu}: lookups gave up {aside} stepping aside after {at:?}, {kept} staying");
+        assert!(kept > 0.0 && aside < 1.5 * share * kept, "GPU {gpu}: {aside} vs {kept} give-ups, aside at {at:?}");
+    }
+    // On the maze cells keep mixing: the guide never steps aside, on either twin.
+    let (ctx_maze, maze, maze_tracer, maze_camera) = on_gpu("maze");
+    let m = settings(32, 20, 8, SamplerKind::CdfHierarchy);
+    let (_, cpu_maze) = render_cpu(&maze, &maze_camera, &m, |_, _| {}).unwrap();
+    let (_, gpu_maze) = maze_tracer.render(&maze, &maze_camera, &m, false, |_, _| {}).unwrap();
+    assert_eq!(cpu_maze.guide.unwrap().stepped_aside_at, None);
+    assert_eq!(gpu_maze.guide.unwrap().stepped_aside_at, None);
+    common::assert_validation_clean(&ctx);
+    common::assert_validation_clean(&ctx_maze);
+}

@@ -77,6 +77,15 @@ GUIDE_SORTED_FIND(guide_snapshot_find, GuideRefs, GUIDE_CDF_LIGHT)
 
 bool guide_enabled(GuideRefs gr) { return (gr.flags & GUIDE_ENABLED) != 0u; }
 
+// Whether sample `sample_index` renders with the fallback alone, learning nothing: the last build
+// (after the previous sample) found every cell choosing b = 1 by its statistics, where the mixture
+// would sample exactly what the fallback does. guide_prior makes it final. Twin: render_cpu.
+bool guide_stepped_aside(GuideRefs gr, uint sample_index) {
+    const uint needed = GUIDE_STEP_ASIDE | GUIDE_LEARN_B;
+    return (gr.flags & needed) == needed && sample_index >= 1u
+        && GuideUints(gr.counters).u[GUIDE_MIXING_CELLS] == 0u;
+}
+
 GridParams guide_grid(GuideRefs gr, vec3 camera) {
     return GridParams(camera, gr.scale, gr.lod_factor2, (gr.flags & GUIDE_JITTER) != 0u, (gr.flags & GUIDE_NORMAL) != 0u,
                       (gr.flags & GUIDE_DIRECTION) != 0u, (gr.flags & GUIDE_LAYER) != 0u);

@@ -52,6 +52,8 @@ void main() {
     GuideUints claimed = GuideUints(gr.claimed);
     uint listed = flat_invocation();
     if (listed >= claimed.u[3]) return;
+    // Stepped aside: nothing was learned, the snapshot stays as it is.
+    if (GuideUints(gr.counters).u[GUIDE_STEPPED_ASIDE] != 0u) return;
     uint s = claimed.u[4u + listed];
     GuideUints keys = GuideUints(gr.keys);
     GuideUints cdf_keys = GuideUints(gr.cdf_keys);
@@ -116,6 +118,7 @@ void main() {
     float prior_count = prior.f[pb + GUIDE_B_CANDIDATE_COUNT];
     float scale = prior_count > 0.0 ? GUIDE_B_PRIOR_SAMPLES / prior_count : 0.0;
     float count = stats.f[sb + GUIDE_B_CANDIDATE_COUNT] + prior_count * scale;
+    bool chose_fallback = false;  // b = 1 chosen by the statistics (guide_stepped_aside)
     if ((gr.flags & GUIDE_LEARN_B) != 0u && count >= GUIDE_B_MIN_SAMPLES) {
         uint best = MISS;
         float best_moment = 0.0;
@@ -128,9 +131,13 @@ void main() {
                 best_moment = moment;
             }
         }
-        if (best != MISS && !isinf(best_moment)) b = GUIDE_B_CANDIDATES[best];
+        if (best != MISS && !isinf(best_moment)) {
+            b = GUIDE_B_CANDIDATES[best];
+            chose_fallback = b == 1.0;
+        }
     }
     GuideFloatsRW(gr.cdf_b).f[s] = b;
+    if (!chose_fallback) atomicAdd(GuideUints(gr.counters).u[GUIDE_MIXING_CELLS], 1u);
     // Evict the weakest entry of a full cell by moving the ones after it down: the entries stay
     // packed and in light order, and learning has a free entry to probe.
     if (used == gr.k) {

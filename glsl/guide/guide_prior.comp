@@ -18,6 +18,18 @@ void main() {
     GuideFloats stats = GuideFloats(gr.b_stats);
     GuideUints keys = GuideUints(gr.keys);
     GuideUints halves = GuideUints(gr.cell_half);
+    // The sample just rendered used the fallback alone if the last build left no cell mixing
+    // (guide_stepped_aside): then the guide stays aside, and no build runs again. Otherwise the
+    // count starts anew for this build.
+    GuideUints counters = GuideUints(gr.counters);
+    uint stepped = counters.u[GUIDE_STEPPED_ASIDE];
+    bool aside = stepped != 0u || guide_stepped_aside(gr, pc.sample_index);
+    barrier();
+    if (t == 0u) {
+        if (aside && stepped == 0u) counters.u[GUIDE_STEPPED_ASIDE] = pc.sample_index;
+        if (!aside) counters.u[GUIDE_MIXING_CELLS] = 0u;
+    }
+    if (aside) return;
     for (uint j = 0u; j < SUMS; ++j) partial[t][j] = 0.0;
     for (uint s = t; s < gr.table_size; s += 64u) {
         if (keys.u[s] == 0u) continue;

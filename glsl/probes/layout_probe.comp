@@ -101,11 +101,14 @@ void put_constants() {
     put(GUIDE_LEARN_B);
     put(GUIDE_Q_RMS);
     put(GUIDE_BSDF);
+    put(GUIDE_STEP_ASIDE);
     put(GUIDE_B_CANDIDATE_COUNT);
     put(GUIDE_B_STATS);
     put(GUIDE_GIVE_UPS);
     put(GUIDE_FULL_DROPS);
     put(GUIDE_FLOAT_GIVE_UPS);
+    put(GUIDE_MIXING_CELLS);
+    put(GUIDE_STEPPED_ASIDE);
     put(GUIDE_ENTRY_PROBES);
     put(GUIDE_SORTED_MASK);
     put(GUIDE_CLAIM_UNIT);

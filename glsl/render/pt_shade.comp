@@ -88,7 +88,7 @@ void main() {
     // The vertex's cell: learning claims it; sampling uses it if the snapshot has learned it.
     uint learn_cell = MISS;
     uint sample_cell = MISS;
-    if (FEATURE_GUIDE && guide_enabled(g.guide)) {
+    if (FEATURE_GUIDE && guide_enabled(g.guide) && !guide_stepped_aside(g.guide, pc.sample_index)) {
         vec2 u_jitter = vec2(path_rng_pixel(rng, 0u), path_rng_pixel(rng, 1u));
         learn_cell = guide_lookup(g.guide, g.camera.origin.xyz, s.position, ng, wo, bsdf_layer(bsdf),
                                   pixel_half(path.pixel, g.width), u_jitter, sample_cell);

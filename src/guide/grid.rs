@@ -54,6 +54,9 @@ pub struct HashGrid {
     b_stats: Vec<AtomicU32>,
     give_ups: AtomicU64,
     full_drops: AtomicU64,
+    /// Cells the last build left sampling their CDF: b < 1, or a b its statistics did not choose
+    /// (`GUIDE_MIXING_CELLS`). None before the first build.
+    mixing_cells: Option<u32>,
 }
 
 /// A light's samples from one cell, summed (see `LearnBatch`): `samples` of them, `visible` of
@@ -166,6 +169,7 @@ impl HashGrid {
             b_stats: atomics(slots * B_STATS),
             give_ups: AtomicU64::new(0),
             full_drops: AtomicU64::new(0),
+            mixing_cells: None,
         }
     }
 
@@ -372,6 +376,7 @@ impl HashGrid {
                 p.iter_mut().for_each(|v| *v *= scale);
             }
         }
+        let mut mixing = 0;
         for s in 0..self.learning.len() {
             self.snapshot[s].key = self.learning[s].key.load(Ordering::Relaxed);
             // An unclaimed slot has never had entries: its built CDF is still the empty one.
@@ -405,10 +410,9 @@ impl HashGrid {
             let held = if total > 0.0 { total / (total + dropped) } else { 0.0 };
             let half = self.learning[s].half.load(Ordering::Relaxed) as usize;
             let stats: Vec<f32> = stats_of(s).iter().zip(&prior[half]).map(|(c, p)| c + p).collect();
-            self.snapshot[s].b = match best_b(&stats, self.b).filter(|_| self.learn_b) {
-                Some(b) => b,
-                None => self.b.max(1.0 - held),
-            };
+            let learned_b = best_b(&stats, self.b).filter(|_| self.learn_b);
+            self.snapshot[s].b = learned_b.unwrap_or(self.b.max(1.0 - held));
+            mixing += (learned_b != Some(1.0)) as u32;
             if used == k {
                 // Evict the first of the smallest means (as guide_build) by moving the entries
                 // after it down by one: the entries stay packed and in light order.
@@ -428,6 +432,15 @@ impl HashGrid {
             self.learning[s].sorted.store(used.min(k - 1) as u32, Ordering::Relaxed);
             self.learning[s].claimed_since_build.store(0, Ordering::Relaxed);
         }
+        self.mixing_cells = Some(mixing);
+    }
+
+    /// Whether the next sample renders with the fallback alone (`guide_stepped_aside` in
+    /// guide.glsl): cells learn their b, the settings let the guide step aside, and the last build
+    /// found every cell choosing b = 1 by its statistics. Where every cell has b = 1 the mixture
+    /// samples exactly what the fallback does, so only the guide's cost goes.
+    pub fn steps_aside(&self, settings: &GuideSettings) -> bool {
+        self.learn_b && settings.step_aside && self.mixing_cells == Some(0)
     }
 
     /// Packs cell `s`'s used entries and puts them in ascending light order, as guide_build does:

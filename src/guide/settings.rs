@@ -8,7 +8,7 @@ use glam::Vec3;
 use super::descriptor::GridParams;
 use crate::layout::{
     GUIDE_BSDF, GUIDE_DIRECTION, GUIDE_ENABLED, GUIDE_JITTER, GUIDE_LAYER, GUIDE_LEARN, GUIDE_LEARN_B, GUIDE_NORMAL,
-    GUIDE_Q_RMS, GUIDE_SPLIT,
+    GUIDE_Q_RMS, GUIDE_SPLIT, GUIDE_STEP_ASIDE,
 };
 
 /// The hash grid of partial CDFs (`--sampler cdf`, `cdf-hierarchy`).
@@ -35,6 +35,11 @@ pub struct GuideSettings {
     pub split: bool,
     /// Every cell chooses its b among `guide::cdf::B_CANDIDATES` by estimated second moments.
     pub learn_b: bool,
+    /// Once a build finds every cell choosing b = 1 by its statistics (with `learn_b`), the
+    /// fallback renders the remaining samples alone: no lookups, no learning, no builds. A mixture
+    /// of b = 1 samples exactly what the fallback does, so it changes the cost, not the samples,
+    /// unless a cell would have chosen a mixture again later.
+    pub step_aside: bool,
     /// Cells are about this many pixels across where the camera sees them.
     pub pixels_per_cell: f32,
     /// Finest cell edge as a fraction of the scene's bounding-box diagonal.
@@ -76,6 +81,7 @@ impl Default for GuideSettings {
             layer: false,
             split: true,
             learn_b: true,
+            step_aside: true,
             pixels_per_cell: 64.0,
             finest_cell: 1e-4,
             warmup: None,
@@ -137,5 +143,6 @@ impl GuideSettings {
             | if self.learn_b { GUIDE_LEARN_B } else { 0 }
             | if self.q_rms { GUIDE_Q_RMS } else { 0 }
             | if self.bsdf { GUIDE_BSDF } else { 0 }
+            | if self.step_aside { GUIDE_STEP_ASIDE } else { 0 }
     }
 }

@@ -473,11 +473,18 @@ pub fn render_cpu_with_grid(
     let mut vertices = vec![GpuPsfVertex::default(); vertices_per_row * h as usize];
     let psf_grid = settings.psf.map(|p| p.grid_params(camera.position(), camera.yfov, h, arrays.diagonal()));
     let mut psf_table = settings.psf.map(|p| PsfTable::new(p.table_size(w * h), p.max_probe));
+    let mut stepped_aside = None;
     for sample in 0..settings.spp {
+        // Every cell chose b = 1 at the last build: the fallback renders alone from here on (no
+        // build follows, so it stays so), as guide_stepped_aside does on the GPU.
+        let aside = grid.as_deref().is_some_and(|g| g.steps_aside(&settings.guide));
+        if aside {
+            stepped_aside.get_or_insert(sample);
+        }
         let tracer = Tracer {
             a: arrays,
             sampler: arrays.light_set.sampler(settings.sampler),
-            grid: grid.as_deref(),
+            grid: if aside { None } else { grid.as_deref() },
             psf: psf_grid.as_ref(),
             settings,
             zsobol: settings.zsobol_layout(),
@@ -512,7 +519,7 @@ pub fn render_cpu_with_grid(
         if let Some(g) = tracer.grid {
             batches.par_iter().for_each(|b| b.lock().unwrap().flush(g));
         }
-        if let Some(g) = grid.as_mut() {
+        if let Some(g) = grid.as_mut().filter(|_| !aside) {
             g.build();
         }
         progress(sample + 1, settings.spp);
@@ -526,6 +533,7 @@ pub fn render_cpu_with_grid(
         fill_ratio: g.cells() as f64 / g.table_size() as f64,
         cells: g.cells(),
         mean_b: g.mean_b(),
+        stepped_aside_at: stepped_aside,
     });
     let psf = psf_table.map(|t| t.stats(frame.len()));
     Ok((image, PtStats { seconds: start.elapsed().as_secs_f64(), passes: Vec::new(), guide, psf }))

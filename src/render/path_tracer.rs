@@ -257,6 +257,9 @@ pub struct GuideStats {
     pub cells: u64,
     /// The fallback probability b averaged over the cells in use (each learns its own).
     pub mean_b: f64,
+    /// The first sample that the fallback rendered alone, every cell having chosen b = 1
+    /// (`GuideSettings::step_aside`).
+    pub stepped_aside_at: Option<u32>,
 }
 
 /// The path tracer's passes, each compiled against the one binding table [`PtBuffers`].
@@ -272,7 +275,15 @@ impl std::fmt::Display for GuideStats {
             self.full_drops,
             self.float_give_ups,
             self.mean_b
-        )
+        )?;
+        if let Some(sample) = self.stepped_aside_at {
+            write!(
+                f,
+                "; every cell chose the fallback alone (b = 1): it rendered alone from sample {} on",
+                sample + 1
+            )?;
+        }
+        Ok(())
     }
 }
 
@@ -594,7 +605,7 @@ pub struct GuideBuffers {
     pub cell_counts: Buffer,
     pub cdf_lights: Buffer,
     pub cdf_values: Buffer,
-    /// `GUIDE_GIVE_UPS`, `GUIDE_FULL_DROPS`, `GUIDE_FLOAT_GIVE_UPS`.
+    /// `GUIDE_GIVE_UPS`, `GUIDE_FULL_DROPS`, `GUIDE_FLOAT_GIVE_UPS`, `GUIDE_MIXING_CELLS`, `GUIDE_STEPPED_ASIDE`.
     pub counters: Buffer,
     pub cell_dropped: Buffer,
     pub cdf_b: Buffer,
@@ -700,6 +711,7 @@ impl GuideBuffers {
             give_ups: counters[GUIDE_GIVE_UPS] as u64,
             full_drops: counters[GUIDE_FULL_DROPS] as u64,
             float_give_ups: counters[GUIDE_FLOAT_GIVE_UPS] as u64,
+            stepped_aside_at: (counters[GUIDE_STEPPED_ASIDE] != 0).then_some(counters[GUIDE_STEPPED_ASIDE]),
             fill_ratio: cells as f64 / self.refs.table_size as f64,
             cells,
         })
