@@ -302,12 +302,14 @@ const uint GUIDE_LEARN_B = 128u;   // each cell chooses its b among GUIDE_B_CAND
 const uint GUIDE_Q_RMS = 256u;     // q ∝ √(mean squared contribution), not the mean
 const uint GUIDE_BSDF = 512u;      // cells learn f · cos · L / p(x), the BSDF included
 const uint GUIDE_STEP_ASIDE = 1024u;  // once every cell chooses b = 1, the fallback renders alone
+const uint GUIDE_FINE_GLOSSY = 2048u;  // finer cells where a glossy lobe is narrow (guide_vertex_layer)
 const uint GUIDE_B_CANDIDATE_COUNT = 8u;
 const float GUIDE_B_CANDIDATES[8] = float[8](0.05, 0.1, 0.2, 0.3, 0.5, 0.7, 0.85, 1.0);
 const uint GUIDE_B_STATS = GUIDE_B_CANDIDATE_COUNT + 1u;  // a second-moment sum per candidate, a count
 const float GUIDE_B_MIN_SAMPLES = 32.0;
 const float GUIDE_B_PRIOR_SAMPLES = 256.0;  // a cell's statistics start from its half's, scaled to this
 const float GUIDE_B_STRATIFIED_EDGE = 0.8;  // b = 1's second moment counts at this (guide::cdf)
+const float GUIDE_NARROW_LOBE_ALPHA = 0.25;  // a glossy lobe is narrow below this GGX alpha
 
 // Guide counters (in GuideRefs.counters).
 const uint GUIDE_GIVE_UPS = 0u;    // lookups that ran past the probe bound

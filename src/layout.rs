@@ -293,6 +293,8 @@ pub const GUIDE_Q_RMS: u32 = 256;
 pub const GUIDE_BSDF: u32 = 512;
 /// Once a build finds every cell choosing b = 1 by its statistics, the fallback renders alone.
 pub const GUIDE_STEP_ASIDE: u32 = 1024;
+/// Finer cells where a glossy lobe is narrow (`guide::vertex_layer`).
+pub const GUIDE_FINE_GLOSSY: u32 = 2048;
 pub const GUIDE_GIVE_UPS: usize = 0;
 pub const GUIDE_FULL_DROPS: usize = 1;
 /// Float additions the compare-and-swap loop gave up on (devices without float atomics).

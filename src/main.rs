@@ -315,6 +315,11 @@ struct GuideArgs {
     /// render's guide line says from which sample on).
     #[arg(long)]
     guide_never_step_aside: bool,
+    /// Cells as big at glossy vertices with a narrow lobe (glTF roughness below 0.5) as at
+    /// diffuse ones, instead of a quarter of their edge (measured: the glossy hall's direct light
+    /// 1.6× less error with the finer cells at 16 spp, 1.8× at 64).
+    #[arg(long)]
+    guide_same_cells_for_glossy: bool,
     /// Cells are about this many pixels across where the camera sees them.
     #[arg(long, default_value_t = GuideSettings::default().pixels_per_cell)]
     guide_cell_pixels: f32,
@@ -356,6 +361,7 @@ impl GuideArgs {
             split: !self.guide_no_split,
             learn_b: !self.guide_fixed_b,
             step_aside: !self.guide_never_step_aside,
+            fine_glossy: !self.guide_same_cells_for_glossy,
             pixels_per_cell: self.guide_cell_pixels,
             warmup: self.guide_warmup,
             discard_warmup: self.guide_discard_warmup,

@@ -92,7 +92,8 @@ fn random_queries(count: usize, seed: u32) -> Vec<Query> {
             let p = (Vec3::new(r(), r(), r()) - 0.5) * scale;
             let n = (Vec3::new(r(), r(), r()) - 0.5).normalize_or(Vec3::Y);
             let wo = (Vec3::new(r(), r(), r()) - 0.5).normalize_or(Vec3::Z);
-            let layer_half = (r() < 0.5) as u32 | ((r() < 0.5) as u32) << 8;
+            // Layer words 0..3: the BSDF layer and the narrow lobe's bit (finer cells).
+            let layer_half = ((4.0 * r()) as u32).min(3) | ((r() < 0.5) as u32) << 8;
             Query { p: p.to_array(), u0: r(), n: n.to_array(), u1: r(), wo: wo.to_array(), layer_half }
         })
         .collect()
@@ -182,6 +183,33 @@ fn descriptors_differing_only_in_level_or_parts_hash_apart() {
             }
         }
     }
+}
+
+/// A narrow glossy lobe's vertex takes cells `NARROW_LOBE_LEVELS` levels finer (never below level
+/// 0), whether or not the layer is part of the descriptor, and only the layer bit enters it.
+#[test]
+fn a_narrow_lobes_cells_are_finer_by_their_levels() {
+    let params = GridParams::new(Vec3::ZERO, 1e-3, 0.8, 720, 64.0);
+    let mut shifted = 0;
+    for i in 0..2000 {
+        let p = Vec3::new(0.1, -0.2, 1.0) * 10f32.powf(i as f32 / 400.0 - 1.0);
+        let v = GridVertex { p, n: Vec3::Z, wo: Vec3::Z, layer: 1 };
+        let narrow = GridVertex { layer: 1 | guide::NARROW_LOBE, ..v };
+        let (wide, fine) = (guide::descriptor(&params, &v, [0.5; 2]), guide::descriptor(&params, &narrow, [0.5; 2]));
+        assert_eq!(fine.level, (wide.level - guide::NARROW_LOBE_LEVELS).max(0), "{p}");
+        assert_eq!(guide::vertex_level(&params, p, narrow.layer), fine.level);
+        shifted += (fine.level < wide.level) as u32;
+        let with_layer = GridParams { use_layer: true, ..params };
+        assert_eq!(guide::descriptor(&with_layer, &narrow, [0.5; 2]).layer, 1, "only the layer bit is a part");
+    }
+    assert!(shifted > 1000, "too few vertices far enough for finer cells: {shifted}");
+    // Which BSDFs: glossy-dominated (the metal) with a lobe below NARROW_LOBE_ALPHA, only if asked.
+    let metal = |roughness| shadowguide::bsdf::Bsdf::new(Vec3::splat(0.9), 1.0, roughness, false);
+    assert_eq!(guide::vertex_layer(&metal(0.3), true), 1 | guide::NARROW_LOBE);
+    assert_eq!(guide::vertex_layer(&metal(0.3), false), 1);
+    assert_eq!(guide::vertex_layer(&metal(0.6), true), 1);
+    let plaster = shadowguide::bsdf::Bsdf::new(Vec3::splat(0.8), 0.0, 0.1, false);
+    assert_eq!(guide::vertex_layer(&plaster, true), 0, "a diffuse-dominated BSDF keeps its cells");
 }
 
 #[test]

@@ -57,6 +57,7 @@ const CONSTANTS: &[(&str, u32)] = &[
     ("GUIDE_Q_RMS", GUIDE_Q_RMS),
     ("GUIDE_BSDF", GUIDE_BSDF),
     ("GUIDE_STEP_ASIDE", GUIDE_STEP_ASIDE),
+    ("GUIDE_FINE_GLOSSY", GUIDE_FINE_GLOSSY),
     ("GUIDE_B_CANDIDATE_COUNT", shadowguide::guide::cdf::B_CANDIDATES.len() as u32),
     ("GUIDE_B_STATS", shadowguide::guide::cdf::B_STATS as u32),
     ("GUIDE_GIVE_UPS", GUIDE_GIVE_UPS as u32),
@@ -89,12 +90,13 @@ const CONSTANTS: &[(&str, u32)] = &[
     ("PSF_FLOAT_GIVE_UPS", PSF_FLOAT_GIVE_UPS as u32),
     ("PSF_JITTER_SIDE", PSF_JITTER_SIDE),
 ];
-const FLOAT_CONSTANTS: [&str; 6] = [
+const FLOAT_CONSTANTS: [&str; 7] = [
     "NO_TRAIL",
     "GUIDE_B_CANDIDATES",
     "GUIDE_B_MIN_SAMPLES",
     "GUIDE_B_PRIOR_SAMPLES",
     "GUIDE_B_STRATIFIED_EDGE",
+    "GUIDE_NARROW_LOBE_ALPHA",
     "PSF_MIN_ALBEDO",
 ];
 
@@ -108,6 +110,7 @@ fn constant_words() -> Vec<u32> {
         B_MIN_SAMPLES.to_bits(),
         B_PRIOR_SAMPLES.to_bits(),
         B_STRATIFIED_EDGE.to_bits(),
+        shadowguide::guide::NARROW_LOBE_ALPHA.to_bits(),
         PSF_MIN_ALBEDO.to_bits(),
     ]);
     words

@@ -86,6 +86,15 @@ bool guide_stepped_aside(GuideRefs gr, uint sample_index) {
         && GuideUints(gr.counters).u[GUIDE_MIXING_CELLS] == 0u;
 }
 
+// The layer word of a path vertex on BSDF b: its layer (bsdf_layer), and GRID_NARROW_LOBE where
+// that is glossy with a lobe narrower than GUIDE_NARROW_LOBE_ALPHA (finer cells), unless
+// GUIDE_FINE_GLOSSY is off. Twin: descriptor::vertex_layer.
+uint guide_vertex_layer(GuideRefs gr, Bsdf b) {
+    uint layer = bsdf_layer(b);
+    bool narrow = (gr.flags & GUIDE_FINE_GLOSSY) != 0u && layer == 1u && b.alpha < GUIDE_NARROW_LOBE_ALPHA;
+    return layer | (narrow ? GRID_NARROW_LOBE : 0u);
+}
+
 GridParams guide_grid(GuideRefs gr, vec3 camera) {
     return GridParams(camera, gr.scale, gr.lod_factor2, (gr.flags & GUIDE_JITTER) != 0u, (gr.flags & GUIDE_NORMAL) != 0u,
                       (gr.flags & GUIDE_DIRECTION) != 0u, (gr.flags & GUIDE_LAYER) != 0u);

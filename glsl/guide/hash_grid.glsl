@@ -21,6 +21,8 @@ struct GridParams {
 };
 
 const uint GRID_NO_BUCKET = 6u;
+const uint GRID_NARROW_LOBE = 2u;       // layer word bit: a narrow glossy lobe (bsdf_grid_layer)
+const int GRID_NARROW_LOBE_LEVELS = 2;  // its cells this many levels finer
 
 struct GridDescriptor {
     ivec3 cell;
@@ -37,6 +39,13 @@ int grid_level(GridParams g, vec3 p) {
     if (!(v >= 1.0)) return 0;
     int exponent = int((floatBitsToUint(v) >> 23) & 0xffu) - 127;
     return clamp(exponent >> 1, 0, GRID_MAX_LEVEL);
+}
+
+// The level of a vertex at p of layer word `layer`: a narrow glossy lobe's (GRID_NARROW_LOBE)
+// GRID_NARROW_LOBE_LEVELS finer. Twin: descriptor::vertex_level.
+int grid_vertex_level(GridParams g, vec3 p, uint layer) {
+    int level = grid_level(g, p);
+    return (layer & GRID_NARROW_LOBE) != 0u ? max(level - GRID_NARROW_LOBE_LEVELS, 0) : level;
 }
 
 float grid_cell_size(GridParams g, int level) {
@@ -59,7 +68,7 @@ int grid_quantize(float v) {
 GridDescriptor grid_descriptor(GridParams g, vec3 p, vec3 n, vec3 wo, uint layer, vec2 u) {
     precise vec3 x = p;
     if (g.jitter) {
-        float size = grid_cell_size(g, grid_level(g, p));
+        float size = grid_cell_size(g, grid_vertex_level(g, p, layer));
         vec3 t;
         vec3 b;
         basis(n, t, b);
@@ -67,7 +76,7 @@ GridDescriptor grid_descriptor(GridParams g, vec3 p, vec3 n, vec3 wo, uint layer
         precise float jv = (u.y - 0.5) * size;
         x = vec3(p.x + (t.x * ju + b.x * jv), p.y + (t.y * ju + b.y * jv), p.z + (t.z * ju + b.z * jv));
     }
-    int level = grid_level(g, x);
+    int level = grid_vertex_level(g, x, layer);
     precise float inv = (1.0 / g.scale) * uintBitsToFloat(uint(127 - level) << 23);
     precise vec3 q = x * inv;
     GridDescriptor d;
@@ -75,7 +84,7 @@ GridDescriptor grid_descriptor(GridParams g, vec3 p, vec3 n, vec3 wo, uint layer
     d.level = level;
     d.normal = g.use_normal ? grid_direction_bucket(n) : GRID_NO_BUCKET;
     d.direction = g.use_direction ? grid_direction_bucket(wo) : GRID_NO_BUCKET;
-    d.layer = g.use_layer ? layer : 0u;
+    d.layer = g.use_layer ? (layer & 1u) : 0u;
     d.half_id = 0u;
     return d;
 }

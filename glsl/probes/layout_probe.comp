@@ -102,6 +102,7 @@ void put_constants() {
     put(GUIDE_Q_RMS);
     put(GUIDE_BSDF);
     put(GUIDE_STEP_ASIDE);
+    put(GUIDE_FINE_GLOSSY);
     put(GUIDE_B_CANDIDATE_COUNT);
     put(GUIDE_B_STATS);
     put(GUIDE_GIVE_UPS);
@@ -138,6 +139,7 @@ void put_constants() {
     putf(GUIDE_B_MIN_SAMPLES);
     putf(GUIDE_B_PRIOR_SAMPLES);
     putf(GUIDE_B_STRATIFIED_EDGE);
+    putf(GUIDE_NARROW_LOBE_ALPHA);
     putf(PSF_MIN_ALBEDO);
 }
 

@@ -53,6 +53,28 @@ pub const MAX_LEVEL: i32 = 24;
 /// A direction bucket that is not part of the descriptor.
 pub const NO_BUCKET: u32 = 6;
 
+/// `GridVertex::layer`'s bit for a narrow glossy lobe: the vertex's cells are `NARROW_LOBE_LEVELS`
+/// levels finer (`Bsdf::grid_layer`). What such a surface reflects of the lights moves with the
+/// point seen, so a cell sized for diffuse light blurs it (the glossy hall's direct light: 1.6×
+/// less error at 16 spp with cells a quarter of the edge; one level 1.3×, three 1.3×).
+pub const NARROW_LOBE: u32 = 2;
+
+/// How many levels finer a narrow-lobe vertex's cells are.
+pub const NARROW_LOBE_LEVELS: i32 = 2;
+
+/// A glossy-dominated BSDF's lobe is narrow below this GGX alpha (glTF roughness 0.5); twin:
+/// `GUIDE_NARROW_LOBE_ALPHA`. (With the rough ones too the glossy hall gained less, 1.55×.)
+pub const NARROW_LOBE_ALPHA: f32 = 0.25;
+
+/// The layer word of a path vertex on `bsdf` (`GridVertex::layer`): its BSDF layer, and
+/// `NARROW_LOBE` where that is glossy with a narrow lobe and `fine_glossy` (`--guide-*`) asks
+/// for finer cells there. Twin: `guide_vertex_layer` in guide.glsl.
+pub fn vertex_layer(bsdf: &crate::bsdf::Bsdf, fine_glossy: bool) -> u32 {
+    let layer = bsdf.layer();
+    let narrow = fine_glossy && layer == 1 && bsdf.alpha < NARROW_LOBE_ALPHA;
+    layer | if narrow { NARROW_LOBE } else { 0 }
+}
+
 /// What a descriptor is made of at one path vertex.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GridVertex {
@@ -61,7 +83,8 @@ pub struct GridVertex {
     pub n: Vec3,
     /// Unit direction toward where the path came from.
     pub wo: Vec3,
-    /// BSDF layer id: 0 diffuse-dominated, 1 glossy-dominated (see `bsdf_layer`).
+    /// Bit 0 the BSDF layer id (0 diffuse-dominated, 1 glossy-dominated: `Bsdf::layer`), bit 1
+    /// `NARROW_LOBE` (`Bsdf::grid_layer`).
     pub layer: u32,
 }
 
@@ -102,6 +125,16 @@ pub fn level_of_detail(params: &GridParams, p: Vec3) -> i32 {
     (exponent >> 1).clamp(0, MAX_LEVEL)
 }
 
+/// The level of a vertex at `p` of layer word `layer`: a narrow glossy lobe's finer.
+pub fn vertex_level(params: &GridParams, p: Vec3, layer: u32) -> i32 {
+    let level = level_of_detail(params, p);
+    if layer & NARROW_LOBE != 0 {
+        (level - NARROW_LOBE_LEVELS).max(0)
+    } else {
+        level
+    }
+}
+
 /// Cell edge at `level`: scale · 2^level, exactly.
 pub fn cell_size(params: &GridParams, level: i32) -> f32 {
     params.scale * f32::from_bits(((level + 127) as u32) << 23)
@@ -138,12 +171,12 @@ pub fn descriptor(params: &GridParams, v: &GridVertex, u: [f32; 2]) -> Descripto
     let (p, n) = (v.p, v.n);
     let mut x = p;
     if params.jitter {
-        let size = cell_size(params, level_of_detail(params, p));
+        let size = cell_size(params, vertex_level(params, p, v.layer));
         let (t, b) = tangents(n);
         let (ju, jv) = ((u[0] - 0.5) * size, (u[1] - 0.5) * size);
         x = Vec3::new(p.x + (t.x * ju + b.x * jv), p.y + (t.y * ju + b.y * jv), p.z + (t.z * ju + b.z * jv));
     }
-    let level = level_of_detail(params, x);
+    let level = vertex_level(params, x, v.layer);
     // x / (scale · 2^level) as x · (1/scale) · 2^-level: the power of two is exact.
     let inv = (1.0 / params.scale) * f32::from_bits(((127 - level) as u32) << 23);
     Descriptor {
@@ -151,7 +184,7 @@ pub fn descriptor(params: &GridParams, v: &GridVertex, u: [f32; 2]) -> Descripto
         level,
         normal: if params.use_normal { direction_bucket(n) } else { NO_BUCKET },
         direction: if params.use_direction { direction_bucket(v.wo) } else { NO_BUCKET },
-        layer: if params.use_layer { v.layer } else { 0 },
+        layer: if params.use_layer { v.layer & 1 } else { 0 },
         half: 0,
     }
 }

@@ -12,7 +12,8 @@ pub mod table;
 pub use batch::LearnBatch;
 pub use cdf::{build_cell, learn_weight, CellCdf, Mixture};
 pub use descriptor::{
-    cell_size, descriptor, hash, hash2, hashes_by_half, level_of_detail, Descriptor, GridParams, GridVertex,
+    cell_size, descriptor, hash, hash2, hashes_by_half, level_of_detail, vertex_layer, vertex_level, Descriptor,
+    GridParams, GridVertex, NARROW_LOBE, NARROW_LOBE_ALPHA, NARROW_LOBE_LEVELS,
 };
 pub use grid::{pixel_half, CellRef, HashGrid};
 pub use settings::GuideSettings;

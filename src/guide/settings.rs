@@ -7,8 +7,8 @@ use glam::Vec3;
 
 use super::descriptor::GridParams;
 use crate::layout::{
-    GUIDE_BSDF, GUIDE_DIRECTION, GUIDE_ENABLED, GUIDE_JITTER, GUIDE_LAYER, GUIDE_LEARN, GUIDE_LEARN_B, GUIDE_NORMAL,
-    GUIDE_Q_RMS, GUIDE_SPLIT, GUIDE_STEP_ASIDE,
+    GUIDE_BSDF, GUIDE_DIRECTION, GUIDE_ENABLED, GUIDE_FINE_GLOSSY, GUIDE_JITTER, GUIDE_LAYER, GUIDE_LEARN,
+    GUIDE_LEARN_B, GUIDE_NORMAL, GUIDE_Q_RMS, GUIDE_SPLIT, GUIDE_STEP_ASIDE,
 };
 
 /// The hash grid of partial CDFs (`--sampler cdf`, `cdf-hierarchy`).
@@ -40,6 +40,9 @@ pub struct GuideSettings {
     /// of b = 1 samples exactly what the fallback does, so it changes the cost, not the samples,
     /// unless a cell would have chosen a mixture again later.
     pub step_aside: bool,
+    /// Cells `NARROW_LOBE_LEVELS` levels finer at vertices whose BSDF is glossy with a narrow lobe
+    /// (`guide::vertex_layer`).
+    pub fine_glossy: bool,
     /// Cells are about this many pixels across where the camera sees them.
     pub pixels_per_cell: f32,
     /// Finest cell edge as a fraction of the scene's bounding-box diagonal.
@@ -82,6 +85,9 @@ impl Default for GuideSettings {
             split: true,
             learn_b: true,
             step_aside: true,
+            // The glossy hall's direct light (160×100, seeds 0–2): 16 spp 0.399 → 0.247, 64 spp
+            // 0.0906 → 0.0504; no other scene has such vertices (street and the rest within 0.2%).
+            fine_glossy: true,
             pixels_per_cell: 64.0,
             finest_cell: 1e-4,
             warmup: None,
@@ -144,5 +150,6 @@ impl GuideSettings {
             | if self.q_rms { GUIDE_Q_RMS } else { 0 }
             | if self.bsdf { GUIDE_BSDF } else { 0 }
             | if self.step_aside { GUIDE_STEP_ASIDE } else { 0 }
+            | if self.fine_glossy { GUIDE_FINE_GLOSSY } else { 0 }
     }
 }

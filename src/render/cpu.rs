@@ -14,7 +14,7 @@ use super::camera::camera_to_gpu;
 use super::gpu_scene::SceneArrays;
 use super::path_tracer::{GuideStats, PixelFilter, PtImage, PtSettings, PtStats};
 use crate::bsdf::{basis, Bsdf};
-use crate::guide::{pixel_half, GridParams, GridVertex, HashGrid, LearnBatch, Mixture};
+use crate::guide::{pixel_half, vertex_layer, GridParams, GridVertex, HashGrid, LearnBatch, Mixture};
 use crate::layout::*;
 use crate::lights::{
     sample_light_point, triangle_point_pdf, LightChoice, LightPoint, LightSampler, OracleSampler, SamplerKind,
@@ -283,7 +283,7 @@ impl Tracer<'_> {
 
             let ctx = ShadingPoint { p: surf.position, n: ng };
             // The vertex's cell: learning claims it; sampling uses it if the snapshot learned it.
-            let vertex = GridVertex { p: surf.position, n: ng, wo, layer: bsdf.layer() };
+            let vertex = GridVertex { p: surf.position, n: ng, wo, layer: vertex_layer(&bsdf, s.guide.fine_glossy) };
             let half = pixel_half(pixel, s.width);
             let cell = self.grid.map(|g| g.lookup(&vertex, [rng.pixel_f32(0), rng.pixel_f32(1)], half));
             // The first vertex diffuse enough is the path's filter vertex (as in pt_shade).
