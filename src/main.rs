@@ -315,9 +315,9 @@ struct GuideArgs {
     /// render's guide line says from which sample on).
     #[arg(long)]
     guide_never_step_aside: bool,
-    /// Cells as big at glossy vertices with a narrow lobe (glTF roughness below 0.5) as at
-    /// diffuse ones, instead of a quarter of their edge (measured: the glossy hall's direct light
-    /// 1.6× less error with the finer cells at 16 spp, 1.8× at 64).
+    /// Cells at glossy vertices with a narrow lobe (glTF roughness below 0.5) as at diffuse ones,
+    /// instead of a quarter of their edge and split by the incident direction (measured: the
+    /// glossy hall's direct light 1.77× less error with the finer cells at 16 spp, 2.18× at 64).
     #[arg(long)]
     guide_same_cells_for_glossy: bool,
     /// Cells are about this many pixels across where the camera sees them.

@@ -186,7 +186,8 @@ fn descriptors_differing_only_in_level_or_parts_hash_apart() {
 }
 
 /// A narrow glossy lobe's vertex takes cells `NARROW_LOBE_LEVELS` levels finer (never below level
-/// 0), whether or not the layer is part of the descriptor, and only the layer bit enters it.
+/// 0) with the incident direction's bucket, whether or not the layer is part of the descriptor,
+/// and only the layer bit enters it.
 #[test]
 fn a_narrow_lobes_cells_are_finer_by_their_levels() {
     let params = GridParams::new(Vec3::ZERO, 1e-3, 0.8, 720, 64.0);
@@ -201,6 +202,7 @@ fn a_narrow_lobes_cells_are_finer_by_their_levels() {
         shifted += (fine.level < wide.level) as u32;
         let with_layer = GridParams { use_layer: true, ..params };
         assert_eq!(guide::descriptor(&with_layer, &narrow, [0.5; 2]).layer, 1, "only the layer bit is a part");
+        assert_eq!((wide.direction, fine.direction), (guide::descriptor::NO_BUCKET, 4), "+z: bucket 4");
     }
     assert!(shifted > 1000, "too few vertices far enough for finer cells: {shifted}");
     // Which BSDFs: glossy-dominated (the metal) with a lobe below NARROW_LOBE_ALPHA, only if asked.

@@ -83,7 +83,8 @@ GridDescriptor grid_descriptor(GridParams g, vec3 p, vec3 n, vec3 wo, uint layer
     d.cell = ivec3(grid_quantize(q.x), grid_quantize(q.y), grid_quantize(q.z));
     d.level = level;
     d.normal = g.use_normal ? grid_direction_bucket(n) : GRID_NO_BUCKET;
-    d.direction = g.use_direction ? grid_direction_bucket(wo) : GRID_NO_BUCKET;
+    // A narrow lobe reflects other lights toward other directions: its cells take wo's bucket always.
+    d.direction = (g.use_direction || (layer & GRID_NARROW_LOBE) != 0u) ? grid_direction_bucket(wo) : GRID_NO_BUCKET;
     d.layer = g.use_layer ? (layer & 1u) : 0u;
     d.half_id = 0u;
     return d;

@@ -54,9 +54,11 @@ pub const MAX_LEVEL: i32 = 24;
 pub const NO_BUCKET: u32 = 6;
 
 /// `GridVertex::layer`'s bit for a narrow glossy lobe: the vertex's cells are `NARROW_LOBE_LEVELS`
-/// levels finer (`Bsdf::grid_layer`). What such a surface reflects of the lights moves with the
-/// point seen, so a cell sized for diffuse light blurs it (the glossy hall's direct light: 1.6×
-/// less error at 16 spp with cells a quarter of the edge; one level 1.3×, three 1.3×).
+/// levels finer and take the incident direction's bucket (`vertex_layer`). What such a surface
+/// reflects of the lights moves with the point seen and the side it is seen from, so a cell sized
+/// for diffuse light blurs it (the glossy hall's direct light, 16 / 64 spp: 1.6× / 1.8× less error
+/// with cells a quarter of the edge, one level 1.3×, three 1.3×; with the direction too 1.77× /
+/// 2.18×).
 pub const NARROW_LOBE: u32 = 2;
 
 /// How many levels finer a narrow-lobe vertex's cells are.
@@ -183,7 +185,8 @@ pub fn descriptor(params: &GridParams, v: &GridVertex, u: [f32; 2]) -> Descripto
         cell: [quantize(x.x * inv), quantize(x.y * inv), quantize(x.z * inv)],
         level,
         normal: if params.use_normal { direction_bucket(n) } else { NO_BUCKET },
-        direction: if params.use_direction { direction_bucket(v.wo) } else { NO_BUCKET },
+        // A narrow lobe reflects other lights toward other directions: its cells take wo's bucket.
+        direction: if params.use_direction || v.layer & NARROW_LOBE != 0 { direction_bucket(v.wo) } else { NO_BUCKET },
         layer: if params.use_layer { v.layer & 1 } else { 0 },
         half: 0,
     }

@@ -40,8 +40,8 @@ pub struct GuideSettings {
     /// of b = 1 samples exactly what the fallback does, so it changes the cost, not the samples,
     /// unless a cell would have chosen a mixture again later.
     pub step_aside: bool,
-    /// Cells `NARROW_LOBE_LEVELS` levels finer at vertices whose BSDF is glossy with a narrow lobe
-    /// (`guide::vertex_layer`).
+    /// Cells `NARROW_LOBE_LEVELS` levels finer, with the incident direction's bucket, at vertices
+    /// whose BSDF is glossy with a narrow lobe (`guide::vertex_layer`).
     pub fine_glossy: bool,
     /// Cells are about this many pixels across where the camera sees them.
     pub pixels_per_cell: f32,
@@ -85,8 +85,8 @@ impl Default for GuideSettings {
             split: true,
             learn_b: true,
             step_aside: true,
-            // The glossy hall's direct light (160×100, seeds 0–2): 16 spp 0.399 → 0.247, 64 spp
-            // 0.0906 → 0.0504; no other scene has such vertices (street and the rest within 0.2%).
+            // The glossy hall's direct light (160×100, seeds 0–2): 16 spp 0.399 → 0.226, 64 spp
+            // 0.0906 → 0.0416 (finer cells split by direction); no other scene has such vertices (street and the rest within 0.2%).
             fine_glossy: true,
             pixels_per_cell: 64.0,
             finest_cell: 1e-4,
