@@ -207,11 +207,12 @@ fn a_narrow_lobes_cells_are_finer_by_their_levels() {
     assert!(shifted > 1000, "too few vertices far enough for finer cells: {shifted}");
     // Which BSDFs: glossy-dominated (the metal) with a lobe below NARROW_LOBE_ALPHA, only if asked.
     let metal = |roughness| shadowguide::bsdf::Bsdf::new(Vec3::splat(0.9), 1.0, roughness, false);
-    assert_eq!(guide::vertex_layer(&metal(0.3), true), 1 | guide::NARROW_LOBE);
-    assert_eq!(guide::vertex_layer(&metal(0.3), false), 1);
-    assert_eq!(guide::vertex_layer(&metal(0.6), true), 1);
+    assert_eq!(guide::vertex_layer(&metal(0.3), true, 0), 1 | guide::NARROW_LOBE);
+    assert_eq!(guide::vertex_layer(&metal(0.3), true, 1), 1, "past the camera's vertex the cells stay");
+    assert_eq!(guide::vertex_layer(&metal(0.3), false, 0), 1);
+    assert_eq!(guide::vertex_layer(&metal(0.6), true, 0), 1);
     let plaster = shadowguide::bsdf::Bsdf::new(Vec3::splat(0.8), 0.0, 0.1, false);
-    assert_eq!(guide::vertex_layer(&plaster, true), 0, "a diffuse-dominated BSDF keeps its cells");
+    assert_eq!(guide::vertex_layer(&plaster, true, 0), 0, "a diffuse-dominated BSDF keeps its cells");
 }
 
 #[test]

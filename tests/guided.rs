@@ -702,21 +702,23 @@ fn direction_and_layer_parts_split_cells_alike_on_gpu_and_cpu() {
     common::assert_validation_clean(&ctx);
 }
 
-/// On the glossy hall (a steel floor of roughness 0.08) the floor's vertices take cells a quarter
-/// of the edge: more cells, alike on both twins (`guide_vertex_layer`, `vertex_layer`).
+/// On the glossy hall (a steel floor of roughness 0.08) the floor's camera vertices take cells a
+/// quarter of the edge, split by direction: more cells, alike on both twins (`guide_vertex_layer`,
+/// `vertex_layer`).
 #[test]
 fn narrow_glossy_lobes_take_finer_cells_alike_on_gpu_and_cpu() {
     let (ctx, gpu_scene, tracer, camera) = on_gpu("glossy");
-    let s = settings(40, 24, 4, SamplerKind::CdfHierarchy);
-    let cells = |fine_glossy: bool| {
-        let s = PtSettings { guide: GuideSettings { fine_glossy, ..s.guide }, ..s };
+    let cells = |fine_glossy: bool, max_depth: u32| {
+        let s = settings(40, 24, 4, SamplerKind::CdfHierarchy);
+        let s = PtSettings { max_depth, guide: GuideSettings { fine_glossy, ..s.guide }, ..s };
         let g = tracer.render(&gpu_scene, &camera, &s, false, |_, _| {}).unwrap().1.guide.unwrap().cells;
         let c = render_cpu(&gpu_scene, &camera, &s, |_, _| {}).unwrap().1.guide.unwrap().cells;
         (g, c)
     };
-    let (same, fine) = (cells(false), cells(true));
-    eprintln!("cells (GPU, CPU): one size {same:?}, finer on narrow lobes {fine:?}");
-    for (g, c) in [same, fine] {
+    // Past direct light too: the later vertices keep their cells on both twins.
+    let (same, fine, fine_deep) = (cells(false, 1), cells(true, 1), cells(true, 3));
+    eprintln!("cells (GPU, CPU): one size {same:?}, finer on narrow lobes {fine:?}, at depth 3 {fine_deep:?}");
+    for (g, c) in [same, fine, fine_deep] {
         assert!((g as f64 - c as f64).abs() < 0.05 * c as f64, "GPU {g} vs CPU {c} cells");
     }
     assert!(fine.1 as f64 > 1.5 * same.1 as f64, "{fine:?} vs {same:?}");

@@ -86,12 +86,13 @@ bool guide_stepped_aside(GuideRefs gr, uint sample_index) {
         && GuideUints(gr.counters).u[GUIDE_MIXING_CELLS] == 0u;
 }
 
-// The layer word of a path vertex on BSDF b: its layer (bsdf_layer), and GRID_NARROW_LOBE where
-// that is glossy with a lobe narrower than GUIDE_NARROW_LOBE_ALPHA (finer cells), unless
-// GUIDE_FINE_GLOSSY is off. Twin: descriptor::vertex_layer.
-uint guide_vertex_layer(GuideRefs gr, Bsdf b) {
+// The layer word of path vertex `depth` (0: the camera's) on BSDF b: its layer (bsdf_layer), and
+// at the camera's vertex GRID_NARROW_LOBE where that is glossy with a lobe narrower than
+// GUIDE_NARROW_LOBE_ALPHA (finer cells), unless GUIDE_FINE_GLOSSY is off. Twin:
+// descriptor::vertex_layer (which says why the first vertex only).
+uint guide_vertex_layer(GuideRefs gr, Bsdf b, uint depth) {
     uint layer = bsdf_layer(b);
-    bool narrow = (gr.flags & GUIDE_FINE_GLOSSY) != 0u && layer == 1u && b.alpha < GUIDE_NARROW_LOBE_ALPHA;
+    bool narrow = (gr.flags & GUIDE_FINE_GLOSSY) != 0u && depth == 0u && layer == 1u && b.alpha < GUIDE_NARROW_LOBE_ALPHA;
     return layer | (narrow ? GRID_NARROW_LOBE : 0u);
 }
 

@@ -90,7 +90,7 @@ void main() {
     uint sample_cell = MISS;
     if (FEATURE_GUIDE && guide_enabled(g.guide) && !guide_stepped_aside(g.guide, pc.sample_index)) {
         vec2 u_jitter = vec2(path_rng_pixel(rng, 0u), path_rng_pixel(rng, 1u));
-        learn_cell = guide_lookup(g.guide, g.camera.origin.xyz, s.position, ng, wo, guide_vertex_layer(g.guide, bsdf),
+        learn_cell = guide_lookup(g.guide, g.camera.origin.xyz, s.position, ng, wo, guide_vertex_layer(g.guide, bsdf, pc.depth),
                                   pixel_half(path.pixel, g.width), u_jitter, sample_cell);
         if ((g.guide.flags & GUIDE_LEARN) == 0u) learn_cell = MISS;
     }

@@ -68,12 +68,16 @@ pub const NARROW_LOBE_LEVELS: i32 = 2;
 /// `GUIDE_NARROW_LOBE_ALPHA`. (With the rough ones too the glossy hall gained less, 1.55×.)
 pub const NARROW_LOBE_ALPHA: f32 = 0.25;
 
-/// The layer word of a path vertex on `bsdf` (`GridVertex::layer`): its BSDF layer, and
-/// `NARROW_LOBE` where that is glossy with a narrow lobe and `fine_glossy` (`--guide-*`) asks
-/// for finer cells there. Twin: `guide_vertex_layer` in guide.glsl.
-pub fn vertex_layer(bsdf: &crate::bsdf::Bsdf, fine_glossy: bool) -> u32 {
+/// The layer word of path vertex `depth` (0: the camera's) on `bsdf` (`GridVertex::layer`): its
+/// BSDF layer, and `NARROW_LOBE` at the camera's vertex where that is glossy with a narrow lobe
+/// and `fine_glossy` (`--guide-*`) asks for finer cells there. Only there: a later vertex's
+/// footprint has grown with the bounces before it, and there the finer cells cost more than they
+/// gained (the glossy hall at depth 3, 160×100, seeds 0–2: 5% less error for 35% more twin time,
+/// and 7× the cells at 256², depth 5; at the first vertex alone 3% for 10%). Twin:
+/// `guide_vertex_layer` in guide.glsl.
+pub fn vertex_layer(bsdf: &crate::bsdf::Bsdf, fine_glossy: bool, depth: u32) -> u32 {
     let layer = bsdf.layer();
-    let narrow = fine_glossy && layer == 1 && bsdf.alpha < NARROW_LOBE_ALPHA;
+    let narrow = fine_glossy && depth == 0 && layer == 1 && bsdf.alpha < NARROW_LOBE_ALPHA;
     layer | if narrow { NARROW_LOBE } else { 0 }
 }
 

@@ -283,7 +283,8 @@ impl Tracer<'_> {
 
             let ctx = ShadingPoint { p: surf.position, n: ng };
             // The vertex's cell: learning claims it; sampling uses it if the snapshot learned it.
-            let vertex = GridVertex { p: surf.position, n: ng, wo, layer: vertex_layer(&bsdf, s.guide.fine_glossy) };
+            let vertex =
+                GridVertex { p: surf.position, n: ng, wo, layer: vertex_layer(&bsdf, s.guide.fine_glossy, depth) };
             let half = pixel_half(pixel, s.width);
             let cell = self.grid.map(|g| g.lookup(&vertex, [rng.pixel_f32(0), rng.pixel_f32(1)], half));
             // The first vertex diffuse enough is the path's filter vertex (as in pt_shade).
