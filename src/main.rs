@@ -315,9 +315,10 @@ struct GuideArgs {
     /// render's guide line says from which sample on).
     #[arg(long)]
     guide_never_step_aside: bool,
-    /// Cells at glossy vertices with a narrow lobe (glTF roughness below 0.5) as at diffuse ones,
-    /// instead of a quarter of their edge and split by the incident direction (measured: the
-    /// glossy hall's direct light 1.77× less error with the finer cells at 16 spp, 2.18× at 64).
+    /// Cells where the camera sees a glossy surface with a narrow lobe (glTF roughness below 0.5)
+    /// as big as on a diffuse one, instead of a quarter of their edge and split by the incident
+    /// direction (measured: the glossy hall's direct light 1.77× less error with the finer cells at
+    /// 16 spp, 2.18× at 64; they cost it 5–15% more time past direct light).
     #[arg(long)]
     guide_same_cells_for_glossy: bool,
     /// Cells are about this many pixels across where the camera sees them.
