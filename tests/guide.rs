@@ -807,40 +807,48 @@ fn guided_iteration_kernels_agree(q_rms: bool) {
     assert!(sampled > vertices.len() / 2, "only {sampled} vertices found the other half's cell");
 
     // Sampling: guided_sample and guided_pmf against Mixture over the GPU's own snapshot.
-    let queries: Vec<Query> = vertices
-        .iter()
-        .zip(&gpu_cells)
-        .map(|(v, g)| Query {
-            u0: rng.next_f32(),
-            wo: [f32::from_bits((rng.next_f32() * lights as f32) as u32), 0.0, 0.0],
-            layer_half: g[1],
-            ..*v
-        })
-        .collect();
-    let (outs, hashes, _) = probe.run(&queries, push(mode::GUIDED));
-    for (i, q) in queries.iter().enumerate() {
-        let cell = (q.layer_half != MISS).then_some(q.layer_half as usize);
-        let snapshot = cell.map(|c| {
-            shadowguide::guide::CellCdf::new(&g_cdf_lights[c * k..(c + 1) * k], &g_cdf_values[c * k..(c + 1) * k])
-        });
-        let mixture = guide::Mixture { cell: snapshot, fallback, b: cell.map_or(settings.b, |c| g_b[c]) };
-        let ctx_point = ShadingPoint { p: Vec3::from_array(q.p), n: Vec3::from_array(q.n) };
-        let choice = mixture.choose(&ctx_point, q.u0).expect("a light can always be drawn here");
-        let (fb, qv) = choice.parts.unwrap_or((choice.pmf, 0.0));
-        let gpu = (outs[i][0], f32::from_bits(outs[i][1]), f32::from_bits(outs[i][2]), f32::from_bits(outs[i][3]));
-        assert_eq!(gpu.0, choice.light, "query {i}: GPU and CPU drew different lights for u = {}", q.u0);
-        for (what, a, b) in [("pmf", gpu.1, choice.pmf), ("fallback pmf", gpu.2, fb), ("q", gpu.3, qv)] {
-            assert!((a - b).abs() <= 1e-6 * b.abs().max(1e-6), "query {i}: {what} GPU {a} CPU {b}");
+    let check_sampling = |g_cdf_lights: &[u32], g_cdf_values: &[f32], g_b: &[f32], rng: &mut Rng| {
+        // Every free entry is (MISS, Q = 1), from the buffer's fill or a build: guided_sample's
+        // search of Q over all k entries relies on it to stop among the used ones.
+        for (e, (&l, &v)) in g_cdf_lights.iter().zip(g_cdf_values).enumerate() {
+            assert!(l != MISS || v == 1.0, "free entry {e} holds Q = {v}");
         }
-        let light = q.wo[0].to_bits();
-        let (pmf, fb) = (f32::from_bits(hashes[i][0]), f32::from_bits(hashes[i][1]));
-        let (cpu_pmf, cpu_fb) = (mixture.pmf(&ctx_point, light), fallback.pmf(&ctx_point, light));
-        assert!(
-            (pmf - cpu_pmf).abs() <= 1e-6 * cpu_pmf.max(1e-6),
-            "query {i}: pmf of light {light}: GPU {pmf} CPU {cpu_pmf}"
-        );
-        assert!((fb - cpu_fb).abs() <= 1e-6 * cpu_fb.max(1e-6), "query {i}: fallback pmf GPU {fb} CPU {cpu_fb}");
-    }
+        let queries: Vec<Query> = vertices
+            .iter()
+            .zip(&gpu_cells)
+            .map(|(v, g)| Query {
+                u0: rng.next_f32(),
+                wo: [f32::from_bits((rng.next_f32() * lights as f32) as u32), 0.0, 0.0],
+                layer_half: g[1],
+                ..*v
+            })
+            .collect();
+        let (outs, hashes, _) = probe.run(&queries, push(mode::GUIDED));
+        for (i, q) in queries.iter().enumerate() {
+            let cell = (q.layer_half != MISS).then_some(q.layer_half as usize);
+            let snapshot = cell.map(|c| {
+                shadowguide::guide::CellCdf::new(&g_cdf_lights[c * k..(c + 1) * k], &g_cdf_values[c * k..(c + 1) * k])
+            });
+            let mixture = guide::Mixture { cell: snapshot, fallback, b: cell.map_or(settings.b, |c| g_b[c]) };
+            let ctx_point = ShadingPoint { p: Vec3::from_array(q.p), n: Vec3::from_array(q.n) };
+            let choice = mixture.choose(&ctx_point, q.u0).expect("a light can always be drawn here");
+            let (fb, qv) = choice.parts.unwrap_or((choice.pmf, 0.0));
+            let gpu = (outs[i][0], f32::from_bits(outs[i][1]), f32::from_bits(outs[i][2]), f32::from_bits(outs[i][3]));
+            assert_eq!(gpu.0, choice.light, "query {i}: GPU and CPU drew different lights for u = {}", q.u0);
+            for (what, a, b) in [("pmf", gpu.1, choice.pmf), ("fallback pmf", gpu.2, fb), ("q", gpu.3, qv)] {
+                assert!((a - b).abs() <= 1e-6 * b.abs().max(1e-6), "query {i}: {what} GPU {a} CPU {b}");
+            }
+            let light = q.wo[0].to_bits();
+            let (pmf, fb) = (f32::from_bits(hashes[i][0]), f32::from_bits(hashes[i][1]));
+            let (cpu_pmf, cpu_fb) = (mixture.pmf(&ctx_point, light), fallback.pmf(&ctx_point, light));
+            assert!(
+                (pmf - cpu_pmf).abs() <= 1e-6 * cpu_pmf.max(1e-6),
+                "query {i}: pmf of light {light}: GPU {pmf} CPU {cpu_pmf}"
+            );
+            assert!((fb - cpu_fb).abs() <= 1e-6 * cpu_fb.max(1e-6), "query {i}: fallback pmf GPU {fb} CPU {cpu_fb}");
+        }
+    };
+    check_sampling(&g_cdf_lights, &g_cdf_values, &g_b, &mut rng);
 
     // A second build: every cell now holds the k − 1 entries its eviction left, so its CDF is one
     // entry shorter than the last build's, whose last entry must not linger (builds write only
@@ -854,8 +862,12 @@ fn guided_iteration_kernels_agree(q_rms: bool) {
         let gpu: Vec<u32> = (0..k).map(|j| g_cdf_lights[gs * k + j]).take_while(|&l| l != MISS).collect();
         assert_eq!(cpu.len(), k - 1, "cell {key:#x}: the CPU's rebuilt CDF");
         assert_eq!(cpu, gpu, "cell {key:#x}: the rebuilt CDFs' lights");
-        assert!((k - 1..k).all(|j| g_cdf_lights[gs * k + j] == MISS && g_cdf_values[gs * k + j] == 0.0));
+        assert!((k - 1..k).all(|j| g_cdf_lights[gs * k + j] == MISS && g_cdf_values[gs * k + j] == 1.0));
     }
+    // Sampling again, now from cells with a free entry behind their used ones, which the first
+    // build's full cells did not have.
+    let g_b = read_f32(&buffers.cdf_b, settings.table_size as usize);
+    check_sampling(&g_cdf_lights, &g_cdf_values, &g_b, &mut rng);
 
     // Learning after a build: the GPU searches the entries the build sorted by bisection and probes
     // only those behind them. Per cell, an occluded sample of its 12 lights (counted where held,

@@ -120,6 +120,48 @@ fn the_mixture_pmf_sums_to_one_keeps_its_floor_and_matches_its_samples() {
     }
 }
 
+/// The light a cell's CDF picks and its q, as the twin reads them off the entry found, and as the
+/// GPU finds them by searching Q over all k entries, the free ones at Q = 1 (guided_sample): the
+/// same entry, the same q bit for bit as `CellCdf::q`'s own search.
+#[test]
+fn a_pick_over_all_entries_stops_among_the_used_ones_with_the_lights_q() {
+    let mut rng = Rng::seed(5, 6, 7);
+    let k = 16;
+    for trial in 0..500 {
+        let used = 1 + (rng.next_f32() * k as f32) as usize;
+        let mut lights: Vec<u32> = (0..used).map(|_| (rng.next_f32() * 300.0) as u32).collect();
+        lights.sort();
+        lights.dedup();
+        lights.resize(k, MISS);
+        // Some weights zero: such entries are left out of the CDF.
+        let weights: Vec<f32> = (0..k).map(|_| (rng.next_f32() * 4.0).floor() * rng.next_f32()).collect();
+        let (mut cl, mut cq) = (vec![MISS; k], vec![0.0; k]);
+        if !build_cell(&lights, &weights, &mut cl, &mut cq) {
+            continue;
+        }
+        let n = cl.iter().take_while(|&&l| l != MISS).count();
+        assert!(cl[n..].iter().zip(&cq[n..]).all(|(&l, &q)| l == MISS && q == 1.0), "trial {trial}: free entries");
+        let cell = CellCdf::new(&cl, &cq);
+        for _ in 0..64 {
+            let u = rng.next_f32();
+            let (light, q) = cell.pick_with_q(u);
+            assert_eq!(light, cell.pick(u));
+            assert_eq!(q.to_bits(), cell.q(light).to_bits(), "trial {trial}: q of light {light}");
+            let (mut lo, mut hi) = (0, k - 1);
+            while lo < hi {
+                let mid = (lo + hi) / 2;
+                if u < cq[mid] {
+                    hi = mid;
+                } else {
+                    lo = mid + 1;
+                }
+            }
+            assert!(lo < n, "trial {trial}: the search over all {k} entries ended at free entry {lo} (u = {u})");
+            assert_eq!(cl[lo], light, "trial {trial}: u = {u}");
+        }
+    }
+}
+
 /// Lights (triangle ones) whose centroid `p` cannot see.
 fn occluded_lights(arrays: &SceneArrays, p: Vec3, n: Vec3) -> Vec<bool> {
     let origin = p + n * 1e-3;

@@ -191,24 +191,20 @@ LightChoice guided_sample(GuideRefs gr, SamplerRefs fallback, uint cell, vec3 p,
     bool from_cdf = learned && u < 1.0 - b;
     uint light = MISS;
     if (from_cdf) {
-        // Binary search of the cumulative Q over the used entries.
+        // Binary search of the cumulative Q over all k entries: guide_build leaves the free ones
+        // after the used ones at Q = 1, which the last used one already reaches, so the search
+        // stops among the used ones without first counting them (a second binary search).
         u = min(u / (1.0 - b), ONE_MINUS_EPSILON);
         uint base = cell * gr.k;
-        // guide_build writes the used entries first: their count by binary search for the first
-        // MISS, not a scan of all k.
-        uint n_used = 1u;
-        uint end = gr.k;
-        while (n_used < end) {
-            uint mid = (n_used + end) / 2u;
-            if (GUIDE_CDF_LIGHT(gr, base + mid) == MISS) end = mid; else n_used = mid + 1u;
-        }
         uint lo = 0u;
-        uint hi = n_used - 1u;
+        uint hi = gr.k - 1u;
         while (lo < hi) {
             uint mid = (lo + hi) / 2u;
             if (u < GUIDE_CDF_VALUE(gr, base + mid)) hi = mid; else lo = mid + 1u;
         }
         light = GUIDE_CDF_LIGHT(gr, base + lo);
+        // The entry found is the light's: its q without guide_q's search for it.
+        q = GUIDE_CDF_VALUE(gr, base + lo) - (lo == 0u ? 0.0 : GUIDE_CDF_VALUE(gr, base + lo - 1u));
     } else if (learned) {
         u = min((u - (1.0 - b)) / b, ONE_MINUS_EPSILON);
     }
@@ -220,7 +216,7 @@ LightChoice guided_sample(GuideRefs gr, SamplerRefs fallback, uint cell, vec3 p,
         if (!learned || c.light == MISS) return c;
         light = c.light;
     }
-    q = guide_q(gr, cell, light);
+    if (!from_cdf) q = guide_q(gr, cell, light);
     return LightChoice(light, (1.0 - b) * q + b * fb);
 }
 

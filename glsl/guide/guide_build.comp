@@ -97,11 +97,12 @@ void main() {
         }
         out_cum.f[base + n - 1u] = 1.0;
     }
-    // Free the rest up to where the last build's entries ended: the searches stop at the first
-    // free one (the arrays start all free, PathTracer's GuideBuffers::new).
+    // Free the rest up to where the last build's entries ended: a free entry is (MISS, Q = 1), so
+    // the light searches stop at the first one and guided_sample's search of Q over all k entries
+    // at the last used one (the arrays start all free, PathTracer's GuideBuffers::new).
     for (uint j = n; j < gr.k && out_lights.u[base + j] != MISS; ++j) {
         out_lights.u[base + j] = MISS;
-        out_cum.f[base + j] = 0.0;
+        out_cum.f[base + j] = 1.0;
     }
     // The share of the visible weight the entries hold sets how much the cell trusts them.
     float dropped = GuideFloatsRW(gr.cell_dropped).f[s];

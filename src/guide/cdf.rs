@@ -78,8 +78,15 @@ impl CellCdf<'_> {
         }
     }
 
-    /// The entry whose interval [Q_{j-1}, Q_j) holds u (binary search).
+    /// The light of the entry whose interval [Q_{j-1}, Q_j) holds u (binary search).
     pub fn pick(&self, u: f32) -> u32 {
+        self.pick_with_q(u).0
+    }
+
+    /// [`CellCdf::pick`] with the picked light's q, read off the entry found (what `q` would find
+    /// again by a second search). The GPU searches all k entries, its free ones at Q = 1: it
+    /// stops where this search over the used ones does (guided_sample).
+    pub fn pick_with_q(&self, u: f32) -> (u32, f32) {
         let e = &self.entries;
         let (mut lo, mut hi) = (0usize, e.len() - 1);
         while lo < hi {
@@ -90,7 +97,7 @@ impl CellCdf<'_> {
                 lo = mid + 1;
             }
         }
-        e[lo].light
+        (e[lo].light, e[lo].cumulative - if lo == 0 { 0.0 } else { e[lo - 1].cumulative })
     }
 }
 
@@ -128,11 +135,12 @@ pub fn entry_value(weight: f32, count: u32, rms: bool) -> f32 {
 
 /// Builds cell `lights`/`weights` into (lights, cumulative) with q_i = w_i / Σw (Σ in entry
 /// order): used entries first, in ascending light order (learning inserts each light once), Q
-/// summed in that order. Returns false when the cell has no weight.
+/// summed in that order; the free entries after them (MISS, Q = 1), as guide_build leaves them.
+/// Returns false when the cell has no weight.
 pub fn build_cell(lights: &[u32], weights: &[f32], out_lights: &mut [u32], out_cumulative: &mut [f32]) -> bool {
     let total: f32 = lights.iter().zip(weights).filter(|(&l, _)| l != MISS).map(|(_, &w)| w.max(0.0)).sum();
     out_lights.fill(MISS);
-    out_cumulative.fill(0.0);
+    out_cumulative.fill(1.0);
     // Written so that NaN totals and weights count as empty.
     if total.is_nan() || total <= 0.0 || !total.is_finite() {
         return false;
@@ -179,14 +187,14 @@ impl Mixture<'_> {
         let Some(cell) = self.learned() else {
             return self.fallback.sample(ctx, u).map(|(light, pmf)| LightChoice { light, pmf, parts: None });
         };
-        let (light, fb) = if u < 1.0 - self.b {
-            let light = cell.pick((u / (1.0 - self.b)).min(ONE_MINUS_EPSILON));
-            (light, self.fallback.pmf(ctx, light))
+        let (light, fb, q) = if u < 1.0 - self.b {
+            let (light, q) = cell.pick_with_q((u / (1.0 - self.b)).min(ONE_MINUS_EPSILON));
+            (light, self.fallback.pmf(ctx, light), q)
         } else {
             // The fallback's sample carries its pmf: no second traversal of the hierarchy.
-            self.fallback.sample(ctx, ((u - (1.0 - self.b)) / self.b).min(ONE_MINUS_EPSILON))?
+            let (light, fb) = self.fallback.sample(ctx, ((u - (1.0 - self.b)) / self.b).min(ONE_MINUS_EPSILON))?;
+            (light, fb, cell.q(light))
         };
-        let q = cell.q(light);
         Some(LightChoice { light, pmf: (1.0 - self.b) * q + self.b * fb, parts: Some((fb, q)) })
     }
 }

@@ -637,7 +637,8 @@ impl GuideBuffers {
             cell_weights: Buffer::zeroed_array::<f32>(ctx, "guide cell weights", entries)?,
             cell_counts: Buffer::zeroed_array::<u32>(ctx, "guide cell sample counts", entries)?,
             cdf_lights: Buffer::filled_words(ctx, "guide cdf lights", entries, MISS)?,
-            cdf_values: Buffer::zeroed_array::<f32>(ctx, "guide cdf values", entries)?,
+            // Free entries' Q is 1 (guide_build.comp, guided_sample).
+            cdf_values: Buffer::filled_words(ctx, "guide cdf values", entries, 1f32.to_bits())?,
             counters: Buffer::zeroed_array::<u32>(ctx, "guide counters", GUIDE_COUNTERS)?,
             cell_dropped: Buffer::zeroed_array::<f32>(ctx, "guide dropped weight", slots)?,
             cdf_b: Buffer::filled_words(ctx, "guide cell b", slots, g.b.to_bits())?,
