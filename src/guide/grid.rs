@@ -198,7 +198,18 @@ impl HashGrid {
         } else {
             learn.filter(|&s| self.snapshot[s as usize].key == key)
         };
-        CellRef { learn, sample: sample.filter(|&s| self.snapshot[s as usize].len > 0) }
+        let sample = sample.filter(|&s| self.snapshot[s as usize].len > 0);
+        // The cell's CDF is read next, by a binary search whose loads would wait one after the
+        // other: its cache lines asked for at once (all of them: on the street, whose crowded
+        // cells' searches read 7 of 16 lines, the sampling's time fell as much as on the maze).
+        if let Some(s) = sample {
+            let start = s as usize * self.k;
+            let cdf = &self.cdf[start..start + self.snapshot[s as usize].len as usize];
+            for line in cdf.chunks(64 / std::mem::size_of::<CdfEntry>()) {
+                crate::prefetch::prefetch(&line[0]);
+            }
+        }
+        CellRef { learn, sample }
     }
 
     /// The learning entries of a cell in use, as (light, summed weight, sample count): in ascending
