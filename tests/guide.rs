@@ -307,6 +307,39 @@ fn concurrent_inserts_find_every_key_exactly_once() {
     common::assert_validation_clean(&ctx);
 }
 
+/// Linear probing wraps at the table's end and starts at hash % size whatever the size: a table the
+/// twin filled (90% full, so probe sequences run long and past the end), read back by the GPU's
+/// claim, gives every key the twin's slot — at a power of two, where both twins mask, and at 1000,
+/// where they divide.
+#[test]
+fn a_table_of_any_size_probes_the_same_slots_on_gpu_and_cpu() {
+    let ctx = common::gpu();
+    let probe = Probe::new(&ctx);
+    for size in [1024u32, 1000] {
+        let pairs: Vec<(u32, u32)> = (0..size * 9 / 10)
+            .map(|k| (shadowguide::rng::pcg_hash(k ^ 0x5bd1), shadowguide::rng::pcg_hash(k) | 1))
+            .collect();
+        let cpu_table: Vec<std::sync::atomic::AtomicU32> = (0..size).map(|_| 0.into()).collect();
+        let cpu_slots: Vec<u32> = pairs
+            .iter()
+            .map(|&(h, k)| guide::table::insert(&cpu_table, h, k, size).expect("room for every key"))
+            .collect();
+        let snapshot: Vec<u32> = cpu_table.iter().map(|a| a.load(std::sync::atomic::Ordering::Relaxed)).collect();
+        let wrapped = pairs.iter().zip(&cpu_slots).filter(|&(&(h, _), &s)| s < h % size).count();
+        assert!(wrapped > 0, "size {size}: no probe ran past the table's end");
+        let keys = Buffer::from_slice(&ctx, "filled table", &snapshot).unwrap();
+        let (outs, _, give_ups) = probe.run(&insert_queries(&pairs), table_push(&keys, size, size));
+        assert_eq!(give_ups, 0);
+        for (i, (&(h, k), &s)) in pairs.iter().zip(&cpu_slots).enumerate() {
+            assert_eq!(outs[i][0], s, "size {size}, key {k:#x} (hash {h:#x}): GPU slot against the twin's");
+            assert_eq!(guide::table::find(&snapshot, h, k, size), Some(s), "size {size}: the twin's find");
+        }
+        let table: Vec<u32> = keys.read(&ctx, size as usize).unwrap();
+        assert_eq!(table, snapshot, "size {size}: the GPU claimed where every key was present");
+    }
+    common::assert_validation_clean(&ctx);
+}
+
 #[test]
 fn a_full_table_gives_up_cleanly_and_counts() {
     let ctx = common::gpu();

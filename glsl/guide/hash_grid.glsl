@@ -114,15 +114,23 @@ uint grid_hash2(GridDescriptor d) { return grid_finish_key(grid_hash_prefix(GRID
 
 layout(buffer_reference, std430, buffer_reference_align = 4) buffer KeyArray { uint k[]; };
 
+// hash % size, the first slot a probe looks at, by a mask where size is a power of two (the
+// default table): llvmpipe divides integers one lane at a time (twin: table::probe_start).
+uint grid_probe_start(uint hash, uint size) {
+    if ((size & (size - 1u)) == 0u) return hash & (size - 1u);
+    return hash % size;
+}
+
+// The slot after s, wrapping at size: (start + i) % size without a division per probe.
+uint grid_next_slot(uint s, uint size) { return s + 1u == size ? 0u : s + 1u; }
+
 // Claims or finds the slot of `key` by linear probing from hash % size; MISS past max_probe.
 // `claimed`: this call claimed it (it was free).
 uint grid_claim(uvec2 keys_address, uint size, uint hash, uint key, uint max_probe, out bool claimed) {
     claimed = false;
     KeyArray keys = KeyArray(keys_address);
-    uint start = hash % size;
     uint probes = min(max_probe, size);
-    for (uint i = 0u; i < probes; ++i) {
-        uint s = (start + i) % size;
+    for (uint i = 0u, s = grid_probe_start(hash, size); i < probes; ++i, s = grid_next_slot(s, size)) {
         // Read first: most lookups find their cell claimed, and a read costs no atomic. (A stale 0
         // only sends us to the compare-and-swap; a claimed key never changes.)
         uint seen = keys.k[s];
@@ -143,10 +151,8 @@ uint grid_insert(uvec2 keys_address, uint size, uint hash, uint key, uint max_pr
 // Finds the slot of `key` in a table nobody writes (the sampling snapshot); MISS if absent.
 uint grid_find(uvec2 keys_address, uint size, uint hash, uint key, uint max_probe) {
     KeyArray keys = KeyArray(keys_address);
-    uint start = hash % size;
     uint probes = min(max_probe, size);
-    for (uint i = 0u; i < probes; ++i) {
-        uint s = (start + i) % size;
+    for (uint i = 0u, s = grid_probe_start(hash, size); i < probes; ++i, s = grid_next_slot(s, size)) {
         uint k = keys.k[s];
         if (k == key) return s;
         if (k == 0u) return MISS;
