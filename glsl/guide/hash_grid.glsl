@@ -115,7 +115,8 @@ uint grid_hash2(GridDescriptor d) { return grid_finish_key(grid_hash_prefix(GRID
 layout(buffer_reference, std430, buffer_reference_align = 4) buffer KeyArray { uint k[]; };
 
 // hash % size, the first slot a probe looks at, by a mask where size is a power of two (the
-// default table): llvmpipe divides integers one lane at a time (twin: table::probe_start).
+// default table), as the twin does (table::probe_start: there the division was what a lookup
+// waited on; here it measured within lavapipe's noise).
 uint grid_probe_start(uint hash, uint size) {
     if ((size & (size - 1u)) == 0u) return hash & (size - 1u);
     return hash % size;

@@ -201,7 +201,7 @@ impl HashGrid {
         let sample = sample.filter(|&s| self.snapshot[s as usize].len > 0);
         // The cell's CDF is read next, by a binary search whose loads would wait one after the
         // other: its cache lines asked for at once (all of them: on the street, whose crowded
-        // cells' searches read 7 of 16 lines, the sampling's time fell as much as on the maze).
+        // cells' searches read 7 of 16 lines, asking for the first four only kept none of the gain).
         if let Some(s) = sample {
             let start = s as usize * self.k;
             let cdf = &self.cdf[start..start + self.snapshot[s as usize].len as usize];

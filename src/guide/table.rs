@@ -8,8 +8,8 @@ use std::sync::atomic::{AtomicU32, Ordering};
 pub type Slot = Option<u32>;
 
 /// `hash % len`, the first slot a probe looks at, by a mask where `len` is a power of two (the
-/// default table): the same slot without the division every lookup waited on (the twin's lookups
-/// 1.9x faster by `perf`). Twin: `grid_probe_start`.
+/// default table): the same slot without the division every lookup waited on (`perf`, the maze:
+/// the lookup's samples over the traversal's 0.22 → 0.15–0.21). Twin: `grid_probe_start`.
 #[inline(always)]
 fn probe_start(hash: u32, len: u32) -> u32 {
     if len.is_power_of_two() {
