@@ -166,11 +166,12 @@ impl Context {
 
     fn submit_inner<R>(&self, profiler: Option<&mut Profiler>, record: impl FnOnce(&mut Recorder) -> R) -> Result<R> {
         let device = self.device();
-        let pool = self.inner.command_pool.lock().unwrap();
+        let mut commands = self.inner.commands.lock().unwrap();
+        let pool = commands.pool;
         let cb = unsafe {
             device.allocate_command_buffers(
                 &vk::CommandBufferAllocateInfo::default()
-                    .command_pool(*pool)
+                    .command_pool(pool)
                     .level(vk::CommandBufferLevel::PRIMARY)
                     .command_buffer_count(1),
             )
@@ -200,9 +201,12 @@ impl Context {
                 .context("waiting for the GPU failed (device lost?)")?;
             Ok(value)
         })();
-        unsafe {
-            device.destroy_fence(fence, None);
-            device.free_command_buffers(*pool, &[cb]);
+        // The layer's queue thread has let go of the previous submission: it retires in order.
+        if let Some((spent_cb, spent_fence)) = commands.spent.replace((cb, fence)) {
+            unsafe {
+                device.destroy_fence(spent_fence, None);
+                device.free_command_buffers(pool, &[spent_cb]);
+            }
         }
         result
     }

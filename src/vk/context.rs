@@ -133,6 +133,18 @@ unsafe extern "system" fn on_validation_message(
     vk::FALSE
 }
 
+/// The compute queue's command pool, and the command buffer and fence of the last submission,
+/// which are freed only once the next submission has completed. The validation layer (Debian's
+/// 1.3.239) retires submissions on a thread of its own, which still holds a submission's objects
+/// for a moment after its fence has signalled: 100k small submissions freed at once, three
+/// processes side by side, corrupted the heap or crashed inside the layer in 4 of 9 processes
+/// (none of 6 without the layer), freed one submission later in none of 9. The same crash hit
+/// tests/furnace.rs now and then.
+pub(crate) struct CommandPool {
+    pub pool: vk::CommandPool,
+    pub spent: Option<(vk::CommandBuffer, vk::Fence)>,
+}
+
 pub(crate) struct Inner {
     /// Keeps the Vulkan loader loaded for as long as the instance lives.
     pub _entry: ash::Entry,
@@ -144,7 +156,7 @@ pub(crate) struct Inner {
     pub debug_instance: Option<(ash::ext::debug_utils::Instance, vk::DebugUtilsMessengerEXT)>,
     pub debug_device: Option<ash::ext::debug_utils::Device>,
     pub validation: Box<ValidationLog>,
-    pub command_pool: Mutex<vk::CommandPool>,
+    pub commands: Mutex<CommandPool>,
     pub descriptor_pool: Mutex<vk::DescriptorPool>,
 }
 
@@ -153,7 +165,11 @@ impl Drop for Inner {
         unsafe {
             let _ = self.device.device_wait_idle();
             self.device.destroy_descriptor_pool(*self.descriptor_pool.get_mut().unwrap(), None);
-            self.device.destroy_command_pool(*self.command_pool.get_mut().unwrap(), None);
+            let commands = self.commands.get_mut().unwrap();
+            if let Some((_, fence)) = commands.spent.take() {
+                self.device.destroy_fence(fence, None);
+            }
+            self.device.destroy_command_pool(commands.pool, None);
             // The allocator frees its memory blocks through the device: drop it first.
             ManuallyDrop::drop(&mut self.allocator);
             self.device.destroy_device(None);
@@ -452,7 +468,7 @@ impl Context {
                 debug_instance,
                 debug_device,
                 validation,
-                command_pool: Mutex::new(command_pool),
+                commands: Mutex::new(CommandPool { pool: command_pool, spent: None }),
                 descriptor_pool: Mutex::new(descriptor_pool),
             }),
         })
