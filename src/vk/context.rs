@@ -140,7 +140,7 @@ unsafe extern "system" fn on_validation_message(
 /// processes side by side, corrupted the heap or crashed inside the layer in 4 of 9 processes
 /// (none of 6 without the layer), freed one submission later in none of 9. The same crash hit
 /// tests/furnace.rs now and then.
-pub(crate) struct CommandPool {
+pub(crate) struct Commands {
     pub pool: vk::CommandPool,
     pub spent: Option<(vk::CommandBuffer, vk::Fence)>,
 }
@@ -156,7 +156,7 @@ pub(crate) struct Inner {
     pub debug_instance: Option<(ash::ext::debug_utils::Instance, vk::DebugUtilsMessengerEXT)>,
     pub debug_device: Option<ash::ext::debug_utils::Device>,
     pub validation: Box<ValidationLog>,
-    pub commands: Mutex<CommandPool>,
+    pub commands: Mutex<Commands>,
     pub descriptor_pool: Mutex<vk::DescriptorPool>,
 }
 
@@ -468,7 +468,7 @@ impl Context {
                 debug_instance,
                 debug_device,
                 validation,
-                commands: Mutex::new(CommandPool { pool: command_pool, spent: None }),
+                commands: Mutex::new(Commands { pool: command_pool, spent: None }),
                 descriptor_pool: Mutex::new(descriptor_pool),
             }),
         })
