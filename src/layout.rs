@@ -478,6 +478,26 @@ pub struct PtPush {
     pub first_pixel: u32,
     /// The paths of this turn (the pool's, or fewer in the last).
     pub path_count: u32,
+    /// The globals the passes read most, again (`PtPush::of`): lavapipe loads a storage buffer's
+    /// word, even one every lane reads, in a loop over its eight lanes, a push constant at once.
+    pub max_depth: u32,
+    /// `GpuPtGlobals::shadow_rays`: the shadow buffer's stride.
+    pub shadow_stride: u32,
+    pub flags: u32,
+    pub width: u32,
+}
+
+impl PtPush {
+    /// A pass's push constants with the globals' copies filled from `g` and the rest zero.
+    pub fn of(g: &GpuPtGlobals) -> Self {
+        Self {
+            max_depth: g.max_depth,
+            shadow_stride: g.shadow_rays,
+            flags: g.flags,
+            width: g.width,
+            ..Zeroable::zeroed()
+        }
+    }
 }
 
 /// Push constants of `trace.comp`.

@@ -30,11 +30,26 @@ uint path_rng_pattern(uint flags) {
 
 layout(std430, binding = 0) readonly buffer Globals { PtGlobals g; };
 
+layout(push_constant) uniform Push {
+    uint depth;
+    uint sample_index;
+    uint shadow_rays;  // this iteration's shadow rays per vertex (more while the guide warms up)
+    uint stratified_rays;  // how many of them draw from the sequence; the rest from side hashes
+    uint first_pixel;  // the pixel of path 0 in this turn of the pool (PtPush)
+    uint path_count;   // the paths of this turn
+    // The globals the passes read most, again (PtPush::of): lavapipe loads a storage buffer's
+    // word, even one every lane reads, in a loop over its eight lanes, a push constant at once.
+    uint max_depth;
+    uint shadow_stride;  // g.shadow_rays
+    uint flags;
+    uint width;
+} pc;
+
 // The numbers of sample `sample_index` of the path at `pixel`, from dimension `dim` on, in the
 // render's pattern (PathRng::new(..).pattern(..).zsobol(..) in src/render/cpu.rs).
 PathRng path_rng_at(uint pixel, uint sample_index, uint dim) {
-    return PathRng(pixel, sample_index, g.seed, dim, path_rng_pattern(g.flags),
-                   path_rng_morton_index(pixel % g.width, pixel / g.width, sample_index, g.zsobol), g.zsobol);
+    return PathRng(pixel, sample_index, g.seed, dim, path_rng_pattern(pc.flags),
+                   path_rng_morton_index(pixel % pc.width, pixel / pc.width, sample_index, g.zsobol), g.zsobol);
 }
 layout(std430, binding = 1) buffer Paths { PathState paths[]; };
 layout(std430, binding = 2) buffer Hits { Hit hits[]; };
@@ -74,24 +89,16 @@ layout(std430, binding = 28) buffer LiveOdd { uint live_odd[]; };
 layout(std430, binding = 29) buffer LiveDispatch { uvec4 live_dispatch[]; };
 layout(std430, binding = 30) buffer LiveShadow { uint live_shadow[]; };
 
-layout(push_constant) uniform Push {
-    uint depth;
-    uint sample_index;
-    uint shadow_rays;  // this iteration's shadow rays per vertex (more while the guide warms up)
-    uint stratified_rays;  // how many of them draw from the sequence; the rest from side hashes
-    uint first_pixel;  // the pixel of path 0 in this turn of the pool (PtPush)
-    uint path_count;   // the paths of this turn
-} pc;
 
 uint shadow_queue(uint depth) {
-    return g.max_depth + 1u + depth;
+    return pc.max_depth + 1u + depth;
 }
 
 // The path this invocation works on from queue `entry`, or MISS past its paths.
 uint queued_path(uint entry) {
     uint n = flat_invocation();
     if (n >= live_dispatch[entry].w) return MISS;
-    if (entry > g.max_depth) return live_shadow[n];
+    if (entry > pc.max_depth) return live_shadow[n];
     return (entry & 1u) == 0u ? live_even[n] : live_odd[n];
 }
 
@@ -105,7 +112,7 @@ uint live_path() {
 // the dispatch to cover it.
 void queue_path(uint entry, uint i) {
     uint slot = atomicAdd(live_dispatch[entry].w, 1u);
-    if (entry > g.max_depth) live_shadow[slot] = i;
+    if (entry > pc.max_depth) live_shadow[slot] = i;
     else if ((entry & 1u) == 0u) live_even[slot] = i;
     else live_odd[slot] = i;
     if (slot % WORKGROUP_SIZE == 0u) {

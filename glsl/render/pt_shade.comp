@@ -31,7 +31,7 @@ void main() {
     uint i = live_path();
     if (i == MISS) return;
     uint k_count = pc.shadow_rays;
-    uint first_shadow = i * g.shadow_rays;
+    uint first_shadow = i * pc.shadow_stride;
     for (uint k = 0u; k < k_count; ++k) shadows[first_shadow + k].contribution = vec3(0.0);
     PathState path = PATH_IN(i);
     if ((path.flags & PATH_ALIVE) == 0u) return;
@@ -58,12 +58,12 @@ void main() {
             vec3 from_prev = s.position - path.prev_p;
             float pdf_light = guided_pmf(g.guide, g.light_sampler, path.prev_cell, path.prev_p, path.prev_n, light)
                             * triangle_point_pdf(l, path.prev_p, dot(from_prev, from_prev), cos_l,
-                                                 (g.flags & PT_SOLID_ANGLE) != 0u);
+                                                 (pc.flags & PT_SOLID_ANGLE) != 0u);
             weight = power_heuristic(path.prev_bsdf_pdf, float(k_count) * pdf_light);
         }
         path.radiance += path.throughput * le * weight;
     }
-    if (pc.depth >= g.max_depth) {  // pbrt-v4's maxDepth: D = 1 is direct light only
+    if (pc.depth >= pc.max_depth) {  // pbrt-v4's maxDepth: D = 1 is direct light only
         path.flags = 0u;
         paths[i] = path;
         return;
@@ -78,7 +78,7 @@ void main() {
     }
     vec3 base = m.base_color.rgb;
     if (m.base_color_texture != MISS) base *= sample_texture(g.scene, m.base_color_texture, s.uv).rgb;
-    bool lambert_only = (g.flags & PT_LAMBERT_ONLY) != 0u || !FEATURE_GLTF_MATERIALS;
+    bool lambert_only = (pc.flags & PT_LAMBERT_ONLY) != 0u || !FEATURE_GLTF_MATERIALS;
     Bsdf bsdf = make_bsdf(base, lambert_only ? 0.0 : m.metallic, m.roughness, lambert_only);
     vec3 tx;
     vec3 ty;
@@ -91,7 +91,7 @@ void main() {
     if (FEATURE_GUIDE && guide_enabled(g.guide) && !guide_stepped_aside(g.guide, pc.sample_index)) {
         vec2 u_jitter = vec2(path_rng_pixel(rng, 0u), path_rng_pixel(rng, 1u));
         learn_cell = guide_lookup(g.guide, g.camera.origin.xyz, s.position, ng, wo, guide_vertex_layer(g.guide, bsdf, pc.depth),
-                                  pixel_half(path.pixel, g.width), u_jitter, sample_cell);
+                                  pixel_half(path.pixel, pc.width), u_jitter, sample_cell);
         if ((g.guide.flags & GUIDE_LEARN) == 0u) learn_cell = MISS;
     }
 
@@ -119,7 +119,7 @@ void main() {
         if (choice.light == MISS || choice.pmf <= 0.0) continue;
         Light light = SCENE_LIGHT(g.scene, choice.light);
         LightPoint lp;
-        if (!sample_light_point(g.scene, light, s.position, u_point, (g.flags & PT_SOLID_ANGLE) != 0u, lp)) continue;
+        if (!sample_light_point(g.scene, light, s.position, u_point, (pc.flags & PT_SOLID_ANGLE) != 0u, lp)) continue;
         if (dot(ng, lp.wi) <= 0.0) continue;
         vec3 wi_local = vec3(dot(lp.wi, tx), dot(lp.wi, ty), dot(lp.wi, ns));
         float bsdf_pdf_wi;
@@ -158,8 +158,8 @@ void main() {
     alive = alive && pdf > 0.0 && dot(ng, wi) > 0.0 && f != vec3(0.0);
     if (alive) {
         path.throughput *= f * wi_local.z / pdf;
-        float survival = roulette_survival(g.flags, max(path.throughput.x, max(path.throughput.y, path.throughput.z)));
-        if (survival < 1.0 && roulette_plays(g.flags, pc.depth)) {
+        float survival = roulette_survival(pc.flags, max(path.throughput.x, max(path.throughput.y, path.throughput.z)));
+        if (survival < 1.0 && roulette_plays(pc.flags, pc.depth)) {
             float q = max(0.0, 1.0 - survival);
             if (path_rng_next(rng) < q) alive = false;
             else path.throughput /= 1.0 - q;

@@ -18,7 +18,7 @@ void main() {
     vec3 add = vec3(0.0);
     uint traced = 0u;
     for (uint k = 0u; k < pc.shadow_rays; ++k) {
-        ShadowRay s = SHADOW_IN(i * g.shadow_rays + k);
+        ShadowRay s = SHADOW_IN(i * pc.shadow_stride + k);
         if (s.contribution == vec3(0.0)) continue;
         traced += 1u;
         bool visible = trace_ray(g.scene, s.ray, true).tri == MISS;

@@ -839,8 +839,7 @@ impl PathTracer {
         let table = buffers.table(None, self.placeholder_texels.binding(), None, None);
         let prior = self.guide_prior.bind_slots(&table)?;
         let build = self.guide_build.bind_slots(&table)?;
-        let push =
-            PtPush { depth: 0, sample_index: 0, shadow_rays: 0, stratified_rays: 0, first_pixel: 0, path_count: 0 };
+        let push = PtPush::of(&globals);
         ctx.submit(|rec| {
             if guide.refs.flags & GUIDE_LEARN_B != 0 {
                 rec.dispatch(&self.guide_prior, &prior, &push, [1, 1, 1]);
@@ -972,6 +971,7 @@ impl PathTracer {
                             stratified_rays: settings.shadow_rays,
                             first_pixel,
                             path_count,
+                            ..PtPush::of(&globals)
                         };
                         let pass = |rec: &mut Recorder, bound: &Bound, depth: u32, over: Over| {
                             rec.begin_pass(bound.name);
@@ -1005,14 +1005,7 @@ impl PathTracer {
                             pass(rec, &accumulate, 0, Over::Groups(groups));
                         }
                     }
-                    let push = PtPush {
-                        depth: 0,
-                        sample_index: sample,
-                        shadow_rays: 0,
-                        stratified_rays: 0,
-                        first_pixel: 0,
-                        path_count: 0,
-                    };
+                    let push = PtPush { sample_index: sample, ..PtPush::of(&globals) };
                     if guided && g.learn_b {
                         rec.begin_pass(guide_prior.name);
                         rec.dispatch(guide_prior.pipeline, &guide_prior.set, &push, [1, 1, 1]);
