@@ -33,5 +33,5 @@ void main() {
     p.prev_cell = MISS;
     p._pad0 = 0u;
     p._pad1 = uvec2(0u);
-    paths[i] = p;
+    path_out(i, p);
 }

@@ -54,6 +54,47 @@ PathRng path_rng_at(uint pixel, uint sample_index, uint dim) {
 layout(std430, binding = 1) buffer Paths { PathState paths[]; };
 layout(std430, binding = 2) buffer Hits { Hit hits[]; };
 layout(std430, binding = 3) buffer Shadows { ShadowRay shadows[]; };
+// The same three arrays as 16-byte words, for whole-struct writes: lavapipe stores a storage
+// buffer's word in a loop over its eight lanes (a bounds check and a trip through the stack each),
+// and a uvec4 in one such loop instead of four (the shade pass 5–10% faster on the maze).
+layout(std430, binding = 1) buffer PathQuads { uvec4 path_quads[]; };
+layout(std430, binding = 2) buffer HitQuads { uvec4 hit_quads[]; };
+layout(std430, binding = 3) buffer ShadowQuads { uvec4 shadow_quads[]; };
+
+uvec4 ray_origin_quad(Ray r) { return uvec4(floatBitsToUint(r.origin), floatBitsToUint(r.tmin)); }
+uvec4 ray_dir_quad(Ray r) { return uvec4(floatBitsToUint(r.dir), floatBitsToUint(r.tmax)); }
+
+// paths[i] = p in seven stores: path_state_from's texels.
+void path_out(uint i, PathState p) {
+    uint b = 7u * i;
+    path_quads[b] = ray_origin_quad(p.ray);
+    path_quads[b + 1u] = ray_dir_quad(p.ray);
+    path_quads[b + 2u] = uvec4(floatBitsToUint(p.throughput), p.pixel);
+    path_quads[b + 3u] = uvec4(floatBitsToUint(p.prev_p), floatBitsToUint(p.prev_bsdf_pdf));
+    path_quads[b + 4u] = uvec4(floatBitsToUint(p.prev_n), p.flags);
+    path_quads[b + 5u] = uvec4(floatBitsToUint(p.radiance), p.rng);
+    path_quads[b + 6u] = uvec4(p.prev_cell, p._pad0, p._pad1);
+}
+
+// hits[i] = h in one store: hit_from's texel.
+void hit_out(uint i, Hit h) {
+    hit_quads[i] = uvec4(floatBitsToUint(h.t), h.tri, floatBitsToUint(h.u), floatBitsToUint(h.v));
+}
+
+// shadows[j] = s in five stores: shadow_ray_from's texels.
+void shadow_out(uint j, ShadowRay s) {
+    uint b = 5u * j;
+    shadow_quads[b] = ray_origin_quad(s.ray);
+    shadow_quads[b + 1u] = ray_dir_quad(s.ray);
+    shadow_quads[b + 2u] = uvec4(floatBitsToUint(s.contribution), s.light);
+    shadow_quads[b + 3u] = uvec4(s.cell, floatBitsToUint(s.learn_weight), floatBitsToUint(s.pmf), floatBitsToUint(s.fb_share));
+    shadow_quads[b + 4u] = uvec4(floatBitsToUint(s.q_share), s._pad0, s._pad1, s._pad2);
+}
+
+// Shadow ray j is none: its contribution zero (its light's word, beside it, too).
+void shadow_out_none(uint j) {
+    shadow_quads[5u * j + 2u] = uvec4(0u);
+}
 layout(std430, binding = 4) buffer Accum { vec4 accum[]; };    // Σ L per pixel, w: samples
 layout(std430, binding = 5) buffer Accum2 { vec4 accum2[]; };  // Σ L² per pixel, w: shadow rays
 

@@ -12,5 +12,5 @@ void main() {
     if (i == MISS) return;
     PathState path = PATH_IN(i);
     if ((path.flags & PATH_ALIVE) == 0u) return;
-    hits[i] = trace_ray(g.scene, path.ray, false);
+    hit_out(i, trace_ray(g.scene, path.ray, false));
 }

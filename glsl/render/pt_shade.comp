@@ -32,7 +32,7 @@ void main() {
     if (i == MISS) return;
     uint k_count = pc.shadow_rays;
     uint first_shadow = i * pc.shadow_stride;
-    for (uint k = 0u; k < k_count; ++k) shadows[first_shadow + k].contribution = vec3(0.0);
+    for (uint k = 0u; k < k_count; ++k) shadow_out_none(first_shadow + k);
     PathState path = PATH_IN(i);
     if ((path.flags & PATH_ALIVE) == 0u) return;
     Hit hit = HIT_IN(i);
@@ -65,7 +65,7 @@ void main() {
     }
     if (pc.depth >= pc.max_depth) {  // pbrt-v4's maxDepth: D = 1 is direct light only
         path.flags = 0u;
-        paths[i] = path;
+        path_out(i, path);
         return;
     }
 
@@ -143,9 +143,9 @@ void main() {
             q_share = q / choice.pmf;
         }
         any_shadow = true;
-        shadows[first_shadow + k] = ShadowRay(Ray(origin, 0.0, to_target / reach, reach * (1.0 - 1e-4)),
-                                              contribution, choice.light, learn_cell, learn, choice.pmf, fb_share, q_share,
-                                              0u, 0u, 0u);
+        shadow_out(first_shadow + k, ShadowRay(Ray(origin, 0.0, to_target / reach, reach * (1.0 - 1e-4)),
+                                               contribution, choice.light, learn_cell, learn, choice.pmf, fb_share,
+                                               q_share, 0u, 0u, 0u));
     }
 
     // Continue by BSDF sampling.
@@ -172,7 +172,7 @@ void main() {
     path.prev_bsdf_pdf = pdf;
     path.prev_cell = sample_cell;
     path.rng = rng.dim;
-    paths[i] = path;
+    path_out(i, path);
     if (any_shadow) queue_path(shadow_queue(pc.depth), i);
     if (alive) queue_path(pc.depth + 1u, i);
 }
