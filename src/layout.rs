@@ -485,6 +485,9 @@ pub struct PtPush {
     pub shadow_stride: u32,
     pub flags: u32,
     pub width: u32,
+    pub height: u32,
+    pub seed: u32,
+    pub zsobol: [u32; 2],
 }
 
 impl PtPush {
@@ -495,6 +498,9 @@ impl PtPush {
             shadow_stride: g.shadow_rays,
             flags: g.flags,
             width: g.width,
+            height: g.height,
+            seed: g.seed,
+            zsobol: g.zsobol,
             ..Zeroable::zeroed()
         }
     }

@@ -17,7 +17,7 @@ void main() {
     vec2 offset = g.pixel_filter == FILTER_CENTER ? vec2(0.5)
                 : g.pixel_filter == FILTER_TENT ? vec2(0.5) + vec2(tent(u.x), tent(u.y))
                 : u;
-    vec2 film = (vec2(pixel % pc.width, pixel / pc.width) + offset) / vec2(pc.width, g.height);
+    vec2 film = (vec2(pixel % pc.width, pixel / pc.width) + offset) / vec2(pc.width, pc.height);
     vec2 ndc = vec2(2.0 * film.x - 1.0, 1.0 - 2.0 * film.y);
     vec3 dir = normalize(g.camera.forward.xyz + ndc.x * g.camera.right.xyz + ndc.y * g.camera.up.xyz);
     PathState p;

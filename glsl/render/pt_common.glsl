@@ -17,6 +17,8 @@
 #define GUIDE_BINDING 20
 #endif
 
+#extension GL_KHR_shader_subgroup_ballot : require
+
 #include "common.glsl"
 #include "layout.glsl"
 
@@ -43,13 +45,16 @@ layout(push_constant) uniform Push {
     uint shadow_stride;  // g.shadow_rays
     uint flags;
     uint width;
+    uint height;
+    uint seed;
+    uvec2 zsobol;
 } pc;
 
 // The numbers of sample `sample_index` of the path at `pixel`, from dimension `dim` on, in the
 // render's pattern (PathRng::new(..).pattern(..).zsobol(..) in src/render/cpu.rs).
 PathRng path_rng_at(uint pixel, uint sample_index, uint dim) {
-    return PathRng(pixel, sample_index, g.seed, dim, path_rng_pattern(pc.flags),
-                   path_rng_morton_index(pixel % pc.width, pixel / pc.width, sample_index, g.zsobol), g.zsobol);
+    return PathRng(pixel, sample_index, pc.seed, dim, path_rng_pattern(pc.flags),
+                   path_rng_morton_index(pixel % pc.width, pixel / pc.width, sample_index, pc.zsobol), pc.zsobol);
 }
 layout(std430, binding = 1) buffer Paths { PathState paths[]; };
 layout(std430, binding = 2) buffer Hits { Hit hits[]; };
@@ -149,10 +154,15 @@ uint live_path() {
     return queued_path(pc.depth);
 }
 
-// Queues path `i` in queue `entry`; the invocation that opens a workgroup's worth of paths grows
-// the dispatch to cover it.
+// Queues path `i` in queue `entry` (the same for every lane that calls it together); the
+// invocation that opens a workgroup's worth of paths grows the dispatch to cover it. One atomic
+// per subgroup, its lanes taking consecutive slots: lavapipe runs an atomic as a locked add per
+// lane, all of them on this one counter.
 void queue_path(uint entry, uint i) {
-    uint slot = atomicAdd(live_dispatch[entry].w, 1u);
+    uvec4 queuing = subgroupBallot(true);
+    uint first = 0u;
+    if (subgroupElect()) first = atomicAdd(live_dispatch[entry].w, subgroupBallotBitCount(queuing));
+    uint slot = subgroupBroadcastFirst(first) + subgroupBallotExclusiveBitCount(queuing);
     if (entry > pc.max_depth) live_shadow[slot] = i;
     else if ((entry & 1u) == 0u) live_even[slot] = i;
     else live_odd[slot] = i;

@@ -269,6 +269,11 @@ fn describe(instance: &ash::Instance, index: usize, pd: vk::PhysicalDevice) -> D
         Some("no compute queue".to_string())
     } else if f12.buffer_device_address == vk::FALSE {
         Some("bufferDeviceAddress is not supported".to_string())
+    } else if !subgroup.supported_stages.contains(vk::ShaderStageFlags::COMPUTE)
+        || !subgroup.supported_operations.contains(vk::SubgroupFeatureFlags::BALLOT)
+    {
+        // The path tracer's queues take one atomic per subgroup (pt_common.glsl's queue_path).
+        Some("subgroup ballot in compute shaders is not supported".to_string())
     } else {
         None
     };
@@ -340,8 +345,8 @@ fn choose_device(infos: &[DeviceInfo], wanted: Option<&str>) -> Result<usize> {
         }
         None => infos.iter().filter(usable).min_by_key(|d| (d.preference(), d.index)).ok_or_else(|| {
             anyhow!(
-                "no usable Vulkan device (Vulkan 1.2 with a compute queue and \
-                     bufferDeviceAddress). Devices found:\n{}\nOn Debian, \
+                "no usable Vulkan device (Vulkan 1.2 with a compute queue, \
+                     bufferDeviceAddress and subgroup ballot). Devices found:\n{}\nOn Debian, \
                      `apt-get install mesa-vulkan-drivers` gives the CPU device lavapipe",
                 if infos.is_empty() { "  (none)".to_string() } else { listing() }
             )
