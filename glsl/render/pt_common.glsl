@@ -61,7 +61,7 @@ layout(std430, binding = 2) buffer Hits { Hit hits[]; };
 layout(std430, binding = 3) buffer Shadows { ShadowRay shadows[]; };
 // The same three arrays as 16-byte words, for whole-struct writes: lavapipe stores a storage
 // buffer's word in a loop over its eight lanes (a bounds check and a trip through the stack each),
-// and a uvec4 in one such loop instead of four (the shade pass 5–10% faster on the maze).
+// and a uvec4 in one such loop instead of four (the shade pass 8–13% cheaper on four scenes, README).
 layout(std430, binding = 1) buffer PathQuads { uvec4 path_quads[]; };
 layout(std430, binding = 2) buffer HitQuads { uvec4 hit_quads[]; };
 layout(std430, binding = 3) buffer ShadowQuads { uvec4 shadow_quads[]; };
