@@ -24,7 +24,7 @@ void main() {
         atomicAdd(PsfUints(g.psf.counters).u[PSF_GIVE_UPS], 1u);
         return;
     }
-    vec3 e = psf_reflected(v, paths[i].radiance);
+    vec3 e = psf_reflected(v, PATH_IN(i).radiance);
     float words[7] = float[7](e.x, e.y, e.z, 1.0, v.albedo.x, v.albedo.y, v.albedo.z);
     bool added = true;
     for (uint k = 0u; k < 7u; ++k) added = atomic_add_float(g.psf.sums, 8u * slot + k, words[k]) && added;

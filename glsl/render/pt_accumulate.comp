@@ -12,9 +12,11 @@
 void main() {
     uint i = flat_invocation();
     if (i >= pc.path_count) return;
-    vec3 l = paths[i].radiance;
+    // Read as texels (two of the seven survive): a storage word is a loop over the lanes.
+    PathState path = PATH_IN(i);
+    vec3 l = path.radiance;
     if (FEATURE_PSF && psf_enabled(g.psf)) l = psf_resolve(g.psf, PSF_VERTEX(g.psf, i), l);
-    uint pixel = paths[i].pixel;
+    uint pixel = path.pixel;
     accum[pixel] += vec4(l, 1.0);
     accum2[pixel] += vec4(l * l, 0.0);
 }

@@ -121,6 +121,17 @@ uvec4 shadow_texel(uint i, uint k) { return texelFetch(shadow_texels, int(5u * i
 #define SHADOW_IN(I_) shadows[I_]
 #endif
 
+// Path i's radiance += add, as one 16-byte read and write of its radiance's word (the rng beside
+// it kept), not three of each.
+void path_add_radiance(uint i, vec3 add) {
+#ifdef PT_TEXELS
+    uvec4 q = path_texel(i, 5u);
+#else
+    uvec4 q = path_quads[7u * i + 5u];
+#endif
+    path_quads[7u * i + 5u] = uvec4(floatBitsToUint(uintBitsToFloat(q.xyz) + add), q.w);
+}
+
 // The live paths of each vertex after the first, and the paths with shadow rays at each vertex,
 // so the passes' workgroups run full of paths with work (a lane without any costs lavapipe as
 // much as one with: it runs eight as one). The shade pass at vertex d queues the paths that go on

@@ -30,7 +30,7 @@ void main() {
         // Φ = cos · L / (p(x) · P(light)) for the b statistics.
         if (s.fb_share >= 0.0) guide_learn_b(g.guide, s.cell, learn / s.pmf, s.fb_share, s.q_share);
     }
-    if (add != vec3(0.0)) paths[i].radiance += add;
+    if (add != vec3(0.0)) path_add_radiance(i, add);
     // One path per pixel per sample: no other invocation touches this pixel's counter now.
     if (traced > 0u) accum2[PATH_IN(i).pixel].w += float(traced);
 }
