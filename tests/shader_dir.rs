@@ -74,9 +74,9 @@ fn an_edited_shader_changes_the_result() {
     let unedited = ShaderLibrary::compile_dir(&dir).unwrap();
     let pass = dir.join("render/pt_accumulate.comp");
     let source = std::fs::read_to_string(&pass).unwrap();
-    let anchor = "vec3 l = paths[i].radiance;";
+    let anchor = "vec3 l = path.radiance;";
     assert!(source.contains(anchor), "pt_accumulate.comp changed: update this test's anchor");
-    std::fs::write(&pass, source.replace(anchor, "vec3 l = 2.0 * paths[i].radiance;")).unwrap();
+    std::fs::write(&pass, source.replace(anchor, "vec3 l = 2.0 * path.radiance;")).unwrap();
     let edited = ShaderLibrary::compile_dir(&dir).unwrap();
 
     let base = render_with(&ctx, &ShaderLibrary::embedded().unwrap());
