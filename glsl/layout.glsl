@@ -398,6 +398,8 @@ struct PsfRefs {
 };
 
 // The camera leads: its vec4s need 16-byte alignment, which the uvec2 refs after it do not.
+// The path-tracer passes read width, height, max_depth, shadow_rays, seed, flags and zsobol
+// from their push constants (pt_common.glsl's Push, filled by PtPush::of from these).
 struct PtGlobals {
     Camera camera;
     SceneRefs scene;
