@@ -491,11 +491,27 @@ pub struct PtPush {
     pub height: u32,
     pub seed: u32,
     pub zsobol: [u32; 2],
+    /// `GpuSamplerRefs::light_count`.
+    pub light_count: u32,
+    /// The scalars of `GpuGuideRefs` (the guide's lookup, sampling and learning read them at
+    /// every vertex and shadow ray).
+    pub guide_table_size: u32,
+    pub guide_k: u32,
+    pub guide_max_probe: u32,
+    pub guide_flags: u32,
+    pub guide_scale: f32,
+    pub guide_lod_factor2: f32,
+    pub guide_b: f32,
+    /// The camera's position (the guide's and the filter's level of detail), as three words:
+    /// a vec3 would be aligned to 16 bytes.
+    pub camera_origin: [f32; 3],
+    pub _pad: u32,
 }
 
 impl PtPush {
     /// A pass's push constants with the globals' copies filled from `g` and the rest zero.
     pub fn of(g: &GpuPtGlobals) -> Self {
+        let [x, y, z, _] = g.camera.origin;
         Self {
             max_depth: g.max_depth,
             shadow_stride: g.shadow_rays,
@@ -504,6 +520,15 @@ impl PtPush {
             height: g.height,
             seed: g.seed,
             zsobol: g.zsobol,
+            light_count: g.light_sampler.light_count,
+            guide_table_size: g.guide.table_size,
+            guide_k: g.guide.k,
+            guide_max_probe: g.guide.max_probe,
+            guide_flags: g.guide.flags,
+            guide_scale: g.guide.scale,
+            guide_lod_factor2: g.guide.lod_factor2,
+            guide_b: g.guide.b,
+            camera_origin: [x, y, z],
             ..Zeroable::zeroed()
         }
     }

@@ -48,7 +48,42 @@ layout(push_constant) uniform Push {
     uint height;
     uint seed;
     uvec2 zsobol;
+    uint light_count;  // g.light_sampler.light_count
+    // g.guide's scalars: the guide's lookup, sampling and learning read them at every vertex.
+    uint guide_table_size;
+    uint guide_k;
+    uint guide_max_probe;
+    uint guide_flags;
+    float guide_scale;
+    float guide_lod_factor2;
+    float guide_b;
+    float camera_origin_x;  // g.camera.origin, as three words (a vec3 would be aligned to 16)
+    float camera_origin_y;
+    float camera_origin_z;
 } pc;
+
+// The globals' refs with the words the push constants carry again taken from there: what a
+// pass reads of them otherwise is a storage-buffer word, which lavapipe loads in a loop over its
+// lanes (the guided shade pass's loops on the globals were 6.6% of a maze render's time).
+GuideRefs guide_refs() {
+    GuideRefs gr = g.guide;
+    gr.table_size = pc.guide_table_size;
+    gr.k = pc.guide_k;
+    gr.max_probe = pc.guide_max_probe;
+    gr.flags = pc.guide_flags;
+    gr.scale = pc.guide_scale;
+    gr.lod_factor2 = pc.guide_lod_factor2;
+    gr.b = pc.guide_b;
+    return gr;
+}
+
+SamplerRefs sampler_refs() {
+    SamplerRefs s = g.light_sampler;
+    s.light_count = pc.light_count;
+    return s;
+}
+
+vec3 camera_origin() { return vec3(pc.camera_origin_x, pc.camera_origin_y, pc.camera_origin_z); }
 
 // The numbers of sample `sample_index` of the path at `pixel`, from dimension `dim` on, in the
 // render's pattern (PathRng::new(..).pattern(..).zsobol(..) in src/render/cpu.rs).

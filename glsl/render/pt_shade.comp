@@ -56,7 +56,7 @@ void main() {
             // The pmf NEE had at the previous vertex: same cell, same fallback; the distance from
             // the point NEE measures from (the ray started at an offset of it).
             vec3 from_prev = s.position - path.prev_p;
-            float pdf_light = guided_pmf(g.guide, g.light_sampler, path.prev_cell, path.prev_p, path.prev_n, light)
+            float pdf_light = guided_pmf(guide_refs(), sampler_refs(), path.prev_cell, path.prev_p, path.prev_n, light)
                             * triangle_point_pdf(l, path.prev_p, dot(from_prev, from_prev), cos_l,
                                                  (pc.flags & PT_SOLID_ANGLE) != 0u);
             weight = power_heuristic(path.prev_bsdf_pdf, float(k_count) * pdf_light);
@@ -88,18 +88,18 @@ void main() {
     // The vertex's cell: learning claims it; sampling uses it if the snapshot has learned it.
     uint learn_cell = MISS;
     uint sample_cell = MISS;
-    if (FEATURE_GUIDE && guide_enabled(g.guide) && !guide_stepped_aside(g.guide, pc.sample_index)) {
+    if (FEATURE_GUIDE && guide_enabled(guide_refs()) && !guide_stepped_aside(guide_refs(), pc.sample_index)) {
         vec2 u_jitter = vec2(path_rng_pixel(rng, 0u), path_rng_pixel(rng, 1u));
-        learn_cell = guide_lookup(g.guide, g.camera.origin.xyz, s.position, ng, wo, guide_vertex_layer(g.guide, bsdf, pc.depth),
+        learn_cell = guide_lookup(guide_refs(), camera_origin(), s.position, ng, wo, guide_vertex_layer(guide_refs(), bsdf, pc.depth),
                                   pixel_half(path.pixel, pc.width), u_jitter, sample_cell);
-        if ((g.guide.flags & GUIDE_LEARN) == 0u) learn_cell = MISS;
+        if ((pc.guide_flags & GUIDE_LEARN) == 0u) learn_cell = MISS;
     }
 
     // The first vertex diffuse enough is the path's filter vertex (render/psf.glsl).
     if (FEATURE_PSF && psf_enabled(g.psf) && (path.flags & PATH_FILTERED) == 0u && psf_filters_at(bsdf, g.psf.min_alpha)) {
         path.flags |= PATH_FILTERED;
         vec2 u = vec2(path_rng_side(rng, PSF_JITTER_SIDE), path_rng_side(rng, PSF_JITTER_SIDE + 1u));
-        PSF_VERTEX(g.psf, i) = psf_vertex(psf_grid(g.psf, g.camera.origin.xyz), s.position, ng, wo, u,
+        PSF_VERTEX(g.psf, i) = psf_vertex(psf_grid(g.psf, camera_origin()), s.position, ng, wo, u,
                                           path.radiance, path.throughput, psf_albedo(bsdf));
     }
 
@@ -115,7 +115,7 @@ void main() {
         vec2 u_point = u_sample.yz;
         float fb;
         float q;
-        LightChoice choice = guided_sample(g.guide, g.light_sampler, sample_cell, s.position, ng, u_light, fb, q);
+        LightChoice choice = guided_sample(guide_refs(), sampler_refs(), sample_cell, s.position, ng, u_light, fb, q);
         if (choice.light == MISS || choice.pmf <= 0.0) continue;
         Light light = SCENE_LIGHT(g.scene, choice.light);
         LightPoint lp;
@@ -134,11 +134,11 @@ void main() {
         float reach = length(to_target);
         // What the cell learns if the ray gets through (its entry keeps the mean over the samples
         // that drew the light).
-        float learn = guide_learn_weight(g.guide.flags, f, lp.li, wi_local.z, lp.pdf);
+        float learn = guide_learn_weight(pc.guide_flags, f, lp.li, wi_local.z, lp.pdf);
         // For the cell's b statistics: the light's fallback pmf and q, as shares of its pmf.
         float fb_share = -1.0;
         float q_share = 0.0;
-        if (learn_cell != MISS && sample_cell != MISS && (g.guide.flags & GUIDE_LEARN_B) != 0u) {
+        if (learn_cell != MISS && sample_cell != MISS && (pc.guide_flags & GUIDE_LEARN_B) != 0u) {
             fb_share = fb / choice.pmf;
             q_share = q / choice.pmf;
         }

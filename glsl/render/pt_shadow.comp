@@ -26,9 +26,9 @@ void main() {
         if (visible) add += s.contribution;
         if (!FEATURE_GUIDE || s.cell == MISS) continue;
         // Occluded samples count too: an entry keeps its light's mean contribution, visibility in.
-        guide_learn(g.guide, s.cell, s.light, learn);
+        guide_learn(guide_refs(), s.cell, s.light, learn);
         // Φ = cos · L / (p(x) · P(light)) for the b statistics.
-        if (s.fb_share >= 0.0) guide_learn_b(g.guide, s.cell, learn / s.pmf, s.fb_share, s.q_share);
+        if (s.fb_share >= 0.0) guide_learn_b(guide_refs(), s.cell, learn / s.pmf, s.fb_share, s.q_share);
     }
     if (add != vec3(0.0)) path_add_radiance(i, add);
     // One path per pixel per sample: no other invocation touches this pixel's counter now.
