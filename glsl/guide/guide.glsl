@@ -46,9 +46,42 @@ ATOMIC_ADD_FLOAT_AT(guide_add_weight_at, guide_cell_weights)
 ATOMIC_ADD_FLOAT_AT(guide_add_b_stat_at, guide_b_stats)
 #define GUIDE_ADD_WEIGHT(GR_, I_, V_) guide_count_loss(GR_, guide_add_weight_at(I_, V_))
 #define GUIDE_ADD_B_STAT(GR_, I_, V_) guide_count_loss(GR_, guide_add_b_stat_at(I_, V_))
+// The rest the lookup and learning touch at every vertex and shadow ray — the table's keys, the
+// snapshot's, the counters, each cell's half, sorted count and dropped weight, the list of claimed
+// cells — as storage bindings too: through its address, each of them cost every invocation a
+// loop over the lanes that loads the address out of the globals first (a maze render's guided
+// shade pass spent 2.8% of its samples in six such loops, the shadow pass 1% in two). Only the
+// path tracer's passes read them so: the guide's own passes bind the same table whichever variant
+// of those renders, and an address variant's leaves these bindings on a placeholder.
+layout(std430, binding = GUIDE_BINDING + 7) buffer GuideKeys { uint guide_keys[]; };
+layout(std430, binding = GUIDE_BINDING + 8) readonly buffer GuideCdfKeys { uint guide_cdf_keys[]; };
+layout(std430, binding = GUIDE_BINDING + 9) buffer GuideCounters { uint guide_counters[]; };
+layout(std430, binding = GUIDE_BINDING + 10) buffer GuideCellHalf { uint guide_cell_half[]; };
+layout(std430, binding = GUIDE_BINDING + 11) buffer GuideClaimed { uint guide_claimed[]; };
+layout(std430, binding = GUIDE_BINDING + 12) buffer GuideCellSorted { uint guide_cell_sorted[]; };
+#ifdef ATOMIC_FLOAT
+layout(std430, binding = GUIDE_BINDING + 13) buffer GuideCellDropped { float guide_cell_dropped[]; };
+#else
+layout(std430, binding = GUIDE_BINDING + 13) buffer GuideCellDropped { uint guide_cell_dropped[]; };
+#endif
+ATOMIC_ADD_FLOAT_AT(guide_add_dropped_at, guide_cell_dropped)
+#define GUIDE_ADD_DROPPED(GR_, I_, V_) guide_count_loss(GR_, guide_add_dropped_at(I_, V_))
+#define GUIDE_KEY_AT(KEYS_, S_) guide_keys[S_]
+#define GUIDE_CDF_KEY_AT(KEYS_, S_) guide_cdf_keys[S_]
+#define GUIDE_COUNTER(GR_, I_) guide_counters[I_]
+#define GUIDE_CELL_HALF(GR_, I_) guide_cell_half[I_]
+#define GUIDE_CLAIMED(GR_, I_) guide_claimed[I_]
+#define GUIDE_CELL_SORTED(GR_, I_) guide_cell_sorted[I_]
 #else
 #define GUIDE_ADD_WEIGHT(GR_, I_, V_) guide_count_loss(GR_, atomic_add_float((GR_).cell_weights, I_, V_))
 #define GUIDE_ADD_B_STAT(GR_, I_, V_) guide_count_loss(GR_, atomic_add_float((GR_).b_stats, I_, V_))
+#define GUIDE_ADD_DROPPED(GR_, I_, V_) guide_count_loss(GR_, atomic_add_float((GR_).cell_dropped, I_, V_))
+#define GUIDE_KEY_AT(KEYS_, S_) KeyArray(KEYS_).k[S_]
+#define GUIDE_CDF_KEY_AT(KEYS_, S_) KeyArray(KEYS_).k[S_]
+#define GUIDE_COUNTER(GR_, I_) GuideUints((GR_).counters).u[I_]
+#define GUIDE_CELL_HALF(GR_, I_) GuideUints((GR_).cell_half).u[I_]
+#define GUIDE_CLAIMED(GR_, I_) GuideUints((GR_).claimed).u[I_]
+#define GUIDE_CELL_SORTED(GR_, I_) GuideUints((GR_).cell_sorted).u[I_]
 #define GUIDE_CELL_LIGHT(GR_, I_) GuideUints((GR_).cell_lights).u[I_]
 #define GUIDE_CELL_COUNT(GR_, I_) GuideUints((GR_).cell_counts).u[I_]
 #define GUIDE_CDF_LIGHT(GR_, I_) GuideUints((GR_).cdf_lights).u[I_]
@@ -74,16 +107,26 @@ ATOMIC_ADD_FLOAT_AT(guide_add_b_stat_at, guide_b_stats)
     }
 GUIDE_SORTED_FIND(guide_learned_find, GuideRefs, GUIDE_CELL_LIGHT)
 GUIDE_SORTED_FIND(guide_snapshot_find, GuideRefs, GUIDE_CDF_LIGHT)
+// The hash grid's probes over the learning table's keys and the snapshot's (hash_grid.glsl).
+GRID_CLAIM(guide_claim, uvec2, GUIDE_KEY_AT)
+GRID_FIND(guide_find, uvec2, GUIDE_CDF_KEY_AT)
 
 bool guide_enabled(GuideRefs gr) { return (gr.flags & GUIDE_ENABLED) != 0u; }
 
 // Whether sample `sample_index` renders with the fallback alone, learning nothing: the last build
 // (after the previous sample) found every cell choosing b = 1 by its statistics, where the mixture
 // would sample exactly what the fallback does. guide_prior makes it final. Twin: render_cpu.
-bool guide_stepped_aside(GuideRefs gr, uint sample_index) {
+// `mixing_cells`: counters[GUIDE_MIXING_CELLS], which the caller reads its own way (the guide's
+// own passes through the address: they bind the path tracer's table whichever variant of the
+// passes renders, and an address variant's leaves the guide's storage bindings unbound).
+bool guide_steps_aside(GuideRefs gr, uint sample_index, uint mixing_cells) {
     const uint needed = GUIDE_STEP_ASIDE | GUIDE_LEARN_B;
-    return (gr.flags & needed) == needed && sample_index >= 1u
-        && GuideUints(gr.counters).u[GUIDE_MIXING_CELLS] == 0u;
+    return (gr.flags & needed) == needed && sample_index >= 1u && mixing_cells == 0u;
+}
+
+// guide_steps_aside in the path tracer's passes.
+bool guide_stepped_aside(GuideRefs gr, uint sample_index) {
+    return guide_steps_aside(gr, sample_index, GUIDE_COUNTER(gr, GUIDE_MIXING_CELLS));
 }
 
 // The layer word of path vertex `depth` (0: the camera's) on BSDF b: its layer (bsdf_layer), and
@@ -105,13 +148,12 @@ GridParams guide_grid(GuideRefs gr, vec3 camera) {
 // free slot among claimed ones costs lavapipe what a claimed one does: it runs eight as one), and
 // grows the dispatch over them (rows of the least maxComputeWorkGroupCount.x, MAX_GROUPS_X).
 void guide_list_claimed(GuideRefs gr, uint slot) {
-    GuideUints list = GuideUints(gr.claimed);
-    uint n = atomicAdd(list.u[3], 1u);
-    list.u[4u + n] = slot;
+    uint n = atomicAdd(GUIDE_CLAIMED(gr, 3u), 1u);
+    GUIDE_CLAIMED(gr, 4u + n) = slot;
     if (n % WORKGROUP_SIZE == 0u) {
         uvec2 groups = folded_groups(n / WORKGROUP_SIZE + 1u, 65535u);
-        atomicMax(list.u[0], groups.x);
-        atomicMax(list.u[1], groups.y);
+        atomicMax(GUIDE_CLAIMED(gr, 0u), groups.x);
+        atomicMax(GUIDE_CLAIMED(gr, 1u), groups.y);
     }
 }
 
@@ -133,16 +175,16 @@ uint guide_lookup(GuideRefs gr, vec3 camera, vec3 p, vec3 n, vec3 wo, uint layer
     uint key_prefix = grid_hash_prefix(GRID_KEY_SEED, d);
     uint key = grid_finish_key(key_prefix, own);
     bool claimed;
-    uint slot = grid_claim(gr.keys, gr.table_size, grid_finish_hash(slot_prefix, own), key, gr.max_probe, claimed);
+    uint slot = guide_claim(gr.keys, gr.table_size, grid_finish_hash(slot_prefix, own), key, gr.max_probe, claimed);
     if (claimed) guide_list_claimed(gr, slot);
-    if (slot == MISS) atomicAdd(GuideUints(gr.counters).u[GUIDE_GIVE_UPS], 1u);
-    else if (split) GuideUints(gr.cell_half).u[slot] = half_id;  // every writer writes the same
+    if (slot == MISS) atomicAdd(GUIDE_COUNTER(gr, GUIDE_GIVE_UPS), 1u);
+    else if (split) GUIDE_CELL_HALF(gr, slot) = half_id;  // every writer writes the same
     if (split) {
         uint other = 1u - half_id;
-        sample_cell = grid_find(gr.cdf_keys, gr.table_size, grid_finish_hash(slot_prefix, other),
+        sample_cell = guide_find(gr.cdf_keys, gr.table_size, grid_finish_hash(slot_prefix, other),
                                 grid_finish_key(key_prefix, other), gr.max_probe);
     } else {
-        sample_cell = (slot != MISS && GuideUints(gr.cdf_keys).u[slot] == key) ? slot : MISS;
+        sample_cell = (slot != MISS && GUIDE_CDF_KEY_AT(gr.cdf_keys, slot) == key) ? slot : MISS;
     }
     if (sample_cell != MISS && GUIDE_CDF_LIGHT(gr, sample_cell * gr.k) == MISS) sample_cell = MISS;
     return slot;
@@ -223,7 +265,7 @@ LightChoice guided_sample(GuideRefs gr, SamplerRefs fallback, uint cell, vec3 p,
 // Counts in GUIDE_FLOAT_GIVE_UPS a float addition of the guide's lost to contention (`added`
 // false: atomic_float.glsl's compare-and-swap loop gave up).
 void guide_count_loss(GuideRefs gr, bool added) {
-    if (!added) atomicAdd(GuideUints(gr.counters).u[GUIDE_FLOAT_GIVE_UPS], 1u);
+    if (!added) atomicAdd(GUIDE_COUNTER(gr, GUIDE_FLOAT_GIVE_UPS), 1u);
 }
 
 // What a light sample teaches its cell if its shadow ray gets through: cos · L / p(x), the light's
@@ -260,7 +302,7 @@ void guide_learn(GuideRefs gr, uint cell, uint light, float weight) {
     // Most samples are of lights the last build sorted in: a binary search of those finds them,
     // and missing proves them absent there, so only the entries learned since are probed (an
     // occluded sample of a light the cell does not hold, most of a crowded cell's, reads no more).
-    uint learned = GuideUints(gr.cell_sorted).u[cell];
+    uint learned = GUIDE_CELL_SORTED(gr, cell);
     uint sorted_count = learned & GUIDE_SORTED_MASK;
     uint sorted = guide_learned_find(gr, base, sorted_count, light);
     if (sorted != MISS) {
@@ -286,7 +328,7 @@ void guide_learn(GuideRefs gr, uint cell, uint light, float weight) {
         // The light is not in the cell: only a visible sample brings it in.
         if (!(weight > 0.0)) return;
         uint prev = atomicCompSwap(GUIDE_CELL_LIGHT(gr, base + j), MISS, light);
-        if (prev == MISS) atomicAdd(GuideUints(gr.cell_sorted).u[cell], GUIDE_CLAIM_UNIT);
+        if (prev == MISS) atomicAdd(GUIDE_CELL_SORTED(gr, cell), GUIDE_CLAIM_UNIT);
         if (prev == MISS || prev == light) {
             atomicAdd(GUIDE_CELL_COUNT(gr, base + j), 1u);
             GUIDE_ADD_WEIGHT(gr, base + j, weight);
@@ -296,8 +338,8 @@ void guide_learn(GuideRefs gr, uint cell, uint light, float weight) {
     // A full cell (or full where the light probes): what it cannot hold of the visible weight it saw
     // raises its b.
     if (!(weight > 0.0)) return;
-    atomicAdd(GuideUints(gr.counters).u[GUIDE_FULL_DROPS], 1u);
-    guide_count_loss(gr, atomic_add_float(gr.cell_dropped, cell, weight));
+    atomicAdd(GUIDE_COUNTER(gr, GUIDE_FULL_DROPS), 1u);
+    GUIDE_ADD_DROPPED(gr, cell, weight);
 }
 
 // One light sample of `cell` into its b statistics: for each candidate b', Φ² / (b'·fb + (1−b')·q)

@@ -23,7 +23,7 @@ void main() {
     // count starts anew for this build.
     GuideUints counters = GuideUints(gr.counters);
     uint stepped = counters.u[GUIDE_STEPPED_ASIDE];
-    bool aside = stepped != 0u || guide_stepped_aside(gr, pc.sample_index);
+    bool aside = stepped != 0u || guide_steps_aside(gr, pc.sample_index, counters.u[GUIDE_MIXING_CELLS]);
     barrier();
     if (t == 0u) {
         if (aside && stepped == 0u) counters.u[GUIDE_STEPPED_ASIDE] = pc.sample_index;

@@ -125,40 +125,49 @@ uint grid_probe_start(uint hash, uint size) {
 // The slot after s, wrapping at size: (start + i) % size without a division per probe.
 uint grid_next_slot(uint s, uint size) { return s + 1u == size ? 0u : s + 1u; }
 
-// Claims or finds the slot of `key` by linear probing from hash % size; MISS past max_probe.
-// `claimed`: this call claimed it (it was free).
-uint grid_claim(uvec2 keys_address, uint size, uint hash, uint key, uint max_probe, out bool claimed) {
-    claimed = false;
-    KeyArray keys = KeyArray(keys_address);
-    uint probes = min(max_probe, size);
-    for (uint i = 0u, s = grid_probe_start(hash, size); i < probes; ++i, s = grid_next_slot(s, size)) {
-        // Read first: most lookups find their cell claimed, and a read costs no atomic. (A stale 0
-        // only sends us to the compare-and-swap; a claimed key never changes.)
-        uint seen = keys.k[s];
-        if (seen == key) return s;
-        if (seen != 0u) continue;
-        uint prev = atomicCompSwap(keys.k[s], 0u, key);
-        claimed = prev == 0u;
-        if (prev == 0u || prev == key) return s;
+// The probes over a table of keys that KEY_AT_(KEYS_, slot) names: here through an address
+// (KeyArray); the path tracer's passes name the guide's keys by storage bindings instead
+// (guide.glsl: lavapipe loads an address out of a storage buffer in a loop over its lanes).
+//
+// NAME_(keys, size, hash, key, max_probe, claimed): claims or finds the slot of `key` by linear
+// probing from hash % size; MISS past max_probe; `claimed`: this call claimed it (it was free).
+// It reads first: most lookups find their cell claimed, and a read costs no atomic (a stale 0
+// only sends it to the compare-and-swap; a claimed key never changes).
+#define GRID_CLAIM(NAME_, KEYS_, KEY_AT_)                                                              \
+    uint NAME_(KEYS_ keys, uint size, uint hash, uint key, uint max_probe, out bool claimed) {          \
+        claimed = false;                                                                               \
+        uint probes = min(max_probe, size);                                                            \
+        for (uint i = 0u, s = grid_probe_start(hash, size); i < probes; ++i, s = grid_next_slot(s, size)) { \
+            uint seen = KEY_AT_(keys, s);                                                              \
+            if (seen == key) return s;                                                                 \
+            if (seen != 0u) continue;                                                                  \
+            uint prev = atomicCompSwap(KEY_AT_(keys, s), 0u, key);                                     \
+            claimed = prev == 0u;                                                                      \
+            if (prev == 0u || prev == key) return s;                                                   \
+        }                                                                                              \
+        return MISS;                                                                                   \
     }
-    return MISS;
-}
+
+// NAME_(keys, size, hash, key, max_probe): the slot of `key` in a table nobody writes (the
+// sampling snapshot); MISS if absent.
+#define GRID_FIND(NAME_, KEYS_, KEY_AT_)                                                               \
+    uint NAME_(KEYS_ keys, uint size, uint hash, uint key, uint max_probe) {                           \
+        uint probes = min(max_probe, size);                                                            \
+        for (uint i = 0u, s = grid_probe_start(hash, size); i < probes; ++i, s = grid_next_slot(s, size)) { \
+            uint k = KEY_AT_(keys, s);                                                                 \
+            if (k == key) return s;                                                                    \
+            if (k == 0u) return MISS;                                                                  \
+        }                                                                                              \
+        return MISS;                                                                                   \
+    }
+
+#define GRID_KEY_AT_ADDRESS(KEYS_, S_) KeyArray(KEYS_).k[S_]
+GRID_CLAIM(grid_claim, uvec2, GRID_KEY_AT_ADDRESS)
+GRID_FIND(grid_find, uvec2, GRID_KEY_AT_ADDRESS)
 
 uint grid_insert(uvec2 keys_address, uint size, uint hash, uint key, uint max_probe) {
     bool claimed;
     return grid_claim(keys_address, size, hash, key, max_probe, claimed);
-}
-
-// Finds the slot of `key` in a table nobody writes (the sampling snapshot); MISS if absent.
-uint grid_find(uvec2 keys_address, uint size, uint hash, uint key, uint max_probe) {
-    KeyArray keys = KeyArray(keys_address);
-    uint probes = min(max_probe, size);
-    for (uint i = 0u, s = grid_probe_start(hash, size); i < probes; ++i, s = grid_next_slot(s, size)) {
-        uint k = keys.k[s];
-        if (k == key) return s;
-        if (k == 0u) return MISS;
-    }
-    return MISS;
 }
 
 #endif

@@ -176,10 +176,10 @@ void path_add_radiance(uint i, vec3 add) {
 // paths. Vertex d's paths are entry d of live_dispatch, its paths with shadow rays entry
 // max_depth + 1 + d; the host resets all to (0, 1, 1, 0) before each sample. Vertex 0 runs every
 // path.
-layout(std430, binding = 27) buffer LiveEven { uint live_even[]; };
-layout(std430, binding = 28) buffer LiveOdd { uint live_odd[]; };
-layout(std430, binding = 29) buffer LiveDispatch { uvec4 live_dispatch[]; };
-layout(std430, binding = 30) buffer LiveShadow { uint live_shadow[]; };
+layout(std430, binding = 34) buffer LiveEven { uint live_even[]; };
+layout(std430, binding = 35) buffer LiveOdd { uint live_odd[]; };
+layout(std430, binding = 36) buffer LiveDispatch { uvec4 live_dispatch[]; };
+layout(std430, binding = 37) buffer LiveShadow { uint live_shadow[]; };
 
 
 uint shadow_queue(uint depth) {

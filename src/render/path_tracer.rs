@@ -361,9 +361,11 @@ impl Features {
 
 /// The guide's snapshot arrays the shade pass reads as texels: cdf_lights, cdf_values, cdf_b.
 const GUIDE_TEXEL_ARRAYS: usize = 3;
-/// The guide's learning arrays the shadow pass searches and adds to: cell_lights, cell_counts,
-/// cell_weights, b_stats.
-const GUIDE_STORAGE_ARRAYS: usize = 4;
+/// The guide's arrays the shade and shadow passes bind as storage: the learning entries they
+/// search and add to (cell_lights, cell_counts, cell_weights, b_stats), then what the lookup and
+/// learning touch besides (keys, cdf_keys, counters, cell_half, claimed, cell_sorted,
+/// cell_dropped; guide.glsl says why).
+const GUIDE_STORAGE_ARRAYS: usize = 11;
 
 /// What every path-tracer pass binds, in the binding order of `glsl/render/pt_common.glsl`, but
 /// for the scene's arrays (bindings 6–15, texels: `GpuScene::texel_bindings`).
@@ -379,8 +381,8 @@ struct PtBuffers {
     texels: Option<[TexelView; Self::TEXELS]>,
     /// Binding 19 of a render without the path space filter (or reading it through addresses).
     no_psf_vertices: Buffer,
-    /// The live paths of the even and the odd vertices (bindings 27, 28), each vertex's dispatch
-    /// and count of them and of its paths with shadow rays (29), and those paths (30);
+    /// The live paths of the even and the odd vertices (bindings 34, 35), each vertex's dispatch
+    /// and count of them and of its paths with shadow rays (36), and those paths (37);
     /// `LiveDispatch` in pt_common.glsl.
     live: [Buffer; 2],
     live_dispatch: Buffer,
@@ -400,10 +402,10 @@ impl PtBuffers {
     /// The path space filter's vertices (binding 19).
     const PSF: usize = Self::OWN + TEXEL_ARRAYS + Self::TEXELS;
     /// The guide's sampling snapshot as texels (bindings 20–22, `GUIDE_BINDING` in
-    /// pt_common.glsl), then its learning arrays as storage (23–26).
+    /// pt_common.glsl), then its arrays as storage (23–33).
     const GUIDE: usize = Self::PSF + 1;
     const GUIDE_STORAGE: usize = Self::GUIDE + GUIDE_TEXEL_ARRAYS;
-    /// The live paths' queues and dispatches (bindings 27–30, pt_common.glsl).
+    /// The live paths' queues and dispatches (bindings 34–37, pt_common.glsl).
     const LIVE: usize = Self::GUIDE_STORAGE + GUIDE_STORAGE_ARRAYS;
     const COUNT: u32 = (Self::LIVE + 4) as u32;
 
@@ -696,9 +698,21 @@ impl GuideBuffers {
         self.texels.is_some() && self.storage().iter().all(|b| b.bytes() <= range)
     }
 
-    /// The learning arrays the path tracer's passes bind as storage (bindings 23–26).
+    /// The arrays the path tracer's passes bind as storage (bindings 23–33, in guide.glsl's order).
     fn storage(&self) -> [&Buffer; GUIDE_STORAGE_ARRAYS] {
-        [&self.cell_lights, &self.cell_counts, &self.cell_weights, &self.b_stats]
+        [
+            &self.cell_lights,
+            &self.cell_counts,
+            &self.cell_weights,
+            &self.b_stats,
+            &self.keys,
+            &self.cdf_keys,
+            &self.counters,
+            &self.cell_half,
+            &self.claimed,
+            &self.cell_sorted,
+            &self.cell_dropped,
+        ]
     }
 
     fn stats(&self, ctx: &Context) -> Result<GuideStats> {
@@ -723,6 +737,13 @@ impl PathTracer {
     pub fn new(ctx: &Context, shaders: &ShaderLibrary) -> Result<Self> {
         let push = std::mem::size_of::<PtPush>() as u32;
         let slots = PtBuffers::slots();
+        let storage = slots.iter().filter(|s| matches!(s, Slot::Storage)).count() as u32;
+        ensure!(
+            ctx.info().max_storage_buffers_per_stage >= storage,
+            "{} allows {} storage buffers per shader stage; the path tracer's passes bind {storage}",
+            ctx.info().name,
+            ctx.info().max_storage_buffers_per_stage
+        );
         let make = |name: &str| Pipeline::with_slots(ctx, name, shaders.get(name)?, &slots, push);
         // Learning adds floats: one atomic each where the device can.
         let atomic = if ctx.info().float_atomic_add { "atomic_float_" } else { "" };

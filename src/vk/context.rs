@@ -43,6 +43,8 @@ pub struct DeviceInfo {
     /// Where a texel buffer view may start, in bytes (`minTexelBufferOffsetAlignment`).
     pub min_texel_buffer_offset_alignment: u64,
     pub max_uniform_buffer_range: u32,
+    /// `maxPerStageDescriptorStorageBuffers`: the storage bindings a pipeline may have.
+    pub max_storage_buffers_per_stage: u32,
     pub max_workgroup_invocations: u32,
     pub max_workgroup_count: [u32; 3],
     pub subgroup_size: u32,
@@ -288,6 +290,7 @@ fn describe(instance: &ash::Instance, index: usize, pd: vk::PhysicalDevice) -> D
         max_texel_buffer_elements: limits.max_texel_buffer_elements,
         min_texel_buffer_offset_alignment: limits.min_texel_buffer_offset_alignment.max(1),
         max_uniform_buffer_range: limits.max_uniform_buffer_range,
+        max_storage_buffers_per_stage: limits.max_per_stage_descriptor_storage_buffers,
         max_workgroup_invocations: limits.max_compute_work_group_invocations,
         max_workgroup_count: limits.max_compute_work_group_count,
         subgroup_size: subgroup.subgroup_size,
