@@ -398,8 +398,9 @@ struct PsfRefs {
 };
 
 // The camera leads: its vec4s need 16-byte alignment, which the uvec2 refs after it do not.
-// The path-tracer passes read width, height, max_depth, shadow_rays, seed, flags and zsobol
-// from their push constants (pt_common.glsl's Push, filled by PtPush::of from these).
+// The path-tracer passes read width, height, max_depth, shadow_rays, seed, flags, zsobol, the
+// camera's origin, the light count and the guide's scalars from their push constants
+// (pt_common.glsl's Push and guide_refs(), filled by PtPush::of from these).
 struct PtGlobals {
     Camera camera;
     SceneRefs scene;

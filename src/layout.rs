@@ -434,9 +434,10 @@ pub const PT_ROULETTE_START_SHIFT: u32 = 8;
 pub const PT_ZSOBOL: u32 = 32;
 
 /// What every path-tracer pass reads (binding 0). The passes take `width`, `height`,
-/// `max_depth`, `shadow_rays`, `seed`, `flags` and `zsobol` from their push constants instead
-/// (`PtPush::of` copies them from here, the one record the host builds): the fields stay so that
-/// a render's settings have one home and the layout probe checks them.
+/// `max_depth`, `shadow_rays`, `seed`, `flags`, `zsobol`, the camera's origin, the light count and
+/// the guide's scalars from their push constants instead (`PtPush::of` copies them from here, the
+/// one record the host builds): the fields stay so that a render's settings have one home and the
+/// layout probe checks them (and the guide's own passes read its scalars here).
 #[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq, Pod, Zeroable)]
 pub struct GpuPtGlobals {
