@@ -397,6 +397,40 @@ struct PsfRefs {
     uvec2 _pad;
 };
 
+// The path tracer's push constants (PtPush in src/layout.rs, which says what each member is): the
+// members of pt_common.glsl's push block and of the struct the layout probe checks against Rust.
+// The globals the passes read most are here again (PtPush::of copies them): lavapipe loads a
+// storage buffer's word, even one every lane reads, in a loop over its eight lanes, a push
+// constant at once. The camera's origin as three words: a vec3 would be aligned to 16 bytes.
+#define PT_PUSH_MEMBERS                                                                       \
+    uint depth;                                                                               \
+    uint sample_index;                                                                        \
+    uint shadow_rays;                                                                         \
+    uint stratified_rays;                                                                     \
+    uint first_pixel;                                                                         \
+    uint path_count;                                                                          \
+    uint max_depth;                                                                           \
+    uint shadow_stride;                                                                       \
+    uint flags;                                                                               \
+    uint width;                                                                               \
+    uint height;                                                                              \
+    uint seed;                                                                                \
+    uvec2 zsobol;                                                                             \
+    uint light_count;                                                                         \
+    uint guide_table_size;                                                                    \
+    uint guide_k;                                                                             \
+    uint guide_max_probe;                                                                     \
+    uint guide_flags;                                                                         \
+    float guide_scale;                                                                        \
+    float guide_lod_factor2;                                                                  \
+    float guide_b;                                                                            \
+    float camera_origin_x;                                                                    \
+    float camera_origin_y;                                                                    \
+    float camera_origin_z;                                                                    \
+    uint _pad;
+
+struct PtPushData { PT_PUSH_MEMBERS };
+
 // The camera leads: its vec4s need 16-byte alignment, which the uvec2 refs after it do not.
 // The path-tracer passes read width, height, max_depth, shadow_rays, seed, flags, zsobol, the
 // camera's origin, the light count and the guide's scalars from their push constants

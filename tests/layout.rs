@@ -193,6 +193,7 @@ fn rust_and_glsl_layouts_agree() {
     e.array::<GpuPtGlobals>(16);
     e.array::<GpuLightQuery>(17);
     e.array::<GpuPsfVertex>(18);
+    e.array::<PtPush>(19);
     let scene = GpuSceneRefs {
         nodes,
         triangles,
@@ -218,7 +219,7 @@ fn rust_and_glsl_layouts_agree() {
         &ctx,
         "layout_probe",
         shaders.get("layout_probe").unwrap(),
-        9,
+        10,
         std::mem::size_of::<ProbePush>() as u32,
     )
     .unwrap();

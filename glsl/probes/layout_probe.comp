@@ -21,6 +21,7 @@ layout(std430, binding = 4) readonly buffer PathWords { uvec4 t[]; } path_words;
 layout(std430, binding = 5) readonly buffer ShadowWords { uvec4 t[]; } shadow_words;
 layout(std430, binding = 7) readonly buffer Queries { vec4 queries[]; };  // GpuLightQuery: p,u / n,pad
 layout(std430, binding = 8) readonly buffer PsfVertices { PsfVertex psf_vertices[]; };
+layout(std430, binding = 9) readonly buffer PtPushes { PtPushData pt_pushes[]; };
 
 layout(push_constant) uniform Push {
     SceneRefs scene;
@@ -199,6 +200,12 @@ void main() {
     put4(queries[2]); put4(queries[3]);
     PsfVertex pv = psf_vertices[1];
     put3(pv.pre); put(pv.hash); put3(pv.beta); put(pv.key); put3(pv.albedo); put(pv._pad);
+    PtPushData pp = pt_pushes[1];
+    put(pp.depth); put(pp.sample_index); put(pp.shadow_rays); put(pp.stratified_rays); put(pp.first_pixel);
+    put(pp.path_count); put(pp.max_depth); put(pp.shadow_stride); put(pp.flags); put(pp.width); put(pp.height);
+    put(pp.seed); put2(pp.zsobol); put(pp.light_count); put(pp.guide_table_size); put(pp.guide_k);
+    put(pp.guide_max_probe); put(pp.guide_flags); putf(pp.guide_scale); putf(pp.guide_lod_factor2); putf(pp.guide_b);
+    putf(pp.camera_origin_x); putf(pp.camera_origin_y); putf(pp.camera_origin_z); put(pp._pad);
     put_scene(pc.scene); put_sampler(pc.light_sampler);
     put(pc.a); put(pc.b); put(pc.c.x); put(pc.c.y);
     put_constants();

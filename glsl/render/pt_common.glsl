@@ -32,39 +32,12 @@ uint path_rng_pattern(uint flags) {
 
 layout(std430, binding = 0) readonly buffer Globals { PtGlobals g; };
 
-layout(push_constant) uniform Push {
-    uint depth;
-    uint sample_index;
-    uint shadow_rays;  // this iteration's shadow rays per vertex (more while the guide warms up)
-    uint stratified_rays;  // how many of them draw from the sequence; the rest from side hashes
-    uint first_pixel;  // the pixel of path 0 in this turn of the pool (PtPush)
-    uint path_count;   // the paths of this turn
-    // The globals the passes read most, again (PtPush::of): lavapipe loads a storage buffer's
-    // word, even one every lane reads, in a loop over its eight lanes, a push constant at once.
-    uint max_depth;
-    uint shadow_stride;  // g.shadow_rays
-    uint flags;
-    uint width;
-    uint height;
-    uint seed;
-    uvec2 zsobol;
-    uint light_count;  // g.light_sampler.light_count
-    // g.guide's scalars: the guide's lookup, sampling and learning read them at every vertex.
-    uint guide_table_size;
-    uint guide_k;
-    uint guide_max_probe;
-    uint guide_flags;
-    float guide_scale;
-    float guide_lod_factor2;
-    float guide_b;
-    float camera_origin_x;  // g.camera.origin, as three words (a vec3 would be aligned to 16)
-    float camera_origin_y;
-    float camera_origin_z;
-} pc;
+// PtPush in src/layout.rs, which says what each member is (tests/layout.rs checks the two agree).
+layout(push_constant) uniform Push { PT_PUSH_MEMBERS } pc;
 
 // The globals' refs with the words the push constants carry again taken from there: what a
 // pass reads of them otherwise is a storage-buffer word, which lavapipe loads in a loop over its
-// lanes (the guided shade pass's loops on the globals were 6.6% of a maze render's time).
+// lanes (twelve such loops, 2.8% of a guided maze render's samples, read the guide's scalars).
 GuideRefs guide_refs() {
     GuideRefs gr = g.guide;
     gr.table_size = pc.guide_table_size;
