@@ -737,13 +737,6 @@ impl PathTracer {
     pub fn new(ctx: &Context, shaders: &ShaderLibrary) -> Result<Self> {
         let push = std::mem::size_of::<PtPush>() as u32;
         let slots = PtBuffers::slots();
-        let storage = slots.iter().filter(|s| matches!(s, Slot::Storage)).count() as u32;
-        ensure!(
-            ctx.info().max_storage_buffers_per_stage >= storage,
-            "{} allows {} storage buffers per shader stage; the path tracer's passes bind {storage}",
-            ctx.info().name,
-            ctx.info().max_storage_buffers_per_stage
-        );
         let make = |name: &str| Pipeline::with_slots(ctx, name, shaders.get(name)?, &slots, push);
         // Learning adds floats: one atomic each where the device can.
         let atomic = if ctx.info().float_atomic_add { "atomic_float_" } else { "" };
@@ -1061,5 +1054,16 @@ impl PathTracer {
         let s: Vec<[f32; 4]> = buffers.sum.read(ctx, pixels as usize)?;
         let s2: Vec<[f32; 4]> = buffers.sum2.read(ctx, pixels as usize)?;
         Ok((PtImage::from_sums(settings.width, settings.height, &s, &s2), stats))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn devices_are_refused_below_the_storage_bindings_the_passes_have() {
+        let storage = PtBuffers::slots().iter().filter(|s| matches!(s, Slot::Storage)).count() as u32;
+        assert_eq!(storage, crate::vk::MIN_STORAGE_BUFFERS_PER_STAGE);
     }
 }

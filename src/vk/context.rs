@@ -43,8 +43,6 @@ pub struct DeviceInfo {
     /// Where a texel buffer view may start, in bytes (`minTexelBufferOffsetAlignment`).
     pub min_texel_buffer_offset_alignment: u64,
     pub max_uniform_buffer_range: u32,
-    /// `maxPerStageDescriptorStorageBuffers`: the storage bindings a pipeline may have.
-    pub max_storage_buffers_per_stage: u32,
     pub max_workgroup_invocations: u32,
     pub max_workgroup_count: [u32; 3],
     pub subgroup_size: u32,
@@ -237,6 +235,11 @@ fn create_instance(entry: &ash::Entry, validate: bool, debug_utils: bool) -> Res
     unsafe { entry.create_instance(&info, None) }.context("vkCreateInstance failed: is a Vulkan 1.2 driver installed?")
 }
 
+/// The storage bindings of the path tracer's passes (`PtBuffers::slots` in
+/// src/render/path_tracer.rs; a unit test there keeps the two equal): a device with fewer per stage
+/// is listed as unusable, so that device selection passes it over.
+pub const MIN_STORAGE_BUFFERS_PER_STAGE: u32 = 22;
+
 fn describe(instance: &ash::Instance, index: usize, pd: vk::PhysicalDevice) -> DeviceInfo {
     let mut subgroup = vk::PhysicalDeviceSubgroupProperties::default();
     let mut driver = vk::PhysicalDeviceDriverProperties::default();
@@ -271,6 +274,11 @@ fn describe(instance: &ash::Instance, index: usize, pd: vk::PhysicalDevice) -> D
         Some("no compute queue".to_string())
     } else if f12.buffer_device_address == vk::FALSE {
         Some("bufferDeviceAddress is not supported".to_string())
+    } else if limits.max_per_stage_descriptor_storage_buffers < MIN_STORAGE_BUFFERS_PER_STAGE {
+        Some(format!(
+            "{} storage buffers per shader stage, where the path tracer's passes bind {MIN_STORAGE_BUFFERS_PER_STAGE}",
+            limits.max_per_stage_descriptor_storage_buffers
+        ))
     } else if !subgroup.supported_stages.contains(vk::ShaderStageFlags::COMPUTE)
         || !subgroup.supported_operations.contains(vk::SubgroupFeatureFlags::BALLOT)
     {
@@ -290,7 +298,6 @@ fn describe(instance: &ash::Instance, index: usize, pd: vk::PhysicalDevice) -> D
         max_texel_buffer_elements: limits.max_texel_buffer_elements,
         min_texel_buffer_offset_alignment: limits.min_texel_buffer_offset_alignment.max(1),
         max_uniform_buffer_range: limits.max_uniform_buffer_range,
-        max_storage_buffers_per_stage: limits.max_per_stage_descriptor_storage_buffers,
         max_workgroup_invocations: limits.max_compute_work_group_invocations,
         max_workgroup_count: limits.max_compute_work_group_count,
         subgroup_size: subgroup.subgroup_size,
@@ -349,7 +356,7 @@ fn choose_device(infos: &[DeviceInfo], wanted: Option<&str>) -> Result<usize> {
         None => infos.iter().filter(usable).min_by_key(|d| (d.preference(), d.index)).ok_or_else(|| {
             anyhow!(
                 "no usable Vulkan device (Vulkan 1.2 with a compute queue, \
-                     bufferDeviceAddress and subgroup ballot). Devices found:\n{}\nOn Debian, \
+                     bufferDeviceAddress, subgroup ballot and 22 storage buffers per stage). Devices found:\n{}\nOn Debian, \
                      `apt-get install mesa-vulkan-drivers` gives the CPU device lavapipe",
                 if infos.is_empty() { "  (none)".to_string() } else { listing() }
             )

@@ -22,7 +22,10 @@ pub(crate) static DRIVER_INIT_LOCK: std::sync::Mutex<()> = std::sync::Mutex::new
 
 pub use buffer::Buffer;
 pub use commands::{groups_for, Recorder, MAX_GROUPS_X};
-pub use context::{list_devices, validation_layer_installed, Context, ContextOptions, DeviceInfo, ValidationLog};
+pub use context::{
+    list_devices, validation_layer_installed, Context, ContextOptions, DeviceInfo, ValidationLog,
+    MIN_STORAGE_BUFFERS_PER_STAGE,
+};
 pub use pipeline::{Binding, DescriptorSet, Pipeline, Slot};
 pub use profiler::Profiler;
 pub use shaders::{ShaderLibrary, PROBE_FOLDER};
