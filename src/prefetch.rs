@@ -1,7 +1,8 @@
-//! Asking for memory ahead of its use: the CPU twin's walks over large light sets read light-tree
-//! steps and lights at random, and a read that waits for its cache line stalls the walk; when
-//! the next reads are known before they are needed (the steps a level's samples go on to, the
-//! lights a vertex drew), asking for all of them first lets their misses overlap.
+//! Asking for memory ahead of its use: the CPU twin's walks over large light sets and large BVHs
+//! read light-tree steps, lights, nodes and triangles at random, and a read that waits for its
+//! cache line stalls the walk; when the next reads are known before they are needed (the steps a
+//! level's samples go on to, the lights a vertex drew, the children a node's test kept), asking
+//! for all of them first lets their misses overlap.
 
 /// Hints that `value`'s cache lines will be read soon. A hint only: no effect on the result, and
 /// none at all off x86-64.

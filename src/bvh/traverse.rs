@@ -13,6 +13,7 @@ use rayon::prelude::*;
 use super::intersect::safe_inverse;
 use super::twin_layout::{DecodedNode, TriangleLanes, TwinTree, LANES};
 use crate::layout::{GpuHit, GpuRay, MISS, WIDE_COUNT_BITS, WIDE_STACK_SIZE};
+use crate::prefetch::prefetch;
 
 const COUNT_MASK: u32 = (1 << WIDE_COUNT_BITS) - 1;
 
@@ -106,6 +107,29 @@ fn dot(a: [Vec4; 3], b: [Vec4; 3]) -> Vec4 {
 /// Closest hit in (tmin, tmax), or the first hit found when `any_hit`. Children are visited
 /// nearest first; pending ones behind the closest hit found since are dropped unvisited.
 pub fn trace(tree: &TwinTree, ray: &GpuRay, any_hit: bool) -> GpuHit {
+    if tree.prefetches() {
+        walk::<true>(tree, ray, any_hit)
+    } else {
+        walk::<false>(tree, ray, any_hit)
+    }
+}
+
+/// Asks for the cache lines of `child`'s node, or of its leaf's first block.
+#[inline(always)]
+fn prefetch_child(tree: &TwinTree, child: u32) {
+    let (index, count) = ((child >> WIDE_COUNT_BITS) as usize, child & COUNT_MASK);
+    if count > 0 {
+        prefetch(&tree.leaves[index]);
+    } else {
+        prefetch(&tree.nodes[index]);
+    }
+}
+
+/// `trace`; with `PREFETCH`, every child a node's test keeps is asked for as it is found (the
+/// nearest before the others are pushed, the others before they wait on the stack), so that its
+/// cache misses overlap the walk instead of stalling it when it is visited.
+#[inline(always)]
+fn walk<const PREFETCH: bool>(tree: &TwinTree, ray: &GpuRay, any_hit: bool) -> GpuHit {
     let mut hit = GpuHit { t: ray.tmax, tri: MISS, u: 0.0, v: 0.0 };
     let lanes = RayLanes::new(Vec3::from_array(ray.origin), Vec3::from_array(ray.dir), safe_inverse(ray.dir));
     // Left uninitialised: zeroing its 768 bytes cost every ray a memset (entries below `top` are
@@ -128,8 +152,14 @@ pub fn trace(tree: &TwinTree, ray: &GpuRay, any_hit: bool) -> GpuHit {
             sort_nearest_first(&mut t, &mut r);
             if t[0] != f32::INFINITY {
                 child = r[0];
+                if PREFETCH {
+                    prefetch_child(tree, child);
+                }
                 for k in (1..4).rev() {
                     if t[k] != f32::INFINITY {
+                        if PREFETCH {
+                            prefetch_child(tree, r[k]);
+                        }
                         stack[top] = MaybeUninit::new((r[k], t[k]));
                         top += 1;
                     }
@@ -154,4 +184,49 @@ pub fn trace(tree: &TwinTree, ray: &GpuRay, any_hit: bool) -> GpuHit {
 /// Traces every ray on all cores.
 pub fn trace_batch(tree: &TwinTree, rays: &[GpuRay], any_hit: bool) -> Vec<GpuHit> {
     rays.par_iter().map(|r| trace(tree, r, any_hit)).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::bvh::Bvh;
+    use crate::rng::pcg_hash;
+
+    /// The prefetching walk is the plain one with hints: the same hit, bit for bit, for every ray
+    /// and both queries, over a soup of triangles big enough to need a deep stack.
+    #[test]
+    fn prefetching_walk_hits_what_the_plain_walk_hits() {
+        let mut n = 0u32;
+        let mut unit = || {
+            n += 1;
+            pcg_hash(n) as f32 / u32::MAX as f32
+        };
+        let corners: Vec<[Vec3; 3]> = (0..4000)
+            .map(|_| {
+                let c = Vec3::new(unit(), unit(), unit()) * 10.0;
+                let mut corner = || c + Vec3::new(unit(), unit(), unit()) - 0.5;
+                [corner(), corner(), corner()]
+            })
+            .collect();
+        let bvh = Bvh::build(&corners).unwrap();
+        let tree = bvh.twin();
+        let (mut hits, mut any) = (0, 0);
+        for _ in 0..20_000 {
+            let origin = Vec3::new(unit(), unit(), unit()) * 12.0 - 1.0;
+            let dir = (Vec3::new(unit(), unit(), unit()) - 0.5).normalize();
+            let ray = GpuRay { origin: origin.to_array(), tmin: 0.0, dir: dir.to_array(), tmax: f32::INFINITY };
+            for any_hit in [false, true] {
+                let (plain, hinted) = (walk::<false>(tree, &ray, any_hit), walk::<true>(tree, &ray, any_hit));
+                assert_eq!(
+                    (plain.tri, plain.t.to_bits(), plain.u.to_bits(), plain.v.to_bits()),
+                    (hinted.tri, hinted.t.to_bits(), hinted.u.to_bits(), hinted.v.to_bits()),
+                    "{ray:?} any_hit {any_hit}"
+                );
+                hits += (plain.tri != MISS && !any_hit) as u32;
+                any += (plain.tri != MISS && any_hit) as u32;
+            }
+        }
+        // About half the rays hit: the walks are compared on real hits, not only on misses.
+        assert!(hits > 5_000 && any == hits, "{hits} closest hits, {any} any hits");
+    }
 }

@@ -40,7 +40,16 @@ pub struct TriangleLanes {
 pub struct TwinTree {
     pub(super) nodes: Vec<DecodedNode>,
     pub(super) leaves: Vec<TriangleLanes>,
+    /// Whether the walk asks for children's cache lines ahead (`traverse::walk`).
+    prefetches: bool,
 }
+
+/// From this size on a tree is walked with prefetches. Measured in one process over the same
+/// rays (medians of nine rounds each, December 24): the 1M-triangle terrain's 104 MiB gained 5–10%
+/// on every kind of ray; the street's 1.6 MiB lost 1–5%, the maze's and the Cornell box's, which sit
+/// in the caches, 2–10% (the prefetches' own instructions). Between those sizes nothing was
+/// measured: the bound is a guess at where a tree stops fitting a last-level cache.
+const PREFETCH_FROM_BYTES: usize = 16 << 20;
 
 /// Triangles per block.
 pub(super) const LANES: usize = 4;
@@ -52,8 +61,14 @@ impl TwinTree {
     /// tracing job that waits on this very build.
     pub fn new(wide: &[GpuWideNode], tris: &[GpuTriangle]) -> Self {
         let mut leaves = Vec::new();
-        let nodes = wide.iter().map(|node| decoded_node(node, tris, &mut leaves)).collect();
-        Self { nodes, leaves }
+        let nodes: Vec<DecodedNode> = wide.iter().map(|node| decoded_node(node, tris, &mut leaves)).collect();
+        let bytes = std::mem::size_of_val(nodes.as_slice()) + std::mem::size_of_val(leaves.as_slice());
+        Self { nodes, leaves, prefetches: bytes >= PREFETCH_FROM_BYTES }
+    }
+
+    /// Whether the walk asks for cache lines ahead: only past the caches, where it pays.
+    pub fn prefetches(&self) -> bool {
+        self.prefetches
     }
 
     /// Bytes of the twin's nodes and leaf blocks.
