@@ -193,7 +193,7 @@ mod tests {
     use crate::rng::pcg_hash;
 
     /// The prefetching walk is the plain one with hints: the same hit, bit for bit, for every ray
-    /// and both queries, over a soup of triangles big enough to need a deep stack.
+    /// and both queries, over a soup of 4,000 overlapping triangles.
     #[test]
     fn prefetching_walk_hits_what_the_plain_walk_hits() {
         let mut n = 0u32;
