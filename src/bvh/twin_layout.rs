@@ -46,8 +46,8 @@ pub struct TwinTree {
 
 /// From this size on a tree is walked with prefetches. Measured in one process over the same
 /// rays (medians of nine rounds each, December 24): the 1M-triangle terrain's 104 MiB gained 5–10%
-/// on every kind of ray; the street's 1.6 MiB lost 1–5%, the maze's and the Cornell box's, which sit
-/// in the caches, 2–10% (the prefetches' own instructions). Between those sizes nothing was
+/// on every kind of ray; the street's 2.1 MiB lost 3–5%, the maze's 0.6 MiB and the Cornell box's,
+/// which sit in the caches, 2–10% (the prefetches' own instructions). Between those sizes nothing was
 /// measured: the bound is a guess at where a tree stops fitting a last-level cache.
 const PREFETCH_FROM_BYTES: usize = 16 << 20;
 
