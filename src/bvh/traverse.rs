@@ -190,17 +190,14 @@ pub fn trace_batch(tree: &TwinTree, rays: &[GpuRay], any_hit: bool) -> Vec<GpuHi
 mod tests {
     use super::*;
     use crate::bvh::Bvh;
-    use crate::rng::pcg_hash;
+    use crate::rng::Rng;
 
     /// The prefetching walk is the plain one with hints: the same hit, bit for bit, for every ray
     /// and both queries, over a soup of 4,000 overlapping triangles.
     #[test]
     fn prefetching_walk_hits_what_the_plain_walk_hits() {
-        let mut n = 0u32;
-        let mut unit = || {
-            n += 1;
-            pcg_hash(n) as f32 / u32::MAX as f32
-        };
+        let mut rng = Rng::seed(1, 2, 3);
+        let mut unit = || rng.next_f32();
         let corners: Vec<[Vec3; 3]> = (0..4000)
             .map(|_| {
                 let c = Vec3::new(unit(), unit(), unit()) * 10.0;

@@ -61,13 +61,14 @@ impl TwinTree {
     /// tracing job that waits on this very build.
     pub fn new(wide: &[GpuWideNode], tris: &[GpuTriangle]) -> Self {
         let mut leaves = Vec::new();
-        let nodes: Vec<DecodedNode> = wide.iter().map(|node| decoded_node(node, tris, &mut leaves)).collect();
-        let bytes = std::mem::size_of_val(nodes.as_slice()) + std::mem::size_of_val(leaves.as_slice());
-        Self { nodes, leaves, prefetches: bytes >= PREFETCH_FROM_BYTES }
+        let nodes = wide.iter().map(|node| decoded_node(node, tris, &mut leaves)).collect();
+        let mut tree = Self { nodes, leaves, prefetches: false };
+        tree.prefetches = tree.bytes() >= PREFETCH_FROM_BYTES;
+        tree
     }
 
     /// Whether the walk asks for cache lines ahead: only past the caches, where it pays.
-    pub fn prefetches(&self) -> bool {
+    pub(super) fn prefetches(&self) -> bool {
         self.prefetches
     }
 
