@@ -12,11 +12,16 @@ pub fn prefetch<T>(value: &T) {
     {
         use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
         let base = (value as *const T).cast::<i8>();
-        let mut line = 0;
-        while line < std::mem::size_of::<T>() {
-            // SAFETY: a prefetch never faults, and the address lies within `value`.
-            unsafe { _mm_prefetch::<_MM_HINT_T0>(base.add(line)) };
-            line += 64;
+        // Every line the value touches, from the one its first byte is in: a value not aligned to
+        // a line (a 160-byte triangle block, aligned to 16) may touch one line more than its
+        // size rounded up to lines, and that one was left out (the block's ids, which a hit reads).
+        let first = base.wrapping_sub(base as usize % 64);
+        let end = base as usize + std::mem::size_of::<T>();
+        let mut line = first;
+        while (line as usize) < end {
+            // SAFETY: a prefetch never faults, whatever the address.
+            unsafe { _mm_prefetch::<_MM_HINT_T0>(line) };
+            line = line.wrapping_add(64);
         }
     }
     #[cfg(not(target_arch = "x86_64"))]
