@@ -356,7 +356,7 @@ fn choose_device(infos: &[DeviceInfo], wanted: Option<&str>) -> Result<usize> {
         None => infos.iter().filter(usable).min_by_key(|d| (d.preference(), d.index)).ok_or_else(|| {
             anyhow!(
                 "no usable Vulkan device (Vulkan 1.2 with a compute queue, \
-                     bufferDeviceAddress, subgroup ballot and 22 storage buffers per stage). Devices found:\n{}\nOn Debian, \
+                     bufferDeviceAddress, subgroup ballot and {MIN_STORAGE_BUFFERS_PER_STAGE} storage buffers per stage). Devices found:\n{}\nOn Debian, \
                      `apt-get install mesa-vulkan-drivers` gives the CPU device lavapipe",
                 if infos.is_empty() { "  (none)".to_string() } else { listing() }
             )
