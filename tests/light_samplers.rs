@@ -5,7 +5,7 @@ mod common;
 
 use glam::Vec3;
 use shadowguide::layout::{GpuLightQuery, LightProbePush, MISS};
-use shadowguide::lights::{SamplerKind, ShadingPoint};
+use shadowguide::lights::{LightChoice, SamplerKind, ShadingPoint};
 use shadowguide::render::GpuScene;
 use shadowguide::rng::Rng;
 use shadowguide::vk::{groups_for, Buffer, Context, Pipeline};
@@ -300,6 +300,43 @@ fn light_samples_drawn_at_once_are_those_drawn_one_by_one() {
     assert!(walked > 10_000, "too few samples found a light: {walked}");
 }
 
+/// Choices at many shading points at once (the hierarchy walks them in lockstep, 16 at a time)
+/// are those made one point at a time, bit for bit: over 1,000 lights, 997 points (not a multiple
+/// of the lockstep's width), a fifth of them where the normal faces away from every light.
+#[test]
+fn light_choices_at_many_points_at_once_are_those_made_one_by_one() {
+    use shadowguide::render::SceneArrays;
+    let scene = common::many_lights(1000, 40, 4.0, 7);
+    let arrays = SceneArrays::build(&scene).unwrap();
+    let qs = queries(997, 12);
+    let ctxs: Vec<ShadingPoint> = qs
+        .iter()
+        .enumerate()
+        .map(|(i, q)| {
+            let c = point(q);
+            if i % 5 == 0 {
+                ShadingPoint { p: Vec3::new(c.p.x, 50.0, c.p.z), n: Vec3::Y }
+            } else {
+                c
+            }
+        })
+        .collect();
+    let us: Vec<f32> = qs.iter().map(|q| q.u).collect();
+    let bits = |c: &Option<LightChoice>| c.map(|c| (c.light, c.pmf.to_bits()));
+    for kind in KINDS {
+        let sampler = arrays.light_set.sampler(kind);
+        let mut at_once = vec![None; ctxs.len()];
+        sampler.choose_each(&ctxs, &us, &mut at_once);
+        let mut found = 0;
+        for ((ctx, &u), got) in ctxs.iter().zip(&us).zip(&at_once) {
+            let one = sampler.choose(ctx, u);
+            assert_eq!(bits(got), bits(&one), "{kind:?} at {ctx:?}, u = {u}");
+            found += one.is_some() as usize;
+        }
+        assert!(found > 600, "{kind:?}: too few points found a light: {found}");
+    }
+}
+
 /// The hierarchy is 4-wide: over a grid of 1,024 equal lights every inner node has two to four
 /// children side by side, most have four, every light's trail leads to its own leaf, and no leaf
 /// lies deeper than a level past log4 of the count (the binary tree it collapses is twice as deep).
@@ -374,5 +411,8 @@ fn a_hierarchy_of_one_light_picks_it_with_pmf_one_where_it_can_contribute() {
         assert_eq!((h.sample(&above, 0.5), h.pmf(&above, index)), (None, 0.0));
         h.sample_many(&above, &us, &mut many);
         assert!(many.iter().all(Option::is_none));
+        let mut each = [None; 3];
+        h.choose_each(&[below, above, below], &us, &mut each);
+        assert_eq!(each.map(|c| c.map(|c| (c.light, c.pmf))), [Some((index, 1.0)), None, Some((index, 1.0))]);
     }
 }

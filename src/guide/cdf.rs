@@ -171,6 +171,7 @@ pub fn build_cell(lights: &[u32], weights: &[f32], out_lights: &mut [u32], out_c
 }
 
 /// The mixture of a cell's partial CDF with a fallback sampler.
+#[derive(Clone)]
 pub struct Mixture<'a> {
     pub cell: Option<CellCdf<'a>>,
     pub fallback: &'a dyn LightSampler,

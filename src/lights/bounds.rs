@@ -294,6 +294,7 @@ impl Cluster4 {
 /// its order, its branches as selects, so that each lane is bit for bit what `importance` returns
 /// for its cluster (tests/light_samplers.rs checks it) at about the cost of one. The hierarchy's
 /// walk weighs a node's (up to four) children in one call: most of its time.
+#[inline(always)]
 pub fn importance4(c: &Cluster4, p: Vec3, n: Vec3) -> [f32; 4] {
     let select = |mask: BVec4A, a: Vec4, b: Vec4| Vec4::select(mask, a, b);
     let (zero, one) = (Vec4::ZERO, Vec4::ONE);

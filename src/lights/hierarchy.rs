@@ -10,7 +10,7 @@
 use glam::Vec3;
 
 use super::bounds::{importance4, Cluster, Cluster4, LightBounds};
-use super::sampler::{LightSampler, ShadingPoint, ONE_MINUS_EPSILON};
+use super::sampler::{LightChoice, LightSampler, ShadingPoint, ONE_MINUS_EPSILON};
 use crate::layout::{
     GpuLightNode, LIGHT_NODE_CHILDREN_SHIFT, LIGHT_NODE_LEAF, LIGHT_NODE_TWO_SIDED, LIGHT_TREE_MAX_DEPTH, NO_TRAIL,
 };
@@ -99,6 +99,7 @@ impl WalkStep {
 
     /// The probabilities of the children (0 past the count): each one's importance over their
     /// sum, all four in one SIMD evaluation.
+    #[inline(always)]
     fn probabilities(&self, ctx: &ShadingPoint) -> [f32; WIDTH] {
         let count = self.count as usize;
         let i = importance4(&self.children, ctx.p, ctx.n);
@@ -398,6 +399,35 @@ fn pick_child(p: &[f32; WIDTH], count: usize, u: f32) -> (usize, f32) {
     (last, ONE_MINUS_EPSILON)
 }
 
+/// `pick_child` without a branch on the numbers: the same child and rescaled number, bit for bit
+/// (the intervals' ends are the same running sums). A walk alone is better off with the branches,
+/// whose prediction starts the next step's loads early; walks in lockstep overlap instead, and a
+/// misprediction would flush the work of the others in flight.
+fn pick_child_branchless(p: &[f32; WIDTH], count: usize, u: f32) -> (usize, f32) {
+    let mut ends = [0f32; WIDTH];
+    let mut below = [0f32; WIDTH];
+    let (mut taken, mut positive) = (0u32, 0u32);
+    for j in 0..WIDTH {
+        ends[j] = below[j] + p[j];
+        if j + 1 < WIDTH {
+            below[j + 1] = ends[j];
+        }
+        let counts = (j < count && p[j] > 0.0) as u32;
+        positive |= counts << j;
+        taken |= (counts & (u < ends[j]) as u32) << j;
+    }
+    if taken != 0 {
+        let j = taken.trailing_zeros() as usize;
+        (j, ((u - below[j]) / p[j]).min(ONE_MINUS_EPSILON))
+    } else {
+        // The last child with any probability (the first where none has any).
+        ((u32::BITS - 1 - (positive | 1).leading_zeros()) as usize, ONE_MINUS_EPSILON)
+    }
+}
+
+/// Walks in lockstep at most: as many as a group of the twin's paths.
+const LOCKSTEP: usize = 16;
+
 impl LightSampler for HierarchySampler {
     fn sample(&self, ctx: &ShadingPoint, mut u: f32) -> Option<(u32, f32)> {
         if self.root.is_none() || self.root_importance(ctx) == 0.0 {
@@ -521,5 +551,101 @@ impl LightSampler for HierarchySampler {
 
     fn light_count(&self) -> u32 {
         self.count
+    }
+
+    /// `sample` at each shading point with its number, for up to `LOCKSTEP` points at a time in
+    /// lockstep: a step of every walk, its next step's memory asked for, before any walk's next.
+    /// One walk is a chain of dependent steps, each waiting on its loads and on its arithmetic's
+    /// latency (five square roots and three divisions); several in turn keep the core busy.
+    fn sample_each(&self, ctxs: &[ShadingPoint], us: &[f32], out: &mut [Option<(u32, f32)>]) {
+        let chunks = ctxs.chunks(LOCKSTEP).zip(us.chunks(LOCKSTEP)).zip(out.chunks_mut(LOCKSTEP));
+        for ((ctxs, us), out) in chunks {
+            let (mut step, mut u, mut pmf) = ([0usize; LOCKSTEP], [0f32; LOCKSTEP], [1f32; LOCKSTEP]);
+            let mut walking = 0u32;
+            for (i, ((ctx, &ui), o)) in ctxs.iter().zip(us).zip(out.iter_mut()).enumerate() {
+                if self.root.is_none() || self.root_importance(ctx) == 0.0 {
+                    *o = None;
+                } else if let Some(light) = self.root_light {
+                    *o = Some((light, 1.0));
+                } else {
+                    (walking, u[i]) = (walking | 1 << i, ui);
+                }
+            }
+            while walking != 0 {
+                let mut turn = walking;
+                while turn != 0 {
+                    let i = turn.trailing_zeros() as usize;
+                    turn &= turn - 1;
+                    let s = &self.steps[step[i]];
+                    let p = s.probabilities(&ctxs[i]);
+                    let j;
+                    (j, u[i]) = pick_child_branchless(&p, s.count as usize, u[i]);
+                    pmf[i] *= p[j];
+                    match s.child(j) {
+                        Child::Light(light) => {
+                            out[i] = Some((light, pmf[i]));
+                            walking &= !(1 << i);
+                        }
+                        Child::Step(next) => {
+                            prefetch(&self.steps[next]);
+                            step[i] = next;
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    fn choose_each(&self, ctxs: &[ShadingPoint], us: &[f32], out: &mut [Option<LightChoice>]) {
+        let mut picks = [None; LOCKSTEP];
+        let chunks = ctxs.chunks(LOCKSTEP).zip(us.chunks(LOCKSTEP)).zip(out.chunks_mut(LOCKSTEP));
+        for ((ctxs, us), out) in chunks {
+            self.sample_each(ctxs, us, &mut picks[..ctxs.len()]);
+            for (o, p) in out.iter_mut().zip(&picks) {
+                *o = p.map(|(light, pmf)| LightChoice { light, pmf, parts: None });
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::rng::Rng;
+
+    /// The branchless pick is the branching one, bit for bit: random probabilities with zeros
+    /// among them, numbers at and past the intervals' ends, all four child counts.
+    #[test]
+    fn the_branchless_pick_is_the_branching_one() {
+        let mut rng = Rng::seed(3, 1, 4);
+        for round in 0..200_000 {
+            let count = 2 + round % 3;
+            let mut i: [f32; WIDTH] = std::array::from_fn(|j| {
+                let x = rng.next_f32();
+                if j >= count || x < 0.25 {
+                    0.0
+                } else {
+                    x
+                }
+            });
+            if round % 97 == 0 {
+                i = [0.0; WIDTH];
+            }
+            let p = split_probabilities(i, count);
+            let ends: Vec<f32> = p
+                .iter()
+                .scan(0.0f32, |below, &pj| {
+                    *below += pj;
+                    Some(*below)
+                })
+                .collect();
+            let u = match round % 4 {
+                0 => ends[round / 4 % count],
+                1 => ONE_MINUS_EPSILON,
+                _ => rng.next_f32(),
+            };
+            let (a, b) = (pick_child(&p, count, u), pick_child_branchless(&p, count, u));
+            assert_eq!((a.0, a.1.to_bits()), (b.0, b.1.to_bits()), "p {p:?}, count {count}, u {u}");
+        }
     }
 }

@@ -17,6 +17,7 @@ pub const ORACLE_POINTS: [Vec2; 4] =
 pub const ORACLE_FLOOR: f32 = 0.01;
 
 /// The oracle's pmf at one vertex, and its CDF for sampling.
+#[derive(Clone)]
 pub struct OracleSampler {
     pmf: Vec<f32>,
     cdf: Vec<f32>,

@@ -1,5 +1,7 @@
-//! The CPU reference renderer: the path tracer of the `pt_*.comp` passes written as one plain loop
-//! per path over the same `SceneArrays`, the same samplers, BSDFs, textures and random numbers.
+//! The CPU reference renderer: the path tracer of the `pt_*.comp` passes written as a plain loop
+//! per path (or per group of paths, a bounce at a time, where the light hierarchy is large:
+//! `LOCKSTEP_FROM_LIGHTS`) over the same `SceneArrays`, the same samplers, BSDFs, textures and
+//! random numbers.
 //! Used for references and to check the GPU statistically.
 
 use std::sync::atomic::{AtomicU64, Ordering};
@@ -14,7 +16,7 @@ use super::camera::camera_to_gpu;
 use super::gpu_scene::SceneArrays;
 use super::path_tracer::{GuideStats, PixelFilter, PtImage, PtSettings, PtStats};
 use crate::bsdf::{basis, Bsdf};
-use crate::guide::{pixel_half, vertex_layer, GridParams, GridVertex, HashGrid, LearnBatch, Mixture};
+use crate::guide::{pixel_half, vertex_layer, CellRef, GridParams, GridVertex, HashGrid, LearnBatch, Mixture};
 use crate::layout::*;
 use crate::lights::{
     sample_light_point, triangle_point_pdf, LightChoice, LightPoint, LightSampler, OracleSampler, SamplerKind,
@@ -79,7 +81,9 @@ struct Tracer<'a> {
 }
 
 /// The light sampler NEE uses at one vertex, chosen once: the oracle's pmf there, a guided cell's
-/// mixture, or the classic sampler. Kept for the next vertex's MIS weight on a BSDF hit.
+/// mixture, or the classic sampler. Kept for the next vertex's MIS weight on a BSDF hit (a
+/// copy: the oracle's arrays are copied, once per vertex that also traced a ray to every light).
+#[derive(Clone)]
 enum VertexSampler<'a> {
     Oracle(OracleSampler),
     Guided(Mixture<'a>),
@@ -96,7 +100,7 @@ impl VertexSampler<'_> {
     }
 }
 
-impl Tracer<'_> {
+impl<'a> Tracer<'a> {
     /// Every light's contribution at this vertex, visibility included (a shadow ray to each of
     /// `ORACLE_POINTS` points spread over an area light, one to a point light), made into a pmf:
     /// the best a light-selection pmf can do, at O(lights) rays.
@@ -196,19 +200,20 @@ impl Tracer<'_> {
         self.a.bvh.trace(&ray, true).tri != MISS
     }
 
-    /// One camera path: its radiance estimate and, when filtering, the record of its filter
-    /// vertex (key 0: none); adds its shadow rays to `rays`.
-    /// `learned` holds this worker's learning until the caller flushes it into the grid.
-    fn path(
-        &self,
-        camera: &GpuCamera,
-        pixel: u32,
-        sample: u32,
-        rays: &mut u64,
-        learned: &mut LearnBatch,
-    ) -> (Vec3, GpuPsfVertex) {
+    /// Whether the paths go a group at a time (`LOCKSTEP_FROM_LIGHTS`): the classic hierarchy,
+    /// without a guide, over many lights.
+    fn walks_in_lockstep(&self) -> bool {
         let s = self.settings;
-        let k_count = s.shadow_rays_at(sample);
+        self.grid.is_none()
+            && s.sampler != SamplerKind::Oracle
+            && s.sampler.fallback() == SamplerKind::Hierarchy
+            && self.a.light_count() >= LOCKSTEP_FROM_LIGHTS
+    }
+
+    /// A camera path at its pixel, its ray not yet traced.
+    #[inline(always)]
+    fn start(&self, camera: &GpuCamera, pixel: u32, sample: u32) -> PathState<'a> {
+        let s = self.settings;
         let mut rng = PathRng::new(pixel, sample, s.seed).pattern(s.sample_pattern()).zsobol(
             pixel % s.width,
             pixel / s.width,
@@ -224,189 +229,383 @@ impl Tracer<'_> {
             / Vec2::new(s.width as f32, s.height as f32);
         let ndc = Vec2::new(2.0 * film.x - 1.0, 1.0 - 2.0 * film.y);
         let dir = (v4(camera.forward) + ndc.x * v4(camera.right) + ndc.y * v4(camera.up)).normalize();
-        let mut ray =
-            GpuRay { origin: v4(camera.origin).to_array(), tmin: 0.0, dir: dir.to_array(), tmax: f32::INFINITY };
-        let mut beta = Vec3::ONE;
-        let mut radiance = Vec3::ZERO;
-        let (mut prev_p, mut prev_n, mut prev_pdf) = (Vec3::ZERO, Vec3::ZERO, 0.0f32);
-        let mut prev_sampler: Option<VertexSampler> = None;
-        let mut filter_vertex = GpuPsfVertex::default();
-        let mut filtered = false;
-        for depth in 0..=s.max_depth {
-            let hit = self.a.bvh.trace(&ray, false);
-            if hit.tri == MISS {
-                break;
-            }
-            let surf = self.surface(&hit);
-            let m = &self.a.materials[surf.material as usize];
-            let wo = -v3(ray.dir);
-            let emits = m.flags & MATERIAL_DOUBLE_SIDED != 0 || surf.geometric_normal.dot(wo) > 0.0;
-            if v3(m.emission) != Vec3::ZERO && emits {
-                let le = self.emitted(m, surf.uv);
-                let light = self.a.tri_lights[hit.tri as usize];
-                let mut weight = 1.0;
-                if depth > 0 && light != MISS {
-                    let l = &self.a.light_set.lights[light as usize];
-                    let cos_l = surf.geometric_normal.dot(wo).abs();
-                    let ctx = ShadingPoint { p: prev_p, n: prev_n };
-                    // The pmf NEE had at the previous vertex: same cell, same fallback.
-                    let pmf = prev_sampler.as_ref().map_or(0.0, |p| p.get().pmf(&ctx, light));
-                    // The distance from the point NEE measures from (the ray started at an offset).
-                    let pdf_light = pmf
-                        * triangle_point_pdf(
-                            l,
-                            prev_p,
-                            surf.position.distance_squared(prev_p),
-                            cos_l,
-                            s.solid_angle_lights,
-                        );
-                    weight = power_heuristic(prev_pdf, k_count as f32 * pdf_light);
-                }
-                radiance += beta * le * weight;
-            }
-            if depth >= s.max_depth {
-                break;
-            }
-            let (mut ng, mut ns) = (surf.geometric_normal, surf.shading_normal);
-            if ng.dot(wo) < 0.0 {
-                ng = -ng;
-                ns = -ns;
-            }
-            let mut base = Vec3::new(m.base_color[0], m.base_color[1], m.base_color[2]);
-            if m.base_color_texture != MISS {
-                base *= self.texture(m.base_color_texture, surf.uv).truncate();
-            }
-            let bsdf = Bsdf::new(base, if s.lambert_only { 0.0 } else { m.metallic }, m.roughness, s.lambert_only);
-            let (tx, ty) = basis(ns);
-            let local = |w: Vec3| Vec3::new(w.dot(tx), w.dot(ty), w.dot(ns));
-            let wo_local = local(wo);
+        PathState {
+            pixel,
+            rng,
+            ray: GpuRay { origin: v4(camera.origin).to_array(), tmin: 0.0, dir: dir.to_array(), tmax: f32::INFINITY },
+            beta: Vec3::ONE,
+            radiance: Vec3::ZERO,
+            previous: None,
+            filter_vertex: GpuPsfVertex::default(),
+            filtered: false,
+        }
+    }
 
-            let ctx = ShadingPoint { p: surf.position, n: ng };
-            // The vertex's cell: learning claims it; sampling uses it if the snapshot learned it.
-            let vertex =
-                GridVertex { p: surf.position, n: ng, wo, layer: vertex_layer(&bsdf, s.guide.fine_glossy, depth) };
-            let half = pixel_half(pixel, s.width);
-            let cell = self.grid.map(|g| g.lookup(&vertex, [rng.pixel_f32(0), rng.pixel_f32(1)], half));
-            // The first vertex diffuse enough is the path's filter vertex (as in pt_shade).
-            if let (Some(params), Some(p)) = (self.psf, &s.psf) {
-                if !filtered && psf::filters_at(&bsdf, p.min_alpha()) {
-                    filtered = true;
-                    let u = [rng.side_f32(PSF_JITTER_SIDE), rng.side_f32(PSF_JITTER_SIDE + 1)];
-                    let v = GridVertex { layer: 0, ..vertex };
-                    filter_vertex = psf::vertex(params, &v, u, radiance, beta, psf::albedo(&bsdf));
+    /// Traces the path's ray and adds what an emitter it hits sends back; the vertex it goes on
+    /// from, or None where the path ends (a miss, or the last bounce).
+    #[inline(always)]
+    fn arrive(&self, path: &mut PathState<'a>, depth: u32, sample: u32, rays: &mut u64) -> Option<Vertex<'a>> {
+        let s = self.settings;
+        let k_count = s.shadow_rays_at(sample);
+        let ray = &path.ray;
+        let hit = self.a.bvh.trace(ray, false);
+        if hit.tri == MISS {
+            return None;
+        }
+        let surf = self.surface(&hit);
+        let m = &self.a.materials[surf.material as usize];
+        let wo = -v3(ray.dir);
+        let emits = m.flags & MATERIAL_DOUBLE_SIDED != 0 || surf.geometric_normal.dot(wo) > 0.0;
+        if v3(m.emission) != Vec3::ZERO && emits {
+            let le = self.emitted(m, surf.uv);
+            let light = self.a.tri_lights[hit.tri as usize];
+            let mut weight = 1.0;
+            if let Some(prev) = path.previous.as_ref().filter(|_| depth > 0 && light != MISS) {
+                let l = &self.a.light_set.lights[light as usize];
+                let cos_l = surf.geometric_normal.dot(wo).abs();
+                let ctx = ShadingPoint { p: prev.p, n: prev.n };
+                // The pmf NEE had at the previous vertex: same cell, same fallback.
+                let pmf = prev.sampler.get().pmf(&ctx, light);
+                // The distance from the point NEE measures from (the ray started at an offset).
+                let pdf_light = pmf
+                    * triangle_point_pdf(
+                        l,
+                        prev.p,
+                        surf.position.distance_squared(prev.p),
+                        cos_l,
+                        s.solid_angle_lights,
+                    );
+                weight = power_heuristic(prev.pdf, k_count as f32 * pdf_light);
+            }
+            path.radiance += path.beta * le * weight;
+        }
+        if depth >= s.max_depth {
+            return None;
+        }
+        let (mut ng, mut ns) = (surf.geometric_normal, surf.shading_normal);
+        if ng.dot(wo) < 0.0 {
+            ng = -ng;
+            ns = -ns;
+        }
+        let mut base = Vec3::new(m.base_color[0], m.base_color[1], m.base_color[2]);
+        if m.base_color_texture != MISS {
+            base *= self.texture(m.base_color_texture, surf.uv).truncate();
+        }
+        let bsdf = Bsdf::new(base, if s.lambert_only { 0.0 } else { m.metallic }, m.roughness, s.lambert_only);
+        let (tx, ty) = basis(ns);
+        let frame = [tx, ty, ns];
+        let wo_local = local_to(&frame, wo);
+
+        let ctx = ShadingPoint { p: surf.position, n: ng };
+        // The vertex's cell: learning claims it; sampling uses it if the snapshot learned it.
+        let vertex = GridVertex { p: surf.position, n: ng, wo, layer: vertex_layer(&bsdf, s.guide.fine_glossy, depth) };
+        let half = pixel_half(path.pixel, s.width);
+        let rng = &mut path.rng;
+        let cell = self.grid.map(|g| g.lookup(&vertex, [rng.pixel_f32(0), rng.pixel_f32(1)], half));
+        // The first vertex diffuse enough is the path's filter vertex (as in pt_shade).
+        if let (Some(params), Some(p)) = (self.psf, &s.psf) {
+            if !path.filtered && psf::filters_at(&bsdf, p.min_alpha()) {
+                path.filtered = true;
+                let u = [rng.side_f32(PSF_JITTER_SIDE), rng.side_f32(PSF_JITTER_SIDE + 1)];
+                let v = GridVertex { layer: 0, ..vertex };
+                path.filter_vertex = psf::vertex(params, &v, u, path.radiance, path.beta, psf::albedo(&bsdf));
+            }
+        }
+        let nee = if s.sampler == SamplerKind::Oracle {
+            VertexSampler::Oracle(self.oracle(&ctx, &bsdf, wo_local, &|w| local_to(&frame, w), ng, rays))
+        } else if let Some(g) = self.grid {
+            VertexSampler::Guided(g.mixture(cell.and_then(|c| c.sample), self.sampler))
+        } else {
+            VertexSampler::Classic(self.sampler)
+        };
+        // One light sample: its numbers now, its light chosen by the caller (`choose_together`).
+        let one = (k_count == 1).then(|| {
+            let (u_light, u_point) = self.light_numbers(rng, 0);
+            OneSample { u_light, u_point, chosen: None }
+        });
+        Some(Vertex { ctx, frame, bsdf, wo_local, cell, nee, one })
+    }
+
+    /// The numbers of light sample `k` at a vertex: the path's next ones for the samples every
+    /// iteration draws, side numbers for the warm-up's extra rays (as pt_shade: the same
+    /// dimensions in every iteration).
+    #[inline(always)]
+    fn light_numbers(&self, rng: &mut PathRng, k: u32) -> (f32, Vec2) {
+        if k < self.settings.shadow_rays {
+            let (u_light, u_point) = rng.next_light_sample();
+            (u_light, Vec2::from_array(u_point))
+        } else {
+            let side = 2 + 3 * k;
+            (rng.side_f32(side), Vec2::new(rng.side_f32(side + 1), rng.side_f32(side + 2)))
+        }
+    }
+
+    /// The lights of a group's vertices that take one light sample each, all of the classic
+    /// sampler (`walks_in_lockstep`), chosen at once.
+    fn choose_together(&self, vertices: &mut [Option<Vertex>; GROUP]) {
+        let nowhere = ShadingPoint { p: Vec3::ZERO, n: Vec3::ZERO };
+        let (mut ctxs, mut us, mut of, mut n) = ([nowhere; GROUP], [0f32; GROUP], [0usize; GROUP], 0);
+        for (i, v) in vertices.iter().enumerate() {
+            if let Some((v, one)) = v.as_ref().and_then(|v| Some((v, v.one?))) {
+                debug_assert!(matches!(v.nee, VertexSampler::Classic(_)), "groups walk the classic sampler only");
+                (ctxs[n], us[n], of[n], n) = (v.ctx, one.u_light, i, n + 1);
+            }
+        }
+        let mut picks = [None; GROUP];
+        self.sampler.choose_each(&ctxs[..n], &us[..n], &mut picks[..n]);
+        for (&i, &pick) in of[..n].iter().zip(&picks) {
+            if let Some(one) = vertices[i].as_mut().and_then(|v| v.one.as_mut()) {
+                one.chosen = pick;
+            }
+        }
+    }
+
+    /// Next-event estimation at the vertex (its light chosen already where it takes one sample),
+    /// then the BSDF sample the path goes on with; false where the path ends there.
+    /// `learned` holds this worker's learning until the caller flushes it into the grid.
+    #[inline(always)]
+    fn leave(
+        &self,
+        path: &mut PathState<'a>,
+        v: &Vertex<'a>,
+        sample: u32,
+        depth: u32,
+        rays: &mut u64,
+        learned: &mut LearnBatch,
+    ) -> bool {
+        let s = self.settings;
+        let k_count = s.shadow_rays_at(sample);
+        let Vertex { ctx, frame, bsdf, wo_local, cell, ref nee, one } = *v;
+        let (p, ng) = (ctx.p, ctx.n);
+        let local = |w: Vec3| local_to(&frame, w);
+        // Several light samples: every one's numbers first, in the order pt_shade draws them,
+        // then the lights at once (the hierarchy evaluates the nodes they share once). One: drawn
+        // and chosen already (zeroing the arrays for 64 cost a vertex more than its walk).
+        let (one_point, one_choice);
+        let (mut batch_lights, mut batch_points, mut batch_choices);
+        let (u_points, choices): (&[Vec2], &[Option<LightChoice>]) = if let Some(one) = one {
+            (one_point, one_choice) = ([one.u_point], [one.chosen]);
+            (&one_point, &one_choice)
+        } else {
+            (batch_lights, batch_points, batch_choices) = ([0f32; 64], [Vec2::ZERO; 64], [None; 64]);
+            let k_used = k_count as usize;
+            for k in 0..k_count {
+                (batch_lights[k as usize], batch_points[k as usize]) = self.light_numbers(&mut path.rng, k);
+            }
+            nee.get().choose_many(&ctx, &batch_lights[..k_used], &mut batch_choices[..k_used]);
+            // All of the drawn lights asked for before the first is read (prefetch.rs).
+            for choice in batch_choices[..k_used].iter().flatten() {
+                prefetch(&self.a.light_set.lights[choice.light as usize]);
+            }
+            (&batch_points[..k_used], &batch_choices[..k_used])
+        };
+        for (&choice, &u_point) in choices.iter().zip(u_points) {
+            // The guided pmf's parts (fallback pmf, q) feed the cell's b statistics.
+            let Some(LightChoice { light, pmf, parts }) = choice else {
+                continue;
+            };
+            if pmf <= 0.0 {
+                continue;
+            }
+            let l = &self.a.light_set.lights[light as usize];
+            let Some(lp) = self.sample_light_point(l, p, u_point) else {
+                continue;
+            };
+            if ng.dot(lp.wi) <= 0.0 {
+                continue;
+            }
+            let wi_local = local(lp.wi);
+            let (f, bsdf_pdf) = bsdf.eval_pdf(wo_local, wi_local);
+            if f == Vec3::ZERO || lp.li == Vec3::ZERO {
+                continue;
+            }
+            let pdf_light = pmf * lp.pdf;
+            let weight = if lp.delta { 1.0 } else { power_heuristic(k_count as f32 * pdf_light, bsdf_pdf) };
+            let contribution = path.beta * f * wi_local.z * lp.li * weight / (pdf_light * k_count as f32);
+            let origin = offset_origin(p, ng, lp.wi);
+            let visible = !self.occluded(origin, p + lp.wi * lp.dist, rays);
+            // What the cell's entry averages (0 when occluded).
+            let learn = crate::guide::learn_weight(f, lp.li, wi_local.z, lp.pdf, s.guide.bsdf);
+            let learn = if visible && learn > 0.0 && learn.is_finite() { learn } else { 0.0 };
+            if visible {
+                path.radiance += contribution;
+            }
+            if let (Some(g), Some(slot)) = (self.grid, cell.and_then(|c| c.learn)) {
+                learned.learn(g, slot, light, learn);
+                // Φ = cos · L / (p(x) · P(light)) for the b statistics.
+                if let Some((fb, q)) = parts.filter(|_| g.learn_b) {
+                    learned.learn_b_stats(g, slot, learn / pmf, fb / pmf, q / pmf);
                 }
             }
-            let nee = if s.sampler == SamplerKind::Oracle {
-                VertexSampler::Oracle(self.oracle(&ctx, &bsdf, wo_local, &local, ng, rays))
-            } else if let Some(g) = self.grid {
-                VertexSampler::Guided(g.mixture(cell.and_then(|c| c.sample), self.sampler))
-            } else {
-                VertexSampler::Classic(self.sampler)
-            };
-            // The warm-up's extra rays draw side numbers (as pt_shade): the same dimensions in
-            // every iteration.
-            let mut draw = |k: u32| -> (f32, Vec2) {
-                if k < s.shadow_rays {
-                    let (u_light, u_point) = rng.next_light_sample();
-                    (u_light, Vec2::from_array(u_point))
-                } else {
-                    let side = 2 + 3 * k;
-                    (rng.side_f32(side), Vec2::new(rng.side_f32(side + 1), rng.side_f32(side + 2)))
-                }
-            };
-            // Several light samples: every one's numbers first, in the order pt_shade draws them,
-            // then the lights at once (the hierarchy evaluates the nodes they share once). One: as
-            // it is (zeroing the arrays for 64 cost a vertex more than its walk).
-            let (one_point, one_choice);
-            let (mut batch_lights, mut batch_points, mut batch_choices);
-            let (u_points, choices): (&[Vec2], &[Option<LightChoice>]) = if k_count == 1 {
-                let (u_light, u_point) = draw(0);
-                (one_point, one_choice) = ([u_point], [nee.get().choose(&ctx, u_light)]);
-                (&one_point, &one_choice)
-            } else {
-                (batch_lights, batch_points, batch_choices) = ([0f32; 64], [Vec2::ZERO; 64], [None; 64]);
-                let k_used = k_count as usize;
-                for k in 0..k_count {
-                    (batch_lights[k as usize], batch_points[k as usize]) = draw(k);
-                }
-                nee.get().choose_many(&ctx, &batch_lights[..k_used], &mut batch_choices[..k_used]);
-                // All of the drawn lights asked for before the first is read (prefetch.rs).
-                for choice in batch_choices[..k_used].iter().flatten() {
-                    prefetch(&self.a.light_set.lights[choice.light as usize]);
-                }
-                (&batch_points[..k_used], &batch_choices[..k_used])
-            };
-            for (&choice, &u_point) in choices.iter().zip(u_points) {
-                // The guided pmf's parts (fallback pmf, q) feed the cell's b statistics.
-                let Some(LightChoice { light, pmf, parts }) = choice else {
-                    continue;
-                };
-                if pmf <= 0.0 {
-                    continue;
-                }
-                let l = &self.a.light_set.lights[light as usize];
-                let Some(lp) = self.sample_light_point(l, surf.position, u_point) else {
-                    continue;
-                };
-                if ng.dot(lp.wi) <= 0.0 {
-                    continue;
-                }
-                let wi_local = local(lp.wi);
-                let (f, bsdf_pdf) = bsdf.eval_pdf(wo_local, wi_local);
-                if f == Vec3::ZERO || lp.li == Vec3::ZERO {
-                    continue;
-                }
-                let pdf_light = pmf * lp.pdf;
-                let weight = if lp.delta { 1.0 } else { power_heuristic(k_count as f32 * pdf_light, bsdf_pdf) };
-                let contribution = beta * f * wi_local.z * lp.li * weight / (pdf_light * k_count as f32);
-                let origin = offset_origin(surf.position, ng, lp.wi);
-                let visible = !self.occluded(origin, surf.position + lp.wi * lp.dist, rays);
-                // What the cell's entry averages (0 when occluded).
-                let learn = crate::guide::learn_weight(f, lp.li, wi_local.z, lp.pdf, s.guide.bsdf);
-                let learn = if visible && learn > 0.0 && learn.is_finite() { learn } else { 0.0 };
-                if visible {
-                    radiance += contribution;
-                }
-                if let (Some(g), Some(slot)) = (self.grid, cell.and_then(|c| c.learn)) {
-                    learned.learn(g, slot, light, learn);
-                    // Φ = cos · L / (p(x) · P(light)) for the b statistics.
-                    if let Some((fb, q)) = parts.filter(|_| g.learn_b) {
-                        learned.learn_b_stats(g, slot, learn / pmf, fb / pmf, q / pmf);
+        }
+
+        let rng = &mut path.rng;
+        let u_bsdf = rng.next_3d();
+        let Some(wi_local) = bsdf.sample(wo_local, u_bsdf) else {
+            return false;
+        };
+        let [tx, ty, ns] = frame;
+        let wi = wi_local.x * tx + wi_local.y * ty + wi_local.z * ns;
+        let (f, pdf) = bsdf.eval_pdf(wo_local, wi_local);
+        if pdf <= 0.0 || ng.dot(wi) <= 0.0 || f == Vec3::ZERO {
+            return false;
+        }
+        path.beta *= f * wi_local.z / pdf;
+        let survival = s.roulette.survival(path.beta.max_element());
+        if survival < 1.0 && s.roulette.plays_at(depth) {
+            let q = (1.0 - survival).max(0.0);
+            if rng.next_f32() < q {
+                return false;
+            }
+            path.beta /= 1.0 - q;
+        }
+        path.ray =
+            GpuRay { origin: offset_origin(p, ng, wi).to_array(), tmin: 0.0, dir: wi.to_array(), tmax: f32::INFINITY };
+        path.previous = Some(Previous { p, n: ng, pdf, sampler: nee.clone() });
+        true
+    }
+
+    /// One camera path: its radiance estimate and, when filtering, the record of its filter
+    /// vertex (key 0: none); adds its shadow rays to `rays` and its learning to `learned`.
+    fn path(
+        &self,
+        camera: &GpuCamera,
+        pixel: u32,
+        sample: u32,
+        rays: &mut u64,
+        learned: &mut LearnBatch,
+    ) -> (Vec3, GpuPsfVertex) {
+        let mut path = self.start(camera, pixel, sample);
+        for depth in 0..=self.settings.max_depth {
+            let Some(mut v) = self.arrive(&mut path, depth, sample, rays) else { break };
+            if let Some(one) = v.one.as_mut() {
+                one.chosen = v.nee.get().choose(&v.ctx, one.u_light);
+            }
+            if !self.leave(&mut path, &v, sample, depth, rays, learned) {
+                break;
+            }
+        }
+        (path.radiance, path.filter_vertex)
+    }
+
+    /// The camera paths of pixels `first..first + radiance.len()` (at most `GROUP`), a bounce at a
+    /// time: their radiance estimates into `radiance` and, when filtering, the record of each one's
+    /// filter vertex into `filtered` (key 0: none; None: not filtering). Adds their shadow rays to
+    /// `rays` and their learning to `learned`.
+    #[allow(clippy::too_many_arguments)]
+    fn paths(
+        &self,
+        camera: &GpuCamera,
+        first: u32,
+        sample: u32,
+        radiance: &mut [Vec3],
+        mut filtered: Option<&mut [GpuPsfVertex]>,
+        rays: &mut u64,
+        learned: &mut LearnBatch,
+    ) {
+        let n = radiance.len().min(GROUP);
+        let mut paths: [Option<PathState<'a>>; GROUP] =
+            std::array::from_fn(|i| (i < n).then(|| self.start(camera, first + i as u32, sample)));
+        let mut finish = |i: usize, path: &PathState| {
+            radiance[i] = path.radiance;
+            if let Some(slot) = filtered.as_deref_mut().and_then(|f| f.get_mut(i)) {
+                *slot = path.filter_vertex;
+            }
+        };
+        for depth in 0..=self.settings.max_depth {
+            let mut vertices: [Option<Vertex<'a>>; GROUP] = std::array::from_fn(|_| None);
+            for (i, slot) in paths.iter_mut().enumerate() {
+                if let Some(path) = slot.as_mut() {
+                    vertices[i] = self.arrive(path, depth, sample, rays);
+                    if vertices[i].is_none() {
+                        finish(i, path);
+                        *slot = None;
                     }
                 }
             }
-
-            let u_bsdf = rng.next_3d();
-            let Some(wi_local) = bsdf.sample(wo_local, u_bsdf) else {
-                break;
-            };
-            let wi = wi_local.x * tx + wi_local.y * ty + wi_local.z * ns;
-            let (f, pdf) = bsdf.eval_pdf(wo_local, wi_local);
-            if pdf <= 0.0 || ng.dot(wi) <= 0.0 || f == Vec3::ZERO {
-                break;
+            if paths.iter().all(Option::is_none) {
+                return;
             }
-            beta *= f * wi_local.z / pdf;
-            let survival = s.roulette.survival(beta.max_element());
-            if survival < 1.0 && s.roulette.plays_at(depth) {
-                let q = (1.0 - survival).max(0.0);
-                if rng.next_f32() < q {
-                    break;
+            self.choose_together(&mut vertices);
+            for (i, (slot, v)) in paths.iter_mut().zip(&vertices).enumerate() {
+                let (Some(path), Some(v)) = (slot.as_mut(), v) else { continue };
+                if !self.leave(path, v, sample, depth, rays, learned) {
+                    finish(i, path);
+                    *slot = None;
                 }
-                beta /= 1.0 - q;
             }
-            ray = GpuRay {
-                origin: offset_origin(surf.position, ng, wi).to_array(),
-                tmin: 0.0,
-                dir: wi.to_array(),
-                tmax: f32::INFINITY,
-            };
-            prev_p = surf.position;
-            prev_n = ng;
-            prev_pdf = pdf;
-            prev_sampler = Some(nee);
         }
-        (radiance, filter_vertex)
+        for (i, path) in paths.iter().enumerate() {
+            if let Some(path) = path {
+                finish(i, path);
+            }
+        }
     }
+}
+
+/// Paths a worker advances together, a bounce at a time, where their light choices are made
+/// together (`LightSampler::choose_each`: the hierarchy walks them in lockstep).
+const GROUP: usize = 16;
+
+/// Lights from which the classic hierarchy's choices are made a group at a time. A group keeps
+/// its paths' state in memory between stages (the Cornell box, whose one light is the root,
+/// rendered 7% slower in groups); a deeper tree's walks win it back. On the lights sweep's point
+/// lights (direct light, 256², 4 spp, ns per path): 100 lights 257–262 → 252, 1,000 293–295 →
+/// 272–277, 10k 334–372 → 295–310, 100k 429–481 → 366–397; the maze (625 lights), street
+/// (5,779) and glossy hall (144) within noise. A guided sampler's mixtures walked the same way
+/// (the fallback's samples and pmfs asked for at once) rendered 0–10% slower, so guided
+/// vertices are never grouped.
+const LOCKSTEP_FROM_LIGHTS: u32 = 256;
+
+/// A camera path between its bounces.
+struct PathState<'a> {
+    pixel: u32,
+    rng: PathRng,
+    /// The ray it traces next.
+    ray: GpuRay,
+    beta: Vec3,
+    radiance: Vec3,
+    /// The vertex the ray left (None for the camera's): an emitter's MIS weight is measured there.
+    previous: Option<Previous<'a>>,
+    filter_vertex: GpuPsfVertex,
+    filtered: bool,
+}
+
+/// What an emitter's MIS weight needs of the vertex the ray left: its point and normal, its BSDF
+/// sample's pdf, the pmf its NEE sampled with.
+struct Previous<'a> {
+    p: Vec3,
+    n: Vec3,
+    pdf: f32,
+    sampler: VertexSampler<'a>,
+}
+
+/// A path at the surface it samples lights and its BSDF from.
+struct Vertex<'a> {
+    /// Its point and its geometric normal, turned to the side the ray came from.
+    ctx: ShadingPoint,
+    /// The shading frame: tangent, bitangent, shading normal.
+    frame: [Vec3; 3],
+    bsdf: Bsdf,
+    wo_local: Vec3,
+    cell: Option<CellRef>,
+    nee: VertexSampler<'a>,
+    /// With one light sample per vertex: that sample.
+    one: Option<OneSample>,
+}
+
+/// A vertex's only light sample: its numbers, drawn at the vertex, and the light chosen with
+/// them, by the group where the group chooses (`choose_together`).
+#[derive(Clone, Copy)]
+struct OneSample {
+    u_light: f32,
+    u_point: Vec2,
+    chosen: Option<LightChoice>,
+}
+
+/// `w` in the shading frame `[tx, ty, n]`.
+fn local_to(frame: &[Vec3; 3], w: Vec3) -> Vec3 {
+    Vec3::new(w.dot(frame[0]), w.dot(frame[1]), w.dot(frame[2]))
 }
 
 /// `n` zeros written in parallel. `vec![0; n]` maps the kernel's zero page, so each page's first
@@ -491,16 +690,25 @@ pub fn render_cpu_with_grid(
             zsobol: settings.zsobol_layout(),
         };
         let keep = !(sample < warmup && settings.guide.discard_warmup);
+        let grouped = tracer.walks_in_lockstep();
         let rows = frame.par_chunks_mut(w as usize).zip(vertices.par_chunks_mut(vertices_per_row));
         rows.enumerate().for_each(|(y, (row, row_vertices))| {
             // A worker runs one row at a time, so its batch's lock is never contended.
             let mut learned = batches[rayon::current_thread_index().unwrap_or(0) % batches.len()].lock().unwrap();
             let mut rays = 0;
-            for (x, l) in row.iter_mut().enumerate() {
-                let v;
-                (*l, v) = tracer.path(&cam, y as u32 * w + x as u32, sample, &mut rays, &mut learned);
-                if let Some(slot) = row_vertices.get_mut(x) {
-                    *slot = v;
+            if grouped {
+                for (g, group) in row.chunks_mut(GROUP).enumerate() {
+                    let x = g * GROUP;
+                    let filtered = settings.psf.is_some().then(|| &mut row_vertices[x..x + group.len()]);
+                    tracer.paths(&cam, y as u32 * w + x as u32, sample, group, filtered, &mut rays, &mut learned);
+                }
+            } else {
+                for (x, l) in row.iter_mut().enumerate() {
+                    let v;
+                    (*l, v) = tracer.path(&cam, y as u32 * w + x as u32, sample, &mut rays, &mut learned);
+                    if let Some(slot) = row_vertices.get_mut(x) {
+                        *slot = v;
+                    }
                 }
             }
             shadow_rays.fetch_add(rays, Ordering::Relaxed);
@@ -538,4 +746,78 @@ pub fn render_cpu_with_grid(
     });
     let psf = psf_table.map(|t| t.stats(frame.len()));
     Ok((image, PtStats { seconds: start.elapsed().as_secs_f64(), passes: Vec::new(), guide, psf }))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::psf::PsfSettings;
+    use crate::scene::{builtin, load_gltf_slice};
+
+    /// Paths advanced a group at a time (the hierarchy's light choices made together) are the
+    /// paths traced one by one, bit for bit: radiance, filter vertices and shadow rays, on the
+    /// street's 5,779 lights, whole and partial groups, with and without path space filtering.
+    #[test]
+    fn paths_in_groups_are_the_paths_one_by_one() {
+        let scene = load_gltf_slice(builtin::generate("street").unwrap().as_bytes(), None).unwrap();
+        let camera = scene.camera(None).unwrap();
+        let arrays = SceneArrays::build(&scene).unwrap();
+        let (w, h) = (40u32, 12u32);
+        for psf in [None, Some(PsfSettings::default())] {
+            let settings = PtSettings {
+                width: w,
+                height: h,
+                spp: 2,
+                seed: 3,
+                max_depth: 4,
+                shadow_rays: 1,
+                sampler: SamplerKind::Hierarchy,
+                pixel_filter: PixelFilter::Tent,
+                pattern: Default::default(),
+                solid_angle_lights: false,
+                roulette: Default::default(),
+                lambert_only: false,
+                guide: Default::default(),
+                psf,
+            }
+            .for_scene(arrays.light_count());
+            let psf_grid = psf.map(|p| p.grid_params(camera.position(), camera.yfov, h, arrays.diagonal()));
+            let tracer = Tracer {
+                a: &arrays,
+                sampler: arrays.light_set.sampler(settings.sampler),
+                grid: None,
+                psf: psf_grid.as_ref(),
+                settings: &settings,
+                zsobol: settings.zsobol_layout(),
+            };
+            assert!(tracer.walks_in_lockstep());
+            let cam = camera_to_gpu(&camera, w, h);
+            let mut learned = LearnBatch::default();
+            let (mut lit, mut filtered) = (0, 0);
+            for sample in 0..settings.spp {
+                for y in 0..h {
+                    let (mut one_rays, mut group_rays) = (0, 0);
+                    let one: Vec<(Vec3, GpuPsfVertex)> =
+                        (0..w).map(|x| tracer.path(&cam, y * w + x, sample, &mut one_rays, &mut learned)).collect();
+                    let mut radiance = vec![Vec3::NAN; w as usize];
+                    let mut vertices = vec![GpuPsfVertex::default(); w as usize];
+                    for (g, (r, v)) in radiance.chunks_mut(GROUP).zip(vertices.chunks_mut(GROUP)).enumerate() {
+                        let first = y * w + (g * GROUP) as u32;
+                        let v = psf.is_some().then_some(v);
+                        tracer.paths(&cam, first, sample, r, v, &mut group_rays, &mut learned);
+                    }
+                    assert_eq!(one_rays, group_rays, "row {y}, sample {sample}: shadow rays");
+                    for (x, ((l, v), (gl, gv))) in one.iter().zip(radiance.iter().zip(&vertices)).enumerate() {
+                        let bits = |l: &Vec3| l.to_array().map(f32::to_bits);
+                        assert_eq!(bits(l), bits(gl), "pixel ({x}, {y}), sample {sample}");
+                        assert_eq!(bytemuck::bytes_of(v), bytemuck::bytes_of(gv), "pixel ({x}, {y}): filter vertex");
+                        lit += (l.max_element() > 0.0) as u32;
+                        filtered += (v != &GpuPsfVertex::default()) as u32;
+                    }
+                }
+            }
+            assert!(lit > w * h / 2, "too few pixels lit: {lit}");
+            assert_eq!(filtered > w * h, psf.is_some(), "filter vertices: {filtered}");
+        }
+    }
 }
