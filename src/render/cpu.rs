@@ -357,6 +357,11 @@ impl<'a> Tracer<'a> {
             if let Some(one) = vertices[i].as_mut().and_then(|v| v.one.as_mut()) {
                 one.chosen = pick;
             }
+            // Every chosen light asked for before the first is read (prefetch.rs): at 100k point
+            // lights the records are 6 MB, one miss each.
+            if let Some(c) = pick {
+                prefetch(&self.a.light_set.lights[c.light as usize]);
+            }
         }
     }
 
