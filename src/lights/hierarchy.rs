@@ -428,6 +428,50 @@ fn pick_child_branchless(p: &[f32; WIDTH], count: usize, u: f32) -> (usize, f32)
 /// Walks in lockstep at most: as many as a group of the twin's paths.
 const LOCKSTEP: usize = 16;
 
+impl HierarchySampler {
+    /// `sample` at each shading point with its number (at most `LOCKSTEP`), the walks in lockstep:
+    /// a step of every walk, its next step's memory asked for, before any walk's next. One walk
+    /// alone waits at each step for its loads (a tree of 100k lights is 8 MB) and for the pick's
+    /// branch, mispredicted about half the time; in lockstep the loads of the walks overlap, and
+    /// the pick does not branch.
+    fn sample_each(&self, ctxs: &[ShadingPoint], us: &[f32], out: &mut [Option<(u32, f32)>]) {
+        debug_assert!(ctxs.len() <= LOCKSTEP && us.len() == ctxs.len() && out.len() == ctxs.len());
+        let (mut step, mut u, mut pmf) = ([0usize; LOCKSTEP], [0f32; LOCKSTEP], [1f32; LOCKSTEP]);
+        let mut walking = 0u32;
+        for (i, ((ctx, &ui), o)) in ctxs.iter().zip(us).zip(out.iter_mut()).enumerate() {
+            if self.root.is_none() || self.root_importance(ctx) == 0.0 {
+                *o = None;
+            } else if let Some(light) = self.root_light {
+                *o = Some((light, 1.0));
+            } else {
+                (walking, u[i]) = (walking | 1 << i, ui);
+            }
+        }
+        while walking != 0 {
+            let mut turn = walking;
+            while turn != 0 {
+                let i = turn.trailing_zeros() as usize;
+                turn &= turn - 1;
+                let s = &self.steps[step[i]];
+                let p = s.probabilities(&ctxs[i]);
+                let j;
+                (j, u[i]) = pick_child_branchless(&p, s.count as usize, u[i]);
+                pmf[i] *= p[j];
+                match s.child(j) {
+                    Child::Light(light) => {
+                        out[i] = Some((light, pmf[i]));
+                        walking &= !(1 << i);
+                    }
+                    Child::Step(next) => {
+                        prefetch(&self.steps[next]);
+                        step[i] = next;
+                    }
+                }
+            }
+        }
+    }
+}
+
 impl LightSampler for HierarchySampler {
     fn sample(&self, ctx: &ShadingPoint, mut u: f32) -> Option<(u32, f32)> {
         if self.root.is_none() || self.root_importance(ctx) == 0.0 {
@@ -551,49 +595,6 @@ impl LightSampler for HierarchySampler {
 
     fn light_count(&self) -> u32 {
         self.count
-    }
-
-    /// `sample` at each shading point with its number, for up to `LOCKSTEP` points at a time in
-    /// lockstep: a step of every walk, its next step's memory asked for, before any walk's next.
-    /// One walk is a chain of dependent steps, each waiting on its loads and on its arithmetic's
-    /// latency (five square roots and three divisions); several in turn keep the core busy.
-    fn sample_each(&self, ctxs: &[ShadingPoint], us: &[f32], out: &mut [Option<(u32, f32)>]) {
-        let chunks = ctxs.chunks(LOCKSTEP).zip(us.chunks(LOCKSTEP)).zip(out.chunks_mut(LOCKSTEP));
-        for ((ctxs, us), out) in chunks {
-            let (mut step, mut u, mut pmf) = ([0usize; LOCKSTEP], [0f32; LOCKSTEP], [1f32; LOCKSTEP]);
-            let mut walking = 0u32;
-            for (i, ((ctx, &ui), o)) in ctxs.iter().zip(us).zip(out.iter_mut()).enumerate() {
-                if self.root.is_none() || self.root_importance(ctx) == 0.0 {
-                    *o = None;
-                } else if let Some(light) = self.root_light {
-                    *o = Some((light, 1.0));
-                } else {
-                    (walking, u[i]) = (walking | 1 << i, ui);
-                }
-            }
-            while walking != 0 {
-                let mut turn = walking;
-                while turn != 0 {
-                    let i = turn.trailing_zeros() as usize;
-                    turn &= turn - 1;
-                    let s = &self.steps[step[i]];
-                    let p = s.probabilities(&ctxs[i]);
-                    let j;
-                    (j, u[i]) = pick_child_branchless(&p, s.count as usize, u[i]);
-                    pmf[i] *= p[j];
-                    match s.child(j) {
-                        Child::Light(light) => {
-                            out[i] = Some((light, pmf[i]));
-                            walking &= !(1 << i);
-                        }
-                        Child::Step(next) => {
-                            prefetch(&self.steps[next]);
-                            step[i] = next;
-                        }
-                    }
-                }
-            }
-        }
     }
 
     fn choose_each(&self, ctxs: &[ShadingPoint], us: &[f32], out: &mut [Option<LightChoice>]) {

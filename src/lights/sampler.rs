@@ -32,14 +32,8 @@ pub trait LightSampler: Sync {
             *o = self.sample(ctx, u);
         }
     }
-    /// `sample` at each shading point of `ctxs` with its number of `us`, into `out` (all as long):
+    /// `choose` at each shading point of `ctxs` with its number of `us`, into `out` (all as long):
     /// the same results, bit for bit; a sampler may walk them together.
-    fn sample_each(&self, ctxs: &[ShadingPoint], us: &[f32], out: &mut [Option<(u32, f32)>]) {
-        for ((o, ctx), &u) in out.iter_mut().zip(ctxs).zip(us) {
-            *o = self.sample(ctx, u);
-        }
-    }
-    /// `choose` at each shading point, as `sample_each` is to `sample`.
     fn choose_each(&self, ctxs: &[ShadingPoint], us: &[f32], out: &mut [Option<LightChoice>]) {
         for ((o, ctx), &u) in out.iter_mut().zip(ctxs).zip(us) {
             *o = self.choose(ctx, u);
