@@ -273,31 +273,35 @@ fn importance_of_four_clusters_at_once_is_the_scalar_bit_for_bit() {
 #[test]
 fn light_samples_drawn_at_once_are_those_drawn_one_by_one() {
     use shadowguide::render::SceneArrays;
-    let scene = common::many_lights(1000, 40, 4.0, 7);
-    let arrays = SceneArrays::build(&scene).unwrap();
-    let mut rng = Rng::seed(9, 9, 9);
-    let mut walked = 0;
-    for kind in KINDS {
-        let sampler = arrays.light_set.sampler(kind);
-        for q in queries(200, 11) {
-            for count in [1usize, 2, 16, 64] {
-                let us: Vec<f32> = (0..count).map(|_| rng.next_f32()).collect();
-                let mut at_once = vec![None; count];
-                sampler.sample_many(&point(&q), &us, &mut at_once);
-                let one_by_one: Vec<Option<(u32, f32)>> = us.iter().map(|&u| sampler.sample(&point(&q), u)).collect();
-                let bits = |v: &[Option<(u32, f32)>]| -> Vec<Option<(u32, u32)>> {
-                    v.iter().map(|c| c.map(|(l, p)| (l, p.to_bits()))).collect()
-                };
-                assert_eq!(bits(&at_once), bits(&one_by_one), "{kind:?}, {count} samples at {:?}", q.p);
-                let mut chosen = vec![None; count];
-                sampler.choose_many(&point(&q), &us, &mut chosen);
-                let chosen: Vec<Option<(u32, f32)>> = chosen.iter().map(|c| c.map(|c| (c.light, c.pmf))).collect();
-                assert_eq!(bits(&chosen), bits(&one_by_one), "{kind:?}: choose_many");
-                walked += at_once.iter().flatten().count();
+    // 1,000 lights walk in lockstep, 100 share their walks' steps (the hierarchy's two ways).
+    for lights in [1000, 100] {
+        let scene = common::many_lights(lights, 40, 4.0, 7);
+        let arrays = SceneArrays::build(&scene).unwrap();
+        let mut rng = Rng::seed(9, 9, 9);
+        let mut walked = 0;
+        for kind in KINDS {
+            let sampler = arrays.light_set.sampler(kind);
+            for q in queries(200, 11) {
+                for count in [1usize, 2, 16, 64] {
+                    let us: Vec<f32> = (0..count).map(|_| rng.next_f32()).collect();
+                    let mut at_once = vec![None; count];
+                    sampler.sample_many(&point(&q), &us, &mut at_once);
+                    let one_by_one: Vec<Option<(u32, f32)>> =
+                        us.iter().map(|&u| sampler.sample(&point(&q), u)).collect();
+                    let bits = |v: &[Option<(u32, f32)>]| -> Vec<Option<(u32, u32)>> {
+                        v.iter().map(|c| c.map(|(l, p)| (l, p.to_bits()))).collect()
+                    };
+                    assert_eq!(bits(&at_once), bits(&one_by_one), "{kind:?}, {count} samples at {:?}", q.p);
+                    let mut chosen = vec![None; count];
+                    sampler.choose_many(&point(&q), &us, &mut chosen);
+                    let chosen: Vec<Option<(u32, f32)>> = chosen.iter().map(|c| c.map(|c| (c.light, c.pmf))).collect();
+                    assert_eq!(bits(&chosen), bits(&one_by_one), "{kind:?}: choose_many");
+                    walked += at_once.iter().flatten().count();
+                }
             }
         }
+        assert!(walked > 10_000, "{lights} lights: too few samples found a light: {walked}");
     }
-    assert!(walked > 10_000, "too few samples found a light: {walked}");
 }
 
 /// Choices at many shading points at once (the hierarchy walks them in lockstep, 16 at a time)

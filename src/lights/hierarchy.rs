@@ -428,12 +428,22 @@ fn pick_child_branchless(p: &[f32; WIDTH], count: usize, u: f32) -> (usize, f32)
 /// Walks in lockstep at most: as many as a group of the twin's paths.
 const LOCKSTEP: usize = 16;
 
+/// From this many lights a vertex's samples (`sample_many`) walk in lockstep, each its own walk,
+/// instead of sharing the steps their walks have in common: 16 samples at a point, ns per sample
+/// (an in-process harness over the lights sweep's point lights, paired steps), shared / lockstep
+/// 100 lights 147 / 159, 200 176 / 174, 400 217 / 194, 1k 259 / 222, 10k 374 / 272, 100k 499 /
+/// 357 — below the top levels, sixteen walks seldom share a step, and the queue's bookkeeping
+/// costs more than it saves.
+const LOCKSTEP_MANY_FROM_LIGHTS: u32 = 256;
+
 impl HierarchySampler {
     /// `sample` at each shading point with its number (at most `LOCKSTEP`), the walks in lockstep:
     /// a step of every walk, its next step's memory asked for, before any walk's next. One walk
     /// alone waits at each step for its loads (a tree of 100k lights is 8 MB) and for the pick's
     /// branch, mispredicted about half the time; in lockstep the loads of the walks overlap, and
-    /// the pick does not branch.
+    /// the pick does not branch. Two walks' steps go side by side, so that their arithmetic
+    /// chains interleave (an out-of-order core does not reach far enough ahead to find the next
+    /// walk's on its own): 7–9% faster than one step at a time, at 100 to 100k lights.
     fn sample_each(&self, ctxs: &[ShadingPoint], us: &[f32], out: &mut [Option<(u32, f32)>]) {
         debug_assert!(ctxs.len() <= LOCKSTEP && us.len() == ctxs.len() && out.len() == ctxs.len());
         let (mut step, mut u, mut pmf) = ([0usize; LOCKSTEP], [0f32; LOCKSTEP], [1f32; LOCKSTEP]);
@@ -452,19 +462,28 @@ impl HierarchySampler {
             while turn != 0 {
                 let i = turn.trailing_zeros() as usize;
                 turn &= turn - 1;
-                let s = &self.steps[step[i]];
-                let p = s.probabilities(&ctxs[i]);
-                let j;
-                (j, u[i]) = pick_child_branchless(&p, s.count as usize, u[i]);
-                pmf[i] *= p[j];
-                match s.child(j) {
-                    Child::Light(light) => {
-                        out[i] = Some((light, pmf[i]));
-                        walking &= !(1 << i);
+                // Two walks' steps side by side: their arithmetic chains interleave.
+                let paired = turn != 0;
+                let i2 = if paired { turn.trailing_zeros() as usize } else { i };
+                turn &= turn.wrapping_sub(1);
+                let (s, s2) = (&self.steps[step[i]], &self.steps[step[i2]]);
+                let (p, p2) = (s.probabilities(&ctxs[i]), s2.probabilities(&ctxs[i2]));
+                for (k, (i, s, p)) in [(i, s, p), (i2, s2, p2)].into_iter().enumerate() {
+                    if k == 1 && !paired {
+                        break;
                     }
-                    Child::Step(next) => {
-                        prefetch(&self.steps[next]);
-                        step[i] = next;
+                    let j;
+                    (j, u[i]) = pick_child_branchless(&p, s.count as usize, u[i]);
+                    pmf[i] *= p[j];
+                    match s.child(j) {
+                        Child::Light(light) => {
+                            out[i] = Some((light, pmf[i]));
+                            walking &= !(1 << i);
+                        }
+                        Child::Step(next) => {
+                            prefetch(&self.steps[next]);
+                            step[i] = next;
+                        }
                     }
                 }
             }
@@ -495,8 +514,10 @@ impl LightSampler for HierarchySampler {
         unreachable!("the builder keeps every leaf within MAX_DEPTH")
     }
 
-    /// The walks of all samples at once: a step's child probabilities are evaluated once for every
-    /// sample that reaches it (the warm-up's 16 samples at a vertex share the top levels), each
+    /// From `LOCKSTEP_MANY_FROM_LIGHTS` lights, each sample's own walk, in lockstep
+    /// (`sample_each`). Below, the walks of all samples at once: a step's child probabilities are
+    /// evaluated once for every sample that reaches it (the warm-up's 16 samples at a vertex share
+    /// the top levels), each
     /// sample's number and pmf updated as its own walk would. Level by level (the steps waiting
     /// form a queue), each step's memory asked for when it is queued: a tree of 100k lights is
     /// megabytes, and one step after another, each waiting for its cache lines, was most of the
@@ -504,6 +525,13 @@ impl LightSampler for HierarchySampler {
     fn sample_many(&self, ctx: &ShadingPoint, us: &[f32], out: &mut [Option<(u32, f32)>]) {
         const MOST: usize = 64;
         let n = us.len().min(out.len());
+        if self.count >= LOCKSTEP_MANY_FROM_LIGHTS {
+            let ctxs = [*ctx; LOCKSTEP];
+            for (us, out) in us[..n].chunks(LOCKSTEP).zip(out[..n].chunks_mut(LOCKSTEP)) {
+                self.sample_each(&ctxs[..us.len()], us, out);
+            }
+            return;
+        }
         if n > MOST || self.root_light.is_some() || self.root.is_none() {
             for (o, &u) in out.iter_mut().zip(us) {
                 *o = self.sample(ctx, u);
