@@ -553,14 +553,14 @@ impl<'a> Tracer<'a> {
 const GROUP: usize = 16;
 
 /// Lights from which the classic hierarchy's choices are made a group at a time. A group keeps
-/// its paths' state in memory between stages (the Cornell box, whose one light is the root,
-/// rendered 7% slower in groups); a deeper tree's walks win it back. On the lights sweep's point
-/// lights (direct light, 256², 4 spp, ns per path): 100 lights 257–262 → 252, 1,000 293–295 →
-/// 272–277, 10k 334–372 → 295–310, 100k 429–481 → 366–397; the maze (625 lights), street
-/// (5,779) and glossy hall (144) within noise. A guided sampler's mixtures walked the same way
-/// (the fallback's samples and pmfs asked for at once) rendered 0–10% slower, so guided
-/// vertices are never grouped.
-const LOCKSTEP_FROM_LIGHTS: u32 = 256;
+/// its paths' state in memory between stages, which a shallow tree's walks do not win back:
+/// grouped, the Cornell box (one light, the root) rendered 7% slower, the textured scene (two)
+/// 4% (256², 16–32 spp, depth 5, medians of four), the punctual scene (18) the same; the
+/// glossy hall (144) 1.56 → 1.47 s, the lights sweep's point lights (direct light, 256², 4 spp,
+/// ns per path) 100 257–262 → 252, 1,000 293–295 → 272–277, 10k 334–372 → 295–310, 100k
+/// 429–481 → 366–397. A guided sampler's mixtures walked the same way (the fallback's samples
+/// and pmfs asked for at once) rendered 0–10% slower, so guided vertices are never grouped.
+const LOCKSTEP_FROM_LIGHTS: u32 = 64;
 
 /// A camera path between its bounces.
 struct PathState<'a> {
