@@ -5,6 +5,7 @@
 use std::sync::atomic::{AtomicU32, AtomicU64, Ordering};
 
 use bytemuck::Zeroable;
+use rayon::prelude::*;
 
 use super::cdf::{
     b_moment, best_b, build_cell, entry_value, CdfEntry, CellCdf, Mixture, B_CANDIDATES, B_PRIOR_SAMPLES, B_STATS,
@@ -86,6 +87,20 @@ struct LearnSlot {
     half: AtomicU32,
     sorted: AtomicU32,
     claimed_since_build: AtomicU32,
+}
+
+/// Slots one build task takes at least: most are unclaimed (a key's load), too little work
+/// to hand to a core one by one.
+const BUILD_SLOTS_PER_TASK: usize = 256;
+
+/// A build task's arrays for one cell at a time, reused from cell to cell.
+#[derive(Default)]
+struct BuildScratch {
+    lights: Vec<u32>,
+    weights: Vec<f32>,
+    means: Vec<f32>,
+    built_lights: Vec<u32>,
+    built_q: Vec<f32>,
 }
 
 /// A slot of the sampling snapshot: the key it had at the last build, its CDF's entries (none:
@@ -363,20 +378,33 @@ impl HashGrid {
     }
 
     /// Between iterations (as `guide_build.comp`): snapshot keys, normalize and prefix-sum every
-    /// cell, and free the weakest entry of each full cell.
+    /// cell, and free the weakest entry of each full cell. The slots build on all cores: each
+    /// one's entries, statistics and snapshot are its own (the street's 64-spp render spent 0.4 s
+    /// of its 5 s here on one core while the other waited).
     pub fn build(&mut self) {
-        let k = self.k;
-        let stats_of = |s: usize| -> [f32; B_STATS] {
-            std::array::from_fn(|j| f32::from_bits(self.b_stats[s * B_STATS + j].load(Ordering::Relaxed)))
-        };
-        // Each half's statistics over all its cells: the prior of a cell with few samples.
+        let prior = self.b_prior();
+        let (mut snapshot, mut cdf) = (std::mem::take(&mut self.snapshot), std::mem::take(&mut self.cdf));
+        let this = &*self;
+        let slots = snapshot.par_iter_mut().zip(cdf.par_chunks_mut(self.k)).enumerate();
+        let mixing = slots
+            .with_min_len(BUILD_SLOTS_PER_TASK)
+            .map_init(BuildScratch::default, |scratch, (s, (slot, entries))| {
+                this.build_slot(s, slot, entries, &prior, scratch) as u32
+            })
+            .sum();
+        (self.snapshot, self.cdf) = (snapshot, cdf);
+        self.mixing_cells = Some(mixing);
+    }
+
+    /// Each half's b statistics over all its cells, scaled to `B_PRIOR_SAMPLES`: the prior of a
+    /// cell with few samples. (Only when learning b: guide_prior.comp runs only then. A slot
+    /// never claimed has learned nothing: skipping it adds no zeros.)
+    fn b_prior(&self) -> [[f32; B_STATS]; 2] {
         let mut prior = [[0f32; B_STATS]; 2];
-        // (Only when learning b: guide_prior.comp runs only then. A slot never claimed has learned
-        // nothing: skipping it adds no zeros.)
         let claimed = |s: &usize| self.learning[*s].key.load(Ordering::Relaxed) != 0;
         for s in (0..self.learning.len()).filter(|_| self.learn_b).filter(claimed) {
             let half = self.learning[s].half.load(Ordering::Relaxed) as usize;
-            for (p, v) in prior[half].iter_mut().zip(stats_of(s)) {
+            for (p, v) in prior[half].iter_mut().zip(self.b_stats_of(s)) {
                 *p += v;
             }
         }
@@ -387,63 +415,85 @@ impl HashGrid {
                 p.iter_mut().for_each(|v| *v *= scale);
             }
         }
-        let mut mixing = 0;
-        for s in 0..self.learning.len() {
-            self.snapshot[s].key = self.learning[s].key.load(Ordering::Relaxed);
-            // An unclaimed slot has never had entries: its built CDF is still the empty one.
-            if self.snapshot[s].key == 0 {
-                continue;
-            }
-            // Only the used entries (packed first by the sort): a cell of 128 that holds 20 lights
-            // costs 20 beyond the pass that packs them.
-            let used = self.sort_entries(s);
-            let r = s * k..s * k + used;
-            let lights: Vec<u32> = r.clone().map(|e| self.cell_lights.get(e)).collect();
-            let weights: Vec<f32> =
-                self.cell_weights[r.clone()].iter().map(|a| f32::from_bits(a.load(Ordering::Relaxed))).collect();
-            let means: Vec<f32> = weights
+        prior
+    }
+
+    fn b_stats_of(&self, s: usize) -> [f32; B_STATS] {
+        std::array::from_fn(|j| f32::from_bits(self.b_stats[s * B_STATS + j].load(Ordering::Relaxed)))
+    }
+
+    /// `build` of slot `s`, whose snapshot is `slot` and whose `k` built entries are `entries`.
+    /// True when the cell samples its CDF (its b is not a chosen 1).
+    fn build_slot(
+        &self,
+        s: usize,
+        slot: &mut SnapshotSlot,
+        entries: &mut [CdfEntry],
+        prior: &[[f32; B_STATS]; 2],
+        scratch: &mut BuildScratch,
+    ) -> bool {
+        let k = self.k;
+        slot.key = self.learning[s].key.load(Ordering::Relaxed);
+        // An unclaimed slot has never had entries: its built CDF is still the empty one.
+        if slot.key == 0 {
+            return false;
+        }
+        // Only the used entries (packed first by the sort): a cell of 128 that holds 20 lights
+        // costs 20 beyond the pass that packs them.
+        let used = self.sort_entries(s);
+        let r = s * k..s * k + used;
+        let BuildScratch { lights, weights, means, built_lights, built_q } = scratch;
+        lights.clear();
+        lights.extend(r.clone().map(|e| self.cell_lights.get(e)));
+        weights.clear();
+        weights.extend(self.cell_weights[r.clone()].iter().map(|a| f32::from_bits(a.load(Ordering::Relaxed))));
+        means.clear();
+        means.extend(
+            weights
                 .iter()
                 .zip(&self.cell_counts[r.clone()])
-                .map(|(&w, c)| entry_value(w, c.load(Ordering::Relaxed), self.q_rms))
-                .collect();
-            let (mut built_lights, mut built_q) = (vec![MISS; used], vec![0.0; used]);
-            build_cell(&lights, &means, &mut built_lights, &mut built_q);
-            for (e, (&light, &cumulative)) in self.cdf[r.clone()].iter_mut().zip(built_lights.iter().zip(&built_q)) {
-                *e = CdfEntry { light, cumulative };
-            }
-            // The last build's entries past this one's used ones (one at most: an eviction).
-            let last_len = self.snapshot[s].len as usize;
-            self.cdf[r.end..(s * k + last_len).max(r.end)].fill(CdfEntry::default());
-            self.snapshot[s].len = built_lights.iter().take_while(|&&l| l != MISS).count() as u32;
-            // The share of the visible weight the entries hold sets how much the cell trusts them.
-            let total: f32 = lights.iter().zip(&weights).filter(|(&l, &w)| l != MISS && w > 0.0).map(|(_, &w)| w).sum();
-            let dropped = f32::from_bits(self.cell_dropped[s].load(Ordering::Relaxed)).max(0.0);
-            let held = if total > 0.0 { total / (total + dropped) } else { 0.0 };
-            let half = self.learning[s].half.load(Ordering::Relaxed) as usize;
-            let stats: Vec<f32> = stats_of(s).iter().zip(&prior[half]).map(|(c, p)| c + p).collect();
-            let learned_b = best_b(&stats, self.b).filter(|_| self.learn_b);
-            self.snapshot[s].b = learned_b.unwrap_or(self.b.max(1.0 - held));
-            mixing += (learned_b != Some(1.0)) as u32;
-            if used == k {
-                // Evict the first of the smallest means (as guide_build) by moving the entries
-                // after it down by one: the entries stay packed and in light order.
-                let weakest = (0..k).fold(0, |w, j| if means[j] < means[w] { j } else { w });
-                for j in s * k + weakest..s * k + k - 1 {
-                    for array in [&self.cell_lights.0, &self.cell_weights, &self.cell_counts] {
-                        array[j].store(array[j + 1].load(Ordering::Relaxed), Ordering::Relaxed);
-                    }
-                }
-                let last = s * k + k - 1;
-                self.cell_lights.set(last, MISS);
-                self.cell_weights[last].store(0, Ordering::Relaxed);
-                self.cell_counts[last].store(0, Ordering::Relaxed);
-            }
-            // What learning may search by bisection until the next build (learn_cell), and none
-            // claimed behind it since.
-            self.learning[s].sorted.store(used.min(k - 1) as u32, Ordering::Relaxed);
-            self.learning[s].claimed_since_build.store(0, Ordering::Relaxed);
+                .map(|(&w, c)| entry_value(w, c.load(Ordering::Relaxed), self.q_rms)),
+        );
+        built_lights.clear();
+        built_lights.resize(used, MISS);
+        built_q.clear();
+        built_q.resize(used, 0.0);
+        build_cell(lights, means, built_lights, built_q);
+        for (e, (&light, &cumulative)) in entries.iter_mut().zip(built_lights.iter().zip(built_q.iter())) {
+            *e = CdfEntry { light, cumulative };
         }
-        self.mixing_cells = Some(mixing);
+        // The last build's entries past this one's used ones (one at most: an eviction).
+        entries[used..(slot.len as usize).max(used)].fill(CdfEntry::default());
+        slot.len = built_lights.iter().take_while(|&&l| l != MISS).count() as u32;
+        // The share of the visible weight the entries hold sets how much the cell trusts them.
+        let total: f32 =
+            lights.iter().zip(weights.iter()).filter(|(&l, &w)| l != MISS && w > 0.0).map(|(_, &w)| w).sum();
+        let dropped = f32::from_bits(self.cell_dropped[s].load(Ordering::Relaxed)).max(0.0);
+        let held = if total > 0.0 { total / (total + dropped) } else { 0.0 };
+        let half = self.learning[s].half.load(Ordering::Relaxed) as usize;
+        let mut stats = self.b_stats_of(s);
+        stats.iter_mut().zip(&prior[half]).for_each(|(c, p)| *c += p);
+        let learned_b = best_b(&stats, self.b).filter(|_| self.learn_b);
+        slot.b = learned_b.unwrap_or(self.b.max(1.0 - held));
+        if used == k {
+            // Evict the first of the smallest means (as guide_build) by moving the entries
+            // after it down by one: the entries stay packed and in light order.
+            let weakest = (0..k).fold(0, |w, j| if means[j] < means[w] { j } else { w });
+            for j in s * k + weakest..s * k + k - 1 {
+                for array in [&self.cell_lights.0, &self.cell_weights, &self.cell_counts] {
+                    array[j].store(array[j + 1].load(Ordering::Relaxed), Ordering::Relaxed);
+                }
+            }
+            let last = s * k + k - 1;
+            self.cell_lights.set(last, MISS);
+            self.cell_weights[last].store(0, Ordering::Relaxed);
+            self.cell_counts[last].store(0, Ordering::Relaxed);
+        }
+        // What learning may search by bisection until the next build (learn_cell), and none
+        // claimed behind it since.
+        self.learning[s].sorted.store(used.min(k - 1) as u32, Ordering::Relaxed);
+        self.learning[s].claimed_since_build.store(0, Ordering::Relaxed);
+        learned_b != Some(1.0)
     }
 
     /// Whether the next sample renders with the fallback alone (`guide_stepped_aside` in
@@ -465,11 +515,19 @@ impl HashGrid {
             (&self.cell_lights.0[r.clone()], &self.cell_weights[r.clone()], &self.cell_counts[r]);
         // Stored words: 0 is a free entry, and they ascend as their lights do.
         let sorted = self.learning[s].sorted.load(Ordering::Relaxed) as usize;
+        // Every entry behind the sorted ones that is not free was claimed since the last build,
+        // and counted: the scan stops at the last of them instead of reading the free ones after
+        // it (a cell of 20 lights in 128 entries had read seven cache lines of zeros).
+        let mut unseen = self.learning[s].claimed_since_build.load(Ordering::Relaxed);
         let mut used = sorted;
         for j in sorted..self.k {
+            if unseen == 0 {
+                break;
+            }
             if lights[j].load(Ordering::Relaxed) == 0 {
                 continue;
             }
+            unseen -= 1;
             if j != used {
                 for array in [lights, weights, counts] {
                     array[used].store(array[j].swap(0, Ordering::Relaxed), Ordering::Relaxed);
