@@ -36,7 +36,14 @@ impl DirectionCone {
         let theta_r = theta_o - theta_a;
         let axis = a.w.cross(b.w);
         if axis.length_squared() == 0.0 {
-            return Self::all();
+            // Axes too close to turn one toward the other (the normals of coplanar emitters, one
+            // rounded a bit differently; pbrt-v4 returns the whole sphere here, which had left
+            // half the clusters of a grid of downward lights without a direction): b's cone lies
+            // within θb + θd of a's axis. Opposite axes (dot < 0) are the whole sphere indeed.
+            if a.w.dot(b.w) < 0.0 {
+                return Self::all();
+            }
+            return Self { w: a.w, cos_theta: (theta_a.max(theta_b) + theta_d).min(std::f32::consts::PI).cos() };
         }
         let w = glam::Quat::from_axis_angle(axis.normalize(), theta_r) * a.w;
         Self { w: w.normalize(), cos_theta: theta_o.cos() }
@@ -331,4 +338,28 @@ pub fn importance4(c: &Cluster4, p: Vec3, n: Vec3) -> [f32; 4] {
     }
     let none = phi.cmple(zero) | cos_theta_p.cmple(cos_theta_e);
     select(none, zero, importance.max(zero)).to_array()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Coplanar emitters' normals, one rounded a bit differently, have no cross product to turn
+    /// one toward the other: their union keeps the direction (within the angle between them),
+    /// where it had been the whole sphere; opposite normals still make the whole sphere.
+    #[test]
+    fn the_union_of_nearly_equal_cones_keeps_their_direction() {
+        let down = Vec3::NEG_Y;
+        let rounded = Vec3::new(0.0, -0.99999994, 0.0);
+        assert_eq!(down.cross(rounded).length_squared(), 0.0, "the case no longer arises");
+        let cone = |w, cos_theta| DirectionCone { w, cos_theta };
+        for (a, b) in [(cone(down, 1.0), cone(rounded, 1.0)), (cone(down, 0.9), cone(rounded, 0.95))] {
+            let u = DirectionCone::union(a, b);
+            let theta = safe_acos(u.cos_theta);
+            let needed = safe_acos(a.cos_theta).max(safe_acos(b.cos_theta));
+            assert!(u.w == down && theta >= needed && theta < needed + 1e-3, "{a:?} ∪ {b:?} = {u:?}");
+        }
+        let up = cone(Vec3::Y, 1.0);
+        assert_eq!(DirectionCone::union(cone(down, 1.0), up), DirectionCone::all());
+    }
 }
