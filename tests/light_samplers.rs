@@ -381,6 +381,59 @@ fn the_light_hierarchy_is_four_wide_and_half_as_deep() {
     }
 }
 
+/// Above lights that shine only downward none of the root's children is important: the hierarchy
+/// samples nothing there and every light's pmf is zero, on the GPU as on the CPU, one walk at a
+/// time, in lockstep and sharing a vertex's walks (100 lights: the shared queue; 300: lockstep);
+/// below them, at the same points mirrored, it samples lights and its pmfs sum to one. (The
+/// walk's first step makes this test; a mutation that splits the root evenly there fails it.)
+#[test]
+fn above_lights_that_shine_down_the_hierarchy_samples_nothing() {
+    use shadowguide::lights::LightSampler;
+    let ctx = common::gpu();
+    for count in [100u32, 300] {
+        let mut scene = shadowguide::scene::Scene::default();
+        for i in 0..count {
+            let emitter = common::add_emitter(&mut scene, Vec3::ONE, false);
+            let c = Vec3::new((i % 20) as f32 * 0.2, 2.0, (i / 20) as f32 * 0.2);
+            // Clockwise seen from below: the front face looks down.
+            common::push_triangle(&mut scene, [c, c + Vec3::new(0.1, 0.0, 0.0), c + Vec3::new(0.0, 0.0, 0.1)], emitter);
+        }
+        let gpu_scene = GpuScene::upload(&ctx, &scene).unwrap();
+        let h = &gpu_scene.light_set.hierarchy;
+        let mut rng = Rng::seed(count, 5, 8);
+        let mut qs = Vec::new();
+        for _ in 0..64 {
+            // Above every cluster's bounding sphere (inside one, a bound cannot rule out any direction).
+            let (x, y, z) = (rng.next_f32() * 4.0, 10.0 + rng.next_f32() * 10.0, rng.next_f32() * 4.0);
+            qs.push(GpuLightQuery { p: [x, y, z], u: rng.next_f32(), n: [0.0, 1.0, 0.0], _pad: 0 });
+        }
+        let below: Vec<GpuLightQuery> =
+            qs.iter().map(|q| GpuLightQuery { p: [q.p[0], 4.0 - q.p[1], q.p[2]], ..*q }).collect();
+        let (samples, gpu_pmfs) = Probe::new(&ctx).run(&gpu_scene, SamplerKind::Hierarchy, &qs, true);
+        let us: Vec<f32> = (0..16).map(|i| (i as f32 + 0.5) / 16.0).collect();
+        for (qi, q) in qs.iter().enumerate() {
+            let at = point(q);
+            assert_eq!(h.sample(&at, q.u), None, "{count} lights: a sample above them at {:?}", q.p);
+            assert!((0..count).all(|l| h.pmf(&at, l) == 0.0), "{count} lights: a pmf above them");
+            let mut many = vec![None; us.len()];
+            h.sample_many(&at, &us, &mut many);
+            assert!(many.iter().all(Option::is_none), "{count} lights: the warm-up's samples above them");
+            assert_eq!(samples[qi][0], MISS, "{count} lights: the GPU sampled a light above them");
+            assert!(gpu_pmfs[qi * count as usize..(qi + 1) * count as usize].iter().all(|&p| p == 0.0));
+        }
+        let above: Vec<ShadingPoint> = qs.iter().map(point).collect();
+        let mut each = vec![None; above.len().min(16)];
+        h.choose_each(&above[..each.len()], &us[..each.len()], &mut each);
+        assert!(each.iter().all(Option::is_none), "{count} lights: walks in lockstep above them");
+        for q in &below {
+            let at = point(q);
+            let sum: f32 = (0..count).map(|l| h.pmf(&at, l)).sum();
+            assert!((sum - 1.0).abs() < 1e-4 && h.sample(&at, q.u).is_some(), "{count} lights below: {sum}");
+        }
+    }
+    common::assert_validation_clean(&ctx);
+}
+
 /// A tree of one light (or of one with power beside powerless ones) is a leaf for a root: every
 /// sample that can reach the light picks it with pmf 1, and none where it cannot contribute.
 #[test]

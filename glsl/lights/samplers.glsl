@@ -63,10 +63,11 @@ struct LightChoice {
 };
 
 // The probabilities of inner `node`'s children (0 past its count): each one's importance over
-// their sum; an even split where the parent was important but none of its children is (see
-// src/lights/hierarchy.rs, split_probabilities). Each importance lands in its lane by selects:
-// lavapipe turns a dynamically indexed vector into scalar scatters and gathers.
-vec4 child_probabilities(SamplerRefs s, LightNode node, vec3 p, vec3 n) {
+// their sum; an even split where the parent was important but none of its children is, and at
+// the root all zero: no light can contribute (see src/lights/hierarchy.rs,
+// split_probabilities). Each importance lands in its lane by selects: lavapipe turns a
+// dynamically indexed vector into scalar scatters and gathers.
+vec4 child_probabilities(SamplerRefs s, LightNode node, vec3 p, vec3 n, bool at_root) {
     uint count = (node.flags >> LIGHT_NODE_CHILDREN_SHIFT) & 7u;
     vec4 importance = vec4(0.0);
     // A loop to the count, not four calls: lavapipe runs both sides of a branch, but a loop only
@@ -77,9 +78,8 @@ vec4 child_probabilities(SamplerRefs s, LightNode node, vec3 p, vec3 n) {
                           j == 3u ? i : importance.w);
     }
     float sum = ((importance.x + importance.y) + importance.z) + importance.w;
-    if (sum > 0.0) return importance / sum;
-    float even = 1.0 / float(count);
-    return vec4(even, even, count > 2u ? even : 0.0, count > 3u ? even : 0.0);
+    float even = at_root ? 0.0 : 1.0 / float(count);
+    return sum > 0.0 ? importance / sum : vec4(even, even, count > 2u ? even : 0.0, count > 3u ? even : 0.0);
 }
 
 // prob[j], without indexing a vector at run time.
@@ -119,15 +119,18 @@ uint pick_child(vec4 prob, inout float u) {
 // One root-to-leaf walk of the 4-wide tree: toward the leaf of `trail` where `follow` (the pmf of
 // its light), else down the children u picks (a sample). One loop for both, so that an 8-lane
 // vector of lavapipe in which some lanes sample and some evaluate a pmf walks the tree once, not
-// twice.
+// twice. A walk whose pmf is 0 (none of the root's children important: no light can contribute)
+// returns MISS; a root that is a leaf (one light) is taken where it is important.
 LightChoice hierarchy_walk(SamplerRefs s, vec3 p, vec3 n, float u, bool follow, uvec2 trail) {
-    if (light_node_importance(SAMPLER_NODE(s, 0u), p, n) == 0.0) return LightChoice(MISS, 0.0);
     uint index = 0u;
     float pmf = 1.0;
     for (uint depth = 0u; depth <= LIGHT_TREE_MAX_DEPTH; ++depth) {
         LightNode node = SAMPLER_NODE(s, index);
-        if ((node.flags & LIGHT_NODE_LEAF) != 0u) return LightChoice(node.child_or_light, pmf);
-        vec4 prob = child_probabilities(s, node, p, n);
+        if ((node.flags & LIGHT_NODE_LEAF) != 0u) {
+            if (depth == 0u && light_node_importance(node, p, n) == 0.0) pmf = 0.0;
+            return LightChoice(pmf > 0.0 ? node.child_or_light : MISS, pmf);
+        }
+        vec4 prob = child_probabilities(s, node, p, n, depth == 0u);
         uint picked = pick_child(prob, u);
         uint j = follow ? ((depth < 16u ? (trail.x >> (2u * depth)) : (trail.y >> (2u * depth - 32u))) & 3u) : picked;
         pmf *= probability_of(prob, j);

@@ -4,8 +4,8 @@
 //! into one (each node's children are its binary grandchildren, or a binary child that is a leaf):
 //! a walk takes half the steps, and each step weighs up to four clusters in one SIMD evaluation
 //! where the binary walk weighed two. `pmf` of any light follows its stored root-to-leaf trail.
-//! Where the root has no importance at all, no light can contribute: `sample` returns None, `pmf`
-//! zero.
+//! Where none of the root's children has any importance (a root that is a leaf: where it has
+//! none), no light can contribute: `sample` returns None, `pmf` zero.
 
 use glam::Vec3;
 
@@ -37,7 +37,8 @@ pub struct HierarchySampler {
     count: u32,
     /// What the twin's walk reads: one step per inner node, the root's first (see `WalkStep`).
     steps: Vec<WalkStep>,
-    /// The root's cluster in every lane (None: no light has power).
+    /// The root's cluster in every lane (None: no light has power), for a root that is a leaf:
+    /// an inner root's importance is its first step's (`WalkStep::root`).
     root: Option<Cluster4>,
     /// The light of a root that is a leaf (a tree of one light: no steps).
     root_light: Option<u32>,
@@ -58,6 +59,8 @@ struct WalkStep {
     leaves: u32,
     /// 2–4.
     count: u32,
+    /// The root's step: where none of its children is important, no light can contribute.
+    root: bool,
 }
 
 /// Where a step's child leads.
@@ -74,7 +77,7 @@ impl WalkStep {
         for (step, (i, _)) in nodes.iter().enumerate().filter(|(_, n)| inner(n)).enumerate() {
             step_of[i] = step as u32;
         }
-        let step = |n: &GpuLightNode| {
+        let step = |(i, n): (usize, &GpuLightNode)| {
             let (first, count) = (n.child_or_light as usize, children_of(n) as usize);
             let child = |j: usize| first + j.min(count - 1);
             let clusters: [Cluster; WIDTH] = std::array::from_fn(|j| Cluster::from(&node_bounds(&nodes[child(j)])));
@@ -84,9 +87,10 @@ impl WalkStep {
                 next: std::array::from_fn(|j| if leaf(j) { nodes[child(j)].child_or_light } else { step_of[child(j)] }),
                 leaves: (0..WIDTH).filter(|&j| leaf(j)).fold(0, |bits, j| bits | 1 << j),
                 count: count as u32,
+                root: i == 0,
             }
         };
-        nodes.iter().filter(|n| inner(n)).map(step).collect()
+        nodes.iter().enumerate().filter(|(_, n)| inner(n)).map(step).collect()
     }
 
     fn child(&self, j: usize) -> Child {
@@ -98,12 +102,13 @@ impl WalkStep {
     }
 
     /// The probabilities of the children (0 past the count): each one's importance over their
-    /// sum, all four in one SIMD evaluation.
+    /// sum, all four in one SIMD evaluation (`split_probabilities`).
     #[inline(always)]
     fn probabilities(&self, ctx: &ShadingPoint) -> [f32; WIDTH] {
         let count = self.count as usize;
         let i = importance4(&self.children, ctx.p, ctx.n);
-        split_probabilities([i[0], i[1], if count > 2 { i[2] } else { 0.0 }, if count > 3 { i[3] } else { 0.0 }], count)
+        let i = [i[0], i[1], if count > 2 { i[2] } else { 0.0 }, if count > 3 { i[3] } else { 0.0 }];
+        split_probabilities(i, count, self.root)
     }
 }
 
@@ -358,9 +363,10 @@ impl HierarchySampler {
         (0..self.count).filter_map(|l| self.depth_of(l)).max().unwrap_or(0)
     }
 
-    /// The root's importance: zero where no light can contribute.
-    fn root_importance(&self, ctx: &ShadingPoint) -> f32 {
-        self.root.as_ref().map_or(0.0, |r| importance4(r, ctx.p, ctx.n)[0])
+    /// A tree of one light (a root that is a leaf, no steps): that light where it is important.
+    fn root_light_at(&self, ctx: &ShadingPoint) -> Option<u32> {
+        let important = |r: &Cluster4| importance4(r, ctx.p, ctx.n)[0] > 0.0;
+        self.root_light.filter(|_| self.root.as_ref().is_some_and(important))
     }
 }
 
@@ -372,10 +378,15 @@ fn child_on_trail(trail: u64, depth: usize) -> usize {
 /// Children's shares of their parent from their importances `i` (0 past `count`). Where the
 /// parent was important but none of its children is (the bounds of a parent are looser), all
 /// are equally useless: splitting evenly keeps the pmf summing to one without favouring any.
-fn split_probabilities(i: [f32; WIDTH], count: usize) -> [f32; WIDTH] {
+/// At the root none important means that no light can contribute: all zero, so that the walk's
+/// pmf is 0, which a sample reports as no light. (This is the test a walk starts with, for the
+/// price of its first step: the root's own importance had cost one step more per walk.)
+fn split_probabilities(i: [f32; WIDTH], count: usize, at_root: bool) -> [f32; WIDTH] {
     let sum = ((i[0] + i[1]) + i[2]) + i[3];
     if sum > 0.0 {
         i.map(|x| x / sum)
+    } else if at_root {
+        [0.0; WIDTH]
     } else {
         let even = 1.0 / count as f32;
         std::array::from_fn(|j| if j < count { even } else { 0.0 })
@@ -449,10 +460,10 @@ impl HierarchySampler {
         let (mut step, mut u, mut pmf) = ([0usize; LOCKSTEP], [0f32; LOCKSTEP], [1f32; LOCKSTEP]);
         let mut walking = 0u32;
         for (i, ((ctx, &ui), o)) in ctxs.iter().zip(us).zip(out.iter_mut()).enumerate() {
-            if self.root.is_none() || self.root_importance(ctx) == 0.0 {
+            if self.root.is_none() {
                 *o = None;
-            } else if let Some(light) = self.root_light {
-                *o = Some((light, 1.0));
+            } else if self.root_light.is_some() {
+                *o = self.root_light_at(ctx).map(|light| (light, 1.0));
             } else {
                 (walking, u[i]) = (walking | 1 << i, ui);
             }
@@ -477,7 +488,7 @@ impl HierarchySampler {
                     pmf[i] *= p[j];
                     match s.child(j) {
                         Child::Light(light) => {
-                            out[i] = Some((light, pmf[i]));
+                            out[i] = (pmf[i] > 0.0).then_some((light, pmf[i]));
                             walking &= !(1 << i);
                         }
                         Child::Step(next) => {
@@ -493,11 +504,10 @@ impl HierarchySampler {
 
 impl LightSampler for HierarchySampler {
     fn sample(&self, ctx: &ShadingPoint, mut u: f32) -> Option<(u32, f32)> {
-        if self.root.is_none() || self.root_importance(ctx) == 0.0 {
-            return None;
-        }
-        if let Some(light) = self.root_light {
-            return Some((light, 1.0));
+        // No light with power: nothing to sample.
+        self.root.as_ref()?;
+        if self.root_light.is_some() {
+            return self.root_light_at(ctx).map(|light| (light, 1.0));
         }
         let (mut step, mut pmf) = (0usize, 1.0f32);
         for _depth in 0..MAX_DEPTH {
@@ -507,7 +517,7 @@ impl LightSampler for HierarchySampler {
             u = rescaled;
             pmf *= p[j];
             match s.child(j) {
-                Child::Light(light) => return Some((light, pmf)),
+                Child::Light(light) => return (pmf > 0.0).then_some((light, pmf)),
                 Child::Step(next) => step = next,
             }
         }
@@ -536,10 +546,6 @@ impl LightSampler for HierarchySampler {
             for (o, &u) in out.iter_mut().zip(us) {
                 *o = self.sample(ctx, u);
             }
-            return;
-        }
-        if self.root_importance(ctx) == 0.0 {
-            out[..n].fill(None);
             return;
         }
         let (mut u, mut pmf) = ([0f32; MOST], [1f32; MOST]);
@@ -583,7 +589,9 @@ impl LightSampler for HierarchySampler {
                 if taken > 0 {
                     match st.child(j) {
                         Child::Light(light) => {
-                            order[from..to].iter().for_each(|&s| out[s as usize] = Some((light, pmf[s as usize])))
+                            for &s in &order[from..to] {
+                                out[s as usize] = (pmf[s as usize] > 0.0).then_some((light, pmf[s as usize]));
+                            }
                         }
                         Child::Step(next) => {
                             prefetch(&self.steps[next]);
@@ -601,11 +609,11 @@ impl LightSampler for HierarchySampler {
         let Some(&t) = self.trails.get(light as usize) else {
             return 0.0;
         };
-        if t == NO_TRAIL || self.root.is_none() || self.root_importance(ctx) == 0.0 {
+        if t == NO_TRAIL || self.root.is_none() {
             return 0.0;
         }
         if self.root_light.is_some() {
-            return 1.0;
+            return if self.root_light_at(ctx).is_some() { 1.0 } else { 0.0 };
         }
         let trail = t[0] as u64 | (t[1] as u64) << 32;
         let (mut step, mut pmf) = (0usize, 1.0f32);
@@ -660,7 +668,7 @@ mod tests {
             if round % 97 == 0 {
                 i = [0.0; WIDTH];
             }
-            let p = split_probabilities(i, count);
+            let p = split_probabilities(i, count, false);
             let ends: Vec<f32> = p
                 .iter()
                 .scan(0.0f32, |below, &pj| {
