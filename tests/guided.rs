@@ -317,8 +317,9 @@ fn many_cells(spp: u32) -> PtSettings {
 }
 
 /// Two guided renders (`what`: which two) that learn and converge alike: the same descriptors (cell
-/// counts within 10%), about the same b on average (each cell's b is one of a few candidates: the
-/// mean of ~150 differs by ~0.02 between seeds), images within their error bars.
+/// counts within 10%), about the same b on average (within a quarter: each cell's b is one of a
+/// few candidates chosen by noisy moments, and the mean of ~150 moves by up to 2× between seeds,
+/// so callers compare b at one seed), images within their error bars.
 fn assert_guided_alike(what: &str, x: (&PtImage, &GuideStats), y: (&PtImage, &GuideStats)) {
     let ((xi, xs), (yi, ys)) = (x, y);
     eprintln!("{what}:\n{xs:?}\n{ys:?}");
@@ -330,6 +331,10 @@ fn assert_guided_alike(what: &str, x: (&PtImage, &GuideStats), y: (&PtImage, &Gu
     assert!(z2 < 2.0 && worst < 5.0, "{what}");
 }
 
+/// The twins guide alike: at one seed the same cells and about the same b (a cell's b is a
+/// choice among a few candidates by noisy moments: the mean b of these ~150 cells ranges over
+/// 0.08–0.19 across seeds 0–15, so b is compared at one seed), and the images at independent
+/// seeds agree within their error bars.
 #[test]
 fn gpu_and_cpu_guided_renders_agree() {
     let (ctx, gpu_scene, tracer, camera) = on_gpu("maze");
@@ -337,12 +342,20 @@ fn gpu_and_cpu_guided_renders_agree() {
     let mut s = many_cells(128);
     s.guide.jitter = true;
     let (gpu, stats) = tracer.render(&gpu_scene, &camera, &s, false, |_, _| {}).unwrap();
-    let (cpu, cpu_stats) = render_cpu(&gpu_scene, &camera, &PtSettings { seed: 5, ..s }, |_, _| {}).unwrap();
+    let (cpu, cpu_stats) = render_cpu(&gpu_scene, &camera, &s, |_, _| {}).unwrap();
     let (g, c) = (stats.guide.unwrap(), cpu_stats.guide.unwrap());
     assert!(g.give_ups == 0, "{g:?}");
-    // Both learn b, well above the floor of 0.05 (else one side did not learn).
-    assert!(g.mean_b > 0.15 && c.mean_b > 0.15, "GPU {g:?} vs CPU {c:?}");
-    assert_guided_alike("maze cdf-hierarchy, GPU vs CPU", (&gpu, &g), (&cpu, &c));
+    // Both learn b: cells choose b above the floor of 0.05 (where b is not learned, cells take
+    // 1 − the share of visible weight they hold, 0.26 on average here, which the comparison of
+    // the two sides' means at one seed would tell apart).
+    assert!(g.mean_b > 0.06 && c.mean_b > 0.06, "GPU {g:?} vs CPU {c:?}");
+    assert_guided_alike("maze cdf-hierarchy, GPU vs CPU at seed 11", (&gpu, &g), (&cpu, &c));
+    // And the images at independent seeds (two renders at one seed share their numbers).
+    let (cpu, _) = render_cpu(&gpu_scene, &camera, &PtSettings { seed: 5, ..s }, |_, _| {}).unwrap();
+    let what = "maze cdf-hierarchy, GPU at seed 11 vs CPU at seed 5";
+    common::assert_same_mean(what, common::image_mean(&gpu), common::image_mean(&cpu));
+    let (z2, worst) = common::block_z_scores(&gpu, &cpu);
+    assert!(z2 < 2.0 && worst < 5.0, "{what}: mean z² {z2:.3}, largest |z| {worst:.2}");
     common::assert_validation_clean(&ctx);
 }
 
