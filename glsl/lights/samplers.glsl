@@ -44,7 +44,9 @@ float light_node_importance(LightNode node, vec3 p, vec3 n) {
     if (cos_theta_p <= node.cos_theta_e) return 0.0;
     float importance = node.phi * cos_theta_p / d2;
     if (n != vec3(0.0)) {
-        float cos_theta_i = abs(dot(wi, n));
+        // One-sided (pbrt-v4 takes |cos| for BSDFs that transmit): a light sample below n, the
+        // geometric normal turned toward the viewer, contributes nothing (see bounds.rs).
+        float cos_theta_i = -dot(wi, n);
         float sin_theta_i = safe_sqrt(1.0 - cos_theta_i * cos_theta_i);
         importance *= cos_sub_clamped(sin_theta_i, cos_theta_i, sin_theta_b, cos_theta_b);
     }

@@ -229,7 +229,12 @@ pub fn importance(
     }
     let mut importance = phi * cos_theta_p / d2;
     if n != Vec3::ZERO {
-        let cos_theta_i = wi.dot(n).abs();
+        // One-sided, where pbrt-v4 takes |cos|: its BSDFs may transmit; ours only reflect, and a
+        // light sample below the vertex's geometric normal (the `n` here, turned toward the
+        // viewer) contributes nothing (next-event estimation skips it), so a cluster whose
+        // bounding sphere lies wholly below that horizon has no importance. wi points from the
+        // cluster to p.
+        let cos_theta_i = -wi.dot(n);
         let sin_theta_i = safe_sqrt(1.0 - cos_theta_i * cos_theta_i);
         importance *= cos_sub_clamped(sin_theta_i, cos_theta_i, sin_theta_b, cos_theta_b);
     }
@@ -332,7 +337,8 @@ pub fn importance4(c: &Cluster4, p: Vec3, n: Vec3) -> [f32; 4] {
     let cos_theta_p = cos_sub_clamped(sin_theta_x, cos_theta_x, sin_theta_b, cos_theta_b);
     let mut importance = phi * cos_theta_p / d2;
     if n != Vec3::ZERO {
-        let cos_theta_i = (wi_x * n.x + wi_y * n.y + wi_z * n.z).abs();
+        // One-sided, as `importance`.
+        let cos_theta_i = -(wi_x * n.x + wi_y * n.y + wi_z * n.z);
         let sin_theta_i = safe_sqrt(one - cos_theta_i * cos_theta_i);
         importance *= cos_sub_clamped(sin_theta_i, cos_theta_i, sin_theta_b, cos_theta_b);
     }
