@@ -309,6 +309,7 @@ const uint GUIDE_B_STATS = GUIDE_B_CANDIDATE_COUNT + 1u;  // a second-moment sum
 const float GUIDE_B_MIN_SAMPLES = 32.0;
 const float GUIDE_B_PRIOR_SAMPLES = 256.0;  // a cell's statistics start from its half's, scaled to this
 const float GUIDE_B_STRATIFIED_EDGE = 0.8;  // b = 1's second moment counts at this (guide::cdf)
+const uint GUIDE_CONFIDENT_COUNT_CAP = 8388608u;  // an entry's count toward its cell's confidence, at most
 const float GUIDE_NARROW_LOBE_ALPHA = 0.25;  // a glossy lobe is narrow below this GGX alpha
 
 // Guide counters (in GuideRefs.counters).
@@ -347,9 +348,9 @@ struct GuideRefs {
     float scale;
     float lod_factor2;
     float b;
+    float b_confident;        // the least b a confident cell may learn
+    uint confident_samples;   // a cell is confident from this many samples per entry on average
     uint _pad0;
-    uint _pad1;
-    uint _pad2;
 };
 
 const uint FILTER_BOX = 0u;

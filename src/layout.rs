@@ -352,7 +352,11 @@ pub struct GpuGuideRefs {
     pub scale: f32,
     pub lod_factor2: f32,
     pub b: f32,
-    pub _pad: [u32; 3],
+    /// The least b a confident cell may learn (`GuideSettings::b_confident`).
+    pub b_confident: f32,
+    /// Samples per entry on average that make a cell confident (`GuideSettings::confident_samples`).
+    pub confident_samples: u32,
+    pub _pad: u32,
 }
 
 /// Path space filtering (`PsfRefs` in layout.glsl): on, jittered descriptors, the normal's bucket

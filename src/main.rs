@@ -274,10 +274,20 @@ struct GuideArgs {
     #[arg(long, default_value_t = GuideSettings::default().k)]
     guide_k: u32,
     /// Probability b of sampling the fallback (uniform or hierarchy) instead of the cell's CDF:
-    /// the smallest b a cell may learn (every cell's b with --guide-fixed-b). Every light keeps at
-    /// least b times its fallback probability, so the estimate is unbiased.
+    /// the smallest b a cell may learn until it is confident (see --guide-confident-samples;
+    /// every cell's b with --guide-fixed-b). Every light keeps at least its cell's b times its
+    /// fallback probability, so the estimate is unbiased.
     #[arg(long, default_value_t = GuideSettings::default().b)]
     guide_b: f32,
+    /// The smallest b a confident cell may learn (at most --guide-b). Default: 0.05, or --guide-b
+    /// where that is smaller.
+    #[arg(long)]
+    guide_b_confident: Option<f32>,
+    /// A cell is confident once its lights have seen this many samples each on average: its
+    /// second-moment estimates are then trusted below --guide-b (with fewer, they pick too small
+    /// a b too often; measured: the maze's direct light 1.25× less error, the rest within 1.5%).
+    #[arg(long, default_value_t = GuideSettings::default().confident_samples)]
+    guide_confident_samples: u32,
     /// Cells in the hash table.
     #[arg(long, default_value_t = GuideSettings::default().table_size)]
     guide_table_size: u32,
@@ -355,6 +365,8 @@ impl GuideArgs {
             k: self.guide_k,
             max_probe: self.guide_probe,
             b: self.guide_b,
+            b_confident: self.guide_b_confident.unwrap_or(GuideSettings::default().b_confident.min(self.guide_b)),
+            confident_samples: self.guide_confident_samples,
             jitter: self.guide_jitter,
             normal: !self.guide_no_normal,
             direction: self.guide_direction,

@@ -610,18 +610,22 @@ fn guide_rig(
     (grid, buffers, refs_buffer)
 }
 
+/// Every entry of the cells here has seen one sample before the build (a cell whose entries are
+/// all claimed looks for no light until its build): with `confident_samples` 1 every cell is
+/// confident, so those whose statistics favour a small b learn one below --guide-b.
 #[test]
 fn a_guided_iteration_on_the_gpu_equals_the_cpu_twin_kernel_by_kernel() {
-    guided_iteration_kernels_agree(false);
+    guided_iteration_kernels_agree(false, 1);
 }
 
-/// As above with q following the entries' root mean squared contribution (`--guide-q-rms`).
+/// As above with q following the entries' root mean squared contribution (`--guide-q-rms`), and
+/// no cell confident: none learns a b below --guide-b.
 #[test]
 fn a_guided_iteration_with_rms_q_on_the_gpu_equals_the_cpu_twin_kernel_by_kernel() {
-    guided_iteration_kernels_agree(true);
+    guided_iteration_kernels_agree(true, 2);
 }
 
-fn guided_iteration_kernels_agree(q_rms: bool) {
+fn guided_iteration_kernels_agree(q_rms: bool, confident_samples: u32) {
     use shadowguide::guide::GuideSettings;
     use shadowguide::layout::{split_address, GUIDE_FULL_DROPS, MISS};
     use shadowguide::lights::{LightSampler, SamplerKind, ShadingPoint};
@@ -642,6 +646,7 @@ fn guided_iteration_kernels_agree(q_rms: bool) {
         learn_b: true,
         pixels_per_cell: 4.0,
         q_rms,
+        confident_samples,
         ..GuideSettings::default()
     };
     let (mut grid, buffers, refs_buffer) = guide_rig(&ctx, &gpu_scene, &settings);
@@ -725,11 +730,20 @@ fn guided_iteration_kernels_agree(q_rms: bool) {
             let w = (rng.next_f32() * 4.0) as u32 as f32;
             second_cpu.push(sample(cs, l, w));
             second_gpu.push(sample(gs, l, w));
-            // b statistics: Φ and the shares of the fallback and of q in the pmf it was drawn with.
-            let (phi, fb, q) = (w * (0.5 + rng.next_f32()), 0.05 + rng.next_f32(), rng.next_f32());
-            let stat = |slot: u32| Query { p: [f32::from_bits(slot), phi, fb], u0: q, ..Default::default() };
-            b_cpu.push(stat(cs));
-            b_gpu.push(stat(gs));
+            // b statistics: Φ and the shares of the fallback and of q in the pmf it was drawn with,
+            // more of them than learning samples, so that a cell's own outweigh its half's prior.
+            // Three in four cells' statistics favour a small b (q well above the fallback's share).
+            for _ in 0..4 {
+                let (r1, r2, r3) = (rng.next_f32(), rng.next_f32(), rng.next_f32());
+                let (phi, fb, q) = if key % 4 != 0 {
+                    (0.5 + r3, 0.05 + 0.1 * r1, 0.5 + 0.5 * r2)
+                } else {
+                    (w * (0.5 + r3), 0.05 + r1, r2)
+                };
+                let stat = |slot: u32| Query { p: [f32::from_bits(slot), phi, fb], u0: q, ..Default::default() };
+                b_cpu.push(stat(cs));
+                b_gpu.push(stat(gs));
+            }
         }
     }
     for q in first_cpu.iter().chain(&second_cpu) {
@@ -820,6 +834,17 @@ fn guided_iteration_kernels_agree(q_rms: bool) {
         chosen.iter().map(|(b, n)| (f32::from_bits(*b), *n)).collect::<Vec<_>>()
     );
     assert!(chosen.len() > 1, "every cell kept one b: the test cannot see the b choice");
+    // Cells whose statistics favour a small b: below --guide-b where they are confident, at it where not.
+    let below = chosen.keys().filter(|&&b| f32::from_bits(b) < settings.b).count();
+    if confident_samples <= 1 {
+        assert!(below > 0, "confident cells that favour a small b kept --guide-b");
+    } else {
+        assert_eq!(below, 0, "a cell that is not confident learned a b below --guide-b");
+        assert!(
+            chosen.contains_key(&settings.b.to_bits()),
+            "no cell favoured a small b: the test cannot see the floor"
+        );
+    }
     assert!(b_differ * 100 <= cells.len(), "b differs in {b_differ} of {} cells", cells.len());
 
     // The split lookup after the build: each half samples the other's cell, where it exists.

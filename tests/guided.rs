@@ -694,6 +694,18 @@ fn a_cell_learns_a_large_b_where_its_cdf_misses_and_a_small_one_where_it_fits() 
     assert_eq!(b_of(&grid, fits), 0.1, "the CDF fits: the smallest b allowed (--guide-b 0.1)");
     assert!(b_of(&grid, misses) >= 0.85, "the CDF misses every visible light: b = {}", b_of(&grid, misses));
 
+    // A confident cell (its lights have seen confident_samples samples each on average) trusts
+    // its statistics below --guide-b, down to --guide-b-confident; one sample fewer, it does not.
+    for (extra, expected) in [(0, grid.b_confident), (1, grid.b)] {
+        let mut grid = new_grid();
+        let slot = cell(&grid, 1.0);
+        (1 + extra..grid.confident_samples).for_each(|_| grid.learn(slot, 1, 1.0));
+        fit(&grid, slot, 4096);
+        grid.build();
+        assert_eq!(b_of(&grid, slot), expected, "{} samples of its one light", grid.confident_samples - extra);
+    }
+    assert!(grid.b_confident < grid.b, "the test needs a confident floor below --guide-b");
+
     // A cell with one sample follows its half's prior, not that sample.
     let mut grid = new_grid();
     let (misses, new) = (cell(&grid, -5.0), cell(&grid, 9.0));

@@ -73,9 +73,12 @@ void main() {
     float seen = 0.0;        // Σ of their weights: against the dropped weight
     float weakest_mean = 0.0;
     uint weakest = MISS;
+    uint sampled = 0u;       // Σ of the entries' counts, each capped: the cell's confidence
     for (uint j = 0u; j < used; ++j) {
         float w = weights.f[base + j];
-        float m = guide_entry_value(gr, w, counts.u[base + j]);
+        uint c = counts.u[base + j];
+        sampled += min(c, GUIDE_CONFIDENT_COUNT_CAP);
+        float m = guide_entry_value(gr, w, c);
         if (w > 0.0) seen += w;
         if (m > 0.0) total += m;
         if (weakest == MISS || m < weakest_mean) {
@@ -109,7 +112,9 @@ void main() {
     float held = seen > 0.0 ? seen / (seen + max(dropped, 0.0)) : 0.0;
     float b = max(gr.b, 1.0 - held);
     // A cell that has seen enough samples takes the candidate b ≥ --guide-b with the least second
-    // moment, b = 1's weighed by GUIDE_B_STRATIFIED_EDGE (twin: guide::cdf::best_b).
+    // moment, b = 1's weighed by GUIDE_B_STRATIFIED_EDGE (twin: guide::cdf::best_b); one whose
+    // entries have seen confident_samples each on average, the least b ≥ b_confident
+    // (guide::cdf::is_confident).
     // Its statistics start from its half's over all cells (guide_prior.comp), scaled to
     // GUIDE_B_PRIOR_SAMPLES samples.
     GuideFloatsRW stats = GuideFloatsRW(gr.b_stats);
@@ -121,10 +126,12 @@ void main() {
     float count = stats.f[sb + GUIDE_B_CANDIDATE_COUNT] + prior_count * scale;
     bool chose_fallback = false;  // b = 1 chosen by the statistics (guide_stepped_aside)
     if ((gr.flags & GUIDE_LEARN_B) != 0u && count >= GUIDE_B_MIN_SAMPLES) {
+        bool confident = used > 0u && sampled >= gr.confident_samples * used;
+        float floor_b = confident ? gr.b_confident : gr.b;
         uint best = MISS;
         float best_moment = 0.0;
         for (uint j = 0u; j < GUIDE_B_CANDIDATE_COUNT; ++j) {
-            if (GUIDE_B_CANDIDATES[j] < gr.b) continue;  // --guide-b is the floor
+            if (GUIDE_B_CANDIDATES[j] < floor_b) continue;
             float moment = stats.f[sb + j] + prior.f[pb + j] * scale;
             if (GUIDE_B_CANDIDATES[j] == 1.0) moment *= GUIDE_B_STRATIFIED_EDGE;  // keeps the pattern's strata
             if (best == MISS || moment < best_moment) {

@@ -114,6 +114,7 @@ void put_constants() {
     put(GUIDE_ENTRY_PROBES);
     put(GUIDE_SORTED_MASK);
     put(GUIDE_CLAIM_UNIT);
+    put(GUIDE_CONFIDENT_COUNT_CAP);
     put(FILTER_BOX);
     put(FILTER_CENTER);
     put(FILTER_TENT);
@@ -193,7 +194,7 @@ void main() {
     GuideRefs gr = g.guide;
     put2(gr.keys); put2(gr.cdf_keys); put2(gr.cell_lights); put2(gr.cell_weights); put2(gr.cdf_lights);
     put2(gr.cdf_values); put2(gr.counters); put2(gr.cell_dropped); put2(gr.cdf_b); put2(gr.b_stats); put2(gr.cell_half); put2(gr.b_prior); put2(gr.cell_counts); put2(gr.claimed); put2(gr.cell_sorted); put(gr.table_size); put(gr.k); put(gr.max_probe); put(gr.flags);
-    putf(gr.scale); putf(gr.lod_factor2); putf(gr.b); put(gr._pad0); put(gr._pad1); put(gr._pad2);
+    putf(gr.scale); putf(gr.lod_factor2); putf(gr.b); putf(gr.b_confident); put(gr.confident_samples); put(gr._pad0);
     PsfRefs pr = g.psf;
     put2(pr.vertices); put2(pr.keys); put2(pr.sums); put2(pr.counters); put(pr.table_size); put(pr.max_probe);
     put(pr.flags); putf(pr.scale); putf(pr.lod_factor2); putf(pr.min_alpha); put2(pr._pad);

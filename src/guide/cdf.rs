@@ -247,6 +247,20 @@ pub const B_PRIOR_SAMPLES: f32 = 256.0;
 /// Fewer samples than this (its half's prior included) and a cell keeps the configured b.
 pub const B_MIN_SAMPLES: f32 = 32.0;
 
+/// Each entry's sample count counts toward a cell's confidence up to this many (so that the sum
+/// over 256 entries fits 32 bits on the GPU; twin: `GUIDE_CONFIDENT_COUNT_CAP`).
+pub const CONFIDENT_COUNT_CAP: u32 = 1 << 23;
+
+/// Whether a cell whose used entries have sample counts `counts` is confident: its entries have
+/// seen at least `per_entry` samples each on average (each count capped at
+/// `CONFIDENT_COUNT_CAP`), so that its b statistics are trusted below `--guide-b`. An empty cell
+/// is not. Twin: guide_build.comp.
+pub fn is_confident(counts: impl ExactSizeIterator<Item = u32>, per_entry: u32) -> bool {
+    let used = counts.len() as u32;
+    let seen: u32 = counts.map(|c| c.min(CONFIDENT_COUNT_CAP)).sum();
+    used > 0 && seen >= per_entry * used
+}
+
 /// b = 1, the fallback alone, keeps the sample pattern's stratification of the light choice across
 /// a pixel's samples, which a mixture breaks (the fallback's draws no longer land where its pmf
 /// puts the integrand's mass) and which second moments estimated as for independent samples do

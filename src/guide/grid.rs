@@ -8,7 +8,8 @@ use bytemuck::Zeroable;
 use rayon::prelude::*;
 
 use super::cdf::{
-    b_moment, best_b, build_cell, entry_value, CdfEntry, CellCdf, Mixture, B_CANDIDATES, B_PRIOR_SAMPLES, B_STATS,
+    b_moment, best_b, build_cell, entry_value, is_confident, CdfEntry, CellCdf, Mixture, B_CANDIDATES, B_PRIOR_SAMPLES,
+    B_STATS,
 };
 use super::descriptor::{descriptor, hashes_by_half, GridParams, GridVertex};
 use super::settings::GuideSettings;
@@ -28,6 +29,10 @@ pub struct HashGrid {
     pub params: GridParams,
     pub k: usize,
     pub b: f32,
+    /// The least b a confident cell may learn, and how many samples per entry make it confident
+    /// (`GuideSettings::b_confident`, `confident_samples`).
+    pub b_confident: f32,
+    pub confident_samples: u32,
     pub max_probe: u32,
     /// Two interleaved halves of the pixels (see [`pixel_half`]) learn separate cells, and each
     /// samples from the other's: the CDF a path samples with is then learned from other pixels'
@@ -163,12 +168,16 @@ impl EntryLights {
 impl HashGrid {
     /// An empty table sized and behaving as `settings` say, over the grid geometry `params`.
     pub fn new(settings: &GuideSettings, params: GridParams) -> Self {
-        let GuideSettings { table_size, k, b, max_probe, split, learn_b, q_rms, .. } = *settings;
+        let GuideSettings {
+            table_size, k, b, b_confident, confident_samples, max_probe, split, learn_b, q_rms, ..
+        } = *settings;
         let (slots, entries) = (table_size as usize, table_size as usize * k as usize);
         Self {
             params,
             k: k as usize,
             b,
+            b_confident,
+            confident_samples,
             max_probe,
             split,
             learn_b,
@@ -473,7 +482,9 @@ impl HashGrid {
         let half = self.learning[s].half.load(Ordering::Relaxed) as usize;
         let mut stats = self.b_stats_of(s);
         stats.iter_mut().zip(&prior[half]).for_each(|(c, p)| *c += p);
-        let learned_b = best_b(&stats, self.b).filter(|_| self.learn_b);
+        let counts = self.cell_counts[r.clone()].iter().map(|c| c.load(Ordering::Relaxed));
+        let floor = if is_confident(counts, self.confident_samples) { self.b_confident } else { self.b };
+        let learned_b = best_b(&stats, floor).filter(|_| self.learn_b);
         slot.b = learned_b.unwrap_or(self.b.max(1.0 - held));
         if used == k {
             // Evict the first of the smallest means (as guide_build) by moving the entries

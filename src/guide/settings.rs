@@ -20,8 +20,14 @@ pub struct GuideSettings {
     pub k: u32,
     /// Linear-probing bound: past it a lookup gives up (fallback sampling, counted).
     pub max_probe: u32,
-    /// Fallback probability b (each cell's learned b never goes below it).
+    /// Fallback probability b (each cell's learned b goes below it only once the cell is
+    /// confident, `confident_samples`).
     pub b: f32,
+    /// The least b a confident cell may learn (`--guide-b-confident`).
+    pub b_confident: f32,
+    /// A cell whose entries have seen at least this many samples each on average is confident:
+    /// its second-moment estimates are trusted down to `b_confident`.
+    pub confident_samples: u32,
     /// Jitter descriptors on store and load (stochastic interpolation).
     pub jitter: bool,
     /// Quantized normal as part of the descriptor.
@@ -74,6 +80,14 @@ impl Default for GuideSettings {
             k: 128,
             max_probe: 16,
             b: 0.2,
+            // Below 0.2 the b statistics of a cell with few samples per light choose too small a
+            // b too often (16 spp, 160×100, seeds 0–3, floor 0.05 for every cell: the maze's
+            // direct light −31%, the street +12%, the glossy hall +48%). Trusted only where each
+            // entry has seen 64 samples on average, 0.05 takes the maze's direct light 4.48e-3 →
+            // 3.59e-3 and its depth 5 2.25e-2 → 2.04e-2; every other built-in scene within
+            // ±1.5% (32: the punctual scene +7%).
+            b_confident: 0.05,
+            confident_samples: 64,
             // Off: it cost the maze 20% and gained nothing elsewhere (it moves the pmf, never the
             // estimate, so there are no cell artefacts to hide).
             jitter: false,
@@ -114,6 +128,11 @@ impl GuideSettings {
             self.b > 0.0 && self.b <= 1.0,
             "--guide-b must be in (0, 1]: with b = 0 a light the cell never saw could not be sampled (bias)"
         );
+        ensure!(
+            self.b_confident > 0.0 && self.b_confident <= self.b,
+            "--guide-b-confident must be in (0, --guide-b]: it is the least b a cell that has seen enough may learn"
+        );
+        ensure!(self.confident_samples <= 1 << 20, "--guide-confident-samples must be at most 2^20");
         ensure!(self.k >= 1 && self.k <= 256, "--guide-k must be in 1..=256");
         ensure!(
             self.table_size >= 1 && (self.table_size as u64) * (self.k as u64) <= 1 << 28,

@@ -685,7 +685,9 @@ impl GuideBuffers {
             scale: grid.scale,
             lod_factor2: grid.lod_factor2,
             b: g.b,
-            _pad: [0; 3],
+            b_confident: g.b_confident,
+            confident_samples: g.confident_samples,
+            _pad: 0,
         };
         buffers.claimed.write(ctx, &NO_WORKGROUPS)?;
         Ok(Self { refs, texels, ..buffers })
