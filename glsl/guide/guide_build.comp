@@ -112,8 +112,8 @@ void main() {
     float held = seen > 0.0 ? seen / (seen + max(dropped, 0.0)) : 0.0;
     float b = max(gr.b, 1.0 - held);
     // A cell that has seen enough samples takes the candidate b ≥ --guide-b with the least second
-    // moment, b = 1's weighed by GUIDE_B_STRATIFIED_EDGE (twin: guide::cdf::best_b); one whose
-    // entries have seen confident_samples each on average, the least b ≥ b_confident
+    // moment, b = 1's weighed by GUIDE_B_STRATIFIED_EDGE (twin: guide::cdf::best_b); the candidate
+    // b ≥ b_confident where its entries have seen confident_samples samples each on average
     // (guide::cdf::is_confident).
     // Its statistics start from its half's over all cells (guide_prior.comp), scaled to
     // GUIDE_B_PRIOR_SAMPLES samples.

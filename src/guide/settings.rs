@@ -84,7 +84,7 @@ impl Default for GuideSettings {
             // b too often (16 spp, 160×100, seeds 0–3, floor 0.05 for every cell: the maze's
             // direct light −31%, the street +12%, the glossy hall +48%). Trusted only where each
             // entry has seen 64 samples on average, 0.05 takes the maze's direct light 4.48e-3 →
-            // 3.59e-3 and its depth 5 2.25e-2 → 2.04e-2; every other built-in scene within
+            // 3.60e-3 and its depth 5 2.25e-2 → 2.04e-2; every other built-in scene within
             // ±1.5% (32: the punctual scene +7%).
             b_confident: 0.05,
             confident_samples: 64,
