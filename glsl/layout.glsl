@@ -318,6 +318,7 @@ const uint GUIDE_FULL_DROPS = 1u;  // visible samples of a light not in a full c
 const uint GUIDE_FLOAT_GIVE_UPS = 2u;  // float additions lost to contention (CAS loop only)
 const uint GUIDE_MIXING_CELLS = 3u;    // cells the last build left sampling their CDF (b < 1, or b not learned)
 const uint GUIDE_STEPPED_ASIDE = 4u;   // the first sample the fallback rendered alone (0: none)
+const uint GUIDE_CONFIDENT_CELLS = 5u;  // cells the last build let learn b below --guide-b
 const uint GUIDE_ENTRY_PROBES = 64u;   // probes of the entries learned since a build (guide_learn)
 const uint GUIDE_SORTED_MASK = 0xffffu;  // cell_sorted's low half: the entries a build left in order
 const uint GUIDE_CLAIM_UNIT = 0x10000u;  // its high half counts the entries claimed since, in these

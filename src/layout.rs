@@ -303,7 +303,9 @@ pub const GUIDE_FLOAT_GIVE_UPS: usize = 2;
 pub const GUIDE_MIXING_CELLS: usize = 3;
 /// The first sample that the fallback rendered alone (0: the guide never stepped aside).
 pub const GUIDE_STEPPED_ASIDE: usize = 4;
-/// Words in the guide's counter buffer: the five counters above, padded to 32 bytes.
+/// Cells the last build let learn b below `--guide-b` (confident ones, `guide::cdf::is_confident`).
+pub const GUIDE_CONFIDENT_CELLS: usize = 5;
+/// Words in the guide's counter buffer: the six counters above, padded to 32 bytes.
 pub const GUIDE_COUNTERS: u64 = 8;
 /// Probes of a cell's entries learned since its last build: a light that finds neither itself nor a
 /// free entry within them is dropped as if the cell were full. 32 dropped lights from the street's

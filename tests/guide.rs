@@ -836,6 +836,10 @@ fn guided_iteration_kernels_agree(q_rms: bool, confident_samples: u32) {
     assert!(chosen.len() > 1, "every cell kept one b: the test cannot see the b choice");
     // Cells whose statistics favour a small b: below --guide-b where they are confident, at it where not.
     let below = chosen.keys().filter(|&&b| f32::from_bits(b) < settings.b).count();
+    let counted: Vec<u32> = buffers.counters.read(&ctx, shadowguide::layout::GUIDE_COUNTERS as usize).unwrap();
+    let confident = counted[shadowguide::layout::GUIDE_CONFIDENT_CELLS];
+    assert_eq!(confident, grid.confident_cells(), "confident cells, GPU vs CPU");
+    assert_eq!(confident > 0, confident_samples <= 1, "{confident} confident cells");
     if confident_samples <= 1 {
         assert!(below > 0, "confident cells that favour a small b kept --guide-b");
     } else {

@@ -128,6 +128,7 @@ void main() {
     if ((gr.flags & GUIDE_LEARN_B) != 0u && count >= GUIDE_B_MIN_SAMPLES) {
         bool confident = used > 0u && sampled >= gr.confident_samples * used;
         float floor_b = confident ? gr.b_confident : gr.b;
+        if (confident) atomicAdd(GuideUints(gr.counters).u[GUIDE_CONFIDENT_CELLS], 1u);
         uint best = MISS;
         float best_moment = 0.0;
         for (uint j = 0u; j < GUIDE_B_CANDIDATE_COUNT; ++j) {

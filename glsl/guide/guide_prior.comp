@@ -27,7 +27,10 @@ void main() {
     barrier();
     if (t == 0u) {
         if (aside && stepped == 0u) counters.u[GUIDE_STEPPED_ASIDE] = pc.sample_index;
-        if (!aside) counters.u[GUIDE_MIXING_CELLS] = 0u;
+        if (!aside) {
+            counters.u[GUIDE_MIXING_CELLS] = 0u;
+            counters.u[GUIDE_CONFIDENT_CELLS] = 0u;
+        }
     }
     if (aside) return;
     for (uint j = 0u; j < SUMS; ++j) partial[t][j] = 0.0;

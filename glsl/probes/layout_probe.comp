@@ -111,6 +111,7 @@ void put_constants() {
     put(GUIDE_FLOAT_GIVE_UPS);
     put(GUIDE_MIXING_CELLS);
     put(GUIDE_STEPPED_ASIDE);
+    put(GUIDE_CONFIDENT_CELLS);
     put(GUIDE_ENTRY_PROBES);
     put(GUIDE_SORTED_MASK);
     put(GUIDE_CLAIM_UNIT);

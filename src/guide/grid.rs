@@ -8,8 +8,8 @@ use bytemuck::Zeroable;
 use rayon::prelude::*;
 
 use super::cdf::{
-    b_moment, best_b, build_cell, entry_value, is_confident, CdfEntry, CellCdf, Mixture, B_CANDIDATES, B_PRIOR_SAMPLES,
-    B_STATS,
+    b_moment, best_b, build_cell, entry_value, is_confident, CdfEntry, CellCdf, Mixture, B_CANDIDATES, B_MIN_SAMPLES,
+    B_PRIOR_SAMPLES, B_STATS,
 };
 use super::descriptor::{descriptor, hashes_by_half, GridParams, GridVertex};
 use super::settings::GuideSettings;
@@ -63,6 +63,16 @@ pub struct HashGrid {
     /// Cells the last build left sampling their CDF: b < 1, or a b its statistics did not choose
     /// (`GUIDE_MIXING_CELLS`). None before the first build.
     mixing_cells: Option<u32>,
+    /// Cells the last build let learn b below `b` (`GUIDE_CONFIDENT_CELLS`).
+    confident_cells: u32,
+}
+
+/// What a slot's build found: whether the cell samples its CDF, and whether it was confident
+/// enough to learn a b below `--guide-b` (both counted over the build, as guide_build.comp does).
+#[derive(Clone, Copy, Default)]
+struct Built {
+    mixing: u32,
+    confident: u32,
 }
 
 /// A light's samples from one cell, summed (see `LearnBatch`): `samples` of them, `visible` of
@@ -194,6 +204,7 @@ impl HashGrid {
             give_ups: AtomicU64::new(0),
             full_drops: AtomicU64::new(0),
             mixing_cells: None,
+            confident_cells: 0,
         }
     }
 
@@ -395,14 +406,15 @@ impl HashGrid {
         let (mut snapshot, mut cdf) = (std::mem::take(&mut self.snapshot), std::mem::take(&mut self.cdf));
         let this = &*self;
         let slots = snapshot.par_iter_mut().zip(cdf.par_chunks_mut(self.k)).enumerate();
-        let mixing = slots
+        let built = slots
             .with_min_len(BUILD_SLOTS_PER_TASK)
             .map_init(BuildScratch::default, |scratch, (s, (slot, entries))| {
-                this.build_slot(s, slot, entries, &prior, scratch) as u32
+                this.build_slot(s, slot, entries, &prior, scratch)
             })
-            .sum();
+            .reduce(Built::default, |a, b| Built { mixing: a.mixing + b.mixing, confident: a.confident + b.confident });
         (self.snapshot, self.cdf) = (snapshot, cdf);
-        self.mixing_cells = Some(mixing);
+        self.mixing_cells = Some(built.mixing);
+        self.confident_cells = built.confident;
     }
 
     /// Each half's b statistics over all its cells, scaled to `B_PRIOR_SAMPLES`: the prior of a
@@ -432,7 +444,7 @@ impl HashGrid {
     }
 
     /// `build` of slot `s`, whose snapshot is `slot` and whose `k` built entries are `entries`.
-    /// True when the cell samples its CDF (its b is not a chosen 1).
+    /// Whether the cell samples its CDF (its b is not a chosen 1), and whether it was confident.
     fn build_slot(
         &self,
         s: usize,
@@ -440,12 +452,12 @@ impl HashGrid {
         entries: &mut [CdfEntry],
         prior: &[[f32; B_STATS]; 2],
         scratch: &mut BuildScratch,
-    ) -> bool {
+    ) -> Built {
         let k = self.k;
         slot.key = self.learning[s].key.load(Ordering::Relaxed);
         // An unclaimed slot has never had entries: its built CDF is still the empty one.
         if slot.key == 0 {
-            return false;
+            return Built::default();
         }
         // Only the used entries (packed first by the sort): a cell of 128 that holds 20 lights
         // costs 20 beyond the pass that packs them.
@@ -483,8 +495,8 @@ impl HashGrid {
         let mut stats = self.b_stats_of(s);
         stats.iter_mut().zip(&prior[half]).for_each(|(c, p)| *c += p);
         let counts = self.cell_counts[r.clone()].iter().map(|c| c.load(Ordering::Relaxed));
-        let floor = if is_confident(counts, self.confident_samples) { self.b_confident } else { self.b };
-        let learned_b = best_b(&stats, floor).filter(|_| self.learn_b);
+        let confident = is_confident(counts, self.confident_samples);
+        let learned_b = best_b(&stats, if confident { self.b_confident } else { self.b }).filter(|_| self.learn_b);
         slot.b = learned_b.unwrap_or(self.b.max(1.0 - held));
         if used == k {
             // Evict the first of the smallest means (as guide_build) by moving the entries
@@ -504,7 +516,9 @@ impl HashGrid {
         // claimed behind it since.
         self.learning[s].sorted.store(used.min(k - 1) as u32, Ordering::Relaxed);
         self.learning[s].claimed_since_build.store(0, Ordering::Relaxed);
-        learned_b != Some(1.0)
+        // Counted where the choice was made (as guide_build.comp: learning b, enough samples).
+        let chose = self.learn_b && stats[B_STATS - 1] >= B_MIN_SAMPLES;
+        Built { mixing: (learned_b != Some(1.0)) as u32, confident: (chose && confident) as u32 }
     }
 
     /// Whether the next sample renders with the fallback alone (`guide_stepped_aside` in
@@ -572,6 +586,11 @@ impl HashGrid {
 
     pub fn full_drops(&self) -> u64 {
         self.full_drops.load(Ordering::Relaxed)
+    }
+
+    /// Cells the last build let learn b below `--guide-b` (`GuideSettings::confident_samples`).
+    pub fn confident_cells(&self) -> u32 {
+        self.confident_cells
     }
 
     /// The fallback probability averaged over the cells in use.

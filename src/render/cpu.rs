@@ -747,6 +747,7 @@ pub fn render_cpu_with_grid(
         fill_ratio: g.cells() as f64 / g.table_size() as f64,
         cells: g.cells(),
         mean_b: g.mean_b(),
+        confident_cells: g.confident_cells() as u64,
         stepped_aside_at: stepped_aside,
     });
     let psf = psf_table.map(|t| t.stats(frame.len()));

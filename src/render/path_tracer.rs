@@ -257,6 +257,8 @@ pub struct GuideStats {
     pub cells: u64,
     /// The fallback probability b averaged over the cells in use (each learns its own).
     pub mean_b: f64,
+    /// Cells the last build let learn b below `--guide-b` (`GuideSettings::confident_samples`).
+    pub confident_cells: u64,
     /// The first sample that the fallback rendered alone, every cell having chosen b = 1
     /// (`GuideSettings::step_aside`).
     pub stepped_aside_at: Option<u32>,
@@ -268,13 +270,15 @@ impl std::fmt::Display for GuideStats {
         write!(
             f,
             "{} cells ({:.2}% of the table), {} lookups gave up, {} visible samples found their cell full, \
-             {} float additions lost to contention, mean b over the cells {:.3}",
+             {} float additions lost to contention, mean b over the cells {:.3} ({} confident enough to \
+             learn it below --guide-b)",
             self.cells,
             100.0 * self.fill_ratio,
             self.give_ups,
             self.full_drops,
             self.float_give_ups,
-            self.mean_b
+            self.mean_b,
+            self.confident_cells
         )?;
         if let Some(sample) = self.stepped_aside_at {
             write!(
@@ -607,7 +611,8 @@ pub struct GuideBuffers {
     pub cell_counts: Buffer,
     pub cdf_lights: Buffer,
     pub cdf_values: Buffer,
-    /// `GUIDE_GIVE_UPS`, `GUIDE_FULL_DROPS`, `GUIDE_FLOAT_GIVE_UPS`, `GUIDE_MIXING_CELLS`, `GUIDE_STEPPED_ASIDE`.
+    /// `GUIDE_GIVE_UPS`, `GUIDE_FULL_DROPS`, `GUIDE_FLOAT_GIVE_UPS`, `GUIDE_MIXING_CELLS`,
+    /// `GUIDE_STEPPED_ASIDE`, `GUIDE_CONFIDENT_CELLS`.
     pub counters: Buffer,
     pub cell_dropped: Buffer,
     pub cdf_b: Buffer,
@@ -725,6 +730,7 @@ impl GuideBuffers {
         let b_sum: f64 = keys.iter().zip(&b).filter(|(&k, _)| k != 0).map(|(_, &b)| b as f64).sum();
         Ok(GuideStats {
             mean_b: if cells > 0 { b_sum / cells as f64 } else { 0.0 },
+            confident_cells: counters[GUIDE_CONFIDENT_CELLS] as u64,
             give_ups: counters[GUIDE_GIVE_UPS] as u64,
             full_drops: counters[GUIDE_FULL_DROPS] as u64,
             float_give_ups: counters[GUIDE_FLOAT_GIVE_UPS] as u64,
