@@ -696,6 +696,7 @@ fn a_cell_learns_a_large_b_where_its_cdf_misses_and_a_small_one_where_it_fits() 
 
     // A confident cell (its lights have seen confident_samples samples each on average) trusts
     // its statistics below --guide-b, down to --guide-b-confident; one sample fewer, it does not.
+    assert!(grid.b_confident < grid.b, "the test needs a confident floor below --guide-b");
     for (extra, expected) in [(0, grid.b_confident), (1, grid.b)] {
         let mut grid = new_grid();
         let slot = cell(&grid, 1.0);
@@ -704,7 +705,6 @@ fn a_cell_learns_a_large_b_where_its_cdf_misses_and_a_small_one_where_it_fits() 
         grid.build();
         assert_eq!(b_of(&grid, slot), expected, "{} samples of its one light", grid.confident_samples - extra);
     }
-    assert!(grid.b_confident < grid.b, "the test needs a confident floor below --guide-b");
 
     // A cell with one sample follows its half's prior, not that sample.
     let mut grid = new_grid();
