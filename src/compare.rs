@@ -362,20 +362,22 @@ fn table(rows: &[Row], engine: &Engine, spec: &CompareSpec) -> String {
     let (oracle_head, oracle_rule) = if with_oracle { (" × oracle |", "---:|") } else { ("", "") };
     let _ = writeln!(
         t,
-        "| sampler | spp | relMSE |{oracle_head} MAPE | flux | wall s | GPU ms | Mpaths/s | M shadow rays/s |"
+        "| sampler | spp | relMSE |{oracle_head} MAPE |{oracle_head} flux | wall s | GPU ms | Mpaths/s | M shadow rays/s |"
     );
-    let _ = writeln!(t, "|---|---:|---:|{oracle_rule}---:|---:|---:|---:|---:|---:|");
+    let _ = writeln!(t, "|---|---:|---:|{oracle_rule}---:|{oracle_rule}---:|---:|---:|---:|---:|");
+    let ratio_cell = |x: Option<f64>| match x {
+        Some(x) => format!(" {x:.2} |"),
+        None if with_oracle => " – |".to_string(),
+        None => String::new(),
+    };
     for r in rows {
         let spp = if r.equal_time { format!("{} (equal time)", r.spp) } else { r.spp.to_string() };
         let gpu = r.gpu_ms.map_or("–".to_string(), |m| format!("{m:.1}"));
-        let oracle = match over_oracle(r, rows) {
-            Some(x) => format!(" {x:.2} |"),
-            None if with_oracle => " – |".to_string(),
-            None => String::new(),
-        };
+        let oracle = ratio_cell(over_oracle(r, rows));
+        let mape_oracle = ratio_cell(mape_over_oracle(r, rows));
         let _ = writeln!(
             t,
-            "| {} | {spp} | {:.4e} |{oracle} {:.4} | {:+.2}% | {:.2} | {gpu} | {:.3} | {:.3} |",
+            "| {} | {spp} | {:.4e} |{oracle} {:.4} |{mape_oracle} {:+.2}% | {:.2} | {gpu} | {:.3} | {:.3} |",
             label(r.sampler, r.filtered),
             r.metrics.rel_mse,
             r.metrics.mape,
@@ -398,13 +400,26 @@ fn table(rows: &[Row], engine: &Engine, spec: &CompareSpec) -> String {
 /// The row's relMSE over the oracle's at the same spp (equal-spp rows) or the oracle's own
 /// equal-time row (equal-time rows): how far a sampler is from the best light selection.
 pub fn over_oracle(row: &Row, rows: &[Row]) -> Option<f64> {
+    metric_over_oracle(row, rows, |m| m.rel_mse)
+}
+
+/// As [`over_oracle`], by MAPE. The oracle's relMSE is set by its own rare fireflies (a light
+/// visible from the sampled point but from none of its four points keeps the 1% floor): on the
+/// maze at 160×100, direct, 16 spp, it ranged 1.3e-3–2.1e-2 over seeds 0–3, and a sampler's
+/// relMSE ratio with it 0.17–2.81, where the MAPE ratio stayed within 1.96–2.07.
+pub fn mape_over_oracle(row: &Row, rows: &[Row]) -> Option<f64> {
+    metric_over_oracle(row, rows, |m| m.mape)
+}
+
+fn metric_over_oracle(row: &Row, rows: &[Row], metric: impl Fn(&Metrics) -> f64) -> Option<f64> {
     let oracle = rows.iter().find(|o| {
         o.sampler == SamplerKind::Oracle
             && o.filtered == row.filtered
             && o.equal_time == row.equal_time
             && (row.equal_time || o.spp == row.spp)
     })?;
-    (oracle.metrics.rel_mse > 0.0).then(|| row.metrics.rel_mse / oracle.metrics.rel_mse)
+    let of_oracle = metric(&oracle.metrics);
+    (of_oracle > 0.0).then(|| metric(&row.metrics) / of_oracle)
 }
 
 fn write_json(engine: &Engine, spec: &CompareSpec, rows: &[Row], reference_backend: Option<Backend>) -> Result<()> {
@@ -428,6 +443,7 @@ fn write_json(engine: &Engine, spec: &CompareSpec, rows: &[Row], reference_backe
         "rows": rows.iter().map(|r| {
             let mut row = r.to_json();
             row["over_oracle"] = json!(over_oracle(r, rows));
+            row["mape_over_oracle"] = json!(mape_over_oracle(r, rows));
             row
         }).collect::<Vec<_>>(),
     });

@@ -217,14 +217,15 @@ fn equal_time_pays_a_warm_up_once_and_the_rest_at_the_later_rate() {
 
 #[test]
 fn a_rows_oracle_ratio_is_against_the_oracle_at_its_own_spp_or_its_equal_time_row() {
-    use shadowguide::compare::{over_oracle, Row};
+    use shadowguide::compare::{mape_over_oracle, over_oracle, Row};
     use shadowguide::eval::Metrics;
-    let row = |sampler, spp, equal_time, rel_mse| Row {
+    // MAPE a tenth of relMSE plus one hundredth: its ratios are not relMSE's.
+    let row = |sampler, spp, equal_time, rel_mse: f64| Row {
         sampler,
         spp,
         equal_time,
         filtered: false,
-        metrics: Metrics { rel_mse, mape: 0.0, mse: 0.0, flux_bias: 0.0 },
+        metrics: Metrics { rel_mse, mape: 0.1 * rel_mse + 0.01, mse: 0.0, flux_bias: 0.0 },
         wall_s: 1.0,
         gpu_ms: None,
         paths_per_s: 0.0,
@@ -248,4 +249,11 @@ fn a_rows_oracle_ratio_is_against_the_oracle_at_its_own_spp_or_its_equal_time_ro
     assert_eq!(ratio(6), None, "no oracle render at 32 spp");
     assert!((ratio(0).unwrap() - 1.0).abs() < 1e-12);
     assert_eq!(over_oracle(&rows[3], &rows[3..]), None, "no oracle row at all");
+    // By MAPE, against the same oracle rows: 0.013 / 0.011 at 16 spp, 0.0104 / 0.0102 at 64.
+    let by_mape = |i: usize| mape_over_oracle(&rows[i], &rows);
+    assert!((by_mape(3).unwrap() - 0.013 / 0.011).abs() < 1e-12);
+    assert!((by_mape(4).unwrap() - 0.0104 / 0.0102).abs() < 1e-12);
+    assert!((by_mape(5).unwrap() - 0.0125 / 0.06).abs() < 1e-12, "equal time: the oracle's equal-time row");
+    assert_eq!(by_mape(6), None);
+    assert_eq!(mape_over_oracle(&rows[3], &rows[3..]), None);
 }
