@@ -65,6 +65,10 @@ enum Command {
     Scene(SceneArgs),
     /// Render every sampler at every spp (and at equal time) against a reference: metrics,
     /// EXRs, a side-by-side figure with zoomed crops and a convergence plot.
+    ///
+    /// The table gives relMSE, MAPE, flux bias, time and throughput per row; with `oracle` among
+    /// the samplers, each row's relMSE and MAPE over the oracle's (the MAPE ratio is the steadier:
+    /// the oracle's relMSE is set by its own rare fireflies).
     Compare(CompareArgs),
     /// The fixed suite (maze and street × samplers × 16 and 64 spp): one markdown table.
     Bench(BenchArgs),
