@@ -105,9 +105,19 @@ float rng_unit(uint u) {
     return float(u >> 8) * (1.0 / 16777216.0);
 }
 
+// Light number k of n at one vertex whose first is `first`: first + k / n (mod 1) on 24 bits
+// (k < 256), so the warm-up's rays are one systematic sample of the light choice. Twin:
+// rng::systematic_light_number.
+float systematic_light_number(float first, uint k, uint n) {
+    const uint ONE = 1u << 24;
+    uint base = uint(first * float(ONE));
+    uint step = (k * ONE) / max(n, 1u);
+    return float((base + step) & (ONE - 1u)) * (1.0 / float(ONE));
+}
+
 // An independent hash that takes no dimension, for numbers that need no stratification (the
-// warm-up's extra shadow rays): every sampler then gives the same dimensions to pixel, light,
-// point and BSDF. Twin: PathRng::side_f32.
+// warm-up's extra shadow rays' points): every sampler then gives the same dimensions to pixel,
+// light, point and BSDF. Twin: PathRng::side_f32.
 float path_rng_side(PathRng r, uint k) {
     uint h = pcg_hash(r.pixel ^ pcg_hash(r.dim ^ pcg_hash(r.seed ^ pcg_hash(r.sample_index ^ (0x51de0000u + k)))));
     return rng_unit(h);

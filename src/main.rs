@@ -346,7 +346,8 @@ struct GuideArgs {
     #[arg(long)]
     guide_discard_warmup: bool,
     /// Shadow rays per vertex in the warm-up iterations (at least --shadow-rays, at most the
-    /// scene's number of lights): more for the first CDFs to learn from.
+    /// scene's number of lights): more for the first CDFs to learn from. Their lights are one
+    /// systematic sample of the pmf they are drawn with (the first ray's number plus k/N), not N draws.
     #[arg(long, default_value_t = GuideSettings::default().warmup_shadow_rays)]
     guide_warmup_shadow_rays: u32,
     /// Make each cell's q proportional to each light's mean contribution instead of the root of

@@ -413,6 +413,21 @@ impl PathRng {
 }
 
 /// The top 24 bits of a 32-bit fraction as a float in [0, 1), exactly.
+/// Light number `k` of `n` at one vertex whose first is `first`: first + k / n (mod 1), on 24
+/// bits so that both twins get the same bits (`k < 256`). Each is uniform where `first` is, and
+/// together they stratify the light choice, since a sampler maps the unit interval onto its lights
+/// in consecutive spans of their pmf: the warm-up's n rays at a vertex are a systematic sample of
+/// the fallback's pmf instead of n independent draws. Measured December 24 (README, "The
+/// warm-up's rays as one systematic sample"): the maze's direct light 11% below independent
+/// numbers at 16 spp. Twin: `systematic_light_number` in common.glsl.
+pub fn systematic_light_number(first: f32, k: u32, n: u32) -> f32 {
+    const ONE: u32 = 1 << 24;
+    debug_assert!(k < 256 && (0.0..1.0).contains(&first));
+    let base = (first * ONE as f32) as u32;
+    let step = (k * ONE) / n.max(1);
+    (base.wrapping_add(step) & (ONE - 1)) as f32 * (1.0 / ONE as f32)
+}
+
 fn to_unit(u: u32) -> f32 {
     (u >> 8) as f32 * (1.0 / 16_777_216.0)
 }
@@ -436,6 +451,40 @@ mod tests {
             for domain in 0..6 {
                 let (light, [x, y]) = rng.next_light_sample();
                 assert_eq!([x, y, light], domain_by_definition(pixel, sample, seed, domain), "domain {domain}");
+            }
+        }
+    }
+
+    /// The warm-up's n light numbers at a vertex put one in each interval [j / n, (j + 1) / n),
+    /// the first's own included (a sampler's consecutive spans of pmf are then drawn in
+    /// proportion, not by chance); and each one is uniform over random firsts (a histogram of
+    /// 16 bins per k, against the binomial's spread), so every ray stays an unbiased draw.
+    #[test]
+    fn systematic_light_numbers_stratify_and_each_is_uniform() {
+        for n in [1u32, 2, 3, 5, 16, 37, 64] {
+            for i in 0..200u32 {
+                let first = to_unit(pcg_hash(i ^ (n << 20)));
+                let mut strata = vec![0u32; n as usize];
+                for k in 0..n {
+                    let u = systematic_light_number(first, k, n);
+                    assert!((0.0..1.0).contains(&u), "n {n} k {k}: {u}");
+                    strata[((u * n as f32) as usize).min(n as usize - 1)] += 1;
+                }
+                assert_eq!(systematic_light_number(first, 0, n), first);
+                assert!(strata.iter().all(|&c| c == 1), "n {n}, first {first}: {strata:?}");
+            }
+        }
+        const DRAWS: u32 = 32_000;
+        for k in [1u32, 7, 15] {
+            let mut bins = [0u32; 16];
+            for i in 0..DRAWS {
+                let u = systematic_light_number(to_unit(pcg_hash(i ^ 0x5757_0000)), k, 16);
+                bins[(u * 16.0) as usize] += 1;
+            }
+            let expected = DRAWS as f64 / 16.0;
+            let sigma = (expected * (1.0 - 1.0 / 16.0)).sqrt();
+            for (b, &c) in bins.iter().enumerate() {
+                assert!((c as f64 - expected).abs() < 5.0 * sigma, "k {k}, bin {b}: {c} of {DRAWS}");
             }
         }
     }

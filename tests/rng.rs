@@ -1,17 +1,19 @@
 //! The paths' random numbers: the GLSL stream (rng_probe.comp) and its Rust twin (src/rng.rs) draw
 //! the same numbers bit for bit, for every kind of domain and pattern (Sobol', Kronecker with its
 //! 64 constant dimensions and the hashed ones past them, independent), the side and per-pixel
-//! numbers; and the Sobol' pattern stratifies as a (0, k, 2)-net should.
+//! numbers and the warm-up's systematic light numbers; and the Sobol' pattern stratifies as a
+//! (0, k, 2)-net should.
 
 mod common;
 
 use shadowguide::rng::{
-    morton2, pcg_hash, permuted_digit, sobol, sobol_by_bits, zsobol_index, PathRng, SamplePattern, ZSobolLayout,
+    morton2, pcg_hash, permuted_digit, sobol, sobol_by_bits, systematic_light_number, zsobol_index, PathRng,
+    SamplePattern, ZSobolLayout,
 };
 use shadowguide::vk::{groups_for, Buffer};
 
 const ROUNDS: u32 = 8;
-const WORDS: usize = 11 * ROUNDS as usize;
+const WORDS: usize = 12 * ROUNDS as usize;
 /// In the order of RNG_* in common.glsl.
 const PATTERNS: [SamplePattern; 4] =
     [SamplePattern::Kronecker, SamplePattern::Sobol, SamplePattern::Independent, SamplePattern::ZSobol];
@@ -44,6 +46,7 @@ fn cpu_stream(q: &RngQuery) -> Vec<u32> {
         let (light, point) = rng.next_light_sample();
         out.push(light.to_bits());
         out.extend(point.map(f32::to_bits));
+        out.push(systematic_light_number(light, k, ROUNDS + q.pixel % 57).to_bits());
     }
     out
 }

@@ -1,14 +1,15 @@
 // For the test against src/rng.rs: the numbers a path draws, per query (pixel, sample, seed,
 // pattern): RNG_ROUNDS rounds of the side and per-pixel numbers at the round's dimension
 // (path_rng_side, path_rng_pixel), then one domain of each kind (path_rng_next, _2d, _3d,
-// _light_sample), as float bits. Eight rounds draw 72 Kronecker dimensions, past the 64 constants.
+// _light_sample) and a systematic step from its light number, as float bits. Eight rounds draw
+// 72 Kronecker dimensions, past the 64 constants.
 #version 460
 #extension GL_GOOGLE_include_directive : require
 
 #include "common.glsl"
 
 const uint RNG_ROUNDS = 8u;
-const uint RNG_WORDS = 11u * RNG_ROUNDS;
+const uint RNG_WORDS = 12u * RNG_ROUNDS;
 
 struct RngQuery {
     uint pixel;
@@ -47,5 +48,6 @@ void main() {
         outs[w++] = floatBitsToUint(c.x);
         outs[w++] = floatBitsToUint(c.y);
         outs[w++] = floatBitsToUint(c.z);
+        outs[w++] = floatBitsToUint(systematic_light_number(c.x, k, RNG_ROUNDS + q.pixel % 57u));
     }
 }

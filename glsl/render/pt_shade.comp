@@ -105,12 +105,16 @@ void main() {
 
     // Next-event estimation: K lights from the sampler, one shadow ray each.
     bool any_shadow = false;
-    // The warm-up's extra rays draw side numbers, so every iteration keeps the same dimensions.
+    // The warm-up's extra rays draw no dimensions, so every iteration keeps the same ones: their
+    // lights a systematic step from the first ray's number, their points side numbers.
+    float first_u_light = 0.0;
     for (uint k = 0u; k < k_count; ++k) {
         bool stratified = k < pc.stratified_rays;
         uint side = 2u + 3u * k;
         vec3 u_sample = stratified ? path_rng_light_sample(rng)
-                                   : vec3(path_rng_side(rng, side), path_rng_side(rng, side + 1u), path_rng_side(rng, side + 2u));
+                                   : vec3(systematic_light_number(first_u_light, k, k_count),
+                                          path_rng_side(rng, side + 1u), path_rng_side(rng, side + 2u));
+        if (k == 0u) first_u_light = u_sample.x;
         float u_light = u_sample.x;
         vec2 u_point = u_sample.yz;
         float fb;

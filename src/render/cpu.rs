@@ -24,7 +24,7 @@ use crate::lights::{
 };
 use crate::prefetch::prefetch;
 use crate::psf::{self, PsfTable};
-use crate::rng::{PathRng, ZSobolLayout};
+use crate::rng::{systematic_light_number, PathRng, ZSobolLayout};
 use crate::scene::Camera;
 use crate::texture;
 
@@ -320,23 +320,24 @@ impl<'a> Tracer<'a> {
         };
         // One light sample: its numbers now, its light chosen by the caller (`choose_together`).
         let one = (k_count == 1).then(|| {
-            let (u_light, u_point) = self.light_numbers(rng, 0);
+            let (u_light, u_point) = self.light_numbers(rng, 0, 1, 0.0);
             OneSample { u_light, u_point, chosen: None }
         });
         Some(Vertex { ctx, frame, bsdf, wo_local, cell, nee, one })
     }
 
-    /// The numbers of light sample `k` at a vertex: the path's next ones for the samples every
-    /// iteration draws, side numbers for the warm-up's extra rays (as pt_shade: the same
-    /// dimensions in every iteration).
+    /// The numbers of light sample `k` of `n` at a vertex: the path's next ones for the samples
+    /// every iteration draws; for the warm-up's extra rays (as pt_shade: the same dimensions in
+    /// every iteration), the light's number a systematic step from the first sample's and side
+    /// numbers for the point.
     #[inline(always)]
-    fn light_numbers(&self, rng: &mut PathRng, k: u32) -> (f32, Vec2) {
+    fn light_numbers(&self, rng: &mut PathRng, k: u32, n: u32, first: f32) -> (f32, Vec2) {
         if k < self.settings.shadow_rays {
             let (u_light, u_point) = rng.next_light_sample();
             (u_light, Vec2::from_array(u_point))
         } else {
             let side = 2 + 3 * k;
-            (rng.side_f32(side), Vec2::new(rng.side_f32(side + 1), rng.side_f32(side + 2)))
+            (systematic_light_number(first, k, n), Vec2::new(rng.side_f32(side + 1), rng.side_f32(side + 2)))
         }
     }
 
@@ -395,7 +396,8 @@ impl<'a> Tracer<'a> {
             (batch_lights, batch_points, batch_choices) = ([0f32; 64], [Vec2::ZERO; 64], [None; 64]);
             let k_used = k_count as usize;
             for k in 0..k_count {
-                (batch_lights[k as usize], batch_points[k as usize]) = self.light_numbers(&mut path.rng, k);
+                (batch_lights[k as usize], batch_points[k as usize]) =
+                    self.light_numbers(&mut path.rng, k, k_count, batch_lights[0]);
             }
             nee.get().choose_many(&ctx, &batch_lights[..k_used], &mut batch_choices[..k_used]);
             // All of the drawn lights asked for before the first is read (prefetch.rs).
