@@ -412,14 +412,14 @@ impl PathRng {
     }
 }
 
-/// The top 24 bits of a 32-bit fraction as a float in [0, 1), exactly.
 /// Light number `k` of `n` at one vertex whose first is `first`: first + k / n (mod 1), on 24
 /// bits so that both twins get the same bits (`k < 256`). Each is uniform where `first` is, and
 /// together they stratify the light choice, since a sampler maps the unit interval onto its lights
 /// in consecutive spans of their pmf: the warm-up's n rays at a vertex are a systematic sample of
-/// the fallback's pmf instead of n independent draws. Measured December 24 (README, "The
-/// warm-up's rays as one systematic sample"): the maze's direct light 11% below independent
-/// numbers at 16 spp. Twin: `systematic_light_number` in common.glsl.
+/// the pmf they are drawn with (the fallback's, in the first iteration) instead of n independent
+/// draws. Measured December 24 (README, "The warm-up's rays as one systematic sample"): the
+/// maze's direct light 11% below independent numbers at 16 spp. Twin: `systematic_light_number`
+/// in common.glsl.
 pub fn systematic_light_number(first: f32, k: u32, n: u32) -> f32 {
     const ONE: u32 = 1 << 24;
     debug_assert!(k < 256 && (0.0..1.0).contains(&first));
@@ -428,6 +428,7 @@ pub fn systematic_light_number(first: f32, k: u32, n: u32) -> f32 {
     (base.wrapping_add(step) & (ONE - 1)) as f32 * (1.0 / ONE as f32)
 }
 
+/// The top 24 bits of a 32-bit fraction as a float in [0, 1), exactly.
 fn to_unit(u: u32) -> f32 {
     (u >> 8) as f32 * (1.0 / 16_777_216.0)
 }
