@@ -90,7 +90,9 @@ struct FilmArgs {
     /// Longest path in vertices after the camera, as pbrt-v4: 1 is direct lighting only.
     #[arg(long, default_value_t = 5)]
     max_depth: u32,
-    /// Light samples (shadow rays) per path vertex.
+    /// Light samples (shadow rays) per path vertex, their lights one systematic sample of the
+    /// sampler's pmf (the first's number plus k/K, the first's stratified over the pixel's
+    /// samples; with `power` K numbers of their own, as a step leaves the alias table's coin alone).
     #[arg(long, default_value_t = 1)]
     shadow_rays: u32,
     /// Where camera rays go within their pixel.

@@ -473,3 +473,54 @@ fn a_hierarchy_of_one_light_picks_it_with_pmf_one_where_it_can_contribute() {
         assert_eq!(each.map(|c| c.map(|c| (c.light, c.pmf))), [Some((index, 1.0)), None, Some((index, 1.0))]);
     }
 }
+
+/// K light numbers a systematic step apart (`--shadow-rays K`, the warm-up) choose a light of pmf
+/// p ⌊Kp⌋ or ⌈Kp⌉ times at a point, for every sampler that `stratifies_systematic_numbers` says
+/// they stratify: those map [0, 1) onto the lights in consecutive spans of their pmf. The alias
+/// table does not (its coin is a number's fraction within its bucket), and the test shows that
+/// the property fails there, which is why `power` keeps its K numbers its own.
+#[test]
+fn systematic_light_numbers_choose_each_light_in_proportion_where_they_are_used() {
+    use shadowguide::render::SceneArrays;
+    use shadowguide::rng::systematic_light_number;
+    let scene = common::many_lights(1000, 40, 4.0, 3);
+    let arrays = SceneArrays::build(&scene).unwrap();
+    let mut rng = Rng::seed(12, 3, 4);
+    for kind in KINDS {
+        let sampler = arrays.light_set.sampler(kind);
+        let mut out_of_proportion = 0;
+        let mut checked = 0;
+        for q in queries(20, 13) {
+            let at = point(&q);
+            let pmf: Vec<f32> = (0..arrays.light_count()).map(|l| sampler.pmf(&at, l)).collect();
+            for k_count in [4u32, 16] {
+                for _ in 0..50 {
+                    let first = rng.next_f32();
+                    let mut counts = vec![0u32; pmf.len()];
+                    for k in 0..k_count {
+                        if let Some((light, _)) = sampler.sample(&at, systematic_light_number(first, k, k_count)) {
+                            counts[light as usize] += 1;
+                        }
+                    }
+                    // Every light drawn, and every light whose share of the K is at least one.
+                    for (&count, &p) in counts.iter().zip(&pmf) {
+                        let expected = k_count as f32 * p;
+                        if count > 0 || expected >= 1.0 {
+                            checked += 1;
+                            if (count as f32) < (expected - 1e-3).floor() || (count as f32) > (expected + 1e-3).ceil() {
+                                out_of_proportion += 1;
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        eprintln!("{kind:?}: {out_of_proportion} of {checked} lights out of proportion");
+        assert!(checked > 10_000, "{kind:?}: {checked} lights checked");
+        if kind.stratifies_systematic_numbers() {
+            assert_eq!(out_of_proportion, 0, "{kind:?}: lights chosen out of proportion");
+        } else {
+            assert!(out_of_proportion > 100, "{kind:?}: only {out_of_proportion} lights out of proportion");
+        }
+    }
+}

@@ -105,17 +105,22 @@ void main() {
 
     // Next-event estimation: K lights from the sampler, one shadow ray each.
     bool any_shadow = false;
-    // The warm-up's extra rays draw no dimensions, so every iteration keeps the same ones: their
-    // lights a systematic step from the first ray's number, their points side numbers.
+    // The K light choices at a vertex are one systematic sample: past the first, a ray's light
+    // number is a step from the first's, for every sampler but the alias table (its coin would
+    // be the same for all K; SamplerKind::stratifies_systematic_numbers). The warm-up's extra
+    // rays draw no dimensions, so every iteration keeps the same ones: their points take side
+    // numbers, and their lights always a step (only the guided samplers warm up, and their
+    // fallbacks are not the alias table).
+    bool systematic_choices = sampler_refs().kind != SAMPLER_POWER;
     float first_u_light = 0.0;
     for (uint k = 0u; k < k_count; ++k) {
         bool stratified = k < pc.stratified_rays;
         uint side = 2u + 3u * k;
         vec3 u_sample = stratified ? path_rng_light_sample(rng)
-                                   : vec3(systematic_light_number(first_u_light, k, k_count),
-                                          path_rng_side(rng, side + 1u), path_rng_side(rng, side + 2u));
+                                   : vec3(0.0, path_rng_side(rng, side + 1u), path_rng_side(rng, side + 2u));
         if (k == 0u) first_u_light = u_sample.x;
-        float u_light = u_sample.x;
+        bool stepped = k > 0u && (systematic_choices || !stratified);
+        float u_light = stepped ? systematic_light_number(first_u_light, k, k_count) : u_sample.x;
         vec2 u_point = u_sample.yz;
         float fb;
         float q;

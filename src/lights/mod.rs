@@ -56,6 +56,15 @@ impl SamplerKind {
         }
     }
 
+    /// Whether a systematic set of numbers (first + k/K) stratifies its light choices: every
+    /// sampler but the alias table maps [0, 1) onto the lights in consecutive spans of their pmf;
+    /// the alias table's coin is a number's fraction within its bucket, which a step of k/K over
+    /// a multiple of K buckets leaves the same for all K (the terrain's 64 lights at K = 4: twice
+    /// the error). Twin: pt_shade's `systematic_choices`.
+    pub fn stratifies_systematic_numbers(self) -> bool {
+        self.fallback() != SamplerKind::Power
+    }
+
     /// The `SAMPLER_*` constant of `layout.glsl` for the classic sampler behind it.
     pub fn gpu_id(self) -> u32 {
         match self.fallback() {

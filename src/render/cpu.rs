@@ -326,19 +326,24 @@ impl<'a> Tracer<'a> {
         Some(Vertex { ctx, frame, bsdf, wo_local, cell, nee, one })
     }
 
-    /// The numbers of light sample `k` of `n` at a vertex: the path's next ones for the samples
-    /// every iteration draws; for the warm-up's extra rays (as pt_shade: the same dimensions in
-    /// every iteration), the light's number a systematic step from the first sample's and side
-    /// numbers for the point.
+    /// The numbers of light sample `k` of `n` at a vertex, the first's light number being
+    /// `first`: the path's next ones for the samples every iteration draws, side numbers for the
+    /// points of the warm-up's extra rays (as pt_shade: the same dimensions in every iteration);
+    /// past the first, the light's number a systematic step from it where that stratifies the
+    /// sampler's choices (`stratifies_systematic_numbers`; always for the warm-up's extra rays,
+    /// which only the guided samplers draw), so that the n choices are one systematic sample.
     #[inline(always)]
     fn light_numbers(&self, rng: &mut PathRng, k: u32, n: u32, first: f32) -> (f32, Vec2) {
-        if k < self.settings.shadow_rays {
+        let stratified = k < self.settings.shadow_rays;
+        let (u_light, u_point) = if stratified {
             let (u_light, u_point) = rng.next_light_sample();
             (u_light, Vec2::from_array(u_point))
         } else {
             let side = 2 + 3 * k;
-            (systematic_light_number(first, k, n), Vec2::new(rng.side_f32(side + 1), rng.side_f32(side + 2)))
-        }
+            (0.0, Vec2::new(rng.side_f32(side + 1), rng.side_f32(side + 2)))
+        };
+        let stepped = k > 0 && (self.settings.sampler.stratifies_systematic_numbers() || !stratified);
+        (if stepped { systematic_light_number(first, k, n) } else { u_light }, u_point)
     }
 
     /// The lights of a group's vertices that take one light sample each, all of the classic
