@@ -106,8 +106,8 @@ float rng_unit(uint u) {
 }
 
 // Light number k of n at one vertex whose first is `first`: first + k / n (mod 1) on 24 bits
-// (k < 256), so the warm-up's rays are one systematic sample of the light choice. Twin:
-// rng::systematic_light_number.
+// (k < 256), so the light samples at a vertex (--shadow-rays, the warm-up's) are one systematic
+// sample of the light choice. Twin: rng::systematic_light_number.
 float systematic_light_number(float first, uint k, uint n) {
     const uint ONE = 1u << 24;
     uint base = uint(first * float(ONE));

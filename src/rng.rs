@@ -415,11 +415,12 @@ impl PathRng {
 /// Light number `k` of `n` at one vertex whose first is `first`: first + k / n (mod 1), on 24
 /// bits so that both twins get the same bits (`k < 256`). Each is uniform where `first` is, and
 /// together they stratify the light choice, since a sampler maps the unit interval onto its lights
-/// in consecutive spans of their pmf: the warm-up's n rays at a vertex are a systematic sample of
-/// the pmf they are drawn with (the fallback's, in the first iteration) instead of n independent
-/// draws. Measured December 24 (README, "The warm-up's rays as one systematic sample"): the
-/// maze's direct light 11% below independent numbers at 16 spp. Twin: `systematic_light_number`
-/// in common.glsl.
+/// in consecutive spans of their pmf: the n light samples at a vertex (`--shadow-rays`, the
+/// warm-up's) are a systematic sample of the pmf they are drawn with instead of n independent
+/// draws (not for the alias table: `SamplerKind::stratifies_systematic_numbers`). Measured
+/// December 24 (README, "The warm-up's rays as one systematic sample"): the maze's direct light
+/// 11% below independent numbers at 16 spp, and 21–22% at `--shadow-rays 4`. Twin:
+/// `systematic_light_number` in common.glsl.
 pub fn systematic_light_number(first: f32, k: u32, n: u32) -> f32 {
     const ONE: u32 = 1 << 24;
     debug_assert!(k < 256 && (0.0..1.0).contains(&first));
