@@ -19,6 +19,27 @@ pub fn png_beside(exr: &Path) -> PathBuf {
     exr.with_extension("png")
 }
 
+/// Fails when the render could not be written to `exr` (and its PNG beside it), before the render
+/// is spent: a name the PNG would overwrite, a folder, a folder that does not exist or takes no files.
+pub fn check_output(exr: &Path) -> Result<()> {
+    if exr.extension().is_some_and(|e| e.eq_ignore_ascii_case("png")) {
+        bail!("--out {}: names the OpenEXR file, and the PNG is written beside it: name it .exr", exr.display());
+    }
+    if exr.is_dir() {
+        bail!("--out {}: is a folder; --out names the OpenEXR file to write", exr.display());
+    }
+    let dir = exr.parent().filter(|d| !d.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    if !dir.is_dir() {
+        bail!("--out {}: the folder {} does not exist", exr.display(), dir.display());
+    }
+    // Permissions alone do not say (root, read-only mounts): a file made and removed does.
+    let probe = dir.join(format!(".shadowguide-write-check-{}", std::process::id()));
+    std::fs::File::create(&probe)
+        .with_context(|| format!("--out {}: cannot write files in {}", exr.display(), dir.display()))?;
+    std::fs::remove_file(&probe).ok();
+    Ok(())
+}
+
 /// Fails, naming the pixel, when the image holds NaN or infinity: never write a silently wrong file.
 pub fn check_finite(image: &Image) -> Result<()> {
     if let Some(i) = image.rgb.iter().position(|p| p.iter().any(|c| !c.is_finite())) {
@@ -66,4 +87,26 @@ pub fn read_exr(path: &Path) -> Result<Image> {
     .with_context(|| format!("reading {}", path.display()))?;
     let (w, h, rgb) = img.layer_data.channel_data.pixels;
     Ok(Image { width: w as u32, height: h as u32, rgb })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn an_output_that_could_not_be_written_fails_before_the_render() {
+        let dir = std::env::temp_dir().join(format!("shadowguide-check-output-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let fails = |path: &Path, why: &str| {
+            let e = check_output(path).expect_err(&path.display().to_string()).to_string();
+            assert!(e.contains(why), "{e}");
+        };
+        fails(&dir.join("render.png"), "name it .exr");
+        fails(&dir, "is a folder");
+        fails(&dir.join("missing").join("render.exr"), "does not exist");
+        check_output(&dir.join("render.exr")).unwrap();
+        // The probe file is gone, and nothing else was made.
+        assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 0);
+        std::fs::remove_dir(&dir).unwrap();
+    }
 }

@@ -622,6 +622,7 @@ fn print_guide_stats(stats: &PtStats) {
 }
 
 fn render(args: RenderArgs) -> Result<()> {
+    film::check_output(&args.out)?;
     let scene = load_scene(args.scene.as_deref())?;
     let camera = scene.camera(args.film.camera.as_deref())?;
     let settings = args.film.settings(args.sampler.into(), args.spp);
