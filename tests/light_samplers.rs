@@ -5,7 +5,7 @@ mod common;
 
 use glam::Vec3;
 use shadowguide::layout::{GpuLightQuery, LightProbePush, MISS};
-use shadowguide::lights::{LightChoice, SamplerKind, ShadingPoint};
+use shadowguide::lights::{LightBounds, LightChoice, SamplerKind, ShadingPoint};
 use shadowguide::render::GpuScene;
 use shadowguide::rng::Rng;
 use shadowguide::vk::{groups_for, Buffer, Context, Pipeline};
@@ -87,16 +87,28 @@ fn assert_twins_agree(ctx: &Context, gpu_scene: &GpuScene, qs: &[GpuLightQuery])
     for kind in KINDS {
         let cpu = gpu_scene.light_set.sampler(kind);
         let (samples, gpu_pmfs) = probe.run(gpu_scene, kind, qs, true);
-        let mut worst = 0f32;
+        let (mut worst, mut unreachable) = (0f32, 0);
         for (qi, q) in qs.iter().enumerate() {
             let ctx = point(q);
             let cpu_pmfs: Vec<f32> = (0..n as u32).map(|l| cpu.pmf(&ctx, l)).collect();
             let sum: f64 = cpu_pmfs.iter().map(|&p| p as f64).sum();
-            assert!((sum - 1.0).abs() < 1e-4, "{kind:?} query {qi}: pmf sums to {sum}");
             for (l, (&c, &g)) in cpu_pmfs.iter().zip(&gpu_pmfs[qi * n..(qi + 1) * n]).enumerate() {
                 assert!((c - g).abs() <= 1e-5, "{kind:?} query {qi} light {l}: CPU {c} GPU {g}");
                 worst = worst.max((c - g).abs());
             }
+            // The hierarchy samples nothing where no light's own bounds allow it to contribute
+            // (outside the lights' region, facing away), and both twins say so.
+            if kind == SamplerKind::Hierarchy && sum == 0.0 {
+                let reach = |l: &_| LightBounds::of(l).importance(ctx.p, ctx.n);
+                assert!(
+                    gpu_scene.light_set.lights.iter().all(|l| reach(l) == 0.0),
+                    "query {qi}: no pmf, a light in reach"
+                );
+                assert_eq!((samples[qi][0], cpu.sample(&ctx, q.u)), (MISS, None), "query {qi}");
+                unreachable += 1;
+                continue;
+            }
+            assert!((sum - 1.0).abs() < 1e-4, "{kind:?} query {qi}: pmf sums to {sum}");
             // The sample's reported pmf is the pmf of the light it returns.
             let (light, pmf) = (samples[qi][0], f32::from_bits(samples[qi][1]));
             assert_ne!(light, MISS, "{kind:?}: no light at query {qi}");
@@ -105,6 +117,8 @@ fn assert_twins_agree(ctx: &Context, gpu_scene: &GpuScene, qs: &[GpuLightQuery])
             assert_eq!(cpu_light, light, "{kind:?} query {qi}: CPU and GPU chose different lights for u = {}", q.u);
         }
         eprintln!("{kind:?}: largest |GPU − CPU| pmf difference {worst:e}");
+        // Most queries lie among the lights: the pmfs were compared, not skipped.
+        assert!(unreachable * 20 < qs.len(), "{unreachable} of {} queries out of every light's reach", qs.len());
     }
 }
 
@@ -523,4 +537,47 @@ fn systematic_light_numbers_choose_each_light_in_proportion_where_they_are_used(
             assert!(out_of_proportion > 100, "{kind:?}: only {out_of_proportion} lights out of proportion");
         }
     }
+}
+
+/// A spot without a soft edge (inner cone = outer cone, as exporters write a spot of no blend)
+/// lights its cone, so the hierarchy must choose it there, on both twins: its bounds had made its
+/// importance zero everywhere, and the light was never sampled (a dark cone, a biased image). And
+/// inside its cone a narrow spot weighs as a point light of its intensity would, not by its
+/// little flux (which had made it 1/134 as likely).
+#[test]
+fn spots_are_chosen_inside_their_cones_as_point_lights_of_their_intensity() {
+    use shadowguide::lights::LightSampler;
+    use shadowguide::scene::{PunctualKind, PunctualLight};
+    let ctx = common::gpu();
+    let light = |x: f32, kind| PunctualLight {
+        name: format!("light at {x}"),
+        position: Vec3::new(x, 3.0, 0.0),
+        direction: Vec3::NEG_Y,
+        intensity: Vec3::splat(5.0),
+        kind,
+    };
+    // On a floor facing up, below the first light, inside the spot's cone.
+    let q = GpuLightQuery { p: [-1.0, 0.0, 0.0], u: 0.5, n: [0.0, 1.0, 0.0], _pad: 0 };
+    let pmf_of_the_first = |first| {
+        let mut scene = common::floor(5.0, 0.5);
+        scene.punctual_lights = vec![light(-1.0, first), light(1.0, PunctualKind::Point)];
+        let gpu_scene = GpuScene::upload(&ctx, &scene).unwrap();
+        let h = &gpu_scene.light_set.hierarchy;
+        let (_, gpu_pmfs) = Probe::new(&ctx).run(&gpu_scene, SamplerKind::Hierarchy, &[q], true);
+        let at = point(&q);
+        let cpu_pmfs = [h.pmf(&at, 0), h.pmf(&at, 1)];
+        assert_eq!(gpu_pmfs, cpu_pmfs, "{first:?}");
+        assert!((cpu_pmfs[0] + cpu_pmfs[1] - 1.0).abs() < 1e-6, "{first:?}: {cpu_pmfs:?}");
+        cpu_pmfs[0]
+    };
+    let as_a_point = pmf_of_the_first(PunctualKind::Point);
+    assert!(as_a_point > 0.5, "{as_a_point}");
+    for spot in [
+        PunctualKind::Spot { inner_cone: 0.3, outer_cone: 0.3 },
+        PunctualKind::Spot { inner_cone: 0.0, outer_cone: 0.1 },
+    ] {
+        let pmf = pmf_of_the_first(spot);
+        assert!((pmf - as_a_point).abs() < 1e-6, "{spot:?}: pmf {pmf} under it, {as_a_point} as a point light");
+    }
+    common::assert_validation_clean(&ctx);
 }

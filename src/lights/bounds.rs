@@ -86,6 +86,10 @@ fn luminance(c: [f32; 3]) -> f32 {
     0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2]
 }
 
+/// The largest cos θ_e a spot's bounds take (θ_e ≥ 2.6°; pbrt-v4 takes 0.999 where its cosine
+/// rounds to 1).
+const SPOT_COS_THETA_E_MAX: f32 = 0.999;
+
 /// Flux-like power of a light: what the power sampler is proportional to.
 pub fn light_power(l: &GpuLight) -> f32 {
     let lum = luminance(l.emission);
@@ -130,10 +134,15 @@ impl LightBounds {
                 Self {
                     min: p,
                     max: p,
-                    phi,
+                    // As a point light of its intensity: the cone bounds its importance, so its
+                    // power must not (a narrow spot's flux is a hundredth of that; pbrt-v4 does
+                    // the same).
+                    phi: 4.0 * std::f32::consts::PI * luminance(l.emission),
                     w: Vec3::new(l.b[0], l.b[1], l.b[2]).normalize_or(Vec3::Z),
                     cos_theta_o: cos_inner,
-                    cos_theta_e: theta_e.cos(),
+                    // Below 1 even without a soft edge: the importance is zero where the angle
+                    // past the cone is not below θ_e, and inside the cone that angle is 0.
+                    cos_theta_e: theta_e.cos().min(SPOT_COS_THETA_E_MAX),
                     two_sided: false,
                 }
             }
@@ -367,5 +376,48 @@ mod tests {
         }
         let up = cone(Vec3::Y, 1.0);
         assert_eq!(DirectionCone::union(cone(down, 1.0), up), DirectionCone::all());
+    }
+
+    fn spot(inner: f32, outer: f32) -> GpuLight {
+        // At the origin, shining down.
+        GpuLight {
+            b: [0.0, -1.0, 0.0, outer.cos()],
+            c: [inner.cos(), 0.0, 0.0, 0.0],
+            emission: [5.0, 5.0, 5.0],
+            kind: LIGHT_SPOT,
+            ..Default::default()
+        }
+    }
+
+    /// Below a spot, at `angle` from its axis, on a floor facing up.
+    fn lit(angle: f32, light: &GpuLight) -> f32 {
+        let p = Vec3::new(angle.tan() * 3.0, -3.0, 0.0);
+        LightBounds::of(light).importance(p, Vec3::Y)
+    }
+
+    /// Inside its cone a spot is a point light of its intensity (pbrt-v4's spot bounds: the cone
+    /// is the importance's to apply, so its power is not): a narrow cone's little flux had made
+    /// it 1/134 as important as it is where it shines (the punctual scene's fireflies).
+    #[test]
+    fn a_spot_is_as_important_inside_its_cone_as_a_point_light_of_its_intensity() {
+        let point = GpuLight { emission: [5.0, 5.0, 5.0], kind: LIGHT_POINT, ..Default::default() };
+        for (inner, outer) in [(0.0, 0.3), (0.2, 0.25), (0.4, 0.5), (0.0, 0.8)] {
+            let (s, p) = (lit(0.0, &spot(inner, outer)), lit(0.0, &point));
+            assert!(p > 0.0 && (s - p).abs() <= 1e-6 * p, "cone {inner}–{outer}: {s} against {p}");
+            assert_eq!(lit(outer + 0.2, &spot(inner, outer)), 0.0, "cone {inner}–{outer}: lit outside");
+        }
+    }
+
+    /// A spot whose cone has no soft edge (inner = outer, as a glTF exporter may write) lights
+    /// its cone, so the hierarchy must be able to choose it there: its importance is not zero.
+    #[test]
+    fn a_spot_without_a_soft_edge_is_important_inside_its_cone() {
+        for (inner, outer) in [(0.4, 0.4), (0.6, 0.600_000_1)] {
+            let hard = spot(inner, outer);
+            for angle in [0.0, 0.2, 0.35] {
+                assert!(lit(angle, &hard) > 0.0, "cone {inner}–{outer} at {angle}");
+            }
+            assert_eq!(lit(0.9, &hard), 0.0);
+        }
     }
 }
