@@ -420,4 +420,86 @@ mod tests {
             assert_eq!(lit(0.9, &hard), 0.0);
         }
     }
+
+    /// The hierarchy is unbiased only if a light's bounds, and every cluster's above it, are
+    /// important wherever it lights a point. For random lights of every kind (one- and two-sided
+    /// triangles and parallelograms, points, spots with and without soft edges) and random shading
+    /// points facing them, a light point that delivers radiance has nonzero importance, in the
+    /// light's bounds and in their union with the previous light's. The hard-edged spots' zero
+    /// importance inside their cones fails it.
+    #[test]
+    fn every_kind_of_light_is_important_wherever_it_lights() {
+        let mut rng = crate::rng::Rng::seed(3, 1, 4);
+        let mut r = move || rng.next_f32();
+        let (mut lit_points, mut lights_by_kind) = (0, [0; 3]);
+        let mut previous: Option<LightBounds> = None;
+        for i in 0..3000 {
+            let mut v = || Vec3::new(r(), r(), r()) * 2.0 - 1.0;
+            let (corner, e1, e2, dir) = (v(), v(), v(), v().normalize_or(Vec3::NEG_Y));
+            let light = match i % 3 {
+                0 => {
+                    let parallelogram = i % 2 == 0;
+                    let area = e1.cross(e2).length() * if parallelogram { 1.0 } else { 0.5 };
+                    let sides = if i % 5 < 2 { LIGHT_TWO_SIDED } else { 0 };
+                    GpuLight {
+                        a: [corner.x, corner.y, corner.z, area],
+                        b: [e1.x, e1.y, e1.z, 0.0],
+                        c: [e2.x, e2.y, e2.z, 0.0],
+                        emission: [1.0, 2.0, 3.0],
+                        kind: LIGHT_TRIANGLE | sides | if parallelogram { LIGHT_PARALLELOGRAM } else { 0 },
+                    }
+                }
+                1 => GpuLight {
+                    a: [corner.x, corner.y, corner.z, 0.0],
+                    emission: [3.0; 3],
+                    kind: LIGHT_POINT,
+                    ..Default::default()
+                },
+                _ => {
+                    let outer = 0.05 + 1.5 * r();
+                    let inner = if i % 4 == 0 { outer } else { outer * r() };
+                    GpuLight {
+                        a: [corner.x, corner.y, corner.z, 0.0],
+                        b: [dir.x, dir.y, dir.z, outer.cos()],
+                        c: [inner.cos(), 0.0, 0.0, 0.0],
+                        emission: [3.0; 3],
+                        kind: LIGHT_SPOT,
+                    }
+                }
+            };
+            if light.kind & 0xff == LIGHT_TRIANGLE && light.a[3] <= 1e-4 {
+                continue;
+            }
+            lights_by_kind[i % 3] += 1;
+            let bounds = LightBounds::of(&light);
+            let cluster = previous.map_or(bounds, |b| LightBounds::union(&b, &bounds));
+            previous = Some(bounds);
+            for _ in 0..40 {
+                let p = Vec3::new(r(), r(), r()) * 6.0 - 3.0;
+                let u = glam::Vec2::new(r(), r());
+                let Some(lp) = crate::lights::sample_light_point(&light, p, u, false, |_, _| Vec3::ONE) else {
+                    continue;
+                };
+                // A surface that faces the light point a little or a lot.
+                let n = (lp.wi + (Vec3::new(r(), r(), r()) - 0.5) * 1.5).normalize_or(lp.wi);
+                if lp.li.max_element() <= 0.0 || n.dot(lp.wi) <= 1e-3 {
+                    continue;
+                }
+                lit_points += 1;
+                assert!(
+                    bounds.importance(p, n) > 0.0,
+                    "{light:?} lights {p} (n {n}, wi {}) but is of no importance",
+                    lp.wi
+                );
+                assert!(
+                    cluster.importance(p, n) > 0.0,
+                    "{light:?} lights {p} (n {n}) but its cluster {cluster:?} does not"
+                );
+            }
+        }
+        assert!(
+            lit_points > 20_000 && lights_by_kind.iter().all(|&k| k > 900),
+            "{lit_points} lit points, {lights_by_kind:?}"
+        );
+    }
 }
