@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use anyhow::Result;
 
-use crate::bvh::Bvh;
+use crate::bvh::{Bvh, WalkWork};
 use crate::layout::{GpuHit, GpuRay, MISS};
 use crate::render::rays::{bounce_rays, primary_rays};
 use crate::render::{gpu_scene::triangle_corners, GpuOptions, GpuTracer};
@@ -24,6 +24,8 @@ struct Row {
     gpu_ms: f64,
     cpu_ms: f64,
     hit_fraction: f64,
+    /// The walks' work over all rays (untimed: the same in every run).
+    work: WalkWork,
     embree: Option<EmbreeRow>,
 }
 
@@ -136,7 +138,8 @@ pub fn bench_trace(gpu: &GpuOptions, scene: &Scene, camera: &Camera, width: u32,
                 cpu_ratio: median(cpu_ratio),
             });
             let (gpu_ms, cpu_ms) = (median(gpu_ms), median(cpu_ms));
-            rows.push(Row { rays: label, query, count: rays.len(), gpu_ms, cpu_ms, hit_fraction, embree });
+            let work = bvh.work_batch(rays, any);
+            rows.push(Row { rays: label, query, count: rays.len(), gpu_ms, cpu_ms, hit_fraction, work, embree });
         }
     }
 
@@ -156,8 +159,9 @@ pub fn bench_trace(gpu: &GpuOptions, scene: &Scene, camera: &Camera, width: u32,
         )?,
     }
     writeln!(out)?;
-    let mut header = String::from("| rays | query | count | hit % | GPU Mrays/s | CPU Mrays/s | GPU ms | CPU ms |");
-    let mut rule = String::from("|---|---|---:|---:|---:|---:|---:|---:|");
+    let mut header =
+        String::from("| rays | query | count | hit % | nodes / ray | triangles / ray | GPU Mrays/s | CPU Mrays/s | GPU ms | CPU ms |");
+    let mut rule = String::from("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|");
     if baseline.is_some() {
         header.push_str(" Embree Mrays/s | GPU / Embree | CPU / Embree | same hit as CPU % |");
         rule.push_str("---:|---:|---:|---:|");
@@ -165,13 +169,16 @@ pub fn bench_trace(gpu: &GpuOptions, scene: &Scene, camera: &Camera, width: u32,
     writeln!(out, "{header}\n{rule}")?;
     for r in &rows {
         let rate = |ms: f64| r.count as f64 / (ms * 1e-3) / 1e6;
+        let per_ray = |n: u64| n as f64 / r.count.max(1) as f64;
         write!(
             out,
-            "| {} | {} | {} | {:.1} | {:.2} | {:.2} | {:.1} | {:.1} |",
+            "| {} | {} | {} | {:.1} | {:.2} | {:.2} | {:.2} | {:.2} | {:.1} | {:.1} |",
             r.rays,
             r.query,
             r.count,
             100.0 * r.hit_fraction,
+            per_ray(r.work.nodes),
+            per_ray(r.work.triangles),
             rate(r.gpu_ms),
             rate(r.cpu_ms),
             r.gpu_ms,
@@ -185,7 +192,9 @@ pub fn bench_trace(gpu: &GpuOptions, scene: &Scene, camera: &Camera, width: u32,
     writeln!(
         out,
         "\nGPU time from timestamp queries, CPU and Embree time wall clock, medians of {repeat} rounds (each \
-         round times the three in turn); a ratio is rays/s over Embree's, the median of its rounds' ratios."
+         round times the three in turn); a ratio is rays/s over Embree's, the median of its rounds' ratios. \
+         Nodes and triangles per ray: the boxes' and triangles' tests of the twin's walks, which the GPU's \
+         visit node for node (untimed, so free of the machine's noise)."
     )?;
     tracer.check_validation()?;
     Ok(out)

@@ -23,7 +23,7 @@ use crate::layout::{GpuHit, GpuRay, GpuTriangle, GpuWideNode};
 
 pub use binary::{trace_binary, BinaryNode};
 pub use intersect::{hit_box, hit_triangle, safe_inverse};
-pub use traverse::{trace, trace_batch};
+pub use traverse::{trace, trace_batch, trace_counted, WalkWork};
 pub use twin_layout::TwinTree;
 pub use wide::collapse;
 
@@ -115,6 +115,11 @@ impl Bvh {
     /// Traces every ray on all cores.
     pub fn trace_batch(&self, rays: &[GpuRay], any_hit: bool) -> Vec<GpuHit> {
         trace_batch(self.twin(), rays, any_hit)
+    }
+
+    /// The work of tracing every ray (the twin's walk, which the GPU's visits node for node).
+    pub fn work_batch(&self, rays: &[GpuRay], any_hit: bool) -> WalkWork {
+        traverse::work_batch(self.twin(), rays, any_hit)
     }
 
     /// Bytes of the wide nodes (what the GPU reads).

@@ -107,11 +107,41 @@ fn dot(a: [Vec4; 3], b: [Vec4; 3]) -> Vec4 {
 /// Closest hit in (tmin, tmax), or the first hit found when `any_hit`. Children are visited
 /// nearest first; pending ones behind the closest hit found since are dropped unvisited.
 pub fn trace(tree: &TwinTree, ray: &GpuRay, any_hit: bool) -> GpuHit {
+    let mut unused = WalkWork::default();
     if tree.prefetches() {
-        walk::<true>(tree, ray, any_hit)
+        walk::<true, false>(tree, ray, any_hit, &mut unused)
     } else {
-        walk::<false>(tree, ray, any_hit)
+        walk::<false, false>(tree, ray, any_hit, &mut unused)
     }
+}
+
+/// The work of walks: inner nodes whose four boxes were tested, and triangles tested (a leaf's
+/// count, as the GPU tests them one by one). The GPU visits what the twin visits, so these say
+/// what a change to the tree or the walk does to either, free of the machine's timing noise
+/// (`bench-trace`'s per-ray columns).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct WalkWork {
+    pub nodes: u64,
+    pub triangles: u64,
+}
+
+impl std::ops::Add for WalkWork {
+    type Output = Self;
+    fn add(self, o: Self) -> Self {
+        Self { nodes: self.nodes + o.nodes, triangles: self.triangles + o.triangles }
+    }
+}
+
+/// `trace`, and the work it took.
+pub fn trace_counted(tree: &TwinTree, ray: &GpuRay, any_hit: bool) -> (GpuHit, WalkWork) {
+    let mut work = WalkWork::default();
+    let hit = walk::<false, true>(tree, ray, any_hit, &mut work);
+    (hit, work)
+}
+
+/// The work of tracing every ray, summed (on all cores).
+pub fn work_batch(tree: &TwinTree, rays: &[GpuRay], any_hit: bool) -> WalkWork {
+    rays.par_iter().map(|r| trace_counted(tree, r, any_hit).1).reduce(WalkWork::default, |a, b| a + b)
 }
 
 /// Asks for the cache lines of `child`'s node, or of its leaf's first block.
@@ -127,9 +157,15 @@ fn prefetch_child(tree: &TwinTree, child: u32) {
 
 /// `trace`; with `PREFETCH`, every child a node's test keeps is asked for as it is found (the
 /// nearest before the others are pushed, the others before they wait on the stack), so that its
-/// cache misses overlap the walk instead of stalling it when it is visited.
+/// cache misses overlap the walk instead of stalling it when it is visited; with `COUNT`, the
+/// walk's work added to `work`.
 #[inline(always)]
-fn walk<const PREFETCH: bool>(tree: &TwinTree, ray: &GpuRay, any_hit: bool) -> GpuHit {
+fn walk<const PREFETCH: bool, const COUNT: bool>(
+    tree: &TwinTree,
+    ray: &GpuRay,
+    any_hit: bool,
+    work: &mut WalkWork,
+) -> GpuHit {
     let mut hit = GpuHit { t: ray.tmax, tri: MISS, u: 0.0, v: 0.0 };
     let lanes = RayLanes::new(Vec3::from_array(ray.origin), Vec3::from_array(ray.dir), safe_inverse(ray.dir));
     // Left uninitialised: zeroing its 768 bytes cost every ray a memset (entries below `top` are
@@ -140,6 +176,9 @@ fn walk<const PREFETCH: bool>(tree: &TwinTree, ray: &GpuRay, any_hit: bool) -> G
     loop {
         let (index, count) = ((child >> WIDE_COUNT_BITS) as usize, child & COUNT_MASK);
         if count > 0 {
+            if COUNT {
+                work.triangles += count as u64;
+            }
             for block in &tree.leaves[index..index + (count as usize).div_ceil(LANES)] {
                 if lanes.hit_block(block, ray.tmin, &mut hit, any_hit) && any_hit {
                     return hit;
@@ -147,6 +186,9 @@ fn walk<const PREFETCH: bool>(tree: &TwinTree, ray: &GpuRay, any_hit: bool) -> G
             }
         } else {
             let node = &tree.nodes[index];
+            if COUNT {
+                work.nodes += 1;
+            }
             let mut t = lanes.entries(node, ray.tmin, hit.t);
             let mut r = node.children;
             sort_nearest_first(&mut t, &mut r);
@@ -192,38 +234,76 @@ mod tests {
     use crate::bvh::Bvh;
     use crate::rng::Rng;
 
+    /// 4,000 overlapping triangles in a 10-unit box.
+    fn soup(rng: &mut Rng) -> Bvh {
+        let corners: Vec<[Vec3; 3]> = (0..4000)
+            .map(|_| {
+                let c = Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) * 10.0;
+                let mut corner = || c + Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) - 0.5;
+                [corner(), corner(), corner()]
+            })
+            .collect();
+        Bvh::build(&corners).unwrap()
+    }
+
+    /// From around the soup in any direction: about half of them hit.
+    fn random_ray(rng: &mut Rng) -> GpuRay {
+        let origin = Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) * 12.0 - 1.0;
+        let dir = (Vec3::new(rng.next_f32(), rng.next_f32(), rng.next_f32()) - 0.5).normalize();
+        GpuRay { origin: origin.to_array(), tmin: 0.0, dir: dir.to_array(), tmax: f32::INFINITY }
+    }
+
+    fn bits(h: &GpuHit) -> (u32, u32, u32, u32) {
+        (h.tri, h.t.to_bits(), h.u.to_bits(), h.v.to_bits())
+    }
+
     /// The prefetching walk is the plain one with hints: the same hit, bit for bit, for every ray
     /// and both queries, over a soup of 4,000 overlapping triangles.
     #[test]
     fn prefetching_walk_hits_what_the_plain_walk_hits() {
         let mut rng = Rng::seed(1, 2, 3);
-        let mut unit = || rng.next_f32();
-        let corners: Vec<[Vec3; 3]> = (0..4000)
-            .map(|_| {
-                let c = Vec3::new(unit(), unit(), unit()) * 10.0;
-                let mut corner = || c + Vec3::new(unit(), unit(), unit()) - 0.5;
-                [corner(), corner(), corner()]
-            })
-            .collect();
-        let bvh = Bvh::build(&corners).unwrap();
+        let bvh = soup(&mut rng);
         let tree = bvh.twin();
         let (mut hits, mut any) = (0, 0);
         for _ in 0..20_000 {
-            let origin = Vec3::new(unit(), unit(), unit()) * 12.0 - 1.0;
-            let dir = (Vec3::new(unit(), unit(), unit()) - 0.5).normalize();
-            let ray = GpuRay { origin: origin.to_array(), tmin: 0.0, dir: dir.to_array(), tmax: f32::INFINITY };
+            let ray = random_ray(&mut rng);
             for any_hit in [false, true] {
-                let (plain, hinted) = (walk::<false>(tree, &ray, any_hit), walk::<true>(tree, &ray, any_hit));
-                assert_eq!(
-                    (plain.tri, plain.t.to_bits(), plain.u.to_bits(), plain.v.to_bits()),
-                    (hinted.tri, hinted.t.to_bits(), hinted.u.to_bits(), hinted.v.to_bits()),
-                    "{ray:?} any_hit {any_hit}"
-                );
+                let mut work = WalkWork::default();
+                let plain = walk::<false, false>(tree, &ray, any_hit, &mut work);
+                let hinted = walk::<true, false>(tree, &ray, any_hit, &mut work);
+                assert_eq!(bits(&plain), bits(&hinted), "{ray:?} any_hit {any_hit}");
                 hits += (plain.tri != MISS && !any_hit) as u32;
                 any += (plain.tri != MISS && any_hit) as u32;
             }
         }
         // About half the rays hit: the walks are compared on real hits, not only on misses.
         assert!(hits > 5_000 && any == hits, "{hits} closest hits, {any} any hits");
+    }
+
+    /// The counted walk is the walk (the same hit, bit for bit), it tests the root's boxes at least,
+    /// and a shadow ray's walk, the closest hit's walk up to its first hit, never does more.
+    #[test]
+    fn counted_walks_hit_what_walks_hit_and_any_hit_does_no_more() {
+        let mut rng = Rng::seed(4, 5, 6);
+        let bvh = soup(&mut rng);
+        let tree = bvh.twin();
+        let (mut total, mut fewer) = (WalkWork::default(), 0);
+        let rays: Vec<GpuRay> = (0..5000).map(|_| random_ray(&mut rng)).collect();
+        for ray in &rays {
+            let (closest, closest_work) = trace_counted(tree, ray, false);
+            let (any, any_work) = trace_counted(tree, ray, true);
+            assert_eq!(bits(&closest), bits(&trace(tree, ray, false)), "{ray:?}");
+            assert_eq!(bits(&any), bits(&trace(tree, ray, true)), "{ray:?}");
+            assert!(closest_work.nodes >= 1 && any_work.nodes >= 1, "{ray:?}");
+            assert!(
+                any_work.nodes <= closest_work.nodes && any_work.triangles <= closest_work.triangles,
+                "{ray:?}: {any_work:?} for any hit, {closest_work:?} for the closest"
+            );
+            fewer += (any_work.nodes < closest_work.nodes) as u32;
+            total = total + closest_work;
+        }
+        assert_eq!(work_batch(tree, &rays, false), total);
+        // Shadow rays stop early often enough for the comparison to mean something.
+        assert!(fewer > 500 && total.triangles > 0, "{fewer} shorter walks, {total:?}");
     }
 }
