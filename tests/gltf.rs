@@ -680,6 +680,23 @@ fn point_and_spot_lights() {
     assert_close(s.position, v(5.0, -1.0, 0.0), 1e-6, "spot position");
 }
 
+/// A light's range (a falloff to zero at that distance) is not rendered: the load says so, naming
+/// the light, and keeps the light.
+#[test]
+fn a_lights_range_is_a_warning_naming_it() {
+    let mut b = builder_with_triangle();
+    let light =
+        b.add_light(&LightDesc { name: "lamp".into(), kind: LightKind::Point, color: [1.0; 3], intensity: 2.0 });
+    b.add_node(&NodeDesc { light: Some(light), ..NodeDesc::new("lamp node") });
+    let text = b.finish();
+    let plain = load_text(&text).unwrap();
+    assert!(plain.warnings.is_empty(), "{:?}", plain.warnings);
+    let ranged = patch(&text, |d| d["extensions"]["KHR_lights_punctual"]["lights"][0]["range"] = 5.0.into());
+    let scene = load_text(&ranged).unwrap();
+    assert_eq!(scene.punctual_lights.len(), 1);
+    assert!(scene.warnings.iter().any(|w| w.contains("lamp") && w.contains("range (5)")), "{:?}", scene.warnings);
+}
+
 /// A negative or non-finite intensity is an error that names the light and the file; so is a
 /// negative emission, naming the material: the samplers would disagree about such a light.
 #[test]

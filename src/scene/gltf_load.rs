@@ -849,6 +849,13 @@ impl Loader<'_> {
                 return Ok(());
             }
         };
+        if let Some(range) = light.range() {
+            // KHR_lights_punctual's range asks for a falloff to zero at that distance, which these
+            // samplers' bounds and every other light here do not have: said, not silently dropped.
+            self.warn(format!(
+                "light \"{name}\": its range ({range}) is ignored: it falls off as 1/d² without a cutoff"
+            ));
+        }
         let intensity = Vec3::from(light.color()) * light.intensity();
         if !intensity.is_finite() || intensity.min_element() < 0.0 {
             return Err(SceneError::BadLight { file: self.file.to_string(), light: name, intensity });
