@@ -534,8 +534,9 @@ fn load_scene(path: Option<&Path>) -> Result<Scene> {
         Some(p) => scene::load_gltf(p)?,
         None => scene::default_scene()?,
     };
+    let file = path.map_or_else(|| "the embedded scene".to_string(), |p| p.display().to_string());
     for w in &scene.warnings {
-        eprintln!("warning: {w}");
+        eprintln!("warning: {file}: {w}");
     }
     Ok(scene)
 }

@@ -680,6 +680,24 @@ fn point_and_spot_lights() {
     assert_close(s.position, v(5.0, -1.0, 0.0), 1e-6, "spot position");
 }
 
+/// Extensions the file uses but the loader does not render are one warning naming them; the
+/// rendered ones (lights, emissive strength) are not.
+#[test]
+fn extensions_that_are_not_rendered_are_a_warning_naming_them() {
+    let text = builder_with_triangle().finish();
+    let used = |names: &[&str]| {
+        let doc = patch(&text, |d| d["extensionsUsed"] = serde_json::json!(names));
+        load_text(&doc).unwrap().warnings
+    };
+    assert!(used(&["KHR_lights_punctual", "KHR_materials_emissive_strength"]).is_empty());
+    let warnings = used(&["KHR_texture_transform", "KHR_lights_punctual", "KHR_materials_transmission"]);
+    assert_eq!(warnings.len(), 1, "{warnings:?}");
+    assert!(
+        warnings[0].contains("KHR_texture_transform, KHR_materials_transmission") && !warnings[0].contains("punctual"),
+        "{warnings:?}"
+    );
+}
+
 /// A light's range (a falloff to zero at that distance) is not rendered: the load says so, naming
 /// the light, and keeps the light.
 #[test]

@@ -165,10 +165,15 @@ fn load(bytes: &[u8], base: Option<&Path>, file: &str) -> Result<Scene> {
         textures: vec![None; document.textures().len()],
         images: vec![None; document.images().len()],
     };
+    loader.warn_of_ignored_extensions();
     loader.load_materials()?;
     loader.walk_nodes()?;
     loader.finish()
 }
+
+/// The extensions this loader renders; an extension the file only uses (a required one it does
+/// not know is an error of the glTF crate's) is ignored, and the load says which.
+const RENDERED_EXTENSIONS: [&str; 2] = ["KHR_lights_punctual", "KHR_materials_emissive_strength"];
 
 /// Display name of a mesh for messages: `"Name" (#3)` or `#3`.
 fn mesh_label(mesh: &gltf::Mesh) -> String {
@@ -469,8 +474,19 @@ struct Loader<'a> {
 }
 
 impl Loader<'_> {
+    /// One warning naming the extensions the file uses that are not rendered (a texture transform,
+    /// transmission, …): their effect is missing from the image.
+    fn warn_of_ignored_extensions(&mut self) {
+        let ignored: Vec<&str> = self.doc.extensions_used().filter(|e| !RENDERED_EXTENSIONS.contains(e)).collect();
+        if !ignored.is_empty() {
+            self.warn(format!("uses extensions that are not rendered, their effect left out: {}", ignored.join(", ")));
+        }
+    }
+
+    /// A problem that loses part of the scene but not all of it: `Scene::warnings` carries it to
+    /// the caller, which shows it (the command line does, once); the log has it at debug level.
     fn warn(&mut self, message: String) {
-        log::warn!("{}: {message}", self.file);
+        log::debug!("{}: {message}", self.file);
         self.scene.warnings.push(message);
     }
 
