@@ -680,6 +680,30 @@ fn point_and_spot_lights() {
     assert_close(s.position, v(5.0, -1.0, 0.0), 1e-6, "spot position");
 }
 
+/// What of a material the renderer leaves out (a metallic-roughness or normal texture, alpha
+/// masking or blending) is one warning naming the material and the parts; vertex colours one naming
+/// the primitive. A file without them loads without a warning.
+#[test]
+fn material_parts_that_are_not_rendered_are_warnings_naming_them() {
+    let text = varied_scene().finish();
+    assert!(load_text(&text).unwrap().warnings.is_empty());
+    let patched = patch(&text, |d| {
+        let m = &mut d["materials"][0];
+        m["normalTexture"] = serde_json::json!({ "index": 0 });
+        m["pbrMetallicRoughness"]["metallicRoughnessTexture"] = serde_json::json!({ "index": 0 });
+        m["alphaMode"] = "MASK".into();
+        let attributes = &mut d["meshes"][0]["primitives"][0]["attributes"];
+        attributes["COLOR_0"] = attributes["POSITION"].clone();
+    });
+    let warnings = load_text(&patched).unwrap().warnings;
+    assert_eq!(warnings.len(), 2, "{warnings:?}");
+    let material = warnings.iter().find(|w| w.contains("material \"textured\"")).expect("the material's warning");
+    for part in ["metallicRoughnessTexture", "normalTexture", "alphaMode MASK"] {
+        assert!(material.contains(part), "{material}");
+    }
+    assert!(warnings.iter().any(|w| w.contains("COLOR_0") && w.contains("floor")), "{warnings:?}");
+}
+
 /// Extensions the file uses but the loader does not render are one warning naming them; the
 /// rendered ones (lights, emissive strength) are not.
 #[test]

@@ -520,6 +520,7 @@ impl Loader<'_> {
             Some(info) => Some(self.colour_texture(&info, &name, "emissiveTexture")?),
             None => None,
         };
+        self.warn_of_unrendered_parts(m, &name);
         let strength = m.emissive_strength().unwrap_or(1.0);
         // Negative radiance has no meaning: the light samplers would disagree about it (the
         // hierarchy drops a light without power, uniform selection keeps it).
@@ -537,6 +538,27 @@ impl Loader<'_> {
             double_sided: m.double_sided(),
             name,
         })
+    }
+
+    /// One warning naming what of material `m` the renderer leaves out, so that an image without
+    /// it is not silently wrong (the occlusion texture is left out by design: a path tracer
+    /// computes occlusion).
+    fn warn_of_unrendered_parts(&mut self, m: &gltf::Material, name: &str) {
+        let mut parts = Vec::new();
+        if m.pbr_metallic_roughness().metallic_roughness_texture().is_some() {
+            parts.push("metallicRoughnessTexture (the metallic and roughness factors are used)".to_string());
+        }
+        if m.normal_texture().is_some() {
+            parts.push("normalTexture (the mesh's normals are used)".to_string());
+        }
+        match m.alpha_mode() {
+            gltf::material::AlphaMode::Opaque => {}
+            gltf::material::AlphaMode::Mask => parts.push("alphaMode MASK (rendered opaque)".to_string()),
+            gltf::material::AlphaMode::Blend => parts.push("alphaMode BLEND (rendered opaque)".to_string()),
+        }
+        if !parts.is_empty() {
+            self.warn(format!("material \"{name}\": not rendered: {}", parts.join(", ")));
+        }
     }
 
     /// A base colour or emissive texture: colour data, so sRGB-encoded.
@@ -685,6 +707,9 @@ impl Loader<'_> {
         if !matches!(mode, Mode::Triangles | Mode::TriangleStrip | Mode::TriangleFan) {
             self.warn(format!("{label}: skipped a {mode:?} primitive (only triangles are rendered)"));
             return Ok(());
+        }
+        if primitive.get(&Semantic::Colors(0)).is_some() {
+            self.warn(format!("{label}: its vertex colours (COLOR_0) are not rendered"));
         }
         let data = self.read_primitive(primitive, &label)?;
         let material = self.material_index(primitive);
