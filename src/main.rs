@@ -337,9 +337,11 @@ struct GuideArgs {
     /// 16 spp, 2.18× at 64; they cost it 5–15% more time past direct light).
     #[arg(long)]
     guide_same_cells_for_glossy: bool,
-    /// Cells are about this many pixels across where the camera sees them.
-    #[arg(long, default_value_t = GuideSettings::default().pixels_per_cell)]
-    guide_cell_pixels: f32,
+    /// Cells are about this many pixels across where the camera sees them. Default: 64, or two
+    /// thirds of the image's height where that is less (on a small image 64-pixel cells would span
+    /// most of the view; measured at 80×50: 5–16% less error on five scenes, the street within 2%).
+    #[arg(long)]
+    guide_cell_pixels: Option<f32>,
     /// Learning iterations at the start, with --guide-warmup-shadow-rays; they count toward
     /// --spp. Default: 1 when --spp is at least 2 (the first iteration has no CDF to sample with).
     #[arg(long)]

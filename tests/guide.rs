@@ -644,7 +644,7 @@ fn guided_iteration_kernels_agree(q_rms: bool, confident_samples: u32) {
         jitter: true,
         split: true,
         learn_b: true,
-        pixels_per_cell: 4.0,
+        pixels_per_cell: Some(4.0),
         q_rms,
         confident_samples,
         ..GuideSettings::default()
@@ -991,7 +991,7 @@ fn a_build_packs_the_probed_entries_into_the_cpu_twins_cells() {
         k: 32,
         split: false,
         learn_b: false,
-        pixels_per_cell: 4.0,
+        pixels_per_cell: Some(4.0),
         ..GuideSettings::default()
     };
     let (mut grid, buffers, refs_buffer) = guide_rig(&ctx, &gpu_scene, &settings);

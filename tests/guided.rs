@@ -193,7 +193,7 @@ fn learning_moves_pmf_mass_off_occluded_lights() {
     let arrays = SceneArrays::build(&scene).unwrap();
     // Small cells (few samples each per iteration) so that learning takes several iterations.
     let mut s = settings(80, 50, 1, SamplerKind::CdfHierarchy);
-    s.guide.pixels_per_cell = 4.0;
+    s.guide.pixels_per_cell = Some(4.0);
     // What the CDFs learn, not how much each cell trusts them: every cell keeps b.
     s.guide.learn_b = false;
     let mut grid = grid_for(&arrays, &camera, &s);
@@ -311,7 +311,7 @@ fn guided_samplers_without_the_split_are_unbiased_on_the_street() {
 /// Maze settings with small cells and every candidate b allowed: many cells, each choosing its own b.
 fn many_cells(spp: u32) -> PtSettings {
     let mut s = settings(40, 24, spp, SamplerKind::CdfHierarchy);
-    s.guide.pixels_per_cell = 12.0;
+    s.guide.pixels_per_cell = Some(12.0);
     s.guide.b = 0.05;
     s
 }
@@ -748,7 +748,7 @@ fn direction_and_layer_parts_split_cells_alike_on_gpu_and_cpu() {
     let (ctx, gpu_scene, tracer, camera) = on_gpu("textured");
     let mut s = settings(40, 24, 4, SamplerKind::CdfHierarchy);
     s.max_depth = 3;
-    s.guide.pixels_per_cell = 8.0;
+    s.guide.pixels_per_cell = Some(8.0);
     let cells = |s: &PtSettings| {
         let g = tracer.render(&gpu_scene, &camera, s, false, |_, _| {}).unwrap().1.guide.unwrap().cells;
         let c = render_cpu(&gpu_scene, &camera, s, |_, _| {}).unwrap().1.guide.unwrap().cells;
@@ -1020,7 +1020,9 @@ fn a_guide_whose_cells_all_choose_the_fallback_steps_aside_with_the_same_samples
     assert!(z2 < 2.0 && worst < 5.0, "{what}: mean z² {z2:.3}, largest |z| {worst:.2}");
     // Aside, the shade passes look up no cells: with a table too small for the view, the lookups
     // that give up are those of the samples before it only.
-    let tiny = GuideSettings { table_size: 8, max_probe: 1, ..s.guide };
+    // (Cells of 64 pixels, as the default is on images 96 pixels tall and more: at this image's
+    // 13, the view's many cells fight over the 8 slots, and some of the few that get one mix.)
+    let tiny = GuideSettings { table_size: 8, max_probe: 1, pixels_per_cell: Some(64.0), ..s.guide };
     let give_ups = |step_aside: bool, gpu: bool| {
         let s = PtSettings { guide: GuideSettings { step_aside, ..tiny }, ..s };
         let stats = if gpu {

@@ -11,6 +11,19 @@ use crate::layout::{
     GUIDE_LEARN_B, GUIDE_NORMAL, GUIDE_Q_RMS, GUIDE_SPLIT, GUIDE_STEP_ASIDE,
 };
 
+/// Pixels across a cell where the camera sees it, by default: as many samples per cell per
+/// iteration whatever the resolution (docs/tuning.md: 32 gains the maze 8.5% at 160×100 and
+/// loses the street 6.5%, for 6–25% more twin time at 256²).
+pub const CELL_PIXELS: f32 = 64.0;
+
+/// The largest share of the image's height a cell takes by default. On a small image 64-pixel
+/// cells would span most of the view, one CDF for every wall the camera sees at a distance: at
+/// 80×50 (16 spp, direct light, seeds 0–7) two thirds of the height (33 pixels) instead of 64
+/// gained the maze 16%, the punctual scene 12%, the terrain 13%, the glossy hall 5% (its MAPE
+/// 17%), the street's MAPE 5% (its relMSE +2%), and changed nothing on the textured scene and the
+/// Cornell box; images of 96 pixels' height and more keep 64-pixel cells.
+pub const CELL_SHARE_OF_HEIGHT: f32 = 2.0 / 3.0;
+
 /// The hash grid of partial CDFs (`--sampler cdf`, `cdf-hierarchy`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GuideSettings {
@@ -49,8 +62,9 @@ pub struct GuideSettings {
     /// Cells `NARROW_LOBE_LEVELS` levels finer, with the incident direction's bucket, at vertices
     /// whose BSDF is glossy with a narrow lobe (`guide::vertex_layer`).
     pub fine_glossy: bool,
-    /// Cells are about this many pixels across where the camera sees them.
-    pub pixels_per_cell: f32,
+    /// Cells are about this many pixels across where the camera sees them. None: the size the
+    /// image calls for (`cell_pixels`).
+    pub pixels_per_cell: Option<f32>,
     /// Finest cell edge as a fraction of the scene's bounding-box diagonal.
     pub finest_cell: f32,
     /// Learning iterations at the start, with `warmup_shadow_rays`; they count toward the spp
@@ -102,7 +116,7 @@ impl Default for GuideSettings {
             // The glossy hall's direct light (160×100, seeds 0–2): 16 spp 0.399 → 0.226, 64 spp
             // 0.0906 → 0.0416 (finer cells split by direction); no other scene has such vertices (street and the rest within 0.2%).
             fine_glossy: true,
-            pixels_per_cell: 64.0,
+            pixels_per_cell: None,
             finest_cell: 1e-4,
             warmup: None,
             discard_warmup: false,
@@ -139,12 +153,22 @@ impl GuideSettings {
             "--guide-table-size × --guide-k is too large"
         );
         ensure!(self.max_probe >= 1, "--guide-probe must be at least 1");
-        ensure!(self.pixels_per_cell > 0.0 && self.finest_cell > 0.0, "cell sizes must be positive");
+        ensure!(
+            self.pixels_per_cell.is_none_or(|p| p > 0.0 && p.is_finite()) && self.finest_cell > 0.0,
+            "cell sizes must be positive"
+        );
         Ok(())
     }
 
+    /// How many pixels across a cell is where the camera sees it, in an image `height` pixels
+    /// tall: `pixels_per_cell` where given, else `CELL_PIXELS`, or `CELL_SHARE_OF_HEIGHT` of the
+    /// height where that is less.
+    pub fn cell_pixels(&self, height: u32) -> f32 {
+        self.pixels_per_cell.unwrap_or(CELL_PIXELS.min(CELL_SHARE_OF_HEIGHT * height as f32))
+    }
+
     /// The grid geometry: the finest cell a fraction of the scene's diagonal, cells
-    /// `pixels_per_cell` pixels across where a camera at `camera` with vertical field of view
+    /// `cell_pixels` pixels across where a camera at `camera` with vertical field of view
     /// `yfov` sees them in an image `height` pixels tall, and the descriptor parts asked for.
     pub fn grid_params(&self, camera: Vec3, yfov: f32, height: u32, scene_diagonal: f32) -> GridParams {
         GridParams {
@@ -152,7 +176,13 @@ impl GuideSettings {
             use_normal: self.normal,
             use_direction: self.direction,
             use_layer: self.layer,
-            ..GridParams::new(camera, self.finest_cell * scene_diagonal.max(1e-6), yfov, height, self.pixels_per_cell)
+            ..GridParams::new(
+                camera,
+                self.finest_cell * scene_diagonal.max(1e-6),
+                yfov,
+                height,
+                self.cell_pixels(height),
+            )
         }
     }
 
@@ -170,5 +200,29 @@ impl GuideSettings {
             | if self.bsdf { GUIDE_BSDF } else { 0 }
             | if self.step_aside { GUIDE_STEP_ASIDE } else { 0 }
             | if self.fine_glossy { GUIDE_FINE_GLOSSY } else { 0 }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// By default a cell is 64 pixels across, but at most two thirds of the image's height; a size
+    /// asked for is kept whatever the image, and the grid's levels follow the size used.
+    #[test]
+    fn cells_are_64_pixels_across_but_at_most_two_thirds_of_the_height() {
+        let default = GuideSettings::default();
+        assert_eq!(default.cell_pixels(512), 64.0);
+        assert_eq!(default.cell_pixels(96), 64.0);
+        assert!(default.cell_pixels(95) < 64.0);
+        assert!((default.cell_pixels(50) - 100.0 / 3.0).abs() < 1e-4);
+        let asked = GuideSettings { pixels_per_cell: Some(12.0), ..default };
+        assert_eq!((asked.cell_pixels(50), asked.cell_pixels(1000)), (12.0, 12.0));
+        let at = |s: &GuideSettings, height| s.grid_params(Vec3::ZERO, 0.8, height, 10.0);
+        let capped = GuideSettings { pixels_per_cell: Some(default.cell_pixels(50)), ..default };
+        assert_eq!(at(&default, 50), at(&capped, 50));
+        let sixty_four = GuideSettings { pixels_per_cell: Some(64.0), ..default };
+        assert_eq!(at(&default, 200), at(&sixty_four, 200));
+        assert!(at(&default, 50).lod_factor2 < at(&sixty_four, 50).lod_factor2);
     }
 }
