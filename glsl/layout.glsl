@@ -110,6 +110,7 @@ struct AliasEntry {
 
 const uint LIGHT_NODE_LEAF = 1u;
 const uint LIGHT_NODE_TWO_SIDED = 2u;
+const uint LIGHT_NODE_SPOT = 4u;  // a spot's leaf: its importance follows the spot's ramp (spot_*)
 const uint LIGHT_NODE_CHILDREN_SHIFT = 8u;  // an inner node's child count (2–4), three bits
 const uvec2 NO_TRAIL = uvec2(0xffffffffu);
 const uint LIGHT_TREE_MAX_DEPTH = 32u;  // the deepest leaf (two trail bits per level); twin in layout.rs
@@ -123,7 +124,8 @@ struct LightNode {
     float cos_theta_e;
     uint child_or_light;
     uint flags;
-    uvec2 _pad;
+    float spot_cos_outer;  // with LIGHT_NODE_SPOT (twin: lights::bounds::SpotRamp)
+    float spot_inv_width;
 };
 
 const uint SAMPLER_UNIFORM = 0u;
@@ -191,7 +193,7 @@ AliasEntry alias_entry_from(uvec4 a) { return AliasEntry(uintBitsToFloat(a.x), a
 
 LightNode light_node_from(uvec4 a, uvec4 b, uvec4 c, uvec4 d) {
     return LightNode(uintBitsToFloat(a.xyz), uintBitsToFloat(a.w), uintBitsToFloat(b.xyz), uintBitsToFloat(b.w),
-                     uintBitsToFloat(c.xyz), uintBitsToFloat(c.w), d.x, d.y, d.zw);
+                     uintBitsToFloat(c.xyz), uintBitsToFloat(c.w), d.x, d.y, uintBitsToFloat(d.z), uintBitsToFloat(d.w));
 }
 
 // The scene's surface and light arrays, read as texel buffers where a pass defines SCENE_BINDING

@@ -155,6 +155,9 @@ pub struct GpuAliasEntry {
 
 pub const LIGHT_NODE_LEAF: u32 = 1;
 pub const LIGHT_NODE_TWO_SIDED: u32 = 2;
+/// A leaf whose light is a spot: its importance follows the spot's falloff (`spot_cos_outer`,
+/// `spot_inv_width`; `lights::bounds::SpotRamp`).
+pub const LIGHT_NODE_SPOT: u32 = 4;
 /// An inner node's child count (2–4) sits in its flags from this bit on (three bits).
 pub const LIGHT_NODE_CHILDREN_SHIFT: u32 = 8;
 /// The trail of a light that is not in the hierarchy.
@@ -178,7 +181,9 @@ pub struct GpuLightNode {
     pub cos_theta_e: f32,
     pub child_or_light: u32,
     pub flags: u32,
-    pub _pad: [u32; 2],
+    /// With `LIGHT_NODE_SPOT`: the ramp's outer cosine and inverse width (else 0).
+    pub spot_cos_outer: f32,
+    pub spot_inv_width: f32,
 }
 
 /// Device addresses of the scene arrays (`GL_EXT_buffer_reference`): no 128 MiB binding limit.

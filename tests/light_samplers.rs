@@ -235,11 +235,11 @@ fn sampling_frequencies_match_the_pmf() {
 
 /// The twin weighs a node's children in one SIMD evaluation; each lane must be the scalar
 /// importance's bits, on clusters of every kind: two-sided, narrow and wide cones, zero power,
-/// flat and point-like boxes, shading points inside the bounds and far away, with and without a
-/// normal.
+/// flat and point-like boxes, spots' ramps, shading points inside the bounds and far away, with
+/// and without a normal.
 #[test]
 fn importance_of_four_clusters_at_once_is_the_scalar_bit_for_bit() {
-    use shadowguide::lights::{importance4, Cluster, Cluster4, LightBounds};
+    use shadowguide::lights::{importance4, Cluster, Cluster4, LightBounds, SpotRamp};
     let mut rng = Rng::seed(41, 7, 3);
     let mut r = move || rng.next_f32();
     let bounds = |r: &mut dyn FnMut() -> f32| {
@@ -253,6 +253,7 @@ fn importance_of_four_clusters_at_once_is_the_scalar_bit_for_bit() {
             cos_theta_o: 2.0 * r() - 1.0,
             cos_theta_e: if r() < 0.5 { 0.0 } else { r() },
             two_sided: r() < 0.3,
+            spot: (r() < 0.3).then(|| SpotRamp { cos_outer: 2.0 * r() - 1.0, inv_width: 1.0 / (1e-4 + r()) }),
         }
     };
     let (mut compared, mut nonzero) = (0, 0);
@@ -461,6 +462,7 @@ fn a_hierarchy_of_one_light_picks_it_with_pmf_one_where_it_can_contribute() {
         cos_theta_o: 1.0,
         cos_theta_e: 0.0,
         two_sided: false,
+        spot: None,
     };
     let dark = LightBounds { phi: 0.0, ..light };
     for bounds in [vec![light], vec![dark, light, dark]] {

@@ -41,7 +41,15 @@ float light_node_importance(LightNode node, vec3 p, vec3 n) {
     float cos_theta_x = cos_sub_clamped(sin_theta_w, cos_theta_w, sin_theta_o, node.cos_theta_o);
     float sin_theta_x = sin_sub_clamped(sin_theta_w, cos_theta_w, sin_theta_o, node.cos_theta_o);
     float cos_theta_p = cos_sub_clamped(sin_theta_x, cos_theta_x, sin_theta_b, cos_theta_b);
-    if (cos_theta_p <= node.cos_theta_e) return 0.0;
+    if (FEATURE_PUNCTUAL && (node.flags & LIGHT_NODE_SPOT) != 0u) {
+        // A spot's own falloff instead of the cone bound's (SpotRamp::falloff); folded away
+        // where the scene has no punctual lights (llvmpipe runs both sides of a branch).
+        float ramp = min(max((cos_theta_w - node.spot_cos_outer) * node.spot_inv_width, 0.0), 1.0);
+        cos_theta_p = ramp * ramp;
+        if (cos_theta_p <= 0.0) return 0.0;
+    } else if (cos_theta_p <= node.cos_theta_e) {
+        return 0.0;
+    }
     float importance = node.phi * cos_theta_p / d2;
     if (n != vec3(0.0)) {
         // One-sided (pbrt-v4 takes |cos| for BSDFs that transmit): a light sample below n, the

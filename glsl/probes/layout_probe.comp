@@ -54,7 +54,7 @@ void put_light(Light l) { put4(l.a); put4(l.b); put4(l.c); put3(l.emission); put
 void put_alias(AliasEntry e) { putf(e.prob); put(e.alias); putf(e.pmf); put(e._pad); }
 void put_light_node(LightNode n) {
     put3(n.bmin); putf(n.phi); put3(n.bmax); putf(n.cos_theta_o); put3(n.w); putf(n.cos_theta_e);
-    put(n.child_or_light); put(n.flags); put2(n._pad);
+    put(n.child_or_light); put(n.flags); putf(n.spot_cos_outer); putf(n.spot_inv_width);
 }
 void put_hit(Hit h) { putf(h.t); put(h.tri); putf(h.u); putf(h.v); }
 void put_path(PathState p) {
@@ -86,6 +86,7 @@ void put_constants() {
     put(LIGHT_NODE_LEAF);
     put(LIGHT_NODE_CHILDREN_SHIFT);
     put(LIGHT_NODE_TWO_SIDED);
+    put(LIGHT_NODE_SPOT);
     put(LIGHT_TREE_MAX_DEPTH);
     put(SAMPLER_UNIFORM);
     put(SAMPLER_POWER);

@@ -80,7 +80,37 @@ pub struct LightBounds {
     /// Emission spread around each normal (cos; 0 = a hemisphere).
     pub cos_theta_e: f32,
     pub two_sided: bool,
+    /// The falloff of a spot's bounds (None for a cluster or any other light): its importance is
+    /// then the spot's own intensity in that direction, where the cone bound gives a spot's
+    /// penumbra its full intensity out to the outer edge.
+    pub spot: Option<SpotRamp>,
 }
+
+/// A spot's falloff as its importance follows it: (cos θ − `cos_outer`) · `inv_width`, clamped
+/// to [0, 1], squared (the KHR_lights_punctual ramp that the spot shades with, `sample_light_point`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct SpotRamp {
+    /// A little below the outer cone's cosine (`SPOT_RAMP_MARGIN`), so that no direction the
+    /// spot lights, rounded another way, is left without importance.
+    pub cos_outer: f32,
+    pub inv_width: f32,
+}
+
+impl SpotRamp {
+    fn of(cos_inner: f32, cos_outer: f32) -> Self {
+        Self { cos_outer: cos_outer - SPOT_RAMP_MARGIN, inv_width: 1.0 / (cos_inner - cos_outer).max(1e-4) }
+    }
+
+    /// The ramp at cos θ from the spot's direction, squared (0 outside the outer cone).
+    fn falloff(&self, cos_theta: f32) -> f32 {
+        let ramp = ((cos_theta - self.cos_outer) * self.inv_width).clamp(0.0, 1.0);
+        ramp * ramp
+    }
+}
+
+/// How far below the outer cone's cosine a spot's importance reaches: past the float rounding of
+/// the direction, far below any light the ramp gives there (its square is below 1e-8).
+const SPOT_RAMP_MARGIN: f32 = 1e-5;
 
 fn luminance(c: [f32; 3]) -> f32 {
     0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2]
@@ -126,6 +156,7 @@ impl LightBounds {
                     cos_theta_o: 1.0,
                     cos_theta_e: 0.0,
                     two_sided: l.kind & LIGHT_TWO_SIDED != 0,
+                    spot: None,
                 }
             }
             LIGHT_SPOT => {
@@ -144,9 +175,19 @@ impl LightBounds {
                     // past the cone is not below θ_e, and inside the cone that angle is 0.
                     cos_theta_e: theta_e.cos().min(SPOT_COS_THETA_E_MAX),
                     two_sided: false,
+                    spot: Some(SpotRamp::of(cos_inner, cos_outer)),
                 }
             }
-            _ => Self { min: p, max: p, phi, w: Vec3::Z, cos_theta_o: -1.0, cos_theta_e: 0.0, two_sided: false },
+            _ => Self {
+                min: p,
+                max: p,
+                phi,
+                w: Vec3::Z,
+                cos_theta_o: -1.0,
+                cos_theta_e: 0.0,
+                two_sided: false,
+                spot: None,
+            },
         }
     }
 
@@ -169,6 +210,7 @@ impl LightBounds {
             cos_theta_o: cone.cos_theta,
             cos_theta_e: a.cos_theta_e.min(b.cos_theta_e),
             two_sided: a.two_sided || b.two_sided,
+            spot: None,
         }
     }
 
@@ -178,7 +220,8 @@ impl LightBounds {
 
     /// How much this cluster may contribute at `p` with normal `n` (zero normal: no cosine bound).
     pub fn importance(&self, p: Vec3, n: Vec3) -> f32 {
-        importance(self.min, self.max, self.phi, self.w, self.cos_theta_o, self.cos_theta_e, self.two_sided, p, n)
+        let (min, max, w, two_sided, spot) = (self.min, self.max, self.w, self.two_sided, self.spot);
+        importance(min, max, self.phi, w, self.cos_theta_o, self.cos_theta_e, two_sided, spot, p, n)
     }
 }
 
@@ -210,6 +253,7 @@ pub fn importance(
     cos_theta_o: f32,
     cos_theta_e: f32,
     two_sided: bool,
+    spot: Option<SpotRamp>,
     p: Vec3,
     n: Vec3,
 ) -> f32 {
@@ -232,9 +276,17 @@ pub fn importance(
     let sin_theta_o = safe_sqrt(1.0 - cos_theta_o * cos_theta_o);
     let cos_theta_x = cos_sub_clamped(sin_theta_w, cos_theta_w, sin_theta_o, cos_theta_o);
     let sin_theta_x = sin_sub_clamped(sin_theta_w, cos_theta_w, sin_theta_o, cos_theta_o);
-    let cos_theta_p = cos_sub_clamped(sin_theta_x, cos_theta_x, sin_theta_b, cos_theta_b);
-    if cos_theta_p <= cos_theta_e {
-        return 0.0;
+    let mut cos_theta_p = cos_sub_clamped(sin_theta_x, cos_theta_x, sin_theta_b, cos_theta_b);
+    match spot {
+        // A spot's own falloff instead of the cone bound's (its bounds are a point: θ_b = 0).
+        Some(ramp) => {
+            cos_theta_p = ramp.falloff(cos_theta_w);
+            if cos_theta_p <= 0.0 {
+                return 0.0;
+            }
+        }
+        None if cos_theta_p <= cos_theta_e => return 0.0,
+        None => {}
     }
     let mut importance = phi * cos_theta_p / d2;
     if n != Vec3::ZERO {
@@ -263,6 +315,7 @@ pub struct Cluster {
     pub sin_theta_o: f32,
     pub cos_theta_e: f32,
     pub two_sided: bool,
+    pub spot: Option<SpotRamp>,
 }
 
 impl From<&LightBounds> for Cluster {
@@ -276,6 +329,7 @@ impl From<&LightBounds> for Cluster {
             sin_theta_o: safe_sqrt(1.0 - b.cos_theta_o * b.cos_theta_o),
             cos_theta_e: b.cos_theta_e,
             two_sided: b.two_sided,
+            spot: b.spot,
         }
     }
 }
@@ -293,6 +347,10 @@ pub struct Cluster4 {
     sin_theta_o: Vec4,
     cos_theta_e: Vec4,
     two_sided: BVec4A,
+    /// Lanes whose cluster is a spot, and its ramp (`SpotRamp`; no ramp elsewhere).
+    spot: BVec4A,
+    spot_cos_outer: Vec4,
+    spot_inv_width: Vec4,
 }
 
 impl Cluster4 {
@@ -307,6 +365,9 @@ impl Cluster4 {
             sin_theta_o: lanes(|b| b.sin_theta_o),
             cos_theta_e: lanes(|b| b.cos_theta_e),
             two_sided: BVec4A::new(c[0].two_sided, c[1].two_sided, c[2].two_sided, c[3].two_sided),
+            spot: BVec4A::new(c[0].spot.is_some(), c[1].spot.is_some(), c[2].spot.is_some(), c[3].spot.is_some()),
+            spot_cos_outer: lanes(|b| b.spot.map_or(0.0, |s| s.cos_outer)),
+            spot_inv_width: lanes(|b| b.spot.map_or(0.0, |s| s.inv_width)),
         }
     }
 }
@@ -326,7 +387,19 @@ pub fn importance4(c: &Cluster4, p: Vec3, n: Vec3) -> [f32; 4] {
     let sin_sub_clamped = |sin_a: Vec4, cos_a: Vec4, sin_b: Vec4, cos_b: Vec4| {
         select(cos_a.cmpgt(cos_b), zero, sin_a * cos_b - cos_a * sin_b)
     };
-    let Cluster4 { center, radius, w, phi, cos_theta_o, sin_theta_o, cos_theta_e, two_sided } = *c;
+    let Cluster4 {
+        center,
+        radius,
+        w,
+        phi,
+        cos_theta_o,
+        sin_theta_o,
+        cos_theta_e,
+        two_sided,
+        spot,
+        spot_cos_outer,
+        spot_inv_width,
+    } = *c;
     let (d_x, d_y, d_z) = (Vec4::splat(p.x) - center[0], Vec4::splat(p.y) - center[1], Vec4::splat(p.z) - center[2]);
     let dist2 = d_x * d_x + d_y * d_y + d_z * d_z;
     let d2 = dist2.max(radius);
@@ -343,7 +416,10 @@ pub fn importance4(c: &Cluster4, p: Vec3, n: Vec3) -> [f32; 4] {
     let sin_theta_b = safe_sqrt(one - cos_theta_b * cos_theta_b);
     let cos_theta_x = cos_sub_clamped(sin_theta_w, cos_theta_w, sin_theta_o, cos_theta_o);
     let sin_theta_x = sin_sub_clamped(sin_theta_w, cos_theta_w, sin_theta_o, cos_theta_o);
-    let cos_theta_p = cos_sub_clamped(sin_theta_x, cos_theta_x, sin_theta_b, cos_theta_b);
+    let cone_p = cos_sub_clamped(sin_theta_x, cos_theta_x, sin_theta_b, cos_theta_b);
+    // A spot's own falloff (`SpotRamp::falloff`, op for op).
+    let ramp = ((cos_theta_w - spot_cos_outer) * spot_inv_width).max(zero).min(one);
+    let cos_theta_p = select(spot, ramp * ramp, cone_p);
     let mut importance = phi * cos_theta_p / d2;
     if n != Vec3::ZERO {
         // One-sided, as `importance`.
@@ -351,8 +427,13 @@ pub fn importance4(c: &Cluster4, p: Vec3, n: Vec3) -> [f32; 4] {
         let sin_theta_i = safe_sqrt(one - cos_theta_i * cos_theta_i);
         importance *= cos_sub_clamped(sin_theta_i, cos_theta_i, sin_theta_b, cos_theta_b);
     }
-    let none = phi.cmple(zero) | cos_theta_p.cmple(cos_theta_e);
+    let none = phi.cmple(zero) | select_mask(spot, cos_theta_p.cmple(zero), cos_theta_p.cmple(cos_theta_e));
     select(none, zero, importance.max(zero)).to_array()
+}
+
+/// Lane by lane `a` where `mask`, else `b`.
+fn select_mask(mask: BVec4A, a: BVec4A, b: BVec4A) -> BVec4A {
+    (mask & a) | (!mask & b)
 }
 
 #[cfg(test)]
@@ -405,6 +486,35 @@ mod tests {
             let (s, p) = (lit(0.0, &spot(inner, outer)), lit(0.0, &point));
             assert!(p > 0.0 && (s - p).abs() <= 1e-6 * p, "cone {inner}–{outer}: {s} against {p}");
             assert_eq!(lit(outer + 0.2, &spot(inner, outer)), 0.0, "cone {inner}–{outer}: lit outside");
+        }
+    }
+
+    /// In its penumbra a spot is as important as the light it gives there: a point light's
+    /// importance times the squared ramp it shades with (`sample_light_point`), zero just past
+    /// the outer cone; a cluster holding it and another light keeps the cone bound.
+    #[test]
+    fn a_spot_is_important_in_its_penumbra_as_it_shades_there() {
+        use crate::lights::point::sample_light_point;
+        let point = GpuLight { emission: [5.0, 5.0, 5.0], kind: LIGHT_POINT, ..Default::default() };
+        let shaded = |angle: f32, light: &GpuLight| {
+            let p = Vec3::new(angle.tan() * 3.0, -3.0, 0.0);
+            let lp = sample_light_point(light, p, glam::Vec2::ZERO, false, |_, _| Vec3::ZERO).unwrap();
+            lp.li.x
+        };
+        for (inner, outer) in [(0.0, 0.3), (0.2, 0.25), (0.4, 0.5), (0.0, 0.8)] {
+            let s = spot(inner, outer);
+            for k in 1..8 {
+                let angle = inner + (outer - inner) * k as f32 / 8.0;
+                let ramp = shaded(angle, &s) / shaded(angle, &point);
+                let (is, ip) = (lit(angle, &s), lit(angle, &point));
+                assert!(
+                    ramp > 0.0 && (is - ramp * ip).abs() <= 0.02 * ramp * ip,
+                    "{inner}–{outer} at {angle}: {is} vs {ramp} · {ip}"
+                );
+            }
+            assert_eq!(lit(outer + 0.01, &s), 0.0, "cone {inner}–{outer}: lit outside");
+            let cluster = LightBounds::union(&LightBounds::of(&s), &LightBounds::of(&point));
+            assert_eq!(cluster.spot, None);
         }
     }
 

@@ -9,10 +9,11 @@
 
 use glam::Vec3;
 
-use super::bounds::{importance4, Cluster, Cluster4, LightBounds};
+use super::bounds::{importance4, Cluster, Cluster4, LightBounds, SpotRamp};
 use super::sampler::{LightChoice, LightSampler, ShadingPoint, ONE_MINUS_EPSILON};
 use crate::layout::{
-    GpuLightNode, LIGHT_NODE_CHILDREN_SHIFT, LIGHT_NODE_LEAF, LIGHT_NODE_TWO_SIDED, LIGHT_TREE_MAX_DEPTH, NO_TRAIL,
+    GpuLightNode, LIGHT_NODE_CHILDREN_SHIFT, LIGHT_NODE_LEAF, LIGHT_NODE_SPOT, LIGHT_NODE_TWO_SIDED,
+    LIGHT_TREE_MAX_DEPTH, NO_TRAIL,
 };
 use crate::prefetch::prefetch;
 
@@ -129,6 +130,8 @@ fn node_bounds(n: &GpuLightNode) -> LightBounds {
         cos_theta_o: n.cos_theta_o,
         cos_theta_e: n.cos_theta_e,
         two_sided: n.flags & LIGHT_NODE_TWO_SIDED != 0,
+        spot: (n.flags & LIGHT_NODE_SPOT != 0)
+            .then_some(SpotRamp { cos_outer: n.spot_cos_outer, inv_width: n.spot_inv_width }),
     }
 }
 
@@ -144,8 +147,11 @@ fn gpu_node(b: &LightBounds, child_or_light: u32, children: u32) -> GpuLightNode
         w: b.w.to_array(),
         cos_theta_e: b.cos_theta_e,
         child_or_light,
-        flags: kind | if b.two_sided { LIGHT_NODE_TWO_SIDED } else { 0 },
-        _pad: [0; 2],
+        flags: kind
+            | if b.two_sided { LIGHT_NODE_TWO_SIDED } else { 0 }
+            | if b.spot.is_some() { LIGHT_NODE_SPOT } else { 0 },
+        spot_cos_outer: b.spot.map_or(0.0, |s| s.cos_outer),
+        spot_inv_width: b.spot.map_or(0.0, |s| s.inv_width),
     }
 }
 

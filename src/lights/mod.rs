@@ -13,7 +13,7 @@ pub mod spherical;
 pub mod spherical_rectangle;
 mod uniform;
 
-pub use bounds::{importance, importance4, light_power, Cluster, Cluster4, DirectionCone, LightBounds};
+pub use bounds::{importance, importance4, light_power, Cluster, Cluster4, DirectionCone, LightBounds, SpotRamp};
 pub use hierarchy::HierarchySampler;
 pub use list::gpu_lights;
 pub use oracle::{OracleSampler, ORACLE_FLOOR, ORACLE_POINTS};
