@@ -615,9 +615,18 @@ fn engine(scene: &Scene, backend: Backend, gpu: &GpuArgs) -> Result<Engine> {
     Ok(engine)
 }
 
-fn print_guide_stats(stats: &PtStats) {
+fn print_guide_stats(stats: &PtStats, settings: &PtSettings) {
     if let Some(g) = stats.guide {
-        eprintln!("guide: {g}");
+        // The cell size is the image's unless asked for (`GuideSettings::cell_pixels`): say which.
+        let pixels = settings.guide.cell_pixels(settings.height);
+        let why = if settings.guide.pixels_per_cell.is_some() {
+            ""
+        } else if pixels < shadowguide::guide::CELL_PIXELS {
+            " (two thirds of the image's height: under the default 64)"
+        } else {
+            " (the default)"
+        };
+        eprintln!("guide: {g}; cells {pixels:.0} pixels across where the camera sees them{why}");
     }
     if let Some(p) = stats.psf {
         eprintln!("path space filter: {p}");
@@ -637,7 +646,7 @@ fn render(args: RenderArgs) -> Result<()> {
         engine.render_on(backend, &camera, &settings, args.profile, |done, _| bar.set_position(done as u64))?;
     bar.finish_and_clear();
     let seconds = stats.seconds;
-    print_guide_stats(&stats);
+    print_guide_stats(&stats, &settings);
     if settings.guide_has_nothing_to_learn(engine.arrays().light_count()) {
         eprintln!("guide: {}", PtSettings::NOTHING_TO_LEARN);
     }

@@ -16,4 +16,4 @@ pub use descriptor::{
     GridParams, GridVertex, NARROW_LOBE, NARROW_LOBE_ALPHA, NARROW_LOBE_LEVELS,
 };
 pub use grid::{pixel_half, CellRef, HashGrid};
-pub use settings::GuideSettings;
+pub use settings::{GuideSettings, CELL_PIXELS};
