@@ -339,7 +339,8 @@ struct GuideArgs {
     guide_same_cells_for_glossy: bool,
     /// Cells are about this many pixels across where the camera sees them. Default: 64, or two
     /// thirds of the image's height where that is less (on a small image 64-pixel cells would span
-    /// most of the view; measured at 80×50: 5–16% less error on five scenes, the street within 2%).
+    /// most of the view; measured at 80×50: 5–16% less error on four of the seven built-in scenes,
+    /// the street within 2%, the rest unchanged).
     #[arg(long)]
     guide_cell_pixels: Option<f32>,
     /// Learning iterations at the start, with --guide-warmup-shadow-rays; they count toward
