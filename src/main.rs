@@ -338,7 +338,7 @@ struct GuideArgs {
     #[arg(long)]
     guide_same_cells_for_glossy: bool,
     /// Cells are about this many pixels across where the camera sees them. Default: 64, or two
-    /// thirds of the image's height where that is less (on a small image 64-pixel cells would span
+    /// thirds of the image's shorter side where that is less (on a small image 64-pixel cells would span
     /// most of the view; measured at 80×50: 5–16% less error on four of the seven built-in scenes,
     /// the street within 2%, the rest unchanged).
     #[arg(long)]
@@ -619,11 +619,11 @@ fn engine(scene: &Scene, backend: Backend, gpu: &GpuArgs) -> Result<Engine> {
 fn print_guide_stats(stats: &PtStats, settings: &PtSettings) {
     if let Some(g) = stats.guide {
         // The cell size is the image's unless asked for (`GuideSettings::cell_pixels`): say which.
-        let pixels = settings.guide.cell_pixels(settings.height);
+        let pixels = settings.guide.cell_pixels(settings.width, settings.height);
         let why = if settings.guide.pixels_per_cell.is_some() {
             ""
         } else if pixels < shadowguide::guide::CELL_PIXELS {
-            " (two thirds of the image's height: under the default 64)"
+            " (two thirds of the image's shorter side: under the default 64)"
         } else {
             " (the default)"
         };

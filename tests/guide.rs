@@ -598,7 +598,7 @@ fn guide_rig(
     settings: &shadowguide::guide::GuideSettings,
 ) -> (guide::HashGrid, shadowguide::render::GuideBuffers, Buffer) {
     let camera = shadowguide::scene::Camera::look_at("c", Vec3::new(5.0, 6.0, 25.0), Vec3::splat(5.0), 0.8);
-    let params = settings.grid_params(camera.position(), camera.yfov, 200, gpu_scene.diagonal());
+    let params = settings.grid_params(camera.position(), camera.yfov, (200, 200), gpu_scene.diagonal());
     let grid = guide::HashGrid::new(settings, params);
     let buffers = shadowguide::render::GuideBuffers::new(ctx, settings, &params, settings.gpu_flags()).unwrap();
     let probe_refs = GuideProbeRefs {

@@ -624,7 +624,7 @@ fn cells_hold_one_entry_more_than_the_scene_has_lights_and_render_the_same_bits(
     let one_thread = rayon::ThreadPoolBuilder::new().num_threads(1).build().unwrap();
     let render_with_k = |k: u32| {
         let g = GuideSettings { k, ..s.guide };
-        let params = g.grid_params(camera.position(), camera.yfov, s.height, arrays.diagonal());
+        let params = g.grid_params(camera.position(), camera.yfov, (s.width, s.height), arrays.diagonal());
         let mut grid = shadowguide::guide::HashGrid::new(&g, params);
         one_thread.install(|| render_cpu_with_grid(&arrays, &camera, &s, Some(&mut grid), |_, _| {}).unwrap().0.mean)
     };
@@ -1020,7 +1020,7 @@ fn a_guide_whose_cells_all_choose_the_fallback_steps_aside_with_the_same_samples
     assert!(z2 < 2.0 && worst < 5.0, "{what}: mean z² {z2:.3}, largest |z| {worst:.2}");
     // Aside, the shade passes look up no cells: with a table too small for the view, the lookups
     // that give up are those of the samples before it only.
-    // (Cells of 64 pixels, as the default is on images 96 pixels tall and more: at this image's
+    // (Cells of 64 pixels, as the default is on images 96 pixels and more on each side: at this image's
     // 13, the view's many cells fight over the 8 slots, and some of the few that get one mix.)
     let tiny = GuideSettings { table_size: 8, max_probe: 1, pixels_per_cell: Some(64.0), ..s.guide };
     let give_ups = |step_aside: bool, gpu: bool| {

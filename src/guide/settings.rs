@@ -16,13 +16,13 @@ use crate::layout::{
 /// loses the street 6.5%, for 6–25% more twin time at 256²).
 pub const CELL_PIXELS: f32 = 64.0;
 
-/// The largest share of the image's height a cell takes by default. On a small image 64-pixel
-/// cells would span most of the view, one CDF for every wall the camera sees at a distance: at
-/// 80×50 (16 spp, direct light, seeds 0–7) two thirds of the height (33 pixels) instead of 64
+/// The largest share of the image's shorter side a cell takes by default. On a small image
+/// 64-pixel cells would span most of the view, one CDF for every wall the camera sees at a
+/// distance: at 80×50 (16 spp, direct light, seeds 0–7) two thirds of the height (33 pixels) instead of 64
 /// gained the maze 16%, the punctual scene 12%, the terrain 13%, the glossy hall 5% (its MAPE
 /// 17%), the street's MAPE 5% (its relMSE +2%), and changed nothing on the textured scene and the
-/// Cornell box; images of 96 pixels' height and more keep 64-pixel cells.
-pub const CELL_SHARE_OF_HEIGHT: f32 = 2.0 / 3.0;
+/// Cornell box; images of 96 pixels and more on each side keep 64-pixel cells.
+pub const CELL_SHARE_OF_SIDE: f32 = 2.0 / 3.0;
 
 /// The hash grid of partial CDFs (`--sampler cdf`, `cdf-hierarchy`).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -160,17 +160,17 @@ impl GuideSettings {
         Ok(())
     }
 
-    /// How many pixels across a cell is where the camera sees it, in an image `height` pixels
-    /// tall: `pixels_per_cell` where given, else `CELL_PIXELS`, or `CELL_SHARE_OF_HEIGHT` of the
-    /// height where that is less.
-    pub fn cell_pixels(&self, height: u32) -> f32 {
-        self.pixels_per_cell.unwrap_or(CELL_PIXELS.min(CELL_SHARE_OF_HEIGHT * height as f32))
+    /// How many pixels across a cell is where the camera sees it, in an image of `width` ×
+    /// `height` pixels: `pixels_per_cell` where given, else `CELL_PIXELS`, or `CELL_SHARE_OF_SIDE`
+    /// of the shorter side where that is less.
+    pub fn cell_pixels(&self, width: u32, height: u32) -> f32 {
+        self.pixels_per_cell.unwrap_or(CELL_PIXELS.min(CELL_SHARE_OF_SIDE * width.min(height) as f32))
     }
 
     /// The grid geometry: the finest cell a fraction of the scene's diagonal, cells
     /// `cell_pixels` pixels across where a camera at `camera` with vertical field of view
-    /// `yfov` sees them in an image `height` pixels tall, and the descriptor parts asked for.
-    pub fn grid_params(&self, camera: Vec3, yfov: f32, height: u32, scene_diagonal: f32) -> GridParams {
+    /// `yfov` sees them in an image of `width` × `height` pixels, and the descriptor parts asked for.
+    pub fn grid_params(&self, camera: Vec3, yfov: f32, (width, height): (u32, u32), scene_diagonal: f32) -> GridParams {
         GridParams {
             jitter: self.jitter,
             use_normal: self.normal,
@@ -181,7 +181,7 @@ impl GuideSettings {
                 self.finest_cell * scene_diagonal.max(1e-6),
                 yfov,
                 height,
-                self.cell_pixels(height),
+                self.cell_pixels(width, height),
             )
         }
     }
@@ -207,22 +207,23 @@ impl GuideSettings {
 mod tests {
     use super::*;
 
-    /// By default a cell is 64 pixels across, but at most two thirds of the image's height; a size
-    /// asked for is kept whatever the image, and the grid's levels follow the size used.
+    /// By default a cell is 64 pixels across, but at most two thirds of the image's shorter side;
+    /// a size asked for is kept whatever the image, and the grid's levels follow the size used.
     #[test]
-    fn cells_are_64_pixels_across_but_at_most_two_thirds_of_the_height() {
+    fn cells_are_64_pixels_across_but_at_most_two_thirds_of_the_shorter_side() {
         let default = GuideSettings::default();
-        assert_eq!(default.cell_pixels(512), 64.0);
-        assert_eq!(default.cell_pixels(96), 64.0);
-        assert!(default.cell_pixels(95) < 64.0);
-        assert!((default.cell_pixels(50) - 100.0 / 3.0).abs() < 1e-4);
+        assert_eq!(default.cell_pixels(512, 512), 64.0);
+        assert_eq!(default.cell_pixels(160, 96), 64.0);
+        assert!(default.cell_pixels(160, 95) < 64.0 && default.cell_pixels(95, 160) < 64.0);
+        assert!((default.cell_pixels(80, 50) - 100.0 / 3.0).abs() < 1e-4);
+        assert_eq!(default.cell_pixels(50, 80), default.cell_pixels(80, 50));
         let asked = GuideSettings { pixels_per_cell: Some(12.0), ..default };
-        assert_eq!((asked.cell_pixels(50), asked.cell_pixels(1000)), (12.0, 12.0));
-        let at = |s: &GuideSettings, height| s.grid_params(Vec3::ZERO, 0.8, height, 10.0);
-        let capped = GuideSettings { pixels_per_cell: Some(default.cell_pixels(50)), ..default };
-        assert_eq!(at(&default, 50), at(&capped, 50));
+        assert_eq!((asked.cell_pixels(80, 50), asked.cell_pixels(1000, 1000)), (12.0, 12.0));
+        let at = |s: &GuideSettings, size| s.grid_params(Vec3::ZERO, 0.8, size, 10.0);
+        let capped = GuideSettings { pixels_per_cell: Some(default.cell_pixels(80, 50)), ..default };
+        assert_eq!(at(&default, (80, 50)), at(&capped, (80, 50)));
         let sixty_four = GuideSettings { pixels_per_cell: Some(64.0), ..default };
-        assert_eq!(at(&default, 200), at(&sixty_four, 200));
-        assert!(at(&default, 50).lod_factor2 < at(&sixty_four, 50).lod_factor2);
+        assert_eq!(at(&default, (320, 200)), at(&sixty_four, (320, 200)));
+        assert!(at(&default, (80, 50)).lod_factor2 < at(&sixty_four, (80, 50)).lod_factor2);
     }
 }

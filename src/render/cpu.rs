@@ -630,7 +630,10 @@ fn written_zeros(n: usize) -> Vec<[f32; 4]> {
 /// The CPU twin of the grid that `PathTracer` allocates for a guided render.
 pub fn grid_for(arrays: &SceneArrays, camera: &Camera, settings: &PtSettings) -> HashGrid {
     let g = &settings.for_scene(arrays.light_count()).guide;
-    HashGrid::new(g, g.grid_params(camera.position(), camera.yfov, settings.height, arrays.diagonal()))
+    HashGrid::new(
+        g,
+        g.grid_params(camera.position(), camera.yfov, (settings.width, settings.height), arrays.diagonal()),
+    )
 }
 
 /// Renders on all cores, one sample per pixel at a time (a guided sampler learns between them);

@@ -895,7 +895,8 @@ impl PathTracer {
         let guided = settings.sampler.is_guided();
         let g = &settings.guide;
         let guide = if guided {
-            let grid = g.grid_params(camera.position(), camera.yfov, settings.height, scene.diagonal());
+            let grid =
+                g.grid_params(camera.position(), camera.yfov, (settings.width, settings.height), scene.diagonal());
             Some(GuideBuffers::new(ctx, g, &grid, g.gpu_flags())?)
         } else {
             None
