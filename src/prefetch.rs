@@ -8,22 +8,32 @@
 /// none at all off x86-64.
 #[inline(always)]
 pub fn prefetch<T>(value: &T) {
+    prefetch_bytes((value as *const T).cast::<u8>(), std::mem::size_of::<T>());
+}
+
+/// Hints that every cache line of `values` will be read soon (see [`prefetch`]).
+#[inline(always)]
+pub fn prefetch_slice<T>(values: &[T]) {
+    prefetch_bytes(values.as_ptr().cast::<u8>(), std::mem::size_of_val(values));
+}
+
+#[inline(always)]
+fn prefetch_bytes(base: *const u8, len: usize) {
     #[cfg(target_arch = "x86_64")]
     {
         use std::arch::x86_64::{_mm_prefetch, _MM_HINT_T0};
-        let base = (value as *const T).cast::<i8>();
-        // Every line the value touches, from the one its first byte is in: a value not aligned to
-        // a line (a 160-byte triangle block, aligned to 16) may touch one line more than its
-        // size rounded up to lines, and that one was left out (the block's ids, which a hit reads).
+        // Every line the bytes touch, from the one the first is in: a value not aligned to a line
+        // (a 160-byte triangle block, aligned to 16) may touch one line more than its size
+        // rounded up to lines, and that one was left out (the block's ids, which a hit reads).
         let first = base.wrapping_sub(base as usize % 64);
-        let end = base as usize + std::mem::size_of::<T>();
+        let end = base as usize + len;
         let mut line = first;
         while (line as usize) < end {
             // SAFETY: a prefetch never faults, whatever the address.
-            unsafe { _mm_prefetch::<_MM_HINT_T0>(line) };
+            unsafe { _mm_prefetch::<_MM_HINT_T0>(line.cast::<i8>()) };
             line = line.wrapping_add(64);
         }
     }
     #[cfg(not(target_arch = "x86_64"))]
-    let _ = value;
+    let _ = (base, len);
 }

@@ -38,6 +38,8 @@ pub struct LearnBatch {
     /// Index + 1 into `cells` (0: free), by hash of the slot.
     cell_index: Vec<u32>,
     cells: Vec<Cell>,
+    /// Where each cell's run of `entries` starts during a flush, and one past the last.
+    run_starts: Vec<usize>,
 }
 
 impl Default for LearnBatch {
@@ -47,6 +49,7 @@ impl Default for LearnBatch {
             entries: Vec::with_capacity(CAPACITY / 2),
             cell_index: vec![0; CAPACITY],
             cells: Vec::with_capacity(CAPACITY / 2),
+            run_starts: Vec::with_capacity(CAPACITY / 2 + 1),
         }
     }
 }
@@ -114,15 +117,31 @@ impl LearnBatch {
         // A cell's lights together: what its full cell cannot hold is added once.
         // Stable: each cell takes its new lights in the order they came, as one by one.
         self.entries.sort_by_key(|e| e.slot);
-        for run in self.entries.chunk_by(|a, b| a.slot == b.slot) {
+        self.run_starts.clear();
+        self.run_starts
+            .extend((0..self.entries.len()).filter(|&i| i == 0 || self.entries[i - 1].slot != self.entries[i].slot));
+        self.run_starts.push(self.entries.len());
+        let cells = self.run_starts.len() - 1;
+        for c in 0..cells {
+            // Two cells ahead the learning slot, one ahead the entries (`prefetch_learning`).
+            for (ahead, stage) in [(c + 2, 0), (c + 1, 1)] {
+                if ahead < cells {
+                    grid.prefetch_learning(self.entries[self.run_starts[ahead]].slot, stage);
+                }
+            }
+            let run = &self.entries[self.run_starts[c]..self.run_starts[c + 1]];
             let summed =
                 run.iter().map(|e| Summed { light: e.light, weight: e.weight, samples: e.samples, visible: e.visible });
             grid.learn_cell(run[0].slot, summed);
         }
         self.entries.clear();
-        for c in self.cells.drain(..) {
+        for (i, c) in self.cells.iter().enumerate() {
+            if let Some(ahead) = self.cells.get(i + 2) {
+                grid.prefetch_b_stats(ahead.slot);
+            }
             grid.add_b_stats(c.slot, &c.stats);
         }
+        self.cells.clear();
         self.entry_index.fill(0);
         self.cell_index.fill(0);
     }

@@ -16,6 +16,7 @@ use super::settings::GuideSettings;
 use super::table;
 use crate::layout::{GUIDE_ENTRY_PROBES, MISS};
 use crate::lights::LightSampler;
+use crate::prefetch::{prefetch, prefetch_slice};
 use crate::rng::pcg_hash;
 
 /// The cell of one vertex: where it learns, and where it samples from (None: fallback only).
@@ -52,7 +53,9 @@ pub struct HashGrid {
     cell_counts: Vec<AtomicU32>,
     /// Per slot, the snapshot a lookup samples from.
     snapshot: Vec<SnapshotSlot>,
-    /// Per slot, `k` built entries (the used ones first).
+    /// The built CDFs of the cells in use, one after another in slot order (`SnapshotSlot::offset`):
+    /// a lookup's CDF lies among a few MiB, not anywhere in k entries for every slot of the table
+    /// (64 MiB at 2^16 slots of 128), whose reads missed the cache and the TLB both.
     cdf: Vec<CdfEntry>,
     /// Per cell: weight of visible samples that found the cell full (f32 bits).
     cell_dropped: Vec<AtomicU32>,
@@ -118,14 +121,22 @@ struct BuildScratch {
     built_q: Vec<f32>,
 }
 
-/// A slot of the sampling snapshot: the key it had at the last build, its CDF's entries (none:
-/// the vertex samples the fallback alone) and its fallback probability b, max(b, share of the
-/// visible weight it does not hold) or the learned one.
+/// A slot of the sampling snapshot: the key it had at the last build, where its CDF's entries
+/// start in `HashGrid::cdf` and how many there are (none: the vertex samples the fallback
+/// alone), and its fallback probability b, max(b, share of the visible weight it does not hold)
+/// or the learned one.
 #[derive(Clone, Copy)]
 struct SnapshotSlot {
     key: u32,
+    offset: u32,
     len: u32,
     b: f32,
+}
+
+impl SnapshotSlot {
+    fn entries(&self) -> std::ops::Range<usize> {
+        self.offset as usize..(self.offset + self.len) as usize
+    }
 }
 
 /// `n` zeroed atomics. A guide of 2^16 cells of 128 entries is 8M entries per array, and writing
@@ -196,9 +207,8 @@ impl HashGrid {
             cell_lights: EntryLights::new(entries),
             cell_weights: atomics(entries),
             cell_counts: atomics(entries),
-            snapshot: vec![SnapshotSlot { key: 0, len: 0, b }; slots],
-            // Read up to each slot's snapshot length only, which starts at 0.
-            cdf: bytemuck::zeroed_vec(entries),
+            snapshot: vec![SnapshotSlot { key: 0, offset: 0, len: 0, b }; slots],
+            cdf: Vec::new(),
             cell_dropped: atomics(slots),
             b_stats: atomics(slots * B_STATS),
             give_ups: AtomicU64::new(0),
@@ -238,11 +248,7 @@ impl HashGrid {
         // other: its cache lines asked for at once (all of them: on the street, whose crowded
         // cells' searches read 7 of 16 lines, asking for the first four only kept none of the gain).
         if let Some(s) = sample {
-            let start = s as usize * self.k;
-            let cdf = &self.cdf[start..start + self.snapshot[s as usize].len as usize];
-            for line in cdf.chunks(64 / std::mem::size_of::<CdfEntry>()) {
-                crate::prefetch::prefetch(&line[0]);
-            }
+            prefetch_slice(&self.cdf[self.snapshot[s as usize].entries()]);
         }
         CellRef { learn, sample }
     }
@@ -268,8 +274,7 @@ impl HashGrid {
 
     /// The built (sampling) CDF of a cell.
     pub fn cell(&self, slot: u32) -> CellCdf<'_> {
-        let start = slot as usize * self.k;
-        CellCdf::packed(&self.cdf[start..start + self.snapshot[slot as usize].len as usize])
+        CellCdf::packed(&self.cdf[self.snapshot[slot as usize].entries()])
     }
 
     /// The light-selection pmf at a vertex whose sampling cell is `sample`.
@@ -340,6 +345,29 @@ impl HashGrid {
         }
     }
 
+    /// Hints that `learn_cell` of `slot` will run soon: its learning slot (first, as `stage` 0)
+    /// and then, once that is in cache, the entries the last build sorted (`stage` 1), which its
+    /// binary searches and additions read. A flush learns cell after cell, each one's lines
+    /// elsewhere in the table: asked for a cell or two ahead, their misses overlap.
+    pub(crate) fn prefetch_learning(&self, slot: u32, stage: u32) {
+        let s = slot as usize;
+        if stage == 0 {
+            prefetch(&self.learning[s]);
+            return;
+        }
+        let sorted = self.learning[s].sorted.load(Ordering::Relaxed) as usize;
+        let r = s * self.k..s * self.k + sorted;
+        prefetch_slice(&self.cell_lights.0[r.clone()]);
+        prefetch_slice(&self.cell_counts[r.clone()]);
+        prefetch_slice(&self.cell_weights[r]);
+    }
+
+    /// Hints that `add_b_stats` of `slot` will run soon.
+    pub(crate) fn prefetch_b_stats(&self, slot: u32) {
+        let s = slot as usize;
+        prefetch_slice(&self.b_stats[s * B_STATS..(s + 1) * B_STATS]);
+    }
+
     /// `light`'s entry among those cell `slot` learned since its last build, which fill the
     /// entries from `sorted` on by linear probing from the light's hash, at most
     /// `GUIDE_ENTRY_PROBES` probes (a light scanned all of them when they were appended in
@@ -405,11 +433,42 @@ impl HashGrid {
         let prior = self.b_prior();
         let (mut snapshot, mut cdf) = (std::mem::take(&mut self.snapshot), std::mem::take(&mut self.cdf));
         let this = &*self;
-        let slots = snapshot.par_iter_mut().zip(cdf.par_chunks_mut(self.k)).enumerate();
-        let built = slots
+        // First every cell's used entries packed and sorted: their count is its CDF's size.
+        let used: Vec<u32> = (0..snapshot.len())
+            .into_par_iter()
             .with_min_len(BUILD_SLOTS_PER_TASK)
-            .map_init(BuildScratch::default, |scratch, (s, (slot, entries))| {
-                this.build_slot(s, slot, entries, &prior, scratch)
+            .map(|s| if this.learning[s].key.load(Ordering::Relaxed) != 0 { this.sort_entries(s) as u32 } else { 0 })
+            .collect();
+        let mut offset = 0;
+        for (slot, &u) in snapshot.iter_mut().zip(&used) {
+            slot.offset = offset;
+            offset += u;
+        }
+        cdf.clear();
+        cdf.resize(offset as usize, CdfEntry::default());
+        // Each task's slots build into their own stretch of the CDFs.
+        let mut rest = &mut cdf[..];
+        let stretches: Vec<&mut [CdfEntry]> = used
+            .chunks(BUILD_SLOTS_PER_TASK)
+            .map(|task| {
+                let (stretch, after) = std::mem::take(&mut rest).split_at_mut(task.iter().sum::<u32>() as usize);
+                rest = after;
+                stretch
+            })
+            .collect();
+        let tasks =
+            snapshot.par_chunks_mut(BUILD_SLOTS_PER_TASK).zip(used.par_chunks(BUILD_SLOTS_PER_TASK)).zip(stretches);
+        let built = tasks
+            .enumerate()
+            .map_init(BuildScratch::default, |scratch, (task, ((slots, used), mut stretch))| {
+                let mut built = Built::default();
+                for (i, (slot, &u)) in slots.iter_mut().zip(used).enumerate() {
+                    let (entries, after) = std::mem::take(&mut stretch).split_at_mut(u as usize);
+                    stretch = after;
+                    let b = this.build_slot(task * BUILD_SLOTS_PER_TASK + i, slot, entries, &prior, scratch);
+                    built = Built { mixing: built.mixing + b.mixing, confident: built.confident + b.confident };
+                }
+                built
             })
             .reduce(Built::default, |a, b| Built { mixing: a.mixing + b.mixing, confident: a.confident + b.confident });
         (self.snapshot, self.cdf) = (snapshot, cdf);
@@ -443,8 +502,9 @@ impl HashGrid {
         std::array::from_fn(|j| f32::from_bits(self.b_stats[s * B_STATS + j].load(Ordering::Relaxed)))
     }
 
-    /// `build` of slot `s`, whose snapshot is `slot` and whose `k` built entries are `entries`.
-    /// Whether the cell samples its CDF (its b is not a chosen 1), and whether it was confident.
+    /// `build` of slot `s`, whose snapshot is `slot`, whose entries `sort_entries` packed (as many
+    /// as `entries`, which its CDF is built into). Whether the cell samples its CDF (its b is not
+    /// a chosen 1), and whether it was confident.
     fn build_slot(
         &self,
         s: usize,
@@ -457,11 +517,12 @@ impl HashGrid {
         slot.key = self.learning[s].key.load(Ordering::Relaxed);
         // An unclaimed slot has never had entries: its built CDF is still the empty one.
         if slot.key == 0 {
+            slot.len = 0;
             return Built::default();
         }
-        // Only the used entries (packed first by the sort): a cell of 128 that holds 20 lights
-        // costs 20 beyond the pass that packs them.
-        let used = self.sort_entries(s);
+        // Only the used entries: a cell of 128 that holds 20 lights costs 20 beyond the pass that
+        // packs them.
+        let used = entries.len();
         let r = s * k..s * k + used;
         let BuildScratch { lights, weights, means, built_lights, built_q } = scratch;
         lights.clear();
@@ -483,8 +544,6 @@ impl HashGrid {
         for (e, (&light, &cumulative)) in entries.iter_mut().zip(built_lights.iter().zip(built_q.iter())) {
             *e = CdfEntry { light, cumulative };
         }
-        // The last build's entries past this one's used ones (one at most: an eviction).
-        entries[used..(slot.len as usize).max(used)].fill(CdfEntry::default());
         slot.len = built_lights.iter().take_while(|&&l| l != MISS).count() as u32;
         // The share of the visible weight the entries hold sets how much the cell trusts them.
         let total: f32 =
