@@ -123,11 +123,13 @@ impl LearnBatch {
         self.run_starts.push(self.entries.len());
         let cells = self.run_starts.len() - 1;
         for c in 0..cells {
-            // Two cells ahead the learning slot, one ahead the entries (`prefetch_learning`).
-            for (ahead, stage) in [(c + 2, 0), (c + 1, 1)] {
-                if ahead < cells {
-                    grid.prefetch_learning(self.entries[self.run_starts[ahead]].slot, stage);
-                }
+            // Two cells ahead the learning slot, one ahead its sorted entries.
+            let slot_of = |run: usize| self.entries[self.run_starts[run]].slot;
+            if c + 2 < cells {
+                grid.prefetch_learning_slot(slot_of(c + 2));
+            }
+            if c + 1 < cells {
+                grid.prefetch_sorted_entries(slot_of(c + 1));
             }
             let run = &self.entries[self.run_starts[c]..self.run_starts[c + 1]];
             let summed =

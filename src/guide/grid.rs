@@ -55,7 +55,8 @@ pub struct HashGrid {
     snapshot: Vec<SnapshotSlot>,
     /// The built CDFs of the cells in use, one after another in slot order (`SnapshotSlot::offset`):
     /// a lookup's CDF lies among a few MiB, not anywhere in k entries for every slot of the table
-    /// (64 MiB at 2^16 slots of 128), whose reads missed the cache and the TLB both.
+    /// (64 MiB at 2^16 slots of 128), whose reads missed the cache and the TLB both. (The GPU's
+    /// snapshot keeps k entries a slot: its build is an invocation per slot, with no prefix sum.)
     cdf: Vec<CdfEntry>,
     /// Per cell: weight of visible samples that found the cell full (f32 bits).
     cell_dropped: Vec<AtomicU32>,
@@ -76,6 +77,13 @@ pub struct HashGrid {
 struct Built {
     mixing: u32,
     confident: u32,
+}
+
+impl std::ops::Add for Built {
+    type Output = Built;
+    fn add(self, other: Built) -> Built {
+        Built { mixing: self.mixing + other.mixing, confident: self.confident + other.confident }
+    }
 }
 
 /// A light's samples from one cell, summed (see `LearnBatch`): `samples` of them, `visible` of
@@ -345,16 +353,19 @@ impl HashGrid {
         }
     }
 
-    /// Hints that `learn_cell` of `slot` will run soon: its learning slot (first, as `stage` 0)
-    /// and then, once that is in cache, the entries the last build sorted (`stage` 1), which its
-    /// binary searches and additions read. A flush learns cell after cell, each one's lines
-    /// elsewhere in the table: asked for a cell or two ahead, their misses overlap.
-    pub(crate) fn prefetch_learning(&self, slot: u32, stage: u32) {
+    /// Hints that `learn_cell` of `slot` will run soon: its learning slot, which says how many of
+    /// its entries the last build sorted (`prefetch_sorted_entries` reads it). A flush learns cell
+    /// after cell, each one's lines elsewhere in the table: asked for a cell or two ahead, their
+    /// misses overlap.
+    pub(crate) fn prefetch_learning_slot(&self, slot: u32) {
+        prefetch(&self.learning[slot as usize]);
+    }
+
+    /// Hints that `learn_cell` of `slot` will run soon: the entries the last build sorted, which
+    /// its binary searches and additions read (best once `prefetch_learning_slot` has brought the
+    /// slot in).
+    pub(crate) fn prefetch_sorted_entries(&self, slot: u32) {
         let s = slot as usize;
-        if stage == 0 {
-            prefetch(&self.learning[s]);
-            return;
-        }
         let sorted = self.learning[s].sorted.load(Ordering::Relaxed) as usize;
         let r = s * self.k..s * self.k + sorted;
         prefetch_slice(&self.cell_lights.0[r.clone()]);
@@ -465,12 +476,11 @@ impl HashGrid {
                 for (i, (slot, &u)) in slots.iter_mut().zip(used).enumerate() {
                     let (entries, after) = std::mem::take(&mut stretch).split_at_mut(u as usize);
                     stretch = after;
-                    let b = this.build_slot(task * BUILD_SLOTS_PER_TASK + i, slot, entries, &prior, scratch);
-                    built = Built { mixing: built.mixing + b.mixing, confident: built.confident + b.confident };
+                    built = built + this.build_slot(task * BUILD_SLOTS_PER_TASK + i, slot, entries, &prior, scratch);
                 }
                 built
             })
-            .reduce(Built::default, |a, b| Built { mixing: a.mixing + b.mixing, confident: a.confident + b.confident });
+            .reduce(Built::default, |a, b| a + b);
         (self.snapshot, self.cdf) = (snapshot, cdf);
         self.mixing_cells = Some(built.mixing);
         self.confident_cells = built.confident;
