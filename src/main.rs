@@ -171,7 +171,7 @@ struct RenderArgs {
     #[arg(long, value_enum, default_value_t = SamplerArg::CdfHierarchy)]
     sampler: SamplerArg,
     /// PNG exposure in stops (the EXR is never scaled).
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true, value_parser = finite_stops)]
     exposure: f32,
     /// Time every GPU pass (timestamp queries): print a table and write a Chrome trace
     /// (OUT.trace.json, opens in Perfetto).
@@ -495,6 +495,15 @@ struct SceneArgs {
     /// Output .gltf file.
     #[arg(long)]
     out: PathBuf,
+}
+
+/// An exposure in stops: any finite number (NaN or an infinity would write a black or white PNG).
+fn finite_stops(text: &str) -> Result<f32, String> {
+    match text.parse::<f32>() {
+        Ok(v) if v.is_finite() => Ok(v),
+        Ok(_) => Err("an exposure must be a finite number of stops".to_string()),
+        Err(e) => Err(e.to_string()),
+    }
 }
 
 fn main() -> ExitCode {
@@ -954,4 +963,18 @@ fn write_scene(args: SceneArgs) -> Result<()> {
     std::fs::write(&args.out, text).with_context(|| format!("writing {}", args.out.display()))?;
     eprintln!("wrote {}", args.out.display());
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::finite_stops;
+
+    #[test]
+    fn an_exposure_is_any_finite_number_of_stops() {
+        assert_eq!(finite_stops("-2.5"), Ok(-2.5));
+        assert_eq!(finite_stops("3"), Ok(3.0));
+        for bad in ["nan", "inf", "-inf", "abc", ""] {
+            assert!(finite_stops(bad).is_err(), "{bad:?} accepted as an exposure");
+        }
+    }
 }
