@@ -192,7 +192,7 @@ struct CompareArgs {
     #[arg(long, value_delimiter = ',', default_value = "16,64")]
     spp: Vec<u32>,
     /// Also render each sampler for this many seconds (at the spp its measured speed affords).
-    #[arg(long, value_name = "SECONDS")]
+    #[arg(long, value_name = "SECONDS", value_parser = positive_seconds)]
     equal_time: Option<f64>,
     /// A trusted reference EXR; otherwise one is rendered (and cached in --out).
     #[arg(long, conflicts_with = "reference_spp")]
@@ -502,6 +502,16 @@ fn finite_stops(text: &str) -> Result<f32, String> {
     match text.parse::<f32>() {
         Ok(v) if v.is_finite() => Ok(v),
         Ok(_) => Err("an exposure must be a finite number of stops".to_string()),
+        Err(e) => Err(e.to_string()),
+    }
+}
+
+/// A time budget: a finite number of seconds above 0 (0 or NaN had given every sampler one
+/// sample, an infinity a render that never ends).
+fn positive_seconds(text: &str) -> Result<f64, String> {
+    match text.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 => Ok(v),
+        Ok(_) => Err("a time budget must be a finite number of seconds above 0".to_string()),
         Err(e) => Err(e.to_string()),
     }
 }
@@ -967,7 +977,7 @@ fn write_scene(args: SceneArgs) -> Result<()> {
 
 #[cfg(test)]
 mod tests {
-    use super::finite_stops;
+    use super::{finite_stops, positive_seconds};
 
     #[test]
     fn an_exposure_is_any_finite_number_of_stops() {
@@ -975,6 +985,14 @@ mod tests {
         assert_eq!(finite_stops("3"), Ok(3.0));
         for bad in ["nan", "inf", "-inf", "abc", ""] {
             assert!(finite_stops(bad).is_err(), "{bad:?} accepted as an exposure");
+        }
+    }
+
+    #[test]
+    fn a_time_budget_is_a_finite_number_of_seconds_above_zero() {
+        assert_eq!(positive_seconds("0.5"), Ok(0.5));
+        for bad in ["0", "-1", "nan", "inf", "abc"] {
+            assert!(positive_seconds(bad).is_err(), "{bad:?} accepted as a time budget");
         }
     }
 }
