@@ -236,9 +236,9 @@ struct BenchArgs {
 #[derive(Args)]
 struct BenchThroughputArgs {
     /// Image size of the scene table (and of the lights sweep).
-    #[arg(long, default_value_t = 256)]
+    #[arg(long, default_value_t = 256, value_parser = clap::value_parser!(u32).range(1..))]
     width: u32,
-    #[arg(long, default_value_t = 256)]
+    #[arg(long, default_value_t = 256, value_parser = clap::value_parser!(u32).range(1..))]
     height: u32,
     /// Samples per pixel of each render (the sweeps of paths render one).
     #[arg(long, default_value_t = 4)]
@@ -253,7 +253,7 @@ struct BenchThroughputArgs {
     /// Renders per measurement; the median wall time is reported. The scene table renders in
     /// rounds (every sampler on every backend once, in turn), and its time over the first
     /// sampler's is the median of the rounds' ratios: a drifting machine moves both alike.
-    #[arg(long, default_value_t = 1)]
+    #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u32).range(1..))]
     repeat: u32,
     /// Only this backend (default, or `auto`: both, side by side).
     #[arg(long, value_enum)]
@@ -456,13 +456,13 @@ struct BenchLoadsArgs {
     #[arg(long, default_value_t = 1 << 20)]
     words: u32,
     /// Invocations per dispatch.
-    #[arg(long, default_value_t = 1 << 18)]
+    #[arg(long, default_value_t = 1 << 18, value_parser = clap::value_parser!(u32).range(1..))]
     invocations: u32,
     /// Dependent loads per invocation.
-    #[arg(long, default_value_t = 64)]
+    #[arg(long, default_value_t = 64, value_parser = clap::value_parser!(u32).range(1..))]
     loads: u32,
     /// Timed dispatches per access path (the median is reported).
-    #[arg(long, default_value_t = 3)]
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..))]
     repeat: u32,
     #[command(flatten)]
     gpu: GpuArgs,
@@ -473,10 +473,10 @@ struct BenchTraceArgs {
     /// A .gltf or .glb file. Default: the embedded Cornell box.
     scene: Option<PathBuf>,
     /// Primary rays are a WIDTH × WIDTH grid.
-    #[arg(long, default_value_t = 1024)]
+    #[arg(long, default_value_t = 1024, value_parser = clap::value_parser!(u32).range(1..))]
     width: u32,
     /// Timed repetitions per measurement (the median is reported).
-    #[arg(long, default_value_t = 3)]
+    #[arg(long, default_value_t = 3, value_parser = clap::value_parser!(u32).range(1..))]
     repeat: u32,
     #[arg(long)]
     camera: Option<String>,
@@ -837,7 +837,7 @@ fn bench_throughput(args: BenchThroughputArgs) -> Result<()> {
             .iter()
             .flat_map(|&sampler| backends.iter().map(move |&b| (PtSettings { sampler, ..base }, b)))
             .collect();
-        eprintln!("{name}: {} samplers on {:?}, {} rounds…", samplers.len(), backends, args.repeat.max(1));
+        eprintln!("{name}: {} samplers on {:?}, {} rounds…", samplers.len(), backends, args.repeat);
         for ((run, relative), (s, _)) in
             throughput::measure_in_rounds(&scene_engine, &camera, &renders, args.repeat)?.into_iter().zip(&renders)
         {
@@ -939,7 +939,7 @@ fn devices() -> Result<()> {
 fn bench_trace(args: BenchTraceArgs) -> Result<()> {
     let scene = load_scene(args.scene.as_deref())?;
     let camera = scene.camera(args.camera.as_deref())?;
-    let report = bench::bench_trace(&args.gpu.options(), &scene, &camera, args.width, args.repeat.max(1))?;
+    let report = bench::bench_trace(&args.gpu.options(), &scene, &camera, args.width, args.repeat)?;
     print!("{report}");
     Ok(())
 }
@@ -964,7 +964,7 @@ fn bench_loads(args: BenchLoadsArgs) -> Result<()> {
             r.loads_per_second / base
         );
     }
-    println!("\nGPU time from timestamp queries, median of {}.", args.repeat.max(1));
+    println!("\nGPU time from timestamp queries, median of {}.", args.repeat);
     Ok(())
 }
 
