@@ -417,9 +417,16 @@ pub fn importance4(c: &Cluster4, p: Vec3, n: Vec3) -> [f32; 4] {
     let cos_theta_x = cos_sub_clamped(sin_theta_w, cos_theta_w, sin_theta_o, cos_theta_o);
     let sin_theta_x = sin_sub_clamped(sin_theta_w, cos_theta_w, sin_theta_o, cos_theta_o);
     let cone_p = cos_sub_clamped(sin_theta_x, cos_theta_x, sin_theta_b, cos_theta_b);
-    // A spot's own falloff (`SpotRamp::falloff`, op for op).
-    let ramp = ((cos_theta_w - spot_cos_outer) * spot_inv_width).max(zero).min(one);
-    let cos_theta_p = select(spot, ramp * ramp, cone_p);
+    // A spot's own falloff (`SpotRamp::falloff`, op for op), in its lanes only; a group without
+    // spots (every group of a scene without them) skips its arithmetic, which had made the maze's
+    // `hierarchy` renders on the twin 6% slower (in pairs; with the branch 0.98 of before).
+    let (cos_theta_p, culled) = if spot.any() {
+        let ramp = ((cos_theta_w - spot_cos_outer) * spot_inv_width).max(zero).min(one);
+        let cos_theta_p = select(spot, ramp * ramp, cone_p);
+        (cos_theta_p, select_mask(spot, cos_theta_p.cmple(zero), cos_theta_p.cmple(cos_theta_e)))
+    } else {
+        (cone_p, cone_p.cmple(cos_theta_e))
+    };
     let mut importance = phi * cos_theta_p / d2;
     if n != Vec3::ZERO {
         // One-sided, as `importance`.
@@ -427,7 +434,7 @@ pub fn importance4(c: &Cluster4, p: Vec3, n: Vec3) -> [f32; 4] {
         let sin_theta_i = safe_sqrt(one - cos_theta_i * cos_theta_i);
         importance *= cos_sub_clamped(sin_theta_i, cos_theta_i, sin_theta_b, cos_theta_b);
     }
-    let none = phi.cmple(zero) | select_mask(spot, cos_theta_p.cmple(zero), cos_theta_p.cmple(cos_theta_e));
+    let none = phi.cmple(zero) | culled;
     select(none, zero, importance.max(zero)).to_array()
 }
 
