@@ -20,10 +20,15 @@ pub fn png_beside(exr: &Path) -> PathBuf {
 }
 
 /// Fails when the render could not be written to `exr` (and its PNG beside it), before the render
-/// is spent: a name the PNG would overwrite, a folder, a folder that does not exist or takes no files.
+/// is spent: a name the PNG would overwrite or another format's (`.jpg`, `.hdr`: the file would
+/// hold OpenEXR under a name that says otherwise), a folder, a folder that does not exist or takes
+/// no files. A name without an extension is written as it is.
 pub fn check_output(exr: &Path) -> Result<()> {
-    if exr.extension().is_some_and(|e| e.eq_ignore_ascii_case("png")) {
-        bail!("--out {}: names the OpenEXR file, and the PNG is written beside it: name it .exr", exr.display());
+    if exr.extension().is_some_and(|e| !e.eq_ignore_ascii_case("exr")) {
+        bail!(
+            "--out {}: names the OpenEXR file (linear f32), and the PNG is written beside it: name it .exr",
+            exr.display()
+        );
     }
     if exr.is_dir() {
         bail!("--out {}: is a folder; --out names the OpenEXR file to write", exr.display());
@@ -102,9 +107,13 @@ mod tests {
             assert!(e.contains(why), "{e}");
         };
         fails(&dir.join("render.png"), "name it .exr");
+        fails(&dir.join("render.jpg"), "name it .exr");
+        fails(&dir.join("render.hdr"), "name it .exr");
         fails(&dir, "is a folder");
         fails(&dir.join("missing").join("render.exr"), "does not exist");
         check_output(&dir.join("render.exr")).unwrap();
+        check_output(&dir.join("render.EXR")).unwrap();
+        check_output(&dir.join("render")).unwrap();
         // The probe file is gone, and nothing else was made.
         assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 0);
         std::fs::remove_dir(&dir).unwrap();
