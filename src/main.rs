@@ -492,9 +492,21 @@ struct SceneArgs {
         scene::builtin::NAMES.iter().chain(scene::builtin::ON_DEMAND)
     ))]
     name: String,
-    /// Output .gltf file.
-    #[arg(long)]
+    /// Output .gltf file (glTF 2.0 as JSON, its buffers embedded).
+    #[arg(long, value_parser = gltf_path)]
     out: PathBuf,
+}
+
+/// A name for a written scene: `.gltf`, or no extension (a `.glb` or `.obj` name would hold JSON
+/// glTF under a name that says otherwise).
+fn gltf_path(text: &str) -> Result<PathBuf, String> {
+    let path = PathBuf::from(text);
+    match path.extension() {
+        Some(e) if !e.eq_ignore_ascii_case("gltf") => {
+            Err("the scene is written as glTF 2.0 JSON with its buffers embedded: name it .gltf".to_string())
+        }
+        _ => Ok(path),
+    }
 }
 
 /// An exposure in stops: any finite number (NaN or an infinity would write a black or white PNG).
@@ -977,7 +989,15 @@ fn write_scene(args: SceneArgs) -> Result<()> {
 
 #[cfg(test)]
 mod tests {
-    use super::{finite_stops, positive_seconds};
+    use super::{finite_stops, gltf_path, positive_seconds};
+
+    #[test]
+    fn a_written_scene_is_named_gltf() {
+        assert!(gltf_path("maze.gltf").is_ok() && gltf_path("MAZE.GLTF").is_ok() && gltf_path("maze").is_ok());
+        for bad in ["maze.glb", "maze.obj", "maze.gltf.json"] {
+            assert!(gltf_path(bad).is_err(), "{bad:?} accepted as a glTF name");
+        }
+    }
 
     #[test]
     fn an_exposure_is_any_finite_number_of_stops() {
