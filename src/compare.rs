@@ -124,6 +124,13 @@ pub struct BackendChoice {
 /// the device (llvmpipe compiles its shaders at the first dispatch, once).
 pub fn auto_backend(engine: &Engine, camera: &Camera, base: &PtSettings) -> Result<BackendChoice> {
     let fixed = |backend, reason: String| Ok(BackendChoice { backend, rates: None, reason });
+    // Before the device's kind: a hardware GPU cannot render these either.
+    if base.sampler == SamplerKind::Oracle {
+        return fixed(Backend::Cpu, "the oracle sampler runs on the CPU twin only".to_string());
+    }
+    if base.sampler.is_guided() && base.guide.photons > 0 {
+        return fixed(Backend::Cpu, "--guide-photons runs on the CPU twin only".to_string());
+    }
     let Engine::Gpu { ctx, tracer, .. } = engine else {
         return fixed(Backend::Cpu, "no Vulkan device is open: the CPU twin renders".to_string());
     };
@@ -133,9 +140,6 @@ pub fn auto_backend(engine: &Engine, camera: &Camera, base: &PtSettings) -> Resu
     let device = ctx.info().name.clone();
     if !ctx.info().is_cpu() {
         return fixed(Backend::Gpu, format!("{device} is a {}", ctx.info().type_name()));
-    }
-    if base.sampler == SamplerKind::Oracle {
-        return fixed(Backend::Cpu, "the oracle sampler runs on the CPU twin only".to_string());
     }
     let probe = PtSettings { spp: 1, width: base.width.min(256), height: base.height.min(256), ..*base };
     engine.render_on(Backend::Gpu, camera, &PtSettings { width: 16, height: 16, ..probe }, false, |_, _| {})?;

@@ -366,6 +366,14 @@ struct GuideArgs {
     /// rest within 0.5%). --guide-direction adds where the BSDF looks from to the descriptor.
     #[arg(long)]
     guide_no_bsdf: bool,
+    /// Photons per learning iteration (the talk's "light paths (photons)"; 0: off, the default): each is emitted
+    /// from a light chosen by power, traced to its first hit, and the cells there learn its light
+    /// as a visible NEE sample of that point would teach them, on top of what the camera paths
+    /// learn. The CPU twin only (--backend auto picks it). Measured more error than without on
+    /// every built-in scene (README, "Photons"): a camera path's sample is one from where the
+    /// camera sees, a photon's one from where the light reaches.
+    #[arg(long, default_value_t = 0)]
+    guide_photons: u32,
 }
 
 impl GuideArgs {
@@ -391,6 +399,7 @@ impl GuideArgs {
             warmup_shadow_rays: self.guide_warmup_shadow_rays,
             q_rms: !self.guide_q_mean,
             bsdf: !self.guide_no_bsdf,
+            photons: self.guide_photons,
             ..GuideSettings::default()
         }
     }

@@ -22,13 +22,20 @@ fn auto_picks_the_backend_that_measured_faster_and_says_why() {
 
     let ctx = common::gpu();
     let gpu = Engine::gpu(&ctx, &ShaderLibrary::embedded().unwrap(), SceneArrays::build(&scene).unwrap()).unwrap();
-    let oracle = auto_backend(&gpu, &camera, &shadowguide::render::PtSettings { sampler: SamplerKind::Oracle, ..base });
+    // The oracle runs on the twin alone: there whatever the device, and the device refuses it.
+    let oracle = shadowguide::render::PtSettings { sampler: SamplerKind::Oracle, ..base };
+    assert_eq!(
+        auto_backend(&gpu, &camera, &oracle).unwrap().backend,
+        Backend::Cpu,
+        "the oracle runs on the CPU twin only"
+    );
+    let refused = gpu.render_on(Backend::Gpu, &camera, &oracle, false, |_, _| {}).expect_err("oracle on the GPU");
+    assert!(refused.to_string().contains("--sampler oracle"), "{refused}");
     let choice = auto_backend(&gpu, &camera, &base).unwrap();
     if !ctx.info().is_cpu() {
         assert_eq!(choice.backend, Backend::Gpu, "a hardware GPU is taken without a probe: {choice:?}");
         return;
     }
-    assert_eq!(oracle.unwrap().backend, Backend::Cpu, "the oracle runs on the CPU twin only");
     let (gpu_rate, cpu_rate) = choice.rates.expect("a CPU device is measured against the twin");
     assert!(gpu_rate > 0.0 && cpu_rate > 0.0 && gpu_rate.is_finite() && cpu_rate.is_finite(), "{choice:?}");
     let faster = if gpu_rate >= cpu_rate { Backend::Gpu } else { Backend::Cpu };
@@ -38,6 +45,28 @@ fn auto_picks_the_backend_that_measured_faster_and_says_why() {
         "{}",
         choice.reason
     );
+    common::assert_validation_clean(&ctx);
+}
+
+/// Photons (`--guide-photons`) are learned on the twin alone: auto renders there whatever the
+/// device, and the device refuses a guided render that asks for them.
+#[test]
+fn photons_go_to_the_twin() {
+    let scene = scene::load_gltf_slice(scene::builtin::generate("maze").unwrap().as_bytes(), None).unwrap();
+    let camera = scene.camera(None).unwrap();
+    let mut settings = shadowguide::render::PtSettings {
+        sampler: SamplerKind::CdfHierarchy,
+        ..shadowguide::bench::suite::base_settings(32, 16)
+    };
+    settings.guide.photons = 1024;
+    let ctx = common::gpu();
+    let gpu = Engine::gpu(&ctx, &ShaderLibrary::embedded().unwrap(), SceneArrays::build(&scene).unwrap()).unwrap();
+    let choice = auto_backend(&gpu, &camera, &settings).unwrap();
+    assert_eq!(choice.backend, Backend::Cpu, "{choice:?}");
+    assert!(choice.rates.is_none() && choice.reason.contains("--guide-photons"), "{choice:?}");
+    let refused = gpu.render_on(Backend::Gpu, &camera, &settings, false, |_, _| {}).expect_err("photons on the GPU");
+    assert!(refused.to_string().contains("--guide-photons"), "{refused}");
+    gpu.render_on(Backend::Cpu, &camera, &settings, false, |_, _| {}).unwrap();
     common::assert_validation_clean(&ctx);
 }
 

@@ -241,18 +241,73 @@ fn learning_moves_pmf_mass_off_occluded_lights() {
     assert!(late < 0.6 * before, "after 16 spp the occluded mass is still {late} (hierarchy: {before})");
 }
 
+/// Photons alone (one iteration of them into an empty grid, no camera path traced) teach the cells
+/// the camera sees lights those cells see: the pmf mass the learned mixtures leave on lights
+/// hidden from the camera's primary hits is well below the hierarchy's, and most such points
+/// find a learned cell. (A photon learned into the wrong cell, or as the wrong light, puts mass
+/// on hidden lights; one whose learning went nowhere leaves the cells unlearned.)
+#[test]
+fn photons_alone_teach_the_cells_the_lights_they_see() {
+    let (scene, camera) = builtin("maze");
+    let arrays = SceneArrays::build(&scene).unwrap();
+    let mut s = settings(80, 50, 1, SamplerKind::CdfHierarchy);
+    s.guide.learn_b = false;
+    s.guide.photons = 1 << 18;
+    let grid = {
+        let mut grid = grid_for(&arrays, &camera, &s);
+        shadowguide::render::learn_photons(&arrays, &s, &grid, 0);
+        grid.build();
+        grid
+    };
+    let hierarchy = arrays.light_set.sampler(SamplerKind::Hierarchy);
+    let rays = primary_rays(&camera, 20, 12);
+    let (mut learned, mut points, mut hidden_mass, mut hierarchy_mass) = (0, 0, 0.0f64, 0.0f64);
+    for r in &rays {
+        let h = arrays.bvh.trace(r, false);
+        if h.tri == MISS {
+            continue;
+        }
+        let [a, b, c] = scene.triangle_positions(h.tri as usize);
+        let mut n = (b - a).cross(c - a).normalize();
+        if n.dot(Vec3::from_array(r.dir)) > 0.0 {
+            n = -n;
+        }
+        let p = Vec3::from_array(r.origin) + Vec3::from_array(r.dir) * h.t;
+        let hidden = occluded_lights(&arrays, p, n);
+        let ctx = ShadingPoint { p, n };
+        let cell = grid.lookup(&GridVertex::new(p, n), [0.5, 0.5], 0).sample;
+        points += 1;
+        learned += cell.is_some() as usize;
+        let m = grid.mixture(cell, hierarchy);
+        let mass = |pmf: &dyn Fn(u32) -> f32| {
+            hidden.iter().enumerate().filter(|(_, &o)| o).map(|(l, _)| pmf(l as u32) as f64).sum::<f64>()
+        };
+        hidden_mass += mass(&|l| m.pmf(&ctx, l));
+        hierarchy_mass += mass(&|l| hierarchy.pmf(&ctx, l));
+    }
+    let (hidden_mass, hierarchy_mass) = (hidden_mass / points as f64, hierarchy_mass / points as f64);
+    eprintln!("{learned} of {points} points in learned cells; pmf mass on hidden lights {hidden_mass:.3} (hierarchy {hierarchy_mass:.3})");
+    assert!(points > 100 && learned * 4 > points * 3, "photons left most cells unlearned: {learned} of {points}");
+    assert!(hierarchy_mass > 0.3, "the maze should hide most of the hierarchy's mass: {hierarchy_mass}");
+    // b = 0.2 of the mass stays with the fallback; the cells' own share should be nearly all visible.
+    assert!(
+        hidden_mass < 0.5 * hierarchy_mass,
+        "photons taught hidden lights: {hidden_mass} (hierarchy {hierarchy_mass})"
+    );
+}
+
 /// cdf and cdf-hierarchy converge to hierarchy's image (mean within 1%, 8×8 blocks within their
 /// error bars) on the CPU twin; spp are chosen per scene so the means are precise to ~0.3%.
 fn unbiased_on(name: &str, width: u32, height: u32, spp: u32) {
-    unbiased_on_with(name, width, height, spp, true, 1)
+    unbiased_on_with(name, width, height, spp, true, 1, 0)
 }
 
 /// As [`unbiased_on`], with the pixels split into halves (low-discrepancy numbers) or not
-/// (independent numbers).
+/// (independent numbers), the cells also learning from `photons` photons per iteration.
 /// `seeds` independent renders (each learning from scratch) of `spp / seeds` samples, averaged:
 /// guided estimates are heavy-tailed at low spp (a light a cell has not learned costs 1 / (b·p_fb)
 /// when it is found), so one render's mean strays further than its own variance estimate says.
-fn unbiased_on_with(name: &str, width: u32, height: u32, spp: u32, split: bool, seeds: u32) {
+fn unbiased_on_with(name: &str, width: u32, height: u32, spp: u32, split: bool, seeds: u32, photons: u32) {
     let (scene, camera) = builtin(name);
     let arrays = SceneArrays::build(&scene).unwrap();
     let render = |sampler| {
@@ -260,6 +315,7 @@ fn unbiased_on_with(name: &str, width: u32, height: u32, spp: u32, split: bool, 
             .map(|seed| {
                 let mut s = PtSettings { seed: 11 + seed, ..settings(width, height, spp / seeds, sampler) };
                 s.guide.split = split;
+                s.guide.photons = photons;
                 render_cpu(&arrays, &camera, &s, |_, _| {}).unwrap().0
             })
             .collect();
@@ -305,7 +361,12 @@ fn guided_samplers_are_unbiased_on_the_street() {
 #[test]
 fn guided_samplers_without_the_split_are_unbiased_on_the_street() {
     // Independent numbers: noisier than the split's, so eight runs of 64 spp.
-    unbiased_on_with("street", 48, 32, 512, false, 8);
+    unbiased_on_with("street", 48, 32, 512, false, 8, 0);
+}
+
+#[test]
+fn guided_samplers_learning_from_photons_too_are_unbiased_on_the_maze() {
+    unbiased_on_with("maze", 48, 32, 512, true, 1, 1 << 14);
 }
 
 /// Maze settings with small cells and every candidate b allowed: many cells, each choosing its own b.

@@ -232,19 +232,9 @@ impl HashGrid {
         let d = descriptor(&self.params, v, u);
         let own = if self.split { half } else { 0 };
         let hashes = hashes_by_half(&d);
-        let (slot_hash, key) = hashes[own as usize];
+        let (_, key) = hashes[own as usize];
         let len = self.learning.len() as u32;
-        let learn = table::insert_by(len, |s| &self.learning[s].key, slot_hash, key, self.max_probe);
-        match learn {
-            None => {
-                self.give_ups.fetch_add(1, Ordering::Relaxed);
-            }
-            // Written once: stores on every lookup would bounce the line between cores.
-            Some(s) if self.learning[s as usize].half.load(Ordering::Relaxed) != own => {
-                self.learning[s as usize].half.store(own, Ordering::Relaxed)
-            }
-            Some(_) => {}
-        }
+        let learn = self.claim(hashes[own as usize], own);
         let sample = if self.split {
             let (other_hash, other_key) = hashes[1 - own as usize];
             table::find_by(len, |s| self.snapshot[s].key, other_hash, other_key, self.max_probe)
@@ -259,6 +249,30 @@ impl HashGrid {
             prefetch_slice(&self.cdf[self.snapshot[s as usize].entries()]);
         }
         CellRef { learn, sample }
+    }
+
+    /// The learning cell (claimed if new) of vertex `v`, jittered by `u`, for the pixels of
+    /// `half`: where a sample that did not come from a camera path learns (`guide::photons`).
+    pub fn learning_cell(&self, v: &GridVertex, u: [f32; 2], half: u32) -> Option<u32> {
+        let own = if self.split { half } else { 0 };
+        self.claim(hashes_by_half(&descriptor(&self.params, v, u))[own as usize], own)
+    }
+
+    /// Finds or claims the learning slot of (slot hash, key) for half `own`; counts a give-up.
+    fn claim(&self, (slot_hash, key): (u32, u32), own: u32) -> Option<u32> {
+        let len = self.learning.len() as u32;
+        let learn = table::insert_by(len, |s| &self.learning[s].key, slot_hash, key, self.max_probe);
+        match learn {
+            None => {
+                self.give_ups.fetch_add(1, Ordering::Relaxed);
+            }
+            // Written once: stores on every lookup would bounce the line between cores.
+            Some(s) if self.learning[s as usize].half.load(Ordering::Relaxed) != own => {
+                self.learning[s as usize].half.store(own, Ordering::Relaxed)
+            }
+            Some(_) => {}
+        }
+        learn
     }
 
     /// The learning entries of a cell in use, as (light, summed weight, sample count): in ascending

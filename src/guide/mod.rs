@@ -1,11 +1,14 @@
 //! The talk's method: partial CDFs over the lights that really reach a cell, learned from shadow
 //! rays into a lock-free hash grid of world-space cells, sampled in a mixture with a fallback.
 //! Plain Rust here (the CPU twins); the GLSL is `glsl/guide/hash_grid.glsl` and `guide.glsl`.
+//! Cells learn from camera paths and, with `--guide-photons`, from photons (`photons`, the CPU
+//! twin only).
 
 mod batch;
 pub mod cdf;
 pub mod descriptor;
 pub mod grid;
+pub mod photons;
 mod settings;
 pub mod table;
 
@@ -16,4 +19,4 @@ pub use descriptor::{
     GridParams, GridVertex, NARROW_LOBE, NARROW_LOBE_ALPHA, NARROW_LOBE_LEVELS,
 };
 pub use grid::{pixel_half, CellRef, HashGrid};
-pub use settings::{GuideSettings, CELL_PIXELS};
+pub use settings::{GuideSettings, CELL_PIXELS, MAX_PHOTONS};

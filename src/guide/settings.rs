@@ -24,6 +24,9 @@ pub const CELL_PIXELS: f32 = 64.0;
 /// Cornell box; images of 96 pixels and more on each side keep 64-pixel cells.
 pub const CELL_SHARE_OF_SIDE: f32 = 2.0 / 3.0;
 
+/// The most photons an iteration emits (`--guide-photons`): 2^24, some seconds of the twin's time.
+pub const MAX_PHOTONS: u32 = 1 << 24;
+
 /// The hash grid of partial CDFs (`--sampler cdf`, `cdf-hierarchy`).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct GuideSettings {
@@ -80,6 +83,10 @@ pub struct GuideSettings {
     pub q_rms: bool,
     /// Cells learn f · cos · L / p(x) (the BSDF included) instead of cos · L / p(x).
     pub bsdf: bool,
+    /// Photons per learning iteration (`guide::photons`): emitted from the lights by power and
+    /// traced to their first hits, whose cells learn each photon's light as a visible NEE sample
+    /// of that point. 0: off (the CPU twin only).
+    pub photons: u32,
 }
 
 impl Default for GuideSettings {
@@ -127,6 +134,8 @@ impl Default for GuideSettings {
             // 16 spp, seeds 0–1: street direct 7.42e-2 → 6.33e-2, the glossy hall direct
             // (160×100) 0.750 → 0.535 (hierarchy 0.611), every other scene within 0.5%.
             bsdf: true,
+            // Off: measured more error on every built-in scene (README, "photons").
+            photons: 0,
         }
     }
 }
@@ -153,6 +162,7 @@ impl GuideSettings {
             "--guide-table-size × --guide-k is too large"
         );
         ensure!(self.max_probe >= 1, "--guide-probe must be at least 1");
+        ensure!(self.photons <= MAX_PHOTONS, "--guide-photons must be at most 2^24 per iteration");
         ensure!(
             self.pixels_per_cell.is_none_or(|p| p > 0.0 && p.is_finite()) && self.finest_cell > 0.0,
             "cell sizes must be positive"

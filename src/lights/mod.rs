@@ -17,7 +17,7 @@ pub use bounds::{importance, importance4, light_power, Cluster, Cluster4, Direct
 pub use hierarchy::HierarchySampler;
 pub use list::gpu_lights;
 pub use oracle::{OracleSampler, ORACLE_FLOOR, ORACLE_POINTS};
-pub use point::{sample_light_point, triangle_point_pdf, LightPoint};
+pub use point::{area_light_point, sample_light_point, triangle_point_pdf, uniform_triangle, LightPoint};
 pub use power::PowerSampler;
 pub use sampler::{LightChoice, LightSampler, ShadingPoint, ONE_MINUS_EPSILON};
 pub use uniform::UniformSampler;

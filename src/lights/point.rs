@@ -72,28 +72,7 @@ pub fn sample_light_point(
             None if light.kind & LIGHT_PARALLELOGRAM != 0 => u,
             None => uniform_triangle(u),
         };
-        let x = v0 + b.x * e1 + b.y * e2;
-        let d = x - p;
-        let dist2 = d.length_squared();
-        if dist2 <= 0.0 {
-            return None;
-        }
-        let dist = dist2.sqrt();
-        let wi = d / dist;
-        let nl = e1.cross(e2).normalize();
-        let mut cos_l = nl.dot(-wi);
-        if light.kind & LIGHT_TWO_SIDED != 0 {
-            cos_l = cos_l.abs();
-        }
-        if cos_l <= 0.0 {
-            return None;
-        }
-        let li = emission(light.b[3].to_bits(), b);
-        let pdf = match spherical {
-            Some(s) => 1.0 / s.area,
-            None => dist2 / (cos_l * light.a[3]),
-        };
-        return Some(LightPoint { wi, dist, li, pdf, delta: false });
+        return area_point(light, p, b, spherical.map(|s| s.area), emission);
     }
     let d = v4(light.a) - p;
     let dist2 = d.length_squared();
@@ -109,6 +88,53 @@ pub fn sample_light_point(
         li *= ramp * ramp;
     }
     Some(LightPoint { wi, dist, li, pdf: 1.0, delta: true })
+}
+
+/// What NEE from `p` finds at the point of barycentric weights `b` on area light `light`, whether
+/// `sample_light_point` drew it or a photon left from it (`guide::photons`): None where it cannot
+/// light `p`. `solid_angle` as `sample_light_point`'s.
+pub fn area_light_point(
+    light: &GpuLight,
+    p: Vec3,
+    b: Vec2,
+    solid_angle: bool,
+    emission: impl FnOnce(u32, Vec2) -> Vec3,
+) -> Option<LightPoint> {
+    let spherical_area = solid_angle.then(|| spherical_of(light, p)).flatten().map(|s| s.area);
+    area_point(light, p, b, spherical_area, emission)
+}
+
+/// `area_light_point`, the light's solid angle from `p` known where it is sampled by it.
+fn area_point(
+    light: &GpuLight,
+    p: Vec3,
+    b: Vec2,
+    spherical_area: Option<f32>,
+    emission: impl FnOnce(u32, Vec2) -> Vec3,
+) -> Option<LightPoint> {
+    let (v0, e1, e2) = (v4(light.a), v4(light.b), v4(light.c));
+    let x = v0 + b.x * e1 + b.y * e2;
+    let d = x - p;
+    let dist2 = d.length_squared();
+    if dist2 <= 0.0 {
+        return None;
+    }
+    let dist = dist2.sqrt();
+    let wi = d / dist;
+    let nl = e1.cross(e2).normalize();
+    let mut cos_l = nl.dot(-wi);
+    if light.kind & LIGHT_TWO_SIDED != 0 {
+        cos_l = cos_l.abs();
+    }
+    if cos_l <= 0.0 {
+        return None;
+    }
+    let li = emission(light.b[3].to_bits(), b);
+    let pdf = match spherical_area {
+        Some(area) => 1.0 / area,
+        None => dist2 / (cos_l * light.a[3]),
+    };
+    Some(LightPoint { wi, dist, li, pdf, delta: false })
 }
 
 #[cfg(test)]
@@ -189,6 +215,43 @@ mod tests {
                     parallelogram,
                     "{what}: {beyond_half} of 2000 points beyond the first half"
                 );
+            }
+        }
+    }
+
+    /// A point drawn by area is, seen from the same shading point, what `area_light_point` says of
+    /// its weights (bit for bit), and by solid angle it has the pdf a BSDF hit reads: what a photon
+    /// leaving from that point teaches the cell there is what NEE's sample of it would.
+    #[test]
+    fn a_known_point_of_a_light_is_what_sampling_it_found() {
+        let (v0, e1, e2) = (Vec3::new(-0.6, -0.5, 1.0), Vec3::new(1.2, 0.1, 0.0), Vec3::new(0.0, 1.0, 0.2));
+        let normal = e1.cross(e2);
+        let mut rng = crate::rng::Rng::seed(4, 5, 6);
+        for kind in [LIGHT_TRIANGLE, LIGHT_TRIANGLE | LIGHT_PARALLELOGRAM, LIGHT_TRIANGLE | LIGHT_TWO_SIDED] {
+            let area = if kind & LIGHT_PARALLELOGRAM != 0 { normal.length() } else { 0.5 * normal.length() };
+            let light = GpuLight {
+                kind,
+                a: [v0.x, v0.y, v0.z, area],
+                b: [e1.x, e1.y, e1.z, f32::from_bits(3)],
+                c: [e2.x, e2.y, e2.z, 0.0],
+                ..GpuLight::default()
+            };
+            let emission = |t: u32, b: Vec2| Vec3::new(t as f32, b.x, b.y);
+            for _ in 0..2000 {
+                let p = Vec3::new(rng.next_f32() - 0.5, rng.next_f32() - 0.5, rng.next_f32() - 0.2) * 2.0;
+                let u = Vec2::new(rng.next_f32(), rng.next_f32());
+                let b = if kind & LIGHT_PARALLELOGRAM != 0 { u } else { uniform_triangle(u) };
+                let drawn = sample_light_point(&light, p, u, false, emission);
+                let known = area_light_point(&light, p, b, false, emission);
+                assert_eq!(drawn.is_some(), known.is_some(), "{kind:x} at {p}");
+                let (Some(d), Some(k)) = (drawn, known) else { continue };
+                assert_eq!((d.wi, d.dist, d.li, d.pdf, d.delta), (k.wi, k.dist, k.li, k.pdf, k.delta));
+                assert_eq!(k.li, Vec3::new(3.0, b.x, b.y), "the light's radiance at its point");
+                if let Some(by_angle) = area_light_point(&light, p, b, true, emission) {
+                    let cos_l = normal.normalize().dot(-k.wi).abs();
+                    let pdf = triangle_point_pdf(&light, p, k.dist * k.dist, cos_l, true);
+                    assert_eq!(by_angle.pdf, pdf, "{kind:x} at {p}");
+                }
             }
         }
     }

@@ -16,15 +16,15 @@ use super::camera::camera_to_gpu;
 use super::gpu_scene::SceneArrays;
 use super::path_tracer::{GuideStats, PixelFilter, PtImage, PtSettings, PtStats};
 use crate::bsdf::{basis, Bsdf};
-use crate::guide::{pixel_half, vertex_layer, CellRef, GridParams, GridVertex, HashGrid, LearnBatch, Mixture};
+use crate::guide::{photons, pixel_half, vertex_layer, CellRef, GridParams, GridVertex, HashGrid, LearnBatch, Mixture};
 use crate::layout::*;
 use crate::lights::{
-    sample_light_point, triangle_point_pdf, LightChoice, LightPoint, LightSampler, OracleSampler, SamplerKind,
-    ShadingPoint, ORACLE_POINTS,
+    area_light_point, sample_light_point, triangle_point_pdf, LightChoice, LightPoint, LightSampler, OracleSampler,
+    SamplerKind, ShadingPoint, ORACLE_POINTS,
 };
 use crate::prefetch::prefetch;
 use crate::psf::{self, PsfTable};
-use crate::rng::{systematic_light_number, PathRng, ZSobolLayout};
+use crate::rng::{systematic_light_number, PathRng, Rng, ZSobolLayout};
 use crate::scene::Camera;
 use crate::texture;
 
@@ -158,6 +158,89 @@ impl<'a> Tracer<'a> {
         }
     }
 
+    /// The BSDF of material `m` at texture coordinates `uv`.
+    fn bsdf(&self, m: &GpuMaterial, uv: Vec2) -> Bsdf {
+        let s = self.settings;
+        let mut base = Vec3::new(m.base_color[0], m.base_color[1], m.base_color[2]);
+        if m.base_color_texture != MISS {
+            base *= self.texture(m.base_color_texture, uv).truncate();
+        }
+        Bsdf::new(base, if s.lambert_only { 0.0 } else { m.metallic }, m.roughness, s.lambert_only)
+    }
+
+    /// Photon `index` of iteration `sample` (`guide::photons`): from a light `power` chooses, to
+    /// its first hit, where the learning cells of both halves learn its light as a visible NEE
+    /// sample of the hit point toward the photon's origin: with the weight that sample would have
+    /// learned, and in the cells a camera vertex there would have looked up (seen from the camera
+    /// where the camera is on the lit side, else head-on; at the camera's own vertex too, where a
+    /// narrow lobe gives that one finer cells). The b statistics learn nothing: no mixture drew it.
+    fn learn_photon(&self, g: &HashGrid, power: &dyn LightSampler, index: u32, sample: u32, learned: &mut LearnBatch) {
+        let s = self.settings;
+        let mut rng = Rng::seed(PHOTON_STREAM ^ s.seed, sample, index);
+        let nowhere = ShadingPoint { p: Vec3::ZERO, n: Vec3::ZERO };
+        let Some((light, _)) = power.sample(&nowhere, rng.next_f32()) else {
+            return;
+        };
+        let l = &self.a.light_set.lights[light as usize];
+        let e = photons::emit(l, std::array::from_fn(|_| rng.next_f32()));
+        let origin = e.area.map_or(e.origin, |(_, n)| offset_origin(e.origin, n, e.dir));
+        let ray = GpuRay { origin: origin.to_array(), tmin: 0.0, dir: e.dir.to_array(), tmax: f32::INFINITY };
+        let hit = self.a.bvh.trace(&ray, false);
+        if hit.tri == MISS {
+            return;
+        }
+        let surf = self.surface(&hit);
+        let (p, mut ng, mut ns) = (surf.position, surf.geometric_normal, surf.shading_normal);
+        if ng.dot(e.dir) > 0.0 {
+            ng = -ng;
+            ns = -ns;
+        }
+        let emission = |triangle, b| self.emitted_at(triangle, b);
+        let Some(lp) = (match e.area {
+            Some((b, _)) => area_light_point(l, p, b, s.solid_angle_lights, emission),
+            None => sample_light_point(l, p, Vec2::ZERO, false, emission),
+        }) else {
+            return;
+        };
+        let to_camera = (g.params.camera - p).normalize_or_zero();
+        let wo = if ng.dot(to_camera) > 0.0 { to_camera } else { ng };
+        let bsdf = self.bsdf(&self.a.materials[surf.material as usize], surf.uv);
+        let (tx, ty) = basis(ns);
+        let frame = [tx, ty, ns];
+        let wi_local = local_to(&frame, lp.wi);
+        let (f, _) = bsdf.eval_pdf(local_to(&frame, wo), wi_local);
+        if ng.dot(lp.wi) <= 0.0 || f == Vec3::ZERO || lp.li == Vec3::ZERO {
+            return;
+        }
+        let weight = crate::guide::learn_weight(f, lp.li, wi_local.z, lp.pdf, s.guide.bsdf);
+        if !(weight > 0.0 && weight.is_finite()) {
+            return;
+        }
+        let u = [rng.next_f32(), rng.next_f32()];
+        let (deeper, first) =
+            (vertex_layer(&bsdf, s.guide.fine_glossy, 1), vertex_layer(&bsdf, s.guide.fine_glossy, 0));
+        let layers = if first == deeper { &[deeper][..] } else { &[deeper, first][..] };
+        for &layer in layers {
+            let v = GridVertex { p, n: ng, wo, layer };
+            for half in 0..if g.split { 2 } else { 1 } {
+                if let Some(slot) = g.learning_cell(&v, u, half) {
+                    learned.learn(g, slot, light, weight);
+                }
+            }
+        }
+    }
+
+    /// Iteration `sample`'s photons (`--guide-photons`), learned into the workers' `batches`.
+    fn photons(&self, g: &HashGrid, sample: u32, batches: &[Mutex<LearnBatch>]) {
+        let (photons, power) = (self.settings.guide.photons, self.a.light_set.sampler(SamplerKind::Power));
+        (0..photons.div_ceil(PHOTONS_PER_TASK)).into_par_iter().for_each(|task| {
+            let mut learned = batches[rayon::current_thread_index().unwrap_or(0) % batches.len()].lock().unwrap();
+            for i in task * PHOTONS_PER_TASK..((task + 1) * PHOTONS_PER_TASK).min(photons) {
+                self.learn_photon(g, power, i, sample, &mut learned);
+            }
+        });
+    }
+
     fn texture(&self, index: u32, uv: Vec2) -> glam::Vec4 {
         texture::sample(&self.a.textures[index as usize], &self.a.texels, uv)
     }
@@ -287,11 +370,7 @@ impl<'a> Tracer<'a> {
             ng = -ng;
             ns = -ns;
         }
-        let mut base = Vec3::new(m.base_color[0], m.base_color[1], m.base_color[2]);
-        if m.base_color_texture != MISS {
-            base *= self.texture(m.base_color_texture, surf.uv).truncate();
-        }
-        let bsdf = Bsdf::new(base, if s.lambert_only { 0.0 } else { m.metallic }, m.roughness, s.lambert_only);
+        let bsdf = self.bsdf(m, surf.uv);
         let (tx, ty) = basis(ns);
         let frame = [tx, ty, ns];
         let wo_local = local_to(&frame, wo);
@@ -555,6 +634,12 @@ impl<'a> Tracer<'a> {
     }
 }
 
+/// The random stream of the photons (`Tracer::learn_photon`), apart from every path's.
+const PHOTON_STREAM: u32 = 0x7068_6f74;
+
+/// Photons a worker takes at a time (one lock of its learning batch).
+const PHOTONS_PER_TASK: u32 = 4096;
+
 /// Paths a worker advances together, a bounce at a time, where their light choices are made
 /// together (`LightSampler::choose_each`: the hierarchy walks them in lockstep).
 const GROUP: usize = 16;
@@ -634,6 +719,24 @@ pub fn grid_for(arrays: &SceneArrays, camera: &Camera, settings: &PtSettings) ->
         g,
         g.grid_params(camera.position(), camera.yfov, (settings.width, settings.height), arrays.diagonal()),
     )
+}
+
+/// Iteration `sample`'s photons (`settings.guide.photons` of them) learned into `grid` alone, no
+/// camera path traced and no build after: what photons teach the cells, for the tests.
+pub fn learn_photons(arrays: &SceneArrays, settings: &PtSettings, grid: &HashGrid, sample: u32) {
+    let settings = &settings.for_scene(arrays.light_count());
+    arrays.bvh.twin();
+    let tracer = Tracer {
+        a: arrays,
+        sampler: arrays.light_set.sampler(settings.sampler),
+        grid: Some(grid),
+        psf: None,
+        settings,
+        zsobol: settings.zsobol_layout(),
+    };
+    let batches: Vec<Mutex<LearnBatch>> = (0..rayon::current_num_threads()).map(|_| Mutex::default()).collect();
+    tracer.photons(grid, sample, &batches);
+    batches.par_iter().for_each(|b| b.lock().unwrap().flush(grid));
 }
 
 /// Renders on all cores, one sample per pixel at a time (a guided sampler learns between them);
@@ -741,6 +844,7 @@ pub fn render_cpu_with_grid(
             });
         }
         if let Some(g) = tracer.grid {
+            tracer.photons(g, sample, &batches);
             batches.par_iter().for_each(|b| b.lock().unwrap().flush(g));
         }
         if let Some(g) = grid.as_mut().filter(|_| !aside) {

@@ -13,7 +13,7 @@ mod tracer;
 
 pub use crate::vk::DeviceInfo;
 pub use camera::camera_to_gpu;
-pub use cpu::{grid_for, render_cpu, render_cpu_with_grid};
+pub use cpu::{grid_for, learn_photons, render_cpu, render_cpu_with_grid};
 pub use engine::{list_devices, Backend, Engine, GpuOptions};
 pub use gpu_scene::{GpuScene, SceneArrays};
 pub use path_tracer::{GuideBuffers, GuideStats, PathTracer, PixelFilter, PtImage, PtSettings, PtStats};

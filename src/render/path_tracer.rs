@@ -886,6 +886,10 @@ impl PathTracer {
             settings.sampler != SamplerKind::Oracle,
             "--sampler oracle traces a shadow ray to every light at every vertex: it runs on --backend cpu only"
         );
+        ensure!(
+            !(settings.sampler.is_guided() && settings.guide.photons > 0),
+            "--guide-photons runs on the CPU twin only: render on --backend cpu (or auto)"
+        );
         let ctx = &self.ctx;
         if let Some(why) = self.cannot_render(settings) {
             anyhow::bail!("{why}: render a smaller image, or on --backend cpu");
