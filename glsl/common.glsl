@@ -105,6 +105,11 @@ float rng_unit(uint u) {
     return float(u >> 8) * (1.0 / 16777216.0);
 }
 
+// Number k of photon `index` of iteration `sample_index` (pt_photons.comp). Twin: photon_number.
+float photon_number(uint seed, uint sample_index, uint index, uint k) {
+    return rng_unit(pcg_hash(index ^ pcg_hash(k ^ pcg_hash(seed ^ pcg_hash(sample_index ^ 0x70686f74u)))));
+}
+
 // Light number k of n at one vertex whose first is `first`: first + k / n (mod 1) on 24 bits
 // (k < 256), so the light samples at a vertex (--shadow-rays, the warm-up's) are one systematic
 // sample of the light choice. Twin: rng::systematic_light_number.

@@ -128,9 +128,6 @@ pub fn auto_backend(engine: &Engine, camera: &Camera, base: &PtSettings) -> Resu
     if base.sampler == SamplerKind::Oracle {
         return fixed(Backend::Cpu, "the oracle sampler runs on the CPU twin only".to_string());
     }
-    if base.sampler.is_guided() && base.guide.photons > 0 {
-        return fixed(Backend::Cpu, "--guide-photons runs on the CPU twin only".to_string());
-    }
     let Engine::Gpu { ctx, tracer, .. } = engine else {
         return fixed(Backend::Cpu, "no Vulkan device is open: the CPU twin renders".to_string());
     };

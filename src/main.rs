@@ -369,9 +369,9 @@ struct GuideArgs {
     /// Photons per learning iteration (the talk's "light paths (photons)"; 0: off, the default): each is emitted
     /// from a light chosen by power, traced to its first hit, and the cells there learn its light
     /// as a visible NEE sample of that point would teach them, on top of what the camera paths
-    /// learn. The CPU twin only (--backend auto picks it). Measured more error than without on
-    /// every built-in scene (README, "Photons"): a camera path's sample is one from where the
-    /// camera sees, a photon's one from where the light reaches.
+    /// learn. Measured more error than without on every built-in scene but the glossy hall at
+    /// equal spp (README, "Photons"): a camera path's sample is one from where the camera sees, a
+    /// photon's one from where the light reaches.
     #[arg(long, default_value_t = 0)]
     guide_photons: u32,
 }

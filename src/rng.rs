@@ -29,6 +29,12 @@ impl Rng {
     }
 }
 
+/// Number `k` of photon `index` of iteration `sample` (`guide::photons`): a hash of the four,
+/// apart from every path's numbers. Twin: `photon_number` in common.glsl.
+pub fn photon_number(seed: u32, sample: u32, index: u32, k: u32) -> f32 {
+    to_unit(pcg_hash(index ^ pcg_hash(k ^ pcg_hash(seed ^ pcg_hash(sample ^ 0x7068_6f74)))))
+}
+
 /// α_d = frac(√p_d) of the first 64 primes, in 32-bit fixed point (as `KRONECKER_ALPHA`).
 const KRONECKER_ALPHA: [u32; 64] = [
     0x6a09e667, 0xbb67ae85, 0x3c6ef372, 0xa54ff53a, 0x510e527f, 0x9b05688c, 0x1f83d9ab, 0x5be0cd19, 0xcbbb9d5d,

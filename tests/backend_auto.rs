@@ -48,28 +48,6 @@ fn auto_picks_the_backend_that_measured_faster_and_says_why() {
     common::assert_validation_clean(&ctx);
 }
 
-/// Photons (`--guide-photons`) are learned on the twin alone: auto renders there whatever the
-/// device, and the device refuses a guided render that asks for them.
-#[test]
-fn photons_go_to_the_twin() {
-    let scene = scene::load_gltf_slice(scene::builtin::generate("maze").unwrap().as_bytes(), None).unwrap();
-    let camera = scene.camera(None).unwrap();
-    let mut settings = shadowguide::render::PtSettings {
-        sampler: SamplerKind::CdfHierarchy,
-        ..shadowguide::bench::suite::base_settings(32, 16)
-    };
-    settings.guide.photons = 1024;
-    let ctx = common::gpu();
-    let gpu = Engine::gpu(&ctx, &ShaderLibrary::embedded().unwrap(), SceneArrays::build(&scene).unwrap()).unwrap();
-    let choice = auto_backend(&gpu, &camera, &settings).unwrap();
-    assert_eq!(choice.backend, Backend::Cpu, "{choice:?}");
-    assert!(choice.rates.is_none() && choice.reason.contains("--guide-photons"), "{choice:?}");
-    let refused = gpu.render_on(Backend::Gpu, &camera, &settings, false, |_, _| {}).expect_err("photons on the GPU");
-    assert!(refused.to_string().contains("--guide-photons"), "{refused}");
-    gpu.render_on(Backend::Cpu, &camera, &settings, false, |_, _| {}).unwrap();
-    common::assert_validation_clean(&ctx);
-}
-
 /// A render whose pixels' sums would not fit one storage binding of the device (8.4M pixels on
 /// lavapipe) goes to the CPU twin under `auto`, saying why, and `--backend gpu` refuses it with
 /// the reason instead of binding past the limit.

@@ -420,6 +420,46 @@ fn gpu_and_cpu_guided_renders_agree() {
     common::assert_validation_clean(&ctx);
 }
 
+/// The twins' photons (`--guide-photons`) are the same photons: on an image of a few pixels, where
+/// nearly every cell is one that photons claimed, both claim the same cells (their counts within
+/// 1%: a photon's hit may differ only at a near-tie, its direction by the last bits of a sine);
+/// and on the maze of `gpu_and_cpu_guided_renders_agree`, with photons on top, the two guide alike
+/// and converge to the same image.
+#[test]
+fn gpu_and_cpu_photons_agree() {
+    let (ctx, gpu_scene, tracer, camera) = on_gpu("maze");
+    let mut few_pixels = settings(8, 5, 2, SamplerKind::CdfHierarchy);
+    few_pixels.guide.photons = 1 << 15;
+    let (_, gpu) = tracer.render(&gpu_scene, &camera, &few_pixels, false, |_, _| {}).unwrap();
+    let (_, cpu) = render_cpu(&gpu_scene, &camera, &few_pixels, |_, _| {}).unwrap();
+    let (camera_only, _) =
+        render_cpu(&gpu_scene, &camera, &PtSettings { guide: GuideSettings::default(), ..few_pixels }, |_, _| {})
+            .map(|(_, s)| (s.guide.unwrap().cells, ()))
+            .unwrap();
+    let (g, c) = (gpu.guide.unwrap(), cpu.guide.unwrap());
+    eprintln!("photons' cells: GPU {g:?}\nCPU {c:?}\nwithout photons {camera_only} cells");
+    assert!(c.cells > 10 * camera_only, "photons claimed few cells: {} against {camera_only}", c.cells);
+    assert!(
+        (g.cells as f64 - c.cells as f64).abs() <= 0.01 * c.cells as f64,
+        "GPU {} vs CPU {} cells",
+        g.cells,
+        c.cells
+    );
+
+    let mut s = many_cells(128);
+    s.guide.photons = 1 << 12;
+    let (gpu, stats) = tracer.render(&gpu_scene, &camera, &s, false, |_, _| {}).unwrap();
+    let (cpu, cpu_stats) = render_cpu(&gpu_scene, &camera, &s, |_, _| {}).unwrap();
+    let (g, c) = (stats.guide.unwrap(), cpu_stats.guide.unwrap());
+    assert_guided_alike("maze cdf-hierarchy with photons, GPU vs CPU at seed 11", (&gpu, &g), (&cpu, &c));
+    let (cpu, _) = render_cpu(&gpu_scene, &camera, &PtSettings { seed: 5, ..s }, |_, _| {}).unwrap();
+    let what = "maze cdf-hierarchy with photons, GPU at seed 11 vs CPU at seed 5";
+    common::assert_same_mean(what, common::image_mean(&gpu), common::image_mean(&cpu));
+    let (z2, worst) = common::block_z_scores(&gpu, &cpu);
+    assert!(z2 < 2.0 && worst < 5.0, "{what}: mean z² {z2:.3}, largest |z| {worst:.2}");
+    common::assert_validation_clean(&ctx);
+}
+
 /// The path tracer's passes read the guide through bindings (its snapshot as texels, its learning
 /// arrays as storage); their address variants, which guide tables past a binding's limit take,
 /// through device addresses. At the same seed both learn and sample alike (learning adds floats in

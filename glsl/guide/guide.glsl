@@ -162,6 +162,28 @@ uint pixel_half(uint index, uint width) {
     return (index % width + index / width) & 1u;
 }
 
+// The learning slot of the descriptor whose hash prefixes these are, for the pixels of `half_id`
+// (its own half's cell where split): claimed if new and then listed for the build, a give-up
+// counted. Twin: HashGrid::claim.
+uint guide_claim_cell(GuideRefs gr, uint slot_prefix, uint key_prefix, uint half_id) {
+    bool split = (gr.flags & GUIDE_SPLIT) != 0u;
+    uint own = split ? half_id : 0u;
+    bool claimed;
+    uint slot = guide_claim(gr.keys, gr.table_size, grid_finish_hash(slot_prefix, own), grid_finish_key(key_prefix, own),
+                            gr.max_probe, claimed);
+    if (claimed) guide_list_claimed(gr, slot);
+    if (slot == MISS) atomicAdd(GUIDE_COUNTER(gr, GUIDE_GIVE_UPS), 1u);
+    else if (split) GUIDE_CELL_HALF(gr, slot) = half_id;  // every writer writes the same
+    return slot;
+}
+
+// The learning cell of a vertex at p for the pixels of `half_id`, jittered by u (claimed if new):
+// where a sample that no camera path drew learns (pt_photons.comp). Twin: HashGrid::learning_cell.
+uint guide_learning_cell(GuideRefs gr, vec3 camera, vec3 p, vec3 n, vec3 wo, uint layer, uint half_id, vec2 u) {
+    GridDescriptor d = grid_descriptor(guide_grid(gr, camera), p, n, wo, layer, u);
+    return guide_claim_cell(gr, grid_hash_prefix(GRID_SLOT_SEED, d), grid_hash_prefix(GRID_KEY_SEED, d), half_id);
+}
+
 // The cell of a vertex of a path from a pixel of `half_id`: claimed in the learning table;
 // returns the slot (MISS on give-up) and, in `sample_cell`, the cell it samples from if the
 // sampling snapshot has learned it, else MISS. Split: each half of the pixels learns its own
@@ -170,15 +192,10 @@ uint guide_lookup(GuideRefs gr, vec3 camera, vec3 p, vec3 n, vec3 wo, uint layer
                   out uint sample_cell) {
     GridDescriptor d = grid_descriptor(guide_grid(gr, camera), p, n, wo, layer, u);
     bool split = (gr.flags & GUIDE_SPLIT) != 0u;
-    uint own = split ? half_id : 0u;
     uint slot_prefix = grid_hash_prefix(GRID_SLOT_SEED, d);
     uint key_prefix = grid_hash_prefix(GRID_KEY_SEED, d);
-    uint key = grid_finish_key(key_prefix, own);
-    bool claimed;
-    uint slot = guide_claim(gr.keys, gr.table_size, grid_finish_hash(slot_prefix, own), key, gr.max_probe, claimed);
-    if (claimed) guide_list_claimed(gr, slot);
-    if (slot == MISS) atomicAdd(GUIDE_COUNTER(gr, GUIDE_GIVE_UPS), 1u);
-    else if (split) GUIDE_CELL_HALF(gr, slot) = half_id;  // every writer writes the same
+    uint key = grid_finish_key(key_prefix, split ? half_id : 0u);
+    uint slot = guide_claim_cell(gr, slot_prefix, key_prefix, half_id);
     if (split) {
         uint other = 1u - half_id;
         sample_cell = guide_find(gr.cdf_keys, gr.table_size, grid_finish_hash(slot_prefix, other),

@@ -48,6 +48,45 @@ vec2 uniform_triangle(vec2 u) {
 // On a triangle or parallelogram, uniform in the solid angle it subtends where that pays
 // (spherical_light) when solid_angle, else uniform by area (uniform_triangle; a parallelogram's
 // weights are u itself).
+// What NEE from p finds at the point of barycentric weights b on area light `light`, drawn with
+// the solid-angle pdf 1 / spherical_area where that is above 0, else by area: false where it
+// cannot light p (Rust twin: area_point).
+bool area_point(SceneRefs scene, Light light, vec3 p, vec2 b, float spherical_area, out LightPoint lp) {
+    vec3 x = light.a.xyz + b.x * light.b.xyz + b.y * light.c.xyz;
+    vec3 d = x - p;
+    float dist2 = dot(d, d);
+    if (dist2 <= 0.0) return false;
+    lp.dist = sqrt(dist2);
+    lp.wi = d / lp.dist;
+    vec3 nl = normalize(cross(light.b.xyz, light.c.xyz));
+    float cos_l = dot(nl, -lp.wi);
+    if ((light.kind & LIGHT_TWO_SIDED) != 0u) cos_l = abs(cos_l);
+    if (cos_l <= 0.0) return false;
+    lp.pdf = spherical_area > 0.0 ? 1.0 / spherical_area : dist2 / (cos_l * light.a.w);
+    uint tri = floatBitsToUint(light.b.w);
+    TriIndices t = SCENE_INDICES(scene, tri);
+    Material m = SCENE_MATERIAL(scene, t.material);
+    vec2 uv = vec2(0.0);
+    if (m.emissive_texture != MISS) {
+        Vertex v0 = SCENE_VERTEX(scene, t.idx.x);
+        Vertex v1 = SCENE_VERTEX(scene, t.idx.y);
+        Vertex v2 = SCENE_VERTEX(scene, t.idx.z);
+        uv = (1.0 - b.x - b.y) * vec2(v0.u, v0.v) + b.x * vec2(v1.u, v1.v) + b.y * vec2(v2.u, v2.v);
+    }
+    lp.li = emitted(scene, m, uv);
+    lp.delta = false;
+    return true;
+}
+
+// area_point of a point a photon left from (pt_photons.comp), the light's solid angle from p
+// found as sample_light_point finds it. Twin: area_light_point.
+bool area_light_point(SceneRefs scene, Light light, vec3 p, vec2 b, bool solid_angle, out LightPoint lp) {
+    bool parallelogram = (light.kind & LIGHT_PARALLELOGRAM) != 0u;
+    SphericalLight s;
+    bool spherical = solid_angle && spherical_light(light.a.xyz, light.b.xyz, light.c.xyz, parallelogram, p, s);
+    return area_point(scene, light, p, b, spherical ? s.area : 0.0, lp);
+}
+
 bool sample_light_point(SceneRefs scene, Light light, vec3 p, vec2 u, bool solid_angle, out LightPoint lp) {
     uint kind = light.kind & 0xffu;
     if (kind == LIGHT_TRIANGLE) {
@@ -61,30 +100,7 @@ bool sample_light_point(SceneRefs scene, Light light, vec3 p, vec2 u, bool solid
         } else {
             b = parallelogram ? u : uniform_triangle(u);
         }
-        vec3 x = v0 + b.x * light.b.xyz + b.y * light.c.xyz;
-        vec3 d = x - p;
-        float dist2 = dot(d, d);
-        if (dist2 <= 0.0) return false;
-        lp.dist = sqrt(dist2);
-        lp.wi = d / lp.dist;
-        vec3 nl = normalize(cross(light.b.xyz, light.c.xyz));
-        float cos_l = dot(nl, -lp.wi);
-        if ((light.kind & LIGHT_TWO_SIDED) != 0u) cos_l = abs(cos_l);
-        if (cos_l <= 0.0) return false;
-        lp.pdf = spherical ? 1.0 / s.area : dist2 / (cos_l * light.a.w);
-        uint tri = floatBitsToUint(light.b.w);
-        TriIndices t = SCENE_INDICES(scene, tri);
-        Material m = SCENE_MATERIAL(scene, t.material);
-        vec2 uv = vec2(0.0);
-        if (m.emissive_texture != MISS) {
-            Vertex v0 = SCENE_VERTEX(scene, t.idx.x);
-            Vertex v1 = SCENE_VERTEX(scene, t.idx.y);
-            Vertex v2 = SCENE_VERTEX(scene, t.idx.z);
-            uv = (1.0 - b.x - b.y) * vec2(v0.u, v0.v) + b.x * vec2(v1.u, v1.v) + b.y * vec2(v2.u, v2.v);
-        }
-        lp.li = emitted(scene, m, uv);
-        lp.delta = false;
-        return true;
+        return area_point(scene, light, p, b, spherical ? s.area : 0.0, lp);
     }
     if (!FEATURE_PUNCTUAL) return false;  // every light is a triangle: the rest is compiled out
     vec3 d = light.a.xyz - p;

@@ -158,17 +158,24 @@ float hierarchy_pmf(SamplerRefs s, vec3 p, vec3 n, uint light) {
     return trail == NO_TRAIL ? 0.0 : hierarchy_walk(s, p, n, 0.0, true, trail).pmf;
 }
 
+// The light the alias table picks with u (bound whatever the render's sampler: photons leave
+// the lights by power, pt_photons.comp). Twin: PowerSampler::sample.
+uint power_pick(SamplerRefs s, float u) {
+    float scaled = u * float(s.light_count);
+    uint i = min(uint(scaled), s.light_count - 1u);
+    AliasEntry e = SAMPLER_ALIAS(s, i);
+    return (scaled - float(i)) < e.prob ? i : e.alias;
+}
+
 LightChoice light_sample(SamplerRefs s, vec3 p, vec3 n, float u) {
     uint count = s.light_count;
     if (count == 0u) return LightChoice(MISS, 0.0);
     if (sampler_kind(s) == SAMPLER_HIERARCHY) return hierarchy_sample(s, p, n, u);
-    float scaled = u * float(count);
-    uint i = min(uint(scaled), count - 1u);
     if (sampler_kind(s) == SAMPLER_POWER) {
-        AliasEntry e = SAMPLER_ALIAS(s, i);
-        uint light = (scaled - float(i)) < e.prob ? i : e.alias;
+        uint light = power_pick(s, u);
         return LightChoice(light, SAMPLER_ALIAS(s, light).pmf);
     }
+    uint i = min(uint(u * float(count)), count - 1u);
     return LightChoice(i, 1.0 / float(count));
 }
 

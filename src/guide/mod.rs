@@ -1,8 +1,7 @@
 //! The talk's method: partial CDFs over the lights that really reach a cell, learned from shadow
 //! rays into a lock-free hash grid of world-space cells, sampled in a mixture with a fallback.
 //! Plain Rust here (the CPU twins); the GLSL is `glsl/guide/hash_grid.glsl` and `guide.glsl`.
-//! Cells learn from camera paths and, with `--guide-photons`, from photons (`photons`, the CPU
-//! twin only).
+//! Cells learn from camera paths and, with `--guide-photons`, from photons (`photons`).
 
 mod batch;
 pub mod cdf;

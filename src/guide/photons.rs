@@ -2,13 +2,15 @@
 //! probabilities "determined by either path tracing or light paths (photons)"): a photon leaves a
 //! light chosen by power, travels to its first hit, and the cells there learn its light as the NEE
 //! sample of the hit point toward the photon's origin would have taught them — a visible one
-//! (`Tracer::learn_photon` in the CPU twin). What the photons say adds to what the camera paths
-//! learn; the image stays unbiased whatever a cell learns (every light keeps its fallback share).
+//! (`Tracer::learn_photon` in the CPU twin, `glsl/render/pt_photons.comp` on the GPU, the same
+//! photons from the same numbers: `rng::photon_number`). What the photons say adds to what the
+//! camera paths learn; the image stays unbiased whatever a cell learns (every light keeps its
+//! fallback share).
 //!
 //! Measured on the built-in scenes (README, "Photons"): more error than the camera paths alone
 //! everywhere, since a photon's sample comes from where a light reaches and a camera path's from
 //! where the camera sees: mixing them pulls a cell's q toward lights its pixels do not see. So it
-//! is off by default (`--guide-photons 0`), and for now the CPU twin's alone.
+//! is off by default (`--guide-photons 0`).
 
 use glam::{Vec2, Vec3};
 

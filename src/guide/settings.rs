@@ -85,7 +85,7 @@ pub struct GuideSettings {
     pub bsdf: bool,
     /// Photons per learning iteration (`guide::photons`): emitted from the lights by power and
     /// traced to their first hits, whose cells learn each photon's light as a visible NEE sample
-    /// of that point. 0: off (the CPU twin only).
+    /// of that point. 0: off.
     pub photons: u32,
 }
 

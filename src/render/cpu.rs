@@ -24,7 +24,7 @@ use crate::lights::{
 };
 use crate::prefetch::prefetch;
 use crate::psf::{self, PsfTable};
-use crate::rng::{systematic_light_number, PathRng, Rng, ZSobolLayout};
+use crate::rng::{photon_number, systematic_light_number, PathRng, ZSobolLayout};
 use crate::scene::Camera;
 use crate::texture;
 
@@ -176,13 +176,13 @@ impl<'a> Tracer<'a> {
     /// narrow lobe gives that one finer cells). The b statistics learn nothing: no mixture drew it.
     fn learn_photon(&self, g: &HashGrid, power: &dyn LightSampler, index: u32, sample: u32, learned: &mut LearnBatch) {
         let s = self.settings;
-        let mut rng = Rng::seed(PHOTON_STREAM ^ s.seed, sample, index);
+        let u = |k| photon_number(s.seed, sample, index, k);
         let nowhere = ShadingPoint { p: Vec3::ZERO, n: Vec3::ZERO };
-        let Some((light, _)) = power.sample(&nowhere, rng.next_f32()) else {
+        let Some((light, _)) = power.sample(&nowhere, u(0)) else {
             return;
         };
         let l = &self.a.light_set.lights[light as usize];
-        let e = photons::emit(l, std::array::from_fn(|_| rng.next_f32()));
+        let e = photons::emit(l, std::array::from_fn(|k| u(1 + k as u32)));
         let origin = e.area.map_or(e.origin, |(_, n)| offset_origin(e.origin, n, e.dir));
         let ray = GpuRay { origin: origin.to_array(), tmin: 0.0, dir: e.dir.to_array(), tmax: f32::INFINITY };
         let hit = self.a.bvh.trace(&ray, false);
@@ -216,14 +216,14 @@ impl<'a> Tracer<'a> {
         if !(weight > 0.0 && weight.is_finite()) {
             return;
         }
-        let u = [rng.next_f32(), rng.next_f32()];
+        let jitter = [u(1 + photons::EMISSION_NUMBERS as u32), u(2 + photons::EMISSION_NUMBERS as u32)];
         let (deeper, first) =
             (vertex_layer(&bsdf, s.guide.fine_glossy, 1), vertex_layer(&bsdf, s.guide.fine_glossy, 0));
         let layers = if first == deeper { &[deeper][..] } else { &[deeper, first][..] };
         for &layer in layers {
             let v = GridVertex { p, n: ng, wo, layer };
             for half in 0..if g.split { 2 } else { 1 } {
-                if let Some(slot) = g.learning_cell(&v, u, half) {
+                if let Some(slot) = g.learning_cell(&v, jitter, half) {
                     learned.learn(g, slot, light, weight);
                 }
             }
@@ -633,9 +633,6 @@ impl<'a> Tracer<'a> {
         }
     }
 }
-
-/// The random stream of the photons (`Tracer::learn_photon`), apart from every path's.
-const PHOTON_STREAM: u32 = 0x7068_6f74;
 
 /// Photons a worker takes at a time (one lock of its learning batch).
 const PHOTONS_PER_TASK: u32 = 4096;

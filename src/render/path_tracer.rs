@@ -308,8 +308,13 @@ pub struct PathTracer {
     /// `pt_accumulate`'s (address variant, bound), specialised per `Features` too (the filter's
     /// resolve compiled out).
     accumulate_code: [Vec<u32>; 2],
+    /// `pt_photons`'s (address variant, bound), specialised per `Features` where a render asks for
+    /// photons (`--guide-photons`).
+    photons_code: [Vec<u32>; 2],
     /// Shade, shadow and accumulate pipelines made so far, by features and access path (texels: true).
     specialized: Mutex<HashMap<(Features, bool), Specialized>>,
+    /// Photon pipelines made so far, likewise.
+    photon_passes: Mutex<HashMap<(Features, bool), Arc<Pipeline>>>,
     /// Stands in for the scene's bindings where they are not read.
     placeholder_texels: Placeholder,
     /// Run the address variants even where the arrays fit texel bindings (for the tests).
@@ -544,7 +549,7 @@ impl<'a> Bound<'a> {
 /// must have room for.
 fn passes_per_sample(settings: &PtSettings) -> usize {
     let depth = settings.max_depth as usize;
-    1 + 2 * (depth + 1) + depth + 1 + 2 + 2
+    1 + 2 * (depth + 1) + depth + 1 + 2 + 2 + (settings.guide.photons > 0) as usize
 }
 
 /// The path space filter's device buffers for one render (the GPU side of `psf::PsfTable`): the
@@ -749,6 +754,7 @@ impl PathTracer {
         // Learning adds floats: one atomic each where the device can.
         let atomic = if ctx.info().float_atomic_add { "atomic_float_" } else { "" };
         let shadow = if atomic.is_empty() { "pt_shadow".to_string() } else { "pt_shadow.atomic_float".to_string() };
+        let photons = if atomic.is_empty() { "pt_photons".to_string() } else { "pt_photons.atomic_float".to_string() };
 
         let code = |name: &str| shaders.get(name).map(|c| c.to_vec());
         Ok(Self {
@@ -764,6 +770,8 @@ impl PathTracer {
             fold_groups: MAX_GROUPS_X,
             pool_limit: None,
             accumulate_code: [code("pt_accumulate.address")?, code("pt_accumulate")?],
+            photons_code: [code(&format!("pt_photons.{atomic}address"))?, code(&photons)?],
+            photon_passes: Mutex::new(HashMap::new()),
             psf_gather: [
                 make(if atomic.is_empty() { "psf_gather.address" } else { "psf_gather.atomic_float_address" })?,
                 make(if atomic.is_empty() { "psf_gather" } else { "psf_gather.atomic_float" })?,
@@ -789,6 +797,25 @@ impl PathTracer {
         ]);
         made.insert((features, bound), passes.clone());
         Ok(passes)
+    }
+
+    /// The photon pass for `features`, as `specialized_passes` makes the others.
+    fn photon_pass(&self, features: Features, bound: bool) -> Result<Arc<Pipeline>> {
+        let mut made = self.photon_passes.lock().unwrap();
+        if let Some(p) = made.get(&(features, bound)) {
+            return Ok(p.clone());
+        }
+        let (push, slots, constants) = (std::mem::size_of::<PtPush>() as u32, PtBuffers::slots(), features.constants());
+        let pass = Arc::new(Pipeline::specialized(
+            &self.ctx,
+            "pt_photons",
+            &self.photons_code[bound as usize],
+            &slots,
+            push,
+            &constants,
+        )?);
+        made.insert((features, bound), pass.clone());
+        Ok(pass)
     }
 
     /// This path tracer, reading every array through device addresses and storage bindings even
@@ -886,10 +913,6 @@ impl PathTracer {
             settings.sampler != SamplerKind::Oracle,
             "--sampler oracle traces a shadow ray to every light at every vertex: it runs on --backend cpu only"
         );
-        ensure!(
-            !(settings.sampler.is_guided() && settings.guide.photons > 0),
-            "--guide-photons runs on the CPU twin only: render on --backend cpu (or auto)"
-        );
         let ctx = &self.ctx;
         if let Some(why) = self.cannot_render(settings) {
             anyhow::bail!("{why}: render a smaller image, or on --backend cpu");
@@ -966,6 +989,10 @@ impl PathTracer {
         let psf_gather = Bound::new("psf gather", &self.psf_gather[bound as usize], &table)?;
         let guide_prior = Bound::new("guide prior", &self.guide_prior, &table)?;
         let guide_build = Bound::new("guide build", &self.guide_build, &table)?;
+        let photons = if guided { g.photons } else { 0 };
+        let photon_pipeline =
+            if photons > 0 { Some(self.photon_pass(Features::of(scene, settings), bound)?) } else { None };
+        let photon_pass = photon_pipeline.as_deref().map(|p| Bound::new("photons", p, &table)).transpose()?;
         let turns = pixels.div_ceil(pool);
         let profiler_capacity = SAMPLES_PER_SUBMIT as usize * turns as usize * passes_per_sample(settings);
         let mut profiler = if profile { Some(Profiler::new(ctx, profiler_capacity)?) } else { None };
@@ -1031,6 +1058,13 @@ impl PathTracer {
                             }
                             pass(rec, &accumulate, 0, Over::Groups(groups));
                         }
+                    }
+                    if let Some(p) = &photon_pass {
+                        // One invocation per photon: path_count is theirs here.
+                        let push = PtPush { sample_index: sample, path_count: photons, ..PtPush::of(&globals) };
+                        rec.begin_pass(p.name);
+                        rec.dispatch(p.pipeline, &p.set, &push, groups_for(photons, LOCAL));
+                        rec.end_pass();
                     }
                     let push = PtPush { sample_index: sample, ..PtPush::of(&globals) };
                     if guided && g.learn_b {
