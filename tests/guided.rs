@@ -445,6 +445,16 @@ fn gpu_and_cpu_photons_agree() {
         g.cells,
         c.cells
     );
+    // The pass that reads the scene and the guide through their addresses traces the same photons.
+    let addresses = PathTracer::new(&ctx, &ShaderLibrary::embedded().unwrap()).unwrap().through_addresses();
+    let (_, via_address) = addresses.render(&gpu_scene, &camera, &few_pixels, false, |_, _| {}).unwrap();
+    let a = via_address.guide.unwrap();
+    assert!(
+        (a.cells as f64 - c.cells as f64).abs() <= 0.01 * c.cells as f64,
+        "address passes {} vs CPU {} cells",
+        a.cells,
+        c.cells
+    );
 
     let mut s = many_cells(128);
     s.guide.photons = 1 << 12;

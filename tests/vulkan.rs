@@ -59,6 +59,9 @@ fn profiler_times_a_pass() {
 
 #[test]
 fn device_choice_by_index_and_name() {
+    // Its own contexts, one GPU test at a time all the same: beside another test's lavapipe device
+    // this one crashed tests/vulkan.rs once in CI (SIGSEGV), as common::GPU_TESTS says devices do.
+    common::hold_the_gpu();
     let devices = list_devices().unwrap();
     let usable = devices.iter().find(|d| d.unsupported.is_none()).expect("a usable device");
     let by_index = Context::new(&ContextOptions { validate: false, device: Some(usable.index.to_string()) }).unwrap();

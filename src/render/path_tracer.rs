@@ -788,34 +788,32 @@ impl PathTracer {
         if let Some(p) = made.get(&(features, bound)) {
             return Ok(p.clone());
         }
-        let (push, slots, constants) = (std::mem::size_of::<PtPush>() as u32, PtBuffers::slots(), features.constants());
-        let make = |name, code: &[u32]| Pipeline::specialized(&self.ctx, name, code, &slots, push, &constants);
+        let make = |name, code: &[Vec<u32>; 2]| self.specialize(name, &code[bound as usize], features);
         let passes = Arc::new([
-            make("pt_shade", &self.shade_code[bound as usize])?,
-            make("pt_shadow", &self.shadow_code[bound as usize])?,
-            make("pt_accumulate", &self.accumulate_code[bound as usize])?,
+            make("pt_shade", &self.shade_code)?,
+            make("pt_shadow", &self.shadow_code)?,
+            make("pt_accumulate", &self.accumulate_code)?,
         ]);
         made.insert((features, bound), passes.clone());
         Ok(passes)
     }
 
-    /// The photon pass for `features`, as `specialized_passes` makes the others.
+    /// The photon pass for `features`, as `specialized_passes` makes the others (only for renders
+    /// that ask for photons).
     fn photon_pass(&self, features: Features, bound: bool) -> Result<Arc<Pipeline>> {
         let mut made = self.photon_passes.lock().unwrap();
         if let Some(p) = made.get(&(features, bound)) {
             return Ok(p.clone());
         }
-        let (push, slots, constants) = (std::mem::size_of::<PtPush>() as u32, PtBuffers::slots(), features.constants());
-        let pass = Arc::new(Pipeline::specialized(
-            &self.ctx,
-            "pt_photons",
-            &self.photons_code[bound as usize],
-            &slots,
-            push,
-            &constants,
-        )?);
+        let pass = Arc::new(self.specialize("pt_photons", &self.photons_code[bound as usize], features)?);
         made.insert((features, bound), pass.clone());
         Ok(pass)
+    }
+
+    /// A path-tracer pass's pipeline from its SPIR-V `code`, specialised for `features`.
+    fn specialize(&self, name: &str, code: &[u32], features: Features) -> Result<Pipeline> {
+        let (push, slots) = (std::mem::size_of::<PtPush>() as u32, PtBuffers::slots());
+        Pipeline::specialized(&self.ctx, name, code, &slots, push, &features.constants())
     }
 
     /// This path tracer, reading every array through device addresses and storage bindings even

@@ -21,7 +21,9 @@ thread_local! {
         const { std::cell::RefCell::new(None) };
 }
 
-fn hold_the_gpu() {
+/// Takes `GPU_TESTS` for the calling test (`gpu()` does; a test that makes its own contexts calls
+/// this first).
+pub fn hold_the_gpu() {
     GPU_TEST_GUARD.with(|guard| {
         let mut guard = guard.borrow_mut();
         if guard.is_none() {
