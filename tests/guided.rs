@@ -386,10 +386,16 @@ fn assert_guided_alike(what: &str, x: (&PtImage, &GuideStats), y: (&PtImage, &Gu
     eprintln!("{what}:\n{xs:?}\n{ys:?}");
     assert!(xs.cells > 0 && (xs.cells as f64 - ys.cells as f64).abs() < 0.1 * ys.cells as f64, "{what}");
     assert!((xs.mean_b - ys.mean_b).abs() < 0.25 * ys.mean_b, "{what}: mean b {} vs {}", xs.mean_b, ys.mean_b);
-    common::assert_same_mean(what, common::image_mean(xi), common::image_mean(yi));
-    let (z2, worst) = common::block_z_scores(xi, yi);
+    assert_same_image(what, xi, yi);
+}
+
+/// Two renders (`what`: which two) that converge to the same image: the same mean within its error
+/// bars, and 8×8 blocks whose differences are within theirs.
+fn assert_same_image(what: &str, x: &PtImage, y: &PtImage) {
+    common::assert_same_mean(what, common::image_mean(x), common::image_mean(y));
+    let (z2, worst) = common::block_z_scores(x, y);
     eprintln!("{what} over 8×8 blocks: mean z² {z2:.3}, largest |z| {worst:.2}");
-    assert!(z2 < 2.0 && worst < 5.0, "{what}");
+    assert!(z2 < 2.0 && worst < 5.0, "{what}: mean z² {z2:.3}, largest |z| {worst:.2}");
 }
 
 /// The twins guide alike: at one seed the same cells and about the same b (a cell's b is a
@@ -414,9 +420,7 @@ fn gpu_and_cpu_guided_renders_agree() {
     // And the images at independent seeds (two renders at one seed share their numbers).
     let (cpu, _) = render_cpu(&gpu_scene, &camera, &PtSettings { seed: 5, ..s }, |_, _| {}).unwrap();
     let what = "maze cdf-hierarchy, GPU at seed 11 vs CPU at seed 5";
-    common::assert_same_mean(what, common::image_mean(&gpu), common::image_mean(&cpu));
-    let (z2, worst) = common::block_z_scores(&gpu, &cpu);
-    assert!(z2 < 2.0 && worst < 5.0, "{what}: mean z² {z2:.3}, largest |z| {worst:.2}");
+    assert_same_image(what, &gpu, &cpu);
     common::assert_validation_clean(&ctx);
 }
 
@@ -464,9 +468,7 @@ fn gpu_and_cpu_photons_agree() {
     assert_guided_alike("maze cdf-hierarchy with photons, GPU vs CPU at seed 11", (&gpu, &g), (&cpu, &c));
     let (cpu, _) = render_cpu(&gpu_scene, &camera, &PtSettings { seed: 5, ..s }, |_, _| {}).unwrap();
     let what = "maze cdf-hierarchy with photons, GPU at seed 11 vs CPU at seed 5";
-    common::assert_same_mean(what, common::image_mean(&gpu), common::image_mean(&cpu));
-    let (z2, worst) = common::block_z_scores(&gpu, &cpu);
-    assert!(z2 < 2.0 && worst < 5.0, "{what}: mean z² {z2:.3}, largest |z| {worst:.2}");
+    assert_same_image(what, &gpu, &cpu);
     common::assert_validation_clean(&ctx);
 }
 
@@ -489,9 +491,7 @@ fn bound_and_address_passes_guide_alike() {
     let (via_address, _) =
         addresses.render(&gpu_scene, &camera, &PtSettings { seed: 9, ..s }, false, |_, _| {}).unwrap();
     let what = "maze cdf-hierarchy, bound passes at seed 11 vs address passes at seed 9";
-    common::assert_same_mean(what, common::image_mean(&bound), common::image_mean(&via_address));
-    let (z2, worst) = common::block_z_scores(&bound, &via_address);
-    assert!(z2 < 2.0 && worst < 5.0, "{what}: mean z² {z2:.3}, largest |z| {worst:.2}");
+    assert_same_image(what, &bound, &via_address);
     common::assert_validation_clean(&ctx);
 }
 
@@ -762,9 +762,7 @@ fn cells_hold_one_entry_more_than_the_scene_has_lights_and_render_the_same_bits(
     let other_seed = PtSettings { seed: 3, ..s };
     let (gpu, _) = tracer.render(&gpu_scene, &camera, &other_seed, false, |_, _| {}).unwrap();
     let what = "textured cdf-hierarchy, k 3, GPU at seed 3 vs CPU at seed 5";
-    common::assert_same_mean(what, common::image_mean(&gpu), common::image_mean(&cpu));
-    let (z2, worst) = common::block_z_scores(&gpu, &cpu);
-    assert!(z2 < 2.0 && worst < 5.0, "{what}: mean z² {z2:.3}, largest |z| {worst:.2}");
+    assert_same_image(what, &gpu, &cpu);
     common::assert_validation_clean(&ctx);
 }
 
