@@ -1,6 +1,7 @@
 //! The wavefront path tracer on the GPU: per sample, `pt_camera`, then per vertex `pt_extend`
 //! (closest hit), `pt_shade` (emission + MIS, NEE into shadow rays, BSDF sampling, roulette),
-//! `pt_shadow` (any hit), and finally `pt_accumulate` (Σ L, Σ L² per pixel).
+//! `pt_shadow` (any hit), and finally `pt_accumulate` (Σ L, Σ L² per pixel); a guided render then
+//! its photons (`pt_photons`, with `--guide-photons`) and the guide's prior and build.
 
 use std::collections::HashMap;
 use std::sync::{Arc, Mutex};
