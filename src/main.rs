@@ -667,7 +667,11 @@ fn print_guide_stats(stats: &PtStats, settings: &PtSettings) {
         } else {
             " (the default)"
         };
-        eprintln!("guide: {g}; cells {pixels:.0} pixels across where the camera sees them{why}");
+        let photons = match settings.guide.photons {
+            0 => String::new(),
+            n => format!("; {n} photons per learning iteration learned into them too"),
+        };
+        eprintln!("guide: {g}; cells {pixels:.0} pixels across where the camera sees them{why}{photons}");
     }
     if let Some(p) = stats.psf {
         eprintln!("path space filter: {p}");
