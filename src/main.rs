@@ -58,8 +58,9 @@ enum Command {
     /// Rays per second of the BVH: primary and diffuse-bounce rays, closest and any hit, on the GPU
     /// and on the CPU twin (all cores), side by side.
     BenchTrace(BenchTraceArgs),
-    /// Loads per second on the device by access path (storage buffer, device address, one index for
-    /// all lanes, private array): what a traversal's memory layout should be chosen by.
+    /// Loads per second on the device by access path (storage buffer, device address, uniform and
+    /// storage texel buffers, uniform buffer, shared memory, one index for all lanes, private
+    /// array): what a traversal's memory layout should be chosen by.
     BenchLoads(BenchLoadsArgs),
     /// Write one of the built-in generated scenes as glTF.
     Scene(SceneArgs),

@@ -7,11 +7,15 @@
 // in registers), or do the index arithmetic alone (the floor under every other row). The 16-byte
 // rows read four words at once (a uvec4 of the storage buffer, or an RGBA32UI texel) and fold them,
 // as do the rows that read the first 64 KiB as a uniform buffer or the first 16 KiB copied into
-// workgroup shared memory (the copy is part of the timed dispatch).
+// workgroup shared memory (the copy is part of the timed dispatch). The storage_texel variants read
+// the texels through storage texel buffers (imageLoad), which llvmpipe lowers through its image
+// code instead of its sampler's.
 // variant address: VIA_ADDRESS
 // variant texel: TEXEL
 // variant storage4: STORAGE4
 // variant texel4: TEXEL4
+// variant storage_texel: TEXEL STORAGE_TEXEL
+// variant storage_texel4: TEXEL4 STORAGE_TEXEL
 // variant uniform: UNIFORM_BUFFER
 // variant shared: SHARED_MEMORY
 // variant uniform_index: UNIFORM_INDEX
@@ -34,8 +38,15 @@ layout(std430, binding = 0) readonly buffer Data { uint data[]; };
 #endif
 layout(std430, binding = 1) writeonly buffer Sums { uint sums[]; };
 // The same words as texels: one per texel, and four.
+#ifdef STORAGE_TEXEL
+layout(binding = 2, r32ui) uniform readonly restrict uimageBuffer word_texels;
+layout(binding = 3, rgba32ui) uniform readonly restrict uimageBuffer quad_texels;
+#define FETCH_TEXEL(T_, I_) imageLoad(T_, int(I_))
+#else
 layout(binding = 2) uniform usamplerBuffer word_texels;
 layout(binding = 3) uniform usamplerBuffer quad_texels;
+#define FETCH_TEXEL(T_, I_) texelFetch(T_, int(I_))
+#endif
 const uint UNIFORM_QUADS = 4096u;  // 64 KiB, lavapipe's maxUniformBufferRange
 layout(std140, binding = 4) uniform Quads { uvec4 uniform_quads[UNIFORM_QUADS]; };
 const uint SHARED_QUADS = 1024u;   // 16 KiB
@@ -92,11 +103,11 @@ void main() {
 #elif defined(ARITHMETIC_ONLY)
         value = next_index(value, k) * 0x9e3779b9u;
 #elif defined(TEXEL)
-        value = texelFetch(word_texels, int(next_index(value, k) & pc.mask)).x;
+        value = FETCH_TEXEL(word_texels, next_index(value, k) & pc.mask).x;
 #elif defined(STORAGE4)
         value = fold(data4[next_index(value, k) & quad_mask]);
 #elif defined(TEXEL4)
-        value = fold(texelFetch(quad_texels, int(next_index(value, k) & quad_mask)));
+        value = fold(FETCH_TEXEL(quad_texels, next_index(value, k) & quad_mask));
 #elif defined(UNIFORM_BUFFER)
         value = fold(uniform_quads[next_index(value, k) & (UNIFORM_QUADS - 1u)]);
 #elif defined(SHARED_MEMORY)

@@ -1,22 +1,24 @@
 //! Load throughput on the device per access path (`shadowguide bench-loads`, glsl/bench/
 //! load_probe.comp): a storage buffer at a per-lane index, the same through a buffer device
 //! address, at an index all lanes share, and a private array indexed at run time against one read
-//! at compile-time indices, a uniform texel buffer, and 16-byte loads (a storage `uvec4`, an
-//! RGBA32UI texel). What the traversal's data layout should be chosen by.
+//! at compile-time indices, uniform and storage texel buffers, and 16-byte loads (a storage
+//! `uvec4`, an RGBA32UI texel). What the traversal's data layout should be chosen by.
 
 use anyhow::Result;
 
 use super::engine::{ensure_validation_clean, GpuOptions};
 use crate::rng::pcg_hash;
-use crate::vk::{groups_for, Binding, Buffer, Pipeline, Profiler, Slot, TexelFormat, TexelView};
+use crate::vk::{groups_for, Binding, Buffer, Pipeline, Profiler, TexelFormat, TexelView};
 
 /// The probe's access paths: (shader, what it reads).
-pub const LOAD_PATHS: [(&str, &str); 11] = [
+pub const LOAD_PATHS: [(&str, &str); 13] = [
     ("load_probe", "storage buffer binding, per-lane index"),
     ("load_probe.address", "buffer device address, per-lane index"),
     ("load_probe.texel", "uniform texel buffer R32UI, texelFetch, per-lane index"),
     ("load_probe.storage4", "storage buffer binding, uvec4 per-lane index (16 bytes)"),
     ("load_probe.texel4", "uniform texel buffer RGBA32UI, texelFetch (16 bytes)"),
+    ("load_probe.storage_texel", "storage texel buffer R32UI, imageLoad, per-lane index"),
+    ("load_probe.storage_texel4", "storage texel buffer RGBA32UI, imageLoad (16 bytes)"),
     ("load_probe.uniform", "uniform buffer, uvec4 per-lane index into 64 KiB (16 bytes)"),
     ("load_probe.shared", "workgroup shared memory, uvec4 per-lane index into 16 KiB, filled per group (16 bytes)"),
     ("load_probe.uniform_index", "storage buffer binding, one index for all lanes"),
@@ -84,7 +86,7 @@ pub fn expected_sum(shader: &str, data: &[u32], i: u32, loads: u32) -> u32 {
             }
             "load_probe.uniform_index" => data[(k.wrapping_mul(0x9e37_79b9) & mask) as usize] ^ value,
             "load_probe.arithmetic" => next_index(value, k).wrapping_mul(0x9e37_79b9),
-            "load_probe.storage4" | "load_probe.texel4" => quad(next_index(value, k)),
+            "load_probe.storage4" | "load_probe.texel4" | "load_probe.storage_texel4" => quad(next_index(value, k)),
             "load_probe.uniform" => quad(next_index(value, k) & (UNIFORM_QUADS - 1)),
             "load_probe.shared" => quad(next_index(value, k) & (SHARED_QUADS - 1)),
             _ => data[(next_index(value, k) & mask) as usize],
@@ -110,20 +112,24 @@ pub fn probe_loads(
     let sums = Buffer::zeroed_array::<u32>(&ctx, "load probe sums", count as u64)?;
     let word_texels = TexelView::new(&ctx, &data, TexelFormat::R32Uint, "load probe words")?;
     let quad_texels = TexelView::new(&ctx, &data, TexelFormat::Rgba32Uint, "load probe quads")?;
-    let slots = [Slot::Storage, Slot::Storage, Slot::Texels, Slot::Texels, Slot::Uniform];
     let push = Push { data_address: crate::layout::split_address(data.address()), mask: words - 1, loads, count };
     let mut profiler = Profiler::new(&ctx, 1)?;
     let (mut rates, mut all_sums) = (Vec::new(), Vec::new());
     for (shader, path) in LOAD_PATHS {
-        let pipeline =
-            Pipeline::with_slots(&ctx, shader, shaders.get(shader)?, &slots, std::mem::size_of::<Push>() as u32)?;
-        let set = pipeline.bind_slots(&[
+        // The same views, bound as uniform or as storage texel buffers.
+        let storage = shader.contains("storage_texel");
+        let texels = |v| if storage { Binding::StorageTexels(v) } else { Binding::Texels(v) };
+        let bindings = [
             Binding::Buffer(&data),
             Binding::Buffer(&sums),
-            Binding::Texels(&word_texels),
-            Binding::Texels(&quad_texels),
+            texels(&word_texels),
+            texels(&quad_texels),
             Binding::Uniform(&data),
-        ])?;
+        ];
+        let slots = bindings.map(|b| b.slot());
+        let pipeline =
+            Pipeline::with_slots(&ctx, shader, shaders.get(shader)?, &slots, std::mem::size_of::<Push>() as u32)?;
+        let set = pipeline.bind_slots(&bindings)?;
         let dispatch = |rec: &mut crate::vk::Recorder| {
             rec.begin_pass(shader);
             rec.dispatch(&pipeline, &set, &push, groups_for(count, LOCAL));

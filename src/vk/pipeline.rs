@@ -1,5 +1,5 @@
-//! Compute pipelines: one shader, N bindings in set 0 (storage buffers, or uniform texel buffers
-//! where a slot says so), and push constants.
+//! Compute pipelines: one shader, N bindings in set 0 (storage buffers, or uniform or storage
+//! texel buffers where a slot says so), and push constants.
 
 use std::ffi::CString;
 use std::sync::Arc;
@@ -17,6 +17,8 @@ pub enum Slot {
     Storage,
     /// A uniform texel buffer (`usamplerBuffer` + `texelFetch`).
     Texels,
+    /// A storage texel buffer (`uimageBuffer` + `imageLoad`; only `bench-loads` reads one).
+    StorageTexels,
     /// A uniform buffer (at most the device's `maxUniformBufferRange` of it is bound).
     Uniform,
 }
@@ -26,6 +28,7 @@ impl Slot {
         match self {
             Self::Storage => vk::DescriptorType::STORAGE_BUFFER,
             Self::Texels => vk::DescriptorType::UNIFORM_TEXEL_BUFFER,
+            Self::StorageTexels => vk::DescriptorType::STORAGE_TEXEL_BUFFER,
             Self::Uniform => vk::DescriptorType::UNIFORM_BUFFER,
         }
     }
@@ -36,15 +39,17 @@ impl Slot {
 pub enum Binding<'a> {
     Buffer(&'a Buffer),
     Texels(&'a TexelView),
+    StorageTexels(&'a TexelView),
     /// The buffer's first `maxUniformBufferRange` bytes as a uniform buffer.
     Uniform(&'a Buffer),
 }
 
 impl Binding<'_> {
-    fn slot(&self) -> Slot {
+    pub fn slot(&self) -> Slot {
         match self {
             Self::Buffer(_) => Slot::Storage,
             Self::Texels(_) => Slot::Texels,
+            Self::StorageTexels(_) => Slot::StorageTexels,
             Self::Uniform(_) => Slot::Uniform,
         }
     }
@@ -181,13 +186,13 @@ impl Pipeline {
                     let range = b.bytes().min(self.ctx.info.max_uniform_buffer_range as u64);
                     [vk::DescriptorBufferInfo { buffer: b.raw, offset: 0, range }]
                 }
-                Binding::Texels(_) => [vk::DescriptorBufferInfo::default()],
+                Binding::Texels(_) | Binding::StorageTexels(_) => [vk::DescriptorBufferInfo::default()],
             })
             .collect();
         let views: Vec<[vk::BufferView; 1]> = bindings
             .iter()
             .map(|b| match b {
-                Binding::Texels(v) => [v.raw],
+                Binding::Texels(v) | Binding::StorageTexels(v) => [v.raw],
                 Binding::Buffer(_) | Binding::Uniform(_) => [vk::BufferView::null()],
             })
             .collect();
@@ -201,7 +206,7 @@ impl Pipeline {
                     .descriptor_type(b.slot().descriptor_type());
                 match b {
                     Binding::Buffer(_) | Binding::Uniform(_) => write.buffer_info(&buffer_infos[i]),
-                    Binding::Texels(_) => write.texel_buffer_view(&views[i]),
+                    Binding::Texels(_) | Binding::StorageTexels(_) => write.texel_buffer_view(&views[i]),
                 }
             })
             .collect();

@@ -1,7 +1,8 @@
 //! Uniform texel buffer views: a buffer read with `texelFetch` on a `(u)samplerBuffer`. lavapipe
 //! fetches texels with gathers rather than the per-lane, bounds-checked loop it emits for storage
 //! buffer loads (`shadowguide bench-loads`), so the traversal and the path tracer read the scene's
-//! arrays this way.
+//! arrays this way. The same views bind as storage texel buffers (`imageLoad`), which the probe
+//! measures too.
 
 use std::sync::Arc;
 
