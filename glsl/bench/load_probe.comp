@@ -3,7 +3,7 @@
 // last value read plus k, and the data are hashes, so the indices are random and nothing can be
 // hoisted or batched) and writes their sum. The plain build reads a storage buffer binding at a
 // per-lane index; the variants read through a buffer device address, at an index every lane
-// shares, from a private array indexed at run time or at indices known when compiling (which live
+// shares (from the binding or through the address), from a private array indexed at run time or at indices known when compiling (which live
 // in registers), or do the index arithmetic alone (the floor under every other row). The 16-byte
 // rows read four words at once (a uvec4 of the storage buffer, or an RGBA32UI texel) and fold them,
 // as do the rows that read the first 64 KiB as a uniform buffer or the first 16 KiB copied into
@@ -19,6 +19,7 @@
 // variant uniform: UNIFORM_BUFFER
 // variant shared: SHARED_MEMORY
 // variant uniform_index: UNIFORM_INDEX
+// variant uniform_address: UNIFORM_INDEX VIA_ADDRESS
 // variant private_array: PRIVATE_ARRAY
 // variant registers: REGISTERS
 // variant arithmetic: ARITHMETIC_ONLY
@@ -99,7 +100,11 @@ void main() {
         for (uint j = 0u; j < PRIVATE_WORDS; ++j) value = (j == (base & (PRIVATE_WORDS - 1u))) ? words[j] : value;
 #elif defined(UNIFORM_INDEX)
         // Every lane reads the same word: the index depends on k only.
+#ifdef VIA_ADDRESS
+        value = Words(pc.data_address).w[(k * 0x9e3779b9u) & pc.mask] ^ value;
+#else
         value = data[(k * 0x9e3779b9u) & pc.mask] ^ value;
+#endif
 #elif defined(ARITHMETIC_ONLY)
         value = next_index(value, k) * 0x9e3779b9u;
 #elif defined(TEXEL)

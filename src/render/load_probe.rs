@@ -1,6 +1,6 @@
 //! Load throughput on the device per access path (`shadowguide bench-loads`, glsl/bench/
 //! load_probe.comp): a storage buffer at a per-lane index, the same through a buffer device
-//! address, at an index all lanes share, and a private array indexed at run time against one read
+//! address, at an index (or an address) all lanes share, and a private array indexed at run time against one read
 //! at compile-time indices, uniform and storage texel buffers, and 16-byte loads (a storage
 //! `uvec4`, an RGBA32UI texel). What the traversal's data layout should be chosen by.
 
@@ -11,7 +11,7 @@ use crate::rng::pcg_hash;
 use crate::vk::{groups_for, Binding, Buffer, Pipeline, Profiler, TexelFormat, TexelView};
 
 /// The probe's access paths: (shader, what it reads).
-pub const LOAD_PATHS: [(&str, &str); 13] = [
+pub const LOAD_PATHS: [(&str, &str); 14] = [
     ("load_probe", "storage buffer binding, per-lane index"),
     ("load_probe.address", "buffer device address, per-lane index"),
     ("load_probe.texel", "uniform texel buffer R32UI, texelFetch, per-lane index"),
@@ -22,6 +22,7 @@ pub const LOAD_PATHS: [(&str, &str); 13] = [
     ("load_probe.uniform", "uniform buffer, uvec4 per-lane index into 64 KiB (16 bytes)"),
     ("load_probe.shared", "workgroup shared memory, uvec4 per-lane index into 16 KiB, filled per group (16 bytes)"),
     ("load_probe.uniform_index", "storage buffer binding, one index for all lanes"),
+    ("load_probe.uniform_address", "buffer device address, one address for all lanes"),
     ("load_probe.private_array", "private array uint[16], run-time index"),
     ("load_probe.registers", "the same 16 words at compile-time indices (select chain)"),
     ("load_probe.arithmetic", "no load: the index arithmetic alone"),
@@ -84,7 +85,9 @@ pub fn expected_sum(shader: &str, data: &[u32], i: u32, loads: u32) -> u32 {
             "load_probe.private_array" | "load_probe.registers" => {
                 words[(next_index(value, k) & (PRIVATE_WORDS - 1)) as usize]
             }
-            "load_probe.uniform_index" => data[(k.wrapping_mul(0x9e37_79b9) & mask) as usize] ^ value,
+            "load_probe.uniform_index" | "load_probe.uniform_address" => {
+                data[(k.wrapping_mul(0x9e37_79b9) & mask) as usize] ^ value
+            }
             "load_probe.arithmetic" => next_index(value, k).wrapping_mul(0x9e37_79b9),
             "load_probe.storage4" | "load_probe.texel4" | "load_probe.storage_texel4" => quad(next_index(value, k)),
             "load_probe.uniform" => quad(next_index(value, k) & (UNIFORM_QUADS - 1)),
