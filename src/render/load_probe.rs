@@ -111,7 +111,7 @@ pub fn probe_loads(
     let least = 4 * UNIFORM_QUADS;
     anyhow::ensure!(words.is_power_of_two() && words >= least, "the probe's data must be 2^n ≥ {least} words");
     let (ctx, shaders) = gpu.open()?;
-    let data = Buffer::from_slice(&ctx, "load probe data", &probe_data(words))?;
+    let data = Buffer::from_slice_for_image_loads(&ctx, "load probe data", &probe_data(words))?;
     let sums = Buffer::zeroed_array::<u32>(&ctx, "load probe sums", count as u64)?;
     let word_texels = TexelView::new(&ctx, &data, TexelFormat::R32Uint, "load probe words")?;
     let quad_texels = TexelView::new(&ctx, &data, TexelFormat::Rgba32Uint, "load probe quads")?;

@@ -24,7 +24,6 @@ pub struct Buffer {
 const STORAGE_USAGE: vk::BufferUsageFlags = vk::BufferUsageFlags::from_raw(
     vk::BufferUsageFlags::STORAGE_BUFFER.as_raw()
         | vk::BufferUsageFlags::UNIFORM_TEXEL_BUFFER.as_raw()
-        | vk::BufferUsageFlags::STORAGE_TEXEL_BUFFER.as_raw()
         | vk::BufferUsageFlags::UNIFORM_BUFFER.as_raw()
         | vk::BufferUsageFlags::TRANSFER_SRC.as_raw()
         | vk::BufferUsageFlags::TRANSFER_DST.as_raw()
@@ -103,6 +102,17 @@ impl Buffer {
     pub fn from_slice<T: Pod>(ctx: &Context, name: &str, data: &[T]) -> Result<Self> {
         let bytes: &[u8] = bytemuck::cast_slice(data);
         let buffer = Self::create(ctx, name, bytes.len() as u64, STORAGE_USAGE, MemoryLocation::GpuOnly)?;
+        buffer.write(ctx, data)?;
+        Ok(buffer)
+    }
+
+    /// As `from_slice`, viewable as storage texel buffers too (`imageLoad`; `bench-loads`). Only
+    /// where asked for: a buffer with that usage may only be viewed in formats a device supports
+    /// for storage texel buffers, which RG32UI need not be.
+    pub fn from_slice_for_image_loads<T: Pod>(ctx: &Context, name: &str, data: &[T]) -> Result<Self> {
+        let bytes: &[u8] = bytemuck::cast_slice(data);
+        let usage = STORAGE_USAGE | vk::BufferUsageFlags::STORAGE_TEXEL_BUFFER;
+        let buffer = Self::create(ctx, name, bytes.len() as u64, usage, MemoryLocation::GpuOnly)?;
         buffer.write(ctx, data)?;
         Ok(buffer)
     }
