@@ -3,13 +3,13 @@
 // last value read plus k, and the data are hashes, so the indices are random and nothing can be
 // hoisted or batched) and writes their sum. The plain build reads a storage buffer binding at a
 // per-lane index; the variants read through a buffer device address, at an index every lane
-// shares (from the binding or through the address), from a private array indexed at run time or at indices known when compiling (which live
-// in registers), or do the index arithmetic alone (the floor under every other row). The 16-byte
-// rows read four words at once (a uvec4 of the storage buffer, or an RGBA32UI texel) and fold them,
-// as do the rows that read the first 64 KiB as a uniform buffer or the first 16 KiB copied into
-// workgroup shared memory (the copy is part of the timed dispatch). The storage_texel variants read
-// the texels through storage texel buffers (imageLoad), which llvmpipe lowers through its image
-// code instead of its sampler's.
+// shares (from the binding or through the address), from a private array indexed at run time or
+// at indices known when compiling (which live in registers), or do the index arithmetic alone (the
+// floor under every other row). The 16-byte rows read four words at once (a uvec4 of the storage
+// buffer, or an RGBA32UI texel) and fold them, as do the rows that read the first 64 KiB as a
+// uniform buffer or the first 16 KiB copied into workgroup shared memory (the copy is part of the
+// timed dispatch). The storage_texel variants read the texels through storage texel buffers
+// (imageLoad), which llvmpipe lowers through its image code instead of its sampler's.
 // variant address: VIA_ADDRESS
 // variant texel: TEXEL
 // variant storage4: STORAGE4

@@ -1,8 +1,8 @@
 //! Load throughput on the device per access path (`shadowguide bench-loads`, glsl/bench/
 //! load_probe.comp): a storage buffer at a per-lane index, the same through a buffer device
-//! address, at an index (or an address) all lanes share, and a private array indexed at run time against one read
-//! at compile-time indices, uniform and storage texel buffers, and 16-byte loads (a storage
-//! `uvec4`, an RGBA32UI texel). What the traversal's data layout should be chosen by.
+//! address, at an index (or an address) all lanes share, and a private array indexed at run time
+//! against one read at compile-time indices, uniform and storage texel buffers, and 16-byte loads
+//! (a storage `uvec4`, an RGBA32UI texel). What the traversal's data layout should be chosen by.
 
 use anyhow::Result;
 

@@ -100,18 +100,18 @@ impl Buffer {
 
     /// A device-local storage buffer holding `data`.
     pub fn from_slice<T: Pod>(ctx: &Context, name: &str, data: &[T]) -> Result<Self> {
-        let bytes: &[u8] = bytemuck::cast_slice(data);
-        let buffer = Self::create(ctx, name, bytes.len() as u64, STORAGE_USAGE, MemoryLocation::GpuOnly)?;
-        buffer.write(ctx, data)?;
-        Ok(buffer)
+        Self::holding(ctx, name, data, STORAGE_USAGE)
     }
 
     /// As `from_slice`, viewable as storage texel buffers too (`imageLoad`; `bench-loads`). Only
     /// where asked for: a buffer with that usage may only be viewed in formats a device supports
     /// for storage texel buffers, which RG32UI need not be.
     pub fn from_slice_for_image_loads<T: Pod>(ctx: &Context, name: &str, data: &[T]) -> Result<Self> {
+        Self::holding(ctx, name, data, STORAGE_USAGE | vk::BufferUsageFlags::STORAGE_TEXEL_BUFFER)
+    }
+
+    fn holding<T: Pod>(ctx: &Context, name: &str, data: &[T], usage: vk::BufferUsageFlags) -> Result<Self> {
         let bytes: &[u8] = bytemuck::cast_slice(data);
-        let usage = STORAGE_USAGE | vk::BufferUsageFlags::STORAGE_TEXEL_BUFFER;
         let buffer = Self::create(ctx, name, bytes.len() as u64, usage, MemoryLocation::GpuOnly)?;
         buffer.write(ctx, data)?;
         Ok(buffer)
